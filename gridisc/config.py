@@ -44,6 +44,8 @@ class Run:
     restart: str = param("", "snapshot file to continue from (continues exactly)")
     threads: int = param(1, "numba threads for the 2D kernels (rows in parallel; the result "
                          "does not depend on it)", lo=1)
+    seed: int = param(0, "seed of the run's random generator (initial noise; recorded in "
+                      "every output, so a run is reproducible)", lo=0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -306,7 +308,7 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
     is a flat {"section.key": value} dict that replaces defaults, problem defaults and file.
     """
     from . import problems as problem_registry
-    from .solvers import active_sections, check_slots
+    from .solvers import active_sections, check_requirements, check_slots, sort_by_slot
 
     cli = [(k, v) for k, v in argv_pairs if k != "config"]
     files = [v for k, v in argv_pairs if k == "config"]
@@ -316,11 +318,7 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
                           "snapshot's own configuration (change tmax, io.* or threads on the "
                           "command line)")
     if restart and restart[-1] and base_layer is None:
-        from .io import load
-        snap = load(restart[-1])
-        base_layer = {k: v for k, v in snap.config_values().items()
-                      if k not in ("run.restart", "run.outdir", "run.overwrite")}
-        base_source = f"restart {restart[-1]}"
+        base_layer, base_source = restart_layer(restart[-1])
     file_layer: dict[str, Any] = {}
     for path in files:
         file_layer.update(load_toml(path))
@@ -360,11 +358,8 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
                 pvals[key] = convert(v, _type_of(problem.Params, f.name), key)
     pparams = _build(problem.name, problem.Params, pvals) if problem.Params else None
     physics = problem.physics_for(pparams)
-    unknown = [n for n in physics if n not in declared]
-    if unknown:
-        raise ConfigError(f"problem {problem.name} selected physics {unknown} that its PHYSICS "
-                          f"does not declare")
     check_slots(problem, physics)
+    physics = sort_by_slot(physics)
     active, inactive, inactive_schemas = active_sections(problem, solver, physics)
     keys = _Keys(active, inactive)
 
@@ -387,12 +382,7 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
         before = dict(values)
         apply(dict(cli), "command line")
         if restart and restart[-1]:
-            for k, v in values.items():
-                free = RESTART_MAY_CHANGE + tuple(f"{problem.name}.{a}"
-                                                  for a in problem.analysis_only)
-                if v != before[k] and k not in free and not k.startswith("io."):
-                    raise ConfigError(f"restart: {k} cannot change when continuing a run (the "
-                                      f"snapshot has {before[k]!r}); start a new run instead")
+            check_restart_changes(problem, before, values)
     else:
         # layer 1: the problem's DEFAULTS, which may depend on the problem's own parameters
         defaults = problem.DEFAULTS
@@ -402,10 +392,45 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
         apply(file_layer, file_source)
         apply(dict(cli), "command line")
 
+    absolute_paths(values)
     sections = {s: _build(s, sch, values) for s, sch in active.items()}
     cfg = Config(sections=sections, sources=sources, physics=tuple(physics))
-    problem.validate(cfg)
+    problem.validate(cfg)        # the scene's own checks first: they name the scene's fix
+    check_requirements(problem, physics, sections)
     return cfg
+
+
+# the policies resolve applies, each a function of its own ---------------------------------
+
+def restart_layer(path: str) -> tuple[dict[str, Any], str]:
+    """Restart policy, first half: the snapshot's configuration replaces the defaults, the
+    scene's DEFAULTS and any file (reads the snapshot: the one file access of resolve)."""
+    from .io import load
+    snap = load(path)
+    layer = {k: v for k, v in snap.config_values().items()
+             if k not in ("run.restart", "run.outdir", "run.overwrite")}
+    return layer, f"restart {path}"
+
+
+def check_restart_changes(problem, before: dict[str, Any], values: dict[str, Any]) -> None:
+    """Restart policy, second half: only tmax, max_steps, threads, outdir, overwrite, io.* and
+    the scene's analysis-only keys may differ from the snapshot's configuration."""
+    free = RESTART_MAY_CHANGE + tuple(f"{problem.name}.{a}" for a in problem.analysis_only)
+    for k, v in values.items():
+        if v != before[k] and k not in free and not k.startswith("io."):
+            raise ConfigError(f"restart: {k} cannot change when continuing a run (the "
+                              f"snapshot has {before[k]!r}); start a new run instead")
+
+
+def absolute_paths(values: dict[str, Any]) -> None:
+    """Output-directory policy: a given outdir (and the restart file) are made absolute now, so
+    a run does not depend on the working directory of whoever executes it. An empty outdir
+    stays empty: the run claims a new runs/<problem>-<time> directory when it starts."""
+    import os
+    for key in ("run.outdir", "run.restart"):
+        v = values.get(key)
+        if v:
+            values[key] = os.path.abspath(os.path.expanduser(v))
 
 
 def _problem_default(problem, key: str, default: Any) -> Any:

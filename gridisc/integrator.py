@@ -2,8 +2,9 @@
 
 ZEUS/FARGO operator splitting, one step:
 
-    sources:    self_gravity -> point_mass -> indirect_term -> forces -> artificial_viscosity
-                -> compression_work -> beta_cooling
+    sources:    reset the gravity accumulators gr, gphi to their static part (the point
+                mass), then self_gravity -> indirect_term (each ADDS its face accelerations)
+                -> forces -> artificial_viscosity -> compression_work -> beta_cooling
     boundaries
     transport:  transport_r, then the azimuthal transport (transport_phi | orbital_advection);
                 the order of the two sweeps alternates from step to step; boundaries after each
@@ -13,11 +14,13 @@ Each slot holds at most one operator.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import ConfigError, PhysicalStateError
 from .kernels.azimuthal import compute_rate_2d
-from .kernels.radial import compute_rate_radial
+from .kernels.radial import compute_rate_radial, compute_rate_radial_rows
 
 SOURCE_SLOTS = ("self_gravity", "point_mass", "indirect_term", "forces",
                 "artificial_viscosity", "compression_work", "beta_cooling")
@@ -28,18 +31,27 @@ LIMITERS = ("sound", "advection", "artificial_viscosity")
 
 
 class Timestep:
-    """dt = C / max over cells of sqrt(sum_k (1/dt_k)^2), and which term bound it.
+    """dt = C / max over rings of sqrt(hydro_i^2 + sum_ops row_i), capped by every operator's
+    scalar max_dt, and the name of the term that bound it.
 
-    The terms are the sound crossing (always), the advection (with ``transport_r``; along phi
-    with ``transport_phi``, or with the residual velocity only under ``orbital_advection``)
-    and the artificial viscosity (with ``artificial_viscosity``). The azimuthal terms are
-    included only when an azimuthal transport is active: a scene without one is axisymmetric
-    by declaration, and then runs with nphi > 1 exactly as in 1D. The same pass checks that the
-    state is physical.
+    The hydro terms come from one fused kernel per cell (which also checks that the state is
+    physical): the sound crossing (always), the advection (with ``transport_r``; along phi with
+    ``transport_phi``, or with the residual velocity only under ``orbital_advection``) and the
+    artificial viscosity (with ``artificial_viscosity``). The azimuthal terms are included only
+    when an azimuthal transport is active: a scene without one is axisymmetric by declaration,
+    and then runs with nphi > 1 exactly as in 1D.
+
+    Any operator may add its own term without an edit here: a per-ring (1/dt)^2 row
+    (``row_dt_term``, :meth:`Operator.inv_dt2_rows`; since it is constant along a ring, adding
+    it to the ring's largest hydro term is exact) or a scalar ``max_dt`` (``scalar_dt_term``).
+    The global maximum goes through the run's communicator. The limiter is ``sound``,
+    ``advection``, ``artificial_viscosity`` or the name of the operator whose term dominated.
     """
 
-    def __init__(self, grid, eos, cfl, operators):
+    def __init__(self, grid, eos, cfl, operators, comm=None):
+        from .physics.base import SerialComm
         self.grid, self.eos, self.cfl = grid, eos, cfl
+        self.comm = comm if comm is not None else SerialComm()
         terms = {t for op in operators for t in op.rate_terms}
         self.use_adv = "advection_r" in terms
         av = [op for op in operators if "artificial_viscosity" in op.rate_terms]
@@ -47,37 +59,74 @@ class Timestep:
         self.q2 = av[0].q2 if av else 0.0
         self.azimuthal = [op for op in operators if op.slot == "azimuthal_transport"]
         self.two_d = bool(self.azimuthal)
-        if self.two_d:
-            n = grid.n
+        self.row_ops = [op for op in operators if op.row_dt_term]
+        self.scalar_ops = [op for op in operators if op.scalar_dt_term]
+        n = grid.n
+        if self.two_d or self.row_ops:
             self.rate_row = np.zeros(n)
             self.which_row = np.zeros(n, dtype=np.int64)
             self.bad_row = np.full(n, -1, dtype=np.int64)
+        self.op_rows = {op.name: np.zeros(n) for op in self.row_ops}
+        self.tot_row = np.zeros(n)
 
-    def __call__(self, state, t: float, step: int) -> tuple[float, int]:
+    def _hydro_rows(self, state, t, step) -> None:
         g = self.grid
         if self.two_d:
             vbar = self.azimuthal[0].shift_velocity(state)
             compute_rate_2d(state["sigma"], state["e"], state["vr"], state["vphi"], vbar,
                             g.dr_c, g.r_c, g.dphi, self.eos.gamma, self.q2, True, self.use_av,
                             g.i0, g.i1, self.rate_row, self.which_row, self.bad_row)
-            a = slice(g.i0, g.i1)
-            if self.bad_row[a].max() >= 0:
-                i = int(np.argmax(self.bad_row[a] >= 0)) + g.i0
-                raise PhysicalStateError(_bad_message(state, g, i, int(self.bad_row[i]), t,
-                                                      step))
-            k = int(np.argmax(self.rate_row[a]))
-            rate, which = float(self.rate_row[a][k]), int(self.which_row[a][k])
         else:
-            rate, which, bad = compute_rate_radial(state["sigma"], state["e"], state["vr"],
-                                                   g.dr_c, self.eos.gamma, self.q2,
-                                                   self.use_adv, self.use_av, g.i0, g.i1)
+            compute_rate_radial_rows(state["sigma"], state["e"], state["vr"], g.dr_c,
+                                     self.eos.gamma, self.q2, self.use_adv, self.use_av, g.i0,
+                                     g.i1, self.rate_row, self.which_row, self.bad_row)
+        a = slice(g.i0, g.i1)
+        if self.bad_row[a].max() >= 0:
+            i = int(np.argmax(self.bad_row[a] >= 0)) + g.i0
+            raise PhysicalStateError(_bad_message(state, g, i, int(self.bad_row[i]), t, step))
+
+    def __call__(self, state, t: float, step: int) -> tuple[float, str]:
+        g = self.grid
+        a = slice(g.i0, g.i1)
+        if self.two_d or self.row_ops:
+            self._hydro_rows(state, t, step)
+            if not self.row_ops:
+                k = int(np.argmax(self.rate_row[a]))
+                rate, which = float(self.rate_row[a][k]), LIMITERS[int(self.which_row[a][k])]
+            else:
+                tot = self.tot_row
+                np.multiply(self.rate_row, self.rate_row, out=tot)
+                for op in self.row_ops:
+                    row = self.op_rows[op.name]
+                    row[...] = 0.0
+                    op.inv_dt2_rows(state, row)
+                    tot += row
+                k = int(np.argmax(tot[a])) + g.i0
+                rate = math.sqrt(float(tot[k]))
+                which, best = LIMITERS[int(self.which_row[k])], self.rate_row[k] ** 2
+                for op in self.row_ops:
+                    if self.op_rows[op.name][k] > best:
+                        which, best = op.name, self.op_rows[op.name][k]
+        else:
+            rate, w, bad = compute_rate_radial(state["sigma"], state["e"], state["vr"],
+                                               g.dr_c, self.eos.gamma, self.q2,
+                                               self.use_adv, self.use_av, g.i0, g.i1)
             if bad >= 0:
                 i, j = divmod(bad, g.nphi)
                 raise PhysicalStateError(_bad_message(state, g, i, j, t, step))
-        if rate <= 0.0:
+            which = LIMITERS[w]
+        rate = self.comm.max(rate)
+        if rate <= 0.0 and not self.scalar_ops:
             raise PhysicalStateError(f"step {step}, t={t:.6g}: zero signal speed everywhere; "
                                      f"cannot set a time step")
-        return self.cfl / rate, which
+        dt = self.cfl / rate if rate > 0.0 else math.inf
+        for op in self.scalar_ops:
+            dt_op = self.comm.min(float(op.max_dt(state)))
+            if dt_op < dt:
+                dt, which = dt_op, op.name
+        if not math.isfinite(dt):
+            raise PhysicalStateError(f"step {step}, t={t:.6g}: no term limits the time step")
+        return dt, which
 
 
 def _bad_message(state, g, i, j, t, step) -> str:
@@ -104,6 +153,21 @@ class Integrator:
         self.boundaries = boundaries
         self.state = state
         self.evolved = state.evolved       # the same arrays for the whole run
+        # the gravity accumulators: every gravity operator adds its share. The static part
+        # (static_gravity, e.g. the point mass) is summed once; if any gravity operator works
+        # every step, the accumulators are reset to that static part at the start of each step
+        self.gravity_static: dict[str, np.ndarray] = {}
+        gravity = [op for op in operators if op.gravity]
+        if gravity:
+            gr = state["gr"]
+            gphi = state.get("gphi")
+            gr[...] = 0.0
+            if gphi is not None:
+                gphi[...] = 0.0
+            for op in gravity:
+                op.static_gravity(gr, gphi)
+            if any(op.per_step for op in gravity):
+                self.gravity_static = {k: state[k].copy() for k in ("gr", "gphi") if k in state}
 
     def advance(self, dt: float, step: int, timed=None) -> None:
         """One step. ``timed(name, fn)`` (used by ``bench``) wraps each operator and each
@@ -120,6 +184,8 @@ class Integrator:
             bc.apply(ev)
 
         run("boundaries", boundaries)
+        if self.gravity_static:
+            run("gravity_reset", self._reset_gravity)
         for op in self.sources:
             run(op.name, lambda op=op: op.apply(state, dt))
         run("boundaries", boundaries)
@@ -131,3 +197,7 @@ class Integrator:
             for op in self.after:
                 run(op.name, lambda op=op: op.apply(state, dt))
             run("boundaries", boundaries)
+
+    def _reset_gravity(self) -> None:
+        for k, static in self.gravity_static.items():
+            np.copyto(self.state[k], static)

@@ -108,7 +108,7 @@ def write_snapshot(path: Path, *, grid, fields: dict[str, tuple[np.ndarray, str]
             for name, (a, centring) in fields.items():
                 d = fg.create_dataset(name, data=np.ascontiguousarray(a))
                 d.attrs["centring"] = centring
-                d.attrs["doc"] = FIELDS.get(name, ("", 0, ""))[2]
+                d.attrs["doc"] = getattr(FIELDS.get(name), "doc", "")
                 d.dims[0].attach_scale(g["r_inner_faces" if centring == "r_face" else "r_centres"])
                 d.dims[1].attach_scale(g["phi_inner_faces" if centring == "phi_face"
                                          else "phi_centres"])

@@ -1,15 +1,21 @@
-"""Find and load scenes: ``problems/<name>.py`` modules.
+"""Find and load scenes: ``problems/<name>.py`` modules (shipped in the package as
+``gridisc.scenes``).
 
-A scene module has a docstring (its first line is the one-line doc shown by ``list``),
-``PHYSICS`` (a tuple of operator names) or ``physics(params)``, a frozen dataclass ``Params``
-(its config section is named after the scene), ``DEFAULTS`` (a dict of ``"section.key"``
-values, or a function of ``Params`` returning one), ``initial_state(grid, params, eos, config)`` and
-``analyse(solution, params)``. Optional: ``SOLVERS`` (the solvers it supports),
-``validate(config)``, and with ``physics(params)``: ``SWITCHES`` (operator -> the setting that
-turns it on, named in the error for a parameter of an operator that is off).
+A scene module has a docstring (its first line is the one-line doc shown by ``list``; the
+whole docstring is the scene's entry in ``docs/problems.md``), ``PHYSICS`` (the operators
+always on), a frozen dataclass ``Params`` (its config section is named after the scene),
+``DEFAULTS`` (a dict of ``"section.key"`` values, or a function of ``Params`` returning one)
+and ``initial_state(grid, params, eos, ctx)`` (``ctx``: :class:`gridisc.solvers.SceneContext`,
+with ``gm``, ``rng`` and the config). Optional: ``OPTIONAL`` (operator -> the scene setting
+that switches it on, ``"key=value"``, e.g. ``{"wave_damping": "damping=true"}``; the superset
+of the physics, the physics of a run and the "set ... to use it" errors all derive from it),
+``analyse(solution, params)``, ``HISTORY`` (name -> f(grid, state, eos, params) -> float, the
+scene's history quantities), ``on_output(solution, params)`` (run at each output; returns
+radial profiles name -> array over the cells, saved in the snapshot), ``SOLVERS``,
+``ANALYSIS_ONLY`` and ``validate(config)``. See ``docs/adding_a_scene.md``.
 
 Search path: the directories in ``$GRIDISC_PROBLEMS`` (``:``-separated), then ``./problems``,
-then the ``problems/`` directory of the gridisc source tree.
+then the scenes shipped with gridisc.
 """
 from __future__ import annotations
 
@@ -26,8 +32,18 @@ from .errors import ConfigError
 
 
 def builtin_dir() -> Path:
-    """The problems/ directory of the gridisc source tree."""
-    return Path(__file__).resolve().parent.parent / "problems"
+    """The shipped scenes: the installed ``gridisc.scenes`` package (the top-level
+    ``problems/`` folder of the source tree, mapped into the package), or that folder itself
+    when gridisc runs from a source tree that is not installed."""
+    here = Path(__file__).resolve().parent
+    tree = here.parent / "problems"
+    if tree.is_dir() and (here.parent / "pyproject.toml").exists():
+        return tree
+    import importlib.util
+    spec = importlib.util.find_spec("gridisc.scenes")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(list(spec.submodule_search_locations)[0])
+    return tree
 
 
 def doc_line(path: Path) -> str:
@@ -86,19 +102,33 @@ class Problem:
         return tuple(getattr(self.module, "ANALYSIS_ONLY", ()))
 
     @property
+    def optional(self) -> dict[str, str]:
+        """Operator -> the scene setting ``key=value`` that switches it on."""
+        return dict(getattr(self.module, "OPTIONAL", {}))
+
+    @property
     def switches(self) -> dict[str, str]:
-        """For physics chosen by a parameter: operator name -> the setting that turns it on."""
-        return dict(getattr(self.module, "SWITCHES", {}))
+        """Operator -> the full setting that turns it on (named in the errors)."""
+        return {op: f"{self.name}.{sw}" for op, sw in self.optional.items()}
 
     @property
     def declared_physics(self) -> tuple[str, ...]:
-        return tuple(getattr(self.module, "PHYSICS", ()))
+        """The superset: always-on PHYSICS plus every OPTIONAL operator."""
+        return tuple(dict.fromkeys(tuple(getattr(self.module, "PHYSICS", ())) +
+                                   tuple(self.optional)))
 
     def physics_for(self, params: Any) -> tuple[str, ...]:
-        fn = getattr(self.module, "physics", None)
-        if callable(fn):
-            return tuple(fn(params))
-        return self.declared_physics
+        """The physics of a run with these scene parameters."""
+        on = [op for op, sw in self.optional.items() if switch_is_on(self, params, sw)]
+        return tuple(dict.fromkeys(tuple(getattr(self.module, "PHYSICS", ())) + tuple(on)))
+
+    @property
+    def history(self) -> dict:
+        return dict(getattr(self.module, "HISTORY", {}))
+
+    def on_output(self, solution, params) -> dict:
+        fn = getattr(self.module, "on_output", None)
+        return dict(fn(solution, params) or {}) if callable(fn) else {}
 
     def validate(self, cfg) -> None:
         fn = getattr(self.module, "validate", None)
@@ -122,6 +152,30 @@ def _load(path: str, name: str) -> ModuleType:
     return mod
 
 
+def switch_is_on(problem: "Problem", params: Any, setting: str) -> bool:
+    """Whether ``key=value`` holds for the scene parameters (bools compare as true/false)."""
+    key, _, want = setting.partition("=")
+    if params is None or not hasattr(params, key):
+        raise ConfigError(f"problem {problem.name}: OPTIONAL setting {setting!r} names no "
+                          f"parameter of its Params")
+    have = getattr(params, key)
+    if isinstance(have, bool):
+        return have == (want.strip().lower() in ("true", "yes", "1", "on"))
+    return str(have) == want.strip()
+
+
+def check_module(name: str, mod: ModuleType) -> None:
+    """A scene module declares what the contract needs (one-line errors otherwise)."""
+    if not callable(getattr(mod, "initial_state", None)):
+        raise ConfigError(f"problem {name} has no initial_state(grid, params, eos, ctx) "
+                          f"function")
+    if callable(getattr(mod, "physics", None)) or hasattr(mod, "SWITCHES"):
+        raise ConfigError(f"problem {name}: physics(params) and SWITCHES are replaced by "
+                          f"OPTIONAL = {{operator: 'key=value'}}; see docs/adding_a_scene.md")
+    if not hasattr(mod, "PHYSICS"):
+        raise ConfigError(f"problem {name} has no PHYSICS tuple")
+
+
 def get(name: str) -> Problem:
     found = available()
     if name not in found:
@@ -130,4 +184,6 @@ def get(name: str) -> Problem:
         close = difflib.get_close_matches(name, list(found), n=1)
         hint = f"; did you mean {close[0]}?" if close else ""
         raise ConfigError(f"unknown problem {name!r}{hint} known problems: {known}")
-    return Problem(name, _load(str(found[name]), name))
+    mod = _load(str(found[name]), name)
+    check_module(name, mod)
+    return Problem(name, mod)

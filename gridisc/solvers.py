@@ -17,12 +17,12 @@ from .config import CORE_SECTIONS
 from .eos import IdealGas
 from .errors import ConfigError
 from .grid import Grid
-from .integrator import LIMITERS, SLOTS, Integrator, Timestep
+from .integrator import SLOTS, Integrator, Timestep
 from .kernels.diagnostics import row_integrals
 from .params import param
 from .physics import REGISTRY
-from .physics.base import Context
-from .state import FIELDS, State
+from .physics.base import BuildContext, SerialComm, _LazyFFT, field_names
+from .state import FIELDS, State, field_registry
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,6 +67,18 @@ def active_sections(problem, solver: str, physics: tuple[str, ...]):
     return active, inactive, inactive_schemas
 
 
+def check_requirements(problem, physics: tuple[str, ...], sections) -> None:
+    """Each operator's declared requirements hold for the scene's physics (e.g. ``forces`` in
+    cylindrical geometry needs a gravity operator); one-line ConfigErrors otherwise."""
+    for n in physics:
+        REGISTRY[n].check_physics(tuple(physics), sections, problem.name)
+
+
+def sort_by_slot(physics) -> tuple[str, ...]:
+    """Operator names in step order (the order in which they are built and recorded)."""
+    return tuple(sorted(dict.fromkeys(physics), key=lambda n: SLOTS.index(REGISTRY[n].slot)))
+
+
 def check_slots(problem, physics: tuple[str, ...], slots: bool = True) -> None:
     """Every name is a known operator, and (``slots``) each step slot holds at most one of
     them (e.g. transport_phi | orbital_advection)."""
@@ -105,9 +117,37 @@ class Solution:
         return np.diff(self.r_f)
 
 
-def initial_fields(problem, grid, params, eos, cfg) -> dict[str, np.ndarray]:
+class SceneContext:
+    """What a scene's ``initial_state(grid, params, eos, ctx)`` may use: ``gm`` (G M of the
+    star, None without ``point_mass``), ``smoothing``, ``rng`` (the run's seeded generator,
+    ``run.seed``), ``physics`` (the active operators) and ``config``; any other attribute is
+    looked up in the config (``ctx.grid``, ``ctx.eos`` are its sections)."""
+
+    def __init__(self, cfg, rng=None):
+        self.config = cfg
+        self.physics = tuple(cfg.physics)
+        pm = cfg.get("point_mass") if "point_mass" in cfg.physics else None
+        self.gm = pm.gm if pm is not None else None
+        self.smoothing = pm.smoothing if pm is not None else 0.0
+        self.rng = rng if rng is not None else make_rng(cfg)
+
+    def __getattr__(self, name):
+        return getattr(self.__dict__["config"], name)
+
+
+def make_rng(cfg) -> np.random.Generator:
+    """The run's one random generator, seeded by ``run.seed``."""
+    return np.random.default_rng(cfg.run.seed)
+
+
+def initial_fields(problem, grid, params, eos, cfg, ctx: SceneContext | None = None
+                   ) -> dict[str, np.ndarray]:
     """The scene's initial state on ``grid`` (ghosts included), p converted to e, as 2D arrays."""
-    init = problem.initial_state(grid, params, eos, cfg)
+    ctx = ctx if ctx is not None else SceneContext(cfg)
+    init = problem.initial_state(grid, params, eos, ctx)
+    if not isinstance(init, dict):
+        raise ConfigError(f"problem {problem.name}: initial_state must return a dict of fields, "
+                          f"got {type(init).__name__}")
     out = {}
     for k, v in init.items():
         a = np.asarray(v, dtype=np.float64)
@@ -115,8 +155,12 @@ def initial_fields(problem, grid, params, eos, cfg) -> dict[str, np.ndarray]:
             a = np.repeat(a[:, None], grid.nphi, axis=1)
         if k == "p":
             k, a = "e", eos.energy(a)
-        if k not in FIELDS:
-            raise ConfigError(f"problem {problem.name}: initial_state returned unknown field {k!r}")
+        if k not in FIELDS or not FIELDS[k].boundaries:
+            raise ConfigError(f"problem {problem.name}: initial_state returned unknown field "
+                              f"{k!r}; it gives sigma, p (or e), vr, vphi")
+        if a.shape != (grid.n, grid.nphi):
+            raise ConfigError(f"problem {problem.name}: initial_state field {k} has shape "
+                              f"{a.shape}, not ({grid.n}, {grid.nphi}) (ghosts included)")
         out[k] = a
     for k in ("sigma", "e"):
         if k not in out:
@@ -143,43 +187,67 @@ class ZeusSolver:
         self.grid = grid = Grid.from_config(cfg.grid)
         self.eos = eos = IdealGas(cfg.eos.gamma)
         params = cfg.get(problem.name)
-        init = initial_fields(problem, grid, params, eos, cfg)
+        self.comm = SerialComm()
+        scene_ctx = SceneContext(cfg)
+        init = initial_fields(problem, grid, params, eos, cfg, scene_ctx)
         _set_threads(cfg.run.threads)
-        # built in step order, so a potential operator sees the static part before it;
-        # azimuthal operators are not built at all on a 1D grid
-        classes = sorted((REGISTRY[n] for n in cfg.physics), key=lambda c: SLOTS.index(c.slot))
+        # built in step order; azimuthal operators are not built at all on a 1D grid
+        classes = [REGISTRY[n] for n in sort_by_slot(cfg.physics)]
         classes = [c for c in classes if not (c.needs_2d and grid.is_1d)]
-        names = set(init)
-        for cls in classes:
-            names |= set(cls.fields)
-        self.state = state = State(grid, sorted(names))
+        specs = field_registry(classes)
+        wanted = set(init).union(*(field_names(c) for c in classes))
+        names = [k for k in specs if k in wanted]          # core fields first, in their order
+        self.state = state = State(grid, names, specs)
         for k, a in init.items():
             state[k][...] = a
+        initial = {}
+        for k, a in init.items():
+            a = a.copy()
+            a.setflags(write=False)
+            initial[k] = a
         azimuthal = any(c.slot == "azimuthal_transport" for c in classes)
-        gm = cfg.point_mass.gm if "point_mass" in cfg.physics else None
-        ctx = Context(azimuthal=azimuthal, cfl=cfg.run.cfl, gm=gm)
-        self.gm = gm
-        self.operators = [cls(grid, eos, cfg.get(cls.name) if cls.Params else None, state, ctx)
+        self.gm = scene_ctx.gm
+        ctx = BuildContext(grid=grid, eos=eos, sections={k: cfg.get(k) for k in CORE_SECTIONS},
+                           physics=tuple(c.name for c in classes), gm=scene_ctx.gm,
+                           smoothing=scene_ctx.smoothing, rng=scene_ctx.rng, comm=self.comm,
+                           azimuthal=azimuthal, cfl=cfg.run.cfl, threads=cfg.run.threads,
+                           initial=initial, _fft=_LazyFFT(cfg.run.threads))
+        self.ctx = ctx
+        self.operators = [cls(ctx.for_operator(cfg.get(cls.name) if cls.Params else None))
                           for cls in classes]
         ev = state.evolved
         self.boundaries = RadialBoundaries(grid, cfg.boundary.inner, cfg.boundary.outer,
-                                           {k: FIELDS[k][0] for k in ev},
-                                           {k: FIELDS[k][1] for k in ev})
+                                           {k: specs[k].radial_centring for k in ev},
+                                           {k: specs[k].parity for k in ev})
         self.boundaries.hold(ev)
         self.boundaries.apply(ev)
         self.integrator = Integrator(self.operators, self.boundaries, state)
-        self.timestep = Timestep(grid, eos, cfg.run.cfl, self.operators)
+        self.timestep = Timestep(grid, eos, cfg.run.cfl, self.operators, self.comm)
         self.physics = tuple(op.name for op in self.operators)
+        self.history_quantities = self._history_quantities(problem, params)
         self._rows = np.zeros((4, grid.n))
         self.initial = self.solution(0.0)
+
+    def _history_quantities(self, problem, params) -> dict:
+        """name -> f() of the operators' and the scene's declared history quantities."""
+        out = {}
+        g, s, eos = self.grid, self.state, self.eos
+        for op in self.operators:
+            for name, fn in op.history().items():
+                out[name] = (lambda fn=fn, p=op.params: fn(g, s, eos, p))
+        for name, fn in problem.history.items():
+            if name in out:
+                raise ConfigError(f"problem {problem.name}: history quantity {name} is also "
+                                  f"declared by an operator")
+            out[name] = (lambda fn=fn: fn(g, s, eos, params))
+        return out
 
     @property
     def n_cells(self) -> int:
         return self.grid.nr * self.grid.nphi
 
     def max_dt(self, t: float, step: int) -> tuple[float, str]:
-        dt, which = self.timestep(self.state, t, step)
-        return dt, LIMITERS[which]
+        return self.timestep(self.state, t, step)
 
     def check(self, t: float, step: int) -> None:
         self.timestep(self.state, t, step)
@@ -188,13 +256,23 @@ class ZeusSolver:
         self.integrator.advance(dt, step)
 
     def fields(self) -> dict[str, tuple[np.ndarray, str]]:
-        cent = {"sigma": "cell", "e": "cell", "vr": "r_face", "vphi": "phi_face"}
-        return {k: (self.state.active(k), cent[k]) for k in self.state.evolved}
+        """The fields snapshots save (declared ``save``), with their centring."""
+        specs = self.state.specs
+        return {k: (self.state.active(k), specs[k].centring) for k in self.state.saved}
+
+    def snapshot_attrs(self) -> dict:
+        out = {}
+        for op in self.operators:
+            out.update(op.snapshot_attrs())
+        return out
 
     def load_fields(self, fields: dict[str, np.ndarray]) -> None:
+        """Load the evolved fields of a snapshot (derived saved fields are recomputed)."""
+        ev = self.state.evolved
         for k, a in fields.items():
-            self.state[k][self.grid.active] = a
-        self.boundaries.apply(self.state.evolved)
+            if k in ev:
+                self.state[k][self.grid.active] = a
+        self.boundaries.apply(ev)
 
     def _vr_centred(self) -> np.ndarray:
         g, vr = self.grid, self.state["vr"]
@@ -221,10 +299,12 @@ class ZeusSolver:
         vphi = s["vphi"] if has_vphi else s["sigma"]
         row_integrals(s["sigma"], s["e"], s["vr"], vphi, has_vphi, g.vol_c, g.dphi, g.r_c,
                       g.omega_frame, g.i0, g.i1, self._rows)
-        tot = self._rows[:, g.i0:g.i1].sum(axis=1)
-        out = {"mass": float(tot[0]), "e_int": float(tot[1]), "e_kin": float(tot[2])}
+        tot = [self.comm.sum(float(x)) for x in self._rows[:, g.i0:g.i1].sum(axis=1)]
+        out = {"mass": tot[0], "e_int": tot[1], "e_kin": tot[2]}
         if has_vphi:
-            out["angular_momentum"] = float(tot[3])
+            out["angular_momentum"] = tot[3]
+        for name, fn in self.history_quantities.items():
+            out[name] = float(fn())
         return out
 
     def warmup(self) -> None:

@@ -1,38 +1,67 @@
 """The State: named float64 arrays ``[i_r, j_phi]`` with radial ghost cells.
 
-Only the fields the active operators and the scene need are allocated. ``FIELDS`` gives each
-known field its radial centring (``cell`` or ``face``), its parity under a radial reflection
-and its doc, used by the boundary conditions and by the snapshot writer.
+Only the fields the active operators and the scene need are allocated. :data:`FIELDS` holds the
+core fields as :class:`~gridisc.physics.base.FieldSpec` (centring, parity under a radial
+reflection, doc, unit, whether the boundaries apply and whether snapshots save them); an
+operator that creates a field declares its own spec, and :func:`field_registry` joins them.
 """
 from __future__ import annotations
 
 import numpy as np
 
-FIELDS: dict[str, tuple[str, int, str]] = {
-    "sigma": ("cell", +1, "surface density"),
-    "e": ("cell", +1, "internal energy per unit area"),
-    "vr": ("face", -1, "radial velocity, on the inner radial face of the cell"),
-    "vphi": ("cell", +1, "azimuthal velocity, on the inner azimuthal face of the cell"),
-    "gr": ("face", +1, "radial gravitational acceleration at the radial faces"),
-    "gphi": ("cell", +1, "azimuthal gravitational acceleration at the azimuthal faces"),
-}
-EVOLVED = ("sigma", "e", "vr", "vphi")   # fields with boundary conditions, saved in snapshots
+from .physics.base import FieldSpec
+
+_U_V = "r0 Omega0"
+FIELDS: dict[str, FieldSpec] = {f.name: f for f in (
+    FieldSpec("sigma", "cell", "surface density", units="M_star / r0^2", boundaries=True,
+              save=True),
+    FieldSpec("e", "cell", "internal energy per unit area", units="M_star Omega0^2",
+              boundaries=True, save=True),
+    FieldSpec("vr", "r_face", "radial velocity, on the inner radial face of the cell",
+              parity=-1, units=_U_V, boundaries=True, save=True),
+    FieldSpec("vphi", "phi_face", "azimuthal velocity (in the frame), on the inner azimuthal "
+              "face of the cell", units=_U_V, boundaries=True, save=True),
+    FieldSpec("gr", "r_face", "radial gravitational acceleration at the radial faces (the sum "
+              "of every gravity operator)", units="r0 Omega0^2"),
+    FieldSpec("gphi", "phi_face", "azimuthal gravitational acceleration at the azimuthal faces "
+              "(the sum of every gravity operator)", units="r0 Omega0^2"),
+)}
+
+
+def field_registry(operator_classes) -> dict[str, FieldSpec]:
+    """The core fields plus those the given operators create (a name declared twice with
+    different specs is an error)."""
+    from .physics.base import field_specs
+    out = dict(FIELDS)
+    for cls in operator_classes:
+        for spec in field_specs(cls):
+            if spec.name in out and out[spec.name] != spec:
+                raise ValueError(f"field {spec.name} is declared twice, differently "
+                                 f"({cls.name})")
+            out[spec.name] = spec
+    return out
 
 
 class State(dict):
     """A dict of field name -> array of shape (grid.n, grid.nphi)."""
 
-    def __init__(self, grid, names):
+    def __init__(self, grid, names, specs: dict[str, FieldSpec] | None = None):
         super().__init__()
         self.grid = grid
+        self.specs = specs if specs is not None else FIELDS
         for name in names:
-            if name not in FIELDS:
+            if name not in self.specs:
                 raise KeyError(f"unknown field {name!r}")
             self[name] = np.zeros((grid.n, grid.nphi))
 
     @property
     def evolved(self) -> dict[str, np.ndarray]:
-        return {k: self[k] for k in EVOLVED if k in self}
+        """The fields the boundary conditions apply to (the evolved ones), in a fixed order."""
+        return {k: v for k, v in self.items() if self.specs[k].boundaries}
+
+    @property
+    def saved(self) -> dict[str, np.ndarray]:
+        return {k: v for k, v in self.items() if self.specs[k].save}
 
     def active(self, name: str) -> np.ndarray:
         return self[name][self.grid.active]

@@ -36,13 +36,9 @@ class Params:
                              "isobaric: it then launches waves (no exact solution)")
 
 
-SWITCHES = {"transport_phi": "blob.transport=transport_phi",
-            "orbital_advection": "blob.transport=orbital_advection"}
-
-
-def physics(params):
-    return ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r",
-            params.transport)
+PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
+OPTIONAL = {"transport_phi": "transport=transport_phi",
+            "orbital_advection": "transport=orbital_advection"}
 
 
 DEFAULTS = {"grid.nr": 33, "grid.nphi": 1024, "grid.rmin": 0.9, "grid.rmax": 1.1,
@@ -56,13 +52,13 @@ def blob(r, phi, params):
     return 1.0 + params.amp * np.exp(-((x - x0) ** 2 + (y - y0) ** 2) / params.width ** 2)
 
 
-def initial_state(grid, params, eos, config):
+def initial_state(grid, params, eos, ctx):
     r = grid.r_cells[:, None]
     sigma = blob(r, grid.phi_c[None, :], params)
     p = params.cs0 ** 2 / eos.gamma * (sigma ** eos.gamma if params.isentropic
                                        else np.ones_like(sigma))
     # Keplerian, measured in the frame rotating at grid.omega_frame
-    vphi = np.repeat(np.sqrt(config.point_mass.gm / r) - grid.omega_frame * r, grid.nphi, axis=1)
+    vphi = np.repeat(np.sqrt(ctx.gm / r) - grid.omega_frame * r, grid.nphi, axis=1)
     return {"sigma": sigma, "p": p, "vr": np.zeros_like(sigma), "vphi": vphi}
 
 

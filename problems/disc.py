@@ -19,8 +19,10 @@ import numpy as np
 
 from gridisc.params import param
 
-PHYSICS = ("point_mass", "indirect_term", "forces", "artificial_viscosity", "compression_work",
-           "transport_r", "orbital_advection", "transport_phi", "wave_damping")
+PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
+OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true",
+            "orbital_advection": "transport=orbital_advection",
+            "transport_phi": "transport=transport_phi"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,21 +36,6 @@ class Params:
                            choices=("orbital_advection", "transport_phi"))
     damping: bool = param(False, "add wave-damping zones at the radial edges")
     indirect: bool = param(False, "add the indirect term")
-
-
-SWITCHES = {"wave_damping": "disc.damping=true", "indirect_term": "disc.indirect=true",
-            "transport_phi": "disc.transport=transport_phi",
-            "orbital_advection": "disc.transport=orbital_advection"}
-
-
-def physics(params):
-    out = ["point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r",
-           params.transport]
-    if params.indirect:
-        out.insert(1, "indirect_term")
-    if params.damping:
-        out.append("wave_damping")
-    return tuple(out)
 
 
 DEFAULTS = {"grid.nr": 128, "grid.nphi": 256, "grid.rmin": 0.4, "grid.rmax": 2.5,
@@ -82,15 +69,15 @@ def balanced_vphi(grid, sigma, e, gr, gamma, omega_frame, w_target):
     return np.sqrt(w) - omega_frame * grid.r_c
 
 
-def initial_state(grid, params, eos, config):
+def initial_state(grid, params, eos, ctx):
     from gridisc.physics.point_mass import point_mass_acceleration
     r = grid.r_cells
-    gm = config.point_mass.gm
+    gm = ctx.gm
     sigma = params.sigma0 * r ** -params.p
     cs = params.h0 * np.sqrt(gm) * r ** -params.s
     p = sigma * cs ** 2 / eos.gamma
     e = eos.energy(p)
-    gr = point_mass_acceleration(grid.r_vr, gm, config.point_mass.smoothing)
+    gr = point_mass_acceleration(grid.r_vr, gm, ctx.smoothing)
     w_target = gm / r - (params.p + 2 * params.s) * p / sigma
     vphi = balanced_vphi(grid, sigma, e, gr, eos.gamma, grid.omega_frame, w_target)
     return {"sigma": sigma, "p": p, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}

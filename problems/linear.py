@@ -34,13 +34,13 @@ DEFAULTS = {"grid.rmin": 0.5, "grid.rmax": 1.5, "grid.nr": 1000, "grid.spacing":
             "boundary.outer": "reflecting"}
 
 
-def initial_state(grid, params, eos, config):
+def initial_state(grid, params, eos, ctx):
     r = grid.r_cells
     k = params.cs0 ** 2 / eos.gamma
     rv = grid.r_vr
     return {"sigma": np.ones_like(r), "p": np.full_like(r, k),
             "vr": params.amp * np.exp(-(rv - 1.0) ** 2 / params.width),
-            "vphi": np.sqrt(config.point_mass.gm / r)}
+            "vphi": np.sqrt(ctx.gm / r)}
 
 
 def analyse(sol, params):

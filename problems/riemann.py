@@ -84,7 +84,7 @@ def validate(cfg):
         raise ConfigError("riemann needs grid.geometry=planar")
 
 
-def initial_state(grid, params, eos, config):
+def initial_state(grid, params, eos, ctx):
     (rl, ul, pl), (rr, ur, pr), x0 = states(params)
     x = grid.r_cells
     xv = grid.r_vr

@@ -48,9 +48,9 @@ DEFAULTS = {"grid.rmin": 0.5, "grid.rmax": 1.5, "grid.nr": 1000, "grid.spacing":
             "boundary.outer": "reflecting"}
 
 
-def initial_state(grid, params, eos, config):
+def initial_state(grid, params, eos, ctx):
     r = grid.r_cells
-    gm = config.point_mass.gm
+    gm = ctx.gm
     sigma = np.where(r < params.r_jump, 1.0, params.sigma_out)
     k = params.cs0 ** 2 / eos.gamma
     return {"sigma": sigma, "p": k * sigma ** eos.gamma, "vr": np.zeros_like(grid.r_vr),

@@ -164,6 +164,8 @@ def test_indirect_term(tmp_path):
     sim = _build(["problem=disc", "indirect=true", "nr=64", "nphi=64"], tmp_path, "i")
     op = next(o for o in sim.solver.operators if o.name == "indirect_term")
     st, g = sim.solver.state, sim.solver.grid
+    integ = sim.solver.integrator
+    integ._reset_gravity()              # what the integrator does before the gravity slots
     op.apply(st, 0.0)
     ax, ay = op.last
     mass = np.sum(st.active("sigma") * g.cell_volumes())
@@ -171,13 +173,14 @@ def test_indirect_term(tmp_path):
     st["sigma"][...] = 1e-12
     i, j = g.i0 + 30, 10
     st["sigma"][i, j] = 1.0
+    integ._reset_gravity()
     op.apply(st, 0.0)
     m = g.vol_c[i] * g.dphi
     ax, ay = op.last
     np.testing.assert_allclose([ax, ay], m / g.r_c[i] ** 2 * np.array(
         [np.cos(g.phi_c[j]), np.sin(g.phi_c[j])]), rtol=1e-6)   # 1e-12 floor of the rest
     # every cell is pulled opposite to the star's acceleration
-    np.testing.assert_allclose(st["gr"][g.i0 + 5, j] - op.base_gr[g.i0 + 5, j],
+    np.testing.assert_allclose(st["gr"][g.i0 + 5, j] - integ.gravity_static["gr"][g.i0 + 5, j],
                                -(ax * np.cos(g.phi_c[j]) + ay * np.sin(g.phi_c[j])))
 
 

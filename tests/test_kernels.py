@@ -1,5 +1,7 @@
 """Each radial kernel against a plain NumPy version of the same formula on a random state."""
 import numpy as np
+
+from gridisc.physics.base import standalone_context
 import pytest
 
 from gridisc.grid import Grid
@@ -61,7 +63,8 @@ def test_forces(grid):
     vr = s["vr"].copy()
     state = {k: v.copy() for k, v in s.items()} if cyl else \
         {k: s[k].copy() for k in ("sigma", "e", "vr")}
-    Forces(g, IdealGas(gamma), None, state).apply(state, dt)
+    physics = ("point_mass", "forces") if cyl else ("forces",)
+    Forces(standalone_context(g, IdealGas(gamma), physics=physics)).apply(state, dt)
     # reference: pressure gradient, curvature l^2/r^3 from l^2 interpolated linearly in r
     i = np.arange(g.i0 + 1, g.i1)
     sig, e = s["sigma"], s["e"]
@@ -177,7 +180,7 @@ def test_transport(grid):
     cyl = g.geometry == "cylindrical"
     state = {k: s[k].copy() for k in (("sigma", "e", "vr", "vphi") if cyl else
                                       ("sigma", "e", "vr"))}
-    TransportR(g, IdealGas(1.4), None, state).apply(state, dt)
+    TransportR(standalone_context(g, IdealGas(1.4), initial=state)).apply(state, dt)
     ref = transport_np(g, s, dt, cyl)
     for k in state:
         np.testing.assert_allclose(state[k], ref[k], rtol=RTOL, atol=1e-15, err_msg=k)

@@ -79,6 +79,51 @@ def compute_rate_radial(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1):
     return math.sqrt(best), which, -1
 
 
+@jit
+def compute_rate_radial_rows(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1,
+                             rate_row, which_row, bad_row):
+    """Per ring, the terms of :func:`compute_rate_radial`: ``rate_row[i]`` = max over j of
+    sqrt(1/dt^2) of cell (i, j) (the same per-cell formula), ``which_row[i]`` its dominant term
+    (0 sound, 1 advection, 2 artificial viscosity) and ``bad_row[i]`` the first unphysical j
+    (sigma <= 0, e < 0 or NaN), else -1. Used when an operator adds a per-ring time-step term.
+    """
+    nphi = sigma.shape[1]
+    for i in range(i0, i1):
+        inv = 1.0 / dr_c[i]
+        best = 0.0
+        wh = 0
+        bad = -1
+        for j in range(nphi):
+            s = sigma[i, j]
+            ee = e[i, j]
+            v0 = vr[i, j]
+            v1 = vr[i + 1, j]
+            if not (s > 0.0) or not (ee >= 0.0) or v0 != v0 or v1 != v1:
+                if bad < 0:
+                    bad = j
+                continue
+            r_cs = gamma * (gamma - 1.0) * ee / s * inv * inv
+            tot = r_cs
+            r_adv = 0.0
+            r_av = 0.0
+            if use_adv:
+                va = max(abs(v0), abs(v1)) * inv
+                r_adv = va * va
+                tot += r_adv
+            if use_av:
+                dv = v1 - v0
+                if dv < 0.0:
+                    a = 4.0 * q2 * (-dv) * inv
+                    r_av = a * a
+                    tot += r_av
+            if tot > best:
+                best = tot
+                wh = dominant_term(r_cs, r_adv, r_av)
+        rate_row[i] = math.sqrt(best)
+        which_row[i] = wh
+        bad_row[i] = bad
+
+
 def _apply_forces_radial(sigma, e, vphi, gr, r_c, c_m, c_p, inv_dr_f, gm1, omega, curvature,
                         gravity, dt, i0, i1, vr):
     """Radial source step on the interior faces i0 < i < i1:

@@ -1,25 +1,19 @@
 """Operators: one effect each. A scene declares its physics by name; only those are built.
 
-Each operator class has a registry ``name`` (also its config section and docs page), a ``slot``
-(where the integrator runs it), an optional ``Params`` schema, the ``fields`` it needs, what it
-``reads`` and ``writes``, and ``apply(state, dt)``. Validation happens at construction.
+Every module in this package is imported here, and each :class:`~gridisc.physics.base.Operator`
+subclass with a ``name`` registers itself in :data:`REGISTRY` (see ``docs/adding_an_operator.md``):
+adding an operator is adding a file. Importing a module must stay cheap (no FFT library, no
+planning): that happens when an operator is built.
 """
 from __future__ import annotations
 
-from .base import Operator
-from .point_mass import PointMass
-from .forces import Forces
-from .artificial_viscosity import ArtificialViscosity
-from .compression_work import CompressionWork
-from .transport_r import TransportR
-from .azimuthal_transport import OrbitalAdvection, TransportPhi
-from .indirect_term import IndirectTerm
-from .wave_damping import WaveDamping
+import importlib
+import pkgutil
 
-REGISTRY: dict[str, type[Operator]] = {
-    cls.name: cls for cls in (PointMass, IndirectTerm, Forces, ArtificialViscosity,
-                              CompressionWork, TransportR, TransportPhi, OrbitalAdvection,
-                              WaveDamping)
-}
+from .base import REGISTRY, BuildContext, FieldSpec, Operator
 
-__all__ = ["Operator", "REGISTRY"]
+for _m in sorted(m.name for m in pkgutil.iter_modules(__path__)):
+    if _m != "base" and not _m.startswith("_"):
+        importlib.import_module(f"{__name__}.{_m}")
+
+__all__ = ["Operator", "REGISTRY", "BuildContext", "FieldSpec"]

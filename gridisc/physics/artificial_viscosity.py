@@ -37,9 +37,10 @@ class ArtificialViscosity(Operator):
     writes = ("vr", "vphi", "e")
     rate_terms = ("artificial_viscosity",)
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
-        self.q2 = params.q ** 2
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        grid = self.grid
+        self.q2 = self.params.q ** 2
         self.qv = np.zeros((grid.n, grid.nphi))
         self.inv_dr_f = 1.0 / grid.dr_f
         self.two_d = self.ctx.azimuthal

@@ -32,8 +32,9 @@ class _Azimuthal(Operator):
     rate_terms = ("advection_phi",)
     needs_2d = True
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        grid = self.grid
         if grid.geometry != "cylindrical":
             raise ConfigError(f"{self.name} needs grid.geometry=cylindrical")
         shape = (grid.n, grid.nphi)
@@ -52,8 +53,9 @@ class _Azimuthal(Operator):
 class TransportPhi(_Azimuthal):
     name = "transport_phi"
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        grid = self.grid
         self.s_c, self.s_v = np.zeros(grid.n), np.zeros(grid.n)
 
     def apply(self, state, dt):
@@ -68,8 +70,9 @@ class TransportPhi(_Azimuthal):
 class OrbitalAdvection(_Azimuthal):
     name = "orbital_advection"
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        grid = self.grid
         if self.ctx.cfl > 0.5:
             raise ConfigError(f"orbital_advection needs run.cfl <= 0.5 (got {self.ctx.cfl}): the "
                               f"residual Courant number (<= cfl) plus the fractional shift "

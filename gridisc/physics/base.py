@@ -1,44 +1,222 @@
-"""The operator base class, and the context an operator may know about the run."""
+"""The operator contract: what an operator declares, and the one build context it receives.
+
+An operator is one physical effect in one file of ``gridisc/physics/``. Defining a subclass of
+:class:`Operator` with a ``name`` registers it (there is no hand-kept list). It declares:
+
+- ``name`` (registry name, config section and docs page) and ``slot`` (where the integrator
+  runs it, :data:`gridisc.integrator.SLOTS`); ``Params``, its config schema (or None);
+- ``fields``: the fields it needs, by name (a core field of :data:`gridisc.state.FIELDS`) or as
+  a :class:`FieldSpec` for a field it creates (centring, parity, boundaries, saved or not);
+- ``requires``: operators that must be active with it (:meth:`Operator.check_physics` may add
+  conditions, e.g. ``forces`` needs a gravity operator in cylindrical geometry);
+- ``gravity``: True if it adds face accelerations to the accumulators ``gr``/``gphi``, which
+  the integrator resets every step to their static part (see :meth:`Operator.static_gravity`);
+- time-step terms: ``row_dt_term`` (it fills a per-ring inverse-dt^2 row through
+  :meth:`Operator.inv_dt2_rows`) and/or ``scalar_dt_term`` (:meth:`Operator.max_dt`); the
+  limiter is then recorded under the operator's name;
+- :meth:`Operator.history`: its history quantities, and :meth:`Operator.snapshot_attrs`:
+  attributes written into every snapshot.
+
+It receives one :class:`BuildContext` and captures nothing of the state at construction: the
+initial fields it may need (a damping target) come from ``ctx.initial``.
+"""
 from __future__ import annotations
 
 import dataclasses
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from ..errors import ConfigError
+
+CENTRINGS = ("cell", "r_face", "phi_face")
+"""Where a field lives: ``cell`` (r_c, phi_c); ``r_face`` (the inner radial face r_f, phi_c:
+vr, gr); ``phi_face`` (r_c, the inner azimuthal face phi_f: vphi, gphi). The one vocabulary of
+the boundaries (radially a ``r_face`` field is face-centred, the others cell-centred) and the
+snapshots."""
 
 
 @dataclasses.dataclass(frozen=True)
-class Context:
-    """What an operator may know beyond its own parameters.
+class FieldSpec:
+    """A field of the State: its centring, parity under a radial reflection, doc, unit, whether
+    the boundary conditions apply to it (it is evolved) and whether snapshots save it."""
+    name: str
+    centring: str
+    doc: str
+    parity: int = +1
+    units: str = ""
+    boundaries: bool = False
+    save: bool = False
 
-    ``azimuthal``: an azimuthal transport is active, i.e. the scene is 2D (a scene without one
-    is axisymmetric by declaration, and its operators do no azimuthal work even at nphi > 1);
-    ``cfl``: the Courant number; ``gm``: G M of the point mass if ``point_mass`` is active.
+    def __post_init__(self):
+        if self.centring not in CENTRINGS:
+            raise ValueError(f"field {self.name}: centring {self.centring!r} is not one of "
+                             f"{', '.join(CENTRINGS)}")
+        if self.parity not in (-1, 1):
+            raise ValueError(f"field {self.name}: parity must be +1 or -1")
+
+    @property
+    def radial_centring(self) -> str:
+        """``face`` for fields on the radial faces, else ``cell`` (for the boundaries)."""
+        return "face" if self.centring == "r_face" else "cell"
+
+
+class SerialComm:
+    """The communicator of a run on one process. Every global reduction of a step goes
+    through it (the time step, the indirect term's sums, the history totals), so a radial
+    domain decomposition can replace it without touching the operators."""
+    size = 1
+    rank = 0
+
+    def sum(self, x: float) -> float:
+        return x
+
+    def max(self, x: float) -> float:
+        return x
+
+    def min(self, x: float) -> float:
+        return x
+
+
+class _LazyFFT:
+    """The FFT provider, built on first use: a scene without FFTs never imports pyfftw."""
+
+    def __init__(self, threads: int):
+        self.threads = threads
+        self._provider = None
+
+    def get(self):
+        if self._provider is None:
+            from ..fft import FFTProvider
+            self._provider = FFTProvider(threads=self.threads)
+        return self._provider
+
+
+@dataclasses.dataclass(frozen=True)
+class BuildContext:
+    """Everything an operator (or a scene's initial state) may know about the run.
+
+    ``grid``, ``eos``; ``params``: the operator's own parameters (None if it has none);
+    ``sections``: the resolved core config sections (run, grid, boundary, eos, io);
+    ``gm``: G M of the central star if ``point_mass`` is active, else None; ``smoothing``: its
+    gravitational smoothing length; ``rng``: the run's seeded generator (``run.seed``);
+    ``comm``: the communicator; ``azimuthal``: an azimuthal transport is active (the scene is
+    2D; without one it is axisymmetric by declaration); ``cfl``; ``threads``; ``physics``: the
+    active operator names; ``initial``: the initial fields (ghosts included, read-only).
+    The FFT provider is :attr:`fft`, built on first use and shared by the run.
     """
+    grid: Any
+    eos: Any
+    sections: Mapping[str, Any]
+    physics: tuple[str, ...] = ()
+    gm: float | None = None
+    smoothing: float = 0.0
+    rng: np.random.Generator | None = None
+    comm: SerialComm = dataclasses.field(default_factory=SerialComm)
     azimuthal: bool = False
     cfl: float = 0.5
-    gm: float | None = None
+    threads: int = 1
+    initial: Mapping[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    params: Any = None
+    _fft: _LazyFFT | None = None
+
+    @property
+    def fft(self):
+        if self._fft is None:
+            raise ConfigError("this run has no FFT provider")
+        return self._fft.get()
+
+    def for_operator(self, params) -> "BuildContext":
+        return dataclasses.replace(self, params=params)
+
+
+REGISTRY: dict[str, type["Operator"]] = {}
 
 
 class Operator:
-    """One physical effect, adapting the State to kernel calls.
+    """One physical effect, adapting the State to kernel calls (see the module docstring).
 
-    Subclasses set ``name``, ``slot``, ``fields`` (allocated in the State when the operator is
-    active), ``reads`` and ``writes``; ``Params`` is the config schema (None if it has none).
-    ``per_step`` is False for operators whose whole work is done at construction (a static
-    potential). ``rate_terms`` names the time-step terms the operator brings (see
-    :class:`gridisc.integrator.Timestep`).
+    ``per_step`` is False for operators whose whole work is static (the point mass, which
+    only contributes :meth:`static_gravity`). ``needs_2d``: built only in a 2D scene.
+    ``rate_terms`` names the hydro terms of the fused rate kernel it switches on
+    (``advection_r``, ``advection_phi``, ``artificial_viscosity``).
     """
     name = ""
     slot = ""
     Params = None
-    fields: tuple[str, ...] = ()
+    fields: tuple[str | FieldSpec, ...] = ()
+    requires: tuple[str, ...] = ()
     reads: tuple[str, ...] = ()
     writes: tuple[str, ...] = ()
+    gravity = False
     per_step = True
-    needs_2d = False          # built only when grid.nphi > 1 (a 1D scene runs no phi sweep)
+    needs_2d = False
     rate_terms: tuple[str, ...] = ()
+    row_dt_term = False
+    scalar_dt_term = False
 
-    def __init__(self, grid, eos, params, state, ctx: Context | None = None):
-        self.grid, self.eos, self.params = grid, eos, params
-        self.ctx = ctx if ctx is not None else Context(azimuthal=not grid.is_1d)
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if cls.name:
+            if cls.name in REGISTRY and REGISTRY[cls.name] is not cls:
+                raise TypeError(f"two operators are named {cls.name!r}")
+            REGISTRY[cls.name] = cls
+
+    def __init__(self, ctx: BuildContext):
+        self.ctx = ctx
+        self.grid, self.eos, self.params = ctx.grid, ctx.eos, ctx.params
+
+    # -- declarations checked before anything is built ------------------------------------
+    @classmethod
+    def check_physics(cls, physics: tuple[str, ...], sections: Mapping[str, Any],
+                      scene: str) -> None:
+        """Raise a ConfigError if the scene's other physics cannot carry this operator."""
+        for req in cls.requires:
+            if req not in physics:
+                raise ConfigError(f"problem {scene}: {cls.name} requires {req}, which the scene "
+                                  f"does not declare")
+
+    # -- the step --------------------------------------------------------------------------
+    def static_gravity(self, gr: np.ndarray, gphi: np.ndarray | None) -> None:
+        """Add this operator's time-independent face accelerations (called once)."""
 
     def apply(self, state, dt: float) -> None:  # pragma: no cover - interface
         raise NotImplementedError
+
+    def inv_dt2_rows(self, state, out: np.ndarray) -> None:
+        """(``row_dt_term``) ADD this operator's (1/dt)^2 per ring, before the Courant number,
+        to ``out`` (length grid.n; the active rows are read)."""
+
+    def max_dt(self, state) -> float:
+        """(``scalar_dt_term``) the largest time step this operator allows."""
+        return float("inf")
+
+    # -- outputs ----------------------------------------------------------------------------
+    def history(self) -> dict[str, Callable[[Any], float]]:
+        """History quantities: name -> f(state) -> float (global: reduce with ctx.comm)."""
+        return {}
+
+    def snapshot_attrs(self) -> dict[str, Any]:
+        """Attributes written into every snapshot (e.g. the softening actually used)."""
+        return {}
+
+
+def field_specs(cls: type[Operator]) -> list[FieldSpec]:
+    """The fields an operator class creates."""
+    return [f for f in cls.fields if isinstance(f, FieldSpec)]
+
+
+def field_names(cls: type[Operator]) -> list[str]:
+    return [f.name if isinstance(f, FieldSpec) else f for f in cls.fields]
+
+
+def standalone_context(grid, eos, params=None, *, physics: tuple[str, ...] = (),
+                       initial: Mapping[str, np.ndarray] | None = None,
+                       azimuthal: bool | None = None, gm: float | None = None,
+                       cfl: float = 0.5, seed: int = 0) -> BuildContext:
+    """A BuildContext for one operator outside a run (kernel tests, notebooks): ``physics``
+    are the other active operators it should assume, ``initial`` the initial fields."""
+    return BuildContext(grid=grid, eos=eos, sections={}, physics=tuple(physics), gm=gm,
+                        rng=np.random.default_rng(seed), azimuthal=(not grid.is_1d)
+                        if azimuthal is None else azimuthal, cfl=cfl,
+                        initial=dict(initial or {}), params=params, _fft=_LazyFFT(1))

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..kernels.azimuthal import apply_forces_azimuthal
 from ..kernels.radial import apply_forces_radial, apply_forces_radial_p
+from ..errors import ConfigError
 from .base import Operator
 
 
@@ -42,11 +43,27 @@ class Forces(Operator):
     reads = ("sigma", "e", "vphi", "gr", "gphi")
     writes = ("vr", "vphi")
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
+    @classmethod
+    def check_physics(cls, physics, sections, scene):
+        super().check_physics(physics, sections, scene)
+        from . import REGISTRY
+        if sections["grid"].geometry == "cylindrical" and \
+                not any(REGISTRY[n].gravity for n in physics if n in REGISTRY):
+            raise ConfigError(f"problem {scene}: forces in cylindrical geometry needs a gravity "
+                              f"operator (point_mass): without one the curvature term has "
+                              f"nothing to balance it")
+
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        grid = self.grid
+        from . import REGISTRY
+        from .base import field_names
+        gravity_ops = [REGISTRY[n] for n in ctx.physics if REGISTRY[n].gravity]
+        # static switches, chosen once: curvature in cylindrical geometry; the accumulated
+        # gravity gr if any gravity operator is active, gphi if one of them declares it
         self.curvature = grid.geometry == "cylindrical"
-        self.gravity = "gr" in state
-        self.gravity_phi = "gphi" in state
+        self.gravity = bool(gravity_ops)
+        self.gravity_phi = ctx.azimuthal and any("gphi" in field_names(c) for c in gravity_ops)
         self.c_m, self.c_p = curvature_coefficients(grid)
         self.inv_dr_f = 1.0 / grid.dr_f
         self._dummy = np.zeros((1, 1))

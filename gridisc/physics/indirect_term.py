@@ -4,10 +4,10 @@ feels the opposite acceleration.
 Continuous: a_star = G sum_cells m_ij (cos phi_j, sin phi_j) / r_i^2 (the cell's mass at its
 centre), and each cell gets -a_star. Discrete: recomputed every step from the current Sigma
 (m = Sigma V dphi) before the forces; added to the face accumulators ``gr`` (at r_f, phi_c)
-and ``gphi`` (at r_c, phi_f) on top of their static part (the point mass). 2D only; no
-time-step limit. The sum is per ring (in parallel), then over the rings in a fixed order,
-so the result is the same with any number of threads (but not bit-for-bit rotation
-invariant).
+and ``gphi`` (at r_c, phi_f), which the integrator has reset to their static part (the point
+mass). 2D only; no time-step limit. The sum is per ring (in parallel), then over the rings in
+a fixed order and through the run's communicator, so the result is the same with any number
+of threads (but not bit-for-bit rotation invariant).
 """
 from __future__ import annotations
 
@@ -24,18 +24,18 @@ class IndirectTerm(Operator):
     fields = ("gr", "gphi")
     reads = ("sigma",)
     writes = ("gr", "gphi")
+    gravity = True
     needs_2d = True
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        grid = self.grid
         if grid.geometry != "cylindrical":
             raise ConfigError("indirect_term needs grid.geometry=cylindrical")
         a = grid.active
         w = (grid.vol_c[a] * grid.dphi / grid.r_c[a] ** 2)[:, None]
         self.wx = w * np.cos(grid.phi_c)[None, :]
         self.wy = w * np.sin(grid.phi_c)[None, :]
-        self.base_gr = state["gr"].copy()          # the static part (point mass)
-        self.base_gphi = state["gphi"].copy()
         self.cos_c, self.sin_c = np.cos(grid.phi_c), np.sin(grid.phi_c)
         self.cos_f, self.sin_f = np.cos(grid.phi_f[:-1]), np.sin(grid.phi_f[:-1])
         self.last = (0.0, 0.0)
@@ -45,13 +45,14 @@ class IndirectTerm(Operator):
     def apply(self, state, dt):
         g = self.grid
         indirect_sums(state["sigma"], self.wx, self.wy, g.i0, g.i1, self.rows_x, self.rows_y)
-        ax = float(np.sum(self.rows_x[g.i0:g.i1]))
-        ay = float(np.sum(self.rows_y[g.i0:g.i1]))
+        comm = self.ctx.comm
+        ax = comm.sum(float(np.sum(self.rows_x[g.i0:g.i1])))
+        ay = comm.sum(float(np.sum(self.rows_y[g.i0:g.i1])))
         self.last = (ax, ay)
         r, p = self.row_r[0], self.row_phi[0]
         np.multiply(self.cos_c, ax, out=r)
         r += ay * self.sin_c
         np.multiply(self.sin_f, -ax, out=p)
         p += ay * self.cos_f
-        np.subtract(self.base_gr, self.row_r, out=state["gr"])
-        np.subtract(self.base_gphi, self.row_phi, out=state["gphi"])
+        state["gr"] -= self.row_r
+        state["gphi"] -= self.row_phi

@@ -1,8 +1,9 @@
 """point_mass: gravity of the central star, GM = 1 in code units.
 
 Continuous: g = -GM r / (r^2 + eps^2)^{3/2} (radial; eps = smoothing length, 0 by default).
-Discrete: evaluated exactly at the radial faces r_f where vr lives, once at construction, into
-the face-centred accumulator ``gr`` that ``forces`` adds. No per-step work, no time-step limit.
+Discrete: evaluated exactly at the radial faces r_f where vr lives, once, as the static part
+of the face-centred gravity accumulator ``gr`` (which every gravity operator adds to, and
+``forces`` applies). No per-step work, no time-step limit.
 """
 from __future__ import annotations
 
@@ -32,14 +33,17 @@ class PointMass(Operator):
     Params = Params
     fields = ("gr",)
     writes = ("gr",)
+    gravity = True
     per_step = False
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
-        if grid.geometry != "cylindrical":
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        if self.grid.geometry != "cylindrical":
             raise ConfigError("point_mass needs grid.geometry=cylindrical")
-        g = point_mass_acceleration(grid.r_f[:-1], params.gm, params.smoothing)
-        state["gr"][:] = g[:, None]
+
+    def static_gravity(self, gr, gphi):
+        g = point_mass_acceleration(self.grid.r_f[:-1], self.params.gm, self.params.smoothing)
+        gr += g[:, None]
 
     def apply(self, state, dt):
         pass

@@ -23,11 +23,12 @@ class TransportR(Operator):
     writes = ("sigma", "e", "vphi", "vr")
     rate_terms = ("advection_r",)
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        grid = self.grid
         shape = (grid.n, grid.nphi)
         self.scratch = [np.zeros(shape) for _ in range(7)]
-        self.has_vphi = "vphi" in state
+        self.has_vphi = "vphi" in ctx.initial
         self._dummy = np.zeros(shape)
         self.inv_dr_c = 1.0 / grid.dr_c
         self.inv_dr_f = 1.0 / grid.dr_f

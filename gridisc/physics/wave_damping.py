@@ -42,8 +42,11 @@ class WaveDamping(Operator):
     reads = ("sigma", "e", "vr", "vphi")
     writes = ("sigma", "e", "vr", "vphi")
 
-    def __init__(self, grid, eos, params, state, ctx=None):
-        super().__init__(grid, eos, params, state, ctx)
+    requires = ("point_mass",)
+
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        grid, params = self.grid, self.params
         if grid.geometry != "cylindrical":
             raise ConfigError("wave_damping needs grid.geometry=cylindrical")
         if self.ctx.gm is None:
@@ -54,7 +57,8 @@ class WaveDamping(Operator):
             raise ConfigError(f"wave_damping zones overlap: inner edge {r_in:g} >= outer edge "
                               f"{r_out:g}; lower wave_damping.inner_ratio or raise outer_ratio")
         self.r_in, self.r_out = r_in, r_out
-        self.targets = {k: state[k].copy() for k in ("sigma", "e", "vr", "vphi") if k in state}
+        self.targets = {k: ctx.initial[k].copy() for k in ("sigma", "e", "vr", "vphi")
+                        if k in ctx.initial}
         self.rate_c = self._rate(grid.r_c)
         self.rate_f = self._rate(grid.r_f[:-1])
         a = grid.active

@@ -17,5 +17,5 @@ class Params:
 DEFAULTS = {"grid.geometry": "planar", "grid.rmin": 0.0, "grid.rmax": 1.0, "run.tmax": 0.01}
 
 
-def initial_state(grid, params, eos, config):
+def initial_state(grid, params, eos, ctx):
     return {"sigma": np.ones(grid.n), "p": np.ones(grid.n)}

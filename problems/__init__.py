@@ -1,0 +1,1 @@
+"""The scenes shipped with gridisc (installed as the package ``gridisc.scenes``)."""
