@@ -9,6 +9,7 @@ A snapshot (one HDF5 file, written atomically: temporary file, then rename) hold
   dimension scales, and the grid description as attributes;
 - ``fields/``: one dataset per evolved field, shape (nr, nphi), with its ``centring``
   ("cell", "r_face": the inner radial face, "phi_face": the inner azimuthal face) and ``doc``;
+- ``profiles/`` (optional): the scene's radial profiles at this output (its ``on_output``);
 - ``solver_state/`` (optional): what a solver needs beyond the fields to continue exactly.
 
 :func:`load` is the one front door back: it takes a snapshot file or a run directory.
@@ -77,8 +78,8 @@ def _jsonable(o: Any) -> Any:
 
 
 def write_snapshot(path: Path, *, grid, fields: dict[str, tuple[np.ndarray, str]], time: float,
-                   step: int, meta: dict[str, Any], solver_state: dict[str, Any] | None = None
-                   ) -> None:
+                   step: int, meta: dict[str, Any], solver_state: dict[str, Any] | None = None,
+                   profiles: dict[str, np.ndarray] | None = None) -> None:
     import h5py
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -112,6 +113,12 @@ def write_snapshot(path: Path, *, grid, fields: dict[str, tuple[np.ndarray, str]
                 d.dims[0].attach_scale(g["r_inner_faces" if centring == "r_face" else "r_centres"])
                 d.dims[1].attach_scale(g["phi_inner_faces" if centring == "phi_face"
                                          else "phi_centres"])
+            if profiles:
+                pg = f.create_group("profiles")
+                for k, v in profiles.items():
+                    d = pg.create_dataset(k, data=np.asarray(v, dtype=np.float64))
+                    if d.ndim == 1 and d.shape[0] == i1 - i0:
+                        d.dims[0].attach_scale(g["r_centres"])
             if solver_state:
                 sg = f.create_group("solver_state")
                 for k, v in solver_state.items():
@@ -138,6 +145,7 @@ class Snapshot:
     centring: dict[str, str]
     attrs: dict[str, Any]
     solver_state: dict[str, np.ndarray]
+    profiles: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.fields[name]
@@ -180,6 +188,7 @@ def load(path: str | os.PathLike) -> Snapshot:
         grid.update(dict(f["grid"].attrs))
         fields = {k: f["fields"][k][()] for k in f["fields"]}
         centring = {k: str(f["fields"][k].attrs["centring"]) for k in f["fields"]}
+        profiles = {k: f["profiles"][k][()] for k in f["profiles"]} if "profiles" in f else {}
         sstate = {k: f["solver_state"][k][()] for k in f["solver_state"]} \
             if "solver_state" in f else {}
     cfg = json.loads(attrs["config"])
@@ -187,7 +196,7 @@ def load(path: str | os.PathLike) -> Snapshot:
                     problem=str(attrs["problem"]), solver=str(attrs["solver"]),
                     physics=tuple(json.loads(attrs["physics"])), config=cfg["config"],
                     grid=grid, fields=fields, centring=centring, attrs=attrs,
-                    solver_state=sstate)
+                    solver_state=sstate, profiles=profiles)
 
 
 class History:

@@ -126,6 +126,10 @@ class Problem:
     def history(self) -> dict:
         return dict(getattr(self.module, "HISTORY", {}))
 
+    @property
+    def has_output_hook(self) -> bool:
+        return callable(getattr(self.module, "on_output", None))
+
     def on_output(self, solution, params) -> dict:
         fn = getattr(self.module, "on_output", None)
         return dict(fn(solution, params) or {}) if callable(fn) else {}

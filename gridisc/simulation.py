@@ -123,9 +123,16 @@ class Simulation:
 
     def _write_snapshot(self) -> Path:
         path = self.outdir / "snapshots" / f"snap_{self.out_index:05d}.h5"
-        sstate = self.solver.solver_state() if hasattr(self.solver, "solver_state") else None
-        write_snapshot(path, grid=self.solver.grid, fields=self.solver.fields(), time=self.t,
-                       step=self.step, meta=self._meta(), solver_state=sstate)
+        solver = self.solver
+        sstate = solver.solver_state() if hasattr(solver, "solver_state") else None
+        meta = self._meta()
+        if hasattr(solver, "snapshot_attrs"):
+            meta.update(solver.snapshot_attrs())
+        # the scene's output hook: radial profiles saved beside the fields
+        profiles = self.problem.on_output(solver.solution(self.t), self.params) \
+            if self.problem.has_output_hook else {}
+        write_snapshot(path, grid=solver.grid, fields=solver.fields(), time=self.t,
+                       step=self.step, meta=meta, solver_state=sstate, profiles=profiles)
         self.snapshots.append(str(path))
         return path
 

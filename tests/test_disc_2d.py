@@ -18,6 +18,20 @@ def history(summary):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.parametrize("bc", ["reflecting", "fixed", "open"])
+def test_steady_disc_5_orbits(run, bc):
+    """The fast variant: 32 x 64 for 5 orbits, with the same bounds as the 100-orbit test
+    (fixed is the only test of that boundary; open, zero-gradient with no inflow, keeps the
+    equilibrium too because vr = 0 at the edges and the ghosts copy the edge cells)."""
+    s, sim = run("problem=disc", "nr=32", "nphi=64", f"inner={bc}", f"outer={bc}",
+                 f"tmax={5 * ORBIT}", "io.history_every=1000")
+    res = s["results"]
+    assert s["t"] == pytest.approx(5 * ORBIT)
+    assert res["max_rel_sigma_change"] < 1e-10
+    assert res["max_vr_over_vk"] < 1e-10
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("bc", ["reflecting", "fixed"])
 def test_steady_disc_100_orbits(run, bc):
     """The power-law disc on a 128 x 256 log grid stays put for 100 orbits at r = 1."""

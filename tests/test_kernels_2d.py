@@ -178,3 +178,65 @@ def test_row_integrals(grid, state):
            0.5 * (s + np.roll(s, 1, axis=1)) * (v + om * g.r_c[:, None]) * g.r_c[:, None] * vol]
     for k in range(4):
         np.testing.assert_allclose(rows[k, a], ref[k][a].sum(axis=1), rtol=RTOL)
+
+
+def test_integer_shifts(grid):
+    g = grid
+    rng = np.random.default_rng(3)
+    vbar = rng.uniform(-3.0, 3.0, g.n)
+    s_c, s_v = rng.uniform(0.5, 4.0, g.n), rng.uniform(0.5, 4.0, g.n)
+    n_c, n_v = np.zeros(g.n, dtype=np.int64), np.zeros(g.n, dtype=np.int64)
+    o_c, o_v = np.zeros(g.n), np.zeros(g.n)
+    A.integer_shifts(vbar, s_c, s_v, g.i0, g.i1, n_c, o_c, n_v, o_v)
+    a, f = slice(g.i0, g.i1), slice(g.i0 + 1, g.i1)
+    ref_c = np.floor(vbar * s_c + 0.5).astype(np.int64)
+    ref_v = np.floor(0.5 * (vbar[:-1] + vbar[1:]) * s_v[1:] + 0.5).astype(np.int64)
+    np.testing.assert_array_equal(n_c[a], ref_c[a])          # integers: exact
+    np.testing.assert_array_equal(o_c[a], -ref_c[a])
+    np.testing.assert_array_equal(n_v[f], ref_v[g.i0:g.i1 - 1])
+    np.testing.assert_array_equal(o_v[f], -ref_v[g.i0:g.i1 - 1])
+    assert len(set(n_c[a])) > 3                               # a real spread of shifts
+    # the residual shift is at most half a cell
+    assert np.all(np.abs(vbar[a] * s_c[a] - n_c[a]) <= 0.5)
+
+
+def test_indirect_sums(grid, state):
+    g = grid
+    rng = np.random.default_rng(4)
+    nr, m = g.nr, g.nphi
+    wx, wy = rng.normal(size=(nr, m)), rng.normal(size=(nr, m))
+    ox, oy = np.zeros(g.n), np.zeros(g.n)
+    A.indirect_sums(state["sigma"], wx, wy, g.i0, g.i1, ox, oy)
+    sig = state["sigma"][g.active]
+    # the same products summed in another order: a few ulps of the row sum
+    np.testing.assert_allclose(ox[g.active], (sig * wx).sum(axis=1), rtol=1e-13, atol=1e-14)
+    np.testing.assert_allclose(oy[g.active], (sig * wy).sum(axis=1), rtol=1e-13, atol=1e-14)
+
+
+def test_rate_rows_matches_global_rate():
+    """The per-ring rate kernel (used when an operator adds a row term) gives, per ring, the
+    same per-cell formula as the global one: its maximum equals the global rate bit for bit."""
+    from gridisc.kernels import radial as R
+    g = Grid(20, 0.5, 1.5, nphi=3)
+    rng = np.random.default_rng(5)
+    n, m = g.n, g.nphi
+    sig, e = rng.uniform(0.5, 2, (n, m)), rng.uniform(0.5, 2, (n, m))
+    vr = rng.uniform(-1, 1, (n, m))
+    rate, which, bad = R.compute_rate_radial(sig, e, vr, g.dr_c, 1.4, 2.0, True, True,
+                                             g.i0, g.i1)
+    rows, wh, badr = np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    R.compute_rate_radial_rows(sig, e, vr, g.dr_c, 1.4, 2.0, True, True, g.i0, g.i1, rows,
+                               wh, badr)
+    k = int(np.argmax(rows[g.active])) + g.i0
+    assert rows[k] == rate and wh[k] == which and bad == -1 and badr[g.active].max() == -1
+    # per ring: the same formula in NumPy
+    cs2 = 1.4 * 0.4 * e / sig / g.dr_c[:, None] ** 2
+    adv = (np.maximum(abs(vr[:-1]), abs(vr[1:])) / g.dr_c[:-1, None]) ** 2
+    dv = vr[1:] - vr[:-1]
+    av = np.where(dv < 0, 4 * 2.0 * dv / g.dr_c[:-1, None], 0.0) ** 2
+    ref = np.sqrt((cs2[:-1] + adv + av).max(axis=1))
+    np.testing.assert_allclose(rows[g.active], ref[g.active], rtol=1e-14)  # ulps
+    sig[g.i0 + 4, 1] = -1.0
+    R.compute_rate_radial_rows(sig, e, vr, g.dr_c, 1.4, 2.0, True, True, g.i0, g.i1, rows,
+                               wh, badr)
+    assert badr[g.i0 + 4] == 1

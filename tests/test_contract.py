@@ -1,0 +1,219 @@
+"""The operator and scene contract: summed gravity, operator time-step terms, declared history
+quantities and saved fields, requirements, and every operator and scene built and stepped."""
+import csv
+import dataclasses
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gridisc import load
+from gridisc.config import parse_argv, resolve
+from gridisc.errors import ConfigError
+from gridisc.physics import REGISTRY
+from gridisc.physics.base import FieldSpec, Operator
+from gridisc.physics.point_mass import point_mass_acceleration
+from gridisc.problems import available, get
+from gridisc.simulation import Simulation
+
+A0 = 0.25          # the scratch gravity operator's constant outward acceleration
+
+
+@pytest.fixture
+def scratch_ops():
+    """Scratch operators, registered for one test and removed after it."""
+    before = dict(REGISTRY)
+
+    class Push(Operator):
+        """Adds a constant radial acceleration every step (a second gravity operator)."""
+        name = "test_push"
+        slot = "self_gravity"
+        fields = ("gr", FieldSpec("test_push_g", "r_face", "its share", save=True))
+        gravity = True
+        row_dt_term = True
+        calls = 0
+
+        def apply(self, state, dt):
+            state["test_push_g"][...] = A0
+            state["gr"] += state["test_push_g"]
+
+        def inv_dt2_rows(self, state, out):
+            out[self.grid.i0 + 3] += 1e12          # dominates ring 3: dt = C / 1e6
+
+        def history(self):
+            return {"push_total": lambda grid, state, eos, params:
+                    float(np.sum(state["test_push_g"][grid.active]))}
+
+    class Cap(Operator):
+        name = "test_cap"
+        slot = "beta_cooling"
+        scalar_dt_term = True
+
+        def apply(self, state, dt):
+            pass
+
+        def max_dt(self, state):
+            return 1e-9
+
+    yield Push, Cap
+    REGISTRY.clear()
+    REGISTRY.update(before)
+
+
+def scene(tmp_path, monkeypatch, name, body):
+    d = tmp_path / "scenes"
+    d.mkdir(exist_ok=True)
+    (d / f"{name}.py").write_text(textwrap.dedent(body))
+    monkeypatch.setenv("GRIDISC_PROBLEMS", str(d))
+    return name
+
+
+RING = '''
+    """A cold Keplerian ring with uniform Sigma and P (no pressure gradient)."""
+    import numpy as np
+    PHYSICS = {physics}
+    DEFAULTS = {{"grid.nr": 16, "grid.rmin": 0.5, "grid.rmax": 1.5, "run.tmax": 1e-3}}
+    HISTORY = {{"sigma_max": lambda grid, state, eos, params:
+                float(state["sigma"][grid.active].max())}}
+
+    def initial_state(grid, params, eos, ctx):
+        r = grid.r_cells
+        return {{"sigma": np.ones_like(r), "p": np.full_like(r, 1e-6),
+                "vphi": np.sqrt(ctx.gm / r)}}
+'''
+
+
+def test_two_gravity_operators_add_up(tmp_path, monkeypatch, scratch_ops):
+    name = scene(tmp_path, monkeypatch, "ring2",
+                 RING.format(physics=("point_mass", "test_push", "forces")))
+    cfg = resolve(parse_argv([f"problem={name}", f"outdir={tmp_path / 'o'}"]))
+    sim = Simulation(cfg)
+    solver = sim.solver
+    g, st = solver.grid, solver.state
+    pm = point_mass_acceleration(g.r_f[:-1], 1.0, 0.0)[:, None]
+    dt = 1e-3
+    f = slice(g.i0 + 1, g.i1)
+    for k in range(1, 6):
+        solver.advance(dt, k)
+        # the accumulator holds point mass + push after every step: reset, not growing
+        np.testing.assert_array_equal(st["gr"], pm + A0)
+        # the sum is applied: Kepler balances the point mass exactly, so vr = k dt A0
+        # (to the round-off of the curvature balance, ~1e-16 of GM/r^2 per step)
+        np.testing.assert_allclose(st["vr"][f], k * dt * A0, rtol=1e-11)
+
+
+def test_operator_time_step_terms_and_declared_outputs(tmp_path, monkeypatch, scratch_ops):
+    name = scene(tmp_path, monkeypatch, "ring3",
+                 RING.format(physics=("point_mass", "test_push", "forces")))
+    s, sim = _run(tmp_path, name, "history_every=1", "tmax=4e-6")
+    # the row term bounds the step: dt = C / sqrt(1e12 + hydro^2) ~ 0.5e-6
+    assert s["limiter_counts"] == {"test_push": s["steps"]}
+    rows = list(csv.DictReader(open(Path(s["outdir"]) / "history.csv")))
+    assert {r["limiter"] for r in rows[1:]} == {"test_push"}
+    assert float(rows[2]["dt"]) == pytest.approx(0.5e-6, rel=1e-3)
+    # history quantities of the operator and of the scene
+    assert float(rows[-1]["push_total"]) == pytest.approx(A0 * 16)
+    assert float(rows[0]["sigma_max"]) == 1.0
+    # a field the operator declares `save` is in the snapshot, with its centring
+    snap = load(s["outdir"])
+    assert snap.centring["test_push_g"] == "r_face"
+    np.testing.assert_array_equal(snap["test_push_g"], A0)
+    assert "gr" not in snap.fields            # accumulators are not saved
+
+
+def test_scalar_max_dt(tmp_path, monkeypatch, scratch_ops):
+    name = scene(tmp_path, monkeypatch, "ring4",
+                 RING.format(physics=("point_mass", "forces", "test_cap")))
+    s, _ = _run(tmp_path, name, "tmax=3e-9")
+    assert s["limiter_counts"] == {"test_cap": 3}
+
+
+def _run(tmp_path, name, *words):
+    cfg = resolve(parse_argv([f"problem={name}", f"outdir={tmp_path / 'out'}", *words]))
+    sim = Simulation(cfg)
+    return sim.run(), sim
+
+
+@pytest.mark.parametrize("physics,body,msg", [
+    (("forces", "transport_r"), RING, "forces in cylindrical geometry needs a gravity"),
+    (("transport_r", "wave_damping"), RING, "wave_damping requires point_mass"),
+    (None, '"""No initial state."""\nPHYSICS = ("forces",)\n', "has no initial_state"),
+    (None, '"""Old style."""\nPHYSICS = ()\ndef physics(p):\n    return ()\n'
+           'def initial_state(g, p, e, c):\n    return {}\n', "replaced by OPTIONAL"),
+])
+def test_scene_declarations_are_enforced(tmp_path, monkeypatch, capsys, physics, body, msg):
+    from gridisc.cli import main
+    text = body.format(physics=physics) if physics else body
+    name = scene(tmp_path, monkeypatch, f"bad{abs(hash(msg)) % 1000}", text)
+    assert main([f"problem={name}", f"outdir={tmp_path / 'o'}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert msg in err and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "o").exists()
+
+
+def _tiny(name):
+    """Words that shrink a scene to a tiny grid."""
+    p = get(name)
+    words = [f"problem={name}", "nr=16"]
+    defaults = p.DEFAULTS if isinstance(p.DEFAULTS, dict) else {}
+    if defaults.get("grid.nphi", 1) > 1:
+        words.append("nphi=16")
+    return words
+
+
+def _variants():
+    """Every scene, and every scene with each of its optional switches turned on."""
+    out = []
+    for name in sorted(available()):
+        out.append(_tiny(name))
+        for op, setting in get(name).optional.items():
+            out.append(_tiny(name) + [setting])
+    return out
+
+
+VARIANTS = _variants()
+
+
+@pytest.mark.parametrize("words", VARIANTS, ids=[" ".join(w) for w in VARIANTS])
+def test_every_scene_builds_and_steps(tmp_path, words):
+    cfg = resolve(parse_argv(words + [f"outdir={tmp_path / 'o'}"]))
+    sim = Simulation(cfg)
+    s = sim.solver
+    for k in range(2):
+        dt, limiter = s.max_dt(0.0, k)
+        assert dt > 0 and np.isfinite(dt) and limiter
+        s.advance(dt, k)
+    for name, a in s.fields().items():
+        assert np.all(np.isfinite(a[0])), name
+    s.check(0.0, 2)                          # still physical
+    assert set(s.diagnostics()) >= {"mass", "e_int", "e_kin"}
+
+
+def test_every_operator_is_exercised_by_some_scene():
+    """Adding an operator means adding (or extending) a scene that uses it."""
+    built = set()
+    for words in VARIANTS:
+        built |= set(resolve(parse_argv(words)).physics)
+    assert set(REGISTRY) <= built, f"operators no scene uses: {set(REGISTRY) - built}"
+
+
+def test_operators_register_themselves():
+    assert {"point_mass", "forces", "artificial_viscosity", "compression_work",
+            "transport_r", "transport_phi", "orbital_advection", "indirect_term",
+            "wave_damping"} <= set(REGISTRY)
+    for name, cls in REGISTRY.items():
+        assert cls.name == name
+        assert Path(__import__(cls.__module__, fromlist=["x"]).__file__).parent.name == \
+            "physics"
+        if cls.Params is not None:
+            assert dataclasses.is_dataclass(cls.Params)
+
+
+def test_optional_physics_and_switch_errors():
+    p = get("disc")
+    assert set(p.declared_physics) >= {"wave_damping", "indirect_term", "transport_phi"}
+    cfg = resolve(parse_argv(["problem=disc", "damping=true"]))
+    assert "wave_damping" in cfg.physics and "indirect_term" not in cfg.physics
+    with pytest.raises(ConfigError, match="set disc.damping=true"):
+        resolve(parse_argv(["problem=disc", "wave_damping.timescale=1"]))
