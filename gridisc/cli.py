@@ -16,6 +16,7 @@ USAGE = """usage: python -m gridisc [run] key=value ...     run a scene (problem
        python -m gridisc describe key=value ...  list every valid key of a scene
        python -m gridisc describe --markdown     all parameter tables (docs/parameters.md)
        python -m gridisc list                    list the problems
+       python -m gridisc list --markdown         the problem catalogue (docs/problems.md)
 keys are section.key=value, or a bare key=value when unique; config=file.toml adds a file layer.
 docs: docs/running.md"""
 
@@ -91,6 +92,37 @@ def _markdown_parameters() -> str:
     return "\n".join(out)
 
 
+def _markdown_problems() -> str:
+    """The problem catalogue, docs/problems.md, from the shipped scenes' docstrings and
+    declarations (``python -m gridisc list --markdown``)."""
+    from .problems import builtin_dir, get, available
+    out = ["# Problems", "",
+           "Generated from the scenes' docstrings and declarations by "
+           "`python -m gridisc list --markdown > docs/problems.md`. "
+           "`python -m gridisc describe problem=<name>` shows a scene's keys with the values "
+           "it would use; [parameters.md](parameters.md) has every table; "
+           "[adding_a_scene.md](adding_a_scene.md) says how to write one.", ""]
+    for name, path in available().items():
+        if path.parent.resolve() != builtin_dir().resolve():
+            continue
+        p = get(name)
+        doc = (p.module.__doc__ or "").strip().splitlines()
+        out += [f"## `{name}` — {doc[0] if doc else ''}", ""]
+        body = "\n".join(doc[1:]).strip()
+        if body:
+            out += [body, ""]
+        always = [n for n in p.declared_physics if n not in p.optional]
+        out.append(f"Physics: {', '.join(f'`{n}`' for n in always) or 'none'}.")
+        if p.optional:
+            out.append("Optional: " + "; ".join(f"`{op}` with `{sw}`"
+                                                for op, sw in p.switches.items()) + ".")
+        out.append(f"Solvers: {', '.join(p.solvers)}.")
+        if p.Params is not None:
+            out.append(f"Keys: [`{name}.*`](parameters.md#{name}).")
+        out.append("")
+    return "\n".join(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -103,6 +135,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv and "=" not in argv[0]:
         cmd = argv.pop(0)
     try:
+        if cmd == "list" and "--markdown" in argv:
+            print(_markdown_problems())
+            return 0
         if cmd == "list":
             from .problems import available, builtin_dir, doc_line
             for name, path in available().items():

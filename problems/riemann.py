@@ -10,6 +10,21 @@ Results at tmax: ``p_star``, ``u_star`` (the exact star state; ``u_star`` is Non
 ``vacuum_generated`` true when the states fly apart into a vacuum), ``l1_density``
 (sum |rho_i - rho_exact(x_i)| dx, exact solution at cell centres), ``l1_density_avg`` (against
 exact cell averages), and the ``density_profile`` (x, rho).
+
+ZEUS with the defaults (q = 1.41, cfl = 0.5), `l1_density_avg` at nr = 200 and 800
+(`python -m gridisc problem=riemann case=<case> nr=<nr>`; all run stably, tested):
+
+| case | nr = 200 | nr = 800 |
+| --- | --- | --- |
+| sod | 3.5e-3 | 1.3e-3 |
+| toro1 | 3.4e-3 | 1.5e-3 |
+| toro2 | 5.5e-3 | 3.0e-3 |
+| toro3 | 5.2e-2 | 3.3e-2 |
+| toro4 | 5.0e-2 | 2.9e-2 |
+| toro5 | 0.31 | 0.23 |
+
+The HLLC reference's errors are in [reference_solvers.md](reference_solvers.md) (e.g. toro3:
+3.3e-2 at nr = 400, 1.8e-2 at 800).
 """
 from __future__ import annotations
 

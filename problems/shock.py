@@ -14,6 +14,17 @@ Results at tmax:
   undisturbed outer pressure (linear interpolation between cells);
 - ``entropy_change_at_r<r>``: |s - s0|/s0 interpolated at each of ``probe_radii``, inside the
   shocked shell between the contact and the shock, where it converges cleanly.
+
+Measured with the ZEUS solver at nr = 1000 (`python -m gridisc problem=shock q=<q>`):
+
+| q | max_entropy_change | entropy_change_integral | entropy_change_at_r1.125 | shock_radius |
+| --- | --- | --- | --- | --- |
+| 0 | 0.0393 | 0.00161 | 0.0287 | 1.1359 |
+| 0.5 | 0.0770 | 0.00334 | 0.0246 | 1.1385 |
+| 1.41 | 0.206 | 0.0104 | 0.104 | 1.1422 |
+| 2 | 0.233 | 0.0113 | 0.112 | 1.1426 |
+
+q = 0.5 deposits 3.1 times less entropy than q = 1.41 (the integral), as Rice et al. found.
 """
 from __future__ import annotations
 
