@@ -71,3 +71,20 @@ def test_interrupted_run_keeps_history_and_summary(tmp_path, monkeypatch):
     assert s["last_good_snapshot"].endswith(".h5")
     rows = (tmp_path / "r" / "history.csv").read_text().splitlines()
     assert len(rows) == 1 + 1 + 37             # header, t = 0, 37 steps
+
+
+def test_load_reads_format_1(request):
+    """An old snapshot (format 1: fields in fields/, scales in grid/) still loads; the values
+    are compared with a direct h5py read of the same file, not with numbers from a run."""
+    path = request.path.parent / "data" / "snap_v1_disc.h5"
+    snap = gridisc.load(path)
+    with h5py.File(path) as f:
+        assert int(f.attrs["format_version"]) == 1
+        assert snap.time == f.attrs["time"] and snap.step == f.attrs["step"]
+        for name in ("sigma", "e", "vr", "vphi"):
+            np.testing.assert_array_equal(snap[name], f["fields"][name][()])
+        np.testing.assert_array_equal(snap.grid["r_faces"], f["grid/r_faces"][()])
+    assert snap.problem == "disc" and snap.solver == "zeus"
+    assert snap.centring == {"sigma": "cell", "e": "cell", "vr": "r_face", "vphi": "phi_face"}
+    assert snap["sigma"].shape == (8, 8) and snap.grid["nphi"] == 8
+    assert snap.config_values()["grid.spacing"] == "log"
