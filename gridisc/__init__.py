@@ -1,7 +1,7 @@
 """gridisc: 2D polar-grid FARGO/ZEUS hydrodynamics for accretion discs, with a 1D shock harness.
 
-The front doors: ``python -m gridisc ...`` (see ``docs/running.md``), :func:`run` and
-:func:`load`.
+The front doors: ``python -m gridisc ...`` (see ``docs/running.md``), :func:`run`, :func:`load`
+and :func:`load_history`; :func:`to_xarray` and :func:`to_yt` for analysis (``docs/analysis.md``).
 """
 from __future__ import annotations
 
@@ -14,8 +14,10 @@ _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
 
-from .errors import ConfigError, GridiscError, PhysicalStateError  # noqa: E402
+from .errors import ConfigError, GridiscError, OutputError, PhysicalStateError  # noqa: E402
 from .io import load  # noqa: E402
+from .history import load_history  # noqa: E402
+from .interop import to_xarray, to_yt  # noqa: E402
 
 
 @_functools.lru_cache(maxsize=1)
@@ -61,5 +63,5 @@ def run(args: list[str] | dict | None = None, progress=None):
     return Simulation(cfg).run(progress=progress)
 
 
-__all__ = ["ConfigError", "GridiscError", "PhysicalStateError", "load", "run", "code_version",
-           "__version__"]
+__all__ = ["ConfigError", "GridiscError", "OutputError", "PhysicalStateError", "load",
+           "load_history", "to_xarray", "to_yt", "run", "code_version", "__version__"]

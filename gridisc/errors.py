@@ -15,3 +15,10 @@ class ConfigError(GridiscError, ValueError):
 
 class PhysicalStateError(GridiscError, RuntimeError):
     """The solution became unphysical (NaN, or negative density or energy)."""
+
+
+class OutputError(GridiscError, OSError):
+    """An output could not be written (disk full, directory gone or unwritable, a failed
+    HDF5 write). The file being written is left out entirely (no temporary file, no partial
+    file); every output written before it is intact. It is also an ``OSError``, so code that
+    handled the raw error still does."""

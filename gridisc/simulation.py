@@ -105,6 +105,8 @@ class Simulation:
             probe = out / ".gridisc-write-test"
             probe.write_text("ok")
             probe.unlink()
+            from .io import clean_stale_temporaries     # what a killed write (kill -9) left
+            clean_stale_temporaries(out)
         except OSError as exc:
             raise ConfigError(f"outdir {out} cannot be written: {exc.strerror or exc}") from None
         if cfg.run.overwrite and not continuing:

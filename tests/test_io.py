@@ -22,8 +22,14 @@ def test_snapshot_contents(run):
     assert snap.attrs["gridisc_version"].startswith(gridisc.__version__)
     assert json.loads(snap.attrs["physics"])[0] == "point_mass"
     with h5py.File(snap.path) as f:        # dimension scales for xarray and friends
-        assert f["fields/sigma"].dims[0][0].name.endswith("r_centres")
-        assert f["fields/vr"].dims[0][0].name.endswith("r_inner_faces")
+        assert int(f.attrs["format_version"]) == 2
+        assert f["sigma"].dims[0][0].name == "/r" and f["sigma"].dims[1][0].name == "/phi"
+        assert f["vr"].dims[0][0].name == "/r_face"
+        assert f["vphi"].dims[1][0].name == "/phi_face"
+        assert f["sigma"].attrs["units"] == "M_star r0^-2"
+    np.testing.assert_array_equal(snap.grid["r_inner_faces"], g.r_f[g.i0:g.i1])
+    assert snap.grid["nr"] == 64 and snap.grid["spacing"] == "uniform"
+    assert snap.field_attrs["vr"]["long_name"] == "radial velocity"
     # the run directory is a front door too: it gives the last snapshot
     assert gridisc.load(summary["outdir"]).path == snap.path
     s = json.loads((sim.outdir / "summary.json").read_text())
