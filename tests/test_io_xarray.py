@@ -106,7 +106,7 @@ def test_to_xarray_moves_staggered_fields_to_the_centres(tmp_path):
 
 def test_a_run_opens_in_xarray(run):
     """End to end: a 2D run's last snapshot opens without arguments and agrees with load."""
-    summary, sim = run("problem=disc", "nr=8", "nphi=8", "tmax=0.05")
+    summary, _ = run("problem=disc", "nr=8", "nphi=8", "tmax=0.05")
     snap = gridisc.load(summary["outdir"])
     with xr.open_dataset(snap.path, engine="h5netcdf") as ds:
         for name in ("sigma", "e", "vr", "vphi"):
