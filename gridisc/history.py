@@ -125,6 +125,11 @@ class History:
             return
         header, rows = read_history(source)
         kept = [r for r in rows if int(r[0]) <= step]
+        if not kept or int(kept[-1][0]) != step:
+            # every snapshot step has a row, so the history lacks rows the snapshot has seen
+            log.warning("history %s has no row at the restart step %d (last: %s); it is "
+                        "incomplete before the restart", source, step,
+                        kept[-1][0] if kept else "none")
         src_info = sidecar(source)
         if src_info.exists():
             try:

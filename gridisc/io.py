@@ -59,6 +59,10 @@ FIELD_ATTRS: dict[str, dict[str, str]] = {
     "vphi": {"units": "r0 t0^-1", "long_name": "azimuthal velocity (in the grid's frame)",
              "doc": "azimuthal velocity in the grid's frame, on the inner azimuthal face of "
                     "the cell"},
+    "gr": {"units": "r0 t0^-2", "long_name": "radial gravitational acceleration",
+           "doc": "radial gravitational acceleration, on the inner radial face"},
+    "gphi": {"units": "r0 t0^-2", "long_name": "azimuthal gravitational acceleration",
+             "doc": "azimuthal gravitational acceleration, on the inner azimuthal face"},
 }
 
 _COORD_ATTRS = {
@@ -114,6 +118,7 @@ def _field_specs(fields: dict[str, tuple], shape: tuple[int, int]
             raise ValueError(f"field {name!r} has shape {a.shape}, not the active {shape}")
         attrs = {"doc": "", "units": "", "long_name": name, **FIELD_ATTRS.get(name, {})}
         attrs.update((rest[0] if rest else None) or {})
+        attrs.pop("centring", None)            # the tuple's centring is the one written
         out[name] = (a, centring, attrs)
     return out
 
