@@ -258,7 +258,13 @@ class ZeusSolver:
     def fields(self) -> dict[str, tuple[np.ndarray, str]]:
         """The fields snapshots save (declared ``save``), with their centring."""
         specs = self.state.specs
-        return {k: (self.state.active(k), specs[k].centring) for k in self.state.saved}
+        out = {}
+        for k in self.state.saved:
+            attrs = {"doc": specs[k].doc, "units": specs[k].units}
+            if k not in FIELDS:
+                attrs["long_name"] = specs[k].doc       # the core fields have short names
+            out[k] = (self.state.active(k), specs[k].centring, attrs)
+        return out
 
     def snapshot_attrs(self) -> dict:
         out = {}

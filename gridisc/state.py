@@ -2,7 +2,8 @@
 
 Only the fields the active operators and the scene need are allocated. :data:`FIELDS` holds the
 core fields as :class:`~gridisc.physics.base.FieldSpec` (centring, parity under a radial
-reflection, doc, unit, whether the boundaries apply and whether snapshots save them); an
+reflection, doc, unit (code units: G = M_star = r0 = 1, t0 = 1/Omega(r0)), whether the
+boundaries apply and whether snapshots save them); an
 operator that creates a field declares its own spec, and :func:`field_registry` joins them.
 """
 from __future__ import annotations
@@ -11,20 +12,20 @@ import numpy as np
 
 from .physics.base import FieldSpec
 
-_U_V = "r0 Omega0"
+_U_V = "r0 t0^-1"
 FIELDS: dict[str, FieldSpec] = {f.name: f for f in (
-    FieldSpec("sigma", "cell", "surface density", units="M_star / r0^2", boundaries=True,
+    FieldSpec("sigma", "cell", "surface density", units="M_star r0^-2", boundaries=True,
               save=True),
-    FieldSpec("e", "cell", "internal energy per unit area", units="M_star Omega0^2",
+    FieldSpec("e", "cell", "internal energy per unit area", units="M_star t0^-2",
               boundaries=True, save=True),
     FieldSpec("vr", "r_face", "radial velocity, on the inner radial face of the cell",
               parity=-1, units=_U_V, boundaries=True, save=True),
     FieldSpec("vphi", "phi_face", "azimuthal velocity (in the frame), on the inner azimuthal "
               "face of the cell", units=_U_V, boundaries=True, save=True),
     FieldSpec("gr", "r_face", "radial gravitational acceleration at the radial faces (the sum "
-              "of every gravity operator)", units="r0 Omega0^2"),
+              "of every gravity operator)", units="r0 t0^-2"),
     FieldSpec("gphi", "phi_face", "azimuthal gravitational acceleration at the azimuthal faces "
-              "(the sum of every gravity operator)", units="r0 Omega0^2"),
+              "(the sum of every gravity operator)", units="r0 t0^-2"),
 )}
 
 

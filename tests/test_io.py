@@ -22,8 +22,14 @@ def test_snapshot_contents(run):
     assert snap.attrs["gridisc_version"].startswith(gridisc.__version__)
     assert json.loads(snap.attrs["physics"])[0] == "point_mass"
     with h5py.File(snap.path) as f:        # dimension scales for xarray and friends
-        assert f["fields/sigma"].dims[0][0].name.endswith("r_centres")
-        assert f["fields/vr"].dims[0][0].name.endswith("r_inner_faces")
+        assert int(f.attrs["format_version"]) == 2
+        assert f["sigma"].dims[0][0].name == "/r" and f["sigma"].dims[1][0].name == "/phi"
+        assert f["vr"].dims[0][0].name == "/r_face"
+        assert f["vphi"].dims[1][0].name == "/phi_face"
+        assert f["sigma"].attrs["units"] == "M_star r0^-2"
+    np.testing.assert_array_equal(snap.grid["r_inner_faces"], g.r_f[g.i0:g.i1])
+    assert snap.grid["nr"] == 64 and snap.grid["spacing"] == "uniform"
+    assert snap.field_attrs["vr"]["long_name"] == "radial velocity"
     # the run directory is a front door too: it gives the last snapshot
     assert gridisc.load(summary["outdir"]).path == snap.path
     s = json.loads((sim.outdir / "summary.json").read_text())
@@ -71,3 +77,20 @@ def test_interrupted_run_keeps_history_and_summary(tmp_path, monkeypatch):
     assert s["last_good_snapshot"].endswith(".h5")
     rows = (tmp_path / "r" / "history.csv").read_text().splitlines()
     assert len(rows) == 1 + 1 + 37             # header, t = 0, 37 steps
+
+
+def test_load_reads_format_1(request):
+    """An old snapshot (format 1: fields in fields/, scales in grid/) still loads; the values
+    are compared with a direct h5py read of the same file, not with numbers from a run."""
+    path = request.path.parent / "data" / "snap_v1_disc.h5"
+    snap = gridisc.load(path)
+    with h5py.File(path) as f:
+        assert int(f.attrs["format_version"]) == 1
+        assert snap.time == f.attrs["time"] and snap.step == f.attrs["step"]
+        for name in ("sigma", "e", "vr", "vphi"):
+            np.testing.assert_array_equal(snap[name], f["fields"][name][()])
+        np.testing.assert_array_equal(snap.grid["r_faces"], f["grid/r_faces"][()])
+    assert snap.problem == "disc" and snap.solver == "zeus"
+    assert snap.centring == {"sigma": "cell", "e": "cell", "vr": "r_face", "vphi": "phi_face"}
+    assert snap["sigma"].shape == (8, 8) and snap.grid["nphi"] == 8
+    assert snap.config_values()["grid.spacing"] == "log"
