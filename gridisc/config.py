@@ -44,6 +44,12 @@ class Run:
     restart: str = param("", "snapshot file to continue from (continues exactly)")
     threads: int = param(1, "numba threads for the 2D kernels (rows in parallel; the result "
                          "does not depend on it)", lo=1)
+    retries: int = param(3, "times a step that produced an unphysical state is retried with "
+                         "half the time step before the run fails (counted in the summary)",
+                         lo=0, hi=20)
+    checkpoint_every: float = param(0.0, "write a checkpoint snapshot every this many minutes "
+                                    "of wall-clock time (0: only at the output times)",
+                                    unit="min", lo=0.0)
     seed: int = param(0, "seed of the run's random generator (initial noise; recorded in "
                       "every output, so a run is reproducible)", lo=0)
 
@@ -88,7 +94,7 @@ class Io:
 
 # what a restart may change and still continue the same run (plus every io.* key)
 RESTART_MAY_CHANGE = ("run.tmax", "run.max_steps", "run.outdir", "run.overwrite",
-                      "run.restart", "run.threads")
+                      "run.restart", "run.threads", "run.retries", "run.checkpoint_every")
 
 CORE_SECTIONS: dict[str, type] = {"run": Run, "grid": GridSection, "boundary": Boundary,
                                   "eos": Eos, "io": Io}

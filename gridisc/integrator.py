@@ -130,9 +130,16 @@ class Timestep:
 
 
 def _bad_message(state, g, i, j, t, step) -> str:
-    vals = ", ".join(f"{k}={state[k][i, j]:.4g}" for k in ("sigma", "e", "vr") if k in state)
+    vals = {k: float(state[k][i, j]) for k in ("sigma", "e", "vr", "vphi") if k in state}
+    bad = [k for k, v in vals.items() if v != v] + \
+        [k for k in ("sigma",) if k in vals and vals[k] <= 0] + \
+        [k for k in ("e",) if k in vals and vals[k] < 0]
+    if "vr" in state and state["vr"][i + 1, j] != state["vr"][i + 1, j]:
+        bad.append("vr (outer face)")
+    what = ", ".join(dict.fromkeys(bad)) or "a field"
     where = f"cell (ir={i - g.i0}, jphi={j}) at r={g.r_c[i]:.6g}"
-    return f"unphysical state after step {step} at t={t:.6g}: {vals} in {where}"
+    shown = ", ".join(f"{k}={v:.4g}" for k, v in vals.items())
+    return f"unphysical state after step {step} at t={t:.6g}: {what} bad ({shown}) in {where}"
 
 
 class Integrator:

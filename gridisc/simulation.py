@@ -1,38 +1,95 @@
 """Build a run from a Config and drive it: time loop, output cadence, progress, summary.
 
-Numerics live in the solvers and operators; this module only decides when things happen.
+Numerics live in the solvers and operators; this module only decides when things happen, and
+makes sure no run reports ``ok`` when it is not:
+
+- the initial state is checked before anything is written (a bad one names the field, the
+  cell and the value, and leaves a ``failed`` summary, no snapshot);
+- every step is checked in the pass that computes the next time step; a step that produced an
+  unphysical state is retried from the state before it with half the time step, at most
+  ``run.retries`` times (counted in ``summary.json`` ``retries``); then the run fails with a
+  message saying what to change;
+- SIGINT, SIGTERM and SIGHUP (what ``timeout`` and batch schedulers send) stop the run after
+  the step in progress: a checkpoint snapshot of the reached state, an ``interrupted``
+  summary, and ``restart=`` from the checkpoint continues bit for bit. ``run.checkpoint_every``
+  (wall-clock minutes) also writes checkpoints, and reaching ``run.max_steps`` saves the
+  reached state;
+- a write that fails (disk full, directory gone) stops the run with status ``io_error``;
+  earlier snapshots and the history stay intact;
+- a restart validates the snapshot (its state, its run, the history) before it deletes
+  anything.
 """
 from __future__ import annotations
 
-import bisect
 import json
 import logging
 import math
+import signal
+import threading
 import time
 from pathlib import Path
 from typing import Any, Callable
 
-
 from . import code_version
 from . import problems as problem_registry
-from .config import Config, default_outdir
-from .errors import ConfigError, PhysicalStateError
-from .io import History, load, write_json, write_snapshot, atomic_write_text
+from .config import RESTART_MAY_CHANGE, Config, default_outdir
+from .errors import ConfigError, GridiscError, OutputError, PhysicalStateError
+from .io import History, load, read_history, write_json, write_snapshot, atomic_write_text
 from .solvers import make_solver
 
 log = logging.getLogger("gridisc")
 
+# keep a copy of the state before each step (for retries) up to this many cells; larger runs
+# keep one only for their first steps, where a step that the time step could not foresee (the
+# viscosity the first step creates) happens: the copy costs ~3 % of a 2D step
+RETRY_COPY_CELLS = 1 << 17
+RETRY_COPY_FIRST_STEPS = 20
+
+
+class OutputTimes:
+    """Snapshot times 0, dt_out, 2 dt_out, ... (< tmax), then tmax: computed, never listed, so
+    any cadence costs no memory."""
+
+    def __init__(self, tmax: float, dt_out: float):
+        self.tmax, self.dt_out = tmax, dt_out
+        n = 0
+        if dt_out > 0:
+            n = max(math.ceil(tmax * (1 - 1e-12) / dt_out) - 1, 0)
+            while (n + 1) * dt_out < tmax * (1 - 1e-12):
+                n += 1
+            while n > 0 and n * dt_out >= tmax * (1 - 1e-12):
+                n -= 1
+        self.n_inner = n                   # outputs strictly between 0 and tmax
+
+    def __len__(self) -> int:
+        return self.n_inner + 2
+
+    def __getitem__(self, k: int) -> float:
+        if k < 0 or k >= len(self):
+            raise IndexError(k)
+        return self.tmax if k == len(self) - 1 else k * self.dt_out
+
+    def next_after(self, t: float) -> int:
+        """The index of the first output time > t."""
+        if t >= self.tmax:
+            return len(self)
+        if self.n_inner == 0:
+            return 1 if t >= 0.0 else 0
+        k = min(int(math.floor(t / self.dt_out)), self.n_inner)
+        while k < len(self) and self[k] <= t:
+            k += 1
+        while k > 0 and self[k - 1] > t:
+            k -= 1
+        return k
+
 
 def output_times(tmax: float, dt_out: float) -> list[float]:
-    """Snapshot times: 0, dt_out, 2 dt_out, ... (< tmax), then tmax."""
-    times = [0.0]
-    if dt_out > 0:
-        k = 1
-        while k * dt_out < tmax * (1 - 1e-12):
-            times.append(k * dt_out)
-            k += 1
-    times.append(tmax)
-    return times
+    """The snapshot times as a list (for small cadences and tests)."""
+    return list(OutputTimes(tmax, dt_out))
+
+
+class _Stop(Exception):
+    """A signal asked the run to stop after the step in progress."""
 
 
 class Simulation:
@@ -43,23 +100,73 @@ class Simulation:
         self.solver = make_solver(cfg, self.problem)
         self.t, self.step, self.out_index = 0.0, 0, 0
         self.restart = None
+        self.retries = 0
         if cfg.run.restart:
-            snap = load(cfg.run.restart)
-            if snap.problem != cfg.problem or snap.solver != cfg.run.solver:
-                raise ConfigError(f"restart: {snap.path} is a {snap.problem}/{snap.solver} run, "
-                                  f"not {cfg.problem}/{cfg.run.solver}")
-            self.solver.load_fields(snap.fields)
-            if snap.solver_state and hasattr(self.solver, "load_solver_state"):
-                self.solver.load_solver_state(snap.solver_state)
-            self.t, self.step = snap.time, snap.step
-            self.out_index = int(snap.attrs.get("output_index", 0))
-            self.restart = snap
-            if not self.t < cfg.run.tmax:
-                raise ConfigError(f"restart: {snap.path} is at t={self.t:.6g}, not before "
-                                  f"tmax={cfg.run.tmax:.6g}; give a larger tmax")
+            self._load_restart(cfg.run.restart)
         self.limiter_counts: dict[str, int] = {}
         if self.restart is not None and "limiter_counts" in self.restart.attrs:
             self.limiter_counts = dict(json.loads(self.restart.attrs["limiter_counts"]))
+            self.retries = int(self.restart.attrs.get("retries", 0))
+
+    # -- restart: everything is validated here, before run() deletes anything ---------------
+    def _load_restart(self, path: str) -> None:
+        cfg = self.cfg
+        snap = load(path)
+        if snap.problem != cfg.problem or snap.solver != cfg.run.solver:
+            raise ConfigError(f"restart: {snap.path} is a {snap.problem}/{snap.solver} run, "
+                              f"not {cfg.problem}/{cfg.run.solver}")
+        if tuple(snap.physics) != tuple(self.solver.physics):
+            raise ConfigError(f"restart: {snap.path} was run with the physics "
+                              f"{', '.join(snap.physics)}, not {', '.join(self.solver.physics)}")
+        missing = [k for k in self.solver.state.evolved if k not in snap.fields] \
+            if hasattr(self.solver, "state") else []
+        if missing:
+            raise ConfigError(f"restart: {snap.path} lacks the field(s) {', '.join(missing)}")
+        self.restart = snap
+        source = self._source_run_dir()
+        if source is not None and (source / "config.json").exists():
+            self._check_same_run(snap, source / "config.json")
+        if source is not None and (source / "history.csv").exists():
+            try:
+                read_history(source / "history.csv")
+            except GridiscError as exc:
+                raise ConfigError(f"restart: {exc}; nothing was changed") from None
+        try:
+            self.solver.load_fields(snap.fields)
+            if snap.solver_state and hasattr(self.solver, "load_solver_state"):
+                self.solver.load_solver_state(snap.solver_state)
+            self.solver.check(snap.time, snap.step)
+        except PhysicalStateError as exc:
+            raise ConfigError(f"restart: {snap.path} holds an unphysical state ({exc}); "
+                              f"restart from an earlier snapshot") from None
+        except (ValueError, TypeError) as exc:
+            raise ConfigError(f"restart: {snap.path} does not fit this grid: {exc}") from None
+        self.t, self.step = snap.time, snap.step
+        self.out_index = int(snap.attrs.get("output_index", 0))
+        if not self.t < cfg.run.tmax:
+            raise ConfigError(f"restart: {snap.path} is at t={self.t:.6g}, not before "
+                              f"tmax={cfg.run.tmax:.6g}; give a larger tmax")
+
+    def _check_same_run(self, snap, config_json: Path) -> None:
+        """A snapshot put into another run's directory is refused: its configuration must be
+        the directory's, but for what a restart may change."""
+        try:
+            saved = json.loads(config_json.read_text())["config"]
+        except (OSError, ValueError, KeyError):
+            raise ConfigError(f"restart: {config_json} is unreadable; nothing was changed") \
+                from None
+        mine = snap.config_values()
+        free = set(RESTART_MAY_CHANGE) | {f"{self.problem.name}.{a}"
+                                          for a in self.problem.analysis_only}
+        for sec, keys in saved.items():
+            for k, d in keys.items():
+                key = f"{sec}.{k}"
+                if key in free or key.startswith("io.") or key not in mine:
+                    continue
+                if mine[key] != d["value"]:
+                    raise ConfigError(f"restart: {snap.path} does not belong to the run in "
+                                      f"{config_json.parent} ({key} is {mine[key]!r} there "
+                                      f"{d['value']!r}); restart it into its own outdir=")
 
     # -- outputs ---------------------------------------------------------------------------
     def _source_run_dir(self) -> Path | None:
@@ -97,7 +204,8 @@ class Simulation:
                 p.unlink()
             if later and (out / "summary.json").exists():
                 (out / "summary.json").unlink()      # it described the replaced outputs
-        elif out.exists() and any(out.iterdir()) and not cfg.run.overwrite:
+        elif out.exists() and any(out.iterdir()) and not cfg.run.overwrite \
+                and not _failed_before_start(out):
             raise ConfigError(f"outdir {out} already holds a run; choose another outdir or set "
                               f"overwrite=true")
         try:
@@ -109,25 +217,26 @@ class Simulation:
             clean_stale_temporaries(out)
         except OSError as exc:
             raise ConfigError(f"outdir {out} cannot be written: {exc.strerror or exc}") from None
-        if cfg.run.overwrite and not continuing:
+        if (cfg.run.overwrite and not continuing) or _failed_before_start(out):
             for f in (out / "snapshots").glob("snap_*.h5"):
                 f.unlink()
-            for name in ("summary.json", "history.csv"):
+            for name in ("summary.json", "history.csv", "history.columns.json"):
                 if (out / name).exists():
                     (out / name).unlink()
         return out
 
-    def _meta(self) -> dict[str, Any]:
+    def _meta(self, checkpoint: bool = False) -> dict[str, Any]:
         return {"gridisc_version": code_version(), "problem": self.cfg.problem,
                 "solver": self.cfg.run.solver, "physics": list(self.solver.physics),
                 "config": self.cfg.to_json(), "output_index": self.out_index,
-                "limiter_counts": json.dumps(self.limiter_counts)}
+                "limiter_counts": json.dumps(self.limiter_counts), "retries": self.retries,
+                "checkpoint": checkpoint}
 
-    def _write_snapshot(self) -> Path:
+    def _write_snapshot(self, checkpoint: bool = False) -> Path:
         path = self.outdir / "snapshots" / f"snap_{self.out_index:05d}.h5"
         solver = self.solver
         sstate = solver.solver_state() if hasattr(solver, "solver_state") else None
-        meta = self._meta()
+        meta = self._meta(checkpoint)
         if hasattr(solver, "snapshot_attrs"):
             meta.update(solver.snapshot_attrs())
         # the scene's output hook: radial profiles saved beside the fields
@@ -136,7 +245,21 @@ class Simulation:
         write_snapshot(path, grid=solver.grid, fields=solver.fields(), time=self.t,
                        step=self.step, meta=meta, solver_state=sstate, profiles=profiles)
         self.snapshots.append(str(path))
+        self._snap_step = self.step
         return path
+
+    def _checkpoint(self, history) -> str | None:
+        """Save the reached state (if it is physical) as the next numbered snapshot."""
+        try:
+            self.solver.check(self.t, self.step)
+        except PhysicalStateError:
+            return None
+        if self.snapshots and self._snap_step == self.step:
+            return self.snapshots[-1]                 # already written at this step
+        history.add(self._history_row(self._last_dt, self._last_limiter))
+        history.write()
+        self.out_index += 1
+        return str(self._write_snapshot(checkpoint=True))
 
     def _history_row(self, dt: float, limiter: str) -> dict[str, Any]:
         row: dict[str, Any] = {"step": self.step, "t": self.t, "dt": dt, "limiter": limiter}
@@ -147,66 +270,50 @@ class Simulation:
     def run(self, progress: Callable[[dict], None] | None = None) -> dict[str, Any]:
         cfg, solver = self.cfg, self.solver
         self.outdir = self._prepare_outdir()
-        atomic_write_text(self.outdir / "config.json", cfg.to_json() + "\n")
-        atomic_write_text(self.outdir / "config.toml", cfg.to_toml())
         self.snapshots: list[str] = []
+        self._last_dt, self._last_limiter = 0.0, ""
         history = History(self.outdir / "history.csv", cfg.io.history_every)
-        times = output_times(cfg.run.tmax, cfg.io.dt_out)
-        if self.restart is not None:
-            source = self._source_run_dir()
-            history.resume(self.step, source / "history.csv" if source else None)
-        else:
-            history.add(self._history_row(0.0, ""))
-            self._write_snapshot()
-        # the next output is the first output time after t; files are numbered on from the
-        # last one written, whatever the cadence (a restart may change io.dt_out or tmax)
-        next_k = bisect.bisect_right(times, self.t)
-
-        tw = time.perf_counter()
-        solver.warmup()
-        warmup_s = time.perf_counter() - tw
-        t_start, step_start = self.t, self.step
-        io_s = 0.0
         status, error = "ok", None
+        warmup_s, io_s = 0.0, 0.0
+        t_start, step_start = self.t, self.step
         t0 = time.perf_counter()
-        last_report = t0
+        stop = _SignalStop()
+        clean_stop = False
         try:
-            while next_k < len(times):
-                if self.step >= cfg.run.max_steps:
-                    raise PhysicalStateError(f"run.max_steps={cfg.run.max_steps} reached at "
-                                             f"t={self.t:.6g} before tmax={cfg.run.tmax}")
-                dt, limiter = solver.max_dt(self.t, self.step)
-                t_next = times[next_k]
-                hit = self.t + dt >= t_next
-                if hit:
-                    dt = t_next - self.t
-                solver.advance(dt, self.step)
-                self.step += 1
-                self.t = t_next if hit else self.t + dt
-                self.limiter_counts[limiter] = self.limiter_counts.get(limiter, 0) + 1
-                if hit or self.step % history.every == 0:
-                    history.add(self._history_row(dt, limiter))
-                if hit:
-                    ti = time.perf_counter()
-                    solver.check(self.t, self.step)
-                    self.out_index += 1
-                    self._write_snapshot()
-                    history.write()
-                    next_k += 1
-                    io_s += time.perf_counter() - ti
-                now = time.perf_counter()
-                if progress is not None and now - last_report > 0.25:
-                    last_report = now
-                    frac = (self.t - t_start) / max(cfg.run.tmax - t_start, 1e-300)
-                    el = now - t0
-                    progress({"t": self.t, "tmax": cfg.run.tmax, "step": self.step,
-                              "elapsed_s": el, "dt": dt, "limiter": limiter,
-                              "eta_s": el * (1 - frac) / frac if frac > 0 else math.nan})
+            atomic_write_text(self.outdir / "config.json", cfg.to_json() + "\n")
+            atomic_write_text(self.outdir / "config.toml", cfg.to_toml())
+            if self.restart is not None:
+                source = self._source_run_dir()
+                history.resume(self.step, source / "history.csv" if source else None)
+            else:
+                # never write a bad initial state
+                getattr(solver, "check_initial", lambda: solver.check(0.0, 0))()
+                history.add(self._history_row(0.0, ""))
+                history.write()
+                self._write_snapshot()
+            tw = time.perf_counter()
+            solver.warmup()
+            warmup_s = time.perf_counter() - tw
+            t0 = time.perf_counter()
+            with stop:
+                io_s = self._loop(history, progress, stop, t0)
         except PhysicalStateError as exc:
             status, error = "failed", str(exc)
+        except OutputError as exc:
+            status, error = "io_error", str(exc)
+        except _Stop as exc:
+            status, error = "interrupted", f"{exc} at step {self.step}, t={self.t:.6g}"
+            clean_stop = True
         except KeyboardInterrupt:
-            # keep what there is: the history so far and a summary saying where it stopped
+            # outside the loop's protection (e.g. while compiling): the state may be half a
+            # step, so no checkpoint is taken
             status, error = "interrupted", f"interrupted at step {self.step}, t={self.t:.6g}"
+        checkpoint = None
+        if clean_stop or (status == "failed" and (error or "").startswith("run.max_steps")):
+            try:
+                checkpoint = self._checkpoint(history)
+            except OutputError as exc:
+                status, error = "io_error", f"{error}; the checkpoint failed: {exc}"
         wall = time.perf_counter() - t0
         step_s = max(wall - io_s, 1e-12)
         steps_done = self.step - step_start
@@ -217,9 +324,9 @@ class Simulation:
             "n_cells": solver.n_cells, "wall_time_s": wall, "step_time_s": step_s,
             "io_time_s": io_s, "warmup_s": warmup_s,
             "cell_updates_per_s": solver.n_cells * steps_done / step_s,
-            "limiter_counts": self.limiter_counts,
-            "gridisc_version": code_version(), "outdir": str(self.outdir),
-            "snapshots": self.snapshots,
+            "limiter_counts": self.limiter_counts, "retries": self.retries,
+            "gridisc_version": code_version(), "seed": cfg.run.seed,
+            "outdir": str(self.outdir), "snapshots": self.snapshots,
             "restarted_from": str(self.restart.path) if self.restart is not None else None,
         }
         if status == "ok":
@@ -228,14 +335,146 @@ class Simulation:
             summary["results"] = results
         else:
             summary["results"] = {}
-            summary["last_good_snapshot"] = self.snapshots[-1] if self.snapshots else \
-                (str(self.restart.path) if self.restart else None)
-        history.write()
-        write_json(self.outdir / "summary.json", summary)
+            summary["last_good_snapshot"] = checkpoint or (
+                self.snapshots[-1] if self.snapshots else
+                (str(self.restart.path) if self.restart else None))
+        summary_error = None
+        try:
+            if status != "io_error":
+                history.write()
+            write_json(self.outdir / "summary.json", summary)
+        except OutputError as exc:
+            summary_error = exc
+            if status == "ok":
+                status, error = "io_error", str(exc)
         self.summary = summary
+        tail = f"; last good snapshot: {summary['last_good_snapshot']}" \
+            if status != "ok" else ""
+        if summary_error is not None:
+            tail += f" (summary.json could not be written: {summary_error})"
         if status == "interrupted":
-            raise KeyboardInterrupt(f"{error}; last snapshot: {summary['last_good_snapshot']}")
+            raise KeyboardInterrupt(f"{error}{tail}")
+        if status == "io_error":
+            raise OutputError(f"{error}{tail}")
         if status != "ok":
-            raise PhysicalStateError(f"{error}; last good snapshot: "
-                                     f"{summary['last_good_snapshot']}")
+            raise PhysicalStateError(f"{error}{tail}")
         return summary
+
+    def _loop(self, history, progress, stop, t0) -> float:
+        """The time loop; returns the seconds spent writing outputs."""
+        cfg, solver = self.cfg, self.solver
+        times = OutputTimes(cfg.run.tmax, cfg.io.dt_out)
+        # the next output is the first output time after t; files are numbered on from the
+        # last one written, whatever the cadence (a restart may change io.dt_out or tmax)
+        next_k = times.next_after(self.t)
+        io_s = 0.0
+        last_report = last_ckpt = t0
+        t_start = self.t
+        step_start = self.step
+        ckpt_s = cfg.run.checkpoint_every * 60.0
+        dt_max, limiter = solver.max_dt(self.t, self.step)
+        saved = None
+        while next_k < len(times):
+            if self.step >= cfg.run.max_steps:
+                raise PhysicalStateError(f"run.max_steps={cfg.run.max_steps} reached at "
+                                         f"t={self.t:.6g} before tmax={cfg.run.tmax}")
+            keep = cfg.run.retries > 0 and (
+                solver.n_cells <= RETRY_COPY_CELLS or
+                self.step - step_start < RETRY_COPY_FIRST_STEPS)
+            if keep and hasattr(solver, "copy_state"):
+                saved = solver.copy_state(saved)
+            dt, tries = dt_max, 0
+            while True:
+                t_next = times[next_k]
+                hit = self.t + dt >= t_next
+                step_dt = t_next - self.t if hit else dt
+                solver.advance(step_dt, self.step)
+                try:
+                    # the next time step's pass is also the check of this step
+                    dt_next, lim_next = solver.max_dt(self.t + step_dt, self.step + 1)
+                    break
+                except PhysicalStateError as exc:
+                    if not (keep and tries < cfg.run.retries and saved is not None):
+                        raise PhysicalStateError(_advice(str(exc), cfg)) from None
+                    solver.restore_state(saved)
+                    tries += 1
+                    self.retries += 1
+                    dt *= 0.5
+                    log.info("step %d: unphysical state; retrying with dt = %.3g (retry %d of "
+                             "%d)", self.step, dt, tries, cfg.run.retries)
+            self.step += 1
+            self.t = t_next if hit else self.t + step_dt
+            self._last_dt, self._last_limiter = step_dt, limiter
+            self.limiter_counts[limiter] = self.limiter_counts.get(limiter, 0) + 1
+            if hit or self.step % history.every == 0:
+                history.add(self._history_row(step_dt, limiter))
+            now = time.perf_counter()
+            if hit or (ckpt_s > 0 and now - last_ckpt >= ckpt_s):
+                ti = time.perf_counter()
+                history.write()
+                self.out_index += 1
+                self._write_snapshot(checkpoint=not hit)
+                if hit:
+                    next_k += 1
+                last_ckpt = time.perf_counter()
+                io_s += last_ckpt - ti
+            dt_max, limiter = dt_next, lim_next
+            if stop.signal:
+                raise _Stop(f"stopped by {stop.signal}")
+            if progress is not None and now - last_report > 0.25:
+                last_report = now
+                frac = (self.t - t_start) / max(cfg.run.tmax - t_start, 1e-300)
+                el = now - t0
+                progress({"t": self.t, "tmax": cfg.run.tmax, "step": self.step,
+                          "elapsed_s": el, "dt": step_dt, "limiter": self._last_limiter,
+                          "eta_s": el * (1 - frac) / frac if frac > 0 else math.nan,
+                          "steps_per_s": (self.step - step_start) / max(el, 1e-12)})
+        return io_s
+
+
+def _advice(msg: str, cfg) -> str:
+    """What to change when a step stays unphysical."""
+    hint = [f"lower run.cfl (now {cfg.run.cfl})"]
+    av = cfg.get("artificial_viscosity")
+    if av is not None and av.q > 2:
+        hint.append(f"or artificial_viscosity.q (now {av.q})")
+    tries = f" after {cfg.run.retries} retries with smaller steps" if cfg.run.retries else ""
+    return f"{msg}{tries}: {' '.join(hint)}"
+
+
+def _failed_before_start(out: Path) -> bool:
+    """A run directory whose run failed before its first snapshot: it blocks no rerun."""
+    if any((out / "snapshots").glob("snap_*.h5")) if (out / "snapshots").exists() else False:
+        return False
+    try:
+        s = json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return s.get("status") == "failed" and not s.get("snapshots")
+
+
+class _SignalStop:
+    """While active (in the main thread), SIGINT, SIGTERM and SIGHUP set ``signal`` instead of
+    interrupting a step half done; the loop stops after the step."""
+    SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
+
+    def __init__(self):
+        self.signal: str | None = None
+        self._old: dict[int, Any] = {}
+
+    def _handler(self, signum, frame):
+        self.signal = signal.Signals(signum).name
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for name in self.SIGNALS:
+                sig = getattr(signal, name, None)
+                if sig is not None:
+                    self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+        return False

@@ -144,17 +144,23 @@ def initial_fields(problem, grid, params, eos, cfg, ctx: SceneContext | None = N
                    ) -> dict[str, np.ndarray]:
     """The scene's initial state on ``grid`` (ghosts included), p converted to e, as 2D arrays."""
     ctx = ctx if ctx is not None else SceneContext(cfg)
-    init = problem.initial_state(grid, params, eos, ctx)
+    with np.errstate(all="ignore"):          # a NaN is reported by the run's check, by name
+        init = problem.initial_state(grid, params, eos, ctx)
     if not isinstance(init, dict):
         raise ConfigError(f"problem {problem.name}: initial_state must return a dict of fields, "
                           f"got {type(init).__name__}")
     out = {}
     for k, v in init.items():
-        a = np.asarray(v, dtype=np.float64)
+        try:
+            a = np.asarray(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ConfigError(f"problem {problem.name}: initial_state field {k} is not an "
+                              f"array of numbers") from None
         if a.ndim == 1:
             a = np.repeat(a[:, None], grid.nphi, axis=1)
         if k == "p":
-            k, a = "e", eos.energy(a)
+            with np.errstate(all="ignore"):
+                k, a = "e", eos.energy(a)
         if k not in FIELDS or not FIELDS[k].boundaries:
             raise ConfigError(f"problem {problem.name}: initial_state returned unknown field "
                               f"{k!r}; it gives sigma, p (or e), vr, vphi")
@@ -169,6 +175,27 @@ def initial_fields(problem, grid, params, eos, cfg, ctx: SceneContext | None = N
     if grid.geometry == "cylindrical" and "vphi" not in out:
         raise ConfigError(f"problem {problem.name}: a cylindrical scene must give vphi")
     return out
+
+
+def check_fields(state, grid) -> None:
+    """Raise PhysicalStateError naming the first non-finite or out-of-range value of the
+    evolved fields (sigma must be > 0, e >= 0) on the active cells."""
+    from .errors import PhysicalStateError
+    a = grid.active
+    for k in state.evolved:
+        x = state[k][a]
+        bad = ~np.isfinite(x)
+        why = "not finite"
+        if not bad.any() and k == "sigma":
+            bad, why = ~(x > 0), "not positive"
+        elif not bad.any() and k == "e":
+            bad, why = ~(x >= 0), "negative"
+        if bad.any():
+            i, j = np.unravel_index(int(np.argmax(bad)), x.shape)
+            raise PhysicalStateError(
+                f"the initial state is unphysical: {k} is {why} ({k}={x[i, j]!r}) in cell "
+                f"(ir={i}, jphi={j}) at r={grid.r_c[i + grid.i0]:.6g}; "
+                f"{int(bad.sum())} cell(s) are bad; nothing was written")
 
 
 def _set_threads(n: int) -> None:
@@ -251,6 +278,24 @@ class ZeusSolver:
 
     def check(self, t: float, step: int) -> None:
         self.timestep(self.state, t, step)
+
+    def check_initial(self) -> None:
+        """Every evolved field finite, sigma > 0 and e >= 0 on the active cells, before the
+        first output; the error names the field, the cell and its value."""
+        check_fields(self.state, self.grid)
+        self.check(0.0, 0)
+
+    def copy_state(self, into: dict | None = None) -> dict:
+        """The evolved fields, copied into ``into`` (reused, so no allocation per step)."""
+        ev = self.state.evolved
+        if into is None:
+            return {k: v.copy() for k, v in ev.items()}
+        for k, v in ev.items():
+            np.copyto(into[k], v)
+        return into
+
+    def restore_state(self, saved: dict) -> None:
+        self.state.restore(saved)
 
     def advance(self, dt: float, step: int) -> None:
         self.integrator.advance(dt, step)

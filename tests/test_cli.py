@@ -142,14 +142,16 @@ def test_describe_and_list(capsys):
 
 def test_unphysical_run_stops_and_keeps_snapshots(capsys, tmp_path):
     """Without viscosity at CFL 1 the strong Toro 5 collision goes negative: the run must stop
-    with the step, time and cell, and leave only good snapshots."""
+    with the step, time and cell, and leave only good snapshots (retries=0: with the default
+    retries the halved steps carry it through, see tests/test_hard_cases.py)."""
     import numpy as np
     import json
     import gridisc
     out = tmp_path / "bad"
     e = err(capsys, ["problem=riemann", "case=toro5", "q=0", "cfl=1", "dt_out=0.002",
-                     f"outdir={out}"], code=3)
+                     "retries=0", f"outdir={out}"], code=3)
     assert "step" in e and "t=" in e and "cell" in e and "last good snapshot" in e
+    assert "lower run.cfl" in e
     snaps = sorted((out / "snapshots").glob("snap_*.h5"))
     assert len(snaps) >= 2
     for s in snaps:

@@ -1,6 +1,7 @@
 """Outputs under faults: the umask is respected, a killed write's temporary file is removed by
 the next run, and a failing disk gives one OutputError with everything earlier intact."""
 import errno
+import json
 import os
 import stat
 import subprocess
@@ -152,7 +153,11 @@ def test_disk_full_mid_run_keeps_earlier_outputs(tmp_path, monkeypatch):
     assert [p.name for p in snaps] == ["snap_00000.h5", "snap_00001.h5"]
     last = gridisc.load(snaps[-1])
     hist = gridisc.load_history(out, pandas=False)
-    assert hist["step"][-1] == last.step and np.all(np.diff(hist["step"]) == 1)
+    # the history is written before each snapshot, so it holds every row up to the failed
+    # output (a record of what the run computed); a restart from the last snapshot cuts it back
+    assert hist["step"][-1] >= last.step and np.all(np.diff(hist["step"]) == 1)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "io_error" and summary["last_good_snapshot"] == str(snaps[-1])
     assert _temporaries(out) == []
 
 
