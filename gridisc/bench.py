@@ -45,18 +45,13 @@ def stream_triad(threads: int, n: int = 1 << 24, repeat: int = 5) -> float:
 
 
 def _parse(argv: list[str]) -> dict:
-    opts = {"sizes": "256x512,512x1024,1024x2048", "threads": "1", "steps": "20",
-            "warmup": "3", "outdir": ""}
-    for a in argv:
-        if "=" not in a:
-            raise ConfigError(f"bench: expected key=value, got {a!r}")
-        k, v = a.split("=", 1)
-        if k not in opts:
-            raise ConfigError(f"bench: unknown key {k!r}; keys: {', '.join(opts)}")
-        opts[k] = v
+    from .words import parse_words, split_list
+    opts = parse_words(argv, {"sizes": "256x512,512x1024,1024x2048", "threads": "1",
+                              "steps": "20", "warmup": "3", "outdir": ""}, where="bench")
     try:
-        sizes = [tuple(int(x) for x in s.lower().split("x")) for s in opts["sizes"].split(",")]
-        threads = [int(t) for t in opts["threads"].split(",")]
+        sizes = [tuple(int(x) for x in s.lower().split("x"))
+                 for s in split_list(opts["sizes"], "sizes", where="bench")]
+        threads = [int(t) for t in split_list(opts["threads"], "threads", where="bench")]
         steps, warmup = int(opts["steps"]), int(opts["warmup"])
     except ValueError:
         raise ConfigError("bench: sizes=NRxNPHI[,...] threads=N[,...] steps=N warmup=N") \

@@ -1,6 +1,7 @@
 """The command line: ``python -m gridisc [command] key=value ...``.
 
-Commands: ``run`` (the default), ``describe``, ``list``. Errors a user can cause are printed on
+Commands (``gridisc.commands.COMMANDS``, listed by ``--help``): ``run`` (the default),
+``describe``, ``list``, ``study``, ``bench``, ``sweep``. Errors a user can cause are printed on
 one line without a traceback, with a non-zero exit status (2 for bad input, 3 for a run that
 became unphysical).
 """
@@ -12,12 +13,7 @@ import math
 import os
 import sys
 
-USAGE = """usage: python -m gridisc [run] key=value ...     run a scene (problem=shock q=1.41 ...)
-       python -m gridisc describe key=value ...  list every valid key of a scene
-       python -m gridisc describe --markdown     all parameter tables (docs/parameters.md)
-       python -m gridisc list                    list the problems
-keys are section.key=value, or a bare key=value when unique; config=file.toml adds a file layer.
-docs: docs/running.md"""
+
 
 
 def _fmt_time(s: float) -> str:
@@ -96,12 +92,16 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     from .errors import ConfigError, GridiscError, PhysicalStateError
+    from .commands import COMMANDS, command_help, usage
     if argv and argv[0] in ("-h", "--help", "help"):
-        print(USAGE)
+        print(usage())
         return 0
     cmd = "run"
     if argv and "=" not in argv[0]:
         cmd = argv.pop(0)
+    if cmd in COMMANDS and any(a in ("-h", "--help") for a in argv):
+        print(command_help(cmd))
+        return 0
     try:
         if cmd == "list":
             from .problems import available, builtin_dir, doc_line
@@ -131,10 +131,11 @@ def main(argv: list[str] | None = None) -> int:
                 prog.close()
             _print_results(summary)
             return 0
-        if cmd in ("study", "bench"):
+        if cmd in ("study", "bench", "sweep"):
             from . import commands
             return commands.dispatch(cmd, argv)
-        print(f"error: unknown command {cmd!r}\n{USAGE}", file=sys.stderr)
+        print(f"error: unknown command {cmd!r}; commands: {', '.join(COMMANDS)} "
+              f"(python -m gridisc --help)", file=sys.stderr)
         return 2
     except PhysicalStateError as exc:
         print(f"error: {exc}", file=sys.stderr)

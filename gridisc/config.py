@@ -152,14 +152,10 @@ def _toml_value(v: Any) -> str:
 # parsing and conversion
 
 def parse_argv(args: list[str]) -> list[tuple[str, str]]:
-    """Split ``key=value`` words; anything else is an error."""
-    pairs = []
-    for a in args:
-        if "=" not in a or a.startswith("="):
-            raise ConfigError(f"expected key=value, got {a!r}")
-        k, v = a.split("=", 1)
-        pairs.append((k.strip(), v.strip()))
-    return pairs
+    """Split ``key=value`` words; anything else, or a key given twice (except ``config=``,
+    whose files stack), is an error. The one word parser is :mod:`gridisc.words`."""
+    from .words import split_words
+    return split_words(args)
 
 
 def load_toml(path: str) -> dict[str, Any]:

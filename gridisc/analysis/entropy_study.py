@@ -5,7 +5,8 @@ HLLC reference at each nr (and a finer one), and the ``riemann`` Sod tube agains
 solution; writes one CSV row per run, the figures and a report that checks the paper's claims
 against the measured numbers. Runs go to ``<outdir>/runs/<name>/``; a finished run made by the
 same command words and the same code version is not run again, so a study can be resumed or
-extended (and a code change reruns everything).
+extended (and a code change reruns everything). The runs go through :mod:`gridisc.runner`
+(``engine=local workers=N`` or ``engine=dask``; ``retries=`` reruns a failed run).
 
     python -m gridisc study entropy                                   # the full default study
     python -m gridisc study entropy q=0,0.5,1.41 nr=100,1000 solvers=zeus,hllc outdir=studies/x
@@ -13,14 +14,14 @@ extended (and a code change reruns everything).
 from __future__ import annotations
 
 import csv
-import json
-import os
+import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
+from ..runner import Engine, RunSpec, check_engine, run_specs
+from ..words import convert_list, parse_words, split_list
 
 DEFAULTS = {
     "q": "0,0.25,0.5,0.75,1,1.41,2,2.41,3",
@@ -30,55 +31,49 @@ DEFAULTS = {
     "problems": "linear,shock,riemann",
     "riemann_nr": "100,300,1000,3000",
     "workers": "2",
+    "engine": "local",             # or dask (see docs/sweeps.md)
+    "scheduler": "",
+    "retries": "0",
     "outdir": "studies/entropy",
 }
 KEYS = tuple(DEFAULTS)
 
 
 def parse(argv: list[str]) -> dict[str, Any]:
-    opts = dict(DEFAULTS)
-    for a in argv:
-        if "=" not in a:
-            raise ConfigError(f"study entropy: expected key=value, got {a!r}")
-        k, v = a.split("=", 1)
-        if k not in opts:
-            import difflib
-            close = difflib.get_close_matches(k, KEYS, n=1)
-            hint = f"; did you mean {close[0]}?" if close else ""
-            raise ConfigError(f"study entropy: unknown key {k!r}{hint} keys: {', '.join(KEYS)}")
-        opts[k] = v
+    W = "study entropy"
+    opts = parse_words(argv, DEFAULTS, where=W)
 
-    def floats(key):
-        try:
-            vals = [float(x) for x in opts[key].split(",") if x]
-        except ValueError:
-            raise ConfigError(f"study entropy: {key}={opts[key]!r} must be a comma list of "
-                              f"numbers") from None
-        if any(v < 0 for v in vals):
+    def floats(key, allow_empty=False):
+        vals = convert_list(opts[key], key, float, "numbers", where=W, allow_empty=allow_empty)
+        if any(not v >= 0 for v in vals):
             raise ConfigError(f"study entropy: {key} values must be >= 0")
         return vals
 
-    def ints(key):
-        vals = floats(key)
+    def ints(key, allow_empty=False):
+        vals = floats(key, allow_empty)
         if any(v != int(v) or v < 4 for v in vals):
             raise ConfigError(f"study entropy: {key} values must be integers >= 4")
         return [int(v) for v in vals]
 
     out = {"q": floats("q"), "nr": ints("nr"), "riemann_nr": ints("riemann_nr"),
-           "solvers": [s for s in opts["solvers"].split(",") if s],
-           "problems": [p for p in opts["problems"].split(",") if p],
+           "solvers": split_list(opts["solvers"], "solvers", where=W),
+           "problems": split_list(opts["problems"], "problems", where=W),
            "outdir": Path(opts["outdir"])}
-    out["hllc_nr"] = ints("hllc_nr") if opts["hllc_nr"] else sorted(set(out["nr"]) | {30000})
+    out["hllc_nr"] = ints("hllc_nr", True) or sorted(set(out["nr"]) | {30000})
     for s in out["solvers"]:
         if s not in ("zeus", "hllc"):
             raise ConfigError(f"study entropy: unknown solver {s!r}; use zeus, hllc")
     for p in out["problems"]:
         if p not in ("linear", "shock", "riemann"):
             raise ConfigError(f"study entropy: unknown problem {p!r}; use linear, shock, riemann")
+    out["workers"] = check_engine(opts["engine"], opts["workers"], opts["scheduler"], W)
+    out["engine"], out["scheduler"] = opts["engine"], opts["scheduler"]
     try:
-        out["workers"] = max(1, int(opts["workers"]))
+        out["retries"] = int(opts["retries"])
     except ValueError:
-        raise ConfigError("study entropy: workers must be an integer") from None
+        out["retries"] = -1
+    if out["retries"] < 0:
+        raise ConfigError(f"study entropy: retries={opts['retries']!r} must be an integer >= 0")
     return out
 
 
@@ -109,70 +104,29 @@ def plan(opts) -> list[dict[str, Any]]:
     return runs
 
 
-STAMP = "study_run.json"      # in each run directory: the words and code version that made it
-
-
-def _run_one(words: list[str], outdir: str) -> dict:
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-    import gridisc
-    summary = gridisc.run([*words, f"outdir={outdir}", "overwrite=true"])
-    (Path(outdir) / STAMP).write_text(json.dumps({"words": words,
-                                                  "gridisc_version": gridisc.code_version()}))
-    return summary
-
-
-def reusable(run_dir: Path, words: list[str], version: str) -> dict | None:
-    """The summary of a finished run made by the same words and code version, else None."""
-    try:
-        stamp = json.loads((run_dir / STAMP).read_text())
-        summary = json.loads((run_dir / "summary.json").read_text())
-    except (OSError, ValueError):
-        return None
-    if stamp.get("words") != words or stamp.get("gridisc_version") != version or \
-            summary.get("status") != "ok":
-        return None
-    return summary
-
-
 def run_all(opts, runs, log=print) -> list[dict]:
-    root = opts["outdir"] / "runs"
-    root.mkdir(parents=True, exist_ok=True)
-    from .. import code_version
-    version = code_version()
-    todo, done = [], []
-    for r in runs:
-        old = reusable(root / r["name"], r["words"], version)
-        if old is not None:
-            done.append({**r, "summary": old})
-        else:
-            todo.append(r)
-    log(f"study entropy: {len(runs)} runs, {len(done)} already on disk, {len(todo)} to run "
-        f"on {opts['workers']} worker(s)")
-    t0 = time.perf_counter()
-    if todo and opts["workers"] == 1:
-        for k, r in enumerate(todo, 1):          # in this process: no pool start-up cost
-            s = _run_one(r["words"], str(root / r["name"]))
-            done.append({**r, "summary": s})
-            log(f"  [{k}/{len(todo)}] {r['name']}: {s['steps']} steps, "
-                f"{s['wall_time_s']:.2f} s  (elapsed {time.perf_counter() - t0:.0f} s)")
-    elif todo:
-        import multiprocessing as mp
-        with ProcessPoolExecutor(max_workers=opts["workers"],
-                                 mp_context=mp.get_context("spawn")) as pool:
-            futs = {pool.submit(_run_one, r["words"], str(root / r["name"])): r for r in todo}
-            for k, f in enumerate(as_completed(futs), 1):
-                r = futs[f]
-                s = f.result()
-                done.append({**r, "summary": s})
-                el = time.perf_counter() - t0
-                log(f"  [{k}/{len(todo)}] {r['name']}: {s['steps']} steps, "
-                    f"{s['wall_time_s']:.2f} s  (elapsed {el:.0f} s)")
-    return done
+    """Run (or reuse) every planned run through :mod:`gridisc.runner`; each result is the
+    plan's dict plus its ``summary`` (and ``status``/``error`` when it failed)."""
+    specs = [RunSpec(r["name"], tuple(r["words"])) for r in runs]
+    with Engine(opts.get("engine", "local"), opts["workers"], opts.get("scheduler", ""),
+                where="study entropy") as eng:
+        res = run_specs(specs, Path(opts["outdir"]) / "runs", eng,
+                        retries=opts.get("retries", 0), log=log, label="study entropy")
+    out = []
+    for r, res_ in zip(runs, res):
+        d = {**r, "summary": res_.summary}
+        if not res_.ok:
+            d.update(status="failed", error=res_.error)
+        out.append(d)
+    return out
 
 
 def table_rows(results: list[dict]) -> list[dict]:
+    """One row per finished run (failed runs are left out: see :func:`failed_rows`)."""
     rows = []
     for r in results:
+        if r.get("status") == "failed":
+            continue
         s = r["summary"]
         row = {"problem": r["problem"], "solver": r["solver"],
                "q": "" if r["q"] is None else r["q"], "nr": r["nr"]}
@@ -186,6 +140,12 @@ def table_rows(results: list[dict]) -> list[dict]:
     rows.sort(key=lambda r: (r["problem"], r["solver"], r["q"] if r["q"] != "" else -1,
                              r["nr"]))
     return rows
+
+
+def failed_rows(results: list[dict]) -> list[dict]:
+    return [{"problem": r["problem"], "solver": r["solver"],
+             "q": "" if r["q"] is None else r["q"], "nr": r["nr"], "status": "failed",
+             "error": r["error"]} for r in results if r.get("status") == "failed"]
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
@@ -212,7 +172,11 @@ def main(argv: list[str]) -> int:
     runs = plan(opts)
     results = run_all(opts, runs, log=lambda m: print(m, flush=True))
     rows = table_rows(results)
-    write_csv(opts["outdir"] / "table.csv", rows)
+    failed = failed_rows(results)
+    # a failed run is a row with its error (the columns status, error appear only then); the
+    # figures and the report are made from the runs that finished
+    write_csv(opts["outdir"] / "table.csv",
+              [{**r, "status": "ok", "error": ""} for r in rows] + failed if failed else rows)
     from .entropy_report import write_report
     from .plots import entropy_figures
     figs = entropy_figures(rows, opts["outdir"])
@@ -222,4 +186,8 @@ def main(argv: list[str]) -> int:
     print(f"figures: {', '.join(str(f) for f in figs)}")
     print(f"report: {report}")
     print(f"study wall time: {wall:.0f} s")
+    if failed:
+        print(f"study entropy: {len(failed)} run(s) failed (their rows in table.csv say why); "
+              f"rerun the same command to retry them", file=sys.stderr)
+        return 1
     return 0

@@ -1,0 +1,143 @@
+"""The runner (reuse by stamp, failures, lost workers) and the one key=value parser."""
+import json
+from pathlib import Path
+
+import pytest
+
+import gridisc
+from gridisc.errors import ConfigError
+from gridisc.runner import STAMP, Engine, InlineExecutor, RunSpec, run_specs
+from gridisc.words import convert_list, parse_bracket, parse_words, split_list, split_words
+
+HERE = Path(__file__).resolve().parent
+
+
+@pytest.fixture(autouse=True)
+def scenes(monkeypatch):
+    monkeypatch.setenv("GRIDISC_PROBLEMS", str(HERE / "problems"))
+
+
+def spec(beta, *extra):
+    return RunSpec(f"b{beta}", ("problem=threshold", f"beta={beta}", *extra))
+
+
+def quiet(m):
+    pass
+
+
+# --- words --------------------------------------------------------------------------------
+
+def test_split_words_and_duplicates():
+    assert split_words(["a=1", "b= x ", "c=p=q"]) == [("a", "1"), ("b", "x"), ("c", "p=q")]
+    with pytest.raises(ConfigError, match="nr is given twice"):
+        split_words(["nr=1", "q=2", "nr=3"])
+    # config files stack, so config= may repeat
+    assert len(split_words(["config=a.toml", "config=b.toml"])) == 2
+    with pytest.raises(ConfigError, match="expected key=value"):
+        split_words(["nr"])
+    with pytest.raises(ConfigError, match="expected key=value"):
+        split_words(["=3"])
+
+
+def test_duplicate_key_on_the_command_line(capsys):
+    from gridisc.cli import main
+    assert main(["problem=shock", "nr=100", "nr=200", "outdir=/nonexistent/never"]) == 2
+    e = capsys.readouterr().err.strip()
+    assert e.startswith("error: ") and len(e.splitlines()) == 1 and "given twice" in e
+    # and through the config parser that existing callers use
+    from gridisc.config import parse_argv
+    with pytest.raises(ConfigError, match="given twice"):
+        parse_argv(["q=1", "q=2"])
+
+
+def test_lists_and_brackets():
+    assert split_list("a, b,c") == ["a", "b", "c"]
+    assert split_list("bracket(2,20),x") == ["bracket(2,20)", "x"]
+    assert split_list("", allow_empty=True) == []
+    for bad in ("", ",", "a,,b"):
+        with pytest.raises(ConfigError):
+            split_list(bad, "q")
+    assert convert_list("1,2.5", "q", float, "numbers") == [1.0, 2.5]
+    with pytest.raises(ConfigError, match="comma list of numbers"):
+        convert_list("1,x", "q", float, "numbers")
+    assert parse_bracket("bracket(2, 20)") == (2.0, 20.0)
+    assert parse_bracket("2,20") is None
+    for bad, msg in (("bracket(20,2)", "lo < hi"), ("bracket(2,2)", "lo < hi"),
+                     ("bracket(2)", "two numbers"), ("bracket(a,b)", "two numbers"),
+                     ("bracket(2,inf)", "finite"), ("bracket(2,3", "bracket(lo,hi)")):
+        with pytest.raises(ConfigError, match=msg.replace("(", r"\(").replace(")", r"\)")):
+            parse_bracket(bad, "beta")
+
+
+def test_parse_words_fixed_keys():
+    assert parse_words(["steps=3"], {"steps": "1", "outdir": ""}) == {"steps": "3",
+                                                                      "outdir": ""}
+    with pytest.raises(ConfigError, match="did you mean steps"):
+        parse_words(["stepz=3"], {"steps": "1"}, where="bench")
+    with pytest.raises(ConfigError, match="given twice"):
+        parse_words(["steps=3", "steps=4"], {"steps": "1"})
+
+
+# --- the runner ----------------------------------------------------------------------------
+
+def test_reuse_by_words_and_version(tmp_path, monkeypatch):
+    specs = [spec(b) for b in (1, 2, 3)]
+    res = run_specs(specs, tmp_path, InlineExecutor(), log=quiet)
+    assert [r.status for r in res] == ["ok"] * 3 and not any(r.reused for r in res)
+    assert [r.summary["results"]["fragmented"] for r in res] == [True, True, True]
+    for r in res:
+        stamp = json.loads((Path(r.outdir) / STAMP).read_text())
+        assert stamp["words"] == list(r.spec.words)
+        assert stamp["gridisc_version"] == gridisc.code_version()
+    lines = []
+    res2 = run_specs(specs + [spec(9)], tmp_path, InlineExecutor(), log=lines.append)
+    assert [r.reused for r in res2] == [True, True, True, False]
+    assert "1 to run" in lines[0] and "3 reused" in lines[0]
+    assert res2[3].summary["results"]["fragmented"] is False
+    # a run made under another name with the same words is found too
+    moved = [RunSpec("other-name", specs[0].words)]
+    assert run_specs(moved, tmp_path, InlineExecutor(), log=quiet)[0].reused
+    # another code version: nothing is reused
+    monkeypatch.setattr(gridisc, "code_version", lambda: "0.0.0+other")
+    res3 = run_specs(specs, tmp_path, InlineExecutor(), log=quiet)
+    assert not any(r.reused for r in res3)
+
+
+def test_failed_run_recorded_and_campaign_goes_on(tmp_path):
+    specs = [spec(b, "explode=2") for b in (1, 2, 3)]
+    lines = []
+    res = run_specs(specs, tmp_path, InlineExecutor(), retries=1, log=lines.append)
+    assert [r.status for r in res] == ["ok", "failed", "ok"]
+    assert "synthetic failure at beta=2" in res[1].error and res[1].attempts == 2
+    assert any("retry 1/1" in ln for ln in lines)
+    # the stamp is written only after success
+    assert not (tmp_path / "b2" / STAMP).exists() and (tmp_path / "b1" / STAMP).exists()
+    # one progress line per finished run, with done/total and an ETA
+    prog = [ln for ln in lines if ln.lstrip().startswith("[")]
+    assert len(prog) == 3 and "[3/3]" in prog[-1] and all("ETA" in ln for ln in prog)
+    # a failed run is tried again next time, and the finished ones are reused
+    res2 = run_specs(specs, tmp_path, InlineExecutor(), log=quiet)
+    assert [r.reused for r in res2] == [True, False, True]
+
+
+def test_lost_worker_loses_nothing_finished(tmp_path):
+    """A worker process that dies mid-run breaks the local pool: the runs in flight are
+    failed ('worker lost'), every run that had finished is kept, and a rerun reuses them."""
+    specs = [spec(b, "die=4") for b in (1, 2, 3, 4)]
+    with Engine("local", 2) as eng:
+        res = run_specs(specs, tmp_path, eng, log=quiet)
+    by = {r.spec.name: r for r in res}
+    assert by["b4"].status == "failed" and "worker lost" in by["b4"].error
+    ok = [r.spec.name for r in res if r.ok]
+    for name in ok:
+        assert (tmp_path / name / STAMP).exists()
+    rest = [s for s in specs if s.name != "b4"]           # (b4 would kill this process)
+    res2 = run_specs(rest, tmp_path, InlineExecutor(), log=quiet)
+    assert sum(r.reused for r in res2) == len(ok) and all(r.ok for r in res2)
+
+
+def test_results_come_back_through_the_executor(tmp_path):
+    """The summary is what the worker returned, not re-read from the coordinator's disk."""
+    res = run_specs([spec(5)], tmp_path, InlineExecutor(), log=quiet)[0]
+    (Path(res.outdir) / "summary.json").unlink()
+    assert res.summary["results"]["beta_seen"] == 5.0

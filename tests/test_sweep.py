@@ -1,0 +1,216 @@
+"""``python -m gridisc sweep``: local and dask give one table, resume after a kill, failed
+rows, bracketing a known boundary in the expected number of rounds, and bad input."""
+import csv
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gridisc.cli import main
+from gridisc.runner import STAMP, InlineExecutor
+
+HERE = Path(__file__).resolve().parent
+TIMES = ("wall_time_s", "elapsed_s", "cpu_hours")        # all that may differ between runs
+SHOCK = ["problem=shock", "q=0,1.41", "nr=100,200", "tmax=0.2"]
+
+
+@pytest.fixture(autouse=True)
+def scenes(monkeypatch):
+    monkeypatch.setenv("GRIDISC_PROBLEMS", str(HERE / "problems"))
+
+
+def table(path):
+    with open(path) as fh:
+        return [{k: v for k, v in r.items() if k not in TIMES} for r in csv.DictReader(fh)]
+
+
+def err(capsys, argv, code=2):
+    assert main(argv) == code
+    e = capsys.readouterr().err.strip()
+    assert "Traceback" not in e
+    assert len(e.splitlines()) == 1 and e.startswith("error: "), e
+    return e
+
+
+def test_local_and_dask_identical(tmp_path, capsys):
+    from distributed import LocalCluster
+    assert main(["sweep", *SHOCK, "workers=2", f"outdir={tmp_path / 'local'}"]) == 0
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      scheduler_kwargs={"dashboard": False}) as cluster:
+        assert main(["sweep", *SHOCK, "engine=dask", f"scheduler={cluster.scheduler_address}",
+                     f"outdir={tmp_path / 'dask'}"]) == 0
+    a, b = table(tmp_path / "local" / "table.csv"), table(tmp_path / "dask" / "table.csv")
+    assert a == b and len(a) == 4
+    assert list(a[0])[:2] == ["q", "nr"]                     # named as on the command line
+    assert {(r["q"], r["nr"]) for r in a} == {(q, n) for q in ("0", "1.41")
+                                              for n in ("100", "200")}
+    assert all(r["status"] == "ok" and r["error"] == "" and int(r["steps"]) > 0 for r in a)
+    assert "shock_radius" in a[0] and "max_entropy_change" in a[0]   # the scene's results
+    # extend: only the new values run, and it says how many it reused
+    capsys.readouterr()
+    assert main(["sweep", "problem=shock", "q=0,1.41,2", "nr=100,200", "tmax=0.2",
+                 "workers=1", f"outdir={tmp_path / 'local'}"]) == 0
+    out = capsys.readouterr().out
+    assert "6 runs, 4 reused" in out and "2 to run" in out
+    assert len(table(tmp_path / "local" / "table.csv")) == 6
+
+
+def test_resume_after_kill(tmp_path, capsys):
+    words = ["sweep", "problem=threshold", "beta=1,2,3,4,5,6", "delay=0.4", "workers=1"]
+    env = {**os.environ, "GRIDISC_PROBLEMS": str(HERE / "problems")}
+    d = tmp_path / "killed"
+    p = subprocess.Popen([sys.executable, "-m", "gridisc", *words, f"outdir={d}"], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while len(list(d.glob(f"runs/*/{STAMP}"))) < 2 and time.time() < deadline:
+            time.sleep(0.05)
+    finally:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+    finished = len(list(d.glob(f"runs/*/{STAMP}")))
+    assert 2 <= finished < 6 and not (d / "table.csv").exists()
+    capsys.readouterr()
+    assert main([*words, f"outdir={d}"]) == 0
+    out = capsys.readouterr().out
+    assert f"6 runs, {finished} reused" in out
+    assert sum(ln.lstrip().startswith("[") for ln in out.splitlines()) == 6 - finished
+    assert main([*words, f"outdir={tmp_path / 'whole'}"]) == 0
+    resumed, whole = table(d / "table.csv"), table(tmp_path / "whole" / "table.csv")
+    assert resumed == whole and len(whole) == 6 and all(r["status"] == "ok" for r in whole)
+    assert [r["fragmented"] for r in whole] == ["True"] * 6     # threshold 7.3 > every beta
+
+
+def test_failed_run_is_a_row(tmp_path, capsys):
+    d = tmp_path / "s"
+    assert main(["sweep", "problem=threshold", "beta=1,2,9", "explode=2", "workers=1",
+                 f"outdir={d}"]) == 1
+    assert "1 of 3 run(s) failed" in capsys.readouterr().err
+    rows = {r["beta"]: r for r in table(d / "table.csv")}
+    assert rows["2"]["status"] == "failed" and "synthetic failure at beta=2" in rows["2"]["error"]
+    assert rows["1"]["status"] == "ok" and rows["1"]["fragmented"] == "True"
+    assert rows["9"]["status"] == "ok" and rows["9"]["fragmented"] == "False"
+    # the scene names its table columns: exactly those, and not the list-valued result
+    cols = list(next(csv.DictReader(open(d / "table.csv"))))
+    assert cols[:4] == ["beta", "fragmented", "beta_seen", "n_clumps"] and "profile" not in cols
+
+
+def expected_rounds(width, tol, k):
+    """Each round splits every bracket into k + 1 equal parts (round 1 evaluates both ends
+    and k values between them), so after n rounds the width is W / (k + 1)**n."""
+    return math.ceil(math.log(width / tol) / math.log(k + 1))
+
+
+@pytest.mark.parametrize("thresholds,slots,k", [("7.3", 2, 2), ("7.3,11.1", 2, 1),
+                                                ("7.3", 4, 4)])
+def test_bracketing_converges_in_the_expected_rounds(tmp_path, thresholds, slots, k):
+    """bracket(2,20), tol=0.5: with one point and 2 free slots, 2 values per round (k = 2):
+    18 / 3**n <= 0.5 needs n = 4 rounds; two points share the slots (k = 1, bisection):
+    18 / 2**n <= 0.5 needs n = 6; one point on 4 slots: 18 / 5**n <= 0.5 needs n = 3."""
+    from gridisc import sweep
+    from gridisc.analysis import bracket
+    opts = sweep.parse(["problem=threshold", "beta=bracket(2,20)", "tol=0.5",
+                        f"threshold={thresholds}", f"outdir={tmp_path}"])
+    points, assigns, results = bracket.run(opts, InlineExecutor(), slots, log=lambda m: None)
+    n = expected_rounds(18, 0.5, k)
+    assert n == {1: 6, 2: 4, 4: 3}[k]
+    for p in points:
+        thr = float(p.assign.get("threshold", thresholds))
+        assert p.status == "converged" and p.rounds == n
+        assert p.lo < thr <= p.hi and p.hi - p.lo <= 0.5
+        assert len(p.evals) == (k + 2) + k * (n - 1)        # no value evaluated twice
+    assert len(results) == sum(len(p.evals) for p in points)
+
+
+def test_bracket_command_writes_boundary_and_figure(tmp_path, capsys):
+    d = tmp_path / "b"
+    argv = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "nr=8,16",
+            "threshold=7.3,11.1", "workers=1", f"outdir={d}"]
+    assert main(argv) == 0
+    rows = list(csv.DictReader(open(d / "boundary.csv")))
+    assert len(rows) == 4
+    for r in rows:
+        lo, hi = float(r["beta_fragmented"]), float(r["beta_not_fragmented"])
+        assert lo < float(r["threshold"]) <= hi and hi - lo <= 0.5 + 1e-12
+        assert r["status"] == "converged" and float(r["cpu_hours"]) > 0
+        assert float(r["wall_time_per_run_s"]) > 0 and int(r["runs"]) > 0
+    assert (d / "boundary.png").stat().st_size > 0
+    runs = len(table(d / "table.csv"))
+    assert runs == sum(int(r["runs"]) for r in rows)
+    # rerun: every round is found on disk
+    capsys.readouterr()
+    assert main(argv) == 0
+    assert f"({runs} runs, {runs} reused)" in capsys.readouterr().out
+
+
+def test_bracket_predicate_must_be_a_boolean_result(tmp_path, capsys):
+    base = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=5", "workers=1"]
+    e = err(capsys, [*base, "predicate=n_clumps", f"outdir={tmp_path / 'a'}"])
+    assert "is not a boolean result" in e
+    e = err(capsys, [*base, "predicate=nosuch", f"outdir={tmp_path / 'b'}"])
+    assert "no 'nosuch'" in e and "fragmented" in e
+    # predicate= names any boolean result (here the same one, spelled out)
+    assert main([*base, "predicate=fragmented", f"outdir={tmp_path / 'c'}"]) == 0
+
+
+BAD = [
+    (["beta=bracket(20,2)", "tol=1"], "lo < hi"),
+    (["beta=bracket(2,2)", "tol=1"], "lo < hi"),
+    (["beta=bracket(2,20)"], "needs tol="),
+    (["beta=bracket(2,20)", "tol=0"], "must be a number > 0"),
+    (["beta=1,2", "tol=1"], "only go with a key=bracket"),
+    (["betta=1,2"], "did you mean"),
+    (["beta=1,2", "nrr=8"], "unknown key 'nrr'"),
+    (["beta=,"], "empty list"),
+    (["beta=1,,2"], "empty item"),
+    (["beta=1,1"], "lists a value twice"),
+    (["beta=1,2", "beta=3"], "given twice"),
+    (["beta=1,x"], "is not a valid float"),
+    (["beta=1,2", "engine=spark"], "is not one of local, dask"),
+    (["beta=1,2", "workers=0"], "workers"),
+    (["beta=1,2", "scheduler=tcp://x:1"], "scheduler= is for engine=dask"),
+    (["beta=1,2", "overwrite=true"], "set by the sweep"),
+    (["beta=1,2", "beta=bracket(1,2)", "tol=1"], "given twice"),
+]
+
+
+@pytest.mark.parametrize("words,msg", BAD, ids=[" ".join(w) for w, _ in BAD])
+def test_bad_input_one_line_no_run(capsys, tmp_path, words, msg):
+    d = tmp_path / "s"
+    e = err(capsys, ["sweep", "problem=threshold", *words, f"outdir={d}"])
+    assert msg in e, e
+    assert not list(d.glob("runs/*"))
+
+
+def test_missing_outdir(capsys):
+    assert "give outdir=" in err(capsys, ["sweep", "problem=threshold", "beta=1,2"])
+
+
+def test_dask_not_installed(capsys, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    d = tmp_path / "s"
+    e = err(capsys, ["sweep", "problem=threshold", "beta=1,2", "engine=dask", f"outdir={d}"])
+    assert 'pip install -e ".[dask]"' in e
+    assert not list(d.glob("runs/*"))
+
+
+def test_unreachable_scheduler(capsys, tmp_path, monkeypatch):
+    import socket
+    from gridisc import runner
+    monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 1.0)
+    with socket.socket() as s:                 # a free port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    d = tmp_path / "s"
+    t = time.perf_counter()
+    e = err(capsys, ["sweep", "problem=threshold", "beta=1,2", "engine=dask",
+                     f"scheduler=tcp://127.0.0.1:{port}", f"outdir={d}"])
+    assert "cannot reach the dask scheduler" in e and time.perf_counter() - t < 10
+    assert not list(d.glob("runs/*"))
