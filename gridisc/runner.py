@@ -12,8 +12,9 @@ Results come back through the executor (the worker returns the summary); the onl
 coordinator and the workers share is ``root``, which each worker writes its run into.
 
 Engines (:class:`Engine`): ``local`` (a process pool with ``workers`` processes; 1 runs in this
-process) and ``dask`` (a ``dask.distributed`` client: ``scheduler=ADDRESS`` for an existing
-cluster, else a ``LocalCluster`` of ``workers`` single-threaded processes on 127.0.0.1).
+process) and ``dask`` (a ``dask.distributed`` client: ``scheduler=ADDRESS``, or
+``scheduler=FILE.json``, the file a scheduler writes, for an existing cluster; else a
+``LocalCluster`` of ``workers`` single-threaded processes on 127.0.0.1).
 A run that raises is recorded as failed with its error and does not stop the campaign;
 ``retries`` reruns it that many times. A worker lost mid-run counts as a failed attempt
 (dask itself moves the task to another worker first).
@@ -200,8 +201,16 @@ class Engine:
             raise ConfigError(f'{self.where}: engine=dask needs dask.distributed, which is not '
                               f'installed: pip install -e ".[dask]"') from None
         if self.scheduler:
+            # an address (tcp://host:8786), or the JSON file a scheduler writes (dask-mpi,
+            # dask scheduler --scheduler-file)
+            where = {"address": self.scheduler}
+            if self.scheduler.endswith(".json"):
+                if not Path(self.scheduler).is_file():
+                    raise ConfigError(f"{self.where}: scheduler file {self.scheduler} does not "
+                                      f"exist (start the scheduler first)")
+                where = {"scheduler_file": self.scheduler}
             try:
-                self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
+                self._client = Client(**where, timeout=CONNECT_TIMEOUT_S)
             except Exception as exc:
                 raise ConfigError(f"{self.where}: cannot reach the dask scheduler at "
                                   f"{self.scheduler} within {CONNECT_TIMEOUT_S:g} s "

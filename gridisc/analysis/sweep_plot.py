@@ -61,11 +61,12 @@ def boundary_figure(rows: list[dict], key: str, predicate: str, others: list[str
         axc.plot(xs_s, [_num(r["cpu_hours"]) for r in rs], "s-", color=color)
         for xv, r in zip(xs_s, rs):
             axc.annotate(f"{_num(r['wall_time_per_run_s']):.2g} s/run", (xv, _num(r["cpu_hours"])),
-                         textcoords="offset points", xytext=(4, 4), fontsize=7, color=color)
+                         textcoords="offset points", xytext=(4, 4 - 9 * s), fontsize=7,
+                         color=color)
             if r["status"] != "converged":
                 ax.annotate(r["status"], (xv, ax.get_ylim()[0]), fontsize=7, color=color)
     ax.set_ylabel(f"{key} at the {predicate} boundary")
-    ax.set_title(f"{key}: largest {predicate} and smallest not {predicate} (error bar)")
+    ax.set_title(f"{key} where {predicate} flips (error bar: the bracket)")
     ax.legend(fontsize=8)
     axc.set_ylabel("CPU-hours per point")
     axc.set_xlabel(xk or "point")
