@@ -82,8 +82,10 @@ def update(p: Point, predicate: str, tol: float) -> None:
         p.status = "converged"
 
 
-def run(opts, executor, slots: int, log=print) -> tuple[list[Point], list, list]:
-    """The rounds. Returns the points, and every run's (assignment, result) in order."""
+def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
+    """The rounds. ``slots``: how many runs execute at once (an int, or a callable asked
+    each round, since a cluster's workers may still be arriving). Returns the points, and
+    every run's (assignment, result) in order."""
     from ..sweep import grid, make_spec, validate
     key, lo, hi = opts["bracket"]
     tol, predicate = opts["tol"], opts["predicate"]
@@ -94,7 +96,7 @@ def run(opts, executor, slots: int, log=print) -> tuple[list[Point], list, list]
         active = [p for p in points if p.status == "running"]
         if not active:
             break
-        k = max(1, slots // len(active))
+        k = max(1, (slots() if callable(slots) else slots) // len(active))
         batch = [(p, v) for p in active for v in values_in(p.lo, p.hi, k, rnd == 0)
                  if v not in p.evals]
         specs = [make_spec(opts, {**p.assign, key: repr(v)}) for p, v in batch]
@@ -152,7 +154,7 @@ def main(opts, log) -> int:
     except OSError as exc:
         raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
     with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
-        points, assigns, results = run(opts, eng, eng.slots, log)
+        points, assigns, results = run(opts, eng, lambda: eng.slots, log)
     write_csv(out / "table.csv",
               table(assigns, results, result_columns(problem_of(opts), results)))
     rows = boundary_rows(points, key, opts["predicate"])
