@@ -198,7 +198,11 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 
 
 def problem_of(opts) -> str:
+    """The scene (the first one, if problem= is swept)."""
     from .config import Run
+    for k in ("problem", "run.problem"):
+        if k in opts["swept"]:
+            return opts["swept"][k][0]
     for w in opts["common"]:
         k, v = w.split("=", 1)
         if k in ("problem", "run.problem"):

@@ -3,6 +3,7 @@ import json
 from pathlib import Path
 
 import pytest
+from hypothesis import given, strategies as st
 
 import gridisc
 from gridisc.errors import ConfigError
@@ -141,3 +142,42 @@ def test_results_come_back_through_the_executor(tmp_path):
     res = run_specs([spec(5)], tmp_path, InlineExecutor(), log=quiet)[0]
     (Path(res.outdir) / "summary.json").unlink()
     assert res.summary["results"]["beta_seen"] == 5.0
+
+
+def test_study_records_a_failed_run_and_finishes_the_rest(tmp_path):
+    """study entropy on the runner: a run that becomes unphysical (Toro 5 without viscosity
+    at CFL 1, as in test_cli) is a failed row with its error; the others are in the table."""
+    from gridisc.analysis.entropy_study import failed_rows, parse, run_all, table_rows
+    opts = parse(["workers=1", f"outdir={tmp_path}"])
+    runs = [{"name": "ok", "problem": "riemann", "solver": "zeus", "q": 1.41, "nr": 100,
+             "words": ["problem=riemann", "case=sod", "q=1.41", "nr=100"]},
+            {"name": "bad", "problem": "riemann", "solver": "zeus", "q": 0.0, "nr": 100,
+             "words": ["problem=riemann", "case=toro5", "q=0", "cfl=1"]}]
+    res = run_all(opts, runs, log=quiet)
+    assert [r.get("status", "ok") for r in res] == ["ok", "failed"]
+    assert len(table_rows(res)) == 1
+    (bad,) = failed_rows(res)
+    assert bad["status"] == "failed" and "cell" in bad["error"]
+
+
+# --- property-based: the word parser round-trips what it is given ---------------------------
+
+_key = st.from_regex(r"[a-z][a-z0-9_]{0,6}(\.[a-z][a-z0-9_]{0,6})?", fullmatch=True)
+_value = st.from_regex(r"[A-Za-z0-9_.+/:-]{0,8}", fullmatch=True)
+_item = st.from_regex(r"[A-Za-z0-9_.+-]{1,6}", fullmatch=True)
+
+
+@given(st.dictionaries(_key, _value, max_size=6))
+def test_split_words_round_trip(d):
+    words = [f"{k}={v}" for k, v in d.items()]
+    assert split_words(words) == list(d.items())
+    k = next(iter(d), "config")
+    if k != "config":                      # config= may repeat (its files stack)
+        with pytest.raises(ConfigError, match="given twice"):
+            split_words(words + [f"{k}=x"])
+
+
+@given(st.lists(_item, min_size=1, max_size=6))
+def test_split_list_round_trip(items):
+    assert split_list(",".join(items)) == items
+    assert split_list(" , ".join(items)) == items

@@ -176,6 +176,7 @@ BAD = [
     (["beta=1,2", "workers=0"], "workers"),
     (["beta=1,2", "scheduler=tcp://x:1"], "scheduler= is for engine=dask"),
     (["beta=1,2", "overwrite=true"], "set by the sweep"),
+    (["beta=1,2", "engine=dask", "scheduler=/nonexistent/s.json"], "does not exist"),
     (["beta=1,2", "beta=bracket(1,2)", "tol=1"], "given twice"),
 ]
 
@@ -214,3 +215,16 @@ def test_unreachable_scheduler(capsys, tmp_path, monkeypatch):
                      f"scheduler=tcp://127.0.0.1:{port}", f"outdir={d}"])
     assert "cannot reach the dask scheduler" in e and time.perf_counter() - t < 10
     assert not list(d.glob("runs/*"))
+
+
+def test_help_lists_every_command(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for cmd in ("run", "describe", "list", "study", "bench", "sweep"):
+        assert f"\n  {cmd} " in out, cmd
+    assert main(["sweep", "--help"]) == 0
+    assert "bracket(lo,hi)" in capsys.readouterr().out
+    assert main(["study", "--help"]) == 0
+    assert "study entropy" in capsys.readouterr().out
+    e = err(capsys, ["frobnicate"])
+    assert "unknown command 'frobnicate'" in e and "sweep" in e
