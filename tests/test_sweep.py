@@ -228,3 +228,14 @@ def test_help_lists_every_command(capsys):
     assert "study entropy" in capsys.readouterr().out
     e = err(capsys, ["frobnicate"])
     assert "unknown command 'frobnicate'" in e and "sweep" in e
+
+
+def test_bracket_on_a_local_dask_cluster(tmp_path):
+    """engine=dask without scheduler= starts a LocalCluster of workers=2 processes; its two
+    worker threads are the bracket's slots: one point, k = 2, so 4 rounds (as above)."""
+    d = tmp_path / "b"
+    assert main(["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "engine=dask",
+                 "workers=2", f"outdir={d}"]) == 0
+    (row,) = list(csv.DictReader(open(d / "boundary.csv")))
+    assert row["status"] == "converged" and int(row["rounds"]) == 4 and int(row["runs"]) == 10
+    assert float(row["beta_fragmented"]) < 7.3 <= float(row["beta_not_fragmented"])
