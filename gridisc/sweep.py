@@ -46,7 +46,8 @@ def parse(argv: list[str]) -> dict[str, Any]:
     bracket: tuple[str, float, float] | None = None
     for k, v in split_words(argv, where=W):
         if k in OWN:
-            own[k], _ = v, given.add(k)
+            own[k] = v
+            given.add(k)
             continue
         if k in RESERVED:
             raise ConfigError(f"sweep: {k}= is set by the sweep for each run (every run writes "
