@@ -152,7 +152,7 @@ def test_study_records_a_failed_run_and_finishes_the_rest(tmp_path):
     runs = [{"name": "ok", "problem": "riemann", "solver": "zeus", "q": 1.41, "nr": 100,
              "words": ["problem=riemann", "case=sod", "q=1.41", "nr=100"]},
             {"name": "bad", "problem": "riemann", "solver": "zeus", "q": 0.0, "nr": 100,
-             "words": ["problem=riemann", "case=toro5", "q=0", "cfl=1"]}]
+             "words": ["problem=riemann", "case=toro5", "q=0", "cfl=1", "retries=0"]}]
     res = run_all(opts, runs, log=quiet)
     assert [r.get("status", "ok") for r in res] == ["ok", "failed"]
     assert len(table_rows(res)) == 1
