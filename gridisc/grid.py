@@ -45,7 +45,8 @@ class Grid:
         self.rmin, self.rmax = float(rmin), float(rmax)
         self.omega_frame = float(omega_frame)
         if geometry == "planar" and omega_frame != 0.0:
-            raise ConfigError("a rotating frame needs grid.geometry=cylindrical")
+            raise ConfigError(f"grid.omega_frame={omega_frame} needs grid.geometry=cylindrical "
+                              f"(a planar scene has no rotation): set grid.omega_frame=0")
         ng = self.ng
         k = np.arange(-ng, nr + ng + 1, dtype=np.float64)
         if spacing == "uniform":

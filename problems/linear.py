@@ -44,7 +44,7 @@ def initial_state(grid, params, eos, ctx):
     rv = grid.r_vr
     return {"sigma": np.ones_like(r), "p": np.full_like(r, k),
             "vr": params.amp * np.exp(-(rv - 1.0) ** 2 / params.width),
-            "vphi": np.sqrt(ctx.gm / r)}
+            "vphi": np.sqrt(ctx.gm / r) - grid.omega_frame * r}     # Keplerian, in the frame
 
 
 def analyse(sol, params):

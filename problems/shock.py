@@ -65,7 +65,7 @@ def initial_state(grid, params, eos, ctx):
     sigma = np.where(r < params.r_jump, 1.0, params.sigma_out)
     k = params.cs0 ** 2 / eos.gamma
     return {"sigma": sigma, "p": k * sigma ** eos.gamma, "vr": np.zeros_like(grid.r_vr),
-            "vphi": np.sqrt(gm / r)}
+            "vphi": np.sqrt(gm / r) - grid.omega_frame * r}     # Keplerian, in the frame
 
 
 def shock_radius(r: np.ndarray, p: np.ndarray, threshold: float) -> float:
