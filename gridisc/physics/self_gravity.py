@@ -1,0 +1,309 @@
+"""self_gravity: the disc's own softened gravity by FFT on a log grid (Baruteau & Masset 2008).
+
+Continuous: for a field point (r, phi) and sources of mass m' at (r', phi'),
+
+    Pot(r, phi) = -G sum' m' / sqrt(r^2 + r'^2 - 2 r r' cos(phi - phi') + eps^2),
+
+with Plummer softening eps = eps_hat r at the *field* point (eps_hat = eps_h h, one h for the
+whole disc), or the symmetric softening eps^2 = lam^2 (r - r')^2 + chi^2 r r' (Moldenhauer).
+Only then does eps^2 / (r r') depend on u - u' = ln(r/r') alone, which makes the sum a
+convolution in (u, phi); a softening eps = lambda H(r) of a flared disc would not be.
+
+Discrete (u = ln(r/r0), r0 = r_c[i0]; cell mass by the same quadrature as the FFT,
+m = Sigma r_c^2 du dphi at the centre; the true area (grid.vol_c dphi) is smaller by the
+factor 2 tanh(du/2)/du = 1 - du^2/12 + ...):
+
+    g_r(k, j)   = -G du dphi (r_k/r0)^{-1/2} sum_{(k',j') != (k,j)} S_r(k', j')   K_r(k-k', j-j')
+    g_phi(k, j) = -G du dphi (r_k/r0)^{-3/2} sum_{(k',j') != (k,j)} S_phi(k', j') K_phi(k-k', j-j')
+    Pot(k, j)   = -G du dphi r0 (r_k/r0)^{-1/2} sum_{(k',j') != (k,j)} S_phi(k', j') K_pot(...)
+
+with S_r = Sigma (r/r0)^{1/2}, S_phi = Sigma (r/r0)^{3/2} and the kernels of
+:func:`gridisc.kernels.self_gravity.fill_kernel_tables`. For Plummer, g_r is exactly
+-dPot_i/dr_i of the discrete sum (the eps^2 term in K_r is d(eps^2)/dr). The sums are linear
+convolutions: the radial axis is zero-padded to 2 nr, the azimuth is periodic and unpadded.
+
+Self-force compensation: the self cell (k', j') = (k, j) is excluded by setting the kernel
+tables to 0 at offset (0, 0) before they are transformed. For Plummer K_r(0, 0) = 1/eps_hat,
+so this equals FARGO-ADSG's g_r += G Sigma du dphi / eps_hat after the convolution (tested),
+without the cancellation; without it every cell feels a spurious inward pull. The symmetric
+kernel has K_r(0, 0) = 0 already and is pairwise antisymmetric: it conserves momentum.
+
+Mode ``axisymmetric``: the m = 0 part only, with 1D transforms of length 2 nr of the ring
+mean <S_r>_phi against the ring kernel K_0(k) = sum_j K_r(k, j) over n_k azimuthal points
+(self cell excluded), n_k = grid.nphi, or the integer nearest 2 pi / du (square cells) on a
+1D grid. For nphi > 1 it equals the azimuthal mean of the ``full`` field of the ring-averaged
+Sigma, to round-off. g_phi = 0.
+
+Faces: see :func:`gridisc.kernels.self_gravity.faces_from_centres` (g_r linear in r between
+the two neighbouring centres, extrapolated at the boundary faces i0, i1; g_phi the mean of the
+two neighbouring cells; ghost faces 0).
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..fft import FFTProvider
+from ..kernels import self_gravity as K
+from ..params import param
+
+log = logging.getLogger(__name__)
+
+KERNELS = ("plummer", "symmetric")
+MODES = ("full", "axisymmetric")
+CHI_H_MAX = 0.6472 / 0.7543     # chi = 0.6472 h - 0.7543 h^2 > 0 needs h below this
+
+
+@dataclasses.dataclass(frozen=True)
+class Params:
+    """FFT self-gravity of the disc on a log grid (Baruteau & Masset 2008)."""
+    eps_h: float = param(0.3, "Plummer softening over the aspect ratio: eps = eps_h h r at the "
+                         "field point (0.3 as FARGO-ADSG; 0.6, and 1.2 of Mueller, Kley & Meru "
+                         "2012, are also used)", lo=0.0, lo_open=True)
+    kernel: str = param("plummer", "softening: plummer (eps = eps_h h r) or symmetric "
+                        "(Moldenhauer: eps^2 = lam^2 (r-r')^2 + chi^2 r r', from h; "
+                        "conserves momentum)", choices=KERNELS)
+    mode: str = param("full", "full 2D field, or axisymmetric (m = 0 only, 1D transforms; "
+                      "runs on nphi = 1)", choices=MODES)
+    h: float = param(0.05, "the one disc aspect ratio in eps_hat = eps_h h and in the "
+                     "symmetric kernel's lam, chi; a scene sets it from its reference aspect "
+                     "ratio", lo=0.0, lo_open=True)
+
+
+def symmetric_coefficients(h: float) -> tuple[float, float]:
+    """(lam, chi) of the symmetric kernel: lam = 0.4571 h + 0.6737 sqrt(h),
+    chi = 0.6472 h - 0.7543 h^2 (fitted for r_out/r_in = 12.5)."""
+    return 0.4571 * h + 0.6737 * math.sqrt(h), 0.6472 * h - 0.7543 * h * h
+
+
+def validate(grid, p: Params) -> None:
+    """One-line ConfigErrors for what the FFT method cannot do."""
+    if grid.geometry != "cylindrical":
+        raise ConfigError("self_gravity needs grid.geometry=cylindrical (a planar grid has "
+                          "no azimuth)")
+    if grid.spacing != "log":
+        raise ConfigError("self_gravity needs grid.spacing=log (the FFT convolution is in ln r)")
+    if p.kernel not in KERNELS:
+        raise ConfigError(f"self_gravity.kernel={p.kernel!r} is not one of {', '.join(KERNELS)}")
+    if p.mode not in MODES:
+        raise ConfigError(f"self_gravity.mode={p.mode!r} is not one of {', '.join(MODES)}")
+    if not p.eps_h > 0:
+        raise ConfigError(f"self_gravity.eps_h={p.eps_h} must be > 0 (0.3, 0.6 or 1.2 are "
+                          f"usual)")
+    if not p.h > 0:
+        raise ConfigError(f"self_gravity.h={p.h} must be > 0 (the disc's aspect ratio)")
+    if p.kernel == "symmetric" and not p.h < CHI_H_MAX:
+        raise ConfigError(f"self_gravity.h={p.h} gives chi <= 0 for kernel=symmetric: set "
+                          f"self_gravity.h to the disc aspect ratio (0 < h < {CHI_H_MAX:.3f})")
+    if p.mode == "full" and grid.nphi == 1:
+        raise ConfigError("self_gravity.mode=full needs grid.nphi > 1: set "
+                          "self_gravity.mode=axisymmetric on a 1D grid")
+
+
+class SelfGravityField:
+    """The self-gravity accelerations of a Sigma field: plans, buffers and kernel transforms.
+
+    Built once from (grid, params, fft provider); ``compute`` allocates nothing. ``eps_hat``
+    is the dimensionless softening used: eps_h h (plummer) or chi (symmetric: eps / r at
+    r = r'). ``parallel`` selects the prange versions of the two per-step kernels.
+    """
+
+    def __init__(self, grid, params: Params, fft: FFTProvider | None = None, *,
+                 parallel: bool = False):
+        validate(grid, params)
+        self.grid, self.params = grid, params
+        self.fft = fft if fft is not None else FFTProvider()
+        nr, nphi = grid.nr, grid.nphi
+        i0, i1 = grid.i0, grid.i1
+        self.i0, self.i1, self.nr = i0, i1, nr
+        self.du = math.log(grid.rmax / grid.rmin) / nr
+        self.r0 = float(grid.r_c[i0])
+        x = grid.r_c[i0:i1] / self.r0
+        self.w_r_in = np.sqrt(x)
+        self.w_phi_in = x ** 1.5
+        if params.kernel == "plummer":
+            self.eps_hat = params.eps_h * params.h
+            eps2, lam2, chi2 = self.eps_hat ** 2, 0.0, 0.0
+        else:
+            lam, chi = symmetric_coefficients(params.h)
+            self.eps_hat = chi
+            eps2, lam2, chi2 = 0.0, lam * lam, chi * chi
+            ratio = grid.rmax / grid.rmin
+            if abs(ratio - 12.5) > 2.0:
+                log.warning("self_gravity kernel=symmetric: its lam, chi were fitted for "
+                            "rmax/rmin = 12.5, this grid has %.3g", ratio)
+        self.full = params.mode == "full"
+        self.nphi_kernel = nphi if nphi > 1 else max(4, int(round(2 * math.pi / self.du)))
+        self.dphi_kernel = 2 * math.pi / self.nphi_kernel
+        k = np.arange(2 * nr)
+        u = np.where(k <= nr, k, k - 2 * nr) * self.du
+        phi = np.arange(self.nphi_kernel) * self.dphi_kernel
+        shape = (2 * nr, self.nphi_kernel)
+        kr, kphi, kpot = np.empty(shape), np.empty(shape), np.empty(shape)
+        K.fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot)
+        self.self_cell = (float(kr[0, 0]), float(kpot[0, 0]))   # what the compensation removes
+        kr[0, 0] = kphi[0, 0] = kpot[0, 0] = 0.0                 # the self-force compensation
+        c = -self.du * self.dphi_kernel                          # -G du dphi, G = 1
+        self.w_r_out = c / np.sqrt(x)
+        self.w_phi_out = c / x ** 1.5
+        self._kpot = kpot if self.full else kpot.sum(axis=1)
+        self._kpot_hat = None
+        t0 = self.fft.planning_time
+        if self.full:
+            self._pr = self.fft.real_fft(shape)
+            self._pp = self.fft.real_fft(shape)
+            self._khat_r = self._transform(self._pr, kr)
+            self._khat_phi = self._transform(self._pp, kphi)
+        else:
+            self._pr = self.fft.real_fft((2 * nr,))
+            self._khat_r = self._transform(self._pr, kr.sum(axis=1))
+        self.planning_time = self.fft.planning_time - t0
+        self._fill = K.fill_reduced_densities_parallel if parallel else K.fill_reduced_densities
+        self._faces = K.faces_from_centres_parallel if parallel else K.faces_from_centres
+
+    def _transform(self, plan, table):
+        """The kernel's transform with the inverse FFT's 1/N folded in."""
+        plan.real[...] = table
+        plan.forward()
+        hat = self.fft.empty_aligned(plan.spec_shape, np.complex128)
+        np.multiply(plan.spec, 1.0 / plan.size, out=hat)
+        plan.real[...] = 0.0
+        return hat
+
+    # -- the per-step path -------------------------------------------------------------------
+    def _convolve(self, sigma) -> None:
+        if self.full:
+            pr, pp = self._pr, self._pp
+            self._fill(sigma, self.w_r_in, self.w_phi_in, self.i0, pr.real, pp.real)
+            pr.forward()
+            pp.forward()
+            np.multiply(pr.spec, self._khat_r, out=pr.spec)
+            np.multiply(pp.spec, self._khat_phi, out=pp.spec)
+            pr.inverse()
+            pp.inverse()
+        else:
+            pr = self._pr
+            K.fill_reduced_density_mean(sigma, self.w_r_in, self.i0, pr.real)
+            pr.forward()
+            np.multiply(pr.spec, self._khat_r, out=pr.spec)
+            pr.inverse()
+
+    def compute(self, sigma, gr_out, gphi_out=None) -> None:
+        """Write the accelerations at the staggered faces into gr_out (and gphi_out).
+
+        ``sigma``, ``gr_out``, ``gphi_out``: ghost-inclusive (grid.n, grid.nphi) arrays;
+        gphi_out may be None in axisymmetric mode (else it is set to 0 there).
+        """
+        g = self.grid
+        self._convolve(sigma)
+        if self.full:
+            self._faces(self._pr.real, self._pp.real, self.w_r_out, self.w_phi_out, g.r_c,
+                        g.r_f, self.i0, self.i1, gr_out, gphi_out)
+        else:
+            K.radial_faces_from_centres_1d(self._pr.real, self.w_r_out, g.r_c, g.r_f, self.i0,
+                                           self.i1, gr_out)
+            if gphi_out is not None:
+                gphi_out[...] = 0.0
+
+    def compute_centres(self, sigma) -> tuple[np.ndarray, np.ndarray]:
+        """(g_r, g_phi) at the active cell centres, shape (nr, nphi) (allocates; diagnostics)."""
+        self._convolve(sigma)
+        nr, nphi = self.nr, self.grid.nphi
+        if self.full:
+            return (self._pr.real[:nr] * self.w_r_out[:, None],
+                    self._pp.real[:nr] * self.w_phi_out[:, None])
+        gr = np.repeat((self._pr.real[:nr] * self.w_r_out)[:, None], nphi, axis=1)
+        return gr, np.zeros((nr, nphi))
+
+    # -- diagnostics (may allocate) ----------------------------------------------------------
+    def cell_mass(self, sigma) -> np.ndarray:
+        """m = Sigma r_c^2 du dphi at the active centres: the quadrature of the convolution."""
+        rc = self.grid.r_c[self.i0:self.i1]
+        return sigma[self.i0:self.i1] * (rc ** 2 * self.du * self.grid.dphi)[:, None]
+
+    def potential(self, sigma) -> np.ndarray:
+        """Pot at the active centres, shape (nr, nphi), self cell excluded (see the module
+        docstring; for the symmetric kernel, the pair potential whose softening it uses)."""
+        nr = self.nr
+        act = sigma[self.i0:self.i1]
+        if self.full:
+            s = np.zeros((2 * nr, self.grid.nphi))
+            s[:nr] = act * self.w_phi_in[:, None]
+        else:
+            s = np.zeros(2 * nr)
+            s[:nr] = act.mean(axis=1) * self.w_phi_in
+        if self._kpot_hat is None:
+            self._kpot_hat = np.fft.rfftn(self._kpot)
+        axes = tuple(range(s.ndim))
+        conv = np.fft.irfftn(np.fft.rfftn(s) * self._kpot_hat, s=s.shape, axes=axes)[:nr]
+        w = self.r0 * self.w_r_out                      # -G du dphi r0 (r/r0)^{-1/2}
+        if self.full:
+            return conv * w[:, None]
+        return np.repeat((conv * w)[:, None], self.grid.nphi, axis=1)
+
+    def energy(self, sigma) -> float:
+        """E = 1/2 sum_i m_i Pot_i over the active cells (the pair energy, self excluded)."""
+        return 0.5 * float(np.sum(self.cell_mass(sigma) * self.potential(sigma)))
+
+
+# ------------------------------------------------------------------------------------------
+# The operator, written against the operator contract of issue 8 (BuildContext, FieldSpec,
+# summed gravity accumulators); not registered until gridisc.physics.base provides it.
+from .base import Operator  # noqa: E402
+
+try:
+    from .base import FieldSpec  # noqa: E402
+except ImportError:     # until the new contract lands: a stand-in with the same signature
+    @dataclasses.dataclass(frozen=True)
+    class FieldSpec:    # type: ignore[no-redef]
+        name: str
+        centring: str = "cell"
+        doc: str = ""
+        units: str = ""
+        save: bool = False
+
+
+class SelfGravity(Operator):
+    """Adds the disc's FFT self-gravity to the face gravity accumulators every step."""
+    name = "self_gravity"
+    slot = "self_gravity"
+    Params = Params
+    gravity = True
+    fields = ("sigma", "gr", "gphi",
+              FieldSpec("g_sg_r", centring="r_face", doc="self-gravity radial acceleration",
+                        units="G M_star / r0^2", save=True),
+              FieldSpec("g_sg_phi", centring="phi_face",
+                        doc="self-gravity azimuthal acceleration", units="G M_star / r0^2",
+                        save=True))
+    reads = ("sigma",)
+    writes = ("gr", "gphi", "g_sg_r", "g_sg_phi")
+
+    def __init__(self, ctx):
+        self.ctx, self.grid, self.params = ctx, ctx.grid, ctx.params
+        if not ctx.azimuthal and ctx.params.mode == "full":
+            raise ConfigError("self_gravity.mode=full needs a 2D scene (an azimuthal "
+                              "transport): set self_gravity.mode=axisymmetric")
+        self.field = SelfGravityField(ctx.grid, ctx.params, ctx.fft,
+                                      parallel=getattr(ctx, "threads", 1) > 1)
+        self.add_phi = ctx.azimuthal and self.field.full
+
+    def apply(self, state, dt):
+        g_r, g_phi = state["g_sg_r"], state["g_sg_phi"]
+        self.field.compute(state["sigma"], g_r, g_phi)
+        gr = state["gr"]
+        np.add(gr, g_r, out=gr)
+        if self.add_phi:
+            gphi = state["gphi"]
+            np.add(gphi, g_phi, out=gphi)
+
+    def history(self):
+        return {"e_grav": lambda state: self.field.energy(state["sigma"])}
+
+    def snapshot_attrs(self):
+        p = self.params
+        return {"self_gravity_kernel": p.kernel, "self_gravity_mode": p.mode,
+                "self_gravity_eps": self.field.eps_hat}

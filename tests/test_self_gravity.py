@@ -1,0 +1,277 @@
+"""FFT self-gravity: kernels against NumPy, exactness against direct sums, momentum, errors.
+
+The Kuzmin-disc accuracy and FargoCPT-style checks are in test_self_gravity_accuracy.py; the
+FFT provider's own tests in test_fft.py.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from gridisc.errors import ConfigError
+from gridisc.fft import FFTProvider
+from gridisc.grid import Grid
+from gridisc.kernels import self_gravity as K
+from gridisc.physics.self_gravity import Params, SelfGravityField, symmetric_coefficients
+
+RTOL_KERNEL = 1e-13     # same arithmetic, another order or a stabler form: a few ulps
+EXACT = 1e-10           # the issue's bound: FFT round-off (~1e-13 measured) with margin
+
+
+@pytest.fixture(scope="module")
+def fft(tmp_path_factory):
+    wisdom = tmp_path_factory.mktemp("wisdom") / "w.json"
+    return FFTProvider(backend="auto", wisdom=wisdom)
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return Grid(48, 1.0, 10.0, nphi=96, spacing="log")
+
+
+@pytest.fixture(scope="module")
+def sigma(grid):
+    return np.random.default_rng(11).uniform(0.2, 2.0, (grid.n, grid.nphi))
+
+
+def direct_sum(grid, sigma, params, *, mass=None, rows=None, cols=None, self_cell=False):
+    """O(N^2) sum at the active centres over all other cells (or all, with ``self_cell``).
+
+    Plummer: g = -grad_i of -sum m/sqrt(d^2 + eps_i^2), eps_i = eps_hat r_i (field point);
+    symmetric: the force -m (x_i - x_s)/(d^2 + eps^2)^{3/2}, eps^2 = lam^2 dr^2 + chi^2 r r'.
+    ``mass`` defaults to the FFT quadrature Sigma r_c^2 du dphi. Returns (g_r, g_phi, pot).
+    """
+    i0, i1 = grid.i0, grid.i1
+    du = math.log(grid.rmax / grid.rmin) / grid.nr
+    rc = grid.r_c[i0:i1]
+    if mass is None:
+        mass = sigma[i0:i1] * (rc ** 2 * du * grid.dphi)[:, None]
+    rs = np.repeat(rc, grid.nphi)
+    ps = np.tile(grid.phi_c, grid.nr)
+    ms = mass.ravel()
+    rows = range(grid.nr) if rows is None else rows
+    cols = np.arange(grid.nphi) if cols is None else np.asarray(cols)
+    out = np.zeros((3, len(rows), len(cols)))
+    for a, k in enumerate(rows):
+        r = rc[k]
+        dp = grid.phi_c[cols][:, None] - ps[None, :]
+        d2 = (r - rs) ** 2 + 4 * r * rs * np.sin(0.5 * dp) ** 2
+        if params.kernel == "plummer":
+            e2 = (params.eps_h * params.h * r) ** 2
+            num_r = r * (1 + (params.eps_h * params.h) ** 2) - rs * np.cos(dp)
+        else:
+            lam, chi = symmetric_coefficients(params.h)
+            e2 = lam ** 2 * (r - rs) ** 2 + chi ** 2 * r * rs
+            num_r = r - rs * np.cos(dp)
+        q = 1.0 / np.sqrt(d2 + e2)
+        if not self_cell:
+            q[np.arange(len(cols)), k * grid.nphi + cols] = 0.0
+        out[0, a] = -(ms * num_r * q ** 3).sum(axis=1)
+        out[1, a] = -(ms * rs * np.sin(dp) * q ** 3).sum(axis=1)
+        out[2, a] = -(ms * q).sum(axis=1)
+    return out
+
+
+def rel(a, b):
+    return np.abs(a - b).max() / np.abs(b).max()
+
+
+# -- kernels against NumPy ------------------------------------------------------------------
+
+@pytest.mark.parametrize("fill", [K.fill_reduced_densities, K.fill_reduced_densities_parallel])
+def test_fill_reduced_densities(grid, sigma, fill):
+    nr, i0 = grid.nr, grid.i0
+    x = grid.r_c[i0:grid.i1] / grid.r_c[i0]
+    br, bp = np.full((2 * nr, grid.nphi), 7.0), np.full((2 * nr, grid.nphi), 7.0)
+    fill(sigma, x ** 0.5, x ** 1.5, i0, br, bp)
+    ref = np.zeros_like(br)
+    ref[:nr] = sigma[grid.active] * np.sqrt(x)[:, None]
+    np.testing.assert_allclose(br, ref, rtol=RTOL_KERNEL, atol=0)
+    ref[:nr] = sigma[grid.active] * (x ** 1.5)[:, None]
+    np.testing.assert_allclose(bp, ref, rtol=RTOL_KERNEL, atol=0)
+
+
+def test_fill_reduced_density_mean(grid, sigma):
+    nr, i0 = grid.nr, grid.i0
+    w = np.sqrt(grid.r_c[i0:grid.i1] / grid.r_c[i0])
+    b = np.full(2 * nr, 7.0)
+    K.fill_reduced_density_mean(sigma, w, i0, b)
+    ref = np.zeros(2 * nr)
+    ref[:nr] = sigma[grid.active].mean(axis=1) * w
+    np.testing.assert_allclose(b, ref, rtol=RTOL_KERNEL, atol=0)
+
+
+@pytest.mark.parametrize("eps2, lam2, chi2", [(0.015 ** 2, 0.0, 0.0), (0.0, 0.03, 0.001)])
+def test_fill_kernel_tables(eps2, lam2, chi2):
+    u = np.linspace(-2.0, 2.0, 41)
+    phi = np.arange(32) * 2 * np.pi / 32
+    shape = (u.size, phi.size)
+    kr, kp, kpot = np.empty(shape), np.empty(shape), np.empty(shape)
+    K.fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kp, kpot)
+    U, P = np.meshgrid(u, phi, indexing="ij")
+    d = eps2 * np.exp(U) + 2 * (np.cosh(U) - np.cos(P)) + lam2 * (np.exp(U) + np.exp(-U) - 2) \
+        + chi2
+    # the naive form cancels near (0, 0): relative round-off ~ 1e-16 / d, d >= 2e-4 here
+    tol = 1e-11
+    np.testing.assert_allclose(kpot, d ** -0.5, rtol=tol)
+    np.testing.assert_allclose(kp, np.sin(P) * d ** -1.5, rtol=tol, atol=tol * np.abs(kp).max())
+    np.testing.assert_allclose(kr, (1 + eps2 - np.cos(P) * np.exp(-U)) * d ** -1.5, rtol=tol,
+                               atol=tol * np.abs(kr).max())
+
+
+@pytest.mark.parametrize("faces", [K.faces_from_centres, K.faces_from_centres_parallel])
+def test_faces_from_centres(grid, faces):
+    rng = np.random.default_rng(3)
+    nr, n, m, i0, i1 = grid.nr, grid.n, grid.nphi, grid.i0, grid.i1
+    br, bp = rng.normal(size=(2 * nr, m)), rng.normal(size=(2 * nr, m))
+    wr, wp = rng.uniform(1, 2, nr), rng.uniform(1, 2, nr)
+    gr, gp = np.full((n, m), 9.0), np.full((n, m), 9.0)
+    faces(br, bp, wr, wp, grid.r_c, grid.r_f, i0, i1, gr, gp)
+    gc = np.zeros((n, m))
+    gc[i0:i1] = br[:nr] * wr[:, None]
+    ref = np.zeros((n, m))
+    for i in range(i0, i1 + 1):       # the docstring's formula, face by face
+        a = min(max(i - 1, i0), i1 - 2)
+        t = (grid.r_f[i] - grid.r_c[a]) / (grid.r_c[a + 1] - grid.r_c[a])
+        ref[i] = gc[a] + t * (gc[a + 1] - gc[a])
+    np.testing.assert_allclose(gr, ref, rtol=RTOL_KERNEL, atol=1e-15)
+    pc = np.zeros((n, m))
+    pc[i0:i1] = bp[:nr] * wp[:, None]
+    np.testing.assert_allclose(gp, 0.5 * (pc + np.roll(pc, 1, axis=1)), rtol=RTOL_KERNEL,
+                               atol=1e-15)
+
+    g1 = np.full((n, m), 9.0)
+    K.radial_faces_from_centres_1d(br[:, 0].copy(), wr, grid.r_c, grid.r_f, i0, i1, g1)
+    np.testing.assert_allclose(g1, np.repeat(ref_1d(grid, br, wr), m, axis=1),
+                               rtol=RTOL_KERNEL, atol=1e-15)
+
+
+def ref_1d(grid, br, wr):
+    gc = np.zeros(grid.n)
+    gc[grid.i0:grid.i1] = br[:grid.nr, 0] * wr
+    out = np.zeros(grid.n)
+    for i in range(grid.i0, grid.i1 + 1):
+        a = min(max(i - 1, grid.i0), grid.i1 - 2)
+        t = (grid.r_f[i] - grid.r_c[a]) / (grid.r_c[a + 1] - grid.r_c[a])
+        out[i] = gc[a] + t * (gc[a + 1] - gc[a])
+    return out[:, None]
+
+
+# -- exactness against the direct sum -------------------------------------------------------
+
+@pytest.mark.parametrize("kernel", ["plummer", "symmetric"])
+def test_fft_equals_direct_sum(grid, sigma, fft, kernel):
+    p = Params(kernel=kernel)
+    f = SelfGravityField(grid, p, fft)
+    gr, gp = f.compute_centres(sigma)
+    ref = direct_sum(grid, sigma, p)
+    assert rel(gr, ref[0]) < EXACT
+    assert rel(gp, ref[1]) < EXACT
+    assert rel(f.potential(sigma), ref[2]) < EXACT
+    e_ref = 0.5 * np.sum(f.cell_mass(sigma) * ref[2])
+    assert abs(f.energy(sigma) / e_ref - 1) < EXACT
+
+
+def test_compensation_is_fargo_term(grid, sigma, fft):
+    """Excluding the self cell = the sum over all cells + G Sigma du dphi / eps_hat."""
+    p = Params()
+    f = SelfGravityField(grid, p, fft)
+    gr, _ = f.compute_centres(sigma)
+    every = direct_sum(grid, sigma, p, self_cell=True)[0]
+    comp = sigma[grid.active] * f.du * grid.dphi / f.eps_hat
+    assert abs(f.self_cell[0] - 1 / f.eps_hat) < 1e-12 / f.eps_hat   # K_r(0, 0) = 1/eps_hat
+    assert rel(gr, every + comp) < EXACT
+    assert np.abs(comp).max() > 0.01 * np.abs(gr).max()    # the term is not negligible here
+
+
+@pytest.mark.parametrize("kernel", ["plummer", "symmetric"])
+def test_axisymmetric_is_ring_mean_of_full(grid, sigma, fft, kernel):
+    p = Params(kernel=kernel, mode="axisymmetric")
+    f = SelfGravityField(grid, p, fft)
+    gr, gp = f.compute_centres(sigma)
+    ring = np.repeat(sigma.mean(axis=1, keepdims=True), grid.nphi, axis=1)
+    ref = direct_sum(grid, ring, p, cols=[0])
+    assert rel(gr, np.repeat(ref[0], grid.nphi, axis=1)) < EXACT
+    assert not gp.any()
+    # for an axisymmetric Sigma the full field is axisymmetric and equal to it
+    full_r, _ = SelfGravityField(grid, Params(kernel=kernel), fft).compute_centres(ring)
+    assert rel(gr, full_r) < EXACT
+    assert rel(f.potential(sigma), np.repeat(ref[2], grid.nphi, axis=1)) < EXACT
+
+
+def test_axisymmetric_on_1d_grid(fft):
+    g1 = Grid(48, 1.0, 10.0, nphi=1, spacing="log")
+    f = SelfGravityField(g1, Params(mode="axisymmetric"), fft)
+    nk = f.nphi_kernel
+    assert nk == round(2 * math.pi / f.du)        # square cells
+    prof = 1.0 / g1.r_c
+    gr, _ = f.compute_centres(prof[:, None])
+    g2 = Grid(48, 1.0, 10.0, nphi=nk, spacing="log")
+    ref = direct_sum(g2, np.repeat(prof[:, None], nk, axis=1), Params(), cols=[0])[0]
+    assert rel(gr, ref) < EXACT
+    out = np.full((g1.n, 1), 5.0)
+    f.compute(prof[:, None], out, None)
+    i = g1.i0 + 10            # an interior face: linear in r between its two centres
+    t = (g1.r_f[i] - g1.r_c[i - 1]) / (g1.r_c[i] - g1.r_c[i - 1])
+    ref_f = gr[10 - 1, 0] + t * (gr[10, 0] - gr[10 - 1, 0])
+    assert abs(out[i, 0] - ref_f) < 1e-13 * np.abs(gr).max()
+    assert not out[:g1.i0].any() and not out[g1.i1 + 1:].any()
+
+
+def test_faces_match_centres_formula(grid, sigma, fft):
+    f = SelfGravityField(grid, Params(), fft)
+    gr_c, gp_c = f.compute_centres(sigma)
+    gr, gp = np.full((grid.n, grid.nphi), 3.0), np.full((grid.n, grid.nphi), 3.0)
+    f.compute(sigma, gr, gp)
+    i0, i1, rc, rf = grid.i0, grid.i1, grid.r_c, grid.r_f
+    for i in (i0, i0 + 1, i0 + 20, i1 - 1, i1):
+        a = min(max(i - 1, i0), i1 - 2)
+        t = (rf[i] - rc[a]) / (rc[a + 1] - rc[a])
+        ref = gr_c[a - i0] + t * (gr_c[a + 1 - i0] - gr_c[a - i0])
+        np.testing.assert_allclose(gr[i], ref, rtol=1e-12, atol=1e-14 * np.abs(gr_c).max())
+    np.testing.assert_allclose(gp[i0:i1], 0.5 * (gp_c + np.roll(gp_c, 1, axis=1)), rtol=1e-12,
+                               atol=1e-14 * np.abs(gp_c).max())
+    assert not gr[:i0].any() and not gr[i1 + 1:].any()
+    assert not gp[:i0].any() and not gp[i1:].any()
+    again = np.empty_like(gr)
+    f.compute(sigma, again, np.empty_like(gp))       # padding re-zeroed: same answer twice
+    assert np.array_equal(again, gr)
+
+
+# -- momentum -------------------------------------------------------------------------------
+
+def net_force(grid, f, sigma):
+    gr, gp = f.compute_centres(sigma)
+    m = f.cell_mass(sigma)
+    c, s = np.cos(grid.phi_c), np.sin(grid.phi_c)
+    fx = np.sum(m * (gr * c - gp * s))
+    fy = np.sum(m * (gr * s + gp * c))
+    scale = np.sum(m * np.hypot(gr, gp))
+    return math.hypot(fx, fy) / scale
+
+
+def test_momentum(grid, sigma, fft):
+    sym = net_force(grid, SelfGravityField(grid, Params(kernel="symmetric"), fft), sigma)
+    plum = net_force(grid, SelfGravityField(grid, Params(), fft), sigma)
+    print(f"net self-gravity force / sum m|g|: symmetric {sym:.2e}, plummer {plum:.2e}")
+    assert sym < 1e-12      # pairwise antisymmetric: only round-off of ~N terms remains
+    assert plum > 1e3 * sym  # Plummer with eps(field point) is not antisymmetric
+
+
+# -- bad input ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kw, params, match", [
+    (dict(spacing="uniform"), Params(), "grid.spacing=log"),
+    (dict(nphi=1, geometry="planar", spacing="log"), Params(mode="axisymmetric"),
+     "grid.geometry=cylindrical"),
+    (dict(spacing="log"), Params(eps_h=0.0), "eps_h"),
+    (dict(spacing="log"), Params(kernel="symmetric", h=0.9), "self_gravity.h"),
+    (dict(spacing="log"), Params(h=-0.1), "self_gravity.h"),
+    (dict(nphi=1, spacing="log"), Params(), "mode=axisymmetric"),
+])
+def test_bad_input(kw, params, match, fft):
+    kw = dict(dict(nphi=8), **kw)
+    g = Grid(8, 1.0, 4.0, **kw)
+    with pytest.raises(ConfigError, match=match) as exc:
+        SelfGravityField(g, params, fft)
+    assert "\n" not in str(exc.value)
