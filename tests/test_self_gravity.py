@@ -275,3 +275,31 @@ def test_bad_input(kw, params, match, fft):
     with pytest.raises(ConfigError, match=match) as exc:
         SelfGravityField(g, params, fft)
     assert "\n" not in str(exc.value)
+
+
+# -- the operator, against a stand-in build context -----------------------------------------
+
+def test_operator_adds_to_the_accumulators(grid, sigma, fft):
+    from types import SimpleNamespace
+
+    from gridisc.physics.self_gravity import SelfGravity
+    ctx = SimpleNamespace(grid=grid, params=Params(), fft=fft, azimuthal=True, threads=1, gm=1.0)
+    op = SelfGravity(ctx)
+    shape = (grid.n, grid.nphi)
+    base_r, base_phi = np.full(shape, -1.0), np.full(shape, 0.5)
+    state = {"sigma": sigma, "gr": base_r.copy(), "gphi": base_phi.copy(),
+             "g_sg_r": np.zeros(shape), "g_sg_phi": np.zeros(shape)}
+    op.apply(state, 0.1)
+    ref_r, ref_phi = np.zeros(shape), np.zeros(shape)
+    op.field.compute(sigma, ref_r, ref_phi)
+    assert np.array_equal(state["g_sg_r"], ref_r) and np.array_equal(state["g_sg_phi"], ref_phi)
+    assert np.array_equal(state["gr"], base_r + ref_r)
+    assert np.array_equal(state["gphi"], base_phi + ref_phi)
+    e = op.history()["e_grav"](state)
+    assert e < 0 and e == op.field.energy(sigma)
+    attrs = op.snapshot_attrs()
+    assert attrs == {"self_gravity_kernel": "plummer", "self_gravity_mode": "full",
+                     "self_gravity_eps": pytest.approx(0.015)}
+    with pytest.raises(ConfigError, match="mode=axisymmetric"):
+        SelfGravity(SimpleNamespace(grid=grid, params=Params(), fft=fft, azimuthal=False,
+                                    threads=1, gm=1.0))

@@ -1,0 +1,155 @@
+"""Accuracy and cost of the FFT self-gravity against the softened Kuzmin disc.
+
+The Kuzmin disc Sigma = a M / (2 pi (r^2 + a^2)^{3/2}) has the potential
+Pot(R, z) = -G M / sqrt(R^2 + (a + |z|)^2) off the plane. Plummer softening with eps = eps_hat r
+at the field point is the potential at height z = eps, so the softened in-plane field is exact:
+
+    Pot(r) = -G M / sqrt(r^2 + (a + eps_hat r)^2),
+    g_r(r) = -dPot/dr = -G M (r + eps_hat (a + eps_hat r)) / (r^2 + (a + eps_hat r)^2)^{3/2}.
+
+The grid holds only rmin < r < rmax. The missing inner mass, seen from r > rmin with the same
+softening, is expanded in s/r (s <= rmin): with R^2 = (1 + eps_hat^2) r^2, the ring average of
+1/sqrt(R^2 - 2 r s cos + s^2) is (1/R)(1 + c s^2/R^2 + O(s^4/R^4)), c = 3/(4(1 + eps_hat^2)) - 1/2,
+so Pot_in = -G M_in / R - G c I_2 / R^3, exact up to O(M_in (rmin/r)^4), with
+M_in = M (1 - a/sqrt(rmin^2 + a^2)) and I_2 = int_0^rmin s^2 dm = a M (t^{1/2} + a^2 t^{-1/2} - 2a),
+t = rmin^2 + a^2. The missing outer mass (r' > rmax) is summed as rings, by quadrature of the
+ring potential -G dm (2/pi) K(m)/sqrt((r + s)^2 + z^2), m = 4 r s / ((r + s)^2 + z^2), z = eps_hat r,
+and its g_r is a central difference (relative step 1e-4: error ~1e-8 of a term that is itself
+< 1e-4 of g_r inside r < 3a).
+
+``python -m gridisc.analysis.self_gravity_accuracy [out.png]`` prints the table of the docs page
+and draws the figure (matplotlib imported only there).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+A, M = 1.0, 1.0
+
+
+def kuzmin_sigma(r, a=A, m=M):
+    return a * m / (2 * np.pi * (r * r + a * a) ** 1.5)
+
+
+def kuzmin_exact(r, eps_hat, a=A, m=M):
+    """(Pot, g_r) of the whole softened disc in the plane."""
+    b = a + eps_hat * r
+    d2 = r * r + b * b
+    return -m / np.sqrt(d2), -m * (r + eps_hat * b) / d2 ** 1.5
+
+
+def inner_hole(r, eps_hat, rmin, a=A, m=M):
+    """(Pot, g_r) of the mass inside rmin: softened point mass plus its second moment."""
+    t = rmin * rmin + a * a
+    m_in = m * (1 - a / math.sqrt(t))
+    i2 = a * m * (math.sqrt(t) + a * a / math.sqrt(t) - 2 * a)
+    q = 1 + eps_hat * eps_hat
+    c = 0.75 / q - 0.5
+    big_r = r * math.sqrt(q)
+    pot = -m_in / big_r - c * i2 / big_r ** 3
+    g = -m_in / (r * r * math.sqrt(q)) - 3 * c * i2 / (r ** 4 * q ** 1.5)
+    return pot, g
+
+
+def _outer_pot(r, eps_hat, rmax, a, m):
+    from scipy import integrate, special  # noqa: PLC0415
+    z2 = (eps_hat * r) ** 2
+
+    def ring(s):
+        d = (r + s) ** 2 + z2
+        return -4 * s * kuzmin_sigma(s, a, m) * special.ellipk(4 * r * s / d) / math.sqrt(d)
+    return integrate.quad(ring, rmax, np.inf, limit=200, epsabs=0, epsrel=1e-12)[0]
+
+
+def outer_hole(r, eps_hat, rmax, a=A, m=M):
+    """(Pot, g_r) of the mass outside rmax, by ring quadrature (arrays of r)."""
+    r = np.atleast_1d(r)
+    pot = np.array([_outer_pot(x, eps_hat, rmax, a, m) for x in r])
+    g = np.array([-(_outer_pot(x * (1 + 1e-4), eps_hat, rmax, a, m)
+                    - _outer_pot(x * (1 - 1e-4), eps_hat, rmax, a, m)) / (2e-4 * x) for x in r])
+    return pot, g
+
+
+def kuzmin_errors(nr, *, eps_h=1.2, h=0.1, rmin=0.02, rmax=20.0, band=(0.1, 3.0),
+                  fft=None, n_eval=48, timing=False):
+    """Max relative errors of Pot and g_r at the centres with band[0] < r < band[1].
+
+    Returns dict(nr, nphi, du, err_pot, err_gr, seconds) (``seconds`` = one ``compute`` after a
+    warm-up, if ``timing``). nphi = nr (cells about square for rmax/rmin = 1000).
+    """
+    from ..grid import Grid  # noqa: PLC0415
+    from ..physics.self_gravity import Params, SelfGravityField  # noqa: PLC0415
+    g = Grid(nr, rmin, rmax, nphi=nr, spacing="log")
+    f = SelfGravityField(g, Params(eps_h=eps_h, h=h), fft)
+    sigma = np.repeat(kuzmin_sigma(g.r_c)[:, None], g.nphi, axis=1)
+    gr, _ = f.compute_centres(sigma)
+    pot = f.potential(sigma)
+    rc = g.rc
+    idx = np.nonzero((rc > band[0]) & (rc < band[1]))[0]
+    idx = idx[np.linspace(0, idx.size - 1, min(n_eval, idx.size)).astype(int)]
+    r = rc[idx]
+    p_ex, g_ex = kuzmin_exact(r, f.eps_hat)
+    p_in, g_in = inner_hole(r, f.eps_hat, rmin)
+    p_out, g_out = outer_hole(r, f.eps_hat, rmax)
+    err_pot = np.abs(pot[idx, 0] + p_in + p_out - p_ex).max() / np.abs(p_ex).max()
+    err_gr = np.abs(gr[idx, 0] + g_in + g_out - g_ex).max() / np.abs(g_ex).max()
+    seconds = float("nan")
+    if timing:
+        a, b = np.zeros((g.n, g.nphi)), np.zeros((g.n, g.nphi))
+        f.compute(sigma, a, b)
+        t0 = time.perf_counter()
+        reps = 5
+        for _ in range(reps):
+            f.compute(sigma, a, b)
+        seconds = (time.perf_counter() - t0) / reps
+    return dict(nr=nr, nphi=g.nphi, du=f.du, err_pot=float(err_pot), err_gr=float(err_gr),
+                seconds=seconds)
+
+
+def orders(rows, key):
+    return [math.log(a[key] / b[key]) / math.log(b["nr"] / a["nr"])
+            for a, b in zip(rows, rows[1:])]
+
+
+def plot(rows, path):
+    import matplotlib  # noqa: PLC0415
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    n = np.array([r["nr"] for r in rows], float)
+    ax.loglog(n, [r["err_gr"] for r in rows], "o-", label="g_r")
+    ax.loglog(n, [r["err_pot"] for r in rows], "s-", label="potential")
+    ax.loglog(n, rows[0]["err_gr"] * (n / n[0]) ** -2, "k:", label="second order")
+    for r in rows:
+        ax.annotate(f"{1e3 * r['seconds']:.1f} ms", (r["nr"], r["err_gr"]),
+                    textcoords="offset points", xytext=(4, 6), fontsize=7)
+    ax.set_xlabel("nr (= nphi), r = 0.02-20 a")
+    ax.set_ylabel("max relative error, 0.1 a < r < 3 a")
+    ax.set_title("Softened Kuzmin disc, plummer eps_hat = 0.12", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    from ..fft import FFTProvider  # noqa: PLC0415
+    fft = FFTProvider()
+    rows = [kuzmin_errors(n, fft=fft, timing=True) for n in (128, 256, 512, 1024)]
+    print("| nr x nphi | du | error Pot | error g_r | one compute |")
+    print("| --- | --- | --- | --- | --- |")
+    for r in rows:
+        print(f"| {r['nr']}x{r['nphi']} | {r['du']:.4f} | {r['err_pot']:.2e} | "
+              f"{r['err_gr']:.2e} | {1e3 * r['seconds']:.1f} ms |")
+    print("orders g_r:", " ".join(f"{o:.2f}" for o in orders(rows, "err_gr")),
+          " Pot:", " ".join(f"{o:.2f}" for o in orders(rows, "err_pot")))
+    if argv:
+        plot(rows, argv[0])
+
+
+if __name__ == "__main__":
+    main()

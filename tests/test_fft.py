@@ -1,0 +1,121 @@
+"""The FFT provider: both backends give the same transforms; wisdom; lazy pyfftw import."""
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import gridisc
+
+from gridisc.errors import ConfigError
+from gridisc.fft import FFTProvider, default_wisdom_path
+from gridisc.grid import Grid
+from gridisc.physics.self_gravity import Params, SelfGravityField
+
+ROUNDOFF = 1e-12    # two FFT libraries, different butterflies: ~1e-15 relative per transform
+
+pyfftw = pytest.importorskip("pyfftw")
+
+
+@pytest.fixture
+def wisdom(tmp_path):
+    return tmp_path / "cache" / "w.json"
+
+
+@pytest.mark.parametrize("shape", [(16, 12), (10, 9), (14,)])
+def test_backends_agree_with_numpy(shape, wisdom):
+    x = np.random.default_rng(5).normal(size=shape)
+    for backend in ("pyfftw", "scipy"):
+        plan = FFTProvider(backend=backend, wisdom=wisdom).real_fft(shape)
+        assert plan.backend == backend
+        plan.real[...] = x
+        plan.forward()
+        ref = np.fft.rfftn(x)
+        assert np.abs(plan.spec - ref).max() < ROUNDOFF * np.abs(ref).max()
+        plan.inverse()                       # unnormalised: size * x
+        assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
+
+
+def test_pyfftw_plan_allocates_nothing_and_keeps_arrays(wisdom):
+    plan = FFTProvider(backend="pyfftw", wisdom=wisdom).real_fft((8, 6))
+    real, spec = plan.real, plan.spec
+    assert not real.any() and not spec.any()          # planning scribbles; handed back zeroed
+    real[...] = 1.0
+    plan.forward()
+    assert plan.real is real and plan.spec is spec
+    assert abs(spec[0, 0] - 48.0) < 1e-12
+
+
+def test_wisdom_is_saved_and_loaded(wisdom):
+    p = FFTProvider(backend="pyfftw", wisdom=wisdom)
+    p.real_fft((24, 20))
+    data = json.loads(wisdom.read_text())
+    assert data["pyfftw"] == pyfftw.__version__ and len(data["wisdom"]) == 3
+    assert not list(wisdom.parent.glob("*.tmp"))        # written atomically, no leftovers
+    assert FFTProvider(backend="pyfftw", wisdom=wisdom).wisdom_loaded
+    wisdom.write_text("not json")                        # a broken cache only costs time
+    assert not FFTProvider(backend="pyfftw", wisdom=wisdom).wisdom_loaded
+
+
+def test_default_wisdom_path(monkeypatch, tmp_path):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert default_wisdom_path() == tmp_path / "gridisc" / "fftw_wisdom.json"
+
+
+def test_bad_backend():
+    with pytest.raises(ConfigError, match="backend"):
+        FFTProvider(backend="fftpack")
+    with pytest.raises(ConfigError, match="threads"):
+        FFTProvider(threads=0)
+
+
+@pytest.mark.parametrize("mode", ["full", "axisymmetric"])
+def test_scipy_fallback_gives_the_same_field(mode, wisdom):
+    g = Grid(32, 1.0, 10.0, nphi=64, spacing="log")
+    sigma = np.random.default_rng(2).uniform(0.5, 1.5, (g.n, g.nphi))
+    out = []
+    for backend in ("pyfftw", "scipy"):
+        f = SelfGravityField(g, Params(mode=mode), FFTProvider(backend=backend, wisdom=wisdom))
+        gr, gp = np.zeros((g.n, g.nphi)), np.zeros((g.n, g.nphi))
+        f.compute(sigma, gr, gp)
+        out.append((gr, gp))
+    for a, b in zip(*out):
+        assert np.abs(a - b).max() <= ROUNDOFF * max(np.abs(b).max(), 1.0)
+
+
+def test_threads_give_the_same_field(wisdom):
+    g = Grid(32, 1.0, 10.0, nphi=64, spacing="log")
+    sigma = np.random.default_rng(4).uniform(0.5, 1.5, (g.n, g.nphi))
+    res = []
+    for threads in (1, 2):
+        f = SelfGravityField(g, Params(), FFTProvider(threads=threads, wisdom=wisdom),
+                             parallel=threads > 1)
+        gr, gp = np.zeros((g.n, g.nphi)), np.zeros((g.n, g.nphi))
+        f.compute(sigma, gr, gp)
+        res.append(gr)
+    assert np.abs(res[0] - res[1]).max() <= ROUNDOFF * np.abs(res[0]).max()
+
+
+def test_scene_without_self_gravity_never_imports_pyfftw(tmp_path):
+    code = textwrap.dedent(f"""
+        import sys
+        import gridisc
+        import gridisc.fft, gridisc.physics.self_gravity   # importing alone is lazy too
+        from gridisc.config import parse_argv, resolve
+        from gridisc.simulation import Simulation
+        cfg = resolve(parse_argv(["problem=disc", "nr=16", "nphi=32", "tmax=0.1",
+                                  "outdir={tmp_path / 'run'}"]))
+        Simulation(cfg).run()
+        assert "pyfftw" not in sys.modules, "pyfftw was imported"
+        assert "scipy.fft" not in sys.modules, "scipy.fft was imported"
+        print("ok")
+    """)
+    root = os.path.dirname(os.path.dirname(gridisc.__file__))     # this checkout, not main
+    env = dict(os.environ, PYTHONPATH=root + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         cwd=tmp_path, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout.strip().endswith("ok")
