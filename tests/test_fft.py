@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import gridisc
-
 from gridisc.errors import ConfigError
 from gridisc.fft import FFTProvider, default_wisdom_path
 from gridisc.grid import Grid
@@ -36,6 +35,22 @@ def test_backends_agree_with_numpy(shape, wisdom):
         ref = np.fft.rfftn(x)
         assert np.abs(plan.spec - ref).max() < ROUNDOFF * np.abs(ref).max()
         plan.inverse()                       # unnormalised: size * x
+        assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
+
+
+@pytest.mark.parametrize("shape", [(8, 12), (5, 9)])
+def test_padded_plan_equals_plan_of_padded_array(shape, wisdom):
+    x = np.random.default_rng(6).normal(size=shape)
+    padded = np.zeros((2 * shape[0], shape[1]))
+    padded[:shape[0]] = x
+    ref = np.fft.rfftn(padded)
+    for backend in ("pyfftw", "scipy"):
+        plan = FFTProvider(backend=backend, wisdom=wisdom).padded_real_fft(*shape)
+        plan.spec[...] = 99.0                  # stale values in the padding rows are cleared
+        plan.real[...] = x
+        plan.forward()
+        assert np.abs(plan.spec - ref).max() < ROUNDOFF * np.abs(ref).max()
+        plan.inverse()                         # the first rows of the padded inverse
         assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
 
 

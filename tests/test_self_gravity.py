@@ -82,13 +82,12 @@ def rel(a, b):
 def test_fill_reduced_densities(grid, sigma, fill):
     nr, i0 = grid.nr, grid.i0
     x = grid.r_c[i0:grid.i1] / grid.r_c[i0]
-    br, bp = np.full((2 * nr, grid.nphi), 7.0), np.full((2 * nr, grid.nphi), 7.0)
+    br, bp = np.full((nr, grid.nphi), 7.0), np.full((nr, grid.nphi), 7.0)
     fill(sigma, x ** 0.5, x ** 1.5, i0, br, bp)
-    ref = np.zeros_like(br)
-    ref[:nr] = sigma[grid.active] * np.sqrt(x)[:, None]
-    np.testing.assert_allclose(br, ref, rtol=RTOL_KERNEL, atol=0)
-    ref[:nr] = sigma[grid.active] * (x ** 1.5)[:, None]
-    np.testing.assert_allclose(bp, ref, rtol=RTOL_KERNEL, atol=0)
+    np.testing.assert_allclose(br, sigma[grid.active] * np.sqrt(x)[:, None], rtol=RTOL_KERNEL,
+                               atol=0)
+    np.testing.assert_allclose(bp, sigma[grid.active] * (x ** 1.5)[:, None], rtol=RTOL_KERNEL,
+                               atol=0)
 
 
 def test_fill_reduced_density_mean(grid, sigma):

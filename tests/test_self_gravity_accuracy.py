@@ -1,12 +1,12 @@
 """FFT self-gravity against analytic and independent references: Kuzmin disc, FargoCPT check."""
 import numpy as np
 import pytest
+from test_self_gravity import direct_sum
 
 from gridisc.analysis.self_gravity_accuracy import kuzmin_errors, orders
 from gridisc.fft import FFTProvider
 from gridisc.grid import Grid
 from gridisc.physics.self_gravity import Params, SelfGravityField
-from test_self_gravity import direct_sum
 
 
 @pytest.fixture(scope="module")
@@ -18,8 +18,8 @@ def test_kuzmin_second_order(fft):
     """Softened Kuzmin disc (plummer, eps_hat = 1.2 * 0.1), r = 0.02-20 a, errors on 0.1-3 a.
 
     Measured here: g_r 8.8e-3, 2.2e-3, 5.7e-4 and Pot 1.4e-3, 3.4e-4, 8.6e-5 at nr = nphi =
-    128, 256, 512: orders 1.99, 1.97 (g_r) and 2.00, 2.00 (Pot). The reference's own error (the inner hole's
-    O((rmin/r)^4) remainder) is < 3e-5 there, 5 % of the finest error.
+    128, 256, 512: orders 1.99, 1.97 (g_r) and 2.00, 2.00 (Pot). The reference's own error
+    (the inner hole's O((rmin/r)^4) remainder) is < 3e-5 there, 5 % of the finest error.
     """
     rows = [kuzmin_errors(n, fft=fft) for n in (128, 256, 512)]
     for r in rows:

@@ -11,11 +11,11 @@ The grid holds only rmin < r < rmax. The missing inner mass, seen from r > rmin 
 softening, is expanded in s/r (s <= rmin): with R^2 = (1 + eps_hat^2) r^2, the ring average of
 1/sqrt(R^2 - 2 r s cos + s^2) is (1/R)(1 + c s^2/R^2 + O(s^4/R^4)), c = 3/(4(1 + eps_hat^2)) - 1/2,
 so Pot_in = -G M_in / R - G c I_2 / R^3, exact up to O(M_in (rmin/r)^4), with
-M_in = M (1 - a/sqrt(rmin^2 + a^2)) and I_2 = int_0^rmin s^2 dm = a M (t^{1/2} + a^2 t^{-1/2} - 2a),
-t = rmin^2 + a^2. The missing outer mass (r' > rmax) is summed as rings, by quadrature of the
-ring potential -G dm (2/pi) K(m)/sqrt((r + s)^2 + z^2), m = 4 r s / ((r + s)^2 + z^2), z = eps_hat r,
-and its g_r is a central difference (relative step 1e-4: error ~1e-8 of a term that is itself
-< 1e-4 of g_r inside r < 3a).
+M_in = M (1 - a/sqrt(rmin^2 + a^2)) and I_2 = int_0^rmin s^2 dm
+= a M (t^{1/2} + a^2 t^{-1/2} - 2a), t = rmin^2 + a^2. The missing outer mass (r' > rmax) is
+summed as rings, by quadrature of the ring potential -G dm (2/pi) K(m)/sqrt((r + s)^2 + z^2),
+m = 4 r s / ((r + s)^2 + z^2), z = eps_hat r, and its g_r is a central difference (relative
+step 1e-4: error ~1e-8 of a term that is itself < 1e-4 of g_r inside r < 3a).
 
 ``python -m gridisc.analysis.self_gravity_accuracy [out.png]`` prints the table of the docs page
 and draws the figure (matplotlib imported only there).
@@ -56,7 +56,7 @@ def inner_hole(r, eps_hat, rmin, a=A, m=M):
 
 
 def _outer_pot(r, eps_hat, rmax, a, m):
-    from scipy import integrate, special  # noqa: PLC0415
+    from scipy import integrate, special
     z2 = (eps_hat * r) ** 2
 
     def ring(s):
@@ -78,11 +78,11 @@ def kuzmin_errors(nr, *, eps_h=1.2, h=0.1, rmin=0.02, rmax=20.0, band=(0.1, 3.0)
                   fft=None, n_eval=48, timing=False):
     """Max relative errors of Pot and g_r at the centres with band[0] < r < band[1].
 
-    Returns dict(nr, nphi, du, err_pot, err_gr, seconds) (``seconds`` = one ``compute`` after a
-    warm-up, if ``timing``). nphi = nr (cells about square for rmax/rmin = 1000).
+    Returns dict(nr, nphi, du, err_pot, err_gr, seconds) (``seconds`` = the fastest of 7 ``compute``
+    calls after a warm-up, if ``timing``). nphi = nr (cells about square for rmax/rmin = 1000).
     """
-    from ..grid import Grid  # noqa: PLC0415
-    from ..physics.self_gravity import Params, SelfGravityField  # noqa: PLC0415
+    from ..grid import Grid
+    from ..physics.self_gravity import Params, SelfGravityField
     g = Grid(nr, rmin, rmax, nphi=nr, spacing="log")
     f = SelfGravityField(g, Params(eps_h=eps_h, h=h), fft)
     sigma = np.repeat(kuzmin_sigma(g.r_c)[:, None], g.nphi, axis=1)
@@ -101,11 +101,12 @@ def kuzmin_errors(nr, *, eps_h=1.2, h=0.1, rmin=0.02, rmax=20.0, band=(0.1, 3.0)
     if timing:
         a, b = np.zeros((g.n, g.nphi)), np.zeros((g.n, g.nphi))
         f.compute(sigma, a, b)
-        t0 = time.perf_counter()
-        reps = 5
-        for _ in range(reps):
+        ts = []
+        for _ in range(7):          # the minimum: the machines are shared and noisy
+            t0 = time.perf_counter()
             f.compute(sigma, a, b)
-        seconds = (time.perf_counter() - t0) / reps
+            ts.append(time.perf_counter() - t0)
+        seconds = min(ts)
     return dict(nr=nr, nphi=g.nphi, du=f.du, err_pot=float(err_pot), err_gr=float(err_gr),
                 seconds=seconds)
 
@@ -116,9 +117,9 @@ def orders(rows, key):
 
 
 def plot(rows, path):
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(5, 3.6))
     n = np.array([r["nr"] for r in rows], float)
     ax.loglog(n, [r["err_gr"] for r in rows], "o-", label="g_r")
@@ -127,6 +128,8 @@ def plot(rows, path):
     for r in rows:
         ax.annotate(f"{1e3 * r['seconds']:.1f} ms", (r["nr"], r["err_gr"]),
                     textcoords="offset points", xytext=(4, 6), fontsize=7)
+    ax.set_xticks(n, [str(int(x)) for x in n])
+    ax.minorticks_off()
     ax.set_xlabel("nr (= nphi), r = 0.02-20 a")
     ax.set_ylabel("max relative error, 0.1 a < r < 3 a")
     ax.set_title("Softened Kuzmin disc, plummer eps_hat = 0.12", fontsize=9)
@@ -137,7 +140,7 @@ def plot(rows, path):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    from ..fft import FFTProvider  # noqa: PLC0415
+    from ..fft import FFTProvider
     fft = FFTProvider()
     rows = [kuzmin_errors(n, fft=fft, timing=True) for n in (128, 256, 512, 1024)]
     print("| nr x nphi | du | error Pot | error g_r | one compute |")

@@ -1,8 +1,9 @@
 """Self-gravity kernels for the FFT convolution on a logarithmic polar grid.
 
 Notation: u = ln(r / r0) with r0 = r_c[i0] (the innermost active centre), du = ln(rmax/rmin)/nr,
-dphi = 2 pi / nphi. Cell k = i - i0 (0 <= k < nr) has its centre at u_k = k du. The padded
-convolution buffers have 2 nr rows; rows nr..2nr-1 are zero when transformed. ``sigma`` is at the cell centres
+dphi = 2 pi / nphi. Cell k = i - i0 (0 <= k < nr) has its centre at u_k = k du. The convolution
+is zero-padded to 2 nr rows; the buffers here hold the nr data rows (k < nr) only, except the
+1D buffer of the axisymmetric mode, which holds all 2 nr. ``sigma`` is at the cell centres
 (r_c, phi_c); ``gr`` at the inner radial faces (r_f[i], phi_c[j]); ``gphi`` at
 (r_c[i], phi_f[j]), the inner azimuthal face. See ``docs/self_gravity.md`` for the derivation.
 """
@@ -16,26 +17,21 @@ from . import jit, serial_and_parallel
 
 
 def _fill_reduced_densities(sigma, w_r, w_phi, i0, buf_r, buf_phi):
-    """Reduced densities into the zero-padded (2 nr, nphi) buffers.
+    """Reduced densities into the (nr, nphi) data rows of the padded transforms.
 
     buf_r[k, j] = sigma[i0+k, j] w_r[k] and buf_phi[k, j] = sigma[i0+k, j] w_phi[k] for
-    k < nr, with w_r[k] = (r_c[i0+k]/r0)^{1/2} and w_phi[k] = (r_c[i0+k]/r0)^{3/2} (S_r and
-    S_phi); the padding rows nr <= k < 2 nr are set to 0 (the inverse FFT overwrites them).
+    k < nr, with w_r[k] = (r_c[i0+k]/r0)^{1/2} and w_phi[k] = (r_c[i0+k]/r0)^{3/2}: S_r and
+    S_phi. (The zero padding to 2 nr rows is implicit in the plan, gridisc.fft.PaddedRealFFT.)
     """
     nr = w_r.shape[0]
     nphi = sigma.shape[1]
-    for k in prange(2 * nr):
-        if k < nr:
-            a = w_r[k]
-            b = w_phi[k]
-            for j in range(nphi):
-                s = sigma[i0 + k, j]
-                buf_r[k, j] = s * a
-                buf_phi[k, j] = s * b
-        else:
-            for j in range(nphi):
-                buf_r[k, j] = 0.0
-                buf_phi[k, j] = 0.0
+    for k in prange(nr):
+        a = w_r[k]
+        b = w_phi[k]
+        for j in range(nphi):
+            s = sigma[i0 + k, j]
+            buf_r[k, j] = s * a
+            buf_phi[k, j] = s * b
 
 
 fill_reduced_densities, fill_reduced_densities_parallel = \
@@ -93,7 +89,8 @@ def fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot):
 def _faces_from_centres(buf_r, buf_phi, w_r, w_phi, r_c, r_f, i0, i1, gr, gphi):
     """Output normalisation and interpolation to the staggered faces.
 
-    Centre values g_r,c[k, j] = buf_r[k, j] w_r[k], g_phi,c[k, j] = buf_phi[k, j] w_phi[k]
+    ``buf_r``, ``buf_phi``: the convolutions at the centres, rows k < nr. Centre values
+    g_r,c[k, j] = buf_r[k, j] w_r[k], g_phi,c[k, j] = buf_phi[k, j] w_phi[k]
     (k = i - i0; w carries -G du dphi (r/r0)^{-1/2 or -3/2}; the 1/N of the inverse FFT is in
     the kernel transform). Radial faces i0 <= i <= i1, linear in r through cells a, a+1 with
     a = min(max(i-1, i0), i1-2) (interpolation inside, linear extrapolation at i0 and i1):

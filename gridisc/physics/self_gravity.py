@@ -154,24 +154,22 @@ class SelfGravityField:
         self._kpot_hat = None
         t0 = self.fft.planning_time
         if self.full:
-            self._pr = self.fft.real_fft(shape)
-            self._pp = self.fft.real_fft(shape)
-            self._khat_r = self._transform(self._pr, kr)
-            self._khat_phi = self._transform(self._pp, kphi)
+            self._pr = self.fft.padded_real_fft(nr, nphi)
+            self._pp = self.fft.padded_real_fft(nr, nphi)
+            self._khat_r = self._transform(kr)
+            self._khat_phi = self._transform(kphi)
         else:
             self._pr = self.fft.real_fft((2 * nr,))
-            self._khat_r = self._transform(self._pr, kr.sum(axis=1))
+            self._khat_r = self._transform(kr.sum(axis=1))
         self.planning_time = self.fft.planning_time - t0
         self._fill = K.fill_reduced_densities_parallel if parallel else K.fill_reduced_densities
         self._faces = K.faces_from_centres_parallel if parallel else K.faces_from_centres
 
-    def _transform(self, plan, table):
-        """The kernel's transform with the inverse FFT's 1/N folded in."""
-        plan.real[...] = table
-        plan.forward()
-        hat = self.fft.empty_aligned(plan.spec_shape, np.complex128)
-        np.multiply(plan.spec, 1.0 / plan.size, out=hat)
-        plan.real[...] = 0.0
+    def _transform(self, table):
+        """The kernel's transform (once, numpy) with the inverse FFT's 1/N folded in."""
+        spec = np.fft.rfftn(table, axes=tuple(range(table.ndim)))
+        hat = self.fft.empty_aligned(spec.shape, np.complex128)
+        np.multiply(spec, 1.0 / table.size, out=hat)
         return hat
 
     # -- the per-step path -------------------------------------------------------------------
@@ -253,10 +251,10 @@ class SelfGravityField:
 # ------------------------------------------------------------------------------------------
 # The operator, written against the operator contract of issue 8 (BuildContext, FieldSpec,
 # summed gravity accumulators); not registered until gridisc.physics.base provides it.
-from .base import Operator  # noqa: E402
+from .base import Operator
 
 try:
-    from .base import FieldSpec  # noqa: E402
+    from .base import FieldSpec
 except ImportError:     # until the new contract lands: a stand-in with the same signature
     @dataclasses.dataclass(frozen=True)
     class FieldSpec:    # type: ignore[no-redef]
