@@ -182,6 +182,7 @@ class FFTProvider:
         self.effort = effort
         self.planning_time = 0.0
         self._pyfftw = None
+        self._saved = None
         if backend in ("auto", "pyfftw"):
             try:
                 self._pyfftw = _import_pyfftw()
@@ -238,12 +239,17 @@ class FFTProvider:
             if data.get("pyfftw") != self._pyfftw.__version__:
                 return False
             w = tuple(s.encode("latin-1") for s in data["wisdom"])
-            return bool(self._pyfftw.import_wisdom(w)[0])
+            ok = bool(self._pyfftw.import_wisdom(w)[0])
+            self._saved = self._pyfftw.export_wisdom()     # rewrite only when plans add to it
+            return ok
         except (OSError, ValueError, KeyError, TypeError):
             return False       # missing or unreadable wisdom only costs planning time
 
     def _save_wisdom(self) -> None:
         w = self._pyfftw.export_wisdom()
+        if w == self._saved:
+            return
+        self._saved = w
         data = {"pyfftw": self._pyfftw.__version__, "wisdom": [b.decode("latin-1") for b in w]}
         path = self.wisdom_path
         try:

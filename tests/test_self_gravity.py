@@ -302,3 +302,20 @@ def test_operator_adds_to_the_accumulators(grid, sigma, fft):
     with pytest.raises(ConfigError, match="mode=axisymmetric"):
         SelfGravity(SimpleNamespace(grid=grid, params=Params(), fft=fft, azimuthal=False,
                                     threads=1, gm=1.0))
+
+
+def test_compute_allocates_nothing(grid, sigma, fft):
+    import tracemalloc
+    f = SelfGravityField(grid, Params(), fft)
+    if f.fft.backend != "pyfftw":
+        pytest.skip("the scipy fallback allocates its results by design")
+    gr, gp = np.zeros((grid.n, grid.nphi)), np.zeros((grid.n, grid.nphi))
+    f.compute(sigma, gr, gp)                       # warm-up: numba dispatch, caches
+    tracemalloc.start()
+    before = tracemalloc.get_traced_memory()[1]
+    for _ in range(3):
+        f.compute(sigma, gr, gp)
+    peak = tracemalloc.get_traced_memory()[1] - before
+    tracemalloc.stop()
+    # one (48, 96) float64 array is 37 kB: a few hundred bytes are interpreter bookkeeping
+    assert peak < 2000, peak

@@ -18,7 +18,8 @@ m = 4 r s / ((r + s)^2 + z^2), z = eps_hat r, and its g_r is a central differenc
 step 1e-4: error ~1e-8 of a term that is itself < 1e-4 of g_r inside r < 3a).
 
 ``python -m gridisc.analysis.self_gravity_accuracy [out.png]`` prints the table of the docs page
-and draws the figure (matplotlib imported only there).
+and draws the figure (matplotlib imported only there); ``... timing 512x1024 [threads]`` times
+one ``compute`` (and reports the planning time: run it twice to see the wisdom work).
 """
 from __future__ import annotations
 
@@ -138,8 +139,35 @@ def plot(rows, path):
     fig.savefig(path, dpi=120)
 
 
+def time_compute(nr, nphi, *, threads=1, mode="full", wisdom=None, reps=10):
+    """(planning seconds, fastest of ``reps`` compute calls in seconds) on a random Sigma."""
+    from ..fft import FFTProvider
+    from ..grid import Grid
+    from ..physics.self_gravity import Params, SelfGravityField
+    g = Grid(nr, 0.5, 10.0, nphi=nphi, spacing="log")
+    f = SelfGravityField(g, Params(mode=mode), FFTProvider(threads=threads, wisdom=wisdom),
+                         parallel=threads > 1)
+    sigma = np.random.default_rng(0).uniform(0.5, 1.5, (g.n, g.nphi))
+    a, b = np.zeros_like(sigma), np.zeros_like(sigma)
+    f.compute(sigma, a, b)
+    ts = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        f.compute(sigma, a, b)
+        ts.append(time.perf_counter() - t0)
+    return f.planning_time, min(ts)
+
+
 def main(argv=None):
+    """``[out.png]``: the Kuzmin table (and figure); ``timing NRxNPHI [threads]``: the cost."""
     argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["timing"]:
+        nr, nphi = (int(x) for x in argv[1].split("x"))
+        threads = int(argv[2]) if len(argv) > 2 else 1
+        plan, sec = time_compute(nr, nphi, threads=threads)
+        print(f"{nr}x{nphi} threads={threads}: planning {plan:.2f} s, "
+              f"one compute {1e3 * sec:.1f} ms")
+        return
     from ..fft import FFTProvider
     fft = FFTProvider()
     rows = [kuzmin_errors(n, fft=fft, timing=True) for n in (128, 256, 512, 1024)]

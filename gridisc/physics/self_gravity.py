@@ -290,7 +290,8 @@ class SelfGravity(Operator):
         self.add_phi = ctx.azimuthal and self.field.full
 
     def apply(self, state, dt):
-        g_r, g_phi = state["g_sg_r"], state["g_sg_phi"]
+        g_r = state["g_sg_r"]
+        g_phi = state["g_sg_phi"] if self.ctx.azimuthal else None
         self.field.compute(state["sigma"], g_r, g_phi)
         gr = state["gr"]
         np.add(gr, g_r, out=gr)
