@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from gridisc.analysis.self_gravity_accuracy import direct_sum
 from gridisc.errors import ConfigError
 from gridisc.fft import FFTProvider
 from gridisc.grid import Grid
@@ -32,44 +33,6 @@ def grid():
 @pytest.fixture(scope="module")
 def sigma(grid):
     return np.random.default_rng(11).uniform(0.2, 2.0, (grid.n, grid.nphi))
-
-
-def direct_sum(grid, sigma, params, *, mass=None, rows=None, cols=None, self_cell=False):
-    """O(N^2) sum at the active centres over all other cells (or all, with ``self_cell``).
-
-    Plummer: g = -grad_i of -sum m/sqrt(d^2 + eps_i^2), eps_i = eps_hat r_i (field point);
-    symmetric: the force -m (x_i - x_s)/(d^2 + eps^2)^{3/2}, eps^2 = lam^2 dr^2 + chi^2 r r'.
-    ``mass`` defaults to the FFT quadrature Sigma r_c^2 du dphi. Returns (g_r, g_phi, pot).
-    """
-    i0, i1 = grid.i0, grid.i1
-    du = math.log(grid.rmax / grid.rmin) / grid.nr
-    rc = grid.r_c[i0:i1]
-    if mass is None:
-        mass = sigma[i0:i1] * (rc ** 2 * du * grid.dphi)[:, None]
-    rs = np.repeat(rc, grid.nphi)
-    ps = np.tile(grid.phi_c, grid.nr)
-    ms = mass.ravel()
-    rows = range(grid.nr) if rows is None else rows
-    cols = np.arange(grid.nphi) if cols is None else np.asarray(cols)
-    out = np.zeros((3, len(rows), len(cols)))
-    for a, k in enumerate(rows):
-        r = rc[k]
-        dp = grid.phi_c[cols][:, None] - ps[None, :]
-        d2 = (r - rs) ** 2 + 4 * r * rs * np.sin(0.5 * dp) ** 2
-        if params.kernel == "plummer":
-            e2 = (params.eps_h * params.h * r) ** 2
-            num_r = r * (1 + (params.eps_h * params.h) ** 2) - rs * np.cos(dp)
-        else:
-            lam, chi = symmetric_coefficients(params.h)
-            e2 = lam ** 2 * (r - rs) ** 2 + chi ** 2 * r * rs
-            num_r = r - rs * np.cos(dp)
-        q = 1.0 / np.sqrt(d2 + e2)
-        if not self_cell:
-            q[np.arange(len(cols)), k * grid.nphi + cols] = 0.0
-        out[0, a] = -(ms * num_r * q ** 3).sum(axis=1)
-        out[1, a] = -(ms * rs * np.sin(dp) * q ** 3).sum(axis=1)
-        out[2, a] = -(ms * q).sum(axis=1)
-    return out
 
 
 def rel(a, b):
@@ -319,3 +282,8 @@ def test_compute_allocates_nothing(grid, sigma, fft):
     tracemalloc.stop()
     # one (48, 96) float64 array is 37 kB: a few hundred bytes are interpreter bookkeeping
     assert peak < 2000, peak
+
+
+def test_symmetric_coefficients():
+    lam, chi = symmetric_coefficients(0.05)    # FargoCPT's values for h = 0.05 (research notes)
+    assert abs(lam - 0.1735) < 1e-4 and abs(chi - 0.0305) < 1e-4

@@ -1,9 +1,8 @@
 """FFT self-gravity against analytic and independent references: Kuzmin disc, FargoCPT check."""
 import numpy as np
 import pytest
-from test_self_gravity import direct_sum
 
-from gridisc.analysis.self_gravity_accuracy import kuzmin_errors, orders
+from gridisc.analysis.self_gravity_accuracy import direct_sum, kuzmin_errors, orders
 from gridisc.fft import FFTProvider
 from gridisc.grid import Grid
 from gridisc.physics.self_gravity import Params, SelfGravityField

@@ -75,6 +75,45 @@ def outer_hole(r, eps_hat, rmax, a=A, m=M):
     return pot, g
 
 
+def direct_sum(grid, sigma, params, *, mass=None, rows=None, cols=None, self_cell=False):
+    """O(N^2) sum at the active centres over all other cells (or all, with ``self_cell``).
+
+    Plummer: g = -grad_i of -sum m/sqrt(d^2 + eps_i^2), eps_i = eps_hat r_i (field point);
+    symmetric: the force -m (x_i - x_s)/(d^2 + eps^2)^{3/2}, eps^2 = lam^2 dr^2 + chi^2 r r'.
+    ``mass`` defaults to the FFT quadrature Sigma r_c^2 du dphi. Returns (g_r, g_phi, pot).
+    """
+    from ..physics.self_gravity import symmetric_coefficients
+    i0, i1 = grid.i0, grid.i1
+    du = math.log(grid.rmax / grid.rmin) / grid.nr
+    rc = grid.r_c[i0:i1]
+    if mass is None:
+        mass = sigma[i0:i1] * (rc ** 2 * du * grid.dphi)[:, None]
+    rs = np.repeat(rc, grid.nphi)
+    ps = np.tile(grid.phi_c, grid.nr)
+    ms = mass.ravel()
+    rows = range(grid.nr) if rows is None else rows
+    cols = np.arange(grid.nphi) if cols is None else np.asarray(cols)
+    out = np.zeros((3, len(rows), len(cols)))
+    for a, k in enumerate(rows):
+        r = rc[k]
+        dp = grid.phi_c[cols][:, None] - ps[None, :]
+        d2 = (r - rs) ** 2 + 4 * r * rs * np.sin(0.5 * dp) ** 2
+        if params.kernel == "plummer":
+            e2 = (params.eps_h * params.h * r) ** 2
+            num_r = r * (1 + (params.eps_h * params.h) ** 2) - rs * np.cos(dp)
+        else:
+            lam, chi = symmetric_coefficients(params.h)
+            e2 = lam ** 2 * (r - rs) ** 2 + chi ** 2 * r * rs
+            num_r = r - rs * np.cos(dp)
+        q = 1.0 / np.sqrt(d2 + e2)
+        if not self_cell:
+            q[np.arange(len(cols)), k * grid.nphi + cols] = 0.0
+        out[0, a] = -(ms * num_r * q ** 3).sum(axis=1)
+        out[1, a] = -(ms * rs * np.sin(dp) * q ** 3).sum(axis=1)
+        out[2, a] = -(ms * q).sum(axis=1)
+    return out
+
+
 def kuzmin_errors(nr, *, eps_h=1.2, h=0.1, rmin=0.02, rmax=20.0, band=(0.1, 3.0),
                   fft=None, n_eval=48, timing=False):
     """Max relative errors of Pot and g_r at the centres with band[0] < r < band[1].
