@@ -41,16 +41,15 @@ def rel(a, b):
 
 # -- kernels against NumPy ------------------------------------------------------------------
 
-@pytest.mark.parametrize("fill", [K.fill_reduced_densities, K.fill_reduced_densities_parallel])
-def test_fill_reduced_densities(grid, sigma, fill):
+@pytest.mark.parametrize("fill", [K.fill_reduced_density, K.fill_reduced_density_parallel])
+def test_fill_reduced_density(grid, sigma, fill):
     nr, i0 = grid.nr, grid.i0
     x = grid.r_c[i0:grid.i1] / grid.r_c[i0]
-    br, bp = np.full((nr, grid.nphi), 7.0), np.full((nr, grid.nphi), 7.0)
-    fill(sigma, x ** 0.5, x ** 1.5, i0, br, bp)
-    np.testing.assert_allclose(br, sigma[grid.active] * np.sqrt(x)[:, None], rtol=RTOL_KERNEL,
-                               atol=0)
-    np.testing.assert_allclose(bp, sigma[grid.active] * (x ** 1.5)[:, None], rtol=RTOL_KERNEL,
-                               atol=0)
+    for w in (x ** 0.5, x ** 1.5):
+        buf = np.full((nr, grid.nphi), 7.0)
+        fill(sigma, w, i0, buf)
+        np.testing.assert_allclose(buf, sigma[grid.active] * w[:, None], rtol=RTOL_KERNEL,
+                                   atol=0)
 
 
 def test_fill_reduced_density_mean(grid, sigma):
@@ -81,16 +80,19 @@ def test_fill_kernel_tables(eps2, lam2, chi2):
                                atol=tol * np.abs(kr).max())
 
 
-@pytest.mark.parametrize("faces", [K.faces_from_centres, K.faces_from_centres_parallel])
-def test_faces_from_centres(grid, faces):
+@pytest.mark.parametrize("parallel", [False, True])
+def test_faces_from_centres(grid, parallel):
     rng = np.random.default_rng(3)
     nr, n, m, i0, i1 = grid.nr, grid.n, grid.nphi, grid.i0, grid.i1
-    br, bp = rng.normal(size=(2 * nr, m)), rng.normal(size=(2 * nr, m))
+    br, bp = rng.normal(size=(nr, m)), rng.normal(size=(nr, m))
     wr, wp = rng.uniform(1, 2, nr), rng.uniform(1, 2, nr)
     gr, gp = np.full((n, m), 9.0), np.full((n, m), 9.0)
-    faces(br, bp, wr, wp, grid.r_c, grid.r_f, i0, i1, gr, gp)
+    rfaces = K.radial_faces_parallel if parallel else K.radial_faces
+    pfaces = K.azimuthal_faces_parallel if parallel else K.azimuthal_faces
+    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, gr)
+    pfaces(bp, wp, i0, i1, gp)
     gc = np.zeros((n, m))
-    gc[i0:i1] = br[:nr] * wr[:, None]
+    gc[i0:i1] = br * wr[:, None]
     ref = np.zeros((n, m))
     for i in range(i0, i1 + 1):       # the docstring's formula, face by face
         a = min(max(i - 1, i0), i1 - 2)
@@ -98,7 +100,7 @@ def test_faces_from_centres(grid, faces):
         ref[i] = gc[a] + t * (gc[a + 1] - gc[a])
     np.testing.assert_allclose(gr, ref, rtol=RTOL_KERNEL, atol=1e-15)
     pc = np.zeros((n, m))
-    pc[i0:i1] = bp[:nr] * wp[:, None]
+    pc[i0:i1] = bp * wp[:, None]
     np.testing.assert_allclose(gp, 0.5 * (pc + np.roll(pc, 1, axis=1)), rtol=RTOL_KERNEL,
                                atol=1e-15)
 

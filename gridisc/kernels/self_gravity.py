@@ -16,26 +16,22 @@ from numba import prange
 from . import jit, serial_and_parallel
 
 
-def _fill_reduced_densities(sigma, w_r, w_phi, i0, buf_r, buf_phi):
-    """Reduced densities into the (nr, nphi) data rows of the padded transforms.
+def _fill_reduced_density(sigma, w, i0, buf):
+    """A reduced density into the (nr, nphi) data rows of the padded transform.
 
-    buf_r[k, j] = sigma[i0+k, j] w_r[k] and buf_phi[k, j] = sigma[i0+k, j] w_phi[k] for
-    k < nr, with w_r[k] = (r_c[i0+k]/r0)^{1/2} and w_phi[k] = (r_c[i0+k]/r0)^{3/2}: S_r and
-    S_phi. (The zero padding to 2 nr rows is implicit in the plan, gridisc.fft.PaddedRealFFT.)
+    buf[k, j] = sigma[i0+k, j] w[k] for k < nr: S_r with w[k] = (r_c[i0+k]/r0)^{1/2}, S_phi
+    with w[k] = (r_c[i0+k]/r0)^{3/2}. (The zero padding to 2 nr rows is implicit in the plan,
+    gridisc.fft.PaddedRealFFT.)
     """
-    nr = w_r.shape[0]
+    nr = w.shape[0]
     nphi = sigma.shape[1]
     for k in prange(nr):
-        a = w_r[k]
-        b = w_phi[k]
+        a = w[k]
         for j in range(nphi):
-            s = sigma[i0 + k, j]
-            buf_r[k, j] = s * a
-            buf_phi[k, j] = s * b
+            buf[k, j] = sigma[i0 + k, j] * a
 
 
-fill_reduced_densities, fill_reduced_densities_parallel = \
-    serial_and_parallel(_fill_reduced_densities)
+fill_reduced_density, fill_reduced_density_parallel = serial_and_parallel(_fill_reduced_density)
 
 
 @jit
@@ -86,19 +82,17 @@ def fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot):
             kpot[k, j] = q
 
 
-def _faces_from_centres(buf_r, buf_phi, w_r, w_phi, r_c, r_f, i0, i1, gr, gphi):
-    """Output normalisation and interpolation to the staggered faces.
+def _radial_faces(buf, w, r_c, r_f, i0, i1, gr):
+    """Output normalisation and interpolation of g_r to the radial (vr) faces.
 
-    ``buf_r``, ``buf_phi``: the convolutions at the centres, rows k < nr. Centre values
-    g_r,c[k, j] = buf_r[k, j] w_r[k], g_phi,c[k, j] = buf_phi[k, j] w_phi[k]
-    (k = i - i0; w carries -G du dphi (r/r0)^{-1/2 or -3/2}; the 1/N of the inverse FFT is in
-    the kernel transform). Radial faces i0 <= i <= i1, linear in r through cells a, a+1 with
+    ``buf``: the convolution at the centres, rows k = i - i0 < nr; centre values
+    g_c[k, j] = buf[k, j] w[k] (w carries -G du dphi (r/r0)^{-1/2}; the 1/N of the inverse FFT
+    is in the kernel transform). Faces i0 <= i <= i1, linear in r through cells a, a+1 with
     a = min(max(i-1, i0), i1-2) (interpolation inside, linear extrapolation at i0 and i1):
 
         gr[i, j] = g_a + (r_f[i] - r_c[a]) (g_{a+1} - g_a) / (r_c[a+1] - r_c[a])
 
-    Azimuthal faces, active rows: gphi[i, j] = (g_phi,c[k, j-1] + g_phi,c[k, j]) / 2, periodic
-    in j. Ghost rows of gr (i < i0, i > i1) and of gphi (i < i0, i >= i1) are set to 0.
+    Ghost faces (i < i0, i > i1) are set to 0.
     """
     n = gr.shape[0]
     nphi = gr.shape[1]
@@ -110,29 +104,44 @@ def _faces_from_centres(buf_r, buf_phi, w_r, w_phi, r_c, r_f, i0, i1, gr, gphi):
             a = min(max(i - 1, i0), i1 - 2)
             ka = a - i0
             t = (r_f[i] - r_c[a]) / (r_c[a + 1] - r_c[a])
-            wa = w_r[ka]
-            wb = w_r[ka + 1]
+            wa = w[ka]
+            wb = w[ka + 1]
             for j in range(nphi):
-                ga = buf_r[ka, j] * wa
-                gb = buf_r[ka + 1, j] * wb
+                ga = buf[ka, j] * wa
+                gb = buf[ka + 1, j] * wb
                 gr[i, j] = ga + t * (gb - ga)
+
+
+radial_faces, radial_faces_parallel = serial_and_parallel(_radial_faces)
+
+
+def _azimuthal_faces(buf, w, i0, i1, gphi):
+    """Output normalisation and the mean of two cells at the azimuthal (vphi) faces.
+
+    Centre values g_c[k, j] = buf[k, j] w[k] (w carries -G du dphi (r/r0)^{-3/2}); active rows
+    gphi[i, j] = (g_c[k, j-1] + g_c[k, j]) / 2 with k = i - i0, periodic in j; ghost rows
+    (i < i0, i >= i1) are set to 0.
+    """
+    n = gphi.shape[0]
+    nphi = gphi.shape[1]
+    for i in prange(n):
         if i < i0 or i >= i1:
             for j in range(nphi):
                 gphi[i, j] = 0.0
         else:
             k = i - i0
-            w = 0.5 * w_phi[k]
-            gphi[i, 0] = w * (buf_phi[k, nphi - 1] + buf_phi[k, 0])
+            h = 0.5 * w[k]
+            gphi[i, 0] = h * (buf[k, nphi - 1] + buf[k, 0])
             for j in range(1, nphi):
-                gphi[i, j] = w * (buf_phi[k, j - 1] + buf_phi[k, j])
+                gphi[i, j] = h * (buf[k, j - 1] + buf[k, j])
 
 
-faces_from_centres, faces_from_centres_parallel = serial_and_parallel(_faces_from_centres)
+azimuthal_faces, azimuthal_faces_parallel = serial_and_parallel(_azimuthal_faces)
 
 
 @jit
 def radial_faces_from_centres_1d(buf, w_r, r_c, r_f, i0, i1, gr):
-    """Axisymmetric mode: as :func:`faces_from_centres` for g_r, with the 1D centre values
+    """Axisymmetric mode: as :func:`radial_faces`, with the 1D centre values
     g_c[k] = buf[k] w_r[k] copied to every column j; ghost faces 0."""
     n = gr.shape[0]
     nphi = gr.shape[1]

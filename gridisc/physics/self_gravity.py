@@ -34,9 +34,9 @@ mean <S_r>_phi against the ring kernel K_0(k) = sum_j K_r(k, j) over n_k azimuth
 1D grid. For nphi > 1 it equals the azimuthal mean of the ``full`` field of the ring-averaged
 Sigma, to round-off. g_phi = 0.
 
-Faces: see :func:`gridisc.kernels.self_gravity.faces_from_centres` (g_r linear in r between
-the two neighbouring centres, extrapolated at the boundary faces i0, i1; g_phi the mean of the
-two neighbouring cells; ghost faces 0).
+Faces: see :func:`gridisc.kernels.self_gravity.radial_faces` and ``azimuthal_faces`` (g_r
+linear in r between the two neighbouring centres, extrapolated at the boundary faces i0, i1;
+g_phi the mean of the two neighbouring cells; ghost faces 0).
 """
 from __future__ import annotations
 
@@ -153,17 +153,17 @@ class SelfGravityField:
         self._kpot = kpot if self.full else kpot.sum(axis=1)
         self._kpot_hat = None
         t0 = self.fft.planning_time
-        if self.full:
+        if self.full:       # one plan for both components, in turn: half the memory traffic
             self._pr = self.fft.padded_real_fft(nr, nphi)
-            self._pp = self.fft.padded_real_fft(nr, nphi)
             self._khat_r = self._transform(kr)
             self._khat_phi = self._transform(kphi)
         else:
             self._pr = self.fft.real_fft((2 * nr,))
             self._khat_r = self._transform(kr.sum(axis=1))
         self.planning_time = self.fft.planning_time - t0
-        self._fill = K.fill_reduced_densities_parallel if parallel else K.fill_reduced_densities
-        self._faces = K.faces_from_centres_parallel if parallel else K.faces_from_centres
+        self._fill = K.fill_reduced_density_parallel if parallel else K.fill_reduced_density
+        self._rfaces = K.radial_faces_parallel if parallel else K.radial_faces
+        self._pfaces = K.azimuthal_faces_parallel if parallel else K.azimuthal_faces
 
     def _transform(self, table):
         """The kernel's transform (once, numpy) with the inverse FFT's 1/N folded in."""
@@ -173,49 +173,47 @@ class SelfGravityField:
         return hat
 
     # -- the per-step path -------------------------------------------------------------------
-    def _convolve(self, sigma) -> None:
+    def _convolve(self, sigma, w_in, khat) -> None:
+        """The convolution of sigma * w_in with a kernel, into the plan's ``real`` (rows < nr)."""
+        p = self._pr
         if self.full:
-            pr, pp = self._pr, self._pp
-            self._fill(sigma, self.w_r_in, self.w_phi_in, self.i0, pr.real, pp.real)
-            pr.forward()
-            pp.forward()
-            np.multiply(pr.spec, self._khat_r, out=pr.spec)
-            np.multiply(pp.spec, self._khat_phi, out=pp.spec)
-            pr.inverse()
-            pp.inverse()
+            self._fill(sigma, w_in, self.i0, p.real)
         else:
-            pr = self._pr
-            K.fill_reduced_density_mean(sigma, self.w_r_in, self.i0, pr.real)
-            pr.forward()
-            np.multiply(pr.spec, self._khat_r, out=pr.spec)
-            pr.inverse()
+            K.fill_reduced_density_mean(sigma, w_in, self.i0, p.real)
+        p.forward()
+        np.multiply(p.spec, khat, out=p.spec)
+        p.inverse()
 
     def compute(self, sigma, gr_out, gphi_out=None) -> None:
         """Write the accelerations at the staggered faces into gr_out (and gphi_out).
 
         ``sigma``, ``gr_out``, ``gphi_out``: ghost-inclusive (grid.n, grid.nphi) arrays;
-        gphi_out may be None in axisymmetric mode (else it is set to 0 there).
+        gphi_out may be None, and g_phi is then not computed (axisymmetric mode writes 0 to
+        it). g_r first, then g_phi through the same plan: the working set is one transform's.
         """
-        g = self.grid
-        self._convolve(sigma)
+        g, buf = self.grid, self._pr.real
+        self._convolve(sigma, self.w_r_in, self._khat_r)
         if self.full:
-            self._faces(self._pr.real, self._pp.real, self.w_r_out, self.w_phi_out, g.r_c,
-                        g.r_f, self.i0, self.i1, gr_out, gphi_out)
+            self._rfaces(buf, self.w_r_out, g.r_c, g.r_f, self.i0, self.i1, gr_out)
+            if gphi_out is not None:
+                self._convolve(sigma, self.w_phi_in, self._khat_phi)
+                self._pfaces(buf, self.w_phi_out, self.i0, self.i1, gphi_out)
         else:
-            K.radial_faces_from_centres_1d(self._pr.real, self.w_r_out, g.r_c, g.r_f, self.i0,
-                                           self.i1, gr_out)
+            K.radial_faces_from_centres_1d(buf, self.w_r_out, g.r_c, g.r_f, self.i0, self.i1,
+                                           gr_out)
             if gphi_out is not None:
                 gphi_out[...] = 0.0
 
     def compute_centres(self, sigma) -> tuple[np.ndarray, np.ndarray]:
         """(g_r, g_phi) at the active cell centres, shape (nr, nphi) (allocates; diagnostics)."""
-        self._convolve(sigma)
         nr, nphi = self.nr, self.grid.nphi
-        if self.full:
-            return (self._pr.real[:nr] * self.w_r_out[:, None],
-                    self._pp.real[:nr] * self.w_phi_out[:, None])
-        gr = np.repeat((self._pr.real[:nr] * self.w_r_out)[:, None], nphi, axis=1)
-        return gr, np.zeros((nr, nphi))
+        self._convolve(sigma, self.w_r_in, self._khat_r)
+        if not self.full:
+            gr = np.repeat((self._pr.real[:nr] * self.w_r_out)[:, None], nphi, axis=1)
+            return gr, np.zeros((nr, nphi))
+        gr = self._pr.real * self.w_r_out[:, None]
+        self._convolve(sigma, self.w_phi_in, self._khat_phi)
+        return gr, self._pr.real * self.w_phi_out[:, None]
 
     # -- diagnostics (may allocate) ----------------------------------------------------------
     def cell_mass(self, sigma) -> np.ndarray:
