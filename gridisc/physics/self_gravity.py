@@ -137,7 +137,7 @@ class SelfGravityField:
                 log.warning("self_gravity kernel=symmetric: its lam, chi were fitted for "
                             "rmax/rmin = 12.5, this grid has %.3g", ratio)
         self.full = params.mode == "full"
-        self.nphi_kernel = nphi if nphi > 1 else max(4, int(round(2 * math.pi / self.du)))
+        self.nphi_kernel = nphi if nphi > 1 else max(4, round(2 * math.pi / self.du))
         self.dphi_kernel = 2 * math.pi / self.nphi_kernel
         k = np.arange(2 * nr)
         u = np.where(k <= nr, k, k - 2 * nr) * self.du
