@@ -120,16 +120,23 @@ class Solution:
 class SceneContext:
     """What a scene's ``initial_state(grid, params, eos, ctx)`` may use: ``gm`` (G M of the
     star, None without ``point_mass``), ``smoothing``, ``rng`` (the run's seeded generator,
-    ``run.seed``), ``physics`` (the active operators) and ``config``; any other attribute is
+    ``run.seed``), ``fft`` (the FFT provider), ``physics`` (the active operators) and
+    ``config``; any other attribute is
     looked up in the config (``ctx.grid``, ``ctx.eos`` are its sections)."""
 
-    def __init__(self, cfg, rng=None):
+    def __init__(self, cfg, rng=None, fft=None):
         self.config = cfg
+        self._fft = fft if fft is not None else _LazyFFT(cfg.run.threads)
         self.physics = tuple(cfg.physics)
         pm = cfg.get("point_mass") if "point_mass" in cfg.physics else None
         self.gm = pm.gm if pm is not None else None
         self.smoothing = pm.smoothing if pm is not None else 0.0
         self.rng = rng if rng is not None else make_rng(cfg)
+
+    @property
+    def fft(self):
+        """The run's FFT provider (the operators' own, so plans and wisdom are shared)."""
+        return self._fft.get()
 
     def __getattr__(self, name):
         return getattr(self.__dict__["config"], name)
@@ -215,15 +222,18 @@ class ZeusSolver:
         self.eos = eos = IdealGas(cfg.eos.gamma)
         params = cfg.get(problem.name)
         self.comm = SerialComm()
-        scene_ctx = SceneContext(cfg)
+        fft = _LazyFFT(cfg.run.threads)
+        scene_ctx = SceneContext(cfg, fft=fft)
         init = initial_fields(problem, grid, params, eos, cfg, scene_ctx)
         _set_threads(cfg.run.threads)
         # built in step order; azimuthal operators are not built at all on a 1D grid
         classes = [REGISTRY[n] for n in sort_by_slot(cfg.physics)]
         classes = [c for c in classes if not (c.needs_2d and grid.is_1d)]
         specs = field_registry(classes)
+        azimuthal = any(c.slot == "azimuthal_transport" for c in classes)
         wanted = set(init).union(*(field_names(c) for c in classes))
-        names = [k for k in specs if k in wanted]          # core fields first, in their order
+        names = [k for k in specs if k in wanted          # core fields first, in their order
+                 and (azimuthal or not specs[k].needs_2d)]
         self.state = state = State(grid, names, specs)
         for k, a in init.items():
             state[k][...] = a
@@ -232,13 +242,12 @@ class ZeusSolver:
             a = a.copy()
             a.setflags(write=False)
             initial[k] = a
-        azimuthal = any(c.slot == "azimuthal_transport" for c in classes)
         self.gm = scene_ctx.gm
         ctx = BuildContext(grid=grid, eos=eos, sections={k: cfg.get(k) for k in CORE_SECTIONS},
                            physics=tuple(c.name for c in classes), gm=scene_ctx.gm,
                            smoothing=scene_ctx.smoothing, rng=scene_ctx.rng, comm=self.comm,
                            azimuthal=azimuthal, cfl=cfg.run.cfl, threads=cfg.run.threads,
-                           initial=initial, _fft=_LazyFFT(cfg.run.threads))
+                           initial=initial, _fft=fft)
         self.ctx = ctx
         self.operators = [cls(ctx.for_operator(cfg.get(cls.name) if cls.Params else None))
                           for cls in classes]

@@ -25,7 +25,7 @@ FIELDS: dict[str, FieldSpec] = {f.name: f for f in (
     FieldSpec("gr", "r_face", "radial gravitational acceleration at the radial faces (the sum "
               "of every gravity operator)", units="r0 t0^-2"),
     FieldSpec("gphi", "phi_face", "azimuthal gravitational acceleration at the azimuthal faces "
-              "(the sum of every gravity operator)", units="r0 t0^-2"),
+              "(the sum of every gravity operator)", units="r0 t0^-2", needs_2d=True),
 )}
 
 

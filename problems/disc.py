@@ -8,8 +8,15 @@ vphi); it is chosen, by least squares, to keep vphi closest to the continuous ba
 vphi^2 = GM/r - (p + 2 s) P / Sigma.
 
 ``transport`` picks orbital_advection (default) or transport_phi; ``damping`` adds wave-damping
-zones; ``indirect`` adds the indirect term. Results: ``max_rel_sigma_change`` (max
-|Sigma - Sigma_0| / Sigma_0), ``max_vr_over_vk`` (max |vr| / v_K).
+zones; ``indirect`` adds the indirect term; ``sg=true`` adds the disc's own FFT self-gravity
+(``self_gravity``, on the log grid; its aspect ratio ``self_gravity.h`` defaults to ``h0``),
+whose field of the initial Sigma enters the discrete balance, so a smooth self-gravitating
+disc starts in equilibrium too. ``noise`` multiplies Sigma and e (the same temperature) by
+1 + noise U(-1, 1), drawn from the run's seeded generator (``seed=``): a reproducible seed for
+instabilities; the balance is that of the smooth disc. Results: ``max_rel_sigma_change``
+(max |Sigma - Sigma_0| / Sigma_0), ``max_vr_over_vk`` (max |vr| / v_K), and ``q_min`` (the
+smallest Toomre Q = c_s kappa / (pi G Sigma) of the initial rings, adiabatic c_s, kappa =
+Omega_K) with self-gravity.
 """
 from __future__ import annotations
 
@@ -21,6 +28,7 @@ from gridisc.params import param
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true",
+            "self_gravity": "sg=true",
             "orbital_advection": "transport=orbital_advection",
             "transport_phi": "transport=transport_phi"}
 
@@ -36,11 +44,21 @@ class Params:
                            choices=("orbital_advection", "transport_phi"))
     damping: bool = param(False, "add wave-damping zones at the radial edges")
     indirect: bool = param(False, "add the indirect term")
+    sg: bool = param(False, "add the disc's self-gravity (FFT, log grid)")
+    noise: float = param(0.0, "relative amplitude of random Sigma perturbations (uniform in "
+                         "[-noise, noise], from the run's seeded generator)", lo=0.0, hi=0.5)
 
 
-DEFAULTS = {"grid.nr": 128, "grid.nphi": 256, "grid.rmin": 0.4, "grid.rmax": 2.5,
-            "grid.spacing": "log", "run.tmax": 2 * np.pi * 10, "eos.gamma": 1.4,
-            "boundary.inner": "reflecting", "boundary.outer": "reflecting"}
+_DEFAULTS = {"grid.nr": 128, "grid.nphi": 256, "grid.rmin": 0.4, "grid.rmax": 2.5,
+             "grid.spacing": "log", "run.tmax": 2 * np.pi * 10, "eos.gamma": 1.4,
+             "boundary.inner": "reflecting", "boundary.outer": "reflecting"}
+
+
+def DEFAULTS(params):
+    out = dict(_DEFAULTS)
+    if params.sg:
+        out["self_gravity.h"] = params.h0      # the reference aspect ratio, at r0
+    return out
 
 
 def balanced_vphi(grid, sigma, e, gr, gamma, omega_frame, w_target):
@@ -79,12 +97,45 @@ def initial_state(grid, params, eos, ctx):
     e = eos.energy(p)
     gr = point_mass_acceleration(grid.r_vr, gm, ctx.smoothing)
     w_target = gm / r - (params.p + 2 * params.s) * p / sigma
+    if params.sg:
+        g_sg = self_gravity_of(grid, sigma, ctx)
+        gr = gr + g_sg
+        w_target = w_target - r * 0.5 * (g_sg + np.append(g_sg[1:], g_sg[-1]))
     vphi = balanced_vphi(grid, sigma, e, gr, eos.gamma, grid.omega_frame, w_target)
-    return {"sigma": sigma, "p": p, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
+    sigma2 = np.repeat(sigma[:, None], grid.nphi, axis=1)
+    e2 = np.repeat(e[:, None], grid.nphi, axis=1)
+    if params.noise > 0:
+        f = 1.0 + params.noise * ctx.rng.uniform(-1.0, 1.0, sigma2.shape)
+        sigma2, e2 = sigma2 * f, e2 * f
+    return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
+
+
+def self_gravity_of(grid, sigma, ctx):
+    """The azimuthal mean of the self-gravity g_r at the radial faces (ghosts included) of the
+    axisymmetric Sigma(r), from the same field the operator computes every step."""
+    from gridisc.physics.self_gravity import SelfGravityField
+    field = SelfGravityField(grid, ctx.config.self_gravity, ctx.fft)
+    s2 = np.repeat(sigma[:, None], grid.nphi, axis=1)
+    g = np.zeros_like(s2)
+    field.compute(s2, g, None)
+    return g.mean(axis=1)
+
+
+def toomre_q(r, sigma, e, gamma, gm):
+    """Q = c_s kappa / (pi G Sigma) with the adiabatic c_s^2 = gamma (gamma-1) e / Sigma and
+    kappa = Omega_K (Keplerian epicycles), G = 1."""
+    cs = np.sqrt(gamma * (gamma - 1.0) * e / sigma)
+    return cs * np.sqrt(gm / r ** 3) / (np.pi * sigma)
 
 
 def analyse(sol, params):
     s0 = sol.initial.sigma
     vk = np.sqrt(sol.gm / sol.r)[:, None]
-    return {"max_rel_sigma_change": float(np.max(np.abs(sol.sigma - s0) / s0)),
-            "max_vr_over_vk": float(np.max(np.abs(sol.vr_faces) / vk))}
+    out = {"max_rel_sigma_change": float(np.max(np.abs(sol.sigma - s0) / s0)),
+           "max_vr_over_vk": float(np.max(np.abs(sol.vr_faces) / vk))}
+    if params.sg:
+        ini = sol.initial
+        e0 = ini.p / (ini.gamma - 1.0)
+        out["q_min"] = float(np.min(toomre_q(ini.r[:, None], ini.sigma, e0, ini.gamma,
+                                             sol.gm)))
+    return out

@@ -247,7 +247,9 @@ def test_operator_adds_to_the_accumulators(grid, sigma, fft):
     from types import SimpleNamespace
 
     from gridisc.physics.self_gravity import SelfGravity
-    ctx = SimpleNamespace(grid=grid, params=Params(), fft=fft, azimuthal=True, threads=1, gm=1.0)
+    from gridisc.physics.base import SerialComm
+    ctx = SimpleNamespace(grid=grid, eos=None, params=Params(), fft=fft, azimuthal=True,
+                          threads=1, gm=1.0, comm=SerialComm())
     op = SelfGravity(ctx)
     shape = (grid.n, grid.nphi)
     base_r, base_phi = np.full(shape, -1.0), np.full(shape, 0.5)
@@ -259,14 +261,14 @@ def test_operator_adds_to_the_accumulators(grid, sigma, fft):
     assert np.array_equal(state["g_sg_r"], ref_r) and np.array_equal(state["g_sg_phi"], ref_phi)
     assert np.array_equal(state["gr"], base_r + ref_r)
     assert np.array_equal(state["gphi"], base_phi + ref_phi)
-    e = op.history()["e_grav"](state)
+    e = op.history()["e_grav"](grid, state, None, op.params)
     assert e < 0 and e == op.field.energy(sigma)
     attrs = op.snapshot_attrs()
     assert attrs == {"self_gravity_kernel": "plummer", "self_gravity_mode": "full",
                      "self_gravity_eps": pytest.approx(0.015)}
     with pytest.raises(ConfigError, match="mode=axisymmetric"):
-        SelfGravity(SimpleNamespace(grid=grid, params=Params(), fft=fft, azimuthal=False,
-                                    threads=1, gm=1.0))
+        SelfGravity(SimpleNamespace(grid=grid, eos=None, params=Params(), fft=fft,
+                                    azimuthal=False, threads=1, gm=1.0))
 
 
 def test_compute_allocates_nothing(grid, sigma, fft):

@@ -39,7 +39,8 @@ snapshots."""
 @dataclasses.dataclass(frozen=True)
 class FieldSpec:
     """A field of the State: its centring, parity under a radial reflection, doc, unit, whether
-    the boundary conditions apply to it (it is evolved) and whether snapshots save it."""
+    the boundary conditions apply to it (it is evolved), whether snapshots save it, and whether
+    it exists only in 2D scenes."""
     name: str
     centring: str
     doc: str
@@ -47,6 +48,7 @@ class FieldSpec:
     units: str = ""
     boundaries: bool = False
     save: bool = False
+    needs_2d: bool = False          # allocated only in a 2D scene (an azimuthal transport)
 
     def __post_init__(self):
         if self.centring not in CENTRINGS:

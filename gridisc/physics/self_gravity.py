@@ -247,20 +247,8 @@ class SelfGravityField:
 
 
 # ------------------------------------------------------------------------------------------
-# The operator, written against the operator contract of issue 8 (BuildContext, FieldSpec,
-# summed gravity accumulators); not registered until gridisc.physics.base provides it.
-from .base import Operator
-
-try:
-    from .base import FieldSpec
-except ImportError:     # until the new contract lands: a stand-in with the same signature
-    @dataclasses.dataclass(frozen=True)
-    class FieldSpec:    # type: ignore[no-redef]
-        name: str
-        centring: str = "cell"
-        doc: str = ""
-        units: str = ""
-        save: bool = False
+# The operator: it adds its share to the summed gravity accumulators every step
+from .base import FieldSpec, Operator  # noqa: E402
 
 
 class SelfGravity(Operator):
@@ -271,15 +259,15 @@ class SelfGravity(Operator):
     gravity = True
     fields = ("sigma", "gr", "gphi",
               FieldSpec("g_sg_r", centring="r_face", doc="self-gravity radial acceleration",
-                        units="G M_star / r0^2", save=True),
+                        units="r0 t0^-2", save=True),
               FieldSpec("g_sg_phi", centring="phi_face",
-                        doc="self-gravity azimuthal acceleration", units="G M_star / r0^2",
-                        save=True))
+                        doc="self-gravity azimuthal acceleration", units="r0 t0^-2",
+                        save=True, needs_2d=True))
     reads = ("sigma",)
     writes = ("gr", "gphi", "g_sg_r", "g_sg_phi")
 
     def __init__(self, ctx):
-        self.ctx, self.grid, self.params = ctx, ctx.grid, ctx.params
+        super().__init__(ctx)
         if not ctx.azimuthal and ctx.params.mode == "full":
             raise ConfigError("self_gravity.mode=full needs a 2D scene (an azimuthal "
                               "transport): set self_gravity.mode=axisymmetric")
@@ -298,7 +286,10 @@ class SelfGravity(Operator):
             np.add(gphi, g_phi, out=gphi)
 
     def history(self):
-        return {"e_grav": lambda state: self.field.energy(state["sigma"])}
+        """e_grav: the disc's gravitational (pair) energy, 1/2 sum m Pot (one more FFT pair
+        of numpy per history row)."""
+        return {"e_grav": lambda grid, state, eos, params:
+                self.ctx.comm.sum(self.field.energy(state["sigma"]))}
 
     def snapshot_attrs(self):
         p = self.params

@@ -1,0 +1,81 @@
+"""The self-gravitating disc scene: equilibrium with self-gravity, seeded noise, outputs, errors."""
+import math
+
+import numpy as np
+import pytest
+
+import gridisc
+from gridisc.config import parse_argv, resolve
+from gridisc.errors import ConfigError
+
+ORBIT = 2 * math.pi
+# Q = c_s Omega / (pi Sigma) = h0 / (pi sigma0) r^-1 here: Q_min = 2 at the outer edge r = 2.5
+SG_DISC = ["problem=disc", "sg=true", f"sigma0={0.05 / (math.pi * 2 * 2.5)!r}", "nr=64",
+           "nphi=128"]
+
+
+def test_self_gravitating_disc_stays_in_equilibrium(run):
+    s, sim = run(*SG_DISC, f"tmax={10 * ORBIT}", "io.history_every=100")
+    res = s["results"]
+    assert res["q_min"] == pytest.approx(2.0, rel=3e-2)     # at the last centre, r < 2.5
+    # the issue's bound; measured ~1e-13 (the SG field of the initial Sigma is in the balance)
+    assert res["max_rel_sigma_change"] < 1e-8
+    assert res["max_vr_over_vk"] < 1e-10
+    # the self-gravity really is there: without it in the balance the disc is not steady
+    snap = gridisc.load(s["outdir"])
+    assert snap.centring["g_sg_r"] == "r_face" and snap.centring["g_sg_phi"] == "phi_face"
+    g = snap["g_sg_r"]
+    assert np.max(np.abs(g)) > 1e-3          # ~ 2 pi G Sigma: a few per cent of GM/r^2
+    assert snap.attrs["self_gravity_kernel"] == "plummer"
+    assert snap.attrs["self_gravity_eps"] == pytest.approx(0.3 * 0.05)
+    hist = gridisc.load_history(s["outdir"], pandas=False)
+    assert np.all(hist["e_grav"] < 0)
+    # a steady disc keeps its gravitational energy (to the same round-off)
+    assert np.ptp(hist["e_grav"]) < 1e-9 * abs(hist["e_grav"][0])
+
+
+def test_balance_without_self_gravity_is_not_steady(run):
+    """The check above can fail: the same disc with its self-gravity left out of the balance
+    (a hand-made initial state) moves at once."""
+    from gridisc.solvers import initial_fields
+    s, sim = run(*SG_DISC, "tmax=0.5", name="ref")
+    solver = sim.solver
+    moved = solver.solution(0.5).vr_faces
+    assert np.max(np.abs(moved)) < 1e-12
+    # remove the SG term from the balance: vphi of the disc without self-gravity
+    cfg = resolve(parse_argv(SG_DISC[:1] + SG_DISC[2:] + ["tmax=0.5"]))
+    from gridisc.problems import get
+    p = get("disc")
+    bare = initial_fields(p, solver.grid, cfg.get("disc"), solver.eos, cfg)
+    assert not np.allclose(bare["vphi"], solver.ctx.initial["vphi"], rtol=1e-6, atol=0)
+
+
+def test_noise_is_seeded(tmp_path):
+    from gridisc.simulation import Simulation
+
+    def sigma(seed):
+        cfg = resolve(parse_argv(["problem=disc", "noise=0.01", f"seed={seed}", "nr=16",
+                                  "nphi=32", f"outdir={tmp_path / str(seed)}"]))
+        return Simulation(cfg).solver.state.active("sigma").copy()
+
+    a, b, c = sigma(3), sigma(3), sigma(4)
+    np.testing.assert_array_equal(a, b)                    # reproducible
+    assert not np.array_equal(a, c)
+    smooth = 1e-3 * np.repeat(Simulation(resolve(parse_argv(
+        ["problem=disc", "nr=16", "nphi=32", f"outdir={tmp_path / 's'}"]))).solver.grid.rc[:, None]
+        ** -1.0, 32, axis=1)
+    rel = a / smooth - 1
+    assert 0.005 < np.max(np.abs(rel)) <= 0.01 + 1e-15     # amplitude as asked
+
+
+@pytest.mark.parametrize("words,msg", [
+    (["problem=disc", "sg=true", "spacing=uniform"], "self_gravity needs grid.spacing=log"),
+    (["problem=disc", "sg=true", "eps_h=0"], "eps_h=0.0 is out of range"),
+    (["problem=disc", "eps_h=0.6"], "set disc.sg=true to use it"),
+    (["problem=disc", "sg=true", "self_gravity.kernel=bessel"], "is not one of"),
+])
+def test_bad_input(tmp_path, capsys, words, msg):
+    from gridisc.cli import main
+    assert main(words + [f"outdir={tmp_path / 'o'}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert msg in err and len(err.splitlines()) == 1, err
