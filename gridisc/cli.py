@@ -92,6 +92,21 @@ def _markdown_parameters() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line; output into a closed pipe (``describe | head -1``) ends quietly."""
+    try:
+        code = _main(argv)
+        sys.stdout.flush()          # a closed pipe shows here, not in the exit-time flush
+        return code
+    except BrokenPipeError:
+        # the reader is gone: send what is left to /dev/null, so the interpreter's own flush
+        # at exit has nowhere to fail; 141 = 128 + SIGPIPE, what a C tool's shell reports
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return 141
+
+
+def _main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     argv = list(sys.argv[1:] if argv is None else argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")

@@ -234,6 +234,23 @@ def convert(value: Any, typ: Any, key: str) -> Any:
     raise ConfigError(f"{key}: unsupported parameter type {typ}")
 
 
+def nearest(word: str, options) -> str | None:
+    """The option closest to ``word`` (case-insensitive), or None if none is close."""
+    opts = [str(o) for o in options]
+    low = {o.lower(): o for o in opts}
+    if str(word).lower() in low:
+        return low[str(word).lower()]
+    close = difflib.get_close_matches(str(word).lower(), list(low), n=1, cutoff=0.6)
+    return low[close[0]] if close else None
+
+
+def choice_error(key: str, value: Any, choices) -> ConfigError:
+    """``key=value is not one of ...; did you mean X?`` for a value outside ``choices``."""
+    near = nearest(value, choices)
+    hint = f"; did you mean {key}={near}?" if near is not None else ""
+    return ConfigError(f"{key}={value!r} is not one of {', '.join(map(str, choices))}{hint}")
+
+
 def check_range(f: dataclasses.Field, value: Any, key: str) -> None:
     m = f.metadata
     if value is None:
@@ -241,7 +258,7 @@ def check_range(f: dataclasses.Field, value: Any, key: str) -> None:
     vals = value if isinstance(value, tuple) else (value,)
     for v in vals:
         if m.get("choices") and v not in m["choices"]:
-            raise ConfigError(f"{key}={v!r} is not one of {', '.join(map(str, m['choices']))}")
+            raise choice_error(key, v, m["choices"])
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             lo, hi = m.get("lo"), m.get("hi")
             if lo is not None and (v < lo or (m.get("lo_open") and v == lo)):
@@ -343,7 +360,7 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
     solver = early(("solver", "run.solver"), default=str(_problem_default(problem, "run.solver",
                                                                           Run.solver)))
     if solver not in SOLVERS:
-        raise ConfigError(f"solver={solver!r} is not one of {', '.join(SOLVERS)}")
+        raise choice_error("solver", solver, SOLVERS)
     # the problem's own section first: its parameters may select the physics and defaults
     declared = problem.declared_physics
     check_slots(problem, tuple(dict.fromkeys(declared)), slots=False)
@@ -358,6 +375,7 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
             if key.startswith(problem.name + "."):
                 sec, f = keys0.full[key]
                 pvals[key] = convert(v, _type_of(problem.Params, f.name), key)
+                check_range(f, pvals[key], key)      # before its values select physics
     pparams = _build(problem.name, problem.Params, pvals) if problem.Params else None
     physics = problem.physics_for(pparams)
     unknown = [n for n in physics if n not in declared]
@@ -436,9 +454,23 @@ def describe(cfg: Config) -> str:
             if src != "default":
                 src += f"; code default {code_default!r}"
             lines.append(f"  {key:<34} = {v!r:<14} ({src}){unit}")
-            lines.append(f"      {f.metadata.get('doc', '')}")
+            lines.append(f"      {f.metadata.get('doc', '')}{_allowed(f)}")
         lines.append("")
     return "\n".join(lines)
+
+
+def _allowed(f: dataclasses.Field) -> str:
+    """``; one of: a, b`` for a choice parameter, ``; range: > 0`` for a bounded number."""
+    m = f.metadata
+    if m.get("choices"):
+        return f"; one of: {', '.join(map(str, m['choices']))}"
+    lo, hi = m.get("lo"), m.get("hi")
+    parts = []
+    if lo is not None:
+        parts.append(f"{'>' if m.get('lo_open') else '>='} {lo:g}")
+    if hi is not None:
+        parts.append(f"{'<' if m.get('hi_open') else '<='} {hi:g}")
+    return f"; range: {' and '.join(parts)}" if parts else ""
 
 
 def describe_markdown(sections: dict[str, type]) -> str:

@@ -48,8 +48,17 @@ class Params:
     x0: float | None = param(None, "initial discontinuity; default: the case's (0.5)")
 
 
+def _known_case(params) -> None:
+    """A one-line error, with the nearest case, for a case that is not in CASES (this runs
+    before the section's own range check, because DEFAULTS depends on the case)."""
+    if params.case != "custom" and params.case not in CASES:
+        from gridisc.config import choice_error
+        raise choice_error("riemann.case", params.case, tuple(CASES) + ("custom",))
+
+
 def states(params):
     """(left, right, x0) of the chosen case."""
+    _known_case(params)
     if params.case == "custom":
         vals = [getattr(params, k) for k in STATE_KEYS]
         left, right = tuple(vals[:3]), tuple(vals[3:])
@@ -62,6 +71,7 @@ def states(params):
 
 
 def DEFAULTS(params):
+    _known_case(params)
     tmax = 0.2 if params.case == "custom" else CASES[params.case][7]
     return {"grid.geometry": "planar", "grid.rmin": 0.0, "grid.rmax": 1.0, "grid.nr": 400,
             "grid.spacing": "uniform", "run.tmax": tmax, "eos.gamma": 1.4,
