@@ -1,8 +1,16 @@
-"""The entropy study's report: each of Rice et al.'s claims checked against measured numbers."""
+"""The entropy study's report: each of Rice et al.'s claims checked against measured numbers.
+
+:data:`CLAIMS` is the one definition of each claim: what it needs from a study, how it is
+measured, and the thresholds it is judged by. The report judges a claim only when the study
+holds the data it needs (otherwise it says "not enough data (needs ...)"), and
+``tests/test_entropy_claims.py`` asserts the same verdicts from the same definitions.
+"""
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -10,6 +18,205 @@ from .plots import reference, select
 
 INTEGRAL = "entropy_change_integral"
 PROBE = "entropy_change_at_r1.125"
+
+# The thresholds, each with what was measured (docs/entropy_study.md):
+ORDER_RANGE = (0.8, 1.2)        # "falls as dr": first order; measured 0.89 (nr 100..1000)
+                                # and 0.98 (100..10000)
+Q_IRRELEVANT_RATIO = 1.05       # max/min over q <= 1; measured 1.000 at nr >= 1000
+UNDERHEAT_RANGE = (2.0, 4.5)    # "about a factor 3"; measured 3.6 (nr = 1000 and 10000)
+CONVERGED_CHANGE = 0.02         # between the two finest nr (>= 3000); measured 0.2 % (q = 1)
+                                # to 1.6 % (q = 3) from 3000 to 10000
+LEVELS_DIFFER = 0.05            # converged levels across q >= 1; measured 29 %
+S_DEFICIT = 0.02                # post-shock s/s0 below the reference; measured 1.8 % (nr 1000),
+                                # 1.65 % (10000); the scheme under-heats, never over-heats
+DS_CLOSE = 0.10                 # the paper's "close" read for the entropy change; measured -13 %
+REF_CONVERGED = 0.005           # HLLC between its two finest nr; measured 0.23 %
+MIN_NR = 1000                   # a shock claim is judged only from runs this fine...
+MIN_REF_NR = 3000               # ... against a reference at least this fine
+MIN_CONV_NR = 3000              # convergence is judged only up to a finest nr this large
+
+HOLDS, FAILS = "holds", "does not hold"
+
+
+@dataclasses.dataclass(frozen=True)
+class Claim:
+    key: str
+    text: str                      # the claim as the report words it
+    needs: str                     # the data it needs, named in "not enough data (needs ...)"
+    judge: Callable                # rows -> (holds: bool, evidence: str), or None: no data
+
+
+@dataclasses.dataclass(frozen=True)
+class Verdict:
+    key: str
+    text: str
+    verdict: str                   # HOLDS, FAILS or "not enough data (needs ...)"
+    evidence: str
+
+    @property
+    def holds(self) -> bool | None:
+        """True or False when judged; None when the study lacks the data."""
+        return {HOLDS: True, FAILS: False}.get(self.verdict)
+
+
+def _zeus(rows, problem, **kw):
+    return [r for r in select(rows, problem=problem, solver="zeus", **kw)
+            if r.get("q") not in ("", None)]
+
+
+def _ref(rows, measure):
+    """(value, nr) of the shock reference, if it is fine enough to judge against."""
+    v, nr = reference(rows, "shock", measure)
+    return (v, nr) if v is not None and nr >= MIN_REF_NR else (None, None)
+
+
+def _finest(rows, q, measure):
+    """The finest ZEUS shock run at q that has ``measure``, if it is at least MIN_NR."""
+    rs = [r for r in _zeus(rows, "shock", q=q) if measure in r]
+    r = max(rs, key=lambda r: r["nr"], default=None)
+    return r if r is not None and r["nr"] >= MIN_NR else None
+
+
+def _linear_first_order(rows):
+    pts = sorted((r["nr"], r["max_entropy_change"]) for r in _zeus(rows, "linear", q=0.0)
+                 if "max_entropy_change" in r)
+    if len(pts) < 3 or pts[-1][0] < 10 * pts[0][0]:
+        return None
+    n, e = np.array(pts, dtype=float).T
+    order = -np.polyfit(np.log(n), np.log(e), 1)[0]
+    return (ORDER_RANGE[0] < order < ORDER_RANGE[1],
+            f"fitted order {order:.2f} over nr = {int(n[0])}..{int(n[-1])} "
+            f"(max |Δs/s| from {e[0]:.3g} to {e[-1]:.3g})")
+
+
+def _linear_q_irrelevant(rows):
+    lin = [r for r in _zeus(rows, "linear") if r["q"] <= 1 and "max_entropy_change" in r]
+    ev, ok = [], True
+    for nr in sorted({r["nr"] for r in lin if r["nr"] >= MIN_NR}):
+        vals = [r["max_entropy_change"] for r in lin if r["nr"] == nr]
+        if len(vals) >= 2:
+            ratio = max(vals) / min(vals)
+            ok &= ratio < Q_IRRELEVANT_RATIO
+            ev.append(f"nr={nr}: max/min over q <= 1 is {ratio:.3f}")
+    return (ok, "; ".join(ev)) if ev else None
+
+
+def _q05_underheats(rows):
+    ref, rnr = _ref(rows, INTEGRAL)
+    r = _finest(rows, 0.5, INTEGRAL)
+    if ref is None or r is None:
+        return None
+    ratio = ref / r[INTEGRAL]
+    ref_p = _ref(rows, PROBE)[0]
+    extra = f", {ref_p / r[PROBE]:.2f} for |Δs/s| at r = 1.125" if ref_p and PROBE in r else ""
+    return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],
+            f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for ∫|Δs/s| dr{extra}")
+
+
+def _q_ge_1_converges(rows):
+    shock = [r for r in _zeus(rows, "shock") if r["q"] >= 1 and INTEGRAL in r]
+    nrs = sorted({r["nr"] for r in shock})
+    if len(nrs) < 2 or nrs[-1] < MIN_CONV_NR:
+        return None
+    lo, hi = nrs[-2], nrs[-1]
+    ev, ok, levels = [], True, []
+    for q in sorted({r["q"] for r in shock}):
+        a, b = (select(shock, q=q, nr=n) for n in (hi, lo))
+        if a and b:
+            a, b = a[0][INTEGRAL], b[0][INTEGRAL]
+            ch = abs(a / b - 1)
+            ok &= ch < CONVERGED_CHANGE
+            levels.append(a)
+            ev.append(f"q={q:g}: {b:.4g} -> {a:.4g} ({ch:.1%})")
+    if len(levels) < 2:
+        return None
+    # "a level that depends on q": more viscosity, more heating, and clearly so
+    monotone = all(x < y for x, y in zip(levels, levels[1:]))
+    spread = max(levels) / min(levels) - 1
+    return (ok and monotone and spread > LEVELS_DIFFER,
+            f"∫|Δs/s| dr from nr={lo} to {hi}: " + "; ".join(ev) +
+            f"; the converged levels differ by {spread:.1%} across q >= 1"
+            f"{', monotone in q' if monotone else ', not monotone in q'}")
+
+
+def _q141_entropy(rows):
+    ref_p, rnr = _ref(rows, PROBE)
+    r = _finest(rows, 1.41, PROBE)
+    if ref_p is None or r is None:
+        return None
+    deficit = 1 - (1 + r[PROBE]) / (1 + ref_p)       # the fraction s falls short
+    return (0 < deficit < S_DEFICIT,
+            f"at nr={r['nr']}: s/s0 behind the shock (r = 1.125) is {deficit:.2%} below "
+            f"HLLC nr={rnr}")
+
+
+def _q141_change(rows):
+    ref, rnr = _ref(rows, INTEGRAL)
+    r = _finest(rows, 1.41, INTEGRAL)
+    if ref is None or r is None:
+        return None
+    d = r[INTEGRAL] / ref - 1
+    ref_p = _ref(rows, PROBE)[0]
+    extra = f", |Δs/s| at r = 1.125 {r[PROBE] / ref_p - 1:+.1%}" if ref_p and PROBE in r \
+        else ""
+    return (abs(d) < DS_CLOSE,
+            f"at nr={r['nr']}: ∫|Δs/s| dr {d:+.1%}{extra} relative to HLLC nr={rnr}")
+
+
+def _reference_converged(rows):
+    h = sorted((r for r in select(rows, problem="shock", solver="hllc") if INTEGRAL in r),
+               key=lambda r: r["nr"])
+    if len(h) < 2 or h[-1]["nr"] < 10000:
+        return None
+    ch = abs(h[-1][INTEGRAL] / h[-2][INTEGRAL] - 1)
+    return (ch < REF_CONVERGED,
+            f"HLLC ∫|Δs/s| dr changes by {ch:.2%} from nr={h[-2]['nr']} to {h[-1]['nr']}")
+
+
+CLAIMS = (
+    Claim("linear_first_order", "linear, q = 0: the entropy error falls as dr",
+          "linear ZEUS runs at q = 0 on 3 or more nr spanning a factor 10", _linear_first_order),
+    Claim("linear_q_irrelevant",
+          f"linear: q <= 1 makes no difference at nr >= {MIN_NR} "
+          f"(max/min < {Q_IRRELEVANT_RATIO:g})",
+          f"linear ZEUS runs at two or more q <= 1 at one nr >= {MIN_NR}", _linear_q_irrelevant),
+    Claim("q05_underheats", "shock: q = 0.5 under-heats by about a factor 3 "
+          f"({UNDERHEAT_RANGE[0]:g} to {UNDERHEAT_RANGE[1]:g})",
+          f"shock ZEUS q = 0.5 at nr >= {MIN_NR} and HLLC at nr >= {MIN_REF_NR}",
+          _q05_underheats),
+    Claim("q_ge_1_converges", "shock: q >= 1 converges (change < "
+          f"{CONVERGED_CHANGE:.0%}), to a level that depends on q",
+          f"shock ZEUS runs at two or more q >= 1, each at two nr, the finer >= {MIN_CONV_NR}",
+          _q_ge_1_converges),
+    Claim("q141_entropy", "shock: q = 1.41 gives the post-shock entropy s of the reference "
+          f"(at most {S_DEFICIT:.0%} low)",
+          f"shock ZEUS q = 1.41 at nr >= {MIN_NR} and HLLC at nr >= {MIN_REF_NR}",
+          _q141_entropy),
+    Claim("q141_change", "shock: q = 1.41 gives the entropy change of the reference "
+          f"(within {DS_CLOSE:.0%})",
+          f"shock ZEUS q = 1.41 at nr >= {MIN_NR} and HLLC at nr >= {MIN_REF_NR}",
+          _q141_change),
+    Claim("reference_converged", "the HLLC reference is converged "
+          f"(change < {REF_CONVERGED:.1%} between its two finest nr)",
+          "shock HLLC runs at two nr, the finer >= 10000", _reference_converged),
+)
+
+
+def judge(rows) -> list[Verdict]:
+    """Every claim of :data:`CLAIMS`, judged on ``rows`` where they hold enough data."""
+    out = []
+    for c in CLAIMS:
+        res = c.judge(rows)
+        if res is None:
+            out.append(Verdict(c.key, c.text, f"not enough data (needs {c.needs})", ""))
+        else:
+            out.append(Verdict(c.key, c.text, HOLDS if res[0] else FAILS, res[1]))
+    return out
+
+
+def verdict(rows, key: str) -> Verdict:
+    (v,) = [v for v in judge(rows) if v.key == key]
+    return v
 
 
 def _val(rows, **kw):
@@ -23,6 +230,11 @@ def _fmt(x, digits=3):
     return f"{x:.{digits}g}"
 
 
+def cell(x) -> str:
+    """A markdown table cell: ``|`` escaped, newlines folded."""
+    return str(x).replace("|", "\\|").replace("\n", " ")
+
+
 def _grid_table(rows, problem, measure, qs, nrs):
     head = "| q \\ nr | " + " | ".join(str(n) for n in nrs) + " |"
     out = [head, "|" + " --- |" * (len(nrs) + 1)]
@@ -34,77 +246,9 @@ def _grid_table(rows, problem, measure, qs, nrs):
         out.append(f"| {q:g} | " + " | ".join(cells) + " |")
     h = [_val(rows, problem=problem, solver="hllc", nr=n) for n in nrs]
     if any(h):
-        out.append("| HLLC | " + " | ".join(_fmt(x[measure]) if x else "—" for x in h) + " |")
+        out.append("| HLLC | " + " | ".join(_fmt(x.get(measure)) if x else "—" for x in h) +
+                   " |")
     return "\n".join(out)
-
-
-def claims(rows) -> list[tuple[str, str, str]]:
-    """(claim, verdict, evidence) for each claim the numbers can speak to."""
-    out = []
-    zq = sorted({r["q"] for r in select(rows, solver="zeus")})
-    lin = select(rows, problem="linear", solver="zeus")
-    # 1. linear, q = 0, error ~ dr
-    pts = sorted((r["nr"], r["max_entropy_change"]) for r in lin if r["q"] == 0)
-    if len(pts) >= 2:
-        n, e = np.array(pts, dtype=float).T
-        order = -np.polyfit(np.log(n), np.log(e), 1)[0]
-        ok = 0.7 <= order <= 1.3
-        out.append(("linear, q = 0: the entropy error falls as dr",
-                    "holds" if ok else "does not hold",
-                    f"fitted order {order:.2f} over nr = {int(n[0])}..{int(n[-1])} "
-                    f"(max |Δs/s| from {e[0]:.3g} to {e[-1]:.3g})"))
-    # 2. linear, q <= 1 makes no difference at nr >= 1000
-    ev, ok = [], True
-    for nr in sorted({r["nr"] for r in lin if r["nr"] >= 1000}):
-        vals = [r["max_entropy_change"] for r in lin if r["nr"] == nr and r["q"] <= 1]
-        if len(vals) >= 2:
-            spread = max(vals) / min(vals) - 1
-            ok &= spread < 0.25
-            ev.append(f"nr={nr}: max/min over q <= 1 is {1 + spread:.3f}")
-    if ev:
-        out.append(("linear: q <= 1 makes no difference at nr >= 1000 (within 25 %)",
-                    "holds" if ok else "does not hold", "; ".join(ev)))
-    shock = select(rows, problem="shock", solver="zeus")
-    ref_i, ref_nr = reference(rows, "shock", INTEGRAL)
-    ref_p, _ = reference(rows, "shock", PROBE)
-    if shock and ref_i:
-        top = max(r["nr"] for r in shock)
-        r05 = _val(rows, problem="shock", solver="zeus", q=0.5, nr=top)
-        if r05:
-            ratio = ref_i / r05[INTEGRAL]
-            ratio_p = ref_p / r05[PROBE] if ref_p else math.nan
-            out.append(("shock: q = 0.5 under-heats by about a factor 3",
-                        "holds" if 2.0 <= ratio <= 4.0 else "does not hold",
-                        f"at nr={top}: HLLC (nr={ref_nr}) / ZEUS q=0.5 = {ratio:.2f} for "
-                        f"∫|Δs/s| dr, {ratio_p:.2f} for |Δs/s| at r = 1.125"))
-        ev, conv_ok, levels = [], True, []
-        nrs = sorted({r["nr"] for r in shock})
-        for q in [q for q in zq if q >= 1]:
-            a = _val(rows, problem="shock", solver="zeus", q=q, nr=nrs[-1])
-            b = _val(rows, problem="shock", solver="zeus", q=q, nr=nrs[-2]) if len(nrs) > 1 \
-                else None
-            if a and b:
-                ch = abs(a[INTEGRAL] / b[INTEGRAL] - 1)
-                conv_ok &= ch < 0.05
-                levels.append(a[INTEGRAL])
-                ev.append(f"q={q:g}: {b[INTEGRAL]:.4g} -> {a[INTEGRAL]:.4g} ({ch:.1%})")
-        if ev:
-            spread = max(levels) / min(levels) - 1 if levels else 0
-            out.append(("shock: q >= 1 converges, to a level that depends on q",
-                        "holds" if conv_ok and spread > 0.05 else "does not hold",
-                        f"∫|Δs/s| dr from nr={nrs[-2]} to {nrs[-1]}: " + "; ".join(ev) +
-                        f"; the converged levels differ by {spread:.1%} across q >= 1"))
-        r141 = _val(rows, problem="shock", solver="zeus", q=1.41, nr=top)
-        if r141:
-            d = r141[INTEGRAL] / ref_i - 1
-            dp = r141[PROBE] / ref_p - 1 if ref_p else math.nan
-            ds = (1 + r141[PROBE]) / (1 + ref_p) - 1 if ref_p else math.nan
-            out.append(("shock: q = 1.41 is close to the reference (within 10 %)",
-                        "holds" if abs(d) < 0.10 else "does not hold",
-                        f"at nr={top}: ∫|Δs/s| dr {d:+.1%}, |Δs/s| at r = 1.125 {dp:+.1%} "
-                        f"relative to HLLC nr={ref_nr}; the post-shock entropy s/s0 itself "
-                        f"is {ds:+.2%} off"))
-    return out
 
 
 def beyond(rows) -> list[str]:
@@ -116,19 +260,13 @@ def beyond(rows) -> list[str]:
     if len(nrs) >= 2 and any(r["q"] == 1.41 for r in shock):
         a = _val(rows, problem="shock", solver="zeus", q=1.41, nr=nrs[-1])
         b = _val(rows, problem="shock", solver="zeus", q=1.41, nr=nrs[-2])
-        if a and b:
+        if a and b and all(PROBE in x for x in (a, b)):
             out.append(f"The grid maximum of |Δs/s| in the shock problem is set by a spike at the "
                        f"contact discontinuity and converges poorly: at q = 1.41 it changes by "
                        f"{abs(a['max_entropy_change'] / b['max_entropy_change'] - 1):.1%} from "
                        f"nr={nrs[-2]} to {nrs[-1]}, while ∫|Δs/s| dr changes by "
                        f"{abs(a[INTEGRAL] / b[INTEGRAL] - 1):.1%} and |Δs/s| at r = 1.125 by "
                        f"{abs(a[PROBE] / b[PROBE] - 1):.1%}.")
-    h = sorted(select(rows, problem="shock", solver="hllc"), key=lambda r: r["nr"])
-    if len(h) >= 2:
-        out.append(f"The reference's own uncertainty: HLLC ∫|Δs/s| dr changes by "
-                   f"{abs(h[-1][INTEGRAL] / h[-2][INTEGRAL] - 1):.2%} from nr={h[-2]['nr']} to "
-                   f"{h[-1]['nr']}, and |Δs/s| at r = 1.125 by "
-                   f"{abs(h[-1][PROBE] / h[-2][PROBE] - 1):.2%}.")
     ref_i, ref_nr = reference(rows, "shock", INTEGRAL)
     if ref_i:
         for tol in (0.10, 0.05):
@@ -157,6 +295,22 @@ def beyond(rows) -> list[str]:
     return out
 
 
+def _word(v) -> str:
+    if isinstance(v, (list, tuple)):
+        return ",".join(_word(x) for x in v)
+    if isinstance(v, float):
+        return f"{v:g}" if float(f"{v:g}") == v else repr(v)
+    return str(v)
+
+
+def regenerate_command(opts) -> str:
+    """The command that runs this study again: every key with the value it had (lists in
+    full), so defaults changed later do not change what it reproduces."""
+    import shlex
+    words = [f"{k}={_word(v)}" for k, v in opts.items()]
+    return "python -m gridisc study entropy " + " ".join(shlex.quote(w) for w in words)
+
+
 def write_report(rows, opts, figs, wall_s: float) -> Path:
     path = Path(opts["outdir"]) / "report.md"
     qs = sorted({r["q"] for r in select(rows, solver="zeus")})
@@ -164,7 +318,7 @@ def write_report(rows, opts, figs, wall_s: float) -> Path:
     from .. import code_version
     lines = ["# Entropy-convergence study (Rice et al. 2014, Sect. 4)", "",
              f"gridisc {code_version()}.", "",
-             f"Regenerate: `python -m gridisc study entropy outdir={opts['outdir']}` "
+             f"Regenerate (from the directory it was run in): `{regenerate_command(opts)}` "
              f"(this run: {wall_s:.0f} s on {opts['workers']} worker(s); runs already on disk "
              f"are reused; the runs' own wall times add up to "
              f"{sum(r['wall_time_s'] for r in rows):.0f} s). One row per run in `table.csv`.",
@@ -173,8 +327,8 @@ def write_report(rows, opts, figs, wall_s: float) -> Path:
              "nr; its own uncertainty is stated below. `riemann` is checked against the exact "
              "solution.", "", "## The paper's claims, checked", "",
              "| claim | verdict | measured |", "| --- | --- | --- |"]
-    for c, v, e in claims(rows):
-        lines.append(f"| {c} | **{v}** | {e} |")
+    for v in judge(rows):
+        lines.append(f"| {cell(v.text)} | **{cell(v.verdict)}** | {cell(v.evidence) or '—'} |")
     lines += ["", "## Beyond the paper", ""] + [f"- {b}" for b in beyond(rows)]
     for prob, measure in (("linear", "max_entropy_change"), ("shock", "max_entropy_change"),
                           ("shock", INTEGRAL), ("shock", PROBE), ("shock", "shock_radius")):

@@ -1,4 +1,10 @@
-"""Figures of the studies (the only matplotlib user; imported lazily, Agg backend)."""
+"""Figures of the studies (the only matplotlib user; imported lazily, Agg backend).
+
+Every curve is told apart by colour, marker and line style together (nearby q differ in all
+three); every reference line has its own legend entry; legends sit outside the axes, so they
+never cover data; tick labels that would overlap are thinned (:func:`layout_problems` checks
+all of this, and the tests run it on every figure); work-precision points carry their nr.
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,6 +14,9 @@ SHOCK_MEASURES = ("max_entropy_change", "entropy_change_integral",
 LABELS = {"max_entropy_change": "max |Δs/s|", "entropy_change_integral": "∫|Δs/s| dr",
           "entropy_change_at_r1.125": "|Δs/s| at r = 1.125", "shock_radius": "shock radius",
           "l1_density_avg": "L1 density error vs exact"}
+MARKERS = ("o", "s", "^", "v", "D", "P", "X", "<", ">", "h")
+LINESTYLES = ("-", "--", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (8, 2)))
+REF = {"color": "k", "lw": 1.5}          # the reference (HLLC at its finest nr): solid black
 
 
 def _plt():
@@ -28,123 +37,216 @@ def reference(rows, problem, measure):
     return (h[-1][measure], h[-1]["nr"]) if h else (None, None)
 
 
-def _vs_q(ax, rows, problem, measure, hllc_line=True, log=True):
+def style(k: int, n: int, cmap: str) -> dict:
+    """Colour, marker and line style of series k of n: neighbours differ in all three."""
+    c = _plt().get_cmap(cmap)(0.9 * k / max(n - 1, 1))
+    return {"color": c, "marker": MARKERS[k % len(MARKERS)],
+            "ls": LINESTYLES[k % len(LINESTYLES)], "ms": 4.5, "lw": 1.3}
+
+
+def _nr_label(nr: int) -> str:
+    return f"{nr // 1000}k" if nr >= 1000 and nr % 1000 == 0 else str(nr)
+
+
+def _logscale(ax, axis, values):
+    if values and all(v > 0 for v in values):
+        (ax.set_yscale if axis == "y" else ax.set_xscale)("log")
+
+
+def _vs_q(ax, rows, problem, measure, hllc_lines=True, log=True):
+    """One curve per nr against q; HLLC at each nr dotted in that colour, and the reference
+    (HLLC at its finest nr) solid black."""
     nrs = sorted({r["nr"] for r in select(rows, problem=problem, solver="zeus")})
-    cmap = _plt().get_cmap("viridis")
+    vals = []
     for k, nr in enumerate(nrs):
         pts = sorted((r["q"], r[measure]) for r in select(rows, problem=problem, solver="zeus",
                                                           nr=nr) if measure in r)
         if not pts:
             continue
-        c = cmap(k / max(len(nrs) - 1, 1))
-        ax.plot(*zip(*pts), "o-", color=c, label=f"nr={nr}", ms=4)
+        st = style(k, len(nrs), "viridis")
+        ax.plot(*zip(*pts), label=f"ZEUS nr={nr}", **st)
+        vals += [p[1] for p in pts]
         h = select(rows, problem=problem, solver="hllc", nr=nr)
-        if hllc_line and h and measure in h[0]:
-            ax.axhline(h[0][measure], color=c, ls=":", lw=1)
+        ref_nr = reference(rows, problem, measure)[1]
+        if hllc_lines and h and measure in h[0] and nr != ref_nr:
+            ax.axhline(h[0][measure], color=st["color"], ls=":", lw=1.2,
+                       label=f"HLLC nr={nr} (dotted)")
+            vals.append(h[0][measure])
     ref, rnr = reference(rows, problem, measure)
-    if hllc_line and ref is not None:
-        ax.axhline(ref, color="k", lw=1.5, label=f"HLLC nr={rnr}")
+    if hllc_lines and ref is not None:
+        ax.axhline(ref, label=f"HLLC nr={rnr} (reference)", **REF)
+        vals.append(ref)
     ax.set_xlabel("q")
     ax.set_ylabel(LABELS.get(measure, measure))
-    if log and all(r.get(measure, 1) > 0 for r in select(rows, problem=problem)):
-        ax.set_yscale("log")
-    ax.legend(fontsize=7)
+    if log:
+        _logscale(ax, "y", vals)
 
 
 def _vs_nr(ax, rows, problem, measure, log=True):
     qs = sorted({r["q"] for r in select(rows, problem=problem, solver="zeus")})
-    cmap = _plt().get_cmap("plasma")
+    vals = []
     for k, q in enumerate(qs):
         pts = sorted((r["nr"], r[measure]) for r in select(rows, problem=problem, solver="zeus",
                                                            q=q) if measure in r)
         if pts:
-            ax.plot(*zip(*pts), "o-", color=cmap(k / max(len(qs) - 1, 0.9) * 0.9),
-                    label=f"q={q:g}", ms=4)
+            ax.plot(*zip(*pts), label=f"ZEUS q={q:g}", **style(k, len(qs), "plasma"))
+            vals += [p[1] for p in pts]
     h = sorted((r["nr"], r[measure]) for r in select(rows, problem=problem, solver="hllc")
                if measure in r)
     if h:
         ax.plot(*zip(*h), "ks--", label="HLLC", ms=5)
+        vals += [p[1] for p in h]
     ax.set_xscale("log")
-    if log and all(r.get(measure, 1) > 0 for r in select(rows, problem=problem)):
-        ax.set_yscale("log")
+    if log:
+        _logscale(ax, "y", vals)
     ax.set_xlabel("nr")
     ax.set_ylabel(LABELS.get(measure, measure))
-    ax.legend(fontsize=7, ncol=2)
+
+
+def _err(r, measure, ref_value):
+    return abs(r[measure] - ref_value) / abs(ref_value) if ref_value else r[measure]
 
 
 def _work_precision(ax, rows, problem, measure, ref_value, title):
+    """Error against wall time, one curve per solver and q; each point labelled by its nr."""
     qs = sorted({r["q"] for r in select(rows, problem=problem, solver="zeus")})
-    cmap = _plt().get_cmap("plasma")
+    series = []
     for k, q in enumerate(qs):
-        pts = sorted((r["wall_time_s"], abs(r[measure] - ref_value) / abs(ref_value)
-                      if ref_value else r[measure])
+        pts = sorted((r["wall_time_s"], _err(r, measure, ref_value), r["nr"])
                      for r in select(rows, problem=problem, solver="zeus", q=q) if measure in r)
         if pts:
-            ax.plot(*zip(*pts), "o-", color=cmap(k / max(len(qs) - 1, 0.9) * 0.9),
-                    label=f"ZEUS q={q:g}", ms=4)
-    h = sorted((r["wall_time_s"], abs(r[measure] - ref_value) / abs(ref_value)
-                if ref_value else r[measure], r["nr"])
+            series.append((pts, f"ZEUS q={q:g}", style(k, len(qs), "plasma")))
+    h = sorted((r["wall_time_s"], _err(r, measure, ref_value), r["nr"])
                for r in select(rows, problem=problem, solver="hllc") if measure in r)
     if ref_value:      # the reference run itself has zero error by definition: drop it
         h = [p for p in h if p[1] > 0]
     if h:
-        ax.plot([p[0] for p in h], [p[1] for p in h], "ks--", label="HLLC", ms=5)
+        series.append((h, "HLLC", {"color": "k", "marker": "s", "ls": "--", "ms": 5}))
+    for pts, label, st in series:
+        x, y = [p[0] for p in pts], [p[1] for p in pts]
+        ax.plot(x, y, label=label, **st)
+        for xi, yi, nr in pts:
+            ax.annotate(_nr_label(nr), (xi, yi), xytext=(2, 2), textcoords="offset points",
+                        fontsize=5.5, color=st["color"], alpha=0.9)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("wall time per run [s] (compilation excluded)")
     ax.set_ylabel(("relative error of " if ref_value else "") + LABELS.get(measure, measure))
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=6, ncol=2)
+    ax.set_title(title + " (labels: nr)", fontsize=9)
+
+
+def _legend_outside(fig, ax, ncol=1):
+    """The legend of ``ax`` to the right of the axes (it never covers data)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  borderaxespad=0.0, fontsize=7, ncol=ncol, frameon=False)
+
+
+def _thin_ticks(fig) -> None:
+    """Hide every other tick label on any axis whose labels overlap, until none do."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for _ in range(4):
+                labels = [t for t in axis.get_ticklabels(which="both")
+                          if t.get_visible() and t.get_text()]
+                boxes = [t.get_window_extent(r) for t in labels]
+                if not any(a.overlaps(b) for a, b in zip(boxes, boxes[1:])):
+                    break
+                for t in labels[1::2]:
+                    t.set_visible(False)
+                fig.canvas.draw()
+
+
+def layout_problems(fig) -> list[str]:
+    """What a reader would trip over: overlapping tick labels, a legend over an axes' data
+    area, an unlabelled horizontal reference line."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    out = []
+    for n, ax in enumerate(fig.axes):
+        for name, axis in (("x", ax.xaxis), ("y", ax.yaxis)):
+            boxes = sorted((t.get_window_extent(r) for t in axis.get_ticklabels(which="both")
+                            if t.get_visible() and t.get_text()),
+                           key=lambda b: b.x0 if name == "x" else b.y0)
+            if any(a.overlaps(b) for a, b in zip(boxes, boxes[1:])):
+                out.append(f"axes {n}: {name} tick labels overlap")
+        for line in ax.get_lines():
+            xd = line.get_xdata()
+            if len(xd) == 2 and line.get_label().startswith("_"):
+                out.append(f"axes {n}: a reference line without a legend entry")
+        for other in fig.axes:
+            leg = other.get_legend()
+            if leg is not None and leg.get_window_extent(r).overlaps(ax.get_window_extent(r)):
+                out.append(f"axes {n}: a legend covers the data area")
+    return out
+
+
+def build_figures(rows) -> list[tuple[str, object]]:
+    """(file name, figure) of every figure the rows can make."""
+    plt = _plt()
+    made = []
+    problems = {r["problem"] for r in rows}
+    if "linear" in problems:
+        fig, ax = plt.subplots(figsize=(7.2, 4))
+        _vs_q(ax, rows, "linear", "max_entropy_change")
+        ax.set_title("linear (cf. Rice et al. Fig. 5)", fontsize=9)
+        _legend_outside(fig, ax)
+        made.append(("fig5_linear_max_vs_q.png", fig))
+        fig, axs = plt.subplots(1, 2, figsize=(13, 4))
+        _vs_q(axs[0], rows, "linear", "entropy_change_integral")
+        _legend_outside(fig, axs[0])
+        _vs_nr(axs[1], rows, "linear", "max_entropy_change")
+        _legend_outside(fig, axs[1])
+        made.append(("linear_integral_vs_q_and_max_vs_nr.png", fig))
+    if "shock" in problems:
+        fig, ax = plt.subplots(figsize=(7.2, 4))
+        _vs_q(ax, rows, "shock", "max_entropy_change")
+        ax.set_title("shock (cf. Rice et al. Fig. 6)", fontsize=9)
+        _legend_outside(fig, ax)
+        made.append(("fig6_shock_max_vs_q.png", fig))
+        fig, ax = plt.subplots(figsize=(7.2, 4))
+        _vs_nr(ax, rows, "shock", "max_entropy_change")
+        ax.set_title("shock (cf. Rice et al. Fig. 7)", fontsize=9)
+        _legend_outside(fig, ax)
+        made.append(("fig7_shock_max_vs_nr.png", fig))
+        for name, fn in (("shock_converging_measures_vs_q.png", _vs_q),
+                         ("shock_converging_measures_vs_nr.png", _vs_nr)):
+            fig, axs = plt.subplots(1, 3, figsize=(16, 4))
+            for ax, m in zip(axs, SHOCK_MEASURES[1:]):
+                fn(ax, rows, "shock", m, log=m != "shock_radius")
+                if m == "shock_radius":        # plain numbers, not an offset
+                    ax.ticklabel_format(axis="y", useOffset=False)
+            _legend_outside(fig, axs[-1])        # the panels share their series
+            made.append((name, fig))
+        fig, axs = plt.subplots(1, 2, figsize=(13, 4.6))
+        for ax, m in zip(axs, ("entropy_change_integral", "entropy_change_at_r1.125")):
+            ref, rnr = reference(rows, "shock", m)
+            if ref is not None:
+                _work_precision(ax, rows, "shock", m, ref, f"shock: error vs HLLC nr={rnr}")
+        _legend_outside(fig, axs[-1])
+        made.append(("work_precision_shock.png", fig))
+    if "riemann" in problems:
+        fig, ax = plt.subplots(figsize=(7.5, 4.6))
+        _work_precision(ax, rows, "riemann", "l1_density_avg", None,
+                        "Sod: L1 density error vs the exact solution")
+        _legend_outside(fig, ax)
+        made.append(("work_precision_riemann.png", fig))
+    for _, fig in made:
+        fig.tight_layout()
+        _thin_ticks(fig)
+    return made
 
 
 def entropy_figures(rows, outdir: Path) -> list[Path]:
     plt = _plt()
     outdir = Path(outdir)
-    made = []
-
-    def save(fig, name):
+    paths = []
+    for name, fig in build_figures(rows):
         p = outdir / name
-        fig.tight_layout()
-        fig.savefig(p, dpi=110)
+        fig.savefig(p, dpi=110, bbox_inches="tight")
         plt.close(fig)
-        made.append(p)
-
-    problems = {r["problem"] for r in rows}
-    if "linear" in problems:
-        fig, ax = plt.subplots(figsize=(5.5, 4))
-        _vs_q(ax, rows, "linear", "max_entropy_change")
-        ax.set_title("linear (cf. Rice et al. Fig. 5); dotted: HLLC at that nr", fontsize=9)
-        save(fig, "fig5_linear_max_vs_q.png")
-        fig, axs = plt.subplots(1, 2, figsize=(10, 4))
-        _vs_q(axs[0], rows, "linear", "entropy_change_integral")
-        _vs_nr(axs[1], rows, "linear", "max_entropy_change")
-        save(fig, "linear_integral_vs_q_and_max_vs_nr.png")
-    if "shock" in problems:
-        fig, ax = plt.subplots(figsize=(5.5, 4))
-        _vs_q(ax, rows, "shock", "max_entropy_change")
-        ax.set_title("shock (cf. Rice et al. Fig. 6)", fontsize=9)
-        save(fig, "fig6_shock_max_vs_q.png")
-        fig, ax = plt.subplots(figsize=(5.5, 4))
-        _vs_nr(ax, rows, "shock", "max_entropy_change")
-        ax.set_title("shock (cf. Rice et al. Fig. 7)", fontsize=9)
-        save(fig, "fig7_shock_max_vs_nr.png")
-        fig, axs = plt.subplots(1, 3, figsize=(15, 4))
-        for ax, m in zip(axs, SHOCK_MEASURES[1:]):
-            _vs_q(ax, rows, "shock", m, log=m != "shock_radius")
-        save(fig, "shock_converging_measures_vs_q.png")
-        fig, axs = plt.subplots(1, 3, figsize=(15, 4))
-        for ax, m in zip(axs, SHOCK_MEASURES[1:]):
-            _vs_nr(ax, rows, "shock", m, log=m != "shock_radius")
-        save(fig, "shock_converging_measures_vs_nr.png")
-        fig, axs = plt.subplots(1, 2, figsize=(11, 4.2))
-        for ax, m in zip(axs, ("entropy_change_integral", "entropy_change_at_r1.125")):
-            ref, rnr = reference(rows, "shock", m)
-            if ref is not None:
-                _work_precision(ax, rows, "shock", m, ref, f"shock: error vs HLLC nr={rnr}")
-        save(fig, "work_precision_shock.png")
-    if "riemann" in problems:
-        fig, ax = plt.subplots(figsize=(5.5, 4.2))
-        _work_precision(ax, rows, "riemann", "l1_density_avg", None,
-                        "Sod: L1 density error vs the exact solution")
-        save(fig, "work_precision_riemann.png")
-    return made
+        paths.append(p)
+    return paths
