@@ -15,7 +15,15 @@ _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 __version__ = "0.1.0"
 
 from .errors import ConfigError, GridiscError, PhysicalStateError  # noqa: E402
-from .io import load  # noqa: E402
+
+
+def __getattr__(name: str):
+    # gridisc.load on first use: `import gridisc` (and `list`, `describe`) stays free of
+    # numpy and h5py
+    if name == "load":
+        from .io import load
+        return load
+    raise AttributeError(f"module 'gridisc' has no attribute {name!r}")
 
 
 @_functools.lru_cache(maxsize=1)

@@ -118,6 +118,9 @@ def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int) -> dict
 
 
 def main(argv: list[str]) -> int:
+    if argv[:1] == ["startup"]:           # start-up times: gridisc/startup_bench.py
+        from .startup_bench import main as startup_main
+        return startup_main(argv[1:])
     opts = _parse(argv)
     out = Path(opts["outdir"] or f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
     try:

@@ -70,6 +70,31 @@ def _print_results(summary: dict) -> None:
     print(f"outputs in {summary['outdir']}")
 
 
+def compile_notice(stream=None):
+    """A context in which numba's first real compilation (a cold cache: the first run, or
+    the first after a code change) prints one line; loading from the cache prints nothing.
+
+    numba broadcasts ``numba:compile`` only on a cache miss, just before compiling, so the
+    line comes before the wait, not after it."""
+    from numba.core import event
+
+    class Notice(event.Listener):
+        said = False
+
+        def on_start(self, ev):
+            if not self.said:
+                self.said = True
+                out = stream or sys.stderr
+                out.write("compiling kernels (first run only; later runs load them from "
+                          "numba's cache) ...\n")
+                out.flush()
+
+        def on_end(self, ev):
+            pass
+
+    return event.install_listener("numba:compile", Notice())
+
+
 def _markdown_parameters() -> str:
     """Every schema as markdown: the source of docs/parameters.md."""
     from .config import CORE_SECTIONS, describe_markdown
@@ -138,12 +163,13 @@ def _main(argv: list[str] | None = None) -> int:
             from .config import parse_argv, resolve
             from .simulation import Simulation
             cfg = resolve(parse_argv(argv))
-            sim = Simulation(cfg)
-            prog = Progress(cfg.io.progress_s)
-            try:
-                summary = sim.run(progress=prog)
-            finally:
-                prog.close()
+            with compile_notice():
+                sim = Simulation(cfg)
+                prog = Progress(cfg.io.progress_s)
+                try:
+                    summary = sim.run(progress=prog)
+                finally:
+                    prog.close()
             _print_results(summary)
             return 0
         if cmd in ("study", "bench"):
