@@ -2,7 +2,7 @@
 
 Each command runs in a fresh interpreter (``sys.executable``, so a launcher such as a pyenv
 shim is not counted; its own cost is shown on a separate line when ``python`` on the PATH is
-one), once untimed to warm numba's cache and the OS file cache, then ``repeat`` times; the
+another program than this interpreter), once untimed to warm numba's cache and the OS file cache, then ``repeat`` times; the
 table gives the median and the fastest wall time. With ``base=<checkout>`` the same commands
 run against another source tree (``PYTHONPATH=<checkout>``) in alternation, so before and after
 are measured side by side on the same machine at the same time.
