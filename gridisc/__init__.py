@@ -15,9 +15,17 @@ _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 __version__ = "0.1.0"
 
 from .errors import ConfigError, GridiscError, OutputError, PhysicalStateError  # noqa: E402
-from .io import load  # noqa: E402
-from .history import load_history  # noqa: E402
-from .interop import to_xarray, to_yt  # noqa: E402
+
+_LAZY = {"load": ".io", "load_history": ".history", "to_xarray": ".interop", "to_yt": ".interop"}
+
+
+def __getattr__(name: str):
+    # the front doors on first use: `import gridisc` (and `list`, `describe`) stays free of
+    # numpy and h5py
+    if name in _LAZY:
+        import importlib
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module 'gridisc' has no attribute {name!r}")
 
 
 @_functools.lru_cache(maxsize=1)

@@ -66,6 +66,31 @@ def _print_results(summary: dict) -> None:
     print(f"outputs in {summary['outdir']}")
 
 
+def compile_notice(stream=None):
+    """A context in which numba's first real compilation (a cold cache: the first run, or
+    the first after a code change) prints one line; loading from the cache prints nothing.
+
+    numba broadcasts ``numba:compile`` only on a cache miss, just before compiling, so the
+    line comes before the wait, not after it."""
+    from numba.core import event
+
+    class Notice(event.Listener):
+        said = False
+
+        def on_start(self, ev):
+            if not self.said:
+                self.said = True
+                out = stream or sys.stderr
+                out.write("compiling kernels (first run only; later runs load them from "
+                          "numba's cache) ...\n")
+                out.flush()
+
+        def on_end(self, ev):
+            pass
+
+    return event.install_listener("numba:compile", Notice())
+
+
 def _markdown_parameters() -> str:
     """Every schema as markdown: the source of docs/parameters.md."""
     from .config import CORE_SECTIONS, describe_markdown
@@ -119,6 +144,21 @@ def _markdown_problems() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line; output into a closed pipe (``describe | head -1``) ends quietly."""
+    try:
+        code = _main(argv)
+        sys.stdout.flush()          # a closed pipe shows here, not in the exit-time flush
+        return code
+    except BrokenPipeError:
+        # the reader is gone: send what is left to /dev/null, so the interpreter's own flush
+        # at exit has nowhere to fail; 141 = 128 + SIGPIPE, what a C tool's shell reports
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return 141
+
+
+def _main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     argv = list(sys.argv[1:] if argv is None else argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -157,12 +197,13 @@ def main(argv: list[str] | None = None) -> int:
             from .config import parse_argv, resolve
             from .simulation import Simulation
             cfg = resolve(parse_argv(argv))
-            sim = Simulation(cfg)
-            prog = Progress(cfg.io.progress_s)
-            try:
-                summary = sim.run(progress=prog)
-            finally:
-                prog.close()
+            with compile_notice():
+                sim = Simulation(cfg)
+                prog = Progress(cfg.io.progress_s)
+                try:
+                    summary = sim.run(progress=prog)
+                finally:
+                    prog.close()
             _print_results(summary)
             return 0
         if cmd in ("study", "bench", "sweep"):
