@@ -34,9 +34,14 @@ class Progress:
         self.last = -1e9
 
     def __call__(self, p: dict) -> None:
-        line = (f"t={p['t']:.5g}/{p['tmax']:.5g}  step {p['step']}  dt={p['dt']:.3g} "
-                f"({p['limiter']})  elapsed {_fmt_time(p['elapsed_s'])}  "
-                f"ETA {_fmt_time(p['eta_s'])}")
+        if p.get("unit"):
+            u = p["unit_length"]
+            when = f"{p['t'] / u:.4g}/{p['tmax'] / u:.4g} {p['unit']}"
+        else:
+            when = f"t={p['t']:.5g}/{p['tmax']:.5g}"
+        rate = f"  {p['steps_per_s']:.3g} steps/s" if "steps_per_s" in p else ""
+        line = (f"{when}  step {p['step']}  dt={p['dt']:.3g} ({p['limiter']}){rate}  "
+                f"elapsed {_fmt_time(p['elapsed_s'])}  ETA {_fmt_time(p['eta_s'])}")
         if self.tty:
             self.stream.write("\r" + line.ljust(100))
             self.stream.flush()
@@ -54,6 +59,10 @@ def _print_results(summary: dict) -> None:
     print(f"problem {summary['problem']} (solver {summary['solver']}) reached "
           f"t={summary['t']:.6g} in {summary['steps']} steps, "
           f"{summary['step_time_s']:.3g} s ({summary['cell_updates_per_s']:.3g} cell updates/s)")
+    if summary.get("stopped_early"):
+        print(f"stopped early: {summary['stopped_early']}")
+    if summary.get("retries"):
+        print(f"retried steps: {summary['retries']} (unphysical states redone with smaller dt)")
     print("results:")
     for k, v in summary.get("results", {}).items():
         if isinstance(v, float):

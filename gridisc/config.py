@@ -50,6 +50,9 @@ class Run:
     checkpoint_every: float = param(0.0, "write a checkpoint snapshot every this many minutes "
                                     "of wall-clock time (0: only at the output times)",
                                     unit="min", lo=0.0)
+    dt_floor: float = param(0.0, "stop cleanly (a final snapshot, the scene's verdict) when the "
+                            "time step falls below this fraction of its initial value, as in a "
+                            "collapse; 0: never", lo=0.0, hi=1.0, hi_open=True)
     seed: int = param(0, "seed of the run's random generator (initial noise; recorded in "
                       "every output, so a run is reproducible)", lo=0)
 
@@ -94,7 +97,8 @@ class Io:
 
 # what a restart may change and still continue the same run (plus every io.* key)
 RESTART_MAY_CHANGE = ("run.tmax", "run.max_steps", "run.outdir", "run.overwrite",
-                      "run.restart", "run.threads", "run.retries", "run.checkpoint_every")
+                      "run.restart", "run.threads", "run.retries", "run.checkpoint_every",
+                      "run.dt_floor")
 
 CORE_SECTIONS: dict[str, type] = {"run": Run, "grid": GridSection, "boundary": Boundary,
                                   "eos": Eos, "io": Io}

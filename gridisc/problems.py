@@ -9,10 +9,14 @@ and ``initial_state(grid, params, eos, ctx)`` (``ctx``: :class:`gridisc.solvers.
 with ``gm``, ``rng`` and the config). Optional: ``OPTIONAL`` (operator -> the scene setting
 that switches it on, ``"key=value"``, e.g. ``{"wave_damping": "damping=true"}``; the superset
 of the physics, the physics of a run and the "set ... to use it" errors all derive from it),
-``analyse(solution, params)``, ``HISTORY`` (name -> f(grid, state, eos, params) -> float, the
-scene's history quantities), ``on_output(solution, params)`` (run at each output; returns
-radial profiles name -> array over the cells, saved in the snapshot), ``SOLVERS``,
-``ANALYSIS_ONLY`` and ``validate(config)``. See ``docs/adding_a_scene.md``.
+``analyse(solution, params[, memo])``, ``HISTORY`` (name -> f(grid, state, eos, params) ->
+float, the scene's history quantities), ``on_output(solution, params[, memo])`` (run at each
+output; returns radial profiles name -> array over the cells, saved in the snapshot),
+``time_unit(config) -> (name, length)`` (progress is shown in it), ``SOLVERS``,
+``ANALYSIS_ONLY`` and ``validate(config)``. ``memo`` is the scene's own JSON-able dict for the
+run: kept across outputs, saved in every snapshot and restored on restart; setting
+``memo["stop"]`` to a reason in ``on_output`` ends the run cleanly after that output (status
+ok, ``stopped_early`` in the summary). See ``docs/adding_a_scene.md``.
 
 Search path: the directories in ``$GRIDISC_PROBLEMS`` (``:``-separated), then ``./problems``,
 then the scenes shipped with gridisc.
@@ -130,9 +134,18 @@ class Problem:
     def has_output_hook(self) -> bool:
         return callable(getattr(self.module, "on_output", None))
 
-    def on_output(self, solution, params) -> dict:
+    def on_output(self, solution, params, memo: dict) -> dict:
         fn = getattr(self.module, "on_output", None)
-        return dict(fn(solution, params) or {}) if callable(fn) else {}
+        if not callable(fn):
+            return {}
+        out = fn(solution, params, memo) if _n_args(fn) >= 3 else fn(solution, params)
+        return dict(out or {})
+
+    def time_unit(self, cfg) -> tuple[str, float]:
+        """(name, length) of the time unit progress is shown in: the scene's ``time_unit``
+        (e.g. outer orbits), else code time."""
+        fn = getattr(self.module, "time_unit", None)
+        return tuple(fn(cfg)) if callable(fn) else ("", 1.0)
 
     def validate(self, cfg) -> None:
         fn = getattr(self.module, "validate", None)
@@ -142,9 +155,11 @@ class Problem:
     def initial_state(self, grid, params, eos, config) -> dict:
         return self.module.initial_state(grid, params, eos, config)
 
-    def analyse(self, solution, params) -> dict:
+    def analyse(self, solution, params, memo: dict | None = None) -> dict:
         fn = getattr(self.module, "analyse", None)
-        return fn(solution, params) if callable(fn) else {}
+        if not callable(fn):
+            return {}
+        return fn(solution, params, memo or {}) if _n_args(fn) >= 3 else fn(solution, params)
 
 
 @lru_cache(maxsize=None)
@@ -154,6 +169,14 @@ def _load(path: str, name: str) -> ModuleType:
     sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)  # type: ignore[union-attr]
     return mod
+
+
+def _n_args(fn) -> int:
+    import inspect
+    try:
+        return len(inspect.signature(fn).parameters)
+    except (TypeError, ValueError):
+        return 2
 
 
 def switch_is_on(problem: "Problem", params: Any, setting: str) -> bool:

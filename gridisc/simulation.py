@@ -101,12 +101,19 @@ class Simulation:
         self.t, self.step, self.out_index = 0.0, 0, 0
         self.restart = None
         self.retries = 0
+        self.memo: dict[str, Any] = {}          # the scene's memo (see gridisc.problems)
+        self.dt0: float | None = None           # the run's first time step (for run.dt_floor)
+        self.stopped_early: str | None = None
         if cfg.run.restart:
             self._load_restart(cfg.run.restart)
         self.limiter_counts: dict[str, int] = {}
         if self.restart is not None and "limiter_counts" in self.restart.attrs:
             self.limiter_counts = dict(json.loads(self.restart.attrs["limiter_counts"]))
             self.retries = int(self.restart.attrs.get("retries", 0))
+        if self.restart is not None:
+            self.memo = json.loads(self.restart.attrs.get("scene_memo", "{}"))
+            dt0 = self.restart.attrs.get("dt0", None)
+            self.dt0 = float(dt0) if dt0 not in (None, "null") else None
 
     # -- restart: everything is validated here, before run() deletes anything ---------------
     def _load_restart(self, path: str) -> None:
@@ -230,7 +237,8 @@ class Simulation:
                 "solver": self.cfg.run.solver, "physics": list(self.solver.physics),
                 "config": self.cfg.to_json(), "output_index": self.out_index,
                 "limiter_counts": json.dumps(self.limiter_counts), "retries": self.retries,
-                "checkpoint": checkpoint}
+                "checkpoint": checkpoint, "scene_memo": json.dumps(self.memo),
+                "dt0": self.dt0}
 
     def _write_snapshot(self, checkpoint: bool = False) -> Path:
         path = self.outdir / "snapshots" / f"snap_{self.out_index:05d}.h5"
@@ -239,9 +247,11 @@ class Simulation:
         meta = self._meta(checkpoint)
         if hasattr(solver, "snapshot_attrs"):
             meta.update(solver.snapshot_attrs())
-        # the scene's output hook: radial profiles saved beside the fields
-        profiles = self.problem.on_output(solver.solution(self.t), self.params) \
+        # the scene's output hook: radial profiles saved beside the fields; it may update the
+        # memo (saved with this snapshot) and ask the run to stop
+        profiles = self.problem.on_output(solver.solution(self.t), self.params, self.memo) \
             if self.problem.has_output_hook else {}
+        meta["scene_memo"] = json.dumps(self.memo)
         write_snapshot(path, grid=solver.grid, fields=solver.fields(), time=self.t,
                        step=self.step, meta=meta, solver_state=sstate, profiles=profiles)
         self.snapshots.append(str(path))
@@ -329,8 +339,10 @@ class Simulation:
             "outdir": str(self.outdir), "snapshots": self.snapshots,
             "restarted_from": str(self.restart.path) if self.restart is not None else None,
         }
+        if self.stopped_early:
+            summary["stopped_early"] = self.stopped_early
         if status == "ok":
-            results = self.problem.analyse(solver.solution(self.t), self.params)
+            results = self.problem.analyse(solver.solution(self.t), self.params, self.memo)
             results.update(solver.extra_results())
             summary["results"] = results
         else:
@@ -373,6 +385,10 @@ class Simulation:
         step_start = self.step
         ckpt_s = cfg.run.checkpoint_every * 60.0
         dt_max, limiter = solver.max_dt(self.t, self.step)
+        if self.dt0 is None:
+            self.dt0 = dt_max
+        floor = cfg.run.dt_floor * self.dt0
+        unit_name, unit = self.problem.time_unit(cfg)
         saved = None
         while next_k < len(times):
             if self.step >= cfg.run.max_steps:
@@ -421,11 +437,26 @@ class Simulation:
             dt_max, limiter = dt_next, lim_next
             if stop.signal:
                 raise _Stop(f"stopped by {stop.signal}")
+            reason = self.memo.get("stop") if hit else None
+            if reason is None and dt_max < floor:
+                reason = (f"the time step fell below run.dt_floor={cfg.run.dt_floor:g} of its "
+                          f"initial value ({dt_max:.3g} < {floor:.3g}) at t={self.t:.6g}, step "
+                          f"{self.step} ({limiter}): a collapse")
+                self.memo["stop"] = reason
+                if not hit:                     # a final snapshot of the reached state
+                    history.add(self._history_row(step_dt, self._last_limiter))
+                    history.write()
+                    self.out_index += 1
+                    self._write_snapshot(checkpoint=True)
+            if reason is not None:
+                self.stopped_early = str(reason)
+                break
             if progress is not None and now - last_report > 0.25:
                 last_report = now
                 frac = (self.t - t_start) / max(cfg.run.tmax - t_start, 1e-300)
                 el = now - t0
                 progress({"t": self.t, "tmax": cfg.run.tmax, "step": self.step,
+                          "unit": unit_name, "unit_length": unit,
                           "elapsed_s": el, "dt": step_dt, "limiter": self._last_limiter,
                           "eta_s": el * (1 - frac) / frac if frac > 0 else math.nan,
                           "steps_per_s": (self.step - step_start) / max(el, 1e-12)})

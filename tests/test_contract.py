@@ -217,3 +217,56 @@ def test_optional_physics_and_switch_errors():
     assert "wave_damping" in cfg.physics and "indirect_term" not in cfg.physics
     with pytest.raises(ConfigError, match="set disc.damping=true"):
         resolve(parse_argv(["problem=disc", "wave_damping.timescale=1"]))
+
+
+MEMO_SCENE = '''
+    """A cold Keplerian ring whose output hook counts outputs in its memo and stops at 3."""
+    import numpy as np
+    PHYSICS = ("point_mass", "forces", "transport_r")
+    DEFAULTS = {"grid.nr": 16, "grid.rmin": 0.5, "grid.rmax": 1.5, "run.tmax": 1.0,
+                "io.dt_out": 0.01}
+
+    def initial_state(grid, params, eos, ctx):
+        r = grid.r_cells
+        return {"sigma": np.ones_like(r), "p": np.full_like(r, 1e-4),
+                "vphi": np.sqrt(ctx.gm / r)}
+
+    def on_output(solution, params, memo):
+        memo["outputs"] = memo.get("outputs", 0) + 1
+        if memo["outputs"] == 4:
+            memo["stop"] = "four outputs"
+        return {"sigma_ring": solution.sigma[:, 0]}
+
+    def analyse(solution, params, memo):
+        return {"outputs_seen": memo["outputs"]}
+'''
+
+
+def test_scene_memo_stops_cleanly_and_survives_restart(tmp_path, monkeypatch):
+    name = scene(tmp_path, monkeypatch, "memo", MEMO_SCENE)
+    s, _ = _run(tmp_path, name)
+    assert s["status"] == "ok" and s["stopped_early"] == "four outputs"
+    assert s["results"]["outputs_seen"] == 4 and s["t"] == pytest.approx(0.03)
+    snaps = sorted((Path(s["outdir"]) / "snapshots").glob("snap_*.h5"))
+    assert len(snaps) == 4
+    import json
+    snap = load(snaps[1])
+    assert json.loads(snap.attrs["scene_memo"]) == {"outputs": 2}
+    np.testing.assert_array_equal(snap.profiles["sigma_ring"], snap["sigma"][:, 0])
+    # a restart from the second output carries the memo on: it stops at the same place
+    cfg = resolve(parse_argv([f"restart={snaps[1]}", "overwrite=true"]))
+    s2 = Simulation(cfg).run()
+    assert s2["stopped_early"] == "four outputs" and s2["t"] == s["t"]
+
+
+def test_dt_floor_stops_a_collapse(tmp_path, monkeypatch, scratch_ops):
+    """A scalar time-step term that shrinks every step (a collapse): with run.dt_floor the run
+    stops cleanly with a final snapshot instead of creeping on."""
+    Push, Cap = scratch_ops
+    Cap.max_dt = lambda self, state, box=[1e-3]: box.__setitem__(0, box[0] * 0.5) or box[0]
+    name = scene(tmp_path, monkeypatch, "ring5",
+                 RING.format(physics=("point_mass", "forces", "test_cap")))
+    s, _ = _run(tmp_path, name, "dt_floor=1e-3", "tmax=1")
+    assert s["status"] == "ok" and "dt_floor" in s["stopped_early"]
+    assert s["steps"] == 10            # dt0 = 5e-4 (the first call), 2^-10 < 1e-3 < 2^-9
+    assert load(s["outdir"]).step == s["steps"]            # the final snapshot
