@@ -164,7 +164,7 @@ class Integrator:
         # (static_gravity, e.g. the point mass) is summed once; if any gravity operator works
         # every step, the accumulators are reset to that static part at the start of each step
         self.gravity_static: dict[str, np.ndarray] = {}
-        gravity = [op for op in operators if op.gravity]
+        gravity = [op for op in operators if type(op).gravity]     # the declaration
         if gravity:
             gr = state["gr"]
             gphi = state.get("gphi")
@@ -173,7 +173,7 @@ class Integrator:
                 gphi[...] = 0.0
             for op in gravity:
                 op.static_gravity(gr, gphi)
-            if any(op.per_step for op in gravity):
+            if any(type(op).per_step for op in gravity):
                 self.gravity_static = {k: state[k].copy() for k in ("gr", "gphi") if k in state}
 
     def advance(self, dt: float, step: int, timed=None) -> None:

@@ -270,3 +270,14 @@ def test_dt_floor_stops_a_collapse(tmp_path, monkeypatch, scratch_ops):
     assert s["status"] == "ok" and "dt_floor" in s["stopped_early"]
     assert s["steps"] == 10            # dt0 = 5e-4 (the first call), 2^-10 < 1e-3 < 2^-9
     assert load(s["outdir"]).step == s["steps"]            # the final snapshot
+
+
+def test_gravity_reset_only_with_per_step_gravity(tmp_path):
+    """The point mass alone is static: no per-step reset (and no copy); self-gravity adds one."""
+    def integ(*words):
+        cfg = resolve(parse_argv(["problem=disc", "nr=16", "nphi=32", *words,
+                                  f"outdir={tmp_path / 'o'}"]))
+        return Simulation(cfg).solver.integrator
+    assert integ().gravity_static == {}
+    assert set(integ("sg=true").gravity_static) == {"gr", "gphi"}
+    assert set(integ("indirect=true").gravity_static) == {"gr", "gphi"}

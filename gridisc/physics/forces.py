@@ -62,8 +62,8 @@ class Forces(Operator):
         # static switches, chosen once: curvature in cylindrical geometry; the accumulated
         # gravity gr if any gravity operator is active, gphi if one of them declares it
         self.curvature = grid.geometry == "cylindrical"
-        self.gravity = bool(gravity_ops)
-        self.gravity_phi = ctx.azimuthal and any("gphi" in field_names(c) for c in gravity_ops)
+        self.use_gravity = bool(gravity_ops)
+        self.use_gravity_phi = ctx.azimuthal and any("gphi" in field_names(c) for c in gravity_ops)
         self.c_m, self.c_p = curvature_coefficients(grid)
         self.inv_dr_f = 1.0 / grid.dr_f
         self._dummy = np.zeros((1, 1))
@@ -73,12 +73,12 @@ class Forces(Operator):
     def apply(self, state, dt):
         g = self.grid
         vphi = state["vphi"] if self.curvature else self._dummy
-        gr = state["gr"] if self.gravity else self._dummy
+        gr = state["gr"] if self.use_gravity else self._dummy
         gm1 = self.eos.gamma - 1.0
         self._radial(state["sigma"], state["e"], vphi, gr, g.r_c, self.c_m, self.c_p,
-                     self.inv_dr_f, gm1, g.omega_frame, self.curvature, self.gravity, dt,
+                     self.inv_dr_f, gm1, g.omega_frame, self.curvature, self.use_gravity, dt,
                      g.i0, g.i1, state["vr"])
         if self.two_d:
-            gphi = state["gphi"] if self.gravity_phi else self._dummy
+            gphi = state["gphi"] if self.use_gravity_phi else self._dummy
             apply_forces_azimuthal(state["sigma"], state["e"], gphi, g.r_c, g.dphi, gm1,
-                                   self.gravity_phi, dt, g.i0, g.i1, state["vphi"])
+                                   self.use_gravity_phi, dt, g.i0, g.i1, state["vphi"])
