@@ -35,12 +35,35 @@ def dominant_term(r_cs, r_adv, r_av):
 
 
 @jit
+def cell_rate(s, ee, v0, v1, inv, gamma, q2, use_adv, use_av):
+    """One cell's (1/dt^2, sound, advection, viscosity terms) for the radial rate kernels:
+    (c_s/dr)^2 + (max(|v0|, |v1|)/dr)^2 (if ``use_adv``) + (4 q^2 |dv|/dr)^2 (dv = v1 - v0 < 0,
+    if ``use_av``), c_s^2 = gamma (gamma-1) e / sigma, inv = 1/dr."""
+    r_cs = gamma * (gamma - 1.0) * ee / s * inv * inv
+    tot = r_cs
+    r_adv = 0.0
+    r_av = 0.0
+    if use_adv:
+        va = max(abs(v0), abs(v1)) * inv
+        r_adv = va * va
+        tot += r_adv
+    if use_av:
+        dv = v1 - v0
+        if dv < 0.0:
+            a = 4.0 * q2 * (-dv) * inv
+            r_av = a * a
+            tot += r_av
+    return tot, r_cs, r_adv, r_av
+
+
+@jit
 def compute_rate_radial(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1):
     """Largest inverse time step over the active cells, and the physical-state check.
 
     Per cell, 1/dt^2 = (c_s/dr)^2 + (v/dr)^2 + (4 q^2 |dv| / dr)^2 with
     c_s^2 = gamma (gamma-1) e / sigma, v = max(|vr_i|, |vr_i+1|) (if ``use_adv``) and
-    dv = vr_i+1 - vr_i the compression across the cell (only dv < 0, if ``use_av``).
+    dv = vr_i+1 - vr_i the compression across the cell (only dv < 0, if ``use_av``)
+    (:func:`cell_rate`).
 
     Returns (rate, limiter, bad): ``rate`` = max sqrt(1/dt^2); ``limiter`` 0 = sound,
     1 = advection, 2 = artificial viscosity for the dominant term in the limiting cell;
@@ -59,20 +82,7 @@ def compute_rate_radial(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1):
             v1 = vr[i + 1, j]
             if not (s > 0.0) or not (ee >= 0.0) or v0 != v0 or v1 != v1:
                 return -1.0, 0, i * nphi + j
-            r_cs = gamma * (gamma - 1.0) * ee / s * inv * inv
-            tot = r_cs
-            r_adv = 0.0
-            r_av = 0.0
-            if use_adv:
-                va = max(abs(v0), abs(v1)) * inv
-                r_adv = va * va
-                tot += r_adv
-            if use_av:
-                dv = v1 - v0
-                if dv < 0.0:
-                    a = 4.0 * q2 * (-dv) * inv
-                    r_av = a * a
-                    tot += r_av
+            tot, r_cs, r_adv, r_av = cell_rate(s, ee, v0, v1, inv, gamma, q2, use_adv, use_av)
             if tot > best:
                 best = tot
                 which = dominant_term(r_cs, r_adv, r_av)
@@ -83,7 +93,7 @@ def compute_rate_radial(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1):
 def compute_rate_radial_rows(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1,
                              rate_row, which_row, bad_row):
     """Per ring, the terms of :func:`compute_rate_radial`: ``rate_row[i]`` = max over j of
-    sqrt(1/dt^2) of cell (i, j) (the same per-cell formula), ``which_row[i]`` its dominant term
+    sqrt(1/dt^2) of cell (i, j) (:func:`cell_rate`), ``which_row[i]`` its dominant term
     (0 sound, 1 advection, 2 artificial viscosity) and ``bad_row[i]`` the first unphysical j
     (sigma <= 0, e < 0 or NaN), else -1. Used when an operator adds a per-ring time-step term.
     """
@@ -102,20 +112,7 @@ def compute_rate_radial_rows(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0,
                 if bad < 0:
                     bad = j
                 continue
-            r_cs = gamma * (gamma - 1.0) * ee / s * inv * inv
-            tot = r_cs
-            r_adv = 0.0
-            r_av = 0.0
-            if use_adv:
-                va = max(abs(v0), abs(v1)) * inv
-                r_adv = va * va
-                tot += r_adv
-            if use_av:
-                dv = v1 - v0
-                if dv < 0.0:
-                    a = 4.0 * q2 * (-dv) * inv
-                    r_av = a * a
-                    tot += r_av
+            tot, r_cs, r_adv, r_av = cell_rate(s, ee, v0, v1, inv, gamma, q2, use_adv, use_av)
             if tot > best:
                 best = tot
                 wh = dominant_term(r_cs, r_adv, r_av)
