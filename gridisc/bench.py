@@ -10,6 +10,11 @@ neighbour re-reads that miss the cache are not counted.
 
     python -m gridisc bench                                   # 256x512, 512x1024, 1024x2048
     python -m gridisc bench sizes=512x1024 threads=1,2 steps=30 outdir=runs/bench
+    python -m gridisc bench scenes=disc,disc-sg sizes=512x1024   # the price of self-gravity
+
+``scenes=`` lists what to time (default ``disc``): ``disc-sg`` is the same disc with ``sg=true``
+(FFT self-gravity, full 2D mode, the FFT plans made before the warm-up, so planning and the
+numba cache loads stay out of the timings).
 """
 from __future__ import annotations
 
@@ -22,6 +27,8 @@ import numpy as np
 from numba import njit, prange
 
 from .errors import ConfigError
+
+SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"]}
 
 
 @njit(cache=True, parallel=True)
@@ -47,31 +54,37 @@ def stream_triad(threads: int, n: int = 1 << 24, repeat: int = 5) -> float:
 def _parse(argv: list[str]) -> dict:
     from .words import parse_words, split_list
     opts = parse_words(argv, {"sizes": "256x512,512x1024,1024x2048", "threads": "1",
+                              "scenes": "disc",
                               "steps": "20", "warmup": "3", "outdir": ""}, where="bench")
     try:
         sizes = [tuple(int(x) for x in s.lower().split("x"))
                  for s in split_list(opts["sizes"], "sizes", where="bench")]
         threads = [int(t) for t in split_list(opts["threads"], "threads", where="bench")]
         steps, warmup = int(opts["steps"]), int(opts["warmup"])
+        scenes = split_list(opts["scenes"], "scenes", where="bench")
     except ValueError:
         raise ConfigError("bench: sizes=NRxNPHI[,...] threads=N[,...] steps=N warmup=N") \
             from None
     if any(len(s) != 2 or min(s) < 4 for s in sizes) or steps < 1 or warmup < 1 or \
             min(threads) < 1:
         raise ConfigError("bench: sizes need nr, nphi >= 4; steps, warmup, threads >= 1")
+    bad = [s for s in scenes if s not in SCENES]
+    if bad:
+        raise ConfigError(f"bench: scenes={bad[0]} is not one of {', '.join(SCENES)}")
     import numba
     if max(threads) > numba.config.NUMBA_NUM_THREADS:
         raise ConfigError(f"bench: threads={max(threads)} exceeds the "
                           f"{numba.config.NUMBA_NUM_THREADS} threads numba can use here")
     return {"sizes": sizes, "threads": threads, "steps": steps, "warmup": warmup,
-            "outdir": opts["outdir"]}
+            "outdir": opts["outdir"], "scenes": scenes}
 
 
-def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int) -> dict:
+def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int,
+              scene: str = "disc") -> dict:
     from . import problems
     from .config import parse_argv, resolve
     from .solvers import ZeusSolver
-    cfg = resolve(parse_argv(["problem=disc", f"nr={nr}", f"nphi={nphi}",
+    cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
                               f"threads={threads}", "outdir=unused"]))
     solver = ZeusSolver(cfg, problems.get("disc"))
     integ, state = solver.integrator, solver.state
@@ -109,7 +122,7 @@ def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int) -> dict
             "seconds_per_step": total / steps, "cell_updates_per_s": cells * steps / total,
             "bytes_per_s": sum(byte_count.values()) / total,
             "shares": {k: v / total for k, v in sorted(timers.items(), key=lambda kv: -kv[1])},
-            "physics": list(solver.physics)}
+            "scene": scene, "physics": list(solver.physics)}
 
 
 def main(argv: list[str]) -> int:
@@ -129,20 +142,31 @@ def main(argv: list[str]) -> int:
     entries = []
     for nr, nphi in opts["sizes"]:
         for t in opts["threads"]:
-            e = bench_one(nr, nphi, t, opts["steps"], opts["warmup"])
-            e["stream_triad_bytes_per_s"] = stream[t]
-            e["bandwidth_fraction"] = e["bytes_per_s"] / stream[t]
-            entries.append(e)
-            print(f"  {nr}x{nphi} threads={t}: {e['cell_updates_per_s'] / 1e6:.1f} M cell "
-                  f"updates/s", flush=True)
+            for scene in opts["scenes"]:
+                e = bench_one(nr, nphi, t, opts["steps"], opts["warmup"], scene)
+                e["stream_triad_bytes_per_s"] = stream[t]
+                e["bandwidth_fraction"] = e["bytes_per_s"] / stream[t]
+                entries.append(e)
+                print(f"  {scene} {nr}x{nphi} threads={t}: "
+                      f"{e['cell_updates_per_s'] / 1e6:.1f} M cell updates/s", flush=True)
     print()
-    print(f"{'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'GB/s':>6} {'of triad':>8}"
-          f"  shares")
+    print(f"{'scene':>8} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'GB/s':>6} "
+          f"{'of triad':>8} {'sg':>4}  shares")
     for e in entries:
         shares = ", ".join(f"{k} {v:.0%}" for k, v in e["shares"].items() if v >= 0.01)
-        print(f"{e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
+        sg = e["shares"].get("self_gravity")
+        sg = f"{sg:4.0%}" if sg is not None else f"{'-':>4}"
+        print(f"{e['scene']:>8} {e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
               f"{e['cell_updates_per_s'] / 1e6:8.1f} {e['seconds_per_step'] * 1e3:8.2f} "
-              f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%}  {shares}")
+              f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg}  {shares}")
+    for e in entries:          # what self-gravity adds to the same disc, size and threads
+        if e["scene"] == "disc-sg":
+            base = [b for b in entries if b["scene"] == "disc" and
+                    (b["nr"], b["nphi"], b["threads"]) == (e["nr"], e["nphi"], e["threads"])]
+            if base:
+                e["sg_added_fraction"] = e["seconds_per_step"] / base[0]["seconds_per_step"] - 1
+                print(f"self-gravity adds {e['sg_added_fraction']:.0%} to the disc step at "
+                      f"{e['nr']}x{e['nphi']}, {e['threads']} thread(s)")
     for t, bw in stream.items():
         print(f"STREAM-like triad, {t} thread(s): {bw / 1e9:.1f} GB/s")
     result = {"gridisc_version": code_version(), "machine": {"cpus": os.cpu_count()},

@@ -19,3 +19,21 @@ def test_bench_writes_json(tmp_path, capsys):
 def test_bench_bad_input(capsys):
     assert main(["bench", "sizes=abc"]) == 2
     assert "bench:" in capsys.readouterr().err
+
+
+def test_bench_scenes_self_gravity(tmp_path, capsys):
+    assert main(["bench", "scenes=disc,disc-sg", "sizes=16x32", "threads=1", "steps=2",
+                 "warmup=1", f"outdir={tmp_path}"]) == 0
+    data = json.loads((tmp_path / "bench.json").read_text())
+    plain, sg = data["entries"]
+    assert plain["scene"] == "disc" and sg["scene"] == "disc-sg"
+    assert "self_gravity" in sg["physics"] and "self_gravity" not in plain["physics"]
+    assert 0 < sg["shares"]["self_gravity"] < 1 and "self_gravity" not in plain["shares"]
+    assert "sg_added_fraction" in sg
+    out = capsys.readouterr().out
+    assert "self-gravity adds" in out
+
+
+def test_bench_unknown_scene(capsys):
+    assert main(["bench", "scenes=disc,blob"]) == 2
+    assert "scenes=blob is not one of disc, disc-sg" in capsys.readouterr().err

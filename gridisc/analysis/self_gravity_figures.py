@@ -44,11 +44,16 @@ def plot(outdir):
 
     g, gr, gp, rr, rp = noisy_disc()
     fig, ax = plt.subplots(1, 3, figsize=(12, 3.6))
-    ext = [0, 360, g.rmin, g.rmax]
+    phi_f = np.degrees(g.phi_f)
+    r_f = g.r_f[g.i0:g.i1 + 1]
     for a, f, name in ((ax[0], gr, "g_r"), (ax[1], gp, "g_phi")):
-        im = a.imshow(f, origin="lower", aspect="auto", extent=ext, cmap="RdBu_r")
+        lim = np.abs(f).max()
+        im = a.pcolormesh(phi_f, r_f, f, cmap="RdBu_r", vmin=-lim, vmax=lim)
+        a.set_yscale("log")
+        a.set_yticks([1, 2, 3, 5, 10], ["1", "2", "3", "5", "10"])
+        a.minorticks_off()
         a.set_xlabel("phi [deg]")
-        a.set_ylabel("r (log-spaced rows)")
+        a.set_ylabel("r")
         a.set_title(f"FFT {name}, Sigma = 1e-3/r (1 +- 10 % noise)", fontsize=8)
         fig.colorbar(im, ax=a)
     k = g.nr // 2
