@@ -11,12 +11,13 @@ perturbation zero (without it a zero-frequency vortensity mode rides along with 
 amplitude). What makes the WKB relation apply: kr ~ 160 >> 1, a wavelength (~0.04) that is
 short against the scale of Sigma, c_s and Omega, walls 30 H away from the measuring window
 at r = 1, and a measurement over few periods, because omega varies with r and a standing wave
-phase-mixes (dk/dt = -d omega/dr): with h = 0.01 and 3 periods the frequency came out 4 % high
+phase-mixes (dk/dt = -d omega/dr): with h = 0.01 and 3 periods omega^2 came out 4 % high
 with or without self-gravity, converged in nr and dt; with h = 0.005, 1.5 periods, 0.05 %.
+The measurement itself is in gridisc/analysis/self_gravity_waves.py (also drawn in the docs).
 
 kappa in the theory is the *actual* epicyclic frequency of the equilibrium, kappa^2 =
 d(r vphi)^2/dr / r^3 of the balanced vphi (which includes the disc's own gravity and the
-pressure): with the Keplerian kappa = Omega_K the growth rate at Q = 0.6 would be 11 % off.
+pressure): with the Keplerian kappa = Omega_K the growth rate at Q = 0.6 would be 10 % off.
 """
 import math
 
@@ -30,7 +31,8 @@ def test_ring_oscillation_frequency(tmp_path):
     """Q = 1.5, kH = 0.8, eps_h = 0.3 at nr = 300 (41 cells per wavelength), 1.5 periods:
     measured omega^2 = 0.9995 of the theory (0.05 %)."""
     w2, th, amps = measured_omega2(tmp_path, 1.5, 0.8, 1.5)
-    # the self-gravity term is 0.9 of omega^2 here, so 5 % in omega^2 resolves it to 6 %
+    # the self-gravity term is as large as omega^2 here (1.01 of it), so 5 % in omega^2
+    # resolves it to 5 %
     assert th["sg"] > 0.8 * th["omega2"]
     # the issue's 5 % (measured 0.05 %; 1.2 % over 3 periods at nr = 600, from phase mixing)
     assert w2 == pytest.approx(th["omega2"], rel=0.05)
@@ -41,21 +43,22 @@ def test_ring_oscillation_frequency(tmp_path):
 
 def test_ring_growth_rate(tmp_path):
     """Q = 0.6 < 1: the same relation gives omega^2 < 0; the standing wave grows as
-    cosh(gamma t). Measured gamma = 0.995 of the theory over 1 e-folding time x 2 pi."""
+    cosh(gamma t). Measured gamma = 0.995 of the theory over t = 2 pi / gamma (x 280)."""
     w2, th, amps = measured_omega2(tmp_path, 0.6, 0.8, 1.0)
     assert th["omega2"] < 0
     gam, gam_th = math.sqrt(-w2), math.sqrt(-th["omega2"])
     assert gam == pytest.approx(gam_th, rel=0.10)     # the issue's 10 % (measured 0.5 %)
     assert amps[-1] > 100 * AMP                          # it did grow, and stayed linear:
     assert amps[-1] < 1e-2
-    # the actual kappa matters: the Keplerian kappa gives a rate 10 % higher
+    # the actual kappa matters: the Keplerian kappa gives a rate 10 % higher (kappa^2 is
+    # 7.8 % above Omega_K^2 here, from the disc's own gravity)
     gam_kep = math.sqrt(-th["omega2_kepler_kappa"])
     assert gam_kep > 1.08 * gam
 
 
 def test_ring_oscillation_without_self_gravity(tmp_path):
     """The same disc without self-gravity: omega^2 = kappa^2 + c_s^2 k^2 (the measurement,
-    not the self-gravity, is what this checks; 1 % as measured 0.2 %)."""
+    not the self-gravity, is what this checks; 1 %, measured 0.03 %)."""
     w2, th, _ = measured_omega2(tmp_path, 1.5, 0.8, 1.5, sg=False)
     assert w2 == pytest.approx(th["omega2"], rel=0.01)
 

@@ -16,7 +16,7 @@ with or without self-gravity, converged in nr and dt; with h = 0.005, 1.5 period
 
 kappa in the theory is the *actual* epicyclic frequency of the equilibrium, kappa^2 =
 d(r vphi)^2/dr / r^3 of the balanced vphi (which includes the disc's own gravity and the
-pressure): with the Keplerian kappa = Omega_K the growth rate at Q = 0.6 would be 11 % off.
+pressure): with the Keplerian kappa = Omega_K the growth rate at Q = 0.6 would be 10 % off.
 
 ``ring_wave`` builds the perturbed disc, ``measured_omega2`` runs it and returns the measured
 omega^2 (negative: minus the growth rate squared) with the local theory at r = 1.
