@@ -14,7 +14,8 @@ neighbour re-reads that miss the cache are not counted.
 
 ``scenes=`` lists what to time (default ``disc``): ``disc-sg`` is the same disc with ``sg=true``
 (FFT self-gravity, full 2D mode, the FFT plans made before the warm-up, so planning and the
-numba cache loads stay out of the timings).
+numba cache loads stay out of the timings); ``disc-sg-patient`` plans them with FFTW_PATIENT
+(``self_gravity.planning=patient``: about 40 s cold at 512x1024, then from the saved wisdom).
 """
 from __future__ import annotations
 
@@ -28,7 +29,8 @@ from numba import njit, prange
 
 from .errors import ConfigError
 
-SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"]}
+SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"],
+          "disc-sg-patient": ["problem=disc", "sg=true", "self_gravity.planning=patient"]}
 
 
 @njit(cache=True, parallel=True)
@@ -160,7 +162,7 @@ def main(argv: list[str]) -> int:
               f"{e['cell_updates_per_s'] / 1e6:8.1f} {e['seconds_per_step'] * 1e3:8.2f} "
               f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg}  {shares}")
     for e in entries:          # what self-gravity adds to the same disc, size and threads
-        if e["scene"] == "disc-sg":
+        if e["scene"].startswith("disc-sg"):
             base = [b for b in entries if b["scene"] == "disc" and
                     (b["nr"], b["nphi"], b["threads"]) == (e["nr"], e["nphi"], e["threads"])]
             if base:

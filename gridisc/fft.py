@@ -41,6 +41,7 @@ from .errors import ConfigError
 log = logging.getLogger(__name__)
 
 BACKENDS = ("auto", "pyfftw", "scipy")
+EFFORTS = ("FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT", "FFTW_EXHAUSTIVE")
 SLOW_PLANNING_S = 1.0      # planning longer than this is logged at INFO level
 
 
@@ -58,7 +59,7 @@ def _import_pyfftw():
 class RealFFT:
     """A real <-> complex transform of one fixed shape over all axes (see the module docstring)."""
 
-    def __init__(self, provider: "FFTProvider", shape: tuple[int, ...]):
+    def __init__(self, provider: "FFTProvider", shape: tuple[int, ...], effort: str | None = None):
         self.shape = tuple(int(s) for s in shape)
         self.spec_shape = self.shape[:-1] + (self.shape[-1] // 2 + 1,)
         self.size = int(np.prod(self.shape))
@@ -70,7 +71,7 @@ class RealFFT:
         t0 = time.perf_counter()
         if self.backend == "pyfftw":
             fftw = provider._pyfftw.FFTW
-            flags = (provider.effort,)
+            flags = (effort or provider.effort,)
             self._fwd = fftw(self.real, self.spec, axes=self.axes, direction="FFTW_FORWARD",
                              flags=flags, threads=provider.threads)
             self._inv = fftw(self.spec, self.real, axes=self.axes, direction="FFTW_BACKWARD",
@@ -111,7 +112,7 @@ class PaddedRealFFT:
     9.4 ms for the 2D plan of the padded array, with bitwise equal spectra.
     """
 
-    def __init__(self, provider: "FFTProvider", rows: int, ncols: int):
+    def __init__(self, provider: "FFTProvider", rows: int, ncols: int, effort: str | None = None):
         self.rows, self.ncols = int(rows), int(ncols)
         self.shape = (2 * self.rows, self.ncols)
         self.spec_shape = (2 * self.rows, self.ncols // 2 + 1)
@@ -124,7 +125,7 @@ class PaddedRealFFT:
         t0 = time.perf_counter()
         if self.backend == "pyfftw":
             fftw, th = provider._pyfftw.FFTW, provider.threads
-            flags = (provider.effort,)
+            flags = (effort or provider.effort,)
             self._a = fftw(self.real, self._head, axes=(1,), direction="FFTW_FORWARD",
                            flags=flags, threads=th).execute
             self._b = fftw(self.spec, self.spec, axes=(0,), direction="FFTW_FORWARD",
@@ -211,13 +212,20 @@ class FFTProvider:
         return a
 
     # -- plans --------------------------------------------------------------------------------
-    def real_fft(self, shape) -> RealFFT:
-        """A plan for real arrays of ``shape`` (1D or 2D), transformed over all axes."""
+    def real_fft(self, shape, effort: str | None = None) -> RealFFT:
+        """A plan for real arrays of ``shape`` (1D or 2D), transformed over all axes.
+        ``effort``: this plan's FFTW planner flag (default: the provider's)."""
         if isinstance(shape, int):
             shape = (shape,)
-        plan = RealFFT(self, shape)
+        plan = RealFFT(self, shape, self._effort(effort))
         self._planned(plan)
         return plan
+
+    @staticmethod
+    def _effort(effort):
+        if effort is not None and effort not in EFFORTS:
+            raise ConfigError(f"fft effort={effort!r} is not one of {', '.join(EFFORTS)}")
+        return effort
 
     def _planned(self, plan) -> None:
         self.planning_time += plan.planning_time
@@ -226,9 +234,10 @@ class FFTProvider:
         if self.backend == "pyfftw" and self.wisdom_path is not None:
             self._save_wisdom()
 
-    def padded_real_fft(self, rows: int, ncols: int) -> PaddedRealFFT:
-        """A plan for (rows, ncols) real data zero-padded to (2 rows, ncols) (see the class)."""
-        plan = PaddedRealFFT(self, rows, ncols)
+    def padded_real_fft(self, rows: int, ncols: int, effort: str | None = None) -> PaddedRealFFT:
+        """A plan for (rows, ncols) real data zero-padded to (2 rows, ncols) (see the class).
+        ``effort``: this plan's FFTW planner flag (default: the provider's)."""
+        plan = PaddedRealFFT(self, rows, ncols, self._effort(effort))
         self._planned(plan)
         return plan
 

@@ -36,4 +36,4 @@ def test_bench_scenes_self_gravity(tmp_path, capsys):
 
 def test_bench_unknown_scene(capsys):
     assert main(["bench", "scenes=disc,blob"]) == 2
-    assert "scenes=blob is not one of disc, disc-sg" in capsys.readouterr().err
+    assert "scenes=blob is not one of disc, disc-sg, disc-sg-patient" in capsys.readouterr().err

@@ -291,3 +291,17 @@ def test_compute_allocates_nothing(grid, sigma, fft):
 def test_symmetric_coefficients():
     lam, chi = symmetric_coefficients(0.05)    # FargoCPT's values for h = 0.05 (research notes)
     assert abs(lam - 0.1735) < 1e-4 and abs(chi - 0.0305) < 1e-4
+
+
+def test_patient_planning_gives_the_same_field(grid, sigma, tmp_path):
+    """self_gravity.planning=patient changes only how FFTW plans: the same field to round-off
+    (a different plan sums in a different order: 1e-13 is ~500 ulps of the largest value)."""
+    pytest.importorskip("pyfftw")
+    from gridisc.fft import FFTProvider
+    a = SelfGravityField(grid, Params(), FFTProvider(wisdom=False))
+    b = SelfGravityField(grid, Params(planning="patient"), FFTProvider(wisdom=False))
+    ga, pa = a.compute_centres(sigma)
+    gb, pb = b.compute_centres(sigma)
+    assert rel(gb, ga) < 1e-13 and rel(pb, pa) < 1e-13
+    with pytest.raises(ConfigError, match="fft effort"):
+        FFTProvider(wisdom=False).real_fft((8,), effort="FFTW_SLOW")

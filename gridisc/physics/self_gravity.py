@@ -55,6 +55,7 @@ log = logging.getLogger(__name__)
 
 KERNELS = ("plummer", "symmetric")
 MODES = ("full", "axisymmetric")
+PLANNING = ("measure", "patient")
 CHI_H_MAX = 0.6472 / 0.7543     # chi = 0.6472 h - 0.7543 h^2 > 0 needs h below this
 
 
@@ -69,6 +70,10 @@ class Params:
                         "conserves momentum)", choices=KERNELS)
     mode: str = param("full", "full 2D field, or axisymmetric (m = 0 only, 1D transforms; "
                       "runs on nphi = 1)", choices=MODES)
+    planning: str = param("measure", "FFTW planner effort for the full-mode transforms: "
+                          "measure (about 1 s cold at 512x1024) or patient (about 40 s cold, "
+                          "then free from the saved wisdom; compute measured 13-17 % faster)",
+                          choices=PLANNING)
     h: float = param(0.05, "the one disc aspect ratio in eps_hat = eps_h h and in the "
                      "symmetric kernel's lam, chi; a scene sets it from its reference aspect "
                      "ratio", lo=0.0, lo_open=True)
@@ -89,6 +94,9 @@ def validate(grid, p: Params) -> None:
         raise ConfigError("self_gravity needs grid.spacing=log (the FFT convolution is in ln r)")
     if p.kernel not in KERNELS:
         raise ConfigError(f"self_gravity.kernel={p.kernel!r} is not one of {', '.join(KERNELS)}")
+    if p.planning not in PLANNING:
+        raise ConfigError(f"self_gravity.planning={p.planning!r} is not one of "
+                          f"{', '.join(PLANNING)}")
     if p.mode not in MODES:
         raise ConfigError(f"self_gravity.mode={p.mode!r} is not one of {', '.join(MODES)}")
     if not p.eps_h > 0:
@@ -154,7 +162,8 @@ class SelfGravityField:
         self._kpot_hat = None
         t0 = self.fft.planning_time
         if self.full:       # one plan for both components, in turn: half the memory traffic
-            self._pr = self.fft.padded_real_fft(nr, nphi)
+            self._pr = self.fft.padded_real_fft(nr, nphi,
+                                                "FFTW_" + params.planning.upper())
             self._khat_r = self._transform(kr)
             self._khat_phi = self._transform(kphi)
         else:
