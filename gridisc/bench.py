@@ -152,13 +152,13 @@ def main(argv: list[str]) -> int:
                 print(f"  {scene} {nr}x{nphi} threads={t}: "
                       f"{e['cell_updates_per_s'] / 1e6:.1f} M cell updates/s", flush=True)
     print()
-    print(f"{'scene':>8} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'GB/s':>6} "
+    print(f"{'scene':>15} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'GB/s':>6} "
           f"{'of triad':>8} {'sg':>4}  shares")
     for e in entries:
         shares = ", ".join(f"{k} {v:.0%}" for k, v in e["shares"].items() if v >= 0.01)
         sg = e["shares"].get("self_gravity")
         sg = f"{sg:4.0%}" if sg is not None else f"{'-':>4}"
-        print(f"{e['scene']:>8} {e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
+        print(f"{e['scene']:>15} {e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
               f"{e['cell_updates_per_s'] / 1e6:8.1f} {e['seconds_per_step'] * 1e3:8.2f} "
               f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg}  {shares}")
     for e in entries:          # what self-gravity adds to the same disc, size and threads
@@ -167,7 +167,8 @@ def main(argv: list[str]) -> int:
                     (b["nr"], b["nphi"], b["threads"]) == (e["nr"], e["nphi"], e["threads"])]
             if base:
                 e["sg_added_fraction"] = e["seconds_per_step"] / base[0]["seconds_per_step"] - 1
-                print(f"self-gravity adds {e['sg_added_fraction']:.0%} to the disc step at "
+                print(f"self-gravity ({e['scene']}) adds {e['sg_added_fraction']:.0%} to the "
+                      f"disc step at "
                       f"{e['nr']}x{e['nphi']}, {e['threads']} thread(s)")
     for t, bw in stream.items():
         print(f"STREAM-like triad, {t} thread(s): {bw / 1e9:.1f} GB/s")
