@@ -31,7 +31,7 @@ def test_bench_scenes_self_gravity(tmp_path, capsys):
     assert 0 < sg["shares"]["self_gravity"] < 1 and "self_gravity" not in plain["shares"]
     assert "sg_added_fraction" in sg
     out = capsys.readouterr().out
-    assert "self-gravity adds" in out
+    assert "self-gravity (disc-sg) adds" in out
 
 
 def test_bench_unknown_scene(capsys):
