@@ -282,6 +282,12 @@ class SelfGravity(Operator):
                               "transport): set self_gravity.mode=axisymmetric")
         self.field = SelfGravityField(ctx.grid, ctx.params, ctx.fft,
                                       parallel=getattr(ctx, "threads", 1) > 1)
+        if self.field.planning_time > 0.5:      # a user waiting on a silent start wants to know
+            where = getattr(self.field.fft, "wisdom_path", None)
+            log.info("self_gravity: planning the %dx%d FFTs took %.1f s%s", 2 * ctx.grid.nr,
+                     ctx.grid.nphi, self.field.planning_time,
+                     f" (saved in {where}: the next run of this size plans at once)"
+                     if where else "")
         self.add_phi = ctx.azimuthal and self.field.full
 
     def apply(self, state, dt):
