@@ -215,7 +215,7 @@ def _main(argv: list[str] | None = None) -> int:
                     prog.close()
             _print_results(summary)
             return 0
-        if cmd in ("study", "bench", "sweep"):
+        if cmd in ("study", "bench", "sweep", "plot"):
             from . import commands
             return commands.dispatch(cmd, argv)
         print(f"error: unknown command {cmd!r}; commands: {', '.join(COMMANDS)} "

@@ -1,5 +1,5 @@
 """The commands of ``python -m gridisc`` and the ones beyond a single run: ``study``,
-``bench``, ``sweep``.
+``bench``, ``sweep``, ``plot``.
 
 ``COMMANDS`` is the one list: ``--help`` prints it, and ``python -m gridisc <command> --help``
 prints that command's own page (its module docstring).
@@ -23,6 +23,9 @@ COMMANDS = {
     "sweep": ("key=a,b,c ... [key=bracket(lo,hi) tol=T] outdir=DIR",
               "many runs over a product of values, locally or on dask; a boundary by "
               "bracketing", "gridisc.sweep"),
+    "plot": ("RUN_DIR [movie=true] [out=DIR]", "the pictures of a run as PNGs: Sigma maps, "
+             "profiles, history; movie=true: a GIF (and MP4 with ffmpeg)",
+             "gridisc.analysis.run_plots"),
 }
 
 
@@ -51,6 +54,9 @@ def dispatch(cmd: str, argv: list[str]) -> int:
     if cmd == "sweep":
         from .sweep import main as sweep_main
         return sweep_main(argv)
+    if cmd == "plot":
+        from .analysis.run_plots import main as plot_main
+        return plot_main(argv)
     if cmd == "study":
         if not argv or "=" in argv[0]:
             raise ConfigError("usage: python -m gridisc study <name> key=value ...; "
