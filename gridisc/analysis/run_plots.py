@@ -131,7 +131,7 @@ def _sigma_norm(snaps):
     return LogNorm(vmin=lo, vmax=hi)
 
 
-def _draw_map(ax, snap, norm, cl, cmap="magma"):
+def _draw_map(ax, snap, norm, cl, cmap="viridis"):
     g = snap.grid
     m = ax.pcolormesh(g["phi_faces"], g["r_faces"], snap["sigma"], norm=norm, cmap=cmap,
                       shading="flat", rasterized=True)
@@ -145,10 +145,11 @@ def _draw_map(ax, snap, norm, cl, cmap="magma"):
     ax.tick_params(axis="y", colors="w", labelsize=7)
     ax.set_rlabel_position(100)
     for c in cl["bound"]:
-        _circle(ax, c.r, c.phi, max(c.hill_radius, c.size, 0.02 * rmax), "c", "--")
+        _circle(ax, c.r, c.phi, max(2 * c.hill_radius, 2 * c.size, 0.04 * rmax), "r", "--")
     for d in cl["confirmed"]:
-        _circle(ax, d["r"], d["phi"], max(d["hill_radius"], d.get("size", 0), 0.03 * rmax),
-                "lime", "-")
+        _circle(ax, d["r"], d["phi"], max(3 * d["hill_radius"], 3 * d.get("size", 0),
+                                          0.06 * rmax),
+                "m", "-")
     n_b, n_c = len(cl["bound"]), len(cl["confirmed"])
     note = f"{n_b} bound clump{'s' * (n_b != 1)}" + (f", {n_c} confirmed" if n_c else "")
     ax.set_title(f"t = {snap.time:.4g} ({snap.time / (2 * math.pi):.3g} orbits)\n{note}",
@@ -169,7 +170,7 @@ def _circle(ax, r, phi, radius, color, ls):
     a = np.linspace(0, 2 * math.pi, 60)
     x = r * math.cos(phi) + radius * np.cos(a)
     y = r * math.sin(phi) + radius * np.sin(a)
-    ax.plot(np.arctan2(y, x), np.hypot(x, y), color=color, ls=ls, lw=1.2)
+    ax.plot(np.arctan2(y, x), np.hypot(x, y), color=color, ls=ls, lw=1.6)
 
 
 def _sigma_maps(plt, snaps, clumps, out) -> list[Path]:
@@ -186,8 +187,8 @@ def _sigma_maps(plt, snaps, clumps, out) -> list[Path]:
     for ax, n in zip(axes.flat, pick):
         m = _draw_map(ax, snaps[n], norm, clumps[n])
     fig.colorbar(m, ax=axes, label="Σ (code units: M★ r0⁻²)", shrink=0.8)
-    fig.suptitle(f"{snaps[0].problem}: surface density (dashed: bound clumps, "
-                 f"solid: confirmed fragments)", fontsize=9)
+    fig.suptitle(f"{snaps[0].problem}: surface density (dashed circles: bound clumps, "
+                 f"2 Hill radii; solid: confirmed fragments)", fontsize=9)
     p1 = out / "sigma_maps.png"
     fig.savefig(p1, dpi=110)
     plt.close(fig)
