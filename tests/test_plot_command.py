@@ -83,3 +83,53 @@ def test_plot_bad_input_is_one_line(tmp_path):
     res = subprocess.run([sys.executable, "-m", "gridisc", "plot", str(tmp_path), "movie=yes"],
                          capture_output=True, text=True, env=env(), timeout=120)
     assert res.returncode != 0 and "movie" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_history_panels_by_prefix():
+    """The fragmentation diagnostics land in their panels whatever their exact names; an
+    empty column is left out and unknown ones go to 'other'."""
+    from gridisc.analysis.run_plots import history_panels
+    n = np.arange(3.0)
+    h = {"t": n, "step": n, "dt": n, "limiter": np.array(["a"] * 3), "units": {},
+         "q_min": n, "max_sigma_ratio": n, "alpha_grav": n, "alpha_reyn": n,
+         "heat_av": n, "cool_beta": n, "mass": n, "angular_momentum": n, "e_kin": n,
+         "q_min_band": np.full(3, np.nan), "weird": n}
+    panels = dict(history_panels(h))
+    assert panels["Toomre Q_min"] == ["q_min"]
+    assert panels["max Σ/⟨Σ⟩_φ"] == ["max_sigma_ratio"]
+    assert panels["α"] == ["alpha_grav", "alpha_reyn"]
+    assert panels["heating and cooling per interval"] == ["heat_av", "cool_beta"]
+    assert panels["other"] == ["weird"]
+    assert "q_min_band" not in sum(panels.values(), [])
+
+
+def test_profiles_and_memo_fragments_are_drawn(runs, tmp_path):
+    """Saved profiles (signed ones too) each get a panel; a confirmed fragment in the scene
+    memo is circled (the map differs from the one without it)."""
+    import json
+    import shutil
+
+    import h5py
+    from gridisc.analysis.run_plots import plot_run
+    run = tmp_path / "disc"
+    shutil.copytree(runs["disc"], run, ignore=shutil.ignore_patterns("plots"))
+    snaps = sorted((run / "snapshots").glob("snap_*.h5"))
+    for p in snaps:
+        with h5py.File(p, "r+") as f:
+            r = f["r"][()]
+            for name, v in (("q", 2 + r), ("alpha_grav", 1e-3 * np.sin(3 * r))):
+                d = f.create_dataset("profile_" + name, data=v)
+                d.attrs["kind"] = "profile"
+    plot_run(run, out=tmp_path / "a")
+    with h5py.File(snaps[-1], "r+") as f:
+        t = float(f.attrs["time"])
+        f.attrs["scene_memo"] = json.dumps({"tracker": {"tracks": [
+            {"id": 0, "r": 1.5, "phi": 2.0, "hill_radius": 0.1, "size": 0.05,
+             "confirmed": True, "alive": True, "t_last": t}]}})
+    plot_run(run, out=tmp_path / "b")
+    assert gridisc.load(snaps[-1]).profiles.keys() == {"q", "alpha_grav"}
+    check_png(tmp_path / "a" / "profiles.png", 50)
+    import matplotlib.image as mpimg
+    a = mpimg.imread(tmp_path / "a" / "sigma_last.png")
+    b = mpimg.imread(tmp_path / "b" / "sigma_last.png")
+    assert a.shape == b.shape and np.abs(a - b).max() > 0.1      # the circle is drawn

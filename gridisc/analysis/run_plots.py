@@ -257,20 +257,23 @@ def _profiles(plt, snaps, out) -> Path:
     for ax in axes.flat[len(names):]:
         ax.set_visible(False)
     for ax, name in zip(axes.flat, names):
-        allpos = True
+        allpos, ymax = True, 0.0
         for s, c in zip(snaps, colours):
             y = s.profiles.get(name) if s.profiles else None
             if y is None and name.startswith("sigma_mean ("):
                 y = s["sigma"].mean(axis=1)
             if y is None:
                 continue
-            allpos &= bool(np.all(np.asarray(y)[np.isfinite(y)] > 0))
+            fin = np.asarray(y)[np.isfinite(y)]
+            allpos &= bool(np.all(fin > 0))
+            ymax = max(ymax, float(np.abs(fin).max()) if fin.size else 0.0)
             ax.plot(s.grid["r_centres"], y, color=c, lw=1)
         if name.lower() in ("q", "q_r", "toomre_q"):
             ax.axhline(1.0, color="k", ls=":", lw=1, label="Q = 1")
             ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+        # symlog for signed profiles (stresses): linear within 1 % of the largest |value|
         ax.set_yscale("log" if allpos else "symlog", **({} if allpos else
-                                                       {"linthresh": 1e-4}))
+                                                       {"linthresh": 0.01 * ymax or 1.0}))
         ax.set_xscale("log")
         ax.set_title(name, fontsize=9)
     for ax in axes[-1]:
@@ -282,6 +285,24 @@ def _profiles(plt, snaps, out) -> Path:
     return path
 
 
+def history_panels(h: dict) -> list[tuple[str, list[str]]]:
+    """(title, columns) of the history panels: each column in the first panel whose prefix
+    it has (HISTORY_PANELS), all-empty columns left out, the rest (up to six) in 'other'."""
+    cols = [k for k in h if k not in ("t", "step", "dt", "limiter", "units")]
+    panels, used = [], set()
+    for title, prefixes in HISTORY_PANELS:
+        mine = [k for k in cols if k not in used and k.lower().startswith(prefixes)]
+        mine = [k for k in mine if np.any(np.isfinite(np.asarray(h[k], dtype=float)))]
+        used.update(mine)
+        if mine:
+            panels.append((title, mine))
+    rest = [k for k in cols if k not in used
+            and np.any(np.isfinite(np.asarray(h[k], dtype=float)))]
+    if rest:
+        panels.append(("other", rest[:6]))
+    return panels
+
+
 def _history_plot(plt, run_dir, out) -> Path | None:
     from ..history import load_history
     try:
@@ -291,17 +312,7 @@ def _history_plot(plt, run_dir, out) -> Path | None:
     t = np.asarray(h.get("t", []), dtype=float)
     if t.size < 2:
         return None
-    cols = [k for k in h if k not in ("t", "step", "dt", "limiter", "units")]
-    panels, used = [], set()
-    for title, prefixes in HISTORY_PANELS:
-        mine = [k for k in cols if k not in used and k.lower().startswith(prefixes)]
-        mine = [k for k in mine if np.any(np.isfinite(np.asarray(h[k], dtype=float)))]
-        used.update(mine)
-        if mine:
-            panels.append((title, mine))
-    rest = [k for k in cols if k not in used]
-    if rest:
-        panels.append(("other", rest[:6]))
+    panels = history_panels(h)
     if not panels:
         return None
     ncol = min(2, len(panels))
