@@ -211,3 +211,19 @@ def test_bad_thresholds_are_config_errors():
     for kw in ({"threshold": 0.5}, {"contour": 1.5}, {"min_cells": 0}):
         with pytest.raises(ConfigError):
             DetectorParams(**kw)
+
+
+def test_tracker_keeps_two_orbiting_clumps_apart():
+    """Two bound clumps on their Keplerian orbits (r = 1 and 1.3) keep their own ids; outputs
+    0.2 orbit apart move the inner one 1.3 rad, far more than the clumps' separation at the
+    start, so position alone (without the orbit prediction) would swap them."""
+    tr = FragmentTracker(DetectorParams(bound_orbits=0.5))
+    for k in range(5):
+        t = 0.2 * 2 * math.pi * k
+        cl = [Clump(r=r, phi=(0.3 * n + t * r ** -1.5) % (2 * math.pi), mass=1e-3,
+                    peak_sigma=1.0, energy_ratio=0.5, bound=True, n_cells=20,
+                    hill_radius=0.07 * r, size=0.02) for n, r in enumerate((1.0, 1.3))]
+        tr.update(t, cl[::-1] if k % 2 else cl, 1.0)      # the order must not matter
+    ids = {round(d["r"], 6): d["id"] for d in tr.tracks}
+    assert len(tr.tracks) == 2 and ids == {1.0: 0, 1.3: 1}
+    assert all(d["n_outputs"] == 5 for d in tr.tracks)

@@ -193,7 +193,7 @@ def find_clumps(r_c, phi_c, r_f, sigma, vr_c, vphi_c, e, gamma, gm, eps_hat,
 def _region(i, j, sigma, ring, taken, r_c, phi_c, area, gm, params):
     """(ii, jj) index arrays of the region of the peak (i, j): contour flood fill, truncated
     at the Hill radius (iterated)."""
-    nr, nphi = sigma.shape
+    nphi = sigma.shape[1]
     dphi = 2.0 * math.pi / nphi
     rp, pp = r_c[i], phi_c[j]
     level = params.contour * sigma[i, j]
@@ -252,7 +252,8 @@ def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, gm, e
                  peak_sigma=float(sigma[i, j]), energy_ratio=float(ratio),
                  bound=bool(ratio < 1.0 and len(m) >= params.min_cells), n_cells=int(len(m)),
                  hill_radius=rc * (mass / (3.0 * gm)) ** (1.0 / 3.0), e_kin=e_kin, e_th=e_th,
-                 e_grav=e_grav, size=math.sqrt(float(area[ii].sum()) / math.pi), i_peak=int(i), j_peak=int(j))
+                 e_grav=e_grav, size=math.sqrt(float(area[ii].sum()) / math.pi),
+                 i_peak=int(i), j_peak=int(j))
 
 
 def _cfg(snap, section: str, key: str) -> Any:
@@ -310,6 +311,8 @@ def find_clumps_in_snapshot(snap, params: DetectorParams = DetectorParams()) -> 
 class FragmentTracker:
     """Follows candidates across outputs; its state is JSON-able (it lives in the scene memo).
 
+    Only bound candidates are tracked (an unbound one would only reset its streak), which
+    keeps the state small when spiral arms throw up hundreds of candidates.
     Each output, :meth:`update` matches the new clumps to the tracks of the previous output:
     a track's position is advanced on its Keplerian orbit (phi += (Omega_K(r) - omega_frame)
     dt) and a clump within ``match_radius`` Hill radii (the larger of the two; at least its
@@ -330,6 +333,7 @@ class FragmentTracker:
     def update(self, t: float, clumps, gm: float, omega_frame: float = 0.0) -> None:
         t = float(t)
         new = [c.to_dict() if isinstance(c, Clump) else dict(c) for c in clumps]
+        new = [c for c in new if c["bound"]]      # an unbound candidate breaks no streak
         live = [k for k, tr in enumerate(self.tracks) if tr["alive"]]
         pairs = []
         for k in live:
