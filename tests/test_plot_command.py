@@ -50,12 +50,15 @@ def env():
 def test_plot_command_1d(runs):
     out = runs["shock"] / "pics"
     res = subprocess.run([sys.executable, "-m", "gridisc", "plot", str(runs["shock"]),
-                          f"out={out}"], capture_output=True, text=True, env=env(), timeout=300)
+                          f"out={out}", "movie=true"], capture_output=True, text=True, env=env(), timeout=300)
     assert res.returncode == 0, res.stderr
     # time-coloured curves: the viridis colour bar alone has > 100 colours
     check_png(out / "profiles_1d.png", 100)
     check_png(out / "history.png", 20)
     assert not (out / "sigma_maps.png").exists()          # no polar map for a 1D run
+    from PIL import Image
+    with Image.open(out / "sigma.gif") as im:              # the Sigma profile, animated
+        assert im.n_frames == 5                            # tmax / dt_out + 1 outputs
 
 
 def test_plot_2d_maps_and_movie(runs):

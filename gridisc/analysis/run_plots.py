@@ -84,22 +84,41 @@ def plot_run(run_dir, out=None, movie: bool = False) -> list[Path]:
         raise ConfigError(f"plot: {run_dir} has no snapshots/snap_*.h5 (is it a run directory?)")
     out = Path(out) if out else run_dir / "plots"
     out.mkdir(parents=True, exist_ok=True)
-    snaps = [load(p) for p in paths]
+    first = load(paths[0])
     plt = _plt()
     written = []
-    two_d = snaps[0].fields["sigma"].shape[1] > 1 and snaps[0].grid.get("geometry") != "planar"
+    two_d = first.fields["sigma"].shape[1] > 1 and first.grid.get("geometry") != "planar"
     if two_d:
-        clumps = [_clumps(s) for s in snaps]
-        written += _sigma_maps(plt, snaps, clumps, out)
+        # one snapshot in memory at a time: keep only what the plots need of each
+        lights, clumps = [], []
+        for p in paths:
+            snap = load(p)
+            lights.append(_light(snap))
+            clumps.append(_clumps(snap))
+        norm = _sigma_norm(lights)
+        written += _sigma_maps(plt, paths, lights, clumps, norm, out)
+        written.append(_profiles(plt, lights, out))
     else:
+        snaps = [load(p) for p in paths]      # 1D: small
         written.append(_profiles_1d(plt, snaps, out))
-    written.append(_profiles(plt, snaps, out))
+        written.append(_profiles(plt, [_light(s) for s in snaps], out))
     h = _history_plot(plt, run_dir, out)
     if h:
         written.append(h)
     if movie:
-        written += _movie(plt, snaps, clumps if two_d else None, out, two_d)
+        written += (_movie_2d(plt, paths, clumps, norm, out) if two_d else
+                    _movie_1d(plt, snaps, out))
     return written
+
+
+def _light(snap):
+    """What the summary plots need of a snapshot (so that a long run is not held in memory)."""
+    from types import SimpleNamespace
+    sig = snap["sigma"]
+    return SimpleNamespace(time=snap.time, problem=snap.problem, profiles=dict(snap.profiles),
+                           grid={"r_centres": snap.grid["r_centres"]},
+                           sigma_mean=sig.mean(axis=1), sigma_max=float(np.nanmax(sig)),
+                           sigma_lo=float(np.nanpercentile(sig, 0.5)))
 
 
 # ------------------------------------------------------------------------------------------
@@ -123,10 +142,10 @@ def _clumps(snap) -> dict:
     return {"bound": bound, "confirmed": confirmed}
 
 
-def _sigma_norm(snaps):
+def _sigma_norm(lights):
     from matplotlib.colors import LogNorm
-    hi = max(float(np.nanmax(s["sigma"])) for s in snaps)
-    lo = min(float(np.nanpercentile(s["sigma"], 0.5)) for s in snaps)
+    hi = max(s.sigma_max for s in lights)
+    lo = min(s.sigma_lo for s in lights)
     lo = max(lo, hi * 1e-5, 1e-300)
     return LogNorm(vmin=lo, vmax=hi)
 
@@ -173,9 +192,9 @@ def _circle(ax, r, phi, radius, color, ls):
     ax.plot(np.arctan2(y, x), np.hypot(x, y), color=color, ls=ls, lw=1.6)
 
 
-def _sigma_maps(plt, snaps, clumps, out) -> list[Path]:
-    norm = _sigma_norm(snaps)
-    k = len(snaps)
+def _sigma_maps(plt, paths, lights, clumps, norm, out) -> list[Path]:
+    from ..io import load
+    k = len(paths)
     pick = sorted(set(np.linspace(0, k - 1, min(6, k)).round().astype(int)))
     ncol = min(3, len(pick))
     nrow = math.ceil(len(pick) / ncol)
@@ -185,16 +204,16 @@ def _sigma_maps(plt, snaps, clumps, out) -> list[Path]:
     for ax in axes.flat[len(pick):]:
         ax.set_visible(False)
     for ax, n in zip(axes.flat, pick):
-        m = _draw_map(ax, snaps[n], norm, clumps[n])
+        m = _draw_map(ax, load(paths[n]), norm, clumps[n])
     fig.colorbar(m, ax=axes, label="Σ (code units: M★ r0⁻²)", shrink=0.8)
-    fig.suptitle(f"{snaps[0].problem}: surface density (dashed circles: bound clumps, "
+    fig.suptitle(f"{lights[0].problem}: surface density (dashed circles: bound clumps, "
                  f"2 Hill radii; solid: confirmed fragments)", fontsize=9)
     p1 = out / "sigma_maps.png"
     fig.savefig(p1, dpi=110)
     plt.close(fig)
     fig, ax = plt.subplots(subplot_kw={"projection": "polar"}, figsize=(6.4, 5.6),
                            layout="constrained")
-    m = _draw_map(ax, snaps[-1], norm, clumps[-1])
+    m = _draw_map(ax, load(paths[-1]), norm, clumps[-1])
     fig.colorbar(m, ax=ax, label="Σ (code units: M★ r0⁻²)", shrink=0.85)
     p2 = out / "sigma_last.png"
     fig.savefig(p2, dpi=120)
@@ -261,7 +280,7 @@ def _profiles(plt, snaps, out) -> Path:
         for s, c in zip(snaps, colours):
             y = s.profiles.get(name) if s.profiles else None
             if y is None and name.startswith("sigma_mean ("):
-                y = s["sigma"].mean(axis=1)
+                y = s.sigma_mean
             if y is None:
                 continue
             fin = np.asarray(y)[np.isfinite(y)]
@@ -340,36 +359,47 @@ def _history_plot(plt, run_dir, out) -> Path | None:
     return path
 
 
-def _movie(plt, snaps, clumps, out, two_d) -> list[Path]:
+def _writers():
     from matplotlib.animation import FFMpegWriter, PillowWriter
-    written = []
-    writers = [("sigma.gif", PillowWriter(fps=4))]
+    w = [("sigma.gif", PillowWriter(fps=4))]
     if shutil.which("ffmpeg"):
-        writers.append(("sigma.mp4", FFMpegWriter(fps=4)))
-    for name, writer in writers:
-        if two_d:
-            norm = _sigma_norm(snaps)
-            fig = plt.figure(figsize=(6.0, 5.2), layout="constrained")
-        else:
-            fig, ax = plt.subplots(figsize=(6.4, 4), layout="constrained")
-            lo = min(float(s["sigma"].min()) for s in snaps)
-            hi = max(float(s["sigma"].max()) for s in snaps)
-        path = out / name
-        with writer.saving(fig, str(path), dpi=90):
-            for n, s in enumerate(snaps):
+        w.append(("sigma.mp4", FFMpegWriter(fps=4)))
+    return w
+
+
+def _movie_2d(plt, paths, clumps, norm, out) -> list[Path]:
+    from ..io import load
+    written = []
+    for name, writer in _writers():
+        fig = plt.figure(figsize=(6.0, 5.2), layout="constrained")
+        with writer.saving(fig, str(out / name), dpi=90):
+            for n, p in enumerate(paths):
                 fig.clf()
-                if two_d:
-                    ax = fig.add_subplot(projection="polar")
-                    m = _draw_map(ax, s, norm, clumps[n])
-                    fig.colorbar(m, ax=ax, label="Σ (code units)", shrink=0.85)
-                else:
-                    ax = fig.add_subplot()
-                    ax.plot(s.grid["r_centres"], s["sigma"][:, 0], color="C0")
-                    ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
-                    ax.set_xlabel("r")
-                    ax.set_ylabel("Σ")
-                    ax.set_title(f"t = {s.time:.4g}", fontsize=9)
+                ax = fig.add_subplot(projection="polar")
+                m = _draw_map(ax, load(p), norm, clumps[n])
+                fig.colorbar(m, ax=ax, label="Σ (code units: M★ r0⁻²)", shrink=0.85)
                 writer.grab_frame()
         plt.close(fig)
-        written.append(path)
+        written.append(out / name)
+    return written
+
+
+def _movie_1d(plt, snaps, out) -> list[Path]:
+    lo = min(float(s["sigma"].min()) for s in snaps)
+    hi = max(float(s["sigma"].max()) for s in snaps)
+    written = []
+    for name, writer in _writers():
+        fig = plt.figure(figsize=(6.4, 4), layout="constrained")
+        with writer.saving(fig, str(out / name), dpi=90):
+            for s in snaps:
+                fig.clf()
+                ax = fig.add_subplot()
+                ax.plot(s.grid["r_centres"], s["sigma"][:, 0], color="C0")
+                ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+                ax.set_xlabel("r")
+                ax.set_ylabel("Σ")
+                ax.set_title(f"{s.problem}: t = {s.time:.4g}", fontsize=9)
+                writer.grab_frame()
+        plt.close(fig)
+        written.append(out / name)
     return written
