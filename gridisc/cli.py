@@ -193,6 +193,10 @@ def _main(argv: list[str] | None = None) -> int:
                     f"  [{path}]"
                 print(f"{name:<12} {doc_line(path)}{where}")
             return 0
+        if cmd == "describe" and "--errors" in argv:
+            from .error_cases import markdown
+            print(markdown())
+            return 0
         if cmd == "describe" and "--markdown" in argv:
             print(_markdown_parameters())
             return 0
@@ -226,6 +230,11 @@ def _main(argv: list[str] | None = None) -> int:
         return 3
     except (ConfigError, GridiscError) as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        # an allocation the up-front estimate (gridisc.solvers.check_memory) did not foresee
+        print("error: out of memory: the run needs more memory than is available; lower "
+              "grid.nr or grid.nphi", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         print(f"interrupted{': ' + str(exc) if str(exc) else ''}", file=sys.stderr)

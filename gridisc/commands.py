@@ -12,8 +12,9 @@ from .errors import ConfigError
 COMMANDS = {
     "run": ("key=value ...", "run a scene (the default command): problem=shock q=1.41 ...",
             "gridisc.config"),
-    "describe": ("key=value ... | --markdown", "every valid key of a scene, its value and "
-                 "where it came from; --markdown: all parameter tables", "gridisc.config"),
+    "describe": ("key=value ... | --markdown | --errors", "every valid key of a scene, its "
+                 "value and where it came from; --markdown: all parameter tables; --errors: "
+                 "the table of bad inputs (docs/errors.md)", "gridisc.config"),
     "list": ("[--markdown]", "the problems and their one-line docs; --markdown: the problem "
              "catalogue (docs/problems.md)", "gridisc.problems"),
     "study": ("entropy key=value ...", "the Rice et al. (2014) Sect. 4 entropy study",

@@ -177,7 +177,11 @@ def load_toml(path: str) -> dict[str, Any]:
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise ConfigError(f"config file {path!r} does not exist") from None
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+    except IsADirectoryError:
+        raise ConfigError(f"config file {path!r} is a directory, not a TOML file") from None
+    except UnicodeDecodeError:          # a binary file: tomllib decodes it as UTF-8 first
+        raise ConfigError(f"config file {path!r} is not a text (TOML) file") from None
+    except (OSError, ValueError) as exc:    # TOMLDecodeError is a ValueError
         raise ConfigError(f"config file {path!r} cannot be read: {exc}") from None
     flat: dict[str, Any] = {}
     for k, v in data.items():

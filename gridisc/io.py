@@ -281,27 +281,46 @@ def load(path: str | os.PathLike) -> Snapshot:
         f = h5py.File(p, "r")
     except OSError as exc:
         raise GridiscError(f"{p} is not an HDF5 file: {exc}") from None
-    with f:
-        if f.attrs.get("format") != FORMAT:
-            raise GridiscError(f"{p} is not a gridisc snapshot (format attribute "
-                               f"{f.attrs.get('format')!r})")
-        version = int(f.attrs["format_version"])
-        if version > FORMAT_VERSION:
-            raise GridiscError(f"{p} has format version {version}, newer than this gridisc "
-                               f"reads ({FORMAT_VERSION}); upgrade gridisc")
-        try:
-            attrs = {k: _plain(v) for k, v in f.attrs.items()}
-            grid, fields, centring, fattrs = (_read_v2 if version >= 2 else _read_v1)(f)
-            sstate = {k: f["solver_state"][k][()] for k in f["solver_state"]} \
-                if "solver_state" in f else {}
-            profiles = {k[len("profile_"):]: d[()] for k, d in f.items()
-                        if isinstance(d, h5py.Dataset) and d.attrs.get("kind") == "profile"}
-            cfg = json.loads(attrs["config"])
-            physics = tuple(json.loads(attrs["physics"]))
-        except (OSError, KeyError, ValueError) as exc:
-            raise GridiscError(f"{p} is damaged or incomplete: {exc}") from None
+    except Exception as exc:        # h5py's other errors on a damaged file header
+        raise GridiscError(f"{p} is damaged or not a readable HDF5 file: "
+                           f"{type(exc).__name__}: {exc}") from None
+    try:
+        with f:
+            return _load_open(f, p)
+    except GridiscError:
+        raise
+    except MemoryError:
+        raise GridiscError(f"{p} is damaged: it declares arrays too large to read") from None
+    except Exception as exc:
+        # a bit-flipped file can make h5py raise OSError, KeyError, RuntimeError,
+        # ValueError, TypeError, ... anywhere in the read
+        raise GridiscError(f"{p} is damaged or incomplete: {type(exc).__name__}: "
+                           f"{exc}") from None
+
+
+def _load_open(f, p: Path) -> Snapshot:
+    """The snapshot in the open file ``f`` (``p`` its path, for messages)."""
+    import h5py
+    if f.attrs.get("format") != FORMAT:
+        raise GridiscError(f"{p} is not a gridisc snapshot (format attribute "
+                           f"{f.attrs.get('format')!r})")
+    version = int(f.attrs["format_version"])
+    if version > FORMAT_VERSION:
+        raise GridiscError(f"{p} has format version {version}, newer than this gridisc "
+                           f"reads ({FORMAT_VERSION}); upgrade gridisc")
+    try:
+        attrs = {k: _plain(v) for k, v in f.attrs.items()}
+        grid, fields, centring, fattrs = (_read_v2 if version >= 2 else _read_v1)(f)
+        sstate = {k: f["solver_state"][k][()] for k in f["solver_state"]} \
+            if "solver_state" in f else {}
+        profiles = {k[len("profile_"):]: d[()] for k, d in f.items()
+                    if isinstance(d, h5py.Dataset) and d.attrs.get("kind") == "profile"}
+        cfg = json.loads(attrs["config"])
+        physics = tuple(json.loads(attrs["physics"]))
+    except (OSError, KeyError, ValueError) as exc:
+        raise GridiscError(f"{p} is damaged or incomplete: {exc}") from None
     return Snapshot(path=p, time=float(attrs["time"]), step=int(attrs["step"]),
-                    problem=str(attrs["problem"]), solver=str(attrs["solver"]),
-                    physics=physics, config=cfg["config"], grid=grid, fields=fields,
-                    centring=centring, attrs=attrs, solver_state=sstate, field_attrs=fattrs,
-                    profiles=profiles)
+                problem=str(attrs["problem"]), solver=str(attrs["solver"]),
+                physics=physics, config=cfg["config"], grid=grid, fields=fields,
+                centring=centring, attrs=attrs, solver_state=sstate, field_attrs=fattrs,
+                profiles=profiles)

@@ -7,6 +7,7 @@ import pytest
 
 from gridisc.cli import main
 from gridisc.config import parse_argv, resolve
+from gridisc.error_cases import SIMPLE
 
 HERE = Path(__file__).resolve().parent
 
@@ -33,33 +34,8 @@ def err(capsys, argv, code=2):
     return e
 
 
-BAD = [
-    (["problem=nosuch"], "unknown problem 'nosuch'"),
-    (["problem=shok"], "did you mean shock"),
-    (["problem=shock", "nrr=100"], "did you mean"),
-    (["problem=shock", "grid.nrr=100"], "grid.nr"),
-    (["problem=riemann", "gm=2"], "point_mass is not active"),
-    (["problem=riemann", "point_mass.gm=2"], "point_mass is not active"),
-    (["problem=riemann", "solver=hllc", "q=1"], "solver=hllc does not use it"),
-    (["problem=shock", "limiter=mc"], "only with solver=hllc"),
-    (["problem=shock", "nr=abc"], "is not a valid int"),
-    (["problem=shock", "q=fast"], "is not a valid float"),
-    (["problem=shock", "overwrite=maybe"], "is not a valid bool"),
-    (["problem=shock", "nr=3"], "must be >= 4"),
-    (["problem=shock", "q=-1"], "must be >= 0"),
-    (["problem=shock", "cfl=0"], "must be > 0"),
-    (["problem=shock", "cfl=1.5"], "must be <= 1"),
-    (["problem=shock", "tmax=0"], "must be > 0"),
-    (["problem=shock", "tmax=-1"], "must be > 0"),
-    (["problem=shock", "spacing=cubic"], "is not one of uniform, log"),
-    (["problem=shock", "config=/nonexistent/x.toml"], "does not exist"),
-    (["problem=shock", "nr"], "expected key=value"),
-    (["problem=riemann", "rho_l=2"], "set case=custom"),
-    (["problem=riemann", "case=custom", "rho_l=1"], "needs u_l"),
-    (["problem=riemann", "solver=zeus", "grid.geometry=cylindrical", "rmin=0.5"],
-     "riemann needs grid.geometry=planar"),
-    (["problem=shock", "solver=exact"], "cannot run problem shock"),
-]
+# the bad-input classes are listed once, in gridisc/error_cases.py (the source of docs/errors.md)
+BAD = [(list(c.words), c.message) for c in SIMPLE]
 
 
 @pytest.mark.parametrize("argv,msg", BAD, ids=[" ".join(a) for a, _ in BAD])
