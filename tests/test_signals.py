@@ -1,0 +1,103 @@
+"""SIGINT, SIGTERM and SIGHUP (what ``timeout`` and batch schedulers send) stop a 2D run
+after the step in progress: a checkpoint snapshot of the reached state, an ``interrupted``
+summary, a non-zero exit without a traceback, and ``restart=`` from the checkpoint continues
+bit for bit to the uninterrupted answer. Also: ``run.max_steps`` saves the reached state, and
+a temporary file left by a killed write is removed by the next restart."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gridisc
+from gridisc.cli import main
+
+# a 2D disc with seeded noise (so the flow is not trivially steady) and a tmax far away
+DISC = ["problem=disc", "nr=24", "nphi=32", "noise=0.05", "dt_out=0.5"]
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1])
+    env["OMP_WAIT_POLICY"] = "PASSIVE"
+    return env
+
+
+def _history(out):
+    h = gridisc.load_history(out, pandas=False)
+    return {int(s): k for k, s in enumerate(h["step"])}, h
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM", "SIGHUP"])
+def test_a_signal_checkpoints_and_the_restart_continues_bitwise(tmp_path, sig):
+    out = tmp_path / "stopped"
+    p = subprocess.Popen([sys.executable, "-m", "gridisc", *DISC, "tmax=1e6", f"outdir={out}"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
+    deadline = time.time() + 60
+    # snap_00001 is written by the time loop: the run is stepping
+    while not (out / "snapshots" / "snap_00001.h5").exists():
+        assert p.poll() is None and time.time() < deadline, p.communicate()
+        time.sleep(0.02)
+    p.send_signal(getattr(signal, sig))
+    _, err = p.communicate(timeout=60)
+    err = err.decode()
+    assert p.returncode != 0 and "Traceback" not in err, err
+    assert f"stopped by {sig}" in err, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    ckpt = Path(summary["last_good_snapshot"])
+    snap = gridisc.load(ckpt)
+    # the reached state: a checkpoint, or the regular snapshot if the step ended on one
+    assert snap.step == summary["steps"] > 0
+    assert snap.time == summary["t"]
+    # continue to a tmax past the checkpoint; the uninterrupted run goes to the same tmax
+    tmax = float(np.floor(snap.time) + 3.3)          # not on an output time
+    assert main([f"restart={ckpt}", f"tmax={tmax}"]) == 0
+    assert main([*DISC, f"tmax={tmax}", f"outdir={tmp_path / 'straight'}"]) == 0
+    a, b = gridisc.load(out), gridisc.load(tmp_path / "straight")
+    assert a.step == b.step and a.time == b.time
+    for k in b.fields:
+        assert np.array_equal(a[k], b[k]), k           # bit for bit
+    ia, ha = _history(out)
+    ib, hb = _history(tmp_path / "straight")
+    shared = sorted(set(ia) & set(ib))
+    assert len(shared) > 3 and shared[-1] == b.step
+    for col in ("t", "dt", "mass", "angular_momentum", "e_int", "e_kin"):
+        va = np.array([ha[col][ia[s]] for s in shared])
+        vb = np.array([hb[col][ib[s]] for s in shared])
+        assert np.array_equal(va, vb), col
+
+
+def test_max_steps_saves_the_reached_state(tmp_path, capsys):
+    out = tmp_path / "ms"
+    assert main(["problem=shock", "nr=50", "max_steps=7", f"outdir={out}"]) == 3
+    e = capsys.readouterr().err
+    assert "run.max_steps=7 reached" in e and "Traceback" not in e
+    summary = json.loads((out / "summary.json").read_text())
+    snap = gridisc.load(summary["last_good_snapshot"])
+    assert snap.step == 7 == summary["steps"] and snap.time == summary["t"] > 0
+    # and a restart from it with a larger max_steps reaches the uninterrupted answer
+    assert main([f"restart={snap.path}", "max_steps=1000000", "tmax=1.0"]) == 0
+    assert main(["problem=shock", "nr=50", "tmax=1.0", f"outdir={tmp_path / 'ref'}"]) == 0
+    a, b = gridisc.load(out), gridisc.load(tmp_path / "ref")
+    assert a.step == b.step and all(np.array_equal(a[k], b[k]) for k in b.fields)
+
+
+def test_a_killed_writes_temporary_is_removed_by_the_restart(tmp_path):
+    out = tmp_path / "r"
+    assert main(["problem=shock", "nr=50", "tmax=0.05", "dt_out=0.01", f"outdir={out}"]) == 0
+    # what kill -9 during the write of snap_00003 leaves (gridisc.files.new_temporary's name)
+    stale = out / "snapshots" / ".snap_00003.h5.a1b2c3d4.tmp"
+    stale.write_bytes(b"half a file")
+    (out / "snapshots" / "snap_00003.h5").unlink()
+    for later in (out / "snapshots").glob("snap_0000[4-9].h5"):
+        later.unlink()
+    assert main([f"restart={out / 'snapshots' / 'snap_00002.h5'}"]) == 0
+    assert not stale.exists()
+    assert (out / "snapshots" / "snap_00003.h5").exists()
+    assert not list(out.rglob("*.tmp"))
