@@ -124,3 +124,28 @@ def test_riemann_problems_fine(run, name, solver):
 def test_shock_scene_q_range_fine(run, q):
     summary, sim = run("problem=shock", "nr=1000", f"q={q}")
     check(summary, sim, mass_tol=1e-11, ang_tol=1e-11)
+
+
+def _oa_minus_std(tmp_path, nr, isentropic):
+    """L1 of Sigma(orbital advection) - Sigma(transport_phi) at t = 1, over the amplitude."""
+    from conftest import run_scene
+    snaps = []
+    for tr in ("orbital_advection", "transport_phi"):
+        s, _ = run_scene(tmp_path, "problem=blob", f"nr={nr}", f"nphi={32 * (nr - 1)}",
+                         f"isentropic={isentropic}", f"transport={tr}", "blob.width=0.06",
+                         name=f"{tr}-{nr}-{isentropic}")
+        snaps.append(gridisc.load(s["outdir"]))
+    a, b = snaps
+    vol = np.diff(a.grid["r_faces"] ** 2)[:, None] * np.ones((1, a["sigma"].shape[1]))
+    return np.sum(abs(a["sigma"] - b["sigma"]) * vol) / np.sum(vol) / 0.5
+
+
+@pytest.mark.slow
+def test_orbital_advection_time_error_is_first_order_with_waves(tmp_path):
+    """docs/disc_2d.md: the passive-blob difference between the transports converges at
+    second order; with waves (isentropic) the longer orbital-advection steps make the
+    first-order time error dominate (measured orders 1.98 and 1.05)."""
+    passive = np.log2(_oa_minus_std(tmp_path, 33, "false") / _oa_minus_std(tmp_path, 65, "false"))
+    waves = np.log2(_oa_minus_std(tmp_path, 65, "true") / _oa_minus_std(tmp_path, 129, "true"))
+    assert passive > 1.7            # second order, with the margin of a 2-point estimate
+    assert 0.7 < waves < 1.4        # first order, not second
