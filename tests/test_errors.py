@@ -1,6 +1,7 @@
 """Every bad-input class of gridisc/error_cases.py gets what docs/errors.md says: its exit
 status, one line starting ``error:`` with the documented fragment, no traceback. The docs table
 is the generated one."""
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -33,10 +34,10 @@ def test_error_case(case, tmp_path, capsys):
     argv = case.argv(tmp_path)
     capsys.readouterr()
     if case.pipe:
+        env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_WAIT_POLICY": "PASSIVE"}
         p = subprocess.Popen([sys.executable, "-m", "gridisc", *argv], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE)
-        p.stdout.read(1)
-        p.stdout.close()                       # the reader goes away (| head -c 1)
+                             stderr=subprocess.PIPE, env=env, cwd=ROOT)
+        p.stdout.close()          # the reader goes away before gridisc writes (| head -1)
         err = p.stderr.read().decode()
         assert p.wait(timeout=60) == case.code
         assert "Traceback" not in err and err.strip() == ""
@@ -56,8 +57,9 @@ def test_load_of_a_bit_flipped_snapshot_is_one_gridisc_error(tmp_path, where):
     code = ("import gridisc, sys\n"
             "try:\n gridisc.load(sys.argv[1])\nexcept gridisc.GridiscError as e:\n"
             " print('GE', e)\n")
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_WAIT_POLICY": "PASSIVE"}
     r = subprocess.run([sys.executable, "-c", code, str(bad)], capture_output=True, text=True,
-                       timeout=60)
+                       timeout=60, env=env)
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
     assert r.stdout.startswith("GE ") and str(bad) in r.stdout, r.stdout
 
