@@ -84,7 +84,7 @@ def test_memory_error_is_one_line(capsys, monkeypatch, tmp_path):
 
 def test_memory_estimate_is_generous_and_refuses_before_allocating(monkeypatch, tmp_path):
     import tracemalloc
-    from gridisc import problems, solvers
+    from gridisc import memory, problems, solvers
     from gridisc.config import parse_argv, resolve
     cfg = resolve(parse_argv(["problem=disc", "nr=64", "nphi=128"]))
     tracemalloc.start()
@@ -92,9 +92,15 @@ def test_memory_estimate_is_generous_and_refuses_before_allocating(monkeypatch, 
     s.warmup()
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    assert peak < solvers.memory_needed(cfg)         # the estimate covers what is allocated
+    assert peak < memory.memory_needed(cfg)         # the estimate covers what is allocated
     # with little memory available, a small run is refused before anything is built
-    monkeypatch.setattr(solvers, "memory_available", lambda: 1000)
+    monkeypatch.setattr(memory, "memory_available", lambda: 1000)
     monkeypatch.setattr(solvers, "ZeusSolver", None)  # building anything would fail loudly
     with pytest.raises(gridisc.ConfigError, match="1 kB is available"):
         solvers.make_solver(cfg, problems.get("disc"))
+
+
+def test_memory_estimate_uses_the_grids_ghost_count():
+    from gridisc import memory
+    from gridisc.grid import Grid
+    assert memory.NG == Grid.ng
