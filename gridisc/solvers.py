@@ -381,6 +381,8 @@ class ZeusSolver:
 
 def make_solver(cfg, problem):
     solver = cfg.run.solver
+    from .memory import check_memory
+    check_memory(cfg)           # before anything is allocated
     if solver == "zeus":
         return ZeusSolver(cfg, problem)
     if solver == "hllc":
