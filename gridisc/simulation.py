@@ -290,6 +290,7 @@ class Simulation:
         stop = _SignalStop()
         clean_stop = False
         try:
+            stop.__enter__()            # from here a signal stops the run cleanly, not half-way
             atomic_write_text(self.outdir / "config.json", cfg.to_json() + "\n")
             atomic_write_text(self.outdir / "config.toml", cfg.to_toml())
             if self.restart is not None:
@@ -302,11 +303,12 @@ class Simulation:
                 history.write()
                 self._write_snapshot()
             tw = time.perf_counter()
-            solver.warmup()
+            solver.warmup()                 # restores the state it stepped
             warmup_s = time.perf_counter() - tw
             t0 = time.perf_counter()
-            with stop:
-                io_s = self._loop(history, progress, stop, t0)
+            if stop.signal:
+                raise _Stop(f"stopped by {stop.signal}")
+            io_s = self._loop(history, progress, stop, t0)
         except PhysicalStateError as exc:
             status, error = "failed", str(exc)
         except OutputError as exc:
@@ -315,9 +317,11 @@ class Simulation:
             status, error = "interrupted", f"{exc} at step {self.step}, t={self.t:.6g}"
             clean_stop = True
         except KeyboardInterrupt:
-            # outside the loop's protection (e.g. while compiling): the state may be half a
-            # step, so no checkpoint is taken
+            # outside the handlers' protection (another thread, or the handlers replaced): the
+            # state may be half a step, so no checkpoint is taken
             status, error = "interrupted", f"interrupted at step {self.step}, t={self.t:.6g}"
+        finally:
+            stop.__exit__(None, None, None)
         checkpoint = None
         if clean_stop or (status == "failed" and (error or "").startswith("run.max_steps")):
             try:

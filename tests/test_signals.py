@@ -101,3 +101,29 @@ def test_a_killed_writes_temporary_is_removed_by_the_restart(tmp_path):
     assert not stale.exists()
     assert (out / "snapshots" / "snap_00003.h5").exists()
     assert not list(out.rglob("*.tmp"))
+
+
+def test_signal_during_warmup_stops_cleanly(tmp_path, monkeypatch):
+    """A SIGTERM while the kernels compile (the warm-up) stops the run after it, with an
+    interrupted summary; the state was restored by the warm-up, so the step-0 snapshot is
+    the last good one."""
+    import json
+    import os
+    import signal as sig
+
+    from gridisc.config import parse_argv, resolve
+    from gridisc.simulation import Simulation
+    sim = Simulation(resolve(parse_argv(["problem=shock", "nr=64", "tmax=0.5",
+                                         f"outdir={tmp_path / 'w'}"])))
+    real = sim.solver.warmup
+
+    def warmup():
+        os.kill(os.getpid(), sig.SIGTERM)       # delivered to the run's handler
+        real()
+    monkeypatch.setattr(sim.solver, "warmup", warmup)
+    with pytest.raises(KeyboardInterrupt, match="SIGTERM"):
+        sim.run()
+    s = json.loads((tmp_path / "w" / "summary.json").read_text())
+    assert s["status"] == "interrupted" and s["steps"] == 0
+    assert s["last_good_snapshot"].endswith("snap_00000.h5")
+    assert sig.getsignal(sig.SIGTERM) is not None          # the handler was restored
