@@ -3,7 +3,7 @@
 Commands (``gridisc.commands.COMMANDS``, listed by ``--help``): ``run`` (the default),
 ``describe``, ``list``, ``study``, ``bench``, ``sweep``. Errors a user can cause are printed on
 one line without a traceback, with a non-zero exit status (2 for bad input, 3 for a run that
-became unphysical).
+became unphysical, 4 for a failed write, 130 for a stopped run, 141 for a closed pipe).
 """
 from __future__ import annotations
 
@@ -171,7 +171,7 @@ def _main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     argv = list(sys.argv[1:] if argv is None else argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    from .errors import ConfigError, GridiscError, PhysicalStateError
+    from .errors import ConfigError, GridiscError, OutputError, PhysicalStateError
     from .commands import COMMANDS, command_help, usage
     if argv and argv[0] in ("-h", "--help", "help"):
         print(usage())
@@ -228,6 +228,9 @@ def _main(argv: list[str] | None = None) -> int:
     except PhysicalStateError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
+    except OutputError as exc:                  # a write failed mid-run (disk full, ...)
+        print(f"error: {exc}", file=sys.stderr)
+        return 4
     except (ConfigError, GridiscError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
