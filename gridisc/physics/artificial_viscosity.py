@@ -8,6 +8,11 @@ Each accelerates by -dQ/dx / Sigma on the faces and heats by -Q dv / dx in the c
 (:func:`gridisc.kernels.radial.apply_vnr_radial`,
 :func:`gridisc.kernels.azimuthal.apply_vnr_azimuthal`). Time-step terms: 4 q^2 |dv| / dx over
 the compressing cells. Standard q = 1.41; q < 1 under-heats shocks.
+
+History: ``e_av_heat``, the energy the viscosity has added since this process started the run
+(a restart counts from 0 again), sum over the active cells of (e_after - e_before) vol_c dphi
+per step: two reductions of e per step, no copy (the difference of two totals, so its
+round-off is ~1e-16 of the total internal energy per step).
 """
 from __future__ import annotations
 
@@ -16,6 +21,7 @@ import dataclasses
 import numpy as np
 
 from ..kernels.azimuthal import apply_vnr_azimuthal
+from ..kernels.cooling import energy_total, energy_total_serial
 from ..kernels.radial import apply_vnr_radial, apply_vnr_radial_p
 from ..params import param
 from .base import Operator
@@ -45,11 +51,20 @@ class ArtificialViscosity(Operator):
         self.inv_dr_f = 1.0 / grid.dr_f
         self.two_d = self.ctx.azimuthal
         self._radial = apply_vnr_radial_p if self.two_d else apply_vnr_radial
+        self.heat = 0.0
+        self._vol = grid.vol_c[grid.active] * grid.dphi
+        self._etot = energy_total_serial if grid.is_1d else energy_total
 
     def apply(self, state, dt):
         g = self.grid
+        before = self._etot(state["e"], self._vol, g.i0, g.i1)
         self._radial(state["sigma"], self.q2, g.dr_c, self.inv_dr_f, dt, g.i0, g.i1,
                      state["vr"], state["e"], self.qv)
         if self.two_d:
             apply_vnr_azimuthal(state["sigma"], self.q2, g.r_c, g.dphi, dt, g.i0, g.i1,
                                 state["vphi"], state["e"], self.qv)
+        self.heat += self._etot(state["e"], self._vol, g.i0, g.i1) - before
+
+    def history(self):
+        """e_av_heat: the cumulative energy added by the viscosity (see the module doc)."""
+        return {"e_av_heat": lambda grid, state, eos, params: self.ctx.comm.sum(self.heat)}

@@ -1,0 +1,64 @@
+"""beta-cooling kernel: the exact decay of the internal energy over one step.
+
+Centring: ``e`` and ``e_cooled`` at cell centres r_c[i]; ``vphi[i, j]`` on the inner azimuthal
+face phi_f[j] (grid frame). Active cells i0 <= i < i1.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import prange
+
+from . import serial_and_parallel
+
+KEPLERIAN, MEAN, LOCAL = 0, 1, 2
+
+
+def _beta_cool(vphi, r_c, omega_k, inv_beta, vol_c, dphi, omega_frame, mode, ramp, dt,
+               i0, i1, e, e_cooled):
+    """e <- e exp(-dt ramp |Omega| / beta_i) in every active cell; returns the energy removed,
+    sum of de vol_c dphi. ``de = -e expm1(-x)`` (accurate for small x) is also added to the
+    per-cell counter ``e_cooled`` (energy per area). Omega by ``mode``:
+    KEPLERIAN ``omega_k[i]``; MEAN (<vphi>_phi + omega_frame r_c) / r_c per ring; LOCAL
+    ((vphi_j + vphi_j+1)/2 + omega_frame r_c) / r_c, the cell's own (inertial) rotation."""
+    nphi = e.shape[1]
+    total = 0.0
+    for i in prange(i0, i1):
+        r = r_c[i]
+        om_ring = omega_k[i]
+        if mode == 1:
+            s = 0.0
+            for j in range(nphi):
+                s += vphi[i, j]
+            om_ring = abs(s / nphi + omega_frame * r) / r
+        k = dt * ramp * inv_beta[i]
+        ring = 0.0
+        for j in range(nphi):
+            om = om_ring
+            if mode == 2:
+                jp = j + 1 if j < nphi - 1 else 0
+                om = abs(0.5 * (vphi[i, j] + vphi[i, jp]) + omega_frame * r) / r
+            de = -e[i, j] * math.expm1(-k * om)
+            e[i, j] -= de
+            e_cooled[i, j] += de
+            ring += de
+        total += ring * vol_c[i] * dphi
+    return total
+
+
+beta_cool, beta_cool_p = serial_and_parallel(_beta_cool)
+
+
+def _energy_total(e, vol, i0, i1):
+    """sum over the active cells of e_ij vol[i - i0] (vol: the active cell areas vol_c dphi)."""
+    nphi = e.shape[1]
+    total = 0.0
+    for i in prange(i0, i1):
+        s = 0.0
+        for j in range(nphi):
+            s += e[i, j]
+        total += s * vol[i - i0]
+    return total
+
+
+energy_total_serial, energy_total = serial_and_parallel(_energy_total)

@@ -1,0 +1,366 @@
+"""A beta-cooled self-gravitating disc that fragments or settles into gravito-turbulence (Meru & Bate 2012).
+
+The disc of Meru & Bate 2012 (MNRAS 427, 2022): M_star = ``m_star`` = 1, M_disc = ``m_disc``
+= 0.1 between ``r_in`` = 0.25 and ``r_out`` = 25 (r0 = 1 is 1 au), Sigma ~ r^-p (p = 1), the
+temperature T ~ c_s^2 ~ r^-t_slope (t_slope = 1/2), gamma = 5/3, normalised so that
+Q(r_out) = ``q_out`` = 2 with Q = c_s Omega_K / (pi G Sigma): c_s the *adiabatic* sound speed
+(c_s^2 = gamma P / Sigma; the isothermal one is smaller by sqrt(gamma)) and kappa = Omega_K.
+Q ~ r^-3/4 here, so Q_min is at r_out. M_disc is the mass of the continuous profile,
+2 pi Sigma_0 int r^(1-p) dr; the grid holds it to O(du^2).
+
+Physics: point mass, FFT self-gravity, forces, artificial viscosity, compression work,
+beta cooling (``beta_cooling.beta``, ``.omega``, ``.ramp``), radial transport and orbital
+advection; ``indirect=true`` adds the indirect term, ``damping=true`` wave-damping zones
+towards the initial state. Grid: logarithmic (required), ``res`` radial cells and, unless
+``grid.nphi`` is given, the 2^k or 3 2^k nearest (in log) to 2 pi / du, du = ln(r_out/r_in)/res
+(near-square cells: res = 128 gives 192, 256 -> 384, 512 -> 768). ``self_gravity.h`` is the
+disc's mass-weighted aspect ratio int (c_s/v_K) Sigma r dr / int Sigma r dr (0.077 with the
+defaults; the Plummer softening is eps_h h r), unless given.
+
+Initial state: vr = 0, vphi from the *discrete* radial balance of the ZEUS source step (star
++ the disc's own FFT field of the initial axisymmetric Sigma, pressure, curvature;
+:func:`gridisc.equilibrium.balanced_vphi`), then Sigma and e multiplied by 1 + noise U(-1, 1)
+(``noise`` = 0.01, the run's seeded generator, ``seed=``). A disc whose pressure would exceed
+its gravity somewhere (c_s >= v_K, or no real vphi) is refused in one line.
+
+Boundaries: ``open`` at both edges (zero gradient; nothing flows in, the disc may accrete onto
+the star and spread): the history columns ``mdot_inner`` and ``mdot_outer`` are the mass
+fluxes out of the grid at the two edge faces (sum Sigma_face vr r_f dphi, rates), and
+``torque_sg`` the self-gravity torque on the disc (sum m_face r g_sg_phi; the Plummer kernel
+conserves angular momentum only approximately), so the mass and the angular momentum budgets
+close. ``damping=true`` adds relaxation towards the initial state near both edges.
+
+Time: ``orbits`` outer orbits (2 pi sqrt(r_out^3/GM), 785 code units) with ``outputs`` snapshots
+per outer orbit; progress is shown in outer orbits; ``run.dt_floor`` = 1e-3 stops a run whose
+time step collapses (a bound clump) with a final snapshot.
+
+History: q_min (min over rings of Q(r)), sigma_contrast (max Sigma/<Sigma>_phi),
+alpha_reyn and alpha_grav (mass-weighted over ``band_lo`` <= r <= ``band_hi``; the stresses in
+:mod:`gridisc.analysis.disc_diagnostics`), e_av_heat, e_pdv, e_cooled (cumulative heating and
+cooling: the budget of an output interval is the difference of two rows), mdot_inner,
+mdot_outer, torque_sg. Each snapshot's ``profiles``: sigma_mean, q, alpha_reyn, alpha_grav.
+
+Results: ``fragmented``, ``t_fragment`` (the first confirmed fragment's confirmation time, or
+the collapse time), ``clumps`` (confirmed fragments: radius, angle, mass, peak Sigma, energy
+ratio), ``n_clumps``, ``collapsed`` (stopped by run.dt_floor), ``quasi_steady``,
+``alpha_mean`` (mean alpha_reyn + alpha_grav over the outputs of the settled interval, the
+second half of the run), ``alpha_gammie`` = 4 / (9 gamma (gamma-1) beta). ``stop_on_fragment``
+ends the run once a fragment is confirmed. See docs/fragmentation.md.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from gridisc.errors import ConfigError
+from gridisc.params import param
+
+PHYSICS = ("point_mass", "self_gravity", "forces", "artificial_viscosity", "compression_work",
+           "beta_cooling", "transport_r", "orbital_advection")
+OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true"}
+SOLVERS = ("zeus",)
+ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "bound_orbits", "stop_on_fragment")
+TABLE_COLUMNS = ("fragmented", "t_fragment", "n_clumps", "alpha_mean")
+
+
+@dataclasses.dataclass(frozen=True)
+class Params:
+    """The Meru & Bate 2012 beta-cooled self-gravitating disc."""
+    m_star: float = param(1.0, "stellar mass (sets point_mass.gm)", unit="M_star",
+                          lo=0.0, lo_open=True)
+    m_disc: float = param(0.1, "disc mass between r_in and r_out", unit="M_star",
+                          lo=0.0, lo_open=True)
+    r_in: float = param(0.25, "inner edge (sets grid.rmin)", unit="r0", lo=0.0, lo_open=True)
+    r_out: float = param(25.0, "outer edge (sets grid.rmax)", unit="r0", lo=0.0, lo_open=True)
+    p: float = param(1.0, "Sigma ~ r^-p")
+    t_slope: float = param(0.5, "temperature (c_s^2) ~ r^-t_slope")
+    q_out: float = param(2.0, "Toomre Q at r_out (adiabatic c_s, kappa = Omega_K)",
+                         lo=0.0, lo_open=True)
+    res: int = param(128, "radial cells (sets grid.nr, and grid.nphi for near-square cells "
+                     "unless grid.nphi is given)",
+                     lo=8)
+    noise: float = param(0.01, "relative amplitude of the random Sigma (and e) perturbation, "
+                         "uniform in [-noise, noise]", lo=0.0, hi=0.5)
+    orbits: float = param(5.0, "run length (sets run.tmax)", unit="outer orbits",
+                          lo=0.0, lo_open=True)
+    outputs: float = param(4.0, "snapshots per outer orbit (sets io.dt_out)",
+                           lo=0.0, lo_open=True)
+    band_lo: float = param(2.0, "inner radius of the alpha band", unit="r0", lo=0.0)
+    band_hi: float = param(20.0, "outer radius of the alpha band", unit="r0", lo=0.0)
+    clump_threshold: float = param(10.0, "fragment candidates: Sigma above this times the ring "
+                                   "mean", lo=1.0)
+    bound_orbits: float = param(1.0, "a candidate must stay bound this many local orbits",
+                                unit="orbits", lo=0.0)
+    stop_on_fragment: bool = param(False, "end the run once a fragment is confirmed")
+    indirect: bool = param(False, "add the indirect term (star-centred frame)")
+    damping: bool = param(False, "add wave-damping zones towards the initial state")
+
+
+def outer_orbit(params) -> float:
+    return 2.0 * math.pi * math.sqrt(params.r_out ** 3 / params.m_star)
+
+
+def auto_nphi(res: int, r_in: float, r_out: float) -> int:
+    """The 2^k or 3 2^k nearest in log to 2 pi / du (near-square cells)."""
+    target = 2.0 * math.pi * res / math.log(r_out / r_in)
+    cands = [m * 2 ** k for k in range(2, 16) for m in (1, 3)]
+    return min(cands, key=lambda n: abs(math.log(n / target)))
+
+
+def sigma0(params) -> float:
+    """Sigma at r = 1 from the disc mass of the continuous profile."""
+    a, b, k = params.r_in, params.r_out, 2.0 - params.p
+    integral = math.log(b / a) if abs(k) < 1e-12 else (b ** k - a ** k) / k
+    return params.m_disc / (2.0 * math.pi * integral)
+
+
+def sound_speed2(params, r):
+    """The adiabatic c_s^2(r) normalised to Q(r_out) = q_out."""
+    s_out = sigma0(params) * params.r_out ** -params.p
+    om_out = math.sqrt(params.m_star / params.r_out ** 3)
+    c_out = params.q_out * math.pi * s_out / om_out
+    return c_out ** 2 * (np.asarray(r) / params.r_out) ** -params.t_slope
+
+
+def aspect_ratio(params, r):
+    return np.sqrt(sound_speed2(params, r) * r / params.m_star)
+
+
+def mass_weighted_h(params) -> float:
+    r = np.geomspace(params.r_in, params.r_out, 4001)
+    w = r ** (1.0 - params.p) * r            # Sigma r dr on a log grid (dr = r du)
+    return float(np.sum(aspect_ratio(params, r) * w) / np.sum(w))
+
+
+def DEFAULTS(params):
+    t_out = outer_orbit(params)
+    return {"grid.nr": params.res,
+            "grid.nphi": auto_nphi(params.res, params.r_in, params.r_out),
+            "grid.rmin": params.r_in, "grid.rmax": params.r_out, "grid.spacing": "log",
+            "eos.gamma": 5.0 / 3.0, "point_mass.gm": params.m_star,
+            "self_gravity.h": round(mass_weighted_h(params), 6),
+            "boundary.inner": "open", "boundary.outer": "open",
+            "run.tmax": params.orbits * t_out, "io.dt_out": t_out / params.outputs,
+            "run.dt_floor": 1e-3}
+
+
+def validate(cfg):
+    p, g = cfg.get("fragmentation"), cfg.grid
+    if g.spacing != "log":
+        raise ConfigError("problem fragmentation needs grid.spacing=log (FFT self-gravity, "
+                          "near-square cells): remove grid.spacing")
+    for key, want, name in (("rmin", p.r_in, "r_in"), ("rmax", p.r_out, "r_out")):
+        if not math.isclose(getattr(g, key), want, rel_tol=1e-12):
+            raise ConfigError(f"problem fragmentation: set fragmentation.{name}="
+                              f"{getattr(g, key):g} instead of grid.{key} (the disc's mass "
+                              f"and Q are normalised on it)")
+    if g.nr != p.res and cfg.sources.get("grid.nphi", "").startswith("problem"):
+        raise ConfigError(f"problem fragmentation: set res={g.nr} instead of grid.nr (grid.nphi "
+                          f"follows it), or give grid.nphi too")
+    if not math.isclose(cfg.point_mass.gm, p.m_star, rel_tol=1e-12):
+        raise ConfigError("problem fragmentation: set fragmentation.m_star instead of "
+                          "point_mass.gm")
+    if p.band_hi <= p.band_lo:
+        raise ConfigError(f"fragmentation.band_hi={p.band_hi:g} must exceed band_lo="
+                          f"{p.band_lo:g}")
+    r = np.geomspace(p.r_in, p.r_out, 2001)
+    h = aspect_ratio(p, r)
+    if np.max(h) >= 1.0:
+        i = int(np.argmax(h))
+        raise ConfigError(f"problem fragmentation: q_out={p.q_out:g} with m_disc={p.m_disc:g} "
+                          f"needs c_s/v_K = {h[i]:.3g} >= 1 at r = {r[i]:.3g} (no thin rotating "
+                          f"disc): lower q_out or m_disc")
+
+
+def time_unit(cfg):
+    p = cfg.get("fragmentation")
+    return ("outer orbits", outer_orbit(p))
+
+
+# per-run constants the output hooks need, keyed by the run's grid (Solution.r_f is a view of
+# grid.r_f); the grid array is kept with them so its id cannot be reused while they live
+_RUNS: dict[int, dict] = {}
+
+
+def _run_of(solution) -> dict:
+    base = solution.r_f.base if solution.r_f.base is not None else solution.r_f
+    return _RUNS.get(id(base), {})
+
+
+def initial_state(grid, params, eos, ctx):
+    from gridisc.equilibrium import balanced_vphi
+    from gridisc.physics.point_mass import point_mass_acceleration
+    from gridisc.physics.self_gravity import SelfGravityField
+    r = grid.r_cells
+    gm = ctx.gm
+    sigma = sigma0(params) * r ** -params.p
+    p = sigma * sound_speed2(params, r) / eos.gamma
+    e = eos.energy(p)
+    field = SelfGravityField(grid, ctx.config.self_gravity, ctx.fft)
+    s2 = np.repeat(sigma[:, None], grid.nphi, axis=1)
+    g2 = np.zeros_like(s2)
+    field.compute(s2, g2, None)
+    g_sg = g2.mean(axis=1)
+    gr = point_mass_acceleration(grid.r_vr, gm, ctx.smoothing) + g_sg
+    w_target = gm / r - (params.p + params.t_slope) * p / sigma \
+        - r * 0.5 * (g_sg + np.append(g_sg[1:], g_sg[-1]))
+    with np.errstate(invalid="ignore"):
+        vphi = balanced_vphi(grid, sigma, e, gr, eos.gamma, grid.omega_frame, w_target)
+    act = vphi[grid.i0:grid.i1]
+    if not np.all(np.isfinite(act)):
+        i = int(np.argmin(np.isfinite(act)))
+        raise ConfigError(f"problem fragmentation: no rotating equilibrium at r = "
+                          f"{grid.r_c[grid.i0 + i]:.3g} (pressure exceeds gravity): lower "
+                          f"q_out or m_disc")
+    sigma2 = np.repeat(sigma[:, None], grid.nphi, axis=1)
+    e2 = np.repeat(e[:, None], grid.nphi, axis=1)
+    if params.noise > 0:
+        f = 1.0 + params.noise * ctx.rng.uniform(-1.0, 1.0, sigma2.shape)
+        sigma2, e2 = sigma2 * f, e2 * f
+    beta = ctx.config.beta_cooling
+    _RUNS[id(grid.r_f)] = {"grid": grid, "r_f": grid.r_f, "field": field,
+                           "beta": beta.beta, "beta_slope": beta.beta_slope,
+                           "omega_frame": grid.omega_frame}
+    return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
+
+
+# -- history (f(grid, state, eos, params) -> float, on the full ghost-inclusive state) -------
+
+def _fields(grid, state):
+    a = grid.active
+    sigma, e = state["sigma"][a], state["e"][a]
+    vr_c = 0.5 * (state["vr"][grid.i0:grid.i1] + state["vr"][grid.i0 + 1:grid.i1 + 1])
+    v = state["vphi"][a]
+    vphi_c = 0.5 * (v + np.roll(v, -1, axis=1))
+    g = state["g_sg_r"]
+    gr_c = 0.5 * (g[grid.i0:grid.i1] + g[grid.i0 + 1:grid.i1 + 1])
+    gp = state["g_sg_phi"][a]
+    gp_c = 0.5 * (gp + np.roll(gp, -1, axis=1))
+    return sigma, e, vr_c, vphi_c, gr_c, gp_c
+
+
+def _alphas(grid, state, eos, params):
+    from gridisc.analysis.disc_diagnostics import alpha_profiles, band_mean
+    sigma, e, vr_c, vphi_c, gr_c, gp_c = _fields(grid, state)
+    r = grid.rc
+    a_re, a_gr = alpha_profiles(r, sigma, e, vr_c, vphi_c, gr_c, gp_c, eos.gamma, params.m_star)
+    area = grid.vol_c[grid.active] * 2.0 * math.pi
+    return (band_mean(r, area, sigma, a_re, params.band_lo, params.band_hi),
+            band_mean(r, area, sigma, a_gr, params.band_lo, params.band_hi))
+
+
+def _q_min(grid, state, eos, params):
+    from gridisc.analysis.disc_diagnostics import toomre_q_rings
+    a = grid.active
+    return float(np.min(toomre_q_rings(grid.rc, state["sigma"][a], state["e"][a], eos.gamma,
+                                       params.m_star)))
+
+
+def _contrast(grid, state, eos, params):
+    from gridisc.analysis.disc_diagnostics import sigma_contrast
+    return sigma_contrast(state["sigma"][grid.active])
+
+
+def _mdot(grid, state, face, sign):
+    """Mass flux out of the grid through radial face ``face`` (sign: -1 inner, +1 outer)."""
+    sf = 0.5 * (state["sigma"][face - 1] + state["sigma"][face])
+    return float(sign * np.sum(sf * state["vr"][face]) * grid.r_f[face] * grid.dphi)
+
+
+def _torque_sg(grid, state, eos, params):
+    a = grid.active
+    s = state["sigma"][a]
+    m_face = 0.5 * (s + np.roll(s, 1, axis=1)) * (grid.vol_c[a] * grid.dphi)[:, None]
+    return float(np.sum(m_face * grid.rc[:, None] * state["g_sg_phi"][a]))
+
+
+HISTORY = {
+    "q_min": _q_min,
+    "sigma_contrast": _contrast,
+    "alpha_reyn": lambda grid, state, eos, params: _alphas(grid, state, eos, params)[0],
+    "alpha_grav": lambda grid, state, eos, params: _alphas(grid, state, eos, params)[1],
+    "mdot_inner": lambda grid, state, eos, params: _mdot(grid, state, grid.i0, -1.0),
+    "mdot_outer": lambda grid, state, eos, params: _mdot(grid, state, grid.i1, 1.0),
+    "torque_sg": _torque_sg,
+}
+
+
+# -- outputs and the verdict ----------------------------------------------------------------
+
+def _detector(params):
+    from gridisc.analysis.fragments import DetectorParams
+    return DetectorParams(threshold=params.clump_threshold, bound_orbits=params.bound_orbits)
+
+
+def on_output(sol, params, memo):
+    """Radial profiles for the snapshot; the band alphas and the fragment tracker in the memo."""
+    from gridisc.analysis.disc_diagnostics import (alpha_profiles, band_mean, sigma_contrast,
+                                                   toomre_q_rings)
+    from gridisc.analysis.fragments import FragmentTracker, find_clumps
+    run = _run_of(sol)
+    gamma, gm = sol.gamma, sol.gm
+    e = sol.p / (gamma - 1.0)
+    g_r = g_phi = None
+    field = run.get("field")
+    eps_hat = getattr(field, "eps_hat", 0.0)
+    if field is not None:
+        grid = run["grid"]
+        full = np.zeros((grid.n, grid.nphi))
+        full[grid.active] = sol.sigma
+        g_r, g_phi = field.compute_centres(full)
+    a_re, a_gr = alpha_profiles(sol.r, sol.sigma, e, sol.vr, sol.vphi, g_r, g_phi, gamma, gm)
+    q = toomre_q_rings(sol.r, sol.sigma, e, gamma, gm)
+    area = 0.5 * (sol.r_f[1:] ** 2 - sol.r_f[:-1] ** 2) * 2.0 * math.pi
+    row = [sol.t, band_mean(sol.r, area, sol.sigma, a_re, params.band_lo, params.band_hi),
+           band_mean(sol.r, area, sol.sigma, a_gr, params.band_lo, params.band_hi),
+           float(np.min(q)), sigma_contrast(sol.sigma)]
+    memo.setdefault("series", []).append(row)
+    nphi = sol.sigma.shape[1]
+    phi_c = (np.arange(nphi) + 0.5) * (2.0 * math.pi / nphi)
+    det = _detector(params)
+    clumps = find_clumps(sol.r, phi_c, sol.r_f, sol.sigma, sol.vr, sol.vphi, e, gamma, gm,
+                         eps_hat, det, omega_frame=run.get("omega_frame", 0.0))
+    tracker = FragmentTracker.from_json(memo.get("tracker", {}), det)
+    tracker.update(sol.t, clumps, gm)
+    memo["tracker"] = tracker.to_json()
+    memo["candidates"] = [c.to_dict() for c in clumps]
+    if params.stop_on_fragment and tracker.confirmed() and "stop" not in memo:
+        memo["stop"] = f"a fragment was confirmed at t={sol.t:.6g} (stop_on_fragment=true)"
+    return {"sigma_mean": sol.sigma.mean(axis=1), "q": q, "alpha_reyn": a_re,
+            "alpha_grav": a_gr}
+
+
+def analyse(sol, params, memo):
+    from gridisc.analysis.fragments import FragmentTracker
+    tracker = FragmentTracker.from_json(memo.get("tracker", {}), _detector(params))
+    confirmed = list(tracker.confirmed())
+    stop = str(memo.get("stop", ""))
+    collapsed = "dt_floor" in stop
+    bound_now = [c for c in memo.get("candidates", []) if c.get("bound")]
+    fragmented = bool(confirmed) or (collapsed and bool(bound_now))
+    t_frag = tracker.first_fragment_time
+    if t_frag is None and fragmented:
+        t_frag = sol.t                     # the collapse that stopped the run
+    clumps = confirmed if confirmed else (bound_now if fragmented else [])
+    series = np.array(memo.get("series", []), dtype=float).reshape(-1, 5)
+    t_end = sol.t
+    t_settle = 0.5 * t_end
+    if t_frag is not None:
+        t_end = min(t_end, t_frag)
+    sel = (series[:, 0] >= t_settle) & (series[:, 0] <= t_end) if len(series) else []
+    alpha = series[sel, 1] + series[sel, 2] if len(series) else np.array([])
+    alpha_mean = float(np.mean(alpha)) if len(alpha) else float("nan")
+    quasi = bool(not fragmented and not collapsed and len(alpha) >= 3 and alpha_mean > 0
+                 and np.std(alpha) < 0.5 * alpha_mean)
+    run = _run_of(sol)
+    beta = run.get("beta", float("nan"))
+    out = {"fragmented": fragmented, "t_fragment": t_frag,
+           "t_fragment_orbits": None if t_frag is None else t_frag / outer_orbit(params),
+           "clumps": clumps, "n_clumps": len(clumps), "collapsed": collapsed,
+           "quasi_steady": quasi, "alpha_mean": alpha_mean, "n_settled_outputs": int(len(alpha)),
+           "alpha_gammie": 4.0 / (9.0 * sol.gamma * (sol.gamma - 1.0) * beta)}
+    if run.get("beta_slope", 0.0) != 0.0:
+        out["alpha_gammie_note"] = "beta varies with r: alpha_gammie uses beta at r0"
+    return out

@@ -1,0 +1,159 @@
+"""The fragmentation scene: setup, budgets closed by the accounted boundary fluxes, every
+diagnostic written, bad input; slow: beta = 3 fragments, beta = 20 settles (Gammie's alpha)."""
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gridisc
+from gridisc.config import parse_argv, resolve
+from gridisc.errors import ConfigError
+from gridisc.simulation import Simulation
+
+
+@pytest.fixture(autouse=True, scope="module")
+def detector():
+    """The real detector if it is there, else the test stub with the same API."""
+    try:
+        import gridisc.analysis.fragments  # noqa: F401
+        yield
+    except ImportError:
+        sys.path.insert(0, str(Path(__file__).parent))
+        import _fragments_stub
+        sys.modules["gridisc.analysis.fragments"] = _fragments_stub
+        yield
+        del sys.modules["gridisc.analysis.fragments"]
+
+
+def _cfg(tmp_path, *words):
+    return resolve(parse_argv(["problem=fragmentation", *words, f"outdir={tmp_path}"]))
+
+
+def test_setup_matches_meru_bate(tmp_path):
+    from gridisc.analysis.disc_diagnostics import toomre_q_rings
+    cfg = _cfg(tmp_path, "res=64", "noise=0")
+    assert cfg.grid.nphi == 96 and cfg.grid.spacing == "log"   # 2 pi/du = 87 -> 96
+    assert cfg.eos.gamma == pytest.approx(5 / 3)
+    sim = Simulation(cfg)
+    g, s = sim.solver.grid, sim.solver.state
+    a = g.active
+    mass = np.sum(s["sigma"][a] * g.vol_c[a, None] * g.dphi)
+    # the continuous profile's mass; the grid's quadrature differs by O(du^2) = 5e-3
+    assert mass == pytest.approx(0.1, rel=5e-3)
+    q = toomre_q_rings(g.rc, s["sigma"][a], s["e"][a], cfg.eos.gamma, 1.0)
+    # Q ~ r^-3/4 decreases outward; Q(r_out) = 2 at the edge, the last centre is inside it
+    assert np.all(np.diff(q) < 0)
+    assert q[-1] == pytest.approx(2.0 * (g.rc[-1] / 25.0) ** -0.75, rel=1e-9)
+    # the smooth disc starts in the discrete balance (star + its own field + pressure)
+    sol0 = sim.solver.solution(0.0)
+    sim.solver.advance(0.0625, 0)
+    assert np.max(np.abs(sim.solver.state["vr"][g.i0 + 1:g.i1])) < 1e-9 * 2.0
+
+
+def test_budgets_close_with_the_boundary_fluxes(tmp_path):
+    """Mass and angular momentum change only by the fluxes through the two edge faces (taken
+    from the radial transport's own flux arrays) and the self-gravity torque."""
+    cfg = _cfg(tmp_path, "res=32", "beta=3")
+    sim = Simulation(cfg)
+    sol = sim.solver
+    g, s = sol.grid, sol.state
+    a = g.active
+    vol = g.vol_c[a, None] * g.dphi
+    r = g.rc[:, None]
+    tr = next(op for op in sol.operators if op.name == "transport_r")
+    fm, fl = tr.scratch[1], tr.scratch[3]
+
+    def totals():
+        sig = s["sigma"][a]
+        m_face = 0.5 * (sig + np.roll(sig, 1, axis=1)) * vol
+        return float(np.sum(sig * vol)), float(np.sum(m_face * r * (s["vphi"][a] + 0.0))), m_face
+
+    m0, l0, _ = totals()
+    flux_m = flux_l = torque = 0.0
+    t = 0.0
+    for step in range(300):
+        dt, _ = sol.max_dt(t, step)
+        _, _, m_face = totals()
+        sol.advance(dt, step)
+        t += dt
+        flux_m += float(np.sum(fm[g.i1] - fm[g.i0])) * g.dphi
+        flux_l += float(np.sum(fl[g.i1] - fl[g.i0])) * g.dphi
+        torque += float(np.sum(m_face * r * s["g_sg_phi"][a])) * dt
+    m1, l1, _ = totals()
+    assert flux_m != 0.0                    # the open edges do let mass out
+    # round-off of 300 steps of sums over the grid
+    assert abs(m1 - (m0 - flux_m)) < 1e-12 * m0
+    assert abs(l1 - (l0 - flux_l + torque)) < 1e-12 * l0
+    assert abs(torque) > 0.0
+
+
+def test_short_run_writes_every_diagnostic(run):
+    s, sim = run("problem=fragmentation", "res=32", "orbits=0.03", "outputs=100", "beta=5")
+    assert s["status"] == "ok"
+    res = s["results"]
+    for key in ("fragmented", "t_fragment", "clumps", "n_clumps", "quasi_steady",
+                "alpha_mean", "alpha_gammie"):
+        assert key in res
+    assert res["alpha_gammie"] == pytest.approx(4 / (9 * 5 / 3 * 2 / 3 * 5))
+    hist = gridisc.load_history(s["outdir"], pandas=False)
+    for col in ("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav", "e_av_heat", "e_pdv",
+                "e_cooled", "mdot_inner", "mdot_outer", "torque_sg", "mass",
+                "angular_momentum", "e_grav"):
+        assert np.all(np.isfinite(hist[col])), col
+    assert np.all(np.diff(hist["e_cooled"]) > 0)          # cooling removes energy every step
+    assert np.all(hist["e_av_heat"] >= 0)                 # viscosity only heats
+    # open edges: nothing flows in
+    assert np.all(hist["mdot_inner"] >= 0) and np.all(hist["mdot_outer"] >= 0)
+    snap = gridisc.load(s["outdir"])
+    for name in ("sigma_mean", "q", "alpha_reyn", "alpha_grav"):
+        prof = snap.profiles[name]
+        assert prof.shape == (32,) and np.all(np.isfinite(prof)), name
+    assert snap["e_cooled"].shape == (32, 48)
+    memo = json.loads(snap.attrs["scene_memo"])
+    assert len(memo["series"]) == len(sim.snapshots)
+    unit = sim.problem.time_unit(sim.cfg)
+    assert unit == ("outer orbits", pytest.approx(2 * math.pi * 125.0))
+
+
+@pytest.mark.parametrize("words, needle", [
+    (("grid.spacing=uniform",), "grid.spacing=log"),
+    (("q_out=1e4",), "lower q_out"),
+    (("grid.rmin=0.5",), "fragmentation.r_in"),
+    (("grid.nr=64",), "res=64"),
+])
+def test_bad_input_is_one_line(tmp_path, words, needle):
+    with pytest.raises(ConfigError) as exc:
+        _cfg(tmp_path, "res=16", *words)
+    msg = str(exc.value)
+    assert needle in msg and "\n" not in msg
+
+
+def _long(run, beta, orbits, name):
+    s, _ = run("problem=fragmentation", "res=64", f"orbits={orbits}", f"beta={beta}",
+               "outputs=4", name=name)
+    return s
+
+
+@pytest.mark.slow
+def test_beta3_fragments(run):
+    s = _long(run, 3, 5, "b3")
+    res = s["results"]
+    print(json.dumps({k: res[k] for k in ("fragmented", "t_fragment_orbits", "n_clumps",
+                                          "collapsed", "alpha_mean")}))
+    assert res["fragmented"], res
+    assert res["t_fragment_orbits"] < 5
+
+
+@pytest.mark.slow
+def test_beta20_settles_with_gammies_alpha(run):
+    s = _long(run, 20, 8, "b20")
+    res = s["results"]
+    print(json.dumps({k: res[k] for k in ("fragmented", "quasi_steady", "alpha_mean",
+                                          "alpha_gammie")}))
+    assert not res["fragmented"], res
+    assert res["quasi_steady"], res
+    # Gammie's local balance: within a factor 2 (the issue's bound)
+    assert 0.5 < res["alpha_mean"] / res["alpha_gammie"] < 2.0
