@@ -13,7 +13,8 @@ beta cooling (``beta_cooling.beta``, ``.omega``, ``.ramp``), radial transport an
 advection; ``indirect=true`` adds the indirect term, ``damping=true`` wave-damping zones
 towards the initial state. Grid: logarithmic (required), ``res`` radial cells and, unless
 ``grid.nphi`` is given, the 2^k or 3 2^k nearest (in log) to 2 pi / du, du = ln(r_out/r_in)/res
-(near-square cells: res = 128 gives 192, 256 -> 384, 512 -> 768). ``self_gravity.h`` is the
+(near-square cells: res = 128 gives 192, 256 -> 384, 512 -> 768); ``grid.nr`` alone keeps
+res's nphi (a warning says so). ``self_gravity.h`` is the
 disc's mass-weighted aspect ratio int (c_s/v_K) Sigma r dr / int Sigma r dr (0.077 with the
 defaults; the Plummer softening is eps_h h r), unless given.
 
@@ -50,6 +51,7 @@ ends the run once a fragment is confirmed. See docs/fragmentation.md.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 
 import numpy as np
@@ -157,8 +159,9 @@ def validate(cfg):
                               f"{getattr(g, key):g} instead of grid.{key} (the disc's mass "
                               f"and Q are normalised on it)")
     if g.nr != p.res and cfg.sources.get("grid.nphi", "").startswith("problem"):
-        raise ConfigError(f"problem fragmentation: set res={g.nr} instead of grid.nr (grid.nphi "
-                          f"follows it), or give grid.nphi too")
+        logging.getLogger("gridisc").warning(
+            "fragmentation: grid.nr=%d keeps the nphi=%d of res=%d (cells not square): set "
+            "res=%d instead, or give grid.nphi too", g.nr, g.nphi, p.res, g.nr)
     if not math.isclose(cfg.point_mass.gm, p.m_star, rel_tol=1e-12):
         raise ConfigError("problem fragmentation: set fragmentation.m_star instead of "
                           "point_mass.gm")
@@ -298,7 +301,6 @@ def on_output(sol, params, memo):
     """Radial profiles for the snapshot; the band alphas and the fragment tracker in the memo."""
     from gridisc.analysis.disc_diagnostics import (alpha_profiles, band_mean, sigma_contrast,
                                                    toomre_q_rings)
-    from gridisc.analysis.fragments import FragmentTracker, find_clumps
     run = _run_of(sol)
     gamma, gm = sol.gamma, sol.gm
     e = sol.p / (gamma - 1.0)
@@ -317,6 +319,13 @@ def on_output(sol, params, memo):
            band_mean(sol.r, area, sol.sigma, a_gr, params.band_lo, params.band_hi),
            float(np.min(q)), sigma_contrast(sol.sigma)]
     memo.setdefault("series", []).append(row)
+    profiles = {"sigma_mean": sol.sigma.mean(axis=1), "q": q, "alpha_reyn": a_re,
+                "alpha_grav": a_gr}
+    try:
+        from gridisc.analysis.fragments import FragmentTracker, find_clumps
+    except ImportError:                   # no detector installed: no verdict (see analyse)
+        memo["detector"] = "unavailable"
+        return profiles
     nphi = sol.sigma.shape[1]
     phi_c = (np.arange(nphi) + 0.5) * (2.0 * math.pi / nphi)
     det = _detector(params)
@@ -328,11 +337,13 @@ def on_output(sol, params, memo):
     memo["candidates"] = [c.to_dict() for c in clumps]
     if params.stop_on_fragment and tracker.confirmed() and "stop" not in memo:
         memo["stop"] = f"a fragment was confirmed at t={sol.t:.6g} (stop_on_fragment=true)"
-    return {"sigma_mean": sol.sigma.mean(axis=1), "q": q, "alpha_reyn": a_re,
-            "alpha_grav": a_gr}
+    return profiles
 
 
 def analyse(sol, params, memo):
+    if memo.get("detector") == "unavailable":
+        return {"fragmented": None, "note": "gridisc.analysis.fragments is not installed: "
+                "no fragment verdict"}
     from gridisc.analysis.fragments import FragmentTracker
     tracker = FragmentTracker.from_json(memo.get("tracker", {}), _detector(params))
     confirmed = list(tracker.confirmed())

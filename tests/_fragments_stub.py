@@ -3,6 +3,8 @@ following docs/notes fragments_api: used only when the real module is absent."""
 import dataclasses
 import math
 
+STUB = True
+
 
 @dataclasses.dataclass(frozen=True)
 class DetectorParams:

@@ -67,13 +67,16 @@ def test_kernel_matches_numpy(mode, parallel):
     assert total == pytest.approx(removed, rel=1e-12)          # summation order only
 
 
-def test_energy_total_matches_numpy():
+def test_add_change_matches_numpy():
     g = Grid(10, 0.5, 2.0, nphi=8, spacing="log")
-    e = np.random.default_rng(2).uniform(size=(g.n, g.nphi))
-    vol = g.vol_c[g.active] * g.dphi
-    want = float(np.sum(e[g.active] * vol[:, None]))
-    for fn in (K.energy_total, K.energy_total_serial):
-        assert fn(e, vol, g.i0, g.i1) == pytest.approx(want, rel=1e-13)   # summation order
+    rng = np.random.default_rng(2)
+    e, before = rng.uniform(size=(2, g.n, g.nphi))
+    for fn in (K.add_change, K.add_change_p):
+        acc = np.ones((g.n, g.nphi))
+        fn(e, before, g.i0, g.i1, acc)
+        want = np.ones_like(acc)
+        want[g.active] += (e - before)[g.active]
+        assert np.array_equal(acc, want)           # the same two operations per cell
 
 
 @pytest.mark.parametrize("mode", OMEGAS)

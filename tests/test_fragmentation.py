@@ -122,7 +122,6 @@ def test_short_run_writes_every_diagnostic(run):
     (("grid.spacing=uniform",), "grid.spacing=log"),
     (("q_out=1e4",), "lower q_out"),
     (("grid.rmin=0.5",), "fragmentation.r_in"),
-    (("grid.nr=64",), "res=64"),
 ])
 def test_bad_input_is_one_line(tmp_path, words, needle):
     with pytest.raises(ConfigError) as exc:
@@ -131,25 +130,29 @@ def test_bad_input_is_one_line(tmp_path, words, needle):
     assert needle in msg and "\n" not in msg
 
 
-def _long(run, beta, orbits, name):
-    s, _ = run("problem=fragmentation", "res=64", f"orbits={orbits}", f"beta={beta}",
-               "outputs=4", name=name)
+def _long(run, beta, orbits, res, name, *extra):
+    if getattr(sys.modules["gridisc.analysis.fragments"], "STUB", False):
+        pytest.skip("needs the real fragment detector (gridisc/analysis/fragments.py)")
+    s, _ = run("problem=fragmentation", f"res={res}", f"orbits={orbits}", f"beta={beta}",
+               "outputs=4", *extra, name=name)
     return s
 
 
 @pytest.mark.slow
 def test_beta3_fragments(run):
-    s = _long(run, 3, 5, "b3")
+    # res = 64 is too coarse: its only candidates are single cells in the inner disc
+    s = _long(run, 3, 4, 128, "b3", "stop_on_fragment=true")
     res = s["results"]
     print(json.dumps({k: res[k] for k in ("fragmented", "t_fragment_orbits", "n_clumps",
                                           "collapsed", "alpha_mean")}))
     assert res["fragmented"], res
-    assert res["t_fragment_orbits"] < 5
+    assert res["t_fragment_orbits"] < 4
 
 
 @pytest.mark.slow
 def test_beta20_settles_with_gammies_alpha(run):
-    s = _long(run, 20, 8, "b20")
+    # the outer cooling time is beta / Omega(r_out) = 3.2 outer orbits: give the disc several
+    s = _long(run, 20, 16, 64, "b20")
     res = s["results"]
     print(json.dumps({k: res[k] for k in ("fragmented", "quasi_steady", "alpha_mean",
                                           "alpha_gammie")}))

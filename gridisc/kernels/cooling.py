@@ -49,16 +49,13 @@ def _beta_cool(vphi, r_c, omega_k, inv_beta, vol_c, dphi, omega_frame, mode, ram
 beta_cool, beta_cool_p = serial_and_parallel(_beta_cool)
 
 
-def _energy_total(e, vol, i0, i1):
-    """sum over the active cells of e_ij vol[i - i0] (vol: the active cell areas vol_c dphi)."""
+def _add_change(e, before, i0, i1, acc):
+    """acc += e - before over the active cells (an operator's cumulative energy change per
+    cell)."""
     nphi = e.shape[1]
-    total = 0.0
     for i in prange(i0, i1):
-        s = 0.0
         for j in range(nphi):
-            s += e[i, j]
-        total += s * vol[i - i0]
-    return total
+            acc[i, j] += e[i, j] - before[i, j]
 
 
-energy_total_serial, energy_total = serial_and_parallel(_energy_total)
+add_change, add_change_p = serial_and_parallel(_add_change)

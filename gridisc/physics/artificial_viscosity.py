@@ -9,10 +9,10 @@ Each accelerates by -dQ/dx / Sigma on the faces and heats by -Q dv / dx in the c
 :func:`gridisc.kernels.azimuthal.apply_vnr_azimuthal`). Time-step terms: 4 q^2 |dv| / dx over
 the compressing cells. Standard q = 1.41; q < 1 under-heats shocks.
 
-History: ``e_av_heat``, the energy the viscosity has added since this process started the run
-(a restart counts from 0 again), sum over the active cells of (e_after - e_before) vol_c dphi
-per step: two reductions of e per step, no copy (the difference of two totals, so its
-round-off is ~1e-16 of the total internal energy per step).
+History (2D scenes): ``e_av_heat``, the total energy the viscosity has added since t = 0, the sum of the
+cell field ``e_av_heat`` (cumulative e_after - e_before of every step, per area; saved,
+restored on a restart and on a retried step) times vol_c dphi. Cost: a copy of e and one
+pass per step.
 """
 from __future__ import annotations
 
@@ -21,10 +21,10 @@ import dataclasses
 import numpy as np
 
 from ..kernels.azimuthal import apply_vnr_azimuthal
-from ..kernels.cooling import energy_total, energy_total_serial
+from ..kernels.cooling import add_change, add_change_p
 from ..kernels.radial import apply_vnr_radial, apply_vnr_radial_p
 from ..params import param
-from .base import Operator
+from .base import FieldSpec, Operator
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,7 +38,10 @@ class ArtificialViscosity(Operator):
     name = "artificial_viscosity"
     slot = "artificial_viscosity"
     Params = Params
-    fields = ("sigma", "e", "vr")
+    fields = ("sigma", "e", "vr",
+              FieldSpec("e_av_heat", centring="cell", units="M_star t0^-2",
+                        doc="cumulative internal energy per area added by the artificial "
+                        "viscosity", boundaries=True, save=True, needs_2d=True))
     reads = ("sigma", "vr", "vphi")
     writes = ("vr", "vphi", "e")
     rate_terms = ("artificial_viscosity",)
@@ -51,20 +54,27 @@ class ArtificialViscosity(Operator):
         self.inv_dr_f = 1.0 / grid.dr_f
         self.two_d = self.ctx.azimuthal
         self._radial = apply_vnr_radial_p if self.two_d else apply_vnr_radial
-        self.heat = 0.0
         self._vol = grid.vol_c[grid.active] * grid.dphi
-        self._etot = energy_total_serial if grid.is_1d else energy_total
+        self._add = add_change if grid.is_1d else add_change_p
+        self._count = self.ctx.azimuthal          # the counter field exists in 2D only
+        self._before = np.zeros((grid.n, grid.nphi) if self._count else (0, 0))
 
     def apply(self, state, dt):
         g = self.grid
-        before = self._etot(state["e"], self._vol, g.i0, g.i1)
+        if self._count:
+            np.copyto(self._before, state["e"])
         self._radial(state["sigma"], self.q2, g.dr_c, self.inv_dr_f, dt, g.i0, g.i1,
                      state["vr"], state["e"], self.qv)
         if self.two_d:
             apply_vnr_azimuthal(state["sigma"], self.q2, g.r_c, g.dphi, dt, g.i0, g.i1,
                                 state["vphi"], state["e"], self.qv)
-        self.heat += self._etot(state["e"], self._vol, g.i0, g.i1) - before
+        if self._count:
+            self._add(state["e"], self._before, g.i0, g.i1, state["e_av_heat"])
 
     def history(self):
         """e_av_heat: the cumulative energy added by the viscosity (see the module doc)."""
-        return {"e_av_heat": lambda grid, state, eos, params: self.ctx.comm.sum(self.heat)}
+        if not self._count:
+            return {}
+        return {"e_av_heat": lambda grid, state, eos, params:
+                self.ctx.comm.sum(float(np.sum(state["e_av_heat"][grid.active]
+                                               * self._vol[:, None])))}

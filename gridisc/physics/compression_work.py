@@ -6,34 +6,42 @@ Discrete (time-centred, Stone & Norman 1992 eq. 43):
 with the cell-centred div v = (A_i+1 vr_i+1 - A_i vr_i) / V_i (+ (vphi_j+1 - vphi_j)/(r dphi)
 in a 2D scene) from the face velocities after the force and viscosity updates. No time-step limit.
 
-History: ``e_pdv``, the energy compression has added (negative for expansion) since this
-process started the run (a restart counts from 0 again): the change of sum e vol_c dphi over
-the step, two reductions of e per step.
+History (2D scenes): ``e_pdv``, the total energy compression has added (negative for expansion) since
+t = 0: the sum of the cell field ``e_pdv`` (cumulative change of e per step, per area; saved,
+restored on a restart and a retried step) times vol_c dphi. Cost: a copy of e and one pass.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from ..kernels.azimuthal import apply_compression_work_2d
 from ..kernels.radial import apply_compression_work_radial
-from ..kernels.cooling import energy_total, energy_total_serial
-from .base import Operator
+from ..kernels.cooling import add_change, add_change_p
+from .base import FieldSpec, Operator
 
 
 class CompressionWork(Operator):
     name = "compression_work"
     slot = "compression_work"
-    fields = ("e", "vr")
+    fields = ("e", "vr",
+              FieldSpec("e_pdv", centring="cell", units="M_star t0^-2",
+                        doc="cumulative internal energy per area added by compression work "
+                        "(negative: expansion)", boundaries=True, save=True, needs_2d=True))
     reads = ("e", "vr", "vphi")
     writes = ("e",)
 
     def __init__(self, ctx):
         super().__init__(ctx)
-        self.work = 0.0
         self._vol = self.grid.vol_c[self.grid.active] * self.grid.dphi
-        self._etot = energy_total_serial if self.grid.is_1d else energy_total
+        self._add = add_change if self.grid.is_1d else add_change_p
+        self._count = self.ctx.azimuthal          # the counter field exists in 2D only
+        g = self.grid
+        self._before = np.zeros((g.n, g.nphi) if self._count else (0, 0))
 
     def apply(self, state, dt):
         g = self.grid
-        before = self._etot(state["e"], self._vol, g.i0, g.i1)
+        if self._count:
+            np.copyto(self._before, state["e"])
         fac = 0.5 * dt * (self.eos.gamma - 1.0)
         if not self.ctx.azimuthal:
             apply_compression_work_radial(state["vr"], g.area_f, g.vol_c, fac, g.i0, g.i1,
@@ -41,8 +49,13 @@ class CompressionWork(Operator):
         else:
             apply_compression_work_2d(state["vr"], state["vphi"], g.area_f, g.vol_c, g.r_c,
                                       g.dphi, fac, g.i0, g.i1, state["e"])
-        self.work += self._etot(state["e"], self._vol, g.i0, g.i1) - before
+        if self._count:
+            self._add(state["e"], self._before, g.i0, g.i1, state["e_pdv"])
 
     def history(self):
         """e_pdv: the cumulative compression work (see the module doc)."""
-        return {"e_pdv": lambda grid, state, eos, params: self.ctx.comm.sum(self.work)}
+        if not self._count:
+            return {}
+        return {"e_pdv": lambda grid, state, eos, params:
+                self.ctx.comm.sum(float(np.sum(state["e_pdv"][grid.active]
+                                               * self._vol[:, None])))}
