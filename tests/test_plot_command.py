@@ -1,0 +1,138 @@
+"""python -m gridisc plot on tiny real runs: a 1D shock and a 2D disc with noise."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gridisc
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("plot_runs")
+    shock = base / "shock"
+    gridisc.run({"problem": "shock", "nr": 100, "tmax": 0.04, "dt_out": 0.01,
+                 "outdir": str(shock)})
+    disc = base / "disc"
+    gridisc.run({"problem": "disc", "noise": 0.05, "nr": 16, "nphi": 32, "spacing": "log",
+                 "tmax": 0.6, "dt_out": 0.15, "outdir": str(disc)})
+    return {"shock": shock, "disc": disc}
+
+
+def colours(path: Path) -> tuple[int, float]:
+    """(number of distinct RGB colours, standard deviation of the grey levels) of a PNG."""
+    import matplotlib.image as mpimg
+    img = mpimg.imread(path)[..., :3]
+    q = (img * 255).astype(np.uint8).reshape(-1, 3)
+    return len(np.unique(q, axis=0)), float(img.mean(axis=2).std())
+
+
+def check_png(path: Path, min_colours: int):
+    assert path.exists(), path
+    # 20 kB: an empty axes frame at these sizes is ~10 kB; real curves or maps are well above
+    assert path.stat().st_size > 20_000, (path, path.stat().st_size)
+    n, sd = colours(path)
+    # a blank or single-colour image has sd ~ 0 and a handful of colours (text antialiasing)
+    assert sd > 0.05 and n >= min_colours, (path, n, sd)
+
+
+def env():
+    return {**os.environ, "PYTHONPATH": str(ROOT), "OMP_WAIT_POLICY": "PASSIVE"}
+
+
+def test_plot_command_1d(runs):
+    out = runs["shock"] / "pics"
+    res = subprocess.run([sys.executable, "-m", "gridisc", "plot", str(runs["shock"]),
+                          f"out={out}", "movie=true"], capture_output=True, text=True, env=env(), timeout=300)
+    assert res.returncode == 0, res.stderr
+    # time-coloured curves: the viridis colour bar alone has > 100 colours
+    check_png(out / "profiles_1d.png", 100)
+    check_png(out / "history.png", 20)
+    assert not (out / "sigma_maps.png").exists()          # no polar map for a 1D run
+    from PIL import Image
+    with Image.open(out / "sigma.gif") as im:              # the Sigma profile, animated
+        assert im.n_frames == 5                            # tmax / dt_out + 1 outputs
+
+
+def test_plot_2d_maps_and_movie(runs):
+    from gridisc.analysis.run_plots import plot_run
+    paths = plot_run(runs["disc"], movie=True)
+    out = runs["disc"] / "plots"
+    # a log-scaled map: hundreds of colours
+    check_png(out / "sigma_maps.png", 300)
+    check_png(out / "sigma_last.png", 300)
+    check_png(out / "profiles.png", 50)
+    check_png(out / "history.png", 20)
+    gif = out / "sigma.gif"
+    assert gif in paths
+    from PIL import Image
+    with Image.open(gif) as im:
+        assert im.n_frames == len(list((runs["disc"] / "snapshots").glob("snap_*.h5")))
+        assert im.n_frames >= 4          # tmax / dt_out + 1 = 5 outputs
+
+
+def test_plot_bad_input_is_one_line(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "gridisc", "plot", str(tmp_path)],
+                         capture_output=True, text=True, env=env(), timeout=120)
+    assert res.returncode != 0
+    assert "no snapshots" in res.stderr and "Traceback" not in res.stderr
+    res = subprocess.run([sys.executable, "-m", "gridisc", "plot", str(tmp_path), "movie=yes"],
+                         capture_output=True, text=True, env=env(), timeout=120)
+    assert res.returncode != 0 and "movie" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_history_panels_by_prefix():
+    """The fragmentation diagnostics land in their panels whatever their exact names; an
+    empty column is left out and unknown ones go to 'other'."""
+    from gridisc.analysis.run_plots import history_panels
+    n = np.arange(3.0)
+    h = {"t": n, "step": n, "dt": n, "limiter": np.array(["a"] * 3), "units": {},
+         "q_min": n, "max_sigma_ratio": n, "alpha_grav": n, "alpha_reyn": n,
+         "heat_av": n, "cool_beta": n, "mass": n, "angular_momentum": n, "e_kin": n,
+         "q_min_band": np.full(3, np.nan), "weird": n}
+    panels = dict(history_panels(h))
+    assert panels["Toomre Q_min"] == ["q_min"]
+    assert panels["max Σ/⟨Σ⟩_φ"] == ["max_sigma_ratio"]
+    assert panels["α"] == ["alpha_grav", "alpha_reyn"]
+    assert panels["heating and cooling per interval"] == ["heat_av", "cool_beta"]
+    assert panels["other"] == ["weird"]
+    assert "q_min_band" not in sum(panels.values(), [])
+
+
+def test_profiles_and_memo_fragments_are_drawn(runs, tmp_path):
+    """Saved profiles (signed ones too) each get a panel; a confirmed fragment in the scene
+    memo is circled (the map differs from the one without it)."""
+    import json
+    import shutil
+
+    import h5py
+    from gridisc.analysis.run_plots import plot_run
+    run = tmp_path / "disc"
+    shutil.copytree(runs["disc"], run, ignore=shutil.ignore_patterns("plots"))
+    snaps = sorted((run / "snapshots").glob("snap_*.h5"))
+    for p in snaps:
+        with h5py.File(p, "r+") as f:
+            r = f["r"][()]
+            for name, v in (("q", 2 + r), ("alpha_grav", 1e-3 * np.sin(3 * r))):
+                d = f.create_dataset("profile_" + name, data=v)
+                d.attrs["kind"] = "profile"
+    plot_run(run, out=tmp_path / "a")
+    with h5py.File(snaps[-1], "r+") as f:
+        t = float(f.attrs["time"])
+        f.attrs["scene_memo"] = json.dumps({"tracker": {"tracks": [
+            {"id": 0, "r": 1.5, "phi": 2.0, "hill_radius": 0.1, "size": 0.05,
+             "confirmed": True, "alive": True, "t_last": t}]}})
+    plot_run(run, out=tmp_path / "b")
+    assert gridisc.load(snaps[-1]).profiles.keys() == {"q", "alpha_grav"}
+    check_png(tmp_path / "a" / "profiles.png", 50)
+    import matplotlib.image as mpimg
+    a = mpimg.imread(tmp_path / "a" / "sigma_last.png")
+    b = mpimg.imread(tmp_path / "b" / "sigma_last.png")
+    assert a.shape == b.shape and np.abs(a - b).max() > 0.1      # the circle is drawn
