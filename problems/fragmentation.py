@@ -332,7 +332,7 @@ def on_output(sol, params, memo):
     clumps = find_clumps(sol.r, phi_c, sol.r_f, sol.sigma, sol.vr, sol.vphi, e, gamma, gm,
                          eps_hat, det, omega_frame=run.get("omega_frame", 0.0))
     tracker = FragmentTracker.from_json(memo.get("tracker", {}), det)
-    tracker.update(sol.t, clumps, gm)
+    tracker.update(sol.t, clumps, gm, omega_frame=run.get("omega_frame", 0.0))
     memo["tracker"] = tracker.to_json()
     memo["candidates"] = [c.to_dict() for c in clumps]
     if params.stop_on_fragment and tracker.confirmed() and "stop" not in memo:

@@ -160,3 +160,20 @@ def test_beta20_settles_with_gammies_alpha(run):
     assert res["quasi_steady"], res
     # Gammie's local balance: within a factor 2 (the issue's bound)
     assert 0.5 < res["alpha_mean"] / res["alpha_gammie"] < 2.0
+
+
+def test_restart_continues_exactly(run):
+    """State, energy counters, history and verdict continue bitwise from a mid-run snapshot
+    (the ramp's clock and the tracker in the memo included)."""
+    words = ("problem=fragmentation", "res=16", "orbits=0.03", "outputs=100", "beta=3",
+             "beta_cooling.ramp=5", "history_every=1")
+    full, sf = run(*words, name="full")
+    part, sp = run(f"restart={full['snapshots'][1]}", name="part")
+    assert part["steps"] == full["steps"]
+    for name, a in sf.solver.state.evolved.items():
+        assert np.array_equal(a, sp.solver.state[name]), name
+    assert part["results"] == full["results"]
+    ha = gridisc.load_history(full["outdir"], pandas=False)
+    hb = gridisc.load_history(part["outdir"], pandas=False)
+    for col in ("e_cooled", "e_av_heat", "e_pdv", "alpha_grav"):
+        assert np.array_equal(ha[col][-1:], hb[col][-1:]), col
