@@ -45,7 +45,7 @@ Results: ``fragmented``, ``t_fragment`` (the first confirmed fragment's confirma
 the collapse time), ``clumps`` (confirmed fragments: radius, angle, mass, peak Sigma, energy
 ratio), ``n_clumps``, ``collapsed`` (stopped by run.dt_floor), ``quasi_steady``,
 ``alpha_mean`` (mean alpha_reyn + alpha_grav over the outputs of the settled interval, the
-second half of the run), ``alpha_gammie`` = 4 / (9 gamma (gamma-1) beta). ``stop_on_fragment``
+second half of the run; NaN with fewer than 3 outputs there), ``alpha_gammie`` = 4 / (9 gamma (gamma-1) beta). ``stop_on_fragment``
 ends the run once a fragment is confirmed. See docs/fragmentation.md.
 """
 from __future__ import annotations
@@ -362,7 +362,8 @@ def analyse(sol, params, memo):
         t_end = min(t_end, t_frag)
     sel = (series[:, 0] >= t_settle) & (series[:, 0] <= t_end) if len(series) else []
     alpha = series[sel, 1] + series[sel, 2] if len(series) else np.array([])
-    alpha_mean = float(np.mean(alpha)) if len(alpha) else float("nan")
+    # fewer than 3 outputs in the settled interval: not enough data for a mean (NaN)
+    alpha_mean = float(np.mean(alpha)) if len(alpha) >= 3 else float("nan")
     quasi = bool(not fragmented and not collapsed and len(alpha) >= 3 and alpha_mean > 0
                  and np.std(alpha) < 0.5 * alpha_mean)
     run = _run_of(sol)

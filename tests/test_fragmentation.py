@@ -172,7 +172,9 @@ def test_restart_continues_exactly(run):
     assert part["steps"] == full["steps"]
     for name, a in sf.solver.state.evolved.items():
         assert np.array_equal(a, sp.solver.state[name]), name
-    assert part["results"] == full["results"]
+    # as JSON text, so NaN (alpha_mean: not enough outputs) compares equal to NaN
+    assert json.dumps(part["results"], sort_keys=True) == json.dumps(full["results"],
+                                                                     sort_keys=True)
     ha = gridisc.load_history(full["outdir"], pandas=False)
     hb = gridisc.load_history(part["outdir"], pandas=False)
     for col in ("e_cooled", "e_av_heat", "e_pdv", "alpha_grav"):
