@@ -140,7 +140,9 @@ def _long(run, beta, orbits, res, name, *extra):
 
 @pytest.mark.slow
 def test_beta3_fragments(run):
-    # res = 64 is too coarse: its only candidates are single cells in the inner disc
+    # the claim. Measured (docs/fragmentation.md): it FAILS here - res 64 gives only
+    # single-cell candidates in the inner disc, res 128 stops at 4.0 outer orbits with a
+    # negative e at r = 0.42 (the unresolved, over-cooled inner disc), no fragment
     s = _long(run, 3, 4, 128, "b3", "stop_on_fragment=true")
     res = s["results"]
     print(json.dumps({k: res[k] for k in ("fragmented", "t_fragment_orbits", "n_clumps",
@@ -151,7 +153,9 @@ def test_beta3_fragments(run):
 
 @pytest.mark.slow
 def test_beta20_settles_with_gammies_alpha(run):
-    # the outer cooling time is beta / Omega(r_out) = 3.2 outer orbits: give the disc several
+    # the outer cooling time is beta / Omega(r_out) = 3.2 outer orbits: give the disc several.
+    # Measured: no fragment, but alpha_mean = 1.1e-3 (alpha_reyn noisy) vs alpha_gammie = 0.02,
+    # so quasi_steady is false and this FAILS at res 64 (docs/fragmentation.md)
     s = _long(run, 20, 16, 64, "b20")
     res = s["results"]
     print(json.dumps({k: res[k] for k in ("fragmented", "quasi_steady", "alpha_mean",
