@@ -295,16 +295,32 @@ class ZeusSolver:
         self.check(0.0, 0)
 
     def copy_state(self, into: dict | None = None) -> dict:
-        """The evolved fields, copied into ``into`` (reused, so no allocation per step)."""
+        """The evolved fields, copied into ``into`` (reused, so no allocation per step), and the
+        operators' run-state scalars."""
         ev = self.state.evolved
         if into is None:
-            return {k: v.copy() for k, v in ev.items()}
-        for k, v in ev.items():
-            np.copyto(into[k], v)
+            into = {k: v.copy() for k, v in ev.items()}
+        else:
+            for k, v in ev.items():
+                np.copyto(into[k], v)
+        into["_ops"] = {op.name: op.run_state() for op in self.operators}
         return into
 
     def restore_state(self, saved: dict) -> None:
-        self.state.restore(saved)
+        self.state.restore({k: v for k, v in saved.items() if k != "_ops"})
+        for op in self.operators:
+            op.load_run_state(saved["_ops"].get(op.name, {}))
+
+    def solver_state(self) -> dict:
+        """What a snapshot must carry beyond the fields: the operators' run-state scalars."""
+        return {f"{op.name}.{k}": np.float64(v) for op in self.operators
+                for k, v in op.run_state().items()}
+
+    def load_solver_state(self, values: dict) -> None:
+        for op in self.operators:
+            prefix = op.name + "."
+            op.load_run_state({k[len(prefix):]: float(v) for k, v in values.items()
+                               if k.startswith(prefix)})
 
     def advance(self, dt: float, step: int) -> None:
         self.integrator.advance(dt, step)
@@ -369,11 +385,11 @@ class ZeusSolver:
 
     def warmup(self) -> None:
         """Compile (or load from numba's cache) every kernel on a throw-away step."""
-        saved = self.state.copy_evolved()
+        saved = self.copy_state()              # fields and the operators' run state
         dt, _ = self.max_dt(0.0, 0)
         self.advance(dt, 0)
         self.advance(dt, 1)
-        self.state.restore(saved)
+        self.restore_state(saved)
 
     def extra_results(self) -> dict:
         return {}

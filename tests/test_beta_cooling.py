@@ -24,8 +24,7 @@ def _state(g, rng, uniform=True):
     else:
         e = rng.uniform(0.5, 2.0, shape)
         vphi = np.sqrt(1.0 / g.r_c)[:, None] * rng.uniform(0.7, 1.3, shape)
-    return {"sigma": np.ones(shape), "e": e, "vphi": vphi, "e_cooled": np.zeros(shape),
-            "cooling_clock": np.zeros(shape)}
+    return {"sigma": np.ones(shape), "e": e, "vphi": vphi, "e_cooled": np.zeros(shape)}
 
 
 def _op(g, **kw):

@@ -202,6 +202,14 @@ class Operator:
         """Attributes written into every snapshot (e.g. the softening actually used)."""
         return {}
 
+    def run_state(self) -> dict[str, float]:
+        """Scalars the operator accumulates over the run (e.g. boundary fluxes): saved in every
+        snapshot, restored on a restart and when a step is retried, so they continue exactly."""
+        return {}
+
+    def load_run_state(self, values: Mapping[str, float]) -> None:
+        """Restore what :meth:`run_state` returned."""
+
 
 def field_specs(cls: type[Operator]) -> list[FieldSpec]:
     """The fields an operator class creates."""

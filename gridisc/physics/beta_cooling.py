@@ -31,8 +31,8 @@ measuring beta_crit may want a ramp of a few orbits.
 
 Bookkeeping: the field ``e_cooled`` (cell, saved, restored on a restart) is the cumulative
 energy per area removed in each cell, and the history column ``e_cooled`` its total over the
-disc, sum e_cooled vol_c dphi; the field ``cooling_clock`` holds the time since the start
-(uniform; it makes the ramp restart exactly). Kernel: :func:`gridisc.kernels.cooling.beta_cool`.
+disc, sum e_cooled vol_c dphi; the time since the start (the ramp's clock) is the operator's
+run state, saved in every snapshot, so the ramp restarts exactly. Kernel: :func:`gridisc.kernels.cooling.beta_cool`.
 """
 from __future__ import annotations
 
@@ -76,9 +76,6 @@ class BetaCooling(Operator):
     fields = ("e", "vphi",
               FieldSpec("e_cooled", centring="cell", units="M_star t0^-2",
                         doc="cumulative internal energy per area removed by beta cooling",
-                        boundaries=True, save=True),
-              FieldSpec("cooling_clock", centring="cell", units="t0",
-                        doc="time since the cooling started (uniform; drives the ramp)",
                         boundaries=True, save=True))
     reads = ("e", "vphi")
     writes = ("e",)
@@ -103,17 +100,23 @@ class BetaCooling(Operator):
         self.t_ramp = 2.0 * math.pi * p.ramp
         self._kernel = beta_cool if g.is_1d else beta_cool_p
         self._vphi = None if "vphi" in ctx.initial else np.zeros((g.n, g.nphi))
+        self.clock = 0.0        # time since the cooling started (drives the ramp; run state)
 
     def apply(self, state, dt):
         g = self.grid
-        clock = state["cooling_clock"]
-        t = float(clock[g.i0, 0])
+        t = self.clock
         f = ramp_factor(t + 0.5 * dt, self.t_ramp)
         vphi = state["vphi"] if self._vphi is None else self._vphi
         self._kernel(vphi, g.r_c, self.omega_k, self.inv_beta, g.vol_c, g.dphi, g.omega_frame,
                      self.mode, f, dt, g.i0, g.i1, state["e"], state["e_cooled"])
         if self.t_ramp > 0.0 and t < self.t_ramp:
-            clock += dt                   # only while ramping: after it the clock is unused
+            self.clock = t + dt           # only while ramping: after it the clock is unused
+
+    def run_state(self):
+        return {"clock": self.clock}
+
+    def load_run_state(self, values):
+        self.clock = float(values.get("clock", self.clock))
 
     def history(self):
         """e_cooled: the total energy removed since t = 0."""
