@@ -52,9 +52,10 @@ def test_kernel_matches_numpy(mode, parallel):
     inv_beta = 1.0 / rng.uniform(2.0, 20.0, g.n)
     dt, f = 0.37, 0.6
     kern = K.beta_cool_p if parallel else K.beta_cool
-    total = kern(s["vphi"], g.r_c, np.sqrt(1.0 / g.r_c ** 3), inv_beta, g.vol_c, g.dphi,
-                 g.omega_frame, {"keplerian": 0, "mean": 1, "local": 2}[mode], f, dt,
-                 g.i0, g.i1, s["e"], s["e_cooled"])
+    total = kern(s["vphi"], s["sigma"], g.r_c, np.sqrt(1.0 / g.r_c ** 3), inv_beta,
+                 np.zeros(g.n), g.vol_c, g.dphi, g.omega_frame,
+                 {"keplerian": 0, "mean": 1, "local": 2}[mode], f, dt, g.i0, g.i1, s["e"],
+                 s["e_cooled"])
     om = _numpy_omega(g, s["vphi"], mode, g.omega_frame)
     want = e0 * np.exp(-dt * f * om * inv_beta[:, None])
     a = g.active
@@ -140,3 +141,22 @@ def test_keplerian_needs_the_star():
     ctx = standalone_context(g, IdealGas(5 / 3), Params(), gm=None)
     with pytest.raises(ConfigError, match="point_mass"):
         BetaCooling(ctx)
+
+
+def test_floor_stops_cooling_and_never_heats():
+    """With a floor the decay stops at floor x (e/Sigma)_0 Sigma; a cell already below the
+    floor keeps its energy (cooling never heats)."""
+    g = Grid(12, 0.5, 2.0, nphi=16, spacing="log")
+    rng = np.random.default_rng(3)
+    s = _state(g, rng, uniform=False)
+    s["sigma"] = rng.uniform(0.5, 2.0, s["e"].shape)
+    spec = rng.uniform(0.2, 0.8, g.n)
+    s["e"][g.i0 + 2, 3] = 0.1 * spec[g.i0 + 2] * s["sigma"][g.i0 + 2, 3]    # below the floor
+    e0 = s["e"].copy()
+    K.beta_cool(s["vphi"], s["sigma"], g.r_c, np.sqrt(1.0 / g.r_c ** 3), np.full(g.n, 10.0),
+                spec, g.vol_c, g.dphi, 0.0, 0, 1.0, 50.0, g.i0, g.i1, s["e"], s["e_cooled"])
+    a = g.active
+    want = np.maximum(e0 * 0.0, np.minimum(e0, spec[:, None] * s["sigma"]))     # 500 e-folds
+    np.testing.assert_allclose(s["e"][a], np.maximum(want[a], 0.0), rtol=1e-14)
+    assert s["e"][g.i0 + 2, 3] == e0[g.i0 + 2, 3]
+    np.testing.assert_allclose(s["e_cooled"][a], (e0 - s["e"])[a], rtol=1e-12, atol=1e-300)

@@ -14,11 +14,13 @@ from . import serial_and_parallel
 KEPLERIAN, MEAN, LOCAL = 0, 1, 2
 
 
-def _beta_cool(vphi, r_c, omega_k, inv_beta, vol_c, dphi, omega_frame, mode, ramp, dt,
-               i0, i1, e, e_cooled):
-    """e <- e exp(-dt ramp |Omega| / beta_i) in every active cell; returns the energy removed,
-    sum of de vol_c dphi. ``de = -e expm1(-x)`` (accurate for small x) is also added to the
-    per-cell counter ``e_cooled`` (energy per area). Omega by ``mode``:
+def _beta_cool(vphi, sigma, r_c, omega_k, inv_beta, spec_floor, vol_c, dphi, omega_frame, mode,
+               ramp, dt, i0, i1, e, e_cooled):
+    """e <- e exp(-dt ramp |Omega| / beta_i) in every active cell, but not below the floor
+    e_f = spec_floor_i sigma (a specific energy per ring; 0: none; cooling never heats, so a
+    cell already below it keeps its e); returns the energy removed, sum of de vol_c dphi.
+    ``de = -e expm1(-x)`` (accurate for small x) is also added to the per-cell counter
+    ``e_cooled`` (energy per area). Omega by ``mode``:
     KEPLERIAN ``omega_k[i]``; MEAN (<vphi>_phi + omega_frame r_c) / r_c per ring; LOCAL
     ((vphi_j + vphi_j+1)/2 + omega_frame r_c) / r_c, the cell's own (inertial) rotation."""
     nphi = e.shape[1]
@@ -39,6 +41,9 @@ def _beta_cool(vphi, r_c, omega_k, inv_beta, vol_c, dphi, omega_frame, mode, ram
                 jp = j + 1 if j < nphi - 1 else 0
                 om = abs(0.5 * (vphi[i, j] + vphi[i, jp]) + omega_frame * r) / r
             de = -e[i, j] * math.expm1(-k * om)
+            ef = spec_floor[i] * sigma[i, j]
+            if e[i, j] - de < ef:
+                de = e[i, j] - ef if e[i, j] > ef else 0.0
             e[i, j] -= de
             e_cooled[i, j] += de
             ring += de

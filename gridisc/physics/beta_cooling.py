@@ -60,6 +60,9 @@ class Params:
                        "(the cell's own rotation)", choices=tuple(OMEGAS))
     ramp: float = param(0.0, "switch the cooling on smoothly over this many orbits at r0 "
                         "(sin^2 ramp); 0: on from the start", unit="orbits", lo=0.0)
+    floor: float = param(0.0, "temperature floor: cooling stops where e/Sigma would fall below "
+                         "floor x its initial ring-mean value at that radius (0: none)",
+                         lo=0.0, hi=1.0)
 
 
 def ramp_factor(t: float, t_ramp: float) -> float:
@@ -73,7 +76,7 @@ class BetaCooling(Operator):
     name = "beta_cooling"
     slot = "beta_cooling"
     Params = Params
-    fields = ("e", "vphi",
+    fields = ("sigma", "e", "vphi",
               FieldSpec("e_cooled", centring="cell", units="M_star t0^-2",
                         doc="cumulative internal energy per area removed by beta cooling",
                         boundaries=True, save=True))
@@ -101,14 +104,19 @@ class BetaCooling(Operator):
         self._kernel = beta_cool if g.is_1d else beta_cool_p
         self._vphi = None if "vphi" in ctx.initial else np.zeros((g.n, g.nphi))
         self.clock = 0.0        # time since the cooling started (drives the ramp; run state)
+        self.spec_floor = np.zeros(g.n)
+        if p.floor > 0:
+            ini = ctx.initial
+            self.spec_floor = p.floor * np.mean(ini["e"] / ini["sigma"], axis=1)
 
     def apply(self, state, dt):
         g = self.grid
         t = self.clock
         f = ramp_factor(t + 0.5 * dt, self.t_ramp)
         vphi = state["vphi"] if self._vphi is None else self._vphi
-        self._kernel(vphi, g.r_c, self.omega_k, self.inv_beta, g.vol_c, g.dphi, g.omega_frame,
-                     self.mode, f, dt, g.i0, g.i1, state["e"], state["e_cooled"])
+        self._kernel(vphi, state["sigma"], g.r_c, self.omega_k, self.inv_beta, self.spec_floor,
+                     g.vol_c, g.dphi, g.omega_frame, self.mode, f, dt, g.i0, g.i1, state["e"],
+                     state["e_cooled"])
         if self.t_ramp > 0.0 and t < self.t_ramp:
             self.clock = t + dt           # only while ramping: after it the clock is unused
 
