@@ -229,9 +229,10 @@ class ZeusSolver:
         # built in step order; azimuthal operators are not built at all on a 1D grid
         classes = [REGISTRY[n] for n in sort_by_slot(cfg.physics)]
         classes = [c for c in classes if not (c.needs_2d and grid.is_1d)]
-        specs = field_registry(classes)
+        op_params = {c.name: cfg.get(c.name) if c.Params else None for c in classes}
+        specs = field_registry(classes, op_params)
         azimuthal = any(c.slot == "azimuthal_transport" for c in classes)
-        wanted = set(init).union(*(field_names(c) for c in classes))
+        wanted = set(init).union(*(field_names(c, op_params[c.name]) for c in classes))
         names = [k for k in specs if k in wanted          # core fields first, in their order
                  and (azimuthal or not specs[k].needs_2d)]
         self.state = state = State(grid, names, specs)

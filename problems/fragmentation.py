@@ -145,7 +145,9 @@ def DEFAULTS(params):
             "self_gravity.h": round(mass_weighted_h(params), 6),
             "boundary.inner": "open", "boundary.outer": "open",
             "run.tmax": params.orbits * t_out, "io.dt_out": t_out / params.outputs,
-            "run.dt_floor": 1e-3}
+            "run.dt_floor": 1e-3,
+            # the heating budget of the history: the AV and compression counters
+            "artificial_viscosity.budget": True, "compression_work.budget": True}
 
 
 def validate(cfg):

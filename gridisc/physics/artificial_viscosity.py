@@ -32,6 +32,8 @@ class Params:
     """Von Neumann-Richtmyer artificial viscosity."""
     q: float = param(1.41, "artificial viscosity coefficient q (FARGO's CVNR): "
                      "Q = q^2 Sigma dv^2 in compression", lo=0.0)
+    budget: bool = param(False, "accumulate the energy it adds, per cell (field e_av_heat, "
+                         "history e_av_heat; 2D scenes; costs a copy and a pass of e per step)")
 
 
 class ArtificialViscosity(Operator):
@@ -42,6 +44,10 @@ class ArtificialViscosity(Operator):
               FieldSpec("e_av_heat", centring="cell", units="M_star t0^-2",
                         doc="cumulative internal energy per area added by the artificial "
                         "viscosity", boundaries=True, save=True, needs_2d=True))
+
+    @classmethod
+    def fields_for(cls, params):
+        return cls.fields if params is not None and params.budget else cls.fields[:3]
     reads = ("sigma", "vr", "vphi")
     writes = ("vr", "vphi", "e")
     rate_terms = ("artificial_viscosity",)
@@ -56,7 +62,7 @@ class ArtificialViscosity(Operator):
         self._radial = apply_vnr_radial_p if self.two_d else apply_vnr_radial
         self._vol = grid.vol_c[grid.active] * grid.dphi
         self._add = add_change if grid.is_1d else add_change_p
-        self._count = self.ctx.azimuthal          # the counter field exists in 2D only
+        self._count = self.ctx.azimuthal and self.params.budget    # 2D, when asked
         self._before = np.zeros((grid.n, grid.nphi) if self._count else (0, 0))
 
     def apply(self, state, dt):

@@ -178,6 +178,12 @@ class Operator:
                 raise ConfigError(f"problem {scene}: {cls.name} requires {req}, which the scene "
                                   f"does not declare")
 
+    @classmethod
+    def fields_for(cls, params) -> tuple[str | FieldSpec, ...]:
+        """The fields it needs with these parameters (default: all of ``fields``); an optional
+        diagnostic field is declared only when its switch is on."""
+        return cls.fields
+
     # -- the step --------------------------------------------------------------------------
     def static_gravity(self, gr: np.ndarray, gphi: np.ndarray | None) -> None:
         """Add this operator's time-independent face accelerations (called once)."""
@@ -211,13 +217,13 @@ class Operator:
         """Restore what :meth:`run_state` returned."""
 
 
-def field_specs(cls: type[Operator]) -> list[FieldSpec]:
-    """The fields an operator class creates."""
-    return [f for f in cls.fields if isinstance(f, FieldSpec)]
+def field_specs(cls: type[Operator], params=None) -> list[FieldSpec]:
+    """The fields an operator class creates (with these parameters)."""
+    return [f for f in cls.fields_for(params) if isinstance(f, FieldSpec)]
 
 
-def field_names(cls: type[Operator]) -> list[str]:
-    return [f.name if isinstance(f, FieldSpec) else f for f in cls.fields]
+def field_names(cls: type[Operator], params=None) -> list[str]:
+    return [f.name if isinstance(f, FieldSpec) else f for f in cls.fields_for(params)]
 
 
 def standalone_context(grid, eos, params=None, *, physics: tuple[str, ...] = (),

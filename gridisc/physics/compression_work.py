@@ -12,21 +12,36 @@ restored on a restart and a retried step) times vol_c dphi. Cost: a copy of e an
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ..kernels.azimuthal import apply_compression_work_2d
 from ..kernels.radial import apply_compression_work_radial
 from ..kernels.cooling import add_change, add_change_p
+from ..params import param
 from .base import FieldSpec, Operator
+
+
+@dataclasses.dataclass(frozen=True)
+class Params:
+    """Compression (P dV) work."""
+    budget: bool = param(False, "accumulate the energy it adds, per cell (field e_pdv, history "
+                         "e_pdv; 2D scenes; costs a copy and a pass of e per step)")
 
 
 class CompressionWork(Operator):
     name = "compression_work"
     slot = "compression_work"
+    Params = Params
     fields = ("e", "vr",
               FieldSpec("e_pdv", centring="cell", units="M_star t0^-2",
                         doc="cumulative internal energy per area added by compression work "
                         "(negative: expansion)", boundaries=True, save=True, needs_2d=True))
+
+    @classmethod
+    def fields_for(cls, params):
+        return cls.fields if params is not None and params.budget else cls.fields[:2]
     reads = ("e", "vr", "vphi")
     writes = ("e",)
 
@@ -34,7 +49,7 @@ class CompressionWork(Operator):
         super().__init__(ctx)
         self._vol = self.grid.vol_c[self.grid.active] * self.grid.dphi
         self._add = add_change if self.grid.is_1d else add_change_p
-        self._count = self.ctx.azimuthal          # the counter field exists in 2D only
+        self._count = self.ctx.azimuthal and self.params.budget    # 2D, when asked
         g = self.grid
         self._before = np.zeros((g.n, g.nphi) if self._count else (0, 0))
 
