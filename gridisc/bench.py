@@ -15,7 +15,9 @@ neighbour re-reads that miss the cache are not counted.
 ``scenes=`` lists what to time (default ``disc``): ``disc-sg`` is the same disc with ``sg=true``
 (FFT self-gravity, full 2D mode, the FFT plans made before the warm-up, so planning and the
 numba cache loads stay out of the timings); ``disc-sg-patient`` plans them with FFTW_PATIENT
-(``self_gravity.planning=patient``: about 40 s cold at 512x1024, then from the saved wisdom).
+(``self_gravity.planning=patient``: about 40 s cold at 512x1024, then from the saved wisdom);
+``fragmentation`` is the full step of that scene (self-gravity, beta cooling, artificial
+viscosity with its energy budget, compression work, orbital advection).
 """
 from __future__ import annotations
 
@@ -30,7 +32,10 @@ from numba import njit, prange
 from .errors import ConfigError
 
 SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"],
-          "disc-sg-patient": ["problem=disc", "sg=true", "self_gravity.planning=patient"]}
+          "disc-sg-patient": ["problem=disc", "sg=true", "self_gravity.planning=patient"],
+          # the full fragmentation step: self-gravity, beta cooling, AV (with its budget),
+          # compression work, orbital advection
+          "fragmentation": ["problem=fragmentation"]}
 
 
 @njit(cache=True, parallel=True)
@@ -88,7 +93,7 @@ def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int,
     from .solvers import ZeusSolver
     cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
                               f"threads={threads}", "outdir=unused"]))
-    solver = ZeusSolver(cfg, problems.get("disc"))
+    solver = ZeusSolver(cfg, problems.get(cfg.problem))
     integ, state = solver.integrator, solver.state
     timers: dict[str, float] = {}
     cells = nr * nphi
