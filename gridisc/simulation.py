@@ -285,7 +285,7 @@ class Simulation:
         history = History(self.outdir / "history.csv", cfg.io.history_every)
         status, error = "ok", None
         warmup_s, io_s = 0.0, 0.0
-        t_start, step_start = self.t, self.step
+        step_start = self.step
         t0 = time.perf_counter()
         stop = _SignalStop()
         clean_stop = False

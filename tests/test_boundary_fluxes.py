@@ -1,9 +1,7 @@
 """Mass and angular momentum budgets close with the accumulated boundary fluxes, and the
 accumulated fluxes continue exactly across a restart."""
-import math
 
 import numpy as np
-import pytest
 
 import gridisc
 from gridisc.config import parse_argv, resolve

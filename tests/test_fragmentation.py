@@ -48,7 +48,6 @@ def test_setup_matches_meru_bate(tmp_path):
     assert np.all(np.diff(q) < 0)
     assert q[-1] == pytest.approx(2.0 * (g.rc[-1] / 25.0) ** -0.75, rel=1e-9)
     # the smooth disc starts in the discrete balance (star + its own field + pressure)
-    sol0 = sim.solver.solution(0.0)
     sim.solver.advance(0.0625, 0)
     assert np.max(np.abs(sim.solver.state["vr"][g.i0 + 1:g.i1])) < 1e-9 * 2.0
 

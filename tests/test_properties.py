@@ -2,7 +2,6 @@
 ConfigError, and the transport kernels conserve mass, energy and angular momentum on random
 states up to the boundary fluxes (none through closed walls, none on the periodic azimuth)."""
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

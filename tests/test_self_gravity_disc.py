@@ -6,7 +6,6 @@ import pytest
 
 import gridisc
 from gridisc.config import parse_argv, resolve
-from gridisc.errors import ConfigError
 
 ORBIT = 2 * math.pi
 # Q = c_s Omega / (pi Sigma) = h0 / (pi sigma0) r^-1 here: Q_min = 2 at the outer edge r = 2.5

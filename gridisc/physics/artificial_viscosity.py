@@ -11,8 +11,8 @@ the compressing cells. Standard q = 1.41; q < 1 under-heats shocks.
 
 History (2D scenes): ``e_av_heat``, the total energy the viscosity has added since t = 0, the sum of the
 cell field ``e_av_heat`` (cumulative e_after - e_before of every step, per area; saved,
-restored on a restart and on a retried step) times vol_c dphi. Cost: a copy of e and one
-pass per step.
+restored on a restart and on a retried step) times vol_c dphi, with ``budget=true``
+(:mod:`gridisc.physics._budget`). Cost then: a copy of e and one pass per step.
 """
 from __future__ import annotations
 
@@ -21,10 +21,10 @@ import dataclasses
 import numpy as np
 
 from ..kernels.azimuthal import apply_vnr_azimuthal
-from ..kernels.cooling import add_change, add_change_p
 from ..kernels.radial import apply_vnr_radial, apply_vnr_radial_p
 from ..params import param
-from .base import FieldSpec, Operator
+from ._budget import EnergyBudget, budget_field
+from .base import Operator
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,16 +41,16 @@ class ArtificialViscosity(Operator):
     slot = "artificial_viscosity"
     Params = Params
     fields = ("sigma", "e", "vr",
-              FieldSpec("e_av_heat", centring="cell", units="M_star t0^-2",
-                        doc="cumulative internal energy per area added by the artificial "
-                        "viscosity", boundaries=True, save=True, needs_2d=True))
-
-    @classmethod
-    def fields_for(cls, params):
-        return cls.fields if params is not None and params.budget else cls.fields[:3]
+              budget_field("e_av_heat", "cumulative internal energy per area added by the "
+                           "artificial viscosity"))
     reads = ("sigma", "vr", "vphi")
     writes = ("vr", "vphi", "e")
     rate_terms = ("artificial_viscosity",)
+
+    @classmethod
+    def fields_for(cls, params):
+        """The budget field only with ``budget``."""
+        return cls.fields if params is not None and params.budget else cls.fields[:3]
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -60,27 +60,18 @@ class ArtificialViscosity(Operator):
         self.inv_dr_f = 1.0 / grid.dr_f
         self.two_d = self.ctx.azimuthal
         self._radial = apply_vnr_radial_p if self.two_d else apply_vnr_radial
-        self._vol = grid.vol_c[grid.active] * grid.dphi
-        self._add = add_change if grid.is_1d else add_change_p
-        self._count = self.ctx.azimuthal and self.params.budget    # 2D, when asked
-        self._before = np.zeros((grid.n, grid.nphi) if self._count else (0, 0))
+        self.budget = EnergyBudget(self, "e_av_heat")
 
     def apply(self, state, dt):
         g = self.grid
-        if self._count:
-            np.copyto(self._before, state["e"])
+        self.budget.start(state["e"])
         self._radial(state["sigma"], self.q2, g.dr_c, self.inv_dr_f, dt, g.i0, g.i1,
                      state["vr"], state["e"], self.qv)
         if self.two_d:
             apply_vnr_azimuthal(state["sigma"], self.q2, g.r_c, g.dphi, dt, g.i0, g.i1,
                                 state["vphi"], state["e"], self.qv)
-        if self._count:
-            self._add(state["e"], self._before, g.i0, g.i1, state["e_av_heat"])
+        self.budget.end(state)
 
     def history(self):
-        """e_av_heat: the cumulative energy added by the viscosity (see the module doc)."""
-        if not self._count:
-            return {}
-        return {"e_av_heat": lambda grid, state, eos, params:
-                self.ctx.comm.sum(float(np.sum(state["e_av_heat"][grid.active]
-                                               * self._vol[:, None])))}
+        """e_av_heat (with ``budget``): the cumulative energy added by the viscosity."""
+        return self.budget.history()

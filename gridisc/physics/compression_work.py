@@ -8,19 +8,19 @@ in a 2D scene) from the face velocities after the force and viscosity updates. N
 
 History (2D scenes): ``e_pdv``, the total energy compression has added (negative for expansion) since
 t = 0: the sum of the cell field ``e_pdv`` (cumulative change of e per step, per area; saved,
-restored on a restart and a retried step) times vol_c dphi. Cost: a copy of e and one pass.
+restored on a restart and a retried step) times vol_c dphi, with ``budget=true``
+(:mod:`gridisc.physics._budget`). Cost then: a copy of e and one pass.
 """
 from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
 
 from ..kernels.azimuthal import apply_compression_work_2d
 from ..kernels.radial import apply_compression_work_radial
-from ..kernels.cooling import add_change, add_change_p
 from ..params import param
-from .base import FieldSpec, Operator
+from ._budget import EnergyBudget, budget_field
+from .base import Operator
 
 
 @dataclasses.dataclass(frozen=True)
@@ -35,28 +35,23 @@ class CompressionWork(Operator):
     slot = "compression_work"
     Params = Params
     fields = ("e", "vr",
-              FieldSpec("e_pdv", centring="cell", units="M_star t0^-2",
-                        doc="cumulative internal energy per area added by compression work "
-                        "(negative: expansion)", boundaries=True, save=True, needs_2d=True))
-
-    @classmethod
-    def fields_for(cls, params):
-        return cls.fields if params is not None and params.budget else cls.fields[:2]
+              budget_field("e_pdv", "cumulative internal energy per area added by "
+                           "compression work (negative: expansion)"))
     reads = ("e", "vr", "vphi")
     writes = ("e",)
 
+    @classmethod
+    def fields_for(cls, params):
+        """The budget field only with ``budget``."""
+        return cls.fields if params is not None and params.budget else cls.fields[:2]
+
     def __init__(self, ctx):
         super().__init__(ctx)
-        self._vol = self.grid.vol_c[self.grid.active] * self.grid.dphi
-        self._add = add_change if self.grid.is_1d else add_change_p
-        self._count = self.ctx.azimuthal and self.params.budget    # 2D, when asked
-        g = self.grid
-        self._before = np.zeros((g.n, g.nphi) if self._count else (0, 0))
+        self.budget = EnergyBudget(self, "e_pdv")
 
     def apply(self, state, dt):
         g = self.grid
-        if self._count:
-            np.copyto(self._before, state["e"])
+        self.budget.start(state["e"])
         fac = 0.5 * dt * (self.eos.gamma - 1.0)
         if not self.ctx.azimuthal:
             apply_compression_work_radial(state["vr"], g.area_f, g.vol_c, fac, g.i0, g.i1,
@@ -64,13 +59,8 @@ class CompressionWork(Operator):
         else:
             apply_compression_work_2d(state["vr"], state["vphi"], g.area_f, g.vol_c, g.r_c,
                                       g.dphi, fac, g.i0, g.i1, state["e"])
-        if self._count:
-            self._add(state["e"], self._before, g.i0, g.i1, state["e_pdv"])
+        self.budget.end(state)
 
     def history(self):
-        """e_pdv: the cumulative compression work (see the module doc)."""
-        if not self._count:
-            return {}
-        return {"e_pdv": lambda grid, state, eos, params:
-                self.ctx.comm.sum(float(np.sum(state["e_pdv"][grid.active]
-                                               * self._vol[:, None])))}
+        """e_pdv (with ``budget``): the cumulative compression work."""
+        return self.budget.history()
