@@ -1,23 +1,8 @@
-"""Self-gravity dynamics: axisymmetric ring waves follow the softened WKB dispersion relation.
+"""Self-gravity dynamics: axisymmetric ring waves follow the softened WKB dispersion relation
+omega^2 = kappa^2 - 2 pi G Sigma |k| e^{-|k| eps} + c_s^2 k^2 (eps = eps_hat r).
 
-    omega^2 = kappa^2 - 2 pi G Sigma |k| e^{-|k| eps} + c_s^2 k^2      (eps = eps_hat r)
-
-The disc: the ``disc`` scene on a 1D log grid (nphi = 1, ``self_gravity.mode=axisymmetric``),
-an annulus r = 0.85-1.15 with h = 0.005, Sigma ~ r^-2 and c_s ~ r^-1/2 (so Q is uniform), in
-its discrete equilibrium with self-gravity. The perturbation: dSigma/Sigma = A cos(k (r - rmin))
-with kL = n pi (a standing wave, vr = 0 at both walls), e perturbed adiabatically, and
-dvphi = kappa^2/(2 Omega k) A sin(k (r - rmin)), which makes the potential-vorticity
-perturbation zero (without it a zero-frequency vortensity mode rides along with half the
-amplitude). What makes the WKB relation apply: kr ~ 160 >> 1, a wavelength (~0.04) that is
-short against the scale of Sigma, c_s and Omega, walls 30 H away from the measuring window
-at r = 1, and a measurement over few periods, because omega varies with r and a standing wave
-phase-mixes (dk/dt = -d omega/dr): with h = 0.01 and 3 periods omega^2 came out 4 % high
-with or without self-gravity, converged in nr and dt; with h = 0.005, 1.5 periods, 0.05 %.
-The measurement itself is in gridisc/analysis/self_gravity_waves.py (also drawn in the docs).
-
-kappa in the theory is the *actual* epicyclic frequency of the equilibrium, kappa^2 =
-d(r vphi)^2/dr / r^3 of the balanced vphi (which includes the disc's own gravity and the
-pressure): with the Keplerian kappa = Omega_K the growth rate at Q = 0.6 would be 10 % off.
+The set-up, and what makes the WKB relation apply here, are in the docstring of
+:mod:`gridisc.analysis.self_gravity_waves`, which makes and measures the runs.
 """
 import math
 
