@@ -265,7 +265,7 @@ def test_operator_adds_to_the_accumulators(grid, sigma, fft):
     assert e < 0 and e == op.field.energy(sigma)
     attrs = op.snapshot_attrs()
     assert attrs == {"self_gravity_kernel": "plummer", "self_gravity_mode": "full",
-                     "self_gravity_eps": pytest.approx(0.015)}
+                     "self_gravity_eps": pytest.approx(0.015), "self_gravity_h": 0.05}
     with pytest.raises(ConfigError, match="mode=axisymmetric"):
         SelfGravity(SimpleNamespace(grid=grid, eos=None, params=Params(), fft=fft,
                                     azimuthal=False, threads=1, gm=1.0))
@@ -305,3 +305,20 @@ def test_patient_planning_gives_the_same_field(grid, sigma, tmp_path):
     assert rel(gb, ga) < 1e-13 and rel(pb, pa) < 1e-13
     with pytest.raises(ConfigError, match="fft effort"):
         FFTProvider(wisdom=False).real_fft((8,), effort="FFTW_SLOW")
+
+
+def test_set_h_rebuilds_the_same_kernels(grid, sigma, fft):
+    """A field rebuilt for another h equals one built for that h from the start, bit for bit."""
+    a = SelfGravityField(grid, Params(h=0.05), fft)
+    a.set_h(0.03)
+    b = SelfGravityField(grid, Params(h=0.03), fft)
+    ga, gb = (np.zeros((grid.n, grid.nphi)) for _ in range(2))
+    pa, pb = (np.zeros((grid.n, grid.nphi)) for _ in range(2))
+    a.compute(sigma, ga, pa)
+    b.compute(sigma, gb, pb)
+    assert a.eps_hat == b.eps_hat == pytest.approx(0.3 * 0.03)
+    assert np.array_equal(ga, gb) and np.array_equal(pa, pb)
+    c = SelfGravityField(grid, Params(h=0.05), fft)
+    gc = np.zeros_like(ga)
+    c.compute(sigma, gc, None)
+    assert not np.allclose(gc, ga)            # the softening really changed the field

@@ -78,3 +78,25 @@ def test_bad_input(tmp_path, capsys, words, msg):
     assert main(words + [f"outdir={tmp_path / 'o'}"]) == 2
     err = capsys.readouterr().err.strip()
     assert msg in err and len(err.splitlines()) == 1, err
+
+
+def test_softening_follows_a_cooling_disc(run, tmp_path):
+    """With self_gravity.adapt_every the kernels follow the disc's mass-weighted aspect ratio
+    as beta cooling lowers it; a restart continues bit for bit (h and the step count are the
+    operator's run state)."""
+    import glob
+    words = ["problem=fragmentation", "res=16", "orbits=0.1", "outputs=20", "beta=2", "floor=0.2",
+             "self_gravity.adapt_every=5", "history_every=1"]
+    s, sim = run(*words, name="adapt")
+    snaps = sorted(glob.glob(s["outdir"] + "/snapshots/*.h5"))
+    h = [gridisc.load(f).attrs["self_gravity_h"] for f in snaps]
+    assert h[-1] < 0.9 * h[0]                          # it cooled, and the softening followed
+    assert all(b <= a for a, b in zip(h, h[1:]))       # monotone while cooling
+    op = next(o for o in sim.solver.operators if o.name == "self_gravity")
+    assert op.field.h == pytest.approx(op.disc_h(sim.solver.state), rel=2e-2)
+    # restart from the middle: the same final state, bit for bit
+    part, _ = run(f"restart={snaps[len(snaps) // 2]}", name="cont")
+    a, b = gridisc.load(s["outdir"]), gridisc.load(tmp_path / "cont")
+    assert a.step == b.step
+    for k in a.fields:
+        assert np.array_equal(a[k], b[k]), k

@@ -46,7 +46,7 @@ import math
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, PhysicalStateError
 from ..fft import FFTProvider
 from ..kernels import self_gravity as K
 from ..params import param
@@ -77,6 +77,13 @@ class Params:
     h: float = param(0.05, "the one disc aspect ratio in eps_hat = eps_h h and in the "
                      "symmetric kernel's lam, chi; a scene sets it from its reference aspect "
                      "ratio", lo=0.0, lo_open=True)
+    adapt_every: int = param(0, "every this many steps, re-measure h as the disc's mass-weighted "
+                             "aspect ratio (adiabatic c_s / v_K) and re-transform the kernels "
+                             "if it changed by more than adapt_tol, so the softening follows a "
+                             "cooling disc (as FargoCPT does); 0: h stays fixed (FARGO-ADSG)",
+                             lo=0)
+    adapt_tol: float = param(1e-3, "relative change of the measured h that rebuilds the kernels",
+                             lo=0.0)
 
 
 def symmetric_coefficients(h: float) -> tuple[float, float]:
@@ -133,13 +140,7 @@ class SelfGravityField:
         x = grid.r_c[i0:i1] / self.r0
         self.w_r_in = np.sqrt(x)
         self.w_phi_in = x ** 1.5
-        if params.kernel == "plummer":
-            self.eps_hat = params.eps_h * params.h
-            eps2, lam2, chi2 = self.eps_hat ** 2, 0.0, 0.0
-        else:
-            lam, chi = symmetric_coefficients(params.h)
-            self.eps_hat = chi
-            eps2, lam2, chi2 = 0.0, lam * lam, chi * chi
+        if params.kernel != "plummer":
             ratio = grid.rmax / grid.rmin
             if abs(ratio - 12.5) > 2.0:
                 log.warning("self_gravity kernel=symmetric: its lam, chi were fitted for "
@@ -147,6 +148,38 @@ class SelfGravityField:
         self.full = params.mode == "full"
         self.nphi_kernel = nphi if nphi > 1 else max(4, round(2 * math.pi / self.du))
         self.dphi_kernel = 2 * math.pi / self.nphi_kernel
+        c = -self.du * self.dphi_kernel                          # -G du dphi, G = 1
+        self.w_r_out = c / np.sqrt(x)
+        self.w_phi_out = c / x ** 1.5
+        t0 = self.fft.planning_time
+        if self.full:       # one plan for both components, in turn: half the memory traffic
+            self._pr = self.fft.padded_real_fft(nr, nphi,
+                                                "FFTW_" + params.planning.upper())
+        else:
+            self._pr = self.fft.real_fft((2 * nr,))
+        self.planning_time = self.fft.planning_time - t0
+        self._khat_r = self._khat_phi = None
+        self.set_h(params.h)
+        self._fill = K.fill_reduced_density_parallel if parallel else K.fill_reduced_density
+        self._rfaces = K.radial_faces_parallel if parallel else K.radial_faces
+        self._pfaces = K.azimuthal_faces_parallel if parallel else K.azimuthal_faces
+
+    def set_h(self, h: float) -> None:
+        """(Re)build the kernel tables and their transforms for the aspect ratio h (at
+        construction, and when ``adapt_every`` finds that the disc's h has changed)."""
+        p = self.params
+        self.h = float(h)
+        if p.kernel == "plummer":
+            self.eps_hat = p.eps_h * self.h
+            eps2, lam2, chi2 = self.eps_hat ** 2, 0.0, 0.0
+        else:
+            lam, chi = symmetric_coefficients(self.h)
+            if not chi > 0:
+                raise PhysicalStateError(f"self_gravity: the disc's aspect ratio h = {h:.4g} "
+                                         f"gives chi <= 0 for kernel=symmetric")
+            self.eps_hat = chi
+            eps2, lam2, chi2 = 0.0, lam * lam, chi * chi
+        nr = self.nr
         k = np.arange(2 * nr)
         u = np.where(k <= nr, k, k - 2 * nr) * self.du
         phi = np.arange(self.nphi_kernel) * self.dphi_kernel
@@ -155,29 +188,19 @@ class SelfGravityField:
         K.fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot)
         self.self_cell = (float(kr[0, 0]), float(kpot[0, 0]))   # what the compensation removes
         kr[0, 0] = kphi[0, 0] = kpot[0, 0] = 0.0                 # the self-force compensation
-        c = -self.du * self.dphi_kernel                          # -G du dphi, G = 1
-        self.w_r_out = c / np.sqrt(x)
-        self.w_phi_out = c / x ** 1.5
         self._kpot = kpot if self.full else kpot.sum(axis=1)
         self._kpot_hat = None
-        t0 = self.fft.planning_time
-        if self.full:       # one plan for both components, in turn: half the memory traffic
-            self._pr = self.fft.padded_real_fft(nr, nphi,
-                                                "FFTW_" + params.planning.upper())
-            self._khat_r = self._transform(kr)
-            self._khat_phi = self._transform(kphi)
+        if self.full:
+            self._khat_r = self._transform(kr, self._khat_r)
+            self._khat_phi = self._transform(kphi, self._khat_phi)
         else:
-            self._pr = self.fft.real_fft((2 * nr,))
-            self._khat_r = self._transform(kr.sum(axis=1))
-        self.planning_time = self.fft.planning_time - t0
-        self._fill = K.fill_reduced_density_parallel if parallel else K.fill_reduced_density
-        self._rfaces = K.radial_faces_parallel if parallel else K.radial_faces
-        self._pfaces = K.azimuthal_faces_parallel if parallel else K.azimuthal_faces
+            self._khat_r = self._transform(kr.sum(axis=1), self._khat_r)
 
-    def _transform(self, table):
-        """The kernel's transform (once, numpy) with the inverse FFT's 1/N folded in."""
+    def _transform(self, table, out=None):
+        """The kernel's transform (numpy) with the inverse FFT's 1/N folded in, into ``out``
+        (reused on a rebuild) or a new aligned array."""
         spec = np.fft.rfftn(table, axes=tuple(range(table.ndim)))
-        hat = self.fft.empty_aligned(spec.shape, np.complex128)
+        hat = out if out is not None else self.fft.empty_aligned(spec.shape, np.complex128)
         np.multiply(spec, 1.0 / table.size, out=hat)
         return hat
 
@@ -289,8 +312,30 @@ class SelfGravity(Operator):
                      f" (saved in {where}: the next run of this size plans at once)"
                      if where else "")
         self.add_phi = ctx.azimuthal and self.field.full
+        self.steps = 0                     # run state: steps since t = 0, and the h in use
+        if self.params.adapt_every > 0:
+            if ctx.gm is None:
+                raise ConfigError("self_gravity.adapt_every needs point_mass (h = c_s / v_K)")
+            g = ctx.grid
+            self._vk = np.sqrt(ctx.gm / g.r_c[g.active])[:, None]
+            self._area = (g.vol_c[g.active] * g.dphi)[:, None]
+
+    def disc_h(self, state) -> float:
+        """The mass-weighted aspect ratio sum(m c_s/v_K) / sum(m), adiabatic c_s."""
+        g, gam = self.grid, self.eos.gamma
+        sig, e = state["sigma"][g.active], state["e"][g.active]
+        m = sig * self._area
+        cs = np.sqrt(gam * (gam - 1.0) * e / sig)
+        comm = self.ctx.comm
+        return comm.sum(float(np.sum(m * cs / self._vk))) / comm.sum(float(np.sum(m)))
 
     def apply(self, state, dt):
+        every = self.params.adapt_every
+        if every > 0 and self.steps > 0 and self.steps % every == 0:
+            h = self.disc_h(state)
+            if abs(h / self.field.h - 1.0) > self.params.adapt_tol:
+                self.field.set_h(h)
+        self.steps += 1
         g_r = state["g_sg_r"]
         g_phi = state["g_sg_phi"] if self.ctx.azimuthal else None
         self.field.compute(state["sigma"], g_r, g_phi)
@@ -309,4 +354,13 @@ class SelfGravity(Operator):
     def snapshot_attrs(self):
         p = self.params
         return {"self_gravity_kernel": p.kernel, "self_gravity_mode": p.mode,
-                "self_gravity_eps": self.field.eps_hat}
+                "self_gravity_eps": self.field.eps_hat, "self_gravity_h": self.field.h}
+
+    def run_state(self):
+        return {"steps": float(self.steps), "h": self.field.h}
+
+    def load_run_state(self, values):
+        self.steps = int(values.get("steps", self.steps))
+        h = float(values.get("h", self.field.h))
+        if h != self.field.h:
+            self.field.set_h(h)
