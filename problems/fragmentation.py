@@ -16,7 +16,11 @@ towards the initial state. Grid: logarithmic (required), ``res`` radial cells an
 (near-square cells: res = 128 gives 192, 256 -> 384, 512 -> 768); ``grid.nr`` alone keeps
 res's nphi (a warning says so). ``self_gravity.h`` is the
 disc's mass-weighted aspect ratio int (c_s/v_K) Sigma r dr / int Sigma r dr (0.077 with the
-defaults; the Plummer softening is eps_h h r), unless given.
+defaults; the Plummer softening is eps_h h r), unless given, and it follows the disc as it
+cools: ``self_gravity.adapt_every`` = 20 re-measures it every 20 steps. ``beta_cooling.floor``
+= 0.1: cooling stops at a tenth of the initial temperature of each ring, which binds only in
+the stable inner disc (without it, at res = 128, that disc cools 500-fold and the run fails;
+``floor=0`` gives pure beta cooling).
 
 Initial state: vr = 0, vphi from the *discrete* radial balance of the ZEUS source step (star
 + the disc's own FFT field of the initial axisymmetric Sigma, pressure, curvature;
@@ -147,7 +151,11 @@ def DEFAULTS(params):
             "run.tmax": params.orbits * t_out, "io.dt_out": t_out / params.outputs,
             "run.dt_floor": 1e-3,
             # the heating budget of the history: the AV and compression counters
-            "artificial_viscosity.budget": True, "compression_work.budget": True}
+            "artificial_viscosity.budget": True, "compression_work.budget": True,
+            # the softening follows the cooling disc's aspect ratio (docs/self_gravity.md),
+            # and a temperature floor keeps the stable inner disc (Q >> 1) from cooling to
+            # nothing (docs/fragmentation.md)
+            "self_gravity.adapt_every": 20, "beta_cooling.floor": 0.1}
 
 
 def validate(cfg):
