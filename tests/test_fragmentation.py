@@ -138,9 +138,9 @@ def _long(run, beta, orbits, res, name, *extra):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the issue's expectation; measured: no fragment at "
-                   "res <= 128 (1.4 cells per H where Q first drops below 1; "
-                   "docs/fragmentation.md). strict: a pass is reported, so it is looked at")
+@pytest.mark.xfail(strict=True, reason="the issue's expectation; measured: no fragment within "
+                   "4-5 outer orbits at res <= 256, gravito-turbulent once the softening "
+                   "follows h (docs/fragmentation.md). strict: a pass is reported")
 def test_beta3_fragments(run):
     # the claim. Measured (docs/fragmentation.md): it FAILS here - res 64 gives only
     # single-cell candidates in the inner disc, res 128 stops at 4.0 outer orbits with a
@@ -154,9 +154,9 @@ def test_beta3_fragments(run):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the issue's expectation; measured: alpha_mean = 1.1e-3 "
-                   "against alpha_gammie = 0.02 at res 64, the heating is the artificial "
-                   "viscosity's (docs/fragmentation.md)")
+@pytest.mark.xfail(strict=True, reason="the issue's expectation; measured: not quasi-steady "
+                   "at res 64 (alpha_mean 1.1e-3 against alpha_gammie 0.02 before the "
+                   "softening followed h, still failing with it; docs/fragmentation.md)")
 def test_beta20_settles_with_gammies_alpha(run):
     # the outer cooling time is beta / Omega(r_out) = 3.2 outer orbits: give the disc several.
     # Measured: no fragment, but alpha_mean = 1.1e-3 (alpha_reyn noisy) vs alpha_gammie = 0.02,
