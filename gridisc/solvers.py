@@ -9,6 +9,7 @@ step)``, ``fields() -> {name: (active array, centring)}``, ``load_fields(...)``,
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -111,6 +112,8 @@ class Solution:
     vr_faces: np.ndarray | None = None      # vr where the solver keeps it (ZEUS: inner faces)
     gm: float | None = None                 # G M of the point mass, if the scene has one
     initial: "Solution | None" = None       # the same at t = 0
+    config: Any = None                      # the run's resolved configuration
+    attrs: dict = dataclasses.field(default_factory=dict)   # the operators' snapshot_attrs
 
     @property
     def dr(self) -> np.ndarray:
@@ -218,6 +221,7 @@ class ZeusSolver:
     name = "zeus"
 
     def __init__(self, cfg, problem):
+        self.cfg = cfg
         self.grid = grid = Grid.from_config(cfg.grid)
         self.eos = eos = IdealGas(cfg.eos.gamma)
         params = cfg.get(problem.name)
@@ -368,7 +372,7 @@ class ZeusSolver:
                         p=self.eos.pressure(s["e"][a]), vr=vr_c, vphi=vphi_c,
                         gamma=self.eos.gamma, geometry=g.geometry,
                         vr_faces=vr[g.i0:g.i1].copy(), initial=getattr(self, "initial", None),
-                        gm=self.gm)
+                        gm=self.gm, config=self.cfg, attrs=self.snapshot_attrs())
 
     def diagnostics(self) -> dict[str, float]:
         g, s = self.grid, self.state

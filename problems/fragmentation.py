@@ -55,6 +55,7 @@ ends the run once a fragment is confirmed. See docs/fragmentation.md.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
 
@@ -192,30 +193,38 @@ def time_unit(cfg):
     return ("outer orbits", outer_orbit(p))
 
 
-# per-run constants the output hooks need, keyed by the run's grid (Solution.r_f is a view of
-# grid.r_f); the grid array is kept with them so its id cannot be reused while they live
-_RUNS: dict[int, dict] = {}
+@functools.lru_cache(maxsize=2)
+def _sg_field(grid_section, sg_params):
+    """The self-gravity field the diagnostics use: the operator's (same grid and parameters),
+    built once per run's grid; its h is set to the operator's current one at each output."""
+    from gridisc.grid import Grid
+    from gridisc.physics.self_gravity import SelfGravityField
+    return SelfGravityField(Grid.from_config(grid_section), sg_params)
 
 
-def _run_of(solution) -> dict:
-    base = solution.r_f.base if solution.r_f.base is not None else solution.r_f
-    return _RUNS.get(id(base), {})
+def _field_of(sol):
+    """(field, grid) with the softening the operator uses now (it follows h with adapt_every),
+    or (None, None) without self-gravity."""
+    cfg = sol.config
+    if cfg is None or "self_gravity" not in cfg.physics:
+        return None, None
+    sg = cfg.self_gravity
+    field = _sg_field(cfg.grid, sg)        # the run's grid and parameters (h as configured)
+    h = sol.attrs.get("self_gravity_h", sg.h)
+    if field.h != h:
+        field.set_h(h)
+    return field, field.grid
 
 
 def initial_state(grid, params, eos, ctx):
-    from gridisc.equilibrium import balanced_vphi
+    from gridisc.equilibrium import balanced_vphi, self_gravity_of
     from gridisc.physics.point_mass import point_mass_acceleration
-    from gridisc.physics.self_gravity import SelfGravityField
     r = grid.r_cells
     gm = ctx.gm
     sigma = sigma0(params) * r ** -params.p
     p = sigma * sound_speed2(params, r) / eos.gamma
     e = eos.energy(p)
-    field = SelfGravityField(grid, ctx.config.self_gravity, ctx.fft)
-    s2 = np.repeat(sigma[:, None], grid.nphi, axis=1)
-    g2 = np.zeros_like(s2)
-    field.compute(s2, g2, None)
-    g_sg = g2.mean(axis=1)
+    g_sg = self_gravity_of(grid, sigma, ctx)
     gr = point_mass_acceleration(grid.r_vr, gm, ctx.smoothing) + g_sg
     w_target = gm / r - (params.p + params.t_slope) * p / sigma \
         - r * 0.5 * (g_sg + np.append(g_sg[1:], g_sg[-1]))
@@ -232,10 +241,6 @@ def initial_state(grid, params, eos, ctx):
     if params.noise > 0:
         f = 1.0 + params.noise * ctx.rng.uniform(-1.0, 1.0, sigma2.shape)
         sigma2, e2 = sigma2 * f, e2 * f
-    beta = ctx.config.beta_cooling
-    _RUNS[id(grid.r_f)] = {"grid": grid, "r_f": grid.r_f, "field": field,
-                           "beta": beta.beta, "beta_slope": beta.beta_slope,
-                           "omega_frame": grid.omega_frame}
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
 
 
@@ -311,14 +316,13 @@ def on_output(sol, params, memo):
     """Radial profiles for the snapshot; the band alphas and the fragment tracker in the memo."""
     from gridisc.analysis.disc_diagnostics import (alpha_profiles, band_mean, sigma_contrast,
                                                    toomre_q_rings)
-    run = _run_of(sol)
     gamma, gm = sol.gamma, sol.gm
+    omega_frame = sol.config.grid.omega_frame
     e = sol.p / (gamma - 1.0)
     g_r = g_phi = None
-    field = run.get("field")
+    field, grid = _field_of(sol)
     eps_hat = getattr(field, "eps_hat", 0.0)
     if field is not None:
-        grid = run["grid"]
         full = np.zeros((grid.n, grid.nphi))
         full[grid.active] = sol.sigma
         g_r, g_phi = field.compute_centres(full)
@@ -340,9 +344,9 @@ def on_output(sol, params, memo):
     phi_c = (np.arange(nphi) + 0.5) * (2.0 * math.pi / nphi)
     det = _detector(params)
     clumps = find_clumps(sol.r, phi_c, sol.r_f, sol.sigma, sol.vr, sol.vphi, e, gamma, gm,
-                         eps_hat, det, omega_frame=run.get("omega_frame", 0.0))
+                         eps_hat, det, omega_frame=omega_frame)
     tracker = FragmentTracker.from_json(memo.get("tracker", {}), det)
-    tracker.update(sol.t, clumps, gm, omega_frame=run.get("omega_frame", 0.0))
+    tracker.update(sol.t, clumps, gm, omega_frame=omega_frame)
     memo["tracker"] = tracker.to_json()
     memo["candidates"] = [c.to_dict() for c in clumps]
     if params.stop_on_fragment and tracker.confirmed() and "stop" not in memo:
@@ -376,13 +380,13 @@ def analyse(sol, params, memo):
     alpha_mean = float(np.mean(alpha)) if len(alpha) >= 3 else float("nan")
     quasi = bool(not fragmented and not collapsed and len(alpha) >= 3 and alpha_mean > 0
                  and np.std(alpha) < 0.5 * alpha_mean)
-    run = _run_of(sol)
-    beta = run.get("beta", float("nan"))
+    cooling = sol.config.beta_cooling
+    beta = cooling.beta
     out = {"fragmented": fragmented, "t_fragment": t_frag,
            "t_fragment_orbits": None if t_frag is None else t_frag / outer_orbit(params),
            "clumps": clumps, "n_clumps": len(clumps), "collapsed": collapsed,
            "quasi_steady": quasi, "alpha_mean": alpha_mean, "n_settled_outputs": int(len(alpha)),
            "alpha_gammie": 4.0 / (9.0 * sol.gamma * (sol.gamma - 1.0) * beta)}
-    if run.get("beta_slope", 0.0) != 0.0:
+    if cooling.beta_slope != 0.0:
         out["alpha_gammie_note"] = "beta varies with r: alpha_gammie uses beta at r0"
     return out

@@ -188,3 +188,15 @@ def test_restart_continues_exactly(run):
     hb = gridisc.load_history(part["outdir"], pandas=False)
     for col in ("e_cooled", "e_av_heat", "e_pdv", "alpha_grav"):
         assert np.array_equal(ha[col][-1:], hb[col][-1:]), col
+
+
+def test_diagnostics_use_the_operators_current_softening(run):
+    """The detector's and alpha_grav's self-gravity follow the softening the operator uses
+    now (it changes with self_gravity.adapt_every as the disc cools), not the initial one."""
+    from gridisc.problems import get
+    s, sim = run("problem=fragmentation", "res=16", "orbits=0.1", "outputs=4", "beta=2",
+                 "floor=0.2", "self_gravity.adapt_every=5", name="soft")
+    op = next(o for o in sim.solver.operators if o.name == "self_gravity")
+    assert op.field.h < 0.95 * sim.cfg.self_gravity.h          # it did follow the disc
+    field, _ = get("fragmentation").module._field_of(sim.solver.solution(s["t"]))
+    assert field.h == op.field.h and field.eps_hat == op.field.eps_hat
