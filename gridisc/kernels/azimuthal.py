@@ -141,23 +141,46 @@ def apply_compression_work_2d(vr, vphi, area_f, vol_c, r_c, dphi, fac, i0, i1, e
 
 
 @jit
-def _ring_fluxes(rho, q, nu, i, fm, fe):
+def _ring_slopes(a, i, out):
+    """out[i, c] = van Leer slope of a along ring i at every cell c (periodic), from
+    a[i, c] - a[i, c-1] and a[i, c+1] - a[i, c]. The interior loop has no index wrap, so it
+    vectorises and the limiter's sign test becomes a select: in a noisy disc the branch
+    mispredicted about half the time."""
+    nphi = a.shape[1]
+    if nphi < 2:
+        out[i, 0] = 0.0
+        return
+    out[i, 0] = _vl(a[i, 0] - a[i, nphi - 1], a[i, 1] - a[i, 0])
+    for c in range(1, nphi - 1):
+        out[i, c] = _vl(a[i, c] - a[i, c - 1], a[i, c + 1] - a[i, c])
+    out[i, nphi - 1] = _vl(a[i, nphi - 1] - a[i, nphi - 2], a[i, 0] - a[i, nphi - 1])
+
+
+@jit
+def _ring_fluxes(rho, q, nu, i, fm, fe, s_rho, s_q):
     """Along ring (or vr row) i, at every phi face j with Courant number nu_ij: the van Leer
     upwind values rho* and q* (index units: a* = a_c + s_c (+-1/2 - nu/2), c = j-1 if nu > 0
-    else j, periodic), the density flux fm = rho* nu and the carried flux fe = fm q*."""
+    else j, periodic), the density flux fm = rho* nu and the carried flux fe = fm q*.
+    ``s_rho``, ``s_q``: scratch rows for the slopes (:func:`_ring_slopes`). Both upwind
+    candidates are formed and one is selected, so the face loop does not branch on the sign
+    of nu; the selected value is the same expression, bit for bit, as a branch would give."""
     nphi = rho.shape[1]
+    _ring_slopes(rho, i, s_rho)
+    _ring_slopes(q, i, s_q)
     for j in range(nphi):
         v = nu[i, j]
-        if v > 0.0:
-            c, sg = (j - 1 if j > 0 else nphi - 1), 0.5
-        else:
-            c, sg = j, -0.5
-        cm = c - 1 if c > 0 else nphi - 1
-        cp = c + 1 if c + 1 < nphi else 0
-        x = sg - 0.5 * v
-        r = rho[i, c] + _vl(rho[i, c] - rho[i, cm], rho[i, cp] - rho[i, c]) * x
+        cl = j - 1 if j > 0 else nphi - 1
+        xl = 0.5 - 0.5 * v
+        xr = -0.5 - 0.5 * v
+        rl = rho[i, cl] + s_rho[i, cl] * xl
+        rr = rho[i, j] + s_rho[i, j] * xr
+        ql = q[i, cl] + s_q[i, cl] * xl
+        qr = q[i, j] + s_q[i, j] * xr
+        up = v > 0.0
+        r = rl if up else rr
+        qs = ql if up else qr
         fm[i, j] = r * v
-        fe[i, j] = r * v * (q[i, c] + _vl(q[i, c] - q[i, cm], q[i, cp] - q[i, c]) * x)
+        fe[i, j] = r * v * qs
 
 
 @jitp
@@ -190,7 +213,7 @@ def transport_azimuthal(s_c, o_c, s_v, o_v, n_c, n_v, i0, i1, sigma, e, vr, vphi
         for j in range(nphi):
             nu[i, j] = s_v[i] * 0.5 * (vphi[i - 1, j] + vphi[i, j]) + o_v[i]
             spec[i, j] = 0.5 * (sigma[i - 1, j] + sigma[i, j])
-        _ring_fluxes(spec, vr, nu, i, fm, fe)
+        _ring_fluxes(spec, vr, nu, i, fm, fe, sn, g)     # sn, g: free rows here
         for j in range(nphi):
             jp = j + 1 if j + 1 < nphi else 0
             rn = spec[i, j] - (fm[i, jp] - fm[i, j])
@@ -201,19 +224,16 @@ def transport_azimuthal(s_c, o_c, s_v, o_v, n_c, n_v, i0, i1, sigma, e, vr, vphi
         for j in range(nphi):
             nu[i, j] = s_c[i] * vphi[i, j] + o_c[i]
             spec[i, j] = e[i, j] / sigma[i, j]
-        _ring_fluxes(sigma, spec, nu, i, fm, fe)
-        # angular momentum flux at the cell centres c (between faces c and c+1)
+        _ring_fluxes(sigma, spec, nu, i, fm, fe, sn, g)  # sn, g: free rows here
+        # angular momentum flux at the cell centres c (between faces c and c+1), vphi*
+        # upwinded from face c (nb > 0) or c+1; sn holds the vphi slopes until sn is written
+        _ring_slopes(vphi, i, sn)
         for c in range(nphi):
             cp = c + 1 if c + 1 < nphi else 0
             nb = 0.5 * (nu[i, c] + nu[i, cp])
-            if nb > 0.0:
-                k, sg = c, 0.5
-            else:
-                k, sg = cp, -0.5
-            km = k - 1 if k > 0 else nphi - 1
-            kp = k + 1 if k + 1 < nphi else 0
-            vs = vphi[i, k] + _vl(vphi[i, k] - vphi[i, km], vphi[i, kp] - vphi[i, k]) * \
-                (sg - 0.5 * nb)
+            vl_ = vphi[i, c] + sn[i, c] * (0.5 - 0.5 * nb)
+            vr_ = vphi[i, cp] + sn[i, cp] * (-0.5 - 0.5 * nb)
+            vs = vl_ if nb > 0.0 else vr_
             g[i, c] = 0.5 * (fm[i, c] + fm[i, cp]) * vs
         for j in range(nphi):
             jp = j + 1 if j + 1 < nphi else 0

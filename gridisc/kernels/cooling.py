@@ -34,13 +34,15 @@ def _beta_cool(vphi, sigma, r_c, omega_k, inv_beta, spec_floor, vol_c, dphi, ome
                 s += vphi[i, j]
             om_ring = abs(s / nphi + omega_frame * r) / r
         k = dt * ramp * inv_beta[i]
+        em_ring = math.expm1(-k * om_ring)    # one expm1 per ring unless Omega is per cell
         ring = 0.0
         for j in range(nphi):
-            om = om_ring
+            em = em_ring
             if mode == 2:
                 jp = j + 1 if j < nphi - 1 else 0
                 om = abs(0.5 * (vphi[i, j] + vphi[i, jp]) + omega_frame * r) / r
-            de = -e[i, j] * math.expm1(-k * om)
+                em = math.expm1(-k * om)
+            de = -e[i, j] * em
             ef = spec_floor[i] * sigma[i, j]
             if e[i, j] - de < ef:
                 de = e[i, j] - ef if e[i, j] > ef else 0.0
