@@ -27,7 +27,8 @@ def _fmt_time(s: float) -> str:
 class Progress:
     """A one-line progress display on a terminal; plain periodic log lines otherwise."""
 
-    def __init__(self, every_s: float, stream=sys.stderr):
+    def __init__(self, every_s: float, stream=None):
+        stream = sys.stderr if stream is None else stream    # the current one, not import-time's
         self.tty = stream.isatty()
         self.every_s = every_s
         self.stream = stream
