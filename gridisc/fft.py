@@ -1,7 +1,8 @@
 """The FFT provider: real-to-complex plans of a fixed shape that run in place, pyfftw or scipy.
 
 An :class:`FFTProvider` hands out :class:`RealFFT` plans (and :class:`PaddedRealFFT`, for
-data zero-padded to twice its rows, which never transforms the padding along the rows). A plan
+data zero-padded to twice its rows, which never transforms the padding along the rows, and
+:class:`PaddedConvolution`, two fixed-kernel convolutions of such data, blocked for cache). A plan
 owns two preallocated arrays, ``real`` (float64, the given shape) and ``spec`` (complex128, the
 last axis ``n // 2 + 1``), and transforms between them over *all* their axes (2D r2c/c2r, or
 1D for a 1D shape):
@@ -163,6 +164,117 @@ class PaddedRealFFT:
                                      workers=w)
 
 
+class PaddedConvolution:
+    """Two linear convolutions of one real (rows, ncols) array, zero-padded to 2 rows along
+    axis 0 and periodic along axis 1, with two fixed kernels: one forward transform, two
+    products, two inverses, blocked so that the radial transforms run in cache.
+
+    ``real`` (float64, (rows, ncols)) is the input; ``set_kernels(k0, k1)`` takes the two
+    kernels' spectra, (2 rows, ncols // 2 + 1) complex, as a :class:`RealFFT` of the padded
+    (2 rows, ncols) array gives them (with any normalisation folded in). Then:
+
+    - ``forward()``: r2c of ``real`` along axis 1 into ``head`` (rows, m); then, for each
+      block of B columns: gather (transposed, zero padding added), c2c along the padded axis,
+      the products with k0 and k1, two inverse c2c, and scatter of the data rows only, into
+      ``head0`` (k0) and ``head`` (k1: it reuses the input's columns, already consumed);
+    - ``inverse(0)`` / ``inverse(1)``: c2r of ``head0`` / ``head`` into ``real``: the first
+      ``rows`` rows of the unnormalised padded inverse DFT of spectrum x kernel (destroys
+      that head).
+
+    So ``inverse(i)`` leaves real = sum over the padded array's DFT of x_hat k_i e^{+...}, the
+    circular convolution of the padded data with the kernel table times ``size``. Against the
+    unblocked two-stage transform (in-place c2c over the whole (2 rows, m) spectrum, zeroed
+    padding, whole-array products), the blocked one moves far less memory: measured at
+    512x1024 with cold caches, 1 thread, about 3 ms less per step (14-17 ms against 17-21 ms
+    for the whole g_r and g_phi convolution; the machine is noisy). ``block`` = B columns
+    (32: two (32, 2 rows) complex blocks stay in a 2 MB L2 at rows = 512). The scipy backend
+    computes the same numbers with whole-array transforms.
+    """
+
+    def __init__(self, provider: "FFTProvider", rows: int, ncols: int,
+                 effort: str | None = None, block: int = 32):
+        from .kernels.fft_blocks import block_products, gather_block, scatter_block
+        self._gather, self._products, self._scatter = gather_block, block_products, \
+            scatter_block
+        self.rows, self.ncols = int(rows), int(ncols)
+        self.m = self.ncols // 2 + 1
+        self.block = max(1, min(int(block), self.m))
+        self.m_pad = self.block * -(-self.m // self.block)
+        self.shape = (2 * self.rows, self.ncols)
+        self.size = 2 * self.rows * self.ncols
+        self.backend = provider.backend
+        self._workers = provider.threads
+        z = provider.zeros_aligned
+        self.real = z((self.rows, self.ncols), np.float64)
+        self.head = z((self.rows, self.m), np.complex128)
+        self.head0 = z((self.rows, self.m), np.complex128)
+        self._kt = [np.zeros((self.m_pad, 2 * self.rows), np.complex128) for _ in range(2)]
+        t0 = time.perf_counter()
+        if self.backend == "pyfftw":
+            fftw, th = provider._pyfftw.FFTW, provider.threads
+            flags = (effort or provider.effort,)
+            self._ta = z((self.block, 2 * self.rows), np.complex128)
+            self._tb = z((self.block, 2 * self.rows), np.complex128)
+            self._r2c = fftw(self.real, self.head, axes=(1,), direction="FFTW_FORWARD",
+                             flags=flags, threads=th).execute
+            self._fa = fftw(self._ta, self._ta, axes=(1,), direction="FFTW_FORWARD",
+                            flags=flags, threads=th).execute
+            self._ia = fftw(self._ta, self._ta, axes=(1,), direction="FFTW_BACKWARD",
+                            flags=flags, threads=th).execute
+            self._ib = fftw(self._tb, self._tb, axes=(1,), direction="FFTW_BACKWARD",
+                            flags=flags, threads=th).execute
+            dflags = flags + ("FFTW_DESTROY_INPUT",)
+            self._c2r = [fftw(h, self.real, axes=(1,), direction="FFTW_BACKWARD",
+                              flags=dflags, threads=th).execute
+                         for h in (self.head0, self.head)]
+            # planning with MEASURE scribbles on the arrays: hand them back zeroed
+            for a in (self.real, self.head, self.head0, self._ta, self._tb):
+                a[...] = 0
+        else:
+            import scipy.fft
+            self._sfft = scipy.fft
+        self.planning_time = time.perf_counter() - t0
+
+    def set_kernels(self, k0: np.ndarray, k1: np.ndarray) -> None:
+        """The two kernels' padded spectra, (2 rows, ncols // 2 + 1) complex."""
+        for kt, k in zip(self._kt, (k0, k1)):
+            if k.shape != (2 * self.rows, self.m):
+                raise ValueError(f"kernel spectrum of shape {k.shape}, expected "
+                                 f"{(2 * self.rows, self.m)}")
+            kt[:self.m] = k.T
+            kt[self.m:] = 0.0
+
+    def forward(self) -> None:
+        if self.backend != "pyfftw":
+            f, w = self._sfft, self._workers
+            spec = np.zeros((2 * self.rows, self.m), np.complex128)
+            spec[:self.rows] = f.rfft(self.real, axis=1, workers=w)
+            spec = f.fft(spec, axis=0, workers=w)
+            for h, kt in zip((self.head0, self.head), self._kt):
+                h[...] = f.ifft(spec * kt[:self.m].T, axis=0, norm="forward",
+                                workers=w)[:self.rows]
+            return
+        self._r2c()
+        ta, tb, k0, k1 = self._ta, self._tb, self._kt[0], self._kt[1]
+        gather, products, scatter = self._gather, self._products, self._scatter
+        for c0 in range(0, self.m_pad, self.block):
+            gather(self.head, c0, ta)
+            self._fa()
+            products(k0, k1, c0, ta, tb)
+            self._ia()
+            self._ib()
+            scatter(tb, c0, self.head0)
+            scatter(ta, c0, self.head)
+
+    def inverse(self, which: int) -> None:
+        if self.backend == "pyfftw":
+            self._c2r[which]()
+        else:
+            h = self.head0 if which == 0 else self.head
+            self.real[...] = self._sfft.irfft(h, n=self.ncols, axis=1, norm="forward",
+                                              workers=self._workers)
+
+
 class FFTProvider:
     """Builds :class:`RealFFT` plans with one backend and thread count.
 
@@ -238,6 +350,14 @@ class FFTProvider:
         """A plan for (rows, ncols) real data zero-padded to (2 rows, ncols) (see the class).
         ``effort``: this plan's FFTW planner flag (default: the provider's)."""
         plan = PaddedRealFFT(self, rows, ncols, self._effort(effort))
+        self._planned(plan)
+        return plan
+
+    def padded_convolution(self, rows: int, ncols: int, effort: str | None = None,
+                           block: int = 32) -> PaddedConvolution:
+        """Two fixed-kernel convolutions of (rows, ncols) real data zero-padded to 2 rows
+        (see the class). ``effort``: this plan's FFTW planner flag (default: the provider's)."""
+        plan = PaddedConvolution(self, rows, ncols, self._effort(effort), block)
         self._planned(plan)
         return plan
 

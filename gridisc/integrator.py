@@ -175,6 +175,10 @@ class Integrator:
                 op.static_gravity(gr, gphi)
             if any(type(op).per_step for op in gravity):
                 self.gravity_static = {k: state[k].copy() for k in ("gr", "gphi") if k in state}
+                # the first per-step gravity source may write static + its share itself
+                first = next((op for op in self.sources if type(op).gravity), None)
+                taken = set(first.take_gravity_reset(self.gravity_static)) if first else set()
+                self._reset_keys = [k for k in self.gravity_static if k not in taken]
 
     def advance(self, dt: float, step: int, timed=None) -> None:
         """One step. ``timed(name, fn)`` (used by ``bench``) wraps each operator and each
@@ -191,7 +195,7 @@ class Integrator:
             bc.apply(ev)
 
         run("boundaries", boundaries)
-        if self.gravity_static:
+        if self.gravity_static and self._reset_keys:
             run("gravity_reset", self._reset_gravity)
         for op in self.sources:
             run(op.name, lambda op=op: op.apply(state, dt))
@@ -206,5 +210,5 @@ class Integrator:
             run("boundaries", boundaries)
 
     def _reset_gravity(self) -> None:
-        for k, static in self.gravity_static.items():
-            np.copyto(self.state[k], static)
+        for k in self._reset_keys:
+            np.copyto(self.state[k], self.gravity_static[k])

@@ -54,6 +54,31 @@ def test_padded_plan_equals_plan_of_padded_array(shape, wisdom):
         assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
 
 
+@pytest.mark.parametrize("backend", ["pyfftw", "scipy"])
+@pytest.mark.parametrize("shape, block", [((8, 12), 3), ((6, 10), 32), ((5, 9), 2)])
+def test_padded_convolution_equals_numpy(backend, shape, block, wisdom):
+    """Both products of the blocked convolution equal numpy's padded transforms (blocks that
+    divide m = ncols // 2 + 1 or not, and a block wider than m), and a second call with new
+    data gives the new answer (no state left in the blocks)."""
+    rows, ncols = shape
+    rng = np.random.default_rng(8)
+    kernels = [np.fft.rfftn(rng.normal(size=(2 * rows, ncols))) for _ in range(2)]
+    plan = FFTProvider(backend=backend, wisdom=wisdom).padded_convolution(rows, ncols,
+                                                                         block=block)
+    plan.set_kernels(*kernels)
+    for _ in range(2):
+        x = rng.normal(size=shape)
+        padded = np.zeros((2 * rows, ncols))
+        padded[:rows] = x
+        spec = np.fft.rfftn(padded)
+        plan.real[...] = x
+        plan.forward()
+        for which, k in enumerate(kernels):
+            ref = np.fft.irfftn(spec * k, s=padded.shape, axes=(0, 1))[:rows] * plan.size
+            plan.inverse(which)
+            assert np.abs(plan.real - ref).max() < ROUNDOFF * np.abs(ref).max()
+
+
 def test_pyfftw_plan_allocates_nothing_and_keeps_arrays(wisdom):
     plan = FFTProvider(backend="pyfftw", wisdom=wisdom).real_fft((8, 6))
     real, spec = plan.real, plan.spec

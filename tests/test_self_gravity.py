@@ -89,8 +89,23 @@ def test_faces_from_centres(grid, parallel):
     gr, gp = np.full((n, m), 9.0), np.full((n, m), 9.0)
     rfaces = K.radial_faces_parallel if parallel else K.radial_faces
     pfaces = K.azimuthal_faces_parallel if parallel else K.azimuthal_faces
-    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, gr)
-    pfaces(bp, wp, i0, i1, gp)
+    acc_r, acc_p = rng.normal(size=(n, m)), rng.normal(size=(n, m))
+    acc_r0, acc_p0 = acc_r.copy(), acc_p.copy()
+    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, K.STORE, gr, gr, acc_r)
+    pfaces(bp, wp, i0, i1, K.STORE, gp, gp, acc_p)
+    assert np.array_equal(acc_r, acc_r0) and np.array_equal(acc_p, acc_p0)   # not asked to add
+    gr2, gp2 = np.full((n, m), 9.0), np.full((n, m), 9.0)
+    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, K.ADD, gr, gr2, acc_r)
+    pfaces(bp, wp, i0, i1, K.ADD, gp, gp2, acc_p)
+    # the same values, and added to the accumulators on the active faces only (ghosts are 0)
+    assert np.array_equal(gr2, gr) and np.array_equal(gp2, gp)
+    assert np.array_equal(acc_r, acc_r0 + gr) and np.array_equal(acc_p, acc_p0 + gp)
+    # ASSIGN: acc = base + g everywhere, bit for bit what a reset to base and ADD give
+    base_r, base_p = rng.normal(size=(n, m)), rng.normal(size=(n, m))
+    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, K.ASSIGN, base_r, gr2, acc_r)
+    pfaces(bp, wp, i0, i1, K.ASSIGN, base_p, gp2, acc_p)
+    assert np.array_equal(gr2, gr) and np.array_equal(gp2, gp)
+    assert np.array_equal(acc_r, base_r + gr) and np.array_equal(acc_p, base_p + gp)
     gc = np.zeros((n, m))
     gc[i0:i1] = br * wr[:, None]
     ref = np.zeros((n, m))

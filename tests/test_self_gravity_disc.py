@@ -100,3 +100,34 @@ def test_softening_follows_a_cooling_disc(run, tmp_path):
     assert a.step == b.step
     for k in a.fields:
         assert np.array_equal(a[k], b[k]), k
+
+
+@pytest.mark.parametrize("extra", [[], ["indirect=true"], ["self_gravity.mode=axisymmetric"]])
+def test_self_gravity_writes_static_plus_its_field(extra):
+    """Self-gravity takes over the accumulators' reset (gr = static + g_sg in its face pass):
+    after every step gr holds exactly the static part, self-gravity and, with the indirect
+    term, that term's share, and repeating a step's gravity does not accumulate."""
+    from gridisc import problems
+    from gridisc.solvers import ZeusSolver
+    cfg = resolve(parse_argv(["problem=disc", "sg=true", "nr=16", "nphi=32", "outdir=unused",
+                              *extra]))
+    solver = ZeusSolver(cfg, problems.get(cfg.problem))
+    integ, state = solver.integrator, solver.state
+    full = "self_gravity.mode=axisymmetric" not in extra
+    assert integ._reset_keys == ([] if full else ["gphi"])
+    static = integ.gravity_static
+    ops = [op for op in integ.sources if type(op).gravity]
+    for k in range(3):
+        dt, _ = solver.max_dt(0.0, k)
+        integ.advance(dt, k)
+        results = []
+        for _ in range(2):                    # the gravity of this state, twice: no build-up
+            integ._reset_gravity()
+            for op in ops:
+                op.apply(state, dt)
+            results.append({key: state[key].copy() for key in ("gr", "gphi")})
+        for key in ("gr", "gphi"):
+            assert np.array_equal(results[0][key], results[1][key])
+        if not extra:
+            assert np.array_equal(state["gr"], static["gr"] + state["g_sg_r"])
+            assert np.array_equal(state["gphi"], static["gphi"] + state["g_sg_phi"])

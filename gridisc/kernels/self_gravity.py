@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from numba import prange
 
 from . import jit, serial_and_parallel
@@ -66,23 +68,32 @@ def fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot):
     not a gradient). The forms 4 sinh^2, 4 sin^2 and 1 - e^{-u} cos phi =
     -expm1(-u) + e^{-u} 2 sin^2(phi/2) avoid cancellation near (0, 0).
     """
+    n = phi.shape[0]
+    sin_half = np.empty(n)          # the sines once per column, not once per table entry
+    sin_full = np.empty(n)
+    for j in range(n):
+        sin_half[j] = math.sin(0.5 * phi[j])
+        sin_full[j] = math.sin(phi[j])
     for k in range(u.shape[0]):
         uk = u[k]
         em = math.exp(-uk)
         sh = math.sinh(0.5 * uk)
         a = eps2 / em + (1.0 + lam2) * 4.0 * sh * sh + chi2
         c = -math.expm1(-uk)
-        for j in range(phi.shape[0]):
-            s2 = math.sin(0.5 * phi[j])
+        for j in range(n):
+            s2 = sin_half[j]
             d = a + 4.0 * s2 * s2
             q = 1.0 / math.sqrt(d)
             q3 = q * q * q
             kr[k, j] = (eps2 + c + em * 2.0 * s2 * s2) * q3
-            kphi[k, j] = math.sin(phi[j]) * q3
+            kphi[k, j] = sin_full[j] * q3
             kpot[k, j] = q
 
 
-def _radial_faces(buf, w, r_c, r_f, i0, i1, gr):
+STORE, ADD, ASSIGN = 0, 1, 2      # what the face kernels do with the accumulator ``acc``
+
+
+def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, gr, acc):
     """Output normalisation and interpolation of g_r to the radial (vr) faces.
 
     ``buf``: the convolution at the centres, rows k = i - i0 < nr; centre values
@@ -92,7 +103,10 @@ def _radial_faces(buf, w, r_c, r_f, i0, i1, gr):
 
         gr[i, j] = g_a + (r_f[i] - r_c[a]) (g_{a+1} - g_a) / (r_c[a+1] - r_c[a])
 
-    Ghost faces (i < i0, i > i1) are set to 0.
+    Ghost faces (i < i0, i > i1) are set to 0. The summed-gravity accumulator ``acc``, in the
+    same pass: ``mode`` STORE leaves it alone (pass any arrays), ADD does acc += gr, ASSIGN
+    writes acc = base + gr on every face (ghosts: acc = base), which replaces a reset of acc
+    to ``base`` followed by ADD, bit for bit.
     """
     n = gr.shape[0]
     nphi = gr.shape[1]
@@ -100,27 +114,46 @@ def _radial_faces(buf, w, r_c, r_f, i0, i1, gr):
         if i < i0 or i > i1:
             for j in range(nphi):
                 gr[i, j] = 0.0
+            if mode == ASSIGN:
+                for j in range(nphi):
+                    acc[i, j] = base[i, j]
         else:
             a = min(max(i - 1, i0), i1 - 2)
             ka = a - i0
             t = (r_f[i] - r_c[a]) / (r_c[a + 1] - r_c[a])
             wa = w[ka]
             wb = w[ka + 1]
-            for j in range(nphi):
-                ga = buf[ka, j] * wa
-                gb = buf[ka + 1, j] * wb
-                gr[i, j] = ga + t * (gb - ga)
+            if mode == ADD:
+                for j in range(nphi):
+                    ga = buf[ka, j] * wa
+                    gb = buf[ka + 1, j] * wb
+                    v = ga + t * (gb - ga)
+                    gr[i, j] = v
+                    acc[i, j] += v
+            elif mode == ASSIGN:
+                for j in range(nphi):
+                    ga = buf[ka, j] * wa
+                    gb = buf[ka + 1, j] * wb
+                    v = ga + t * (gb - ga)
+                    gr[i, j] = v
+                    acc[i, j] = base[i, j] + v
+            else:
+                for j in range(nphi):
+                    ga = buf[ka, j] * wa
+                    gb = buf[ka + 1, j] * wb
+                    gr[i, j] = ga + t * (gb - ga)
 
 
 radial_faces, radial_faces_parallel = serial_and_parallel(_radial_faces)
 
 
-def _azimuthal_faces(buf, w, i0, i1, gphi):
+def _azimuthal_faces(buf, w, i0, i1, mode, base, gphi, acc):
     """Output normalisation and the mean of two cells at the azimuthal (vphi) faces.
 
-    Centre values g_c[k, j] = buf[k, j] w[k] (w carries -G du dphi (r/r0)^{-3/2}); active rows
-    gphi[i, j] = (g_c[k, j-1] + g_c[k, j]) / 2 with k = i - i0, periodic in j; ghost rows
-    (i < i0, i >= i1) are set to 0.
+    Centre values g_c[k, j] = buf[k, j] w[k] (w carries the output weight of the g_phi
+    convolution); active rows gphi[i, j] = (g_c[k, j-1] + g_c[k, j]) / 2 with k = i - i0,
+    periodic in j; ghost rows (i < i0, i >= i1) are set to 0. ``mode``, ``base``, ``acc``
+    as in :func:`_radial_faces`.
     """
     n = gphi.shape[0]
     nphi = gphi.shape[1]
@@ -128,12 +161,29 @@ def _azimuthal_faces(buf, w, i0, i1, gphi):
         if i < i0 or i >= i1:
             for j in range(nphi):
                 gphi[i, j] = 0.0
+            if mode == ASSIGN:
+                for j in range(nphi):
+                    acc[i, j] = base[i, j]
         else:
             k = i - i0
             h = 0.5 * w[k]
-            gphi[i, 0] = h * (buf[k, nphi - 1] + buf[k, 0])
-            for j in range(1, nphi):
-                gphi[i, j] = h * (buf[k, j - 1] + buf[k, j])
+            v = h * (buf[k, nphi - 1] + buf[k, 0])
+            gphi[i, 0] = v
+            if mode == ADD:
+                acc[i, 0] += v
+                for j in range(1, nphi):
+                    v = h * (buf[k, j - 1] + buf[k, j])
+                    gphi[i, j] = v
+                    acc[i, j] += v
+            elif mode == ASSIGN:
+                acc[i, 0] = base[i, 0] + v
+                for j in range(1, nphi):
+                    v = h * (buf[k, j - 1] + buf[k, j])
+                    gphi[i, j] = v
+                    acc[i, j] = base[i, j] + v
+            else:
+                for j in range(1, nphi):
+                    gphi[i, j] = h * (buf[k, j - 1] + buf[k, j])
 
 
 azimuthal_faces, azimuthal_faces_parallel = serial_and_parallel(_azimuthal_faces)

@@ -188,6 +188,14 @@ class Operator:
     def static_gravity(self, gr: np.ndarray, gphi: np.ndarray | None) -> None:
         """Add this operator's time-independent face accelerations (called once)."""
 
+    def take_gravity_reset(self, static: Mapping[str, np.ndarray]) -> tuple[str, ...]:
+        """Offered to the first per-step gravity operator of the step: it may take over the
+        reset of the accumulators, writing ``static[k] + its own share`` into accumulator k
+        on every face (ghosts too) in its ``apply`` instead of adding, which saves the
+        integrator's copy pass. Returns the keys it takes ("gr", "gphi"); the default, none,
+        leaves the reset to the integrator. ``static`` stays owned by the integrator."""
+        return ()
+
     def apply(self, state, dt: float) -> None:  # pragma: no cover - interface
         raise NotImplementedError
 

@@ -22,6 +22,17 @@ with S_r = Sigma (r/r0)^{1/2}, S_phi = Sigma (r/r0)^{3/2} and the kernels of
 -dPot_i/dr_i of the discrete sum (the eps^2 term in K_r is d(eps^2)/dr). The sums are linear
 convolutions: the radial axis is zero-padded to 2 nr, the azimuth is periodic and unpadded.
 
+One forward transform per step: since r_k'/r0 = (r_k/r0) e^{-(u_k - u_k')},
+S_phi(k') = (r_k/r0) e^{-(u_k - u_k')} S_r(k'), so g_phi is the same sum written as a
+convolution of S_r,
+
+    g_phi(k, j) = -G du dphi (r_k/r0)^{-1/2} sum' S_r(k', j') K'_phi(k-k', j-j'),
+    K'_phi(d, j) = e^{-d du} K_phi(d, j),
+
+and both components take the one transform of S_r (then two products and two inverses:
+three transforms a step, not four). The factor e^{-d du} is at most e^{ln(rmax/rmin)} where
+K_phi falls as e^{-3|u|/2}, so K'_phi still decays and the FFT's round-off stays that of g_r.
+
 Self-force compensation: the self cell (k', j') = (k, j) is excluded by setting the kernel
 tables to 0 at offset (0, 0) before they are transformed. For Plummer K_r(0, 0) = 1/eps_hat,
 so this equals FARGO-ADSG's g_r += G Sigma du dphi / eps_hat after the convolution (tested),
@@ -119,6 +130,15 @@ def validate(grid, p: Params) -> None:
                           "self_gravity.mode=axisymmetric on a 1D grid")
 
 
+def _acc_args(out, acc, base):
+    """(mode, base, out, acc) for the face kernels: STORE, ADD or ASSIGN (acc = base + g)."""
+    if acc is None:
+        return K.STORE, out, out, out
+    if base is None:
+        return K.ADD, acc, out, acc
+    return K.ASSIGN, base, out, acc
+
+
 class SelfGravityField:
     """The self-gravity accelerations of a Sigma field: plans, buffers and kernel transforms.
 
@@ -150,15 +170,14 @@ class SelfGravityField:
         self.dphi_kernel = 2 * math.pi / self.nphi_kernel
         c = -self.du * self.dphi_kernel                          # -G du dphi, G = 1
         self.w_r_out = c / np.sqrt(x)
-        self.w_phi_out = c / x ** 1.5
         t0 = self.fft.planning_time
-        if self.full:       # one plan for both components, in turn: half the memory traffic
-            self._pr = self.fft.padded_real_fft(nr, nphi,
-                                                "FFTW_" + params.planning.upper())
+        if self.full:       # one forward transform for both components (see the docstring)
+            self._pr = self.fft.padded_convolution(nr, nphi, "FFTW_" + params.planning.upper())
         else:
             self._pr = self.fft.real_fft((2 * nr,))
         self.planning_time = self.fft.planning_time - t0
-        self._khat_r = self._khat_phi = None
+        self._khat_r = None
+        self._kplan = None          # the kernel tables' transform (full mode)
         self.set_h(params.h)
         self._fill = K.fill_reduced_density_parallel if parallel else K.fill_reduced_density
         self._rfaces = K.radial_faces_parallel if parallel else K.radial_faces
@@ -188,64 +207,95 @@ class SelfGravityField:
         K.fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot)
         self.self_cell = (float(kr[0, 0]), float(kpot[0, 0]))   # what the compensation removes
         kr[0, 0] = kphi[0, 0] = kpot[0, 0] = 0.0                 # the self-force compensation
+        kphi *= np.exp(-u)[:, None]                 # K'_phi: g_phi from the transform of S_r
         self._kpot = kpot if self.full else kpot.sum(axis=1)
         self._kpot_hat = None
         if self.full:
-            self._khat_r = self._transform(kr, self._khat_r)
-            self._khat_phi = self._transform(kphi, self._khat_phi)
+            self._pr.set_kernels(self._transform(kr), self._transform(kphi))   # the plan keeps them
         else:
             self._khat_r = self._transform(kr.sum(axis=1), self._khat_r)
 
     def _transform(self, table, out=None):
-        """The kernel's transform (numpy) with the inverse FFT's 1/N folded in, into ``out``
-        (reused on a rebuild) or a new aligned array."""
-        spec = np.fft.rfftn(table, axes=tuple(range(table.ndim)))
+        """The kernel's transform with the inverse FFT's 1/N folded in, into ``out`` (reused
+        on a rebuild) or a new aligned array. Full mode: through one FFTW_ESTIMATE plan of
+        the (2 nr, nphi) table, made at the first build (it plans at once, and a rebuild when
+        adapt_every changes h then costs about 5 ms of transforms instead of numpy's 30)."""
+        if table.ndim == 2:
+            if self._kplan is None:
+                self._kplan = self.fft.real_fft(table.shape, "FFTW_ESTIMATE")
+            self._kplan.real[...] = table
+            self._kplan.forward()
+            spec = self._kplan.spec
+        else:
+            spec = np.fft.rfftn(table, axes=tuple(range(table.ndim)))
         hat = out if out is not None else self.fft.empty_aligned(spec.shape, np.complex128)
         np.multiply(spec, 1.0 / table.size, out=hat)
         return hat
 
     # -- the per-step path -------------------------------------------------------------------
-    def _convolve(self, sigma, w_in, khat) -> None:
-        """The convolution of sigma * w_in with a kernel, into the plan's ``real`` (rows < nr)."""
+    def _transform_density(self, sigma) -> None:
+        """S_r = sigma (r/r0)^{1/2} into the plan, its forward transform and (full mode) both
+        products (:class:`gridisc.fft.PaddedConvolution`)."""
         p = self._pr
         if self.full:
-            self._fill(sigma, w_in, self.i0, p.real)
+            self._fill(sigma, self.w_r_in, self.i0, p.real)
         else:
-            K.fill_reduced_density_mean(sigma, w_in, self.i0, p.real)
+            K.fill_reduced_density_mean(sigma, self.w_r_in, self.i0, p.real)
         p.forward()
-        np.multiply(p.spec, khat, out=p.spec)
-        p.inverse()
 
-    def compute(self, sigma, gr_out, gphi_out=None) -> None:
+    def _g_r_convolution(self) -> None:
+        """The S_r x K_r convolution into the plan's ``real`` (rows < nr)."""
+        p = self._pr
+        if self.full:
+            p.inverse(0)
+        else:
+            np.multiply(p.spec, self._khat_r, out=p.spec)
+            p.inverse()
+
+    def _g_phi_convolution(self) -> None:
+        """The S_r x K'_phi convolution into the plan's ``real`` (full mode only)."""
+        self._pr.inverse(1)
+
+    def compute(self, sigma, gr_out, gphi_out=None, acc_r=None, acc_phi=None,
+                base_r=None, base_phi=None) -> None:
         """Write the accelerations at the staggered faces into gr_out (and gphi_out).
 
         ``sigma``, ``gr_out``, ``gphi_out``: ghost-inclusive (grid.n, grid.nphi) arrays;
         gphi_out may be None, and g_phi is then not computed (axisymmetric mode writes 0 to
-        it). g_r first, then g_phi through the same plan: the working set is one transform's.
+        it). ``acc_r``, ``acc_phi`` (optional, same shape): the summed-gravity accumulators,
+        updated in the same pass that writes the faces: acc += g, or, with ``base_r`` /
+        ``base_phi`` given, acc = base + g on every face (see the face kernels).
+        One forward transform of S_r, then g_r and g_phi in turn through the plan's buffers.
         """
         g, buf = self.grid, self._pr.real
-        self._convolve(sigma, self.w_r_in, self._khat_r)
+        self._transform_density(sigma)
+        self._g_r_convolution()
         if self.full:
-            self._rfaces(buf, self.w_r_out, g.r_c, g.r_f, self.i0, self.i1, gr_out)
+            self._rfaces(buf, self.w_r_out, g.r_c, g.r_f, self.i0, self.i1,
+                         *_acc_args(gr_out, acc_r, base_r))
             if gphi_out is not None:
-                self._convolve(sigma, self.w_phi_in, self._khat_phi)
-                self._pfaces(buf, self.w_phi_out, self.i0, self.i1, gphi_out)
+                self._g_phi_convolution()
+                self._pfaces(buf, self.w_r_out, self.i0, self.i1,
+                             *_acc_args(gphi_out, acc_phi, base_phi))
         else:
             K.radial_faces_from_centres_1d(buf, self.w_r_out, g.r_c, g.r_f, self.i0, self.i1,
                                            gr_out)
+            if acc_r is not None:
+                np.add(acc_r if base_r is None else base_r, gr_out, out=acc_r)
             if gphi_out is not None:
                 gphi_out[...] = 0.0
 
     def compute_centres(self, sigma) -> tuple[np.ndarray, np.ndarray]:
         """(g_r, g_phi) at the active cell centres, shape (nr, nphi) (allocates; diagnostics)."""
         nr, nphi = self.nr, self.grid.nphi
-        self._convolve(sigma, self.w_r_in, self._khat_r)
+        self._transform_density(sigma)
+        self._g_r_convolution()
         if not self.full:
             gr = np.repeat((self._pr.real[:nr] * self.w_r_out)[:, None], nphi, axis=1)
             return gr, np.zeros((nr, nphi))
         gr = self._pr.real * self.w_r_out[:, None]
-        self._convolve(sigma, self.w_phi_in, self._khat_phi)
-        return gr, self._pr.real * self.w_phi_out[:, None]
+        self._g_phi_convolution()
+        return gr, self._pr.real * self.w_r_out[:, None]
 
     # -- diagnostics (may allocate) ----------------------------------------------------------
     def cell_mass(self, sigma) -> np.ndarray:
@@ -312,6 +362,7 @@ class SelfGravity(Operator):
                      f" (saved in {where}: the next run of this size plans at once)"
                      if where else "")
         self.add_phi = ctx.azimuthal and self.field.full
+        self._base = {}         # static gravity it writes under (take_gravity_reset)
         self.steps = 0                     # run state: steps since t = 0, and the h in use
         if self.params.adapt_every > 0:
             if ctx.gm is None:
@@ -336,14 +387,18 @@ class SelfGravity(Operator):
             if abs(h / self.field.h - 1.0) > self.params.adapt_tol:
                 self.field.set_h(h)
         self.steps += 1
-        g_r = state["g_sg_r"]
         g_phi = state["g_sg_phi"] if self.ctx.azimuthal else None
-        self.field.compute(state["sigma"], g_r, g_phi)
-        gr = state["gr"]
-        np.add(gr, g_r, out=gr)
-        if self.add_phi:
-            gphi = state["gphi"]
-            np.add(gphi, g_phi, out=gphi)
+        base = self._base
+        self.field.compute(state["sigma"], state["g_sg_r"], g_phi, acc_r=state["gr"],
+                           acc_phi=state["gphi"] if self.add_phi else None,
+                           base_r=base.get("gr"), base_phi=base.get("gphi"))
+
+    def take_gravity_reset(self, static):
+        """Self-gravity writes gr (and gphi in full 2D mode) as static + its own field in the
+        face pass, so the integrator need not copy the static part first."""
+        keys = [k for k in ("gr", "gphi") if k in static and (k == "gr" or self.add_phi)]
+        self._base = {k: static[k] for k in keys}
+        return tuple(keys)
 
     def history(self):
         """e_grav: the disc's gravitational (pair) energy, 1/2 sum m Pot (one more FFT pair
