@@ -67,18 +67,6 @@ def test_kernel_matches_numpy(mode, parallel):
     assert total == pytest.approx(removed, rel=1e-12)          # summation order only
 
 
-def test_add_change_matches_numpy():
-    g = Grid(10, 0.5, 2.0, nphi=8, spacing="log")
-    rng = np.random.default_rng(2)
-    e, before = rng.uniform(size=(2, g.n, g.nphi))
-    for fn in (K.add_change, K.add_change_p):
-        acc = np.ones((g.n, g.nphi))
-        fn(e, before, g.i0, g.i1, acc)
-        want = np.ones_like(acc)
-        want[g.active] += (e - before)[g.active]
-        assert np.array_equal(acc, want)           # the same two operations per cell
-
-
 @pytest.mark.parametrize("mode", OMEGAS)
 def test_static_uniform_gas_decays_exactly(mode):
     """e(t) = e0 exp(-t Omega / beta) to round-off for any sequence of steps."""

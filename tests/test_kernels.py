@@ -87,7 +87,13 @@ def test_vnr(grid):
     g, s, dt, q2 = grid, random_state(grid), 0.01, 1.41 ** 2
     vr, e = s["vr"].copy(), s["e"].copy()
     qv = np.zeros_like(vr)
-    K.apply_vnr_radial(s["sigma"], q2, g.dr_c, 1 / g.dr_f, dt, g.i0, g.i1, vr, e, qv)
+    K.apply_vnr_radial(s["sigma"], q2, g.dr_c, 1 / g.dr_f, dt, g.i0, g.i1, vr, e, qv,
+                       False, np.zeros((0, 0)))
+    vr2, e2, acc = s["vr"].copy(), s["e"].copy(), np.ones_like(e)   # with the budget
+    K.apply_vnr_radial(s["sigma"], q2, g.dr_c, 1 / g.dr_f, dt, g.i0, g.i1, vr2, e2, qv,
+                       True, acc)
+    assert np.array_equal(e2, e) and np.array_equal(vr2, vr)
+    assert np.array_equal(acc, 1.0 + (e - s["e"]))      # exactly e_new - e_old per cell
     a = slice(g.i0, g.i1)
     dv = s["vr"][g.i0 + 1:g.i1 + 1] - s["vr"][a]
     Q = np.zeros_like(vr)

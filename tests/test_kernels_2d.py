@@ -43,7 +43,14 @@ def test_forces_azimuthal(grid, state):
 def test_vnr_azimuthal(grid, state):
     g, dt, q2 = grid, 0.01, 2.0
     v, e, qv = state["vphi"].copy(), state["e"].copy(), np.zeros_like(state["e"])
-    A.apply_vnr_azimuthal(state["sigma"], q2, g.r_c, g.dphi, dt, g.i0, g.i1, v, e, qv)
+    A.apply_vnr_azimuthal(state["sigma"], q2, g.r_c, g.dphi, dt, g.i0, g.i1, v, e, qv,
+                          False, np.zeros((0, 0)))
+    # with the budget: the same update, and acc gains exactly e_new - e_old cell by cell
+    v2, e2, acc = state["vphi"].copy(), state["e"].copy(), np.ones_like(e)
+    A.apply_vnr_azimuthal(state["sigma"], q2, g.r_c, g.dphi, dt, g.i0, g.i1, v2, e2, qv,
+                          True, acc)
+    assert np.array_equal(e2, e) and np.array_equal(v2, v)
+    assert np.array_equal(acc, 1.0 + (e - state["e"]))
     dw = np.roll(state["vphi"], -1, 1) - state["vphi"]
     Q = np.where(dw < 0, q2 * state["sigma"] * dw ** 2, 0.0)
     ds = (g.r_c * g.dphi)[:, None]
@@ -60,7 +67,11 @@ def test_compression_2d(grid, state):
     g, fac = grid, 0.004
     e = state["e"].copy()
     A.apply_compression_work_2d(state["vr"], state["vphi"], g.area_f, g.vol_c, g.r_c, g.dphi,
-                                fac, g.i0, g.i1, e)
+                                fac, g.i0, g.i1, e, False, np.zeros((0, 0)))
+    e2, acc = state["e"].copy(), np.ones_like(e)       # with the budget: acc += e_new - e_old
+    A.apply_compression_work_2d(state["vr"], state["vphi"], g.area_f, g.vol_c, g.r_c, g.dphi,
+                                fac, g.i0, g.i1, e2, True, acc)
+    assert np.array_equal(e2, e) and np.array_equal(acc, 1.0 + (e - state["e"]))
     a = g.active
     vr = state["vr"]
     div = (g.area_f[g.i0 + 1:g.i1 + 1, None] * vr[g.i0 + 1:g.i1 + 1] -

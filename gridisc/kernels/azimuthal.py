@@ -60,15 +60,12 @@ def compute_rate_2d(sigma, e, vr, vphi, vbar, dr_c, r_c, dphi, gamma, q2, use_ad
                 a = max(abs(v0), abs(v1)) * ir
                 b = max(abs(w0), abs(w1)) * ip
                 r_adv = a * a + b * b
-            if use_av:
-                dv = v1 - v0
-                if dv < 0.0:
-                    a = 4.0 * q2 * dv * ir
-                    r_av += a * a
-                dw = w1 - w0
-                if dw < 0.0:
-                    a = 4.0 * q2 * dw * ip
-                    r_av += a * a
+            if use_av:      # min(., 0): only compression counts, without a branch that a
+                # noisy disc mispredicts (an expansion adds exactly +0, so bitwise the same)
+                a = 4.0 * q2 * min(v1 - v0, 0.0) * ir
+                r_av += a * a
+                a = 4.0 * q2 * min(w1 - w0, 0.0) * ip
+                r_av += a * a
             tot = r_cs + r_adv + r_av
             if tot > best:
                 best = tot
@@ -97,12 +94,13 @@ def apply_forces_azimuthal(sigma, e, gphi, r_c, dphi, gm1, gravity, dt, i0, i1, 
 
 
 @jitp
-def apply_vnr_azimuthal(sigma, q2, r_c, dphi, dt, i0, i1, vphi, e, qv):
+def apply_vnr_azimuthal(sigma, q2, r_c, dphi, dt, i0, i1, vphi, e, qv, budget, acc):
     """Von Neumann-Richtmyer viscous pressure along phi, per cell:
 
         dw_ij = vphi_ij+1 - vphi_ij;  Q_ij = q^2 Sigma_ij dw^2 if dw < 0 else 0
         e_ij -= dt Q_ij dw_ij / (r_c dphi)
         vphi_ij -= dt (Q_ij - Q_ij-1) / (Sigma_f r_c dphi)     (Sigma_f as in the forces).
+    With ``budget``: acc += e_new - e_old in the same pass (else acc is not touched).
     """
     nphi = sigma.shape[1]
     for i in prange(i0, i1):
@@ -113,7 +111,10 @@ def apply_vnr_azimuthal(sigma, q2, r_c, dphi, dt, i0, i1, vphi, e, qv):
             if dw < 0.0:
                 q = q2 * sigma[i, j] * dw * dw
                 qv[i, j] = q
-                e[i, j] -= dt * q * dw * ip
+                old = e[i, j]
+                e[i, j] = old - dt * q * dw * ip
+                if budget:
+                    acc[i, j] += e[i, j] - old
             else:
                 qv[i, j] = 0.0
         for j in range(nphi):
@@ -122,11 +123,12 @@ def apply_vnr_azimuthal(sigma, q2, r_c, dphi, dt, i0, i1, vphi, e, qv):
 
 
 @jitp
-def apply_compression_work_2d(vr, vphi, area_f, vol_c, r_c, dphi, fac, i0, i1, e):
+def apply_compression_work_2d(vr, vphi, area_f, vol_c, r_c, dphi, fac, i0, i1, e, budget, acc):
     """Implicit P dV work with the full divergence
 
         div = (A_i+1 vr_i+1 - A_i vr_i) / V_i + (vphi_j+1 - vphi_j) / (r_c dphi),
         e <- e (1 - fac div) / (1 + fac div),  fac = dt (gamma - 1) / 2.
+    With ``budget``: acc += e_new - e_old in the same pass (else acc is not touched).
     """
     nphi = e.shape[1]
     for i in prange(i0, i1):
@@ -137,7 +139,10 @@ def apply_compression_work_2d(vr, vphi, area_f, vol_c, r_c, dphi, fac, i0, i1, e
             div = (area_f[i + 1] * vr[i + 1, j] - area_f[i] * vr[i, j]) * iv + \
                 (vphi[i, jp] - vphi[i, j]) * ip
             f = fac * div
-            e[i, j] *= (1.0 - f) / (1.0 + f)
+            old = e[i, j]
+            e[i, j] = old * ((1.0 - f) / (1.0 + f))
+            if budget:
+                acc[i, j] += e[i, j] - old
 
 
 @jit

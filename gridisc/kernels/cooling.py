@@ -54,15 +54,3 @@ def _beta_cool(vphi, sigma, r_c, omega_k, inv_beta, spec_floor, vol_c, dphi, ome
 
 
 beta_cool, beta_cool_p = serial_and_parallel(_beta_cool)
-
-
-def _add_change(e, before, i0, i1, acc):
-    """acc += e - before over the active cells (an operator's cumulative energy change per
-    cell)."""
-    nphi = e.shape[1]
-    for i in prange(i0, i1):
-        for j in range(nphi):
-            acc[i, j] += e[i, j] - before[i, j]
-
-
-add_change, add_change_p = serial_and_parallel(_add_change)

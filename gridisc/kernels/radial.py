@@ -152,7 +152,7 @@ def _apply_forces_radial(sigma, e, vphi, gr, r_c, c_m, c_p, inv_dr_f, gm1, omega
             vr[i, j] += dt * a
 
 
-def _apply_vnr_radial(sigma, q2, dr_c, inv_dr_f, dt, i0, i1, vr, e, qv):
+def _apply_vnr_radial(sigma, q2, dr_c, inv_dr_f, dt, i0, i1, vr, e, qv, budget, acc):
     """Von Neumann-Richtmyer artificial viscous pressure, radial direction.
 
     Per active cell, with dv_i = vr_i+1 - vr_i (outer minus inner face):
@@ -160,7 +160,8 @@ def _apply_vnr_radial(sigma, q2, dr_c, inv_dr_f, dt, i0, i1, vr, e, qv):
         e_i -= dt Q_i dv_i / dr_c,i                        (heating, >= 0)
     then on the interior faces
         vr_i -= dt (Q_i - Q_i-1) / (Sigma_f,i dr_f,i).
-    The heating uses the velocities before the update.
+    The heating uses the velocities before the update. With ``budget``, the change of e is
+    also added to ``acc`` (acc += e_new - e_old, the energy budget; else acc is not touched).
     """
     nphi = sigma.shape[1]
     for i in prange(i0, i1):
@@ -169,7 +170,10 @@ def _apply_vnr_radial(sigma, q2, dr_c, inv_dr_f, dt, i0, i1, vr, e, qv):
             if dv < 0.0:
                 q = q2 * sigma[i, j] * dv * dv
                 qv[i, j] = q
-                e[i, j] -= dt * q * dv / dr_c[i]
+                old = e[i, j]
+                e[i, j] = old - dt * q * dv / dr_c[i]
+                if budget:
+                    acc[i, j] += e[i, j] - old
             else:
                 qv[i, j] = 0.0
     for i in prange(i0 + 1, i1):

@@ -12,7 +12,7 @@ the compressing cells. Standard q = 1.41; q < 1 under-heats shocks.
 History (2D scenes): ``e_av_heat``, the total energy the viscosity has added since t = 0, the sum of the
 cell field ``e_av_heat`` (cumulative e_after - e_before of every step, per area; saved,
 restored on a restart and on a retried step) times vol_c dphi, with ``budget=true``
-(:mod:`gridisc.physics._budget`). Cost then: a copy of e and one pass per step.
+(:mod:`gridisc.physics._budget`), added by the two kernels in the passes that heat.
 """
 from __future__ import annotations
 
@@ -64,13 +64,12 @@ class ArtificialViscosity(Operator):
 
     def apply(self, state, dt):
         g = self.grid
-        self.budget.start(state["e"])
+        budget = self.budget.kernel_args(state)      # the kernels add their heating to it
         self._radial(state["sigma"], self.q2, g.dr_c, self.inv_dr_f, dt, g.i0, g.i1,
-                     state["vr"], state["e"], self.qv)
+                     state["vr"], state["e"], self.qv, *budget)
         if self.two_d:
             apply_vnr_azimuthal(state["sigma"], self.q2, g.r_c, g.dphi, dt, g.i0, g.i1,
-                                state["vphi"], state["e"], self.qv)
-        self.budget.end(state)
+                                state["vphi"], state["e"], self.qv, *budget)
 
     def history(self):
         """e_av_heat (with ``budget``): the cumulative energy added by the viscosity."""

@@ -9,7 +9,7 @@ in a 2D scene) from the face velocities after the force and viscosity updates. N
 History (2D scenes): ``e_pdv``, the total energy compression has added (negative for expansion) since
 t = 0: the sum of the cell field ``e_pdv`` (cumulative change of e per step, per area; saved,
 restored on a restart and a retried step) times vol_c dphi, with ``budget=true``
-(:mod:`gridisc.physics._budget`). Cost then: a copy of e and one pass.
+(:mod:`gridisc.physics._budget`), added by the kernel in the pass that does the work.
 """
 from __future__ import annotations
 
@@ -51,15 +51,14 @@ class CompressionWork(Operator):
 
     def apply(self, state, dt):
         g = self.grid
-        self.budget.start(state["e"])
         fac = 0.5 * dt * (self.eos.gamma - 1.0)
         if not self.ctx.azimuthal:
             apply_compression_work_radial(state["vr"], g.area_f, g.vol_c, fac, g.i0, g.i1,
                                           state["e"])
-        else:
+        else:        # the budget (2D only) is added by the kernel in the same pass
             apply_compression_work_2d(state["vr"], state["vphi"], g.area_f, g.vol_c, g.r_c,
-                                      g.dphi, fac, g.i0, g.i1, state["e"])
-        self.budget.end(state)
+                                      g.dphi, fac, g.i0, g.i1, state["e"],
+                                      *self.budget.kernel_args(state))
 
     def history(self):
         """e_pdv (with ``budget``): the cumulative compression work."""
