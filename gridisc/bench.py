@@ -2,9 +2,12 @@
 
 Runs the ``disc`` scene (adiabatic, artificial viscosity, orbital advection) at each size for a
 fixed number of steps after a warm-up (numba compilation, or loading it from the cache, stays
-out of the timings), and reports cell updates per second for the whole step, each operator's
-share, and the bytes the step moves per second against a STREAM-like triad measured in the
-same run. Bytes are estimated from what each operator declares it reads and writes (8 bytes
+out of the timings), and reports cell updates per second for the whole step (from the mean
+step; the median step beside it), each operator's share, and the bytes the step moves per
+second against a STREAM-like triad measured in the same run. Several scenes at one size and
+thread count are stepped in turn, a few steps each per round (:func:`bench_group`), so that
+load from other jobs on a shared machine falls on all of them alike and their ratio (what
+self-gravity adds) is fair. Bytes are estimated from what each operator declares it reads and writes (8 bytes
 per cell per field read, and again per field written): a lower bound, since scratch arrays and
 neighbour re-reads that miss the cache are not counted.
 
@@ -86,50 +89,96 @@ def _parse(argv: list[str]) -> dict:
             "outdir": opts["outdir"], "scenes": scenes}
 
 
-def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int,
-              scene: str = "disc") -> dict:
-    from . import problems
-    from .config import parse_argv, resolve
-    from .solvers import ZeusSolver
-    cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
-                              f"threads={threads}", "outdir=unused"]))
-    solver = ZeusSolver(cfg, problems.get(cfg.problem))
-    integ, state = solver.integrator, solver.state
-    timers: dict[str, float] = {}
-    cells = nr * nphi
-    byte_count: dict[str, float] = {}
-    fields = 8.0 * cells
-    # bytes each operator moves at least: the fields it reads that exist, and those it writes
-    traffic = {op.name: fields * (len(set(op.reads) & set(state)) + len(op.writes))
-               for op in solver.operators}
-    traffic["timestep"] = 4 * fields
+class _SceneTimer:
+    """One scene's solver at one size and thread count, stepped one step at a time with every
+    operator timed (so that several scenes can be interleaved step by step)."""
 
-    def timed(name, fn):
+    def __init__(self, nr: int, nphi: int, threads: int, scene: str):
+        from . import problems
+        from .config import parse_argv, resolve
+        from .solvers import ZeusSolver
+        cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
+                                  f"threads={threads}", "outdir=unused"]))
+        self.solver = ZeusSolver(cfg, problems.get(cfg.problem))
+        self.nr, self.nphi, self.threads, self.scene = nr, nphi, threads, scene
+        self.timers: dict[str, float] = {}
+        self.byte_count: dict[str, float] = {}
+        self.step_times: list[float] = []
+        self.k = 0
+        state = self.solver.state
+        fields = 8.0 * nr * nphi
+        # bytes each operator moves at least: the fields it reads that exist, and those it writes
+        self.traffic = {op.name: fields * (len(set(op.reads) & set(state)) + len(op.writes))
+                        for op in self.solver.operators}
+        self.traffic["timestep"] = 4 * fields
+
+    def _timed(self, name, fn):
         t = time.perf_counter()
         fn()
-        timers[name] = timers.get(name, 0.0) + time.perf_counter() - t
-        byte_count[name] = byte_count.get(name, 0.0) + traffic.get(name, 0.0)
+        self.timers[name] = self.timers.get(name, 0.0) + time.perf_counter() - t
+        self.byte_count[name] = self.byte_count.get(name, 0.0) + self.traffic.get(name, 0.0)
 
-    def one_step(k):
+    def step(self) -> None:
+        import numba
+        numba.set_num_threads(self.threads)
         box = []
-        timed("timestep", lambda: box.append(solver.max_dt(0.0, k)[0]))
-        integ.advance(box[0], k, timed=timed)
+        t = time.perf_counter()
+        self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
+        self.solver.integrator.advance(box[0], self.k, timed=self._timed)
+        self.step_times.append(time.perf_counter() - t)
+        self.k += 1
 
-    for k in range(warmup):
-        one_step(k)
-    timers.clear()
-    byte_count.clear()
-    t0 = time.perf_counter()
-    for k in range(steps):
-        one_step(k)
-    total = time.perf_counter() - t0
+    def reset_timers(self) -> None:
+        self.timers.clear()
+        self.byte_count.clear()
+        self.step_times.clear()
+
+    def entry(self) -> dict:
+        total = sum(self.step_times)
+        steps = len(self.step_times)
+        cells = self.nr * self.nphi
+        return {"nr": self.nr, "nphi": self.nphi, "threads": self.threads, "steps": steps,
+                "seconds_per_step": total / steps,
+                "median_seconds_per_step": float(np.median(self.step_times)),
+                "cell_updates_per_s": cells * steps / total,
+                "bytes_per_s": sum(self.byte_count.values()) / total,
+                "shares": {k: v / total for k, v in
+                           sorted(self.timers.items(), key=lambda kv: -kv[1])},
+                "scene": self.scene, "physics": list(self.solver.physics)}
+
+
+CHUNK = 5      # steps of one scene in a row, before the next scene's turn
+
+
+def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
+                scenes: list[str], chunk: int = CHUNK) -> list[dict]:
+    """Time the scenes at one size and thread count, interleaved: ``chunk`` steps of each scene
+    in turn, round after round, so that a burst of load on a shared machine lands on every
+    scene alike and their time ratios stay comparable. (Chunks, not single steps: a scene
+    stepped right after another finds its fields evicted from the cache, which measured about
+    10 % slower for every scene; within a chunk it runs as in a real run.) Warm-up steps
+    (numba compilation or its cache load, first touches) are not timed."""
     import numba
+    timers = [_SceneTimer(nr, nphi, threads, sc) for sc in scenes]
+    for st in timers:
+        for _ in range(warmup):
+            st.step()
+        st.reset_timers()
+    done = 0
+    while done < steps:
+        n = min(chunk, steps - done)
+        for st in timers:
+            for _ in range(n):
+                st.step()
+        done += n
     numba.set_num_threads(1)
-    return {"nr": nr, "nphi": nphi, "threads": threads, "steps": steps,
-            "seconds_per_step": total / steps, "cell_updates_per_s": cells * steps / total,
-            "bytes_per_s": sum(byte_count.values()) / total,
-            "shares": {k: v / total for k, v in sorted(timers.items(), key=lambda kv: -kv[1])},
-            "scene": scene, "physics": list(solver.physics)}
+    return [st.entry() for st in timers]
+
+
+def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int,
+              scene: str = "disc") -> dict:
+    """One scene alone (see :func:`bench_group`)."""
+    return bench_group(nr, nphi, threads, steps, warmup, [scene])[0]
 
 
 def main(argv: list[str]) -> int:
@@ -149,22 +198,23 @@ def main(argv: list[str]) -> int:
     entries = []
     for nr, nphi in opts["sizes"]:
         for t in opts["threads"]:
-            for scene in opts["scenes"]:
-                e = bench_one(nr, nphi, t, opts["steps"], opts["warmup"], scene)
+            group = bench_group(nr, nphi, t, opts["steps"], opts["warmup"], opts["scenes"])
+            for e in group:
                 e["stream_triad_bytes_per_s"] = stream[t]
                 e["bandwidth_fraction"] = e["bytes_per_s"] / stream[t]
                 entries.append(e)
-                print(f"  {scene} {nr}x{nphi} threads={t}: "
+                print(f"  {e['scene']} {nr}x{nphi} threads={t}: "
                       f"{e['cell_updates_per_s'] / 1e6:.1f} M cell updates/s", flush=True)
     print()
-    print(f"{'scene':>15} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'GB/s':>6} "
-          f"{'of triad':>8} {'sg':>4}  shares")
+    print(f"{'scene':>15} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'median':>7} "
+          f"{'GB/s':>6} {'of triad':>8} {'sg':>4}  shares")
     for e in entries:
         shares = ", ".join(f"{k} {v:.0%}" for k, v in e["shares"].items() if v >= 0.01)
         sg = e["shares"].get("self_gravity")
         sg = f"{sg:4.0%}" if sg is not None else f"{'-':>4}"
         print(f"{e['scene']:>15} {e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
               f"{e['cell_updates_per_s'] / 1e6:8.1f} {e['seconds_per_step'] * 1e3:8.2f} "
+              f"{e['median_seconds_per_step'] * 1e3:7.2f} "
               f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg}  {shares}")
     for e in entries:          # what self-gravity adds to the same disc, size and threads
         if e["scene"].startswith("disc-sg"):

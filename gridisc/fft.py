@@ -169,9 +169,10 @@ class PaddedConvolution:
     axis 0 and periodic along axis 1, with two fixed kernels: one forward transform, two
     products, two inverses, blocked so that the radial transforms run in cache.
 
-    ``real`` (float64, (rows, ncols)) is the input; ``set_kernels(k0, k1)`` takes the two
-    kernels' spectra, (2 rows, ncols // 2 + 1) complex, as a :class:`RealFFT` of the padded
-    (2 rows, ncols) array gives them (with any normalisation folded in). Then:
+    ``real`` (float64, (rows, ncols)) is the input; ``set_kernels(k0, k1, parity)`` takes the
+    two kernels' spectra, (2 rows, ncols // 2 + 1) complex, as a :class:`RealFFT` of the padded
+    (2 rows, ncols) array gives them (with any normalisation folded in), of tables even (+1)
+    or odd (-1) in the periodic axis, and keeps half of each. Then:
 
     - ``forward()``: r2c of ``real`` along axis 1 into ``head`` (rows, m); then, for each
       block of B columns: gather (transposed, zero padding added), c2c along the padded axis,
@@ -208,7 +209,9 @@ class PaddedConvolution:
         self.real = z((self.rows, self.ncols), np.float64)
         self.head = z((self.rows, self.m), np.complex128)
         self.head0 = z((self.rows, self.m), np.complex128)
-        self._kt = [np.zeros((self.m_pad, 2 * self.rows), np.complex128) for _ in range(2)]
+        self._kt = [np.zeros((self.m_pad, self.rows + 1), np.complex128) for _ in range(2)]
+        self._parity = (1.0, 1.0)
+        self._checked = [None, None]      # the parity each kernel's symmetry was checked for
         t0 = time.perf_counter()
         if self.backend == "pyfftw":
             fftw, th = provider._pyfftw.FFTW, provider.threads
@@ -235,14 +238,33 @@ class PaddedConvolution:
             self._sfft = scipy.fft
         self.planning_time = time.perf_counter() - t0
 
-    def set_kernels(self, k0: np.ndarray, k1: np.ndarray) -> None:
-        """The two kernels' padded spectra, (2 rows, ncols // 2 + 1) complex."""
-        for kt, k in zip(self._kt, (k0, k1)):
-            if k.shape != (2 * self.rows, self.m):
-                raise ValueError(f"kernel spectrum of shape {k.shape}, expected "
-                                 f"{(2 * self.rows, self.m)}")
-            kt[:self.m] = k.T
-            kt[self.m:] = 0.0
+    def set_kernels(self, k0: np.ndarray, k1: np.ndarray, parity=(1, -1)) -> None:
+        """The two kernels' padded spectra, (2 rows, ncols // 2 + 1) complex, of kernel tables
+        with the given parities in the periodic axis (+1 even, -1 odd: then the spectrum has
+        K(2 rows - k, m) = parity conj(K(k, m)), and only k <= rows is stored, halving what
+        each step reads). A spectrum without that symmetry (to 1e-10 of its largest value)
+        is refused."""
+        for which, (k, p) in enumerate(zip((k0, k1), parity)):
+            self.set_kernel(which, k, 1.0, p)
+
+    def set_kernel(self, which: int, k: np.ndarray, scale: float = 1.0, parity: int = 1):
+        """Kernel ``which`` (0 or 1) from its padded spectrum ``k`` times ``scale`` (see
+        :meth:`set_kernels`); ``k`` is only read, so it may be a plan's own array."""
+        rows = self.rows
+        if k.shape != (2 * rows, self.m):
+            raise ValueError(f"kernel spectrum of shape {k.shape}, expected "
+                             f"{(2 * rows, self.m)}")
+        if self._checked[which] != parity:    # structural: checked once per kernel and parity
+            mirror = parity * np.conj(k[rows + 1:][::-1])        # k = 2 rows - 1 ... rows + 1
+            if np.abs(k[1:rows] - mirror).max(initial=0.0) > 1e-10 * np.abs(k).max():
+                raise ValueError(f"the kernel spectrum lacks the parity {parity:+d} symmetry")
+            self._checked[which] = parity
+        kt = self._kt[which]
+        np.multiply(k[:rows + 1].T, scale, out=kt[:self.m])
+        kt[self.m:] = 0.0
+        par = list(self._parity)
+        par[which] = float(parity)
+        self._parity = tuple(par)
 
     def forward(self) -> None:
         if self.backend != "pyfftw":
@@ -250,17 +272,19 @@ class PaddedConvolution:
             spec = np.zeros((2 * self.rows, self.m), np.complex128)
             spec[:self.rows] = f.rfft(self.real, axis=1, workers=w)
             spec = f.fft(spec, axis=0, workers=w)
-            for h, kt in zip((self.head0, self.head), self._kt):
-                h[...] = f.ifft(spec * kt[:self.m].T, axis=0, norm="forward",
-                                workers=w)[:self.rows]
+            for h, kt, p in zip((self.head0, self.head), self._kt, self._parity):
+                half = kt[:self.m].T
+                full = np.concatenate([half, p * np.conj(half[1:self.rows][::-1])])
+                h[...] = f.ifft(spec * full, axis=0, norm="forward", workers=w)[:self.rows]
             return
         self._r2c()
         ta, tb, k0, k1 = self._ta, self._tb, self._kt[0], self._kt[1]
+        p0, p1 = self._parity
         gather, products, scatter = self._gather, self._products, self._scatter
         for c0 in range(0, self.m_pad, self.block):
             gather(self.head, c0, ta)
             self._fa()
-            products(k0, k1, c0, ta, tb)
+            products(k0, p0, k1, p1, c0, ta, tb)
             self._ia()
             self._ib()
             scatter(tb, c0, self.head0)

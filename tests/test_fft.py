@@ -62,10 +62,15 @@ def test_padded_convolution_equals_numpy(backend, shape, block, wisdom):
     data gives the new answer (no state left in the blocks)."""
     rows, ncols = shape
     rng = np.random.default_rng(8)
-    kernels = [np.fft.rfftn(rng.normal(size=(2 * rows, ncols))) for _ in range(2)]
+    tables = [rng.normal(size=(2 * rows, ncols)) for _ in range(2)]
+    mirror = (-np.arange(ncols)) % ncols
+    even, odd = 0.5 * (tables[0] + tables[0][:, mirror]), 0.5 * (tables[1] - tables[1][:, mirror])
+    kernels = [np.fft.rfftn(even), np.fft.rfftn(odd)]
     plan = FFTProvider(backend=backend, wisdom=wisdom).padded_convolution(rows, ncols,
                                                                          block=block)
-    plan.set_kernels(*kernels)
+    with pytest.raises(ValueError, match="parity"):        # half storage needs the symmetry
+        plan.set_kernels(np.fft.rfftn(tables[0]), kernels[1], parity=(1, -1))
+    plan.set_kernels(*kernels, parity=(1, -1))
     for _ in range(2):
         x = rng.normal(size=shape)
         padded = np.zeros((2 * rows, ncols))

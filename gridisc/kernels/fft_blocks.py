@@ -4,7 +4,8 @@ Layout: ``head`` is (rows, m) complex, the r2c spectra along the last axis of th
 (m = ncols // 2 + 1 azimuthal wavenumbers); a block ``t`` is (B, 2 rows) complex, B
 wavenumber columns laid out as contiguous rows of the zero-padded radial axis, so the radial
 transforms of a block run on contiguous data that stays in cache. Kernel spectra ``kt`` are
-stored transposed, (m_pad, 2 rows) with m_pad = B * ceil(m / B) (zero beyond m).
+stored transposed and on half the padded axis, (m_pad, rows + 1) with m_pad = B ceil(m / B)
+(zero beyond m); the other half follows from the kernel table's parity in phi.
 """
 from __future__ import annotations
 
@@ -31,14 +32,23 @@ def gather_block(head, c0, t):
 
 
 @jit
-def block_products(kt0, kt1, c0, ta, tb):
-    """The two spectral products of one block: tb = ta kt0[c0 + b], then ta = ta kt1[c0 + b]."""
+def block_products(kt0, p0, kt1, p1, c0, ta, tb):
+    """The two spectral products of one block: tb = ta K0, then ta = ta K1, with the kernels
+    stored on half the padded axis: kt (m_pad, rows + 1) holds K(k, c) for k <= rows, and
+    K(2 rows - k, c) = p conj(K(k, c)) (p = +1 for a kernel table even in phi, -1 odd)."""
     nb, length = ta.shape
+    half = kt0.shape[1]
     for b in range(nb):
-        for k in range(length):
+        c = c0 + b
+        for k in range(half):
             x = ta[b, k]
-            tb[b, k] = x * kt0[c0 + b, k]
-            ta[b, k] = x * kt1[c0 + b, k]
+            tb[b, k] = x * kt0[c, k]
+            ta[b, k] = x * kt1[c, k]
+        for k in range(half, length):
+            x = ta[b, k]
+            kk = length - k
+            tb[b, k] = x * (p0 * kt0[c, kk].conjugate())
+            ta[b, k] = x * (p1 * kt1[c, kk].conjugate())
 
 
 @jit

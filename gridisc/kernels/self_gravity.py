@@ -90,10 +90,12 @@ def fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot):
             kpot[k, j] = q
 
 
-STORE, ADD, ASSIGN = 0, 1, 2      # what the face kernels do with the accumulator ``acc``
+# what the face kernels do with the accumulator ``acc``: nothing, acc += g, acc = base + g
+# with a 2D base, or acc = base[i] + g with a base constant along each ring (1D, length n)
+STORE, ADD, ASSIGN, ASSIGN_RING = 0, 1, 2, 3
 
 
-def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, gr, acc):
+def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, base_ring, gr, acc):
     """Output normalisation and interpolation of g_r to the radial (vr) faces.
 
     ``buf``: the convolution at the centres, rows k = i - i0 < nr; centre values
@@ -106,7 +108,8 @@ def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, gr, acc):
     Ghost faces (i < i0, i > i1) are set to 0. The summed-gravity accumulator ``acc``, in the
     same pass: ``mode`` STORE leaves it alone (pass any arrays), ADD does acc += gr, ASSIGN
     writes acc = base + gr on every face (ghosts: acc = base), which replaces a reset of acc
-    to ``base`` followed by ADD, bit for bit.
+    to ``base`` followed by ADD, bit for bit; ASSIGN_RING the same with base[i, j] =
+    base_ring[i] (a static part constant along rings, as the point mass's: 4 MB less to read).
     """
     n = gr.shape[0]
     nphi = gr.shape[1]
@@ -117,6 +120,9 @@ def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, gr, acc):
             if mode == ASSIGN:
                 for j in range(nphi):
                     acc[i, j] = base[i, j]
+            elif mode == ASSIGN_RING:
+                for j in range(nphi):
+                    acc[i, j] = base_ring[i]
         else:
             a = min(max(i - 1, i0), i1 - 2)
             ka = a - i0
@@ -137,6 +143,14 @@ def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, gr, acc):
                     v = ga + t * (gb - ga)
                     gr[i, j] = v
                     acc[i, j] = base[i, j] + v
+            elif mode == ASSIGN_RING:
+                b0 = base_ring[i]
+                for j in range(nphi):
+                    ga = buf[ka, j] * wa
+                    gb = buf[ka + 1, j] * wb
+                    v = ga + t * (gb - ga)
+                    gr[i, j] = v
+                    acc[i, j] = b0 + v
             else:
                 for j in range(nphi):
                     ga = buf[ka, j] * wa
@@ -147,7 +161,7 @@ def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, gr, acc):
 radial_faces, radial_faces_parallel = serial_and_parallel(_radial_faces)
 
 
-def _azimuthal_faces(buf, w, i0, i1, mode, base, gphi, acc):
+def _azimuthal_faces(buf, w, i0, i1, mode, base, base_ring, gphi, acc):
     """Output normalisation and the mean of two cells at the azimuthal (vphi) faces.
 
     Centre values g_c[k, j] = buf[k, j] w[k] (w carries the output weight of the g_phi
@@ -164,6 +178,9 @@ def _azimuthal_faces(buf, w, i0, i1, mode, base, gphi, acc):
             if mode == ASSIGN:
                 for j in range(nphi):
                     acc[i, j] = base[i, j]
+            elif mode == ASSIGN_RING:
+                for j in range(nphi):
+                    acc[i, j] = base_ring[i]
         else:
             k = i - i0
             h = 0.5 * w[k]
@@ -181,6 +198,13 @@ def _azimuthal_faces(buf, w, i0, i1, mode, base, gphi, acc):
                     v = h * (buf[k, j - 1] + buf[k, j])
                     gphi[i, j] = v
                     acc[i, j] = base[i, j] + v
+            elif mode == ASSIGN_RING:
+                b0 = base_ring[i]
+                acc[i, 0] = b0 + v
+                for j in range(1, nphi):
+                    v = h * (buf[k, j - 1] + buf[k, j])
+                    gphi[i, j] = v
+                    acc[i, j] = b0 + v
             else:
                 for j in range(1, nphi):
                     gphi[i, j] = h * (buf[k, j - 1] + buf[k, j])

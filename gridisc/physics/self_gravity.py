@@ -130,13 +130,19 @@ def validate(grid, p: Params) -> None:
                           "self_gravity.mode=axisymmetric on a 1D grid")
 
 
+_NO_RING = np.zeros(0)
+
+
 def _acc_args(out, acc, base):
-    """(mode, base, out, acc) for the face kernels: STORE, ADD or ASSIGN (acc = base + g)."""
+    """(mode, base, base_ring, out, acc) for the face kernels: STORE, ADD, or acc = base + g
+    with ``base`` a 2D array (ASSIGN) or a 1D one constant along rings (ASSIGN_RING)."""
     if acc is None:
-        return K.STORE, out, out, out
+        return K.STORE, out, _NO_RING, out, out
     if base is None:
-        return K.ADD, acc, out, acc
-    return K.ASSIGN, base, out, acc
+        return K.ADD, acc, _NO_RING, out, acc
+    if base.ndim == 1:
+        return K.ASSIGN_RING, out, base, out, acc
+    return K.ASSIGN, base, _NO_RING, out, acc
 
 
 class SelfGravityField:
@@ -178,6 +184,7 @@ class SelfGravityField:
         self.planning_time = self.fft.planning_time - t0
         self._khat_r = None
         self._kplan = None          # the kernel tables' transform (full mode)
+        self._tables = None         # K_phi and K_pot tables (reused by set_h)
         self.set_h(params.h)
         self._fill = K.fill_reduced_density_parallel if parallel else K.fill_reduced_density
         self._rfaces = K.radial_faces_parallel if parallel else K.radial_faces
@@ -203,7 +210,15 @@ class SelfGravityField:
         u = np.where(k <= nr, k, k - 2 * nr) * self.du
         phi = np.arange(self.nphi_kernel) * self.dphi_kernel
         shape = (2 * nr, self.nphi_kernel)
-        kr, kphi, kpot = np.empty(shape), np.empty(shape), np.empty(shape)
+        if self.full and self._kplan is None:
+            # the kernel tables' transform: one plan of the (2 nr, nphi) table, made at the
+            # first build (planned like the step's, so free from the wisdom after the first
+            # run); K_r is filled straight into its input array
+            self._kplan = self.fft.real_fft(shape, "FFTW_" + p.planning.upper())
+        if self._tables is None:        # kept for rebuilds: fresh 8 MB arrays fault in pages
+            self._tables = (np.empty(shape), np.empty(shape))
+        kr = self._kplan.real if self.full else np.empty(shape)
+        kphi, kpot = self._tables
         K.fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot)
         self.self_cell = (float(kr[0, 0]), float(kpot[0, 0]))   # what the compensation removes
         kr[0, 0] = kphi[0, 0] = kpot[0, 0] = 0.0                 # the self-force compensation
@@ -211,23 +226,21 @@ class SelfGravityField:
         self._kpot = kpot if self.full else kpot.sum(axis=1)
         self._kpot_hat = None
         if self.full:
-            self._pr.set_kernels(self._transform(kr), self._transform(kphi))   # the plan keeps them
+            # the convolution keeps them (K_r even in phi, K'_phi odd: half of each spectrum),
+            # with the inverse FFT's 1/N folded in
+            kp, scale = self._kplan, 1.0 / kr.size
+            kp.forward()
+            self._pr.set_kernel(0, kp.spec, scale, parity=1)
+            kp.real[...] = kphi
+            kp.forward()
+            self._pr.set_kernel(1, kp.spec, scale, parity=-1)
         else:
             self._khat_r = self._transform(kr.sum(axis=1), self._khat_r)
 
     def _transform(self, table, out=None):
-        """The kernel's transform with the inverse FFT's 1/N folded in, into ``out`` (reused
-        on a rebuild) or a new aligned array. Full mode: through one FFTW_ESTIMATE plan of
-        the (2 nr, nphi) table, made at the first build (it plans at once, and a rebuild when
-        adapt_every changes h then costs about 5 ms of transforms instead of numpy's 30)."""
-        if table.ndim == 2:
-            if self._kplan is None:
-                self._kplan = self.fft.real_fft(table.shape, "FFTW_ESTIMATE")
-            self._kplan.real[...] = table
-            self._kplan.forward()
-            spec = self._kplan.spec
-        else:
-            spec = np.fft.rfftn(table, axes=tuple(range(table.ndim)))
+        """The (1D) kernel's transform (numpy) with the inverse FFT's 1/N folded in, into
+        ``out`` (reused on a rebuild) or a new aligned array."""
+        spec = np.fft.rfftn(table, axes=tuple(range(table.ndim)))
         hat = out if out is not None else self.fft.empty_aligned(spec.shape, np.complex128)
         np.multiply(spec, 1.0 / table.size, out=hat)
         return hat
@@ -264,7 +277,8 @@ class SelfGravityField:
         gphi_out may be None, and g_phi is then not computed (axisymmetric mode writes 0 to
         it). ``acc_r``, ``acc_phi`` (optional, same shape): the summed-gravity accumulators,
         updated in the same pass that writes the faces: acc += g, or, with ``base_r`` /
-        ``base_phi`` given, acc = base + g on every face (see the face kernels).
+        ``base_phi`` given, acc = base + g on every face (see the face kernels; a 1D base is
+        one value per ring).
         One forward transform of S_r, then g_r and g_phi in turn through the plan's buffers.
         """
         g, buf = self.grid, self._pr.real
@@ -281,7 +295,8 @@ class SelfGravityField:
             K.radial_faces_from_centres_1d(buf, self.w_r_out, g.r_c, g.r_f, self.i0, self.i1,
                                            gr_out)
             if acc_r is not None:
-                np.add(acc_r if base_r is None else base_r, gr_out, out=acc_r)
+                b = acc_r if base_r is None else base_r
+                np.add(b if b.ndim == 2 else b[:, None], gr_out, out=acc_r)
             if gphi_out is not None:
                 gphi_out[...] = 0.0
 
@@ -397,7 +412,9 @@ class SelfGravity(Operator):
         """Self-gravity writes gr (and gphi in full 2D mode) as static + its own field in the
         face pass, so the integrator need not copy the static part first."""
         keys = [k for k in ("gr", "gphi") if k in static and (k == "gr" or self.add_phi)]
-        self._base = {k: static[k] for k in keys}
+        # a static part constant along every ring (the point mass) is kept per ring
+        self._base = {k: static[k][:, 0].copy() if np.all(static[k] == static[k][:, :1])
+                      else static[k] for k in keys}
         return tuple(keys)
 
     def history(self):
