@@ -68,8 +68,9 @@ PHYSICS = ("point_mass", "self_gravity", "forces", "artificial_viscosity", "comp
            "beta_cooling", "transport_r", "orbital_advection")
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true"}
 SOLVERS = ("zeus",)
-ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "bound_orbits", "stop_on_fragment")
-TABLE_COLUMNS = ("fragmented", "t_fragment", "n_clumps", "alpha_mean")
+ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "bound_orbits", "stop_on_fragment",
+                 "min_cells_per_h", "q_active")
+TABLE_COLUMNS = ("fragmented", "resolved", "t_fragment", "n_clumps", "alpha_mean")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,6 +102,11 @@ class Params:
     bound_orbits: float = param(1.0, "a candidate must stay bound this many local orbits",
                                 unit="orbits", lo=0.0)
     stop_on_fragment: bool = param(False, "end the run once a fragment is confirmed")
+    min_cells_per_h: float = param(4.0, "the verdict is marked unresolved if the scale height "
+                                   "H = c_s/Omega_K spans fewer radial cells than this where "
+                                   "the disc is unstable (Q < q_active)", lo=0.0)
+    q_active: float = param(1.5, "rings with Toomre Q below this count as gravitationally "
+                            "active for the resolution check", lo=0.0, lo_open=True)
     indirect: bool = param(False, "add the indirect term (star-centred frame)")
     damping: bool = param(False, "add wave-damping zones towards the initial state")
 
@@ -333,6 +339,7 @@ def on_output(sol, params, memo):
            band_mean(sol.r, area, sol.sigma, a_gr, params.band_lo, params.band_hi),
            float(np.min(q)), sigma_contrast(sol.sigma)]
     memo.setdefault("series", []).append(row)
+    memo.setdefault("resolution", []).append([sol.t, *_cells_per_h(sol, e, q, params)])
     profiles = {"sigma_mean": sol.sigma.mean(axis=1), "q": q, "alpha_reyn": a_re,
                 "alpha_grav": a_gr}
     try:
@@ -352,6 +359,19 @@ def on_output(sol, params, memo):
     if params.stop_on_fragment and tracker.confirmed() and "stop" not in memo:
         memo["stop"] = f"a fragment was confirmed at t={sol.t:.6g} (stop_on_fragment=true)"
     return profiles
+
+
+def _cells_per_h(sol, e, q, params):
+    """(fewest radial cells per H over the active rings (Q < q_active; the ring of lowest Q if
+    none), the radius where that is): H = c_s / Omega_K with the ring-mean adiabatic c_s."""
+    s = sol.sigma.mean(axis=1)
+    cs = np.sqrt(sol.gamma * (sol.gamma - 1.0) * e.mean(axis=1) / s)
+    n_h = cs / np.sqrt(sol.gm / sol.r ** 3) / np.diff(sol.r_f)
+    active = q < params.q_active
+    if not np.any(active):
+        active = q == q.min()
+    k = int(np.argmin(np.where(active, n_h, np.inf)))
+    return float(n_h[k]), float(sol.r[k])
 
 
 def analyse(sol, params, memo):
@@ -389,4 +409,27 @@ def analyse(sol, params, memo):
            "alpha_gammie": 4.0 / (9.0 * sol.gamma * (sol.gamma - 1.0) * beta)}
     if cooling.beta_slope != 0.0:
         out["alpha_gammie_note"] = "beta varies with r: alpha_gammie uses beta at r0"
+    out.update(_resolution_verdict(memo, params, fragmented))
+    return out
+
+
+def _resolution_verdict(memo, params, fragmented):
+    """Whether the run resolved the scale on which the disc fragments: the fewest cells per H
+    over the outputs, where the disc was unstable. Below min_cells_per_h the unstable
+    wavelengths (~2 pi H and shorter) are damped by the scheme's diffusion and smoothed by the
+    softening, so "not fragmented" is not evidence of stability, and a clump may be a grid
+    artefact: the verdict says so."""
+    res = np.array(memo.get("resolution", []), dtype=float).reshape(-1, 3)
+    if not len(res):
+        return {"resolved": None}
+    k = int(np.argmin(res[:, 1]))
+    n_h, r_at = float(res[k, 1]), float(res[k, 2])
+    out = {"cells_per_h_min": n_h, "cells_per_h_min_at_r": r_at,
+           "resolved": bool(n_h >= params.min_cells_per_h)}
+    if not out["resolved"]:
+        what = ("the clumps may be grid artefacts" if fragmented else
+                "'not fragmented' is not evidence that this disc is stable")
+        out["resolution_note"] = (f"unresolved: H spans only {n_h:.2g} radial cells at "
+                                  f"r = {r_at:.3g} where the disc is unstable (need >= "
+                                  f"{params.min_cells_per_h:g}; raise res): {what}")
     return out

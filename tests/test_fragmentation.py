@@ -115,6 +115,17 @@ def test_short_run_writes_every_diagnostic(run):
     assert len(memo["series"]) == len(sim.snapshots)
     unit = sim.problem.time_unit(sim.cfg)
     assert unit == ("outer orbits", pytest.approx(2 * math.pi * 125.0))
+    # the resolution check, recomputed from the last snapshot: H = c_s/Omega_K over dr on the
+    # rings with Q < 1.5 (or the ring of lowest Q); res = 32 leaves H under one cell at r_out
+    sig, e = snap["sigma"], snap["e"]
+    r, r_f = snap.grid["r_centres"], snap.grid["r_faces"]
+    cs = np.sqrt(5 / 3 * 2 / 3 * e.mean(axis=1) / sig.mean(axis=1))
+    q = cs * np.sqrt(1.0 / r ** 3) / (np.pi * sig.mean(axis=1))
+    n_h = cs / np.sqrt(1.0 / r ** 3) / np.diff(r_f)
+    rings = q < 1.5 if np.any(q < 1.5) else q == q.min()
+    assert memo["resolution"][-1][1] == pytest.approx(n_h[rings].min(), rel=1e-12)
+    assert res["resolved"] is False and res["cells_per_h_min"] < 4.0
+    assert "unresolved" in res["resolution_note"] and "raise res" in res["resolution_note"]
 
 
 @pytest.mark.parametrize("words, needle", [
