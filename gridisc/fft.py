@@ -213,25 +213,36 @@ class PaddedConvolution:
         self._parity = (1.0, 1.0)
         self._checked = [None, None]      # the parity each kernel's symmetry was checked for
         t0 = time.perf_counter()
+        self._pool = None
         if self.backend == "pyfftw":
             fftw, th = provider._pyfftw.FFTW, provider.threads
             flags = (effort or provider.effort,)
-            self._ta = z((self.block, 2 * self.rows), np.complex128)
-            self._tb = z((self.block, 2 * self.rows), np.complex128)
             self._r2c = fftw(self.real, self.head, axes=(1,), direction="FFTW_FORWARD",
                              flags=flags, threads=th).execute
-            self._fa = fftw(self._ta, self._ta, axes=(1,), direction="FFTW_FORWARD",
-                            flags=flags, threads=th).execute
-            self._ia = fftw(self._ta, self._ta, axes=(1,), direction="FFTW_BACKWARD",
-                            flags=flags, threads=th).execute
-            self._ib = fftw(self._tb, self._tb, axes=(1,), direction="FFTW_BACKWARD",
-                            flags=flags, threads=th).execute
+            # the blocks: one worker per thread, each with its own two block arrays and
+            # single-threaded plans, taking every n-th block (the kernels release the GIL,
+            # and so does FFTW's execute)
+            nw = max(1, min(th, self.m_pad // self.block))
+            self._workers_blocks = []
+            for _ in range(nw):
+                ta = z((self.block, 2 * self.rows), np.complex128)
+                tb = z((self.block, 2 * self.rows), np.complex128)
+                plans = [fftw(a, a, axes=(1,), direction=d, flags=flags, threads=1).execute
+                         for a, d in ((ta, "FFTW_FORWARD"), (ta, "FFTW_BACKWARD"),
+                                      (tb, "FFTW_BACKWARD"))]
+                ta[...] = 0
+                tb[...] = 0
+                self._workers_blocks.append((ta, tb, *plans))
+            if nw > 1:
+                from concurrent.futures import ThreadPoolExecutor
+                self._pool = ThreadPoolExecutor(max_workers=nw - 1,
+                                                thread_name_prefix="gridisc-fft")
             dflags = flags + ("FFTW_DESTROY_INPUT",)
             self._c2r = [fftw(h, self.real, axes=(1,), direction="FFTW_BACKWARD",
                               flags=dflags, threads=th).execute
                          for h in (self.head0, self.head)]
             # planning with MEASURE scribbles on the arrays: hand them back zeroed
-            for a in (self.real, self.head, self.head0, self._ta, self._tb):
+            for a in (self.real, self.head, self.head0):
                 a[...] = 0
         else:
             import scipy.fft
@@ -278,15 +289,28 @@ class PaddedConvolution:
                 h[...] = f.ifft(spec * full, axis=0, norm="forward", workers=w)[:self.rows]
             return
         self._r2c()
-        ta, tb, k0, k1 = self._ta, self._tb, self._kt[0], self._kt[1]
+        nw = len(self._workers_blocks)
+        if nw == 1:
+            self._blocks(0)
+        else:
+            jobs = [self._pool.submit(self._blocks, w) for w in range(1, nw)]
+            self._blocks(0)
+            for j in jobs:
+                j.result()
+
+    def _blocks(self, w: int) -> None:
+        """Worker w's blocks: w, w + n, w + 2n, ... (n workers)."""
+        ta, tb, fa, ia, ib = self._workers_blocks[w]
+        k0, k1 = self._kt
         p0, p1 = self._parity
         gather, products, scatter = self._gather, self._products, self._scatter
-        for c0 in range(0, self.m_pad, self.block):
+        step = self.block * len(self._workers_blocks)
+        for c0 in range(w * self.block, self.m_pad, step):
             gather(self.head, c0, ta)
-            self._fa()
+            fa()
             products(k0, p0, k1, p1, c0, ta, tb)
-            self._ia()
-            self._ib()
+            ia()
+            ib()
             scatter(tb, c0, self.head0)
             scatter(ta, c0, self.head)
 

@@ -140,8 +140,10 @@ def test_threads_give_the_same_field(wisdom):
                              parallel=threads > 1)
         gr, gp = np.zeros((g.n, g.nphi)), np.zeros((g.n, g.nphi))
         f.compute(sigma, gr, gp)
-        res.append(gr)
-    assert np.abs(res[0] - res[1]).max() <= ROUNDOFF * np.abs(res[0]).max()
+        assert len(f._pr._workers_blocks) == threads     # the blocks ran on two workers
+        res.append((gr, gp))
+    for a, b in zip(*res):
+        assert np.abs(a - b).max() <= ROUNDOFF * np.abs(a).max()
 
 
 def test_scene_without_self_gravity_never_imports_pyfftw(tmp_path):

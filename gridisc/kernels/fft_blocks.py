@@ -9,7 +9,10 @@ stored transposed and on half the padded axis, (m_pad, rows + 1) with m_pad = B 
 """
 from __future__ import annotations
 
-from . import jit
+from numba import njit
+
+# nogil: the block loop runs on several Python threads (gridisc.fft.PaddedConvolution)
+jit = njit(cache=True, error_model="numpy", nogil=True)
 
 
 @jit
