@@ -238,7 +238,13 @@ class Simulation:
                 "config": self.cfg.to_json(), "output_index": self.out_index,
                 "limiter_counts": json.dumps(self.limiter_counts), "retries": self.retries,
                 "checkpoint": checkpoint, "scene_memo": json.dumps(self.memo),
-                "dt0": self.dt0}
+                "dt0": self.dt0, **self._time_unit_attrs()}
+
+    def _time_unit_attrs(self) -> dict[str, Any]:
+        """The scene's time unit (e.g. outer orbits), for plots of its outputs; none for code
+        time."""
+        name, length = self.problem.time_unit(self.cfg)
+        return {"time_unit_name": name, "time_unit": float(length)} if name else {}
 
     def _write_snapshot(self, checkpoint: bool = False) -> Path:
         path = self.outdir / "snapshots" / f"snap_{self.out_index:05d}.h5"

@@ -115,6 +115,8 @@ def test_short_run_writes_every_diagnostic(run):
     assert len(memo["series"]) == len(sim.snapshots)
     unit = sim.problem.time_unit(sim.cfg)
     assert unit == ("outer orbits", pytest.approx(2 * math.pi * 125.0))
+    from gridisc.analysis.run_plots import time_unit
+    assert time_unit(snap) == unit                     # recorded for the plots of the run
     # the resolution check, recomputed from the last snapshot: H = c_s/Omega_K over dr on the
     # rings with Q < 1.5 (or the ring of lowest Q); res = 32 leaves H under one cell at r_out
     sig, e = snap["sigma"], snap["e"]

@@ -102,7 +102,7 @@ def plot_run(run_dir, out=None, movie: bool = False) -> list[Path]:
         snaps = [load(p) for p in paths]      # 1D: small
         written.append(_profiles_1d(plt, snaps, out))
         written.append(_profiles(plt, [_light(s) for s in snaps], out))
-    h = _history_plot(plt, run_dir, out)
+    h = _history_plot(plt, run_dir, out, time_unit(first))
     if h:
         written.append(h)
     if movie:
@@ -111,11 +111,21 @@ def plot_run(run_dir, out=None, movie: bool = False) -> list[Path]:
     return written
 
 
+def time_unit(snap) -> tuple[str, float]:
+    """(name, length) of the unit a run's times are shown in: the scene's (recorded in the
+    snapshot, e.g. outer orbits), else orbits at r0 (2 pi code units)."""
+    name = snap.attrs.get("time_unit_name")
+    if name:
+        return str(name), float(snap.attrs["time_unit"])
+    return "orbits at r0", 2 * math.pi
+
+
 def _light(snap):
     """What the summary plots need of a snapshot (so that a long run is not held in memory)."""
     from types import SimpleNamespace
     sig = snap["sigma"]
     return SimpleNamespace(time=snap.time, problem=snap.problem, profiles=dict(snap.profiles),
+                           unit=time_unit(snap),
                            grid={"r_centres": snap.grid["r_centres"]},
                            sigma_mean=sig.mean(axis=1), sigma_max=float(np.nanmax(sig)),
                            sigma_lo=float(np.nanpercentile(sig, 0.5)))
@@ -171,7 +181,8 @@ def _draw_map(ax, snap, norm, cl, cmap="viridis"):
                 "m", "-")
     n_b, n_c = len(cl["bound"]), len(cl["confirmed"])
     note = f"{n_b} bound clump{'s' * (n_b != 1)}" + (f", {n_c} confirmed" if n_c else "")
-    ax.set_title(f"t = {snap.time:.4g} ({snap.time / (2 * math.pi):.3g} orbits)\n{note}",
+    name, length = time_unit(snap)
+    ax.set_title(f"t = {snap.time:.4g} ({snap.time / length:.3g} {name})\n{note}",
                  fontsize=8)
     return m
 
@@ -322,7 +333,7 @@ def history_panels(h: dict) -> list[tuple[str, list[str]]]:
     return panels
 
 
-def _history_plot(plt, run_dir, out) -> Path | None:
+def _history_plot(plt, run_dir, out, unit=("orbits at r0", 2 * math.pi)) -> Path | None:
     from ..history import load_history
     try:
         h = load_history(run_dir, pandas=False)
@@ -340,7 +351,7 @@ def _history_plot(plt, run_dir, out) -> Path | None:
                              sharex=True, layout="constrained")
     for ax in axes.flat[len(panels):]:
         ax.set_visible(False)
-    orbits = t / (2 * math.pi)
+    orbits = t / unit[1]
     for ax, (title, names) in zip(axes.flat, panels):
         for k in names:
             y = np.asarray(h[k], dtype=float)
@@ -352,7 +363,7 @@ def _history_plot(plt, run_dir, out) -> Path | None:
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
         ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
     for ax in axes[-1]:
-        ax.set_xlabel("t / (2π)  (orbits at r0)")
+        ax.set_xlabel(f"t ({unit[0]}: {unit[1]:.4g} code units)")
     path = out / "history.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
