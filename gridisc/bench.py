@@ -157,7 +157,8 @@ def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
     scene alike and their time ratios stay comparable. (Chunks, not single steps: a scene
     stepped right after another finds its fields evicted from the cache, which measured about
     10 % slower for every scene; within a chunk it runs as in a real run.) Warm-up steps
-    (numba compilation or its cache load, first touches) are not timed."""
+    (numba compilation or its cache load, first touches) are not timed. All the scenes'
+    solvers exist at once: the memory is their sum (python -m gridisc bench scenes=X for one)."""
     import numba
     timers = [_SceneTimer(nr, nphi, threads, sc) for sc in scenes]
     for st in timers:

@@ -294,9 +294,11 @@ class PaddedConvolution:
             self._blocks(0)
         else:
             jobs = [self._pool.submit(self._blocks, w) for w in range(1, nw)]
-            self._blocks(0)
-            for j in jobs:
-                j.result()
+            try:
+                self._blocks(0)
+            finally:                  # never leave a worker writing while an error unwinds
+                for j in jobs:
+                    j.result()
 
     def _blocks(self, w: int) -> None:
         """Worker w's blocks: w, w + n, w + 2n, ... (n workers)."""

@@ -69,7 +69,7 @@ PHYSICS = ("point_mass", "self_gravity", "forces", "artificial_viscosity", "comp
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true"}
 SOLVERS = ("zeus",)
 ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "bound_orbits", "stop_on_fragment",
-                 "min_cells_per_h", "q_active")
+                 "min_cells_per_h")
 TABLE_COLUMNS = ("fragmented", "resolved", "t_fragment", "n_clumps", "alpha_mean")
 
 
@@ -106,7 +106,8 @@ class Params:
                                    "H = c_s/Omega_K spans fewer radial cells than this where "
                                    "the disc is unstable (Q < q_active)", lo=0.0)
     q_active: float = param(1.5, "rings with Toomre Q below this count as gravitationally "
-                            "active for the resolution check", lo=0.0, lo_open=True)
+                            "active for the resolution check (applied at each output, so it "
+                            "is fixed for a run)", lo=0.0, lo_open=True)
     indirect: bool = param(False, "add the indirect term (star-centred frame)")
     damping: bool = param(False, "add wave-damping zones towards the initial state")
 
@@ -430,6 +431,7 @@ def _resolution_verdict(memo, params, fragmented):
         what = ("the clumps may be grid artefacts" if fragmented else
                 "'not fragmented' is not evidence that this disc is stable")
         out["resolution_note"] = (f"unresolved: H spans only {n_h:.2g} radial cells at "
-                                  f"r = {r_at:.3g} where the disc is unstable (need >= "
-                                  f"{params.min_cells_per_h:g}; raise res): {what}")
+                                  f"r = {r_at:.3g}, on the rings with Q < {params.q_active:g} "
+                                  f"(or of lowest Q) (need >= {params.min_cells_per_h:g}; raise "
+                                  f"res): {what}")
     return out

@@ -3,8 +3,11 @@
 Used by ``artificial_viscosity`` and ``compression_work`` when their ``budget`` switch is on:
 their kernels add each cell's change of e, e_new - e_old, to the operator's saved, evolved cell
 field in the pass that makes it (so it is restored on a restart and on a retried step, and
-costs no copy and no extra pass). The history column of the same name is its total over the
-disc, sum field vol_c dphi (through the communicator).
+costs no copy and no extra pass). An operator with two passes (the viscosity: radial, then
+azimuthal) adds each pass's change, so a cell heated by both gets two roundings where a single
+e_final - e_initial would have one (an ulp each; the field stays a diagnostic). The history
+column of the same name is its total over the disc, sum field vol_c dphi (through the
+communicator).
 """
 from __future__ import annotations
 

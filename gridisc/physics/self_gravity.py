@@ -181,11 +181,11 @@ class SelfGravityField:
             self._pr = self.fft.padded_convolution(nr, nphi, "FFTW_" + params.planning.upper())
         else:
             self._pr = self.fft.real_fft((2 * nr,))
-        self.planning_time = self.fft.planning_time - t0
         self._khat_r = None
         self._kplan = None          # the kernel tables' transform (full mode)
         self._tables = None         # K_phi and K_pot tables (reused by set_h)
-        self.set_h(params.h)
+        self.set_h(params.h)        # plans the kernel tables' transform too
+        self.planning_time = self.fft.planning_time - t0
         self._fill = K.fill_reduced_density_parallel if parallel else K.fill_reduced_density
         self._rfaces = K.radial_faces_parallel if parallel else K.radial_faces
         self._pfaces = K.azimuthal_faces_parallel if parallel else K.azimuthal_faces
