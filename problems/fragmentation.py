@@ -69,8 +69,9 @@ PHYSICS = ("point_mass", "self_gravity", "forces", "artificial_viscosity", "comp
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true"}
 SOLVERS = ("zeus",)
 ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "bound_orbits", "stop_on_fragment",
-                 "min_cells_per_h")
-TABLE_COLUMNS = ("fragmented", "resolved", "t_fragment", "n_clumps", "alpha_mean")
+                 "min_cells_per_h", "max_track_orbits")
+TABLE_COLUMNS = ("fragmented", "resolved", "tracking_resolved", "t_fragment", "n_clumps",
+                 "alpha_mean")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,6 +106,10 @@ class Params:
     min_cells_per_h: float = param(4.0, "the verdict is marked unresolved if the scale height "
                                    "H = c_s/Omega_K spans fewer radial cells than this where "
                                    "the disc is unstable (Q < q_active)", lo=0.0)
+    max_track_orbits: float = param(0.3, "the tracker can follow a clump between outputs at "
+                                    "most this many local orbits apart; bound candidates seen "
+                                    "at a coarser cadence mark the verdict", lo=0.0,
+                                    lo_open=True)
     q_active: float = param(1.5, "rings with Toomre Q below this count as gravitationally "
                             "active for the resolution check (applied at each output, so it "
                             "is fixed for a run)", lo=0.0, lo_open=True)
@@ -357,6 +362,17 @@ def on_output(sol, params, memo):
     tracker.update(sol.t, clumps, gm, omega_frame=omega_frame)
     memo["tracker"] = tracker.to_json()
     memo["candidates"] = [c.to_dict() for c in clumps]
+    # can the tracker follow these candidates? One output interval in local orbits at each
+    # bound candidate (it predicts their Keplerian motion between outputs)
+    dt_out = float(sol.config.io.dt_out)
+    ratios = [(dt_out * math.sqrt(gm / c.r ** 3) / (2.0 * math.pi), c.r) for c in clumps
+              if c.bound]
+    if ratios:
+        worst = max(ratios)
+        seen = memo.setdefault("bound_seen", {"outputs": 0, "orbits_per_output": 0.0, "r": 0.0})
+        seen["outputs"] += 1
+        if worst[0] > seen["orbits_per_output"]:
+            seen["orbits_per_output"], seen["r"] = worst
     if params.stop_on_fragment and tracker.confirmed() and "stop" not in memo:
         memo["stop"] = f"a fragment was confirmed at t={sol.t:.6g} (stop_on_fragment=true)"
     return profiles
@@ -411,6 +427,31 @@ def analyse(sol, params, memo):
     if cooling.beta_slope != 0.0:
         out["alpha_gammie_note"] = "beta varies with r: alpha_gammie uses beta at r0"
     out.update(_resolution_verdict(memo, params, fragmented))
+    out.update(_tracking_verdict(memo, params, fragmented))
+    return out
+
+
+def _tracking_verdict(memo, params, fragmented):
+    """Whether the outputs were close enough in time for the tracker to follow the bound
+    candidates that were seen: it predicts each clump's Keplerian motion from one output to
+    the next and matches within match_radius Hill radii, which holds for outputs up to about
+    ``max_track_orbits`` local orbits apart. A run that saw bound candidates at a coarser
+    cadence cannot confirm them, and "not fragmented" then says nothing: the verdict says so
+    and how many outputs per outer orbit would do."""
+    seen = memo.get("bound_seen")
+    if not seen:
+        return {"tracking_resolved": None}
+    x, r = float(seen["orbits_per_output"]), float(seen["r"])
+    out = {"bound_candidate_outputs": int(seen["outputs"]),
+           "orbits_per_output_at_candidates": x,
+           "tracking_resolved": bool(x <= params.max_track_orbits)}
+    if not out["tracking_resolved"] and not fragmented:
+        need = math.ceil(params.outputs * x / params.max_track_orbits)
+        out["tracking_note"] = (f"bound candidates were seen at {seen['outputs']} outputs, but "
+                                f"one output interval is {x:.2g} local orbits at r = {r:.3g} "
+                                f"(the tracker follows clumps up to "
+                                f"{params.max_track_orbits:g}): they could not be followed to "
+                                f"a confirmation; rerun with outputs >= {need}")
     return out
 
 

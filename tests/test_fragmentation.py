@@ -213,3 +213,37 @@ def test_diagnostics_use_the_operators_current_softening(run):
     assert op.field.h < 0.95 * sim.cfg.self_gravity.h          # it did follow the disc
     field, _ = get("fragmentation").module._field_of(sim.solver.solution(s["t"]))
     assert field.h == op.field.h and field.eps_hat == op.field.eps_hat
+
+
+def test_tracking_verdict_flags_a_coarse_output_cadence():
+    """Bound candidates seen one output interval = 1.4 local orbits apart cannot be followed
+    (the tracker predicts Keplerian motion and matches within 2 Hill radii): the verdict says
+    so and how many outputs per outer orbit would do; a fine cadence passes."""
+    from gridisc import problems
+    scene = problems.get("fragmentation").module
+    params = scene.Params()
+    assert scene._tracking_verdict({}, params, False) == {"tracking_resolved": None}
+    coarse = {"bound_seen": {"outputs": 7, "orbits_per_output": 1.4, "r": 8.0}}
+    v = scene._tracking_verdict(coarse, params, False)
+    assert v["tracking_resolved"] is False and v["bound_candidate_outputs"] == 7
+    # outputs >= 4 x 1.4 / 0.3 = 18.7 per outer orbit
+    assert "outputs >= 19" in v["tracking_note"] and "r = 8" in v["tracking_note"]
+    fine = {"bound_seen": {"outputs": 3, "orbits_per_output": 0.2, "r": 8.0}}
+    assert scene._tracking_verdict(fine, params, False)["tracking_resolved"] is True
+    assert "tracking_note" not in scene._tracking_verdict(coarse, params, True)   # confirmed
+
+
+def test_sparse_outputs_with_bound_candidates_mark_the_verdict(run, monkeypatch):
+    """Through a run: a bound candidate at r = 8 seen at every output of a 4-per-outer-orbit
+    cadence (one output = 1.38 local orbits there) is recorded, and the verdict says the
+    tracker could not follow it."""
+    import gridisc.analysis.fragments as F
+    fake = F.Clump(r=8.0, phi=1.0, mass=1e-4, peak_sigma=1e-3, energy_ratio=0.5, bound=True,
+                   n_cells=9, hill_radius=0.26, size=0.2)
+    monkeypatch.setattr(F, "find_clumps", lambda *a, **k: [fake])
+    s, _ = run("problem=fragmentation", "res=16", "orbits=0.5", "outputs=4", "beta=5")
+    res = s["results"]
+    x = (785.398 / 4) * math.sqrt(1 / 8.0 ** 3) / (2 * math.pi)      # local orbits per output
+    assert res["orbits_per_output_at_candidates"] == pytest.approx(x, rel=1e-5)
+    assert res["bound_candidate_outputs"] >= 2 and res["tracking_resolved"] is False
+    assert "could not be followed" in res["tracking_note"]
