@@ -12,7 +12,8 @@ of the physics, the physics of a run and the "set ... to use it" errors all deri
 ``analyse(solution, params[, memo])``, ``HISTORY`` (name -> f(grid, state, eos, params) ->
 float, the scene's history quantities), ``on_output(solution, params[, memo])`` (run at each
 output; returns radial profiles name -> array over the cells, saved in the snapshot),
-``time_unit(config) -> (name, length)`` (progress is shown in it), ``SOLVERS``,
+``time_unit(config) -> (name, length)`` (progress is shown in it), ``on_analysis(solution,
+params, memo)`` with ``analysis_interval(config)`` (a memo hook between snapshots), ``SOLVERS``,
 ``ANALYSIS_ONLY`` and ``validate(config)``. ``memo`` is the scene's own JSON-able dict for the
 run: kept across outputs, saved in every snapshot and restored on restart; setting
 ``memo["stop"]`` to a reason in ``on_output`` ends the run cleanly after that output (status
@@ -133,6 +134,18 @@ class Problem:
     @property
     def has_output_hook(self) -> bool:
         return callable(getattr(self.module, "on_output", None))
+
+    def analysis_interval(self, cfg) -> float:
+        """Code time between the scene's ``on_analysis`` calls (``analysis_interval(cfg)``;
+        0: none). They run between snapshots, on the reached state, and write nothing but the
+        memo (saved with the next snapshot)."""
+        fn = getattr(self.module, "analysis_interval", None)
+        if not callable(fn) or not callable(getattr(self.module, "on_analysis", None)):
+            return 0.0
+        return float(fn(cfg) or 0.0)
+
+    def on_analysis(self, solution, params, memo: dict) -> None:
+        self.module.on_analysis(solution, params, memo)
 
     def on_output(self, solution, params, memo: dict) -> dict:
         fn = getattr(self.module, "on_output", None)

@@ -112,6 +112,9 @@ class Simulation:
             self.retries = int(self.restart.attrs.get("retries", 0))
         if self.restart is not None:
             self.memo = json.loads(self.restart.attrs.get("scene_memo", "{}"))
+            # a restart continues: why the earlier run stopped is not a reason to stop now (a
+            # scene's hook sets it again if it still holds, e.g. stop_on_fragment)
+            self.memo.pop("stop", None)
             dt0 = self.restart.attrs.get("dt0", None)
             self.dt0 = float(dt0) if dt0 not in (None, "null") else None
 
@@ -399,6 +402,9 @@ class Simulation:
             self.dt0 = dt_max
         floor = cfg.run.dt_floor * self.dt0
         unit_name, unit = self.problem.time_unit(cfg)
+        t_an = self.problem.analysis_interval(cfg)
+        # the scene's analysis times are multiples of t_an, so a restart meets the same ones
+        next_an = (math.floor(self.t / t_an) + 1) * t_an if t_an > 0 else math.inf
         saved = None
         while next_k < len(times):
             if self.step >= cfg.run.max_steps:
@@ -447,17 +453,21 @@ class Simulation:
             dt_max, limiter = dt_next, lim_next
             if stop.signal:
                 raise _Stop(f"stopped by {stop.signal}")
-            reason = self.memo.get("stop") if hit else None
+            if self.t >= next_an:
+                if not hit:             # at an output, on_output has just looked at it
+                    self.problem.on_analysis(solver.solution(self.t), self.params, self.memo)
+                next_an = (math.floor(self.t / t_an) + 1) * t_an
+            reason = self.memo.get("stop")
             if reason is None and dt_max < floor:
                 reason = (f"the time step fell below run.dt_floor={cfg.run.dt_floor:g} of its "
                           f"initial value ({dt_max:.3g} < {floor:.3g}) at t={self.t:.6g}, step "
                           f"{self.step} ({limiter}): a collapse")
                 self.memo["stop"] = reason
-                if not hit:                     # a final snapshot of the reached state
-                    history.add(self._history_row(step_dt, self._last_limiter))
-                    history.write()
-                    self.out_index += 1
-                    self._write_snapshot(checkpoint=True)
+            if reason is not None and not hit:      # a final snapshot of the reached state
+                history.add(self._history_row(step_dt, self._last_limiter))
+                history.write()
+                self.out_index += 1
+                self._write_snapshot(checkpoint=True)
             if reason is not None:
                 self.stopped_early = str(reason)
                 break

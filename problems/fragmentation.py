@@ -45,12 +45,17 @@ alpha_reyn and alpha_grav (mass-weighted over ``band_lo`` <= r <= ``band_hi``; t
 cooling: the budget of an output interval is the difference of two rows), mdot_inner,
 mdot_outer, torque_sg. Each snapshot's ``profiles``: sigma_mean, q, alpha_reyn, alpha_grav.
 
-Results: ``fragmented``, ``t_fragment`` (the first confirmed fragment's confirmation time, or
-the collapse time), ``clumps`` (confirmed fragments: radius, angle, mass, peak Sigma, energy
-ratio), ``n_clumps``, ``collapsed`` (stopped by run.dt_floor), ``quasi_steady``,
+Results: ``fragmented``, ``t_fragment`` (when the first confirmed fragment was first seen
+bound, or the collapse time), ``clumps`` (confirmed fragments: radius, angle, mass, peak
+Sigma, energy ratio), ``n_clumps``, ``collapsed`` (stopped by run.dt_floor), ``quasi_steady``,
 ``alpha_mean`` (mean alpha_reyn + alpha_grav over the outputs of the settled interval, the
-second half of the run; NaN with fewer than 3 outputs there), ``alpha_gammie`` = 4 / (9 gamma (gamma-1) beta). ``stop_on_fragment``
-ends the run once a fragment is confirmed. See docs/fragmentation.md.
+second half of the run; NaN with fewer than 3 outputs there), ``alpha_gammie`` = 4 / (9 gamma
+(gamma-1) beta), and whether the verdict can be trusted: ``resolved`` (H spans at least
+``min_cells_per_h`` cells where Q < ``q_active``) and ``tracking_resolved`` (the bound
+candidates were looked at often enough to be followed), each with a note when not. The
+detector and tracker run at every snapshot and ``detect_per_orbit`` times per outer orbit
+between them. ``stop_on_fragment`` ends the run once a fragment is confirmed. See
+docs/fragmentation.md.
 """
 from __future__ import annotations
 
@@ -106,6 +111,10 @@ class Params:
     min_cells_per_h: float = param(4.0, "the verdict is marked unresolved if the scale height "
                                    "H = c_s/Omega_K spans fewer radial cells than this where "
                                    "the disc is unstable (Q < q_active)", lo=0.0)
+    detect_per_orbit: float = param(40.0, "run the fragment detector and tracker this many "
+                                    "times per outer orbit between snapshots (0: at snapshots "
+                                    "only); 40 keeps clumps at r >= 5 within the tracker's reach",
+                                    lo=0.0)
     max_track_orbits: float = param(0.3, "the tracker can follow a clump between outputs at "
                                     "most this many local orbits apart; bound candidates seen "
                                     "at a coarser cadence mark the verdict", lo=0.0,
@@ -348,11 +357,42 @@ def on_output(sol, params, memo):
     memo.setdefault("resolution", []).append([sol.t, *_cells_per_h(sol, e, q, params)])
     profiles = {"sigma_mean": sol.sigma.mean(axis=1), "q": q, "alpha_reyn": a_re,
                 "alpha_grav": a_gr}
+    _track(sol, params, memo, e, eps_hat)
+    return profiles
+
+
+def analysis_interval(cfg):
+    """The tracker's cadence between snapshots: detect_per_orbit times per outer orbit."""
+    p = cfg.get("fragmentation")
+    return outer_orbit(p) / p.detect_per_orbit if p.detect_per_orbit > 0 else 0.0
+
+
+def on_analysis(sol, params, memo):
+    """Between snapshots: the detector and the tracker only (the memo is saved with the next
+    snapshot; a restart repeats the same analysis times)."""
+    field, _ = _field_of(sol)
+    _track(sol, params, memo, sol.p / (sol.gamma - 1.0), getattr(field, "eps_hat", 0.0))
+
+
+def _cadence(sol, params) -> float:
+    """Code time between two looks of the tracker: the snapshot interval, or the analysis
+    interval if shorter."""
+    dt_out = float(sol.config.io.dt_out)
+    if params.detect_per_orbit > 0:
+        return min(dt_out, outer_orbit(params) / params.detect_per_orbit)
+    return dt_out
+
+
+def _track(sol, params, memo, e, eps_hat):
+    """The detector on this state and the tracker's update, in the memo; asks the run to stop
+    once a fragment is confirmed (stop_on_fragment)."""
     try:
         from gridisc.analysis.fragments import FragmentTracker, find_clumps
     except ImportError:                   # no detector installed: no verdict (see analyse)
         memo["detector"] = "unavailable"
-        return profiles
+        return
+    gamma, gm = sol.gamma, sol.gm
+    omega_frame = sol.config.grid.omega_frame
     nphi = sol.sigma.shape[1]
     phi_c = (np.arange(nphi) + 0.5) * (2.0 * math.pi / nphi)
     det = _detector(params)
@@ -362,10 +402,10 @@ def on_output(sol, params, memo):
     tracker.update(sol.t, clumps, gm, omega_frame=omega_frame)
     memo["tracker"] = tracker.to_json()
     memo["candidates"] = [c.to_dict() for c in clumps]
-    # can the tracker follow these candidates? One output interval in local orbits at each
-    # bound candidate (it predicts their Keplerian motion between outputs)
-    dt_out = float(sol.config.io.dt_out)
-    ratios = [(dt_out * math.sqrt(gm / c.r ** 3) / (2.0 * math.pi), c.r) for c in clumps
+    # can the tracker follow these candidates? Its interval between looks in local orbits at
+    # each bound candidate (it predicts their Keplerian motion from one look to the next)
+    dt_look = _cadence(sol, params)
+    ratios = [(dt_look * math.sqrt(gm / c.r ** 3) / (2.0 * math.pi), c.r) for c in clumps
               if c.bound]
     if ratios:
         worst = max(ratios)
@@ -375,7 +415,6 @@ def on_output(sol, params, memo):
             seen["orbits_per_output"], seen["r"] = worst
     if params.stop_on_fragment and tracker.confirmed() and "stop" not in memo:
         memo["stop"] = f"a fragment was confirmed at t={sol.t:.6g} (stop_on_fragment=true)"
-    return profiles
 
 
 def _cells_per_h(sol, e, q, params):
@@ -446,12 +485,13 @@ def _tracking_verdict(memo, params, fragmented):
            "orbits_per_output_at_candidates": x,
            "tracking_resolved": bool(x <= params.max_track_orbits)}
     if not out["tracking_resolved"] and not fragmented:
-        need = math.ceil(params.outputs * x / params.max_track_orbits)
-        out["tracking_note"] = (f"bound candidates were seen at {seen['outputs']} outputs, but "
-                                f"one output interval is {x:.2g} local orbits at r = {r:.3g} "
-                                f"(the tracker follows clumps up to "
+        per_orbit = max(params.outputs, params.detect_per_orbit)
+        need = math.ceil(per_orbit * x / params.max_track_orbits)
+        out["tracking_note"] = (f"bound candidates were seen at {seen['outputs']} looks, but "
+                                f"the tracker's interval is {x:.2g} local orbits at r = "
+                                f"{r:.3g} (it follows clumps up to "
                                 f"{params.max_track_orbits:g}): they could not be followed to "
-                                f"a confirmation; rerun with outputs >= {need}")
+                                f"a confirmation; rerun with detect_per_orbit >= {need}")
     return out
 
 

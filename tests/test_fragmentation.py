@@ -221,29 +221,66 @@ def test_tracking_verdict_flags_a_coarse_output_cadence():
     so and how many outputs per outer orbit would do; a fine cadence passes."""
     from gridisc import problems
     scene = problems.get("fragmentation").module
-    params = scene.Params()
+    params = scene.Params(detect_per_orbit=0.0)          # looks at the 4 snapshots only
     assert scene._tracking_verdict({}, params, False) == {"tracking_resolved": None}
     coarse = {"bound_seen": {"outputs": 7, "orbits_per_output": 1.4, "r": 8.0}}
     v = scene._tracking_verdict(coarse, params, False)
     assert v["tracking_resolved"] is False and v["bound_candidate_outputs"] == 7
-    # outputs >= 4 x 1.4 / 0.3 = 18.7 per outer orbit
-    assert "outputs >= 19" in v["tracking_note"] and "r = 8" in v["tracking_note"]
+    # 4 x 1.4 / 0.3 = 18.7 looks per outer orbit
+    assert "detect_per_orbit >= 19" in v["tracking_note"] and "r = 8" in v["tracking_note"]
     fine = {"bound_seen": {"outputs": 3, "orbits_per_output": 0.2, "r": 8.0}}
     assert scene._tracking_verdict(fine, params, False)["tracking_resolved"] is True
     assert "tracking_note" not in scene._tracking_verdict(coarse, params, True)   # confirmed
 
 
-def test_sparse_outputs_with_bound_candidates_mark_the_verdict(run, monkeypatch):
-    """Through a run: a bound candidate at r = 8 seen at every output of a 4-per-outer-orbit
-    cadence (one output = 1.38 local orbits there) is recorded, and the verdict says the
-    tracker could not follow it."""
+def _fake_clump_at_r8(monkeypatch, moving=True):
+    """The detector sees one bound clump at r = 8, on Keplerian motion phi = 1 + Omega t (or,
+    not moving, always at phi = 1: never where the tracker predicts it)."""
+    import dataclasses
     import gridisc.analysis.fragments as F
     fake = F.Clump(r=8.0, phi=1.0, mass=1e-4, peak_sigma=1e-3, energy_ratio=0.5, bound=True,
                    n_cells=9, hill_radius=0.26, size=0.2)
     monkeypatch.setattr(F, "find_clumps", lambda *a, **k: [fake])
-    s, _ = run("problem=fragmentation", "res=16", "orbits=0.5", "outputs=4", "beta=5")
+    if not moving:
+        return
+    update = F.FragmentTracker.update
+
+    def moving(self, t, clumps, gm, omega_frame=0.0):
+        phi = (1.0 + math.sqrt(gm / 8.0 ** 3) * t) % (2 * math.pi)
+        return update(self, t, [dataclasses.replace(c, phi=phi) for c in clumps], gm,
+                      omega_frame=omega_frame)
+    monkeypatch.setattr(F.FragmentTracker, "update", moving)
+
+
+def test_sparse_outputs_with_bound_candidates_mark_the_verdict(run, monkeypatch):
+    """Through a run, detector at snapshots only (detect_per_orbit=0), 4 per outer orbit: one
+    interval is 1.38 local orbits at r = 8, the clump is never matched, and the verdict says
+    the tracker could not follow it."""
+    _fake_clump_at_r8(monkeypatch, moving=False)
+    s, _ = run("problem=fragmentation", "res=16", "orbits=0.5", "outputs=4", "beta=5",
+               "detect_per_orbit=0")
     res = s["results"]
-    x = (785.398 / 4) * math.sqrt(1 / 8.0 ** 3) / (2 * math.pi)      # local orbits per output
+    x = (785.398 / 4) * math.sqrt(1 / 8.0 ** 3) / (2 * math.pi)      # local orbits per look
     assert res["orbits_per_output_at_candidates"] == pytest.approx(x, rel=1e-5)
     assert res["bound_candidate_outputs"] >= 2 and res["tracking_resolved"] is False
-    assert "could not be followed" in res["tracking_note"]
+    assert not res["fragmented"] and "could not be followed" in res["tracking_note"]
+
+
+def test_detector_between_snapshots_confirms_and_stops(run, monkeypatch):
+    """With the default cadence (40 looks per outer orbit between the 4 snapshots) the same
+    clump is followed, confirmed after one local orbit at r = 8 (142 code units), and
+    stop_on_fragment ends the run there with a final snapshot; a restart from a snapshot
+    before the confirmation reaches the same verdict at the same time."""
+    _fake_clump_at_r8(monkeypatch)
+    words = ("problem=fragmentation", "res=16", "orbits=0.5", "outputs=4", "beta=5",
+             "stop_on_fragment=true")
+    s, sim = run(*words, name="full")
+    res = s["results"]
+    orbit8 = 2 * math.pi * 8.0 ** 1.5
+    assert res["fragmented"] and res["tracking_resolved"] is True
+    assert res["t_fragment"] == 0.0                # first seen bound (at the first output)
+    # confirmed, and stopped, at the first look one local orbit later (looks: every 19.6)
+    assert orbit8 <= s["t"] < orbit8 + 785.398 / 40 + 1e-9
+    assert sim.stopped_early and "stop_on_fragment" in sim.stopped_early
+    part, _ = run(*words, f"restart={s['snapshots'][0]}", name="part")
+    assert part["results"]["t_fragment"] == res["t_fragment"]
