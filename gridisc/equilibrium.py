@@ -50,3 +50,15 @@ def toomre_q(r, sigma, e, gamma, gm):
     kappa = Omega_K (Keplerian epicycles), G = 1."""
     cs = np.sqrt(gamma * (gamma - 1.0) * e / sigma)
     return cs * np.sqrt(gm / r ** 3) / (np.pi * sigma)
+
+
+def noisy_rings(sigma, e, nphi, noise, rng):
+    """(Sigma, e) as (nr, nphi) arrays from ring profiles, both multiplied by the same
+    1 + noise U(-1, 1) per cell (drawn from the run's seeded generator ``rng``; noise = 0:
+    no draw), so the perturbation keeps e/Sigma (the temperature) and seeds instabilities."""
+    sigma2 = np.repeat(sigma[:, None], nphi, axis=1)
+    e2 = np.repeat(e[:, None], nphi, axis=1)
+    if noise > 0:
+        f = 1.0 + noise * rng.uniform(-1.0, 1.0, sigma2.shape)
+        sigma2, e2 = sigma2 * f, e2 * f
+    return sigma2, e2

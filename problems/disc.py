@@ -24,7 +24,7 @@ import dataclasses
 
 import numpy as np
 
-from gridisc.equilibrium import balanced_vphi, self_gravity_of, toomre_q  # noqa: F401
+from gridisc.equilibrium import balanced_vphi, noisy_rings, self_gravity_of, toomre_q  # noqa: F401
 from gridisc.params import param
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
@@ -77,11 +77,7 @@ def initial_state(grid, params, eos, ctx):
         gr = gr + g_sg
         w_target = w_target - r * 0.5 * (g_sg + np.append(g_sg[1:], g_sg[-1]))
     vphi = balanced_vphi(grid, sigma, e, gr, eos.gamma, grid.omega_frame, w_target)
-    sigma2 = np.repeat(sigma[:, None], grid.nphi, axis=1)
-    e2 = np.repeat(e[:, None], grid.nphi, axis=1)
-    if params.noise > 0:
-        f = 1.0 + params.noise * ctx.rng.uniform(-1.0, 1.0, sigma2.shape)
-        sigma2, e2 = sigma2 * f, e2 * f
+    sigma2, e2 = noisy_rings(sigma, e, grid.nphi, params.noise, ctx.rng)
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
 
 

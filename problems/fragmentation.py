@@ -238,7 +238,7 @@ def _field_of(sol):
 
 
 def initial_state(grid, params, eos, ctx):
-    from gridisc.equilibrium import balanced_vphi, self_gravity_of
+    from gridisc.equilibrium import balanced_vphi, noisy_rings, self_gravity_of
     from gridisc.physics.point_mass import point_mass_acceleration
     r = grid.r_cells
     gm = ctx.gm
@@ -257,11 +257,7 @@ def initial_state(grid, params, eos, ctx):
         raise ConfigError(f"problem fragmentation: no rotating equilibrium at r = "
                           f"{grid.r_c[grid.i0 + i]:.3g} (pressure exceeds gravity): lower "
                           f"q_out or m_disc")
-    sigma2 = np.repeat(sigma[:, None], grid.nphi, axis=1)
-    e2 = np.repeat(e[:, None], grid.nphi, axis=1)
-    if params.noise > 0:
-        f = 1.0 + params.noise * ctx.rng.uniform(-1.0, 1.0, sigma2.shape)
-        sigma2, e2 = sigma2 * f, e2 * f
+    sigma2, e2 = noisy_rings(sigma, e, grid.nphi, params.noise, ctx.rng)
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
 
 

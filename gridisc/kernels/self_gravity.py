@@ -95,6 +95,24 @@ def fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot):
 STORE, ADD, ASSIGN, ASSIGN_RING = 0, 1, 2, 3
 
 
+@jit
+def _accumulate_row(g, i, mode, base, base_ring, acc):
+    """Row i of the summed-gravity accumulator from the row of face values just written into
+    ``g`` (still in cache): STORE nothing, ADD acc += g, ASSIGN acc = base + g, ASSIGN_RING
+    acc = base_ring[i] + g. Ghost rows hold g = 0, so ASSIGN gives acc = base there."""
+    nphi = g.shape[1]
+    if mode == ADD:
+        for j in range(nphi):
+            acc[i, j] += g[i, j]
+    elif mode == ASSIGN:
+        for j in range(nphi):
+            acc[i, j] = base[i, j] + g[i, j]
+    elif mode == ASSIGN_RING:
+        b0 = base_ring[i]
+        for j in range(nphi):
+            acc[i, j] = b0 + g[i, j]
+
+
 def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, base_ring, gr, acc):
     """Output normalisation and interpolation of g_r to the radial (vr) faces.
 
@@ -105,11 +123,12 @@ def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, base_ring, gr, acc):
 
         gr[i, j] = g_a + (r_f[i] - r_c[a]) (g_{a+1} - g_a) / (r_c[a+1] - r_c[a])
 
-    Ghost faces (i < i0, i > i1) are set to 0. The summed-gravity accumulator ``acc``, in the
-    same pass: ``mode`` STORE leaves it alone (pass any arrays), ADD does acc += gr, ASSIGN
-    writes acc = base + gr on every face (ghosts: acc = base), which replaces a reset of acc
-    to ``base`` followed by ADD, bit for bit; ASSIGN_RING the same with base[i, j] =
-    base_ring[i] (a static part constant along rings, as the point mass's: 4 MB less to read).
+    Ghost faces (i < i0, i > i1) are set to 0. The summed-gravity accumulator ``acc``, row by
+    row in the same pass (:func:`_accumulate_row`): ``mode`` STORE leaves it alone (pass any
+    arrays), ADD does acc += gr, ASSIGN writes acc = base + gr on every face (ghosts: acc =
+    base), which replaces a reset of acc to ``base`` followed by ADD, bit for bit;
+    ASSIGN_RING the same with base[i, j] = base_ring[i] (a static part constant along rings,
+    as the point mass's: 4 MB less to read).
     """
     n = gr.shape[0]
     nphi = gr.shape[1]
@@ -117,45 +136,17 @@ def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, base_ring, gr, acc):
         if i < i0 or i > i1:
             for j in range(nphi):
                 gr[i, j] = 0.0
-            if mode == ASSIGN:
-                for j in range(nphi):
-                    acc[i, j] = base[i, j]
-            elif mode == ASSIGN_RING:
-                for j in range(nphi):
-                    acc[i, j] = base_ring[i]
         else:
             a = min(max(i - 1, i0), i1 - 2)
             ka = a - i0
             t = (r_f[i] - r_c[a]) / (r_c[a + 1] - r_c[a])
             wa = w[ka]
             wb = w[ka + 1]
-            if mode == ADD:
-                for j in range(nphi):
-                    ga = buf[ka, j] * wa
-                    gb = buf[ka + 1, j] * wb
-                    v = ga + t * (gb - ga)
-                    gr[i, j] = v
-                    acc[i, j] += v
-            elif mode == ASSIGN:
-                for j in range(nphi):
-                    ga = buf[ka, j] * wa
-                    gb = buf[ka + 1, j] * wb
-                    v = ga + t * (gb - ga)
-                    gr[i, j] = v
-                    acc[i, j] = base[i, j] + v
-            elif mode == ASSIGN_RING:
-                b0 = base_ring[i]
-                for j in range(nphi):
-                    ga = buf[ka, j] * wa
-                    gb = buf[ka + 1, j] * wb
-                    v = ga + t * (gb - ga)
-                    gr[i, j] = v
-                    acc[i, j] = b0 + v
-            else:
-                for j in range(nphi):
-                    ga = buf[ka, j] * wa
-                    gb = buf[ka + 1, j] * wb
-                    gr[i, j] = ga + t * (gb - ga)
+            for j in range(nphi):
+                ga = buf[ka, j] * wa
+                gb = buf[ka + 1, j] * wb
+                gr[i, j] = ga + t * (gb - ga)
+        _accumulate_row(gr, i, mode, base, base_ring, acc)
 
 
 radial_faces, radial_faces_parallel = serial_and_parallel(_radial_faces)
@@ -175,39 +166,13 @@ def _azimuthal_faces(buf, w, i0, i1, mode, base, base_ring, gphi, acc):
         if i < i0 or i >= i1:
             for j in range(nphi):
                 gphi[i, j] = 0.0
-            if mode == ASSIGN:
-                for j in range(nphi):
-                    acc[i, j] = base[i, j]
-            elif mode == ASSIGN_RING:
-                for j in range(nphi):
-                    acc[i, j] = base_ring[i]
         else:
             k = i - i0
             h = 0.5 * w[k]
-            v = h * (buf[k, nphi - 1] + buf[k, 0])
-            gphi[i, 0] = v
-            if mode == ADD:
-                acc[i, 0] += v
-                for j in range(1, nphi):
-                    v = h * (buf[k, j - 1] + buf[k, j])
-                    gphi[i, j] = v
-                    acc[i, j] += v
-            elif mode == ASSIGN:
-                acc[i, 0] = base[i, 0] + v
-                for j in range(1, nphi):
-                    v = h * (buf[k, j - 1] + buf[k, j])
-                    gphi[i, j] = v
-                    acc[i, j] = base[i, j] + v
-            elif mode == ASSIGN_RING:
-                b0 = base_ring[i]
-                acc[i, 0] = b0 + v
-                for j in range(1, nphi):
-                    v = h * (buf[k, j - 1] + buf[k, j])
-                    gphi[i, j] = v
-                    acc[i, j] = b0 + v
-            else:
-                for j in range(1, nphi):
-                    gphi[i, j] = h * (buf[k, j - 1] + buf[k, j])
+            gphi[i, 0] = h * (buf[k, nphi - 1] + buf[k, 0])
+            for j in range(1, nphi):
+                gphi[i, j] = h * (buf[k, j - 1] + buf[k, j])
+        _accumulate_row(gphi, i, mode, base, base_ring, acc)
 
 
 azimuthal_faces, azimuthal_faces_parallel = serial_and_parallel(_azimuthal_faces)
