@@ -100,6 +100,7 @@ class _SceneTimer:
         cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
                                   f"threads={threads}", "outdir=unused"]))
         self.solver = ZeusSolver(cfg, problems.get(cfg.problem))
+        self.history_every = cfg.io.history_every
         self.nr, self.nphi, self.threads, self.scene = nr, nphi, threads, scene
         self.timers: dict[str, float] = {}
         self.byte_count: dict[str, float] = {}
@@ -122,6 +123,8 @@ class _SceneTimer:
         import numba
         numba.set_num_threads(self.threads)
         box = []
+        # as in a run: output-only fields are written on the steps a history row follows
+        self.solver.outputs_due((self.k + 1) % self.history_every == 0)
         t = time.perf_counter()
         self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
         self.solver.integrator.advance(box[0], self.k, timed=self._timed)

@@ -167,86 +167,142 @@ class PaddedRealFFT:
 class PaddedConvolution:
     """Two linear convolutions of one real (rows, ncols) array, zero-padded to 2 rows along
     axis 0 and periodic along axis 1, with two fixed kernels: one forward transform, two
-    products, two inverses, blocked so that the radial transforms run in cache.
+    products, two inverses, blocked so that every transform runs on data in cache.
 
-    ``real`` (float64, (rows, ncols)) is the input; ``set_kernels(k0, k1, parity)`` takes the
-    two kernels' spectra, (2 rows, ncols // 2 + 1) complex, as a :class:`RealFFT` of the padded
-    (2 rows, ncols) array gives them (with any normalisation folded in), of tables even (+1)
-    or odd (-1) in the periodic axis, and keeps half of each. Then:
+    ``set_kernels(k0, k1, parity)`` takes the two kernels' spectra, (2 rows, ncols // 2 + 1)
+    complex, as a :class:`RealFFT` of the padded (2 rows, ncols) array gives them (with any
+    normalisation folded in), of tables even (+1) or odd (-1) in the periodic axis, and keeps
+    half of each. ``set_output_map(which, src, wa, wb, col)`` sets what output ``which`` is
+    made of the convolution y (the data rows of the padded result): row f of the output is
 
-    - ``forward()``: r2c of ``real`` along axis 1 into ``head`` (rows, m); then, for each
-      block of B columns: gather (transposed, zero padding added), c2c along the padded axis,
-      the products with k0 and k1, two inverse c2c, and scatter of the data rows only, into
-      ``head0`` (k0) and ``head`` (k1: it reuses the input's columns, already consumed);
-    - ``inverse(0)`` / ``inverse(1)``: c2r of ``head0`` / ``head`` into ``real``: the first
-      ``rows`` rows of the unnormalised padded inverse DFT of spectrum x kernel (destroys
-      that head).
+        out_f = (wa[f] y[src[f]] + wb[f] y[src[f] + 1]) (*) c
 
-    So ``inverse(i)`` leaves real = sum over the padded array's DFT of x_hat k_i e^{+...}, the
-    circular convolution of the padded data with the kernel table times ``size``. Against the
-    unblocked two-stage transform (in-place c2c over the whole (2 rows, m) spectrum, zeroed
-    padding, whole-array products), the blocked one moves far less memory: measured at
-    512x1024 with cold caches, 1 thread, about 3 ms less per step (14-17 ms against 17-21 ms
-    for the whole g_r and g_phi convolution; the machine is noisy). ``block`` = B columns
-    (32: two (32, 2 rows) complex blocks stay in a 2 MB L2 at rows = 512). The scipy backend
-    computes the same numbers with whole-array transforms.
+    where (*) c is the real circular filter along the periodic axis whose spectrum is ``col``
+    (m values; col[k] multiplies wavenumber k). The default is the identity (y itself). A
+    weight per row, an interpolation between neighbouring rows and a shift or mean along the
+    periodic axis are all such maps; they are applied where the blocks leave the data, so
+    they cost no pass of their own. Output ``which`` has ``out_rows[which]`` rows (default
+    ``rows``). Then:
+
+    - ``forward(fill)``: for each block of R data rows [r0, r1): ``fill(r0, r1, buf)`` writes
+      those rows of the input into ``buf`` (a (r1 - r0, ncols) float64 array in cache), and
+      an r2c along axis 1 puts their spectra into ``head`` (rows, m); then, for each block of
+      B wavenumber columns: gather (transposed, zero padding added), c2c along the padded
+      axis, the products with k0 and k1, two inverse c2c, and scatter through the output maps
+      into ``head0`` (output 0) and ``head`` (output 1: it reuses the input's columns, already
+      consumed, when out_rows[1] <= rows);
+    - ``inverse_rows(which, consume)``: for each block of R output rows [f0, f1): a c2r along
+      axis 1 into ``buf`` (in cache), then ``consume(f0, f1, buf)``. ``buf`` holds the rows of
+      the unnormalised padded inverse DFT of spectrum x kernel, mapped: the circular
+      convolution of the padded data with the kernel table, times ``size`` (destroys that
+      head);
+    - ``inverse(which)``: the whole output as a new array (allocates: diagnostics, tests).
+
+    ``fill`` and ``consume`` run on the worker threads when ``threads`` > 1 (blocks w, w + n,
+    ... on worker w, disjoint rows), so they must release the GIL to gain anything (numba
+    ``nogil``) and must only write their own rows.
+
+    Against the whole-array two-stage transform, the blocks move far less memory: measured at
+    512x1024, 1 thread, inside a disc step, about 3 ms less for the column blocks and about
+    1.5 ms less for the row blocks (the input and the outputs never exist as whole real
+    arrays). ``block`` = B columns (32: two (32, 2 rows) complex blocks stay in a 2 MB L2 at
+    rows = 512); ``row_block`` = R rows (32: a (32, 1024) real and its (32, 513) spectrum,
+    0.5 MB each). The scipy backend computes the same numbers with whole-array transforms.
     """
 
     def __init__(self, provider: "FFTProvider", rows: int, ncols: int,
-                 effort: str | None = None, block: int = 32):
-        from .kernels.fft_blocks import block_products, gather_block, scatter_block
+                 effort: str | None = None, block: int = 32, out_rows=None,
+                 row_block: int = 32):
+        from .kernels.fft_blocks import block_products, gather_block, scatter_map
         self._gather, self._products, self._scatter = gather_block, block_products, \
-            scatter_block
+            scatter_map
         self.rows, self.ncols = int(rows), int(ncols)
         self.m = self.ncols // 2 + 1
         self.block = max(1, min(int(block), self.m))
-        self.m_pad = self.block * -(-self.m // self.block)
+        # column blocks of B wavenumbers, the last one narrower when B does not divide m
+        self._col_blocks = [(c0, min(self.block, self.m - c0))
+                            for c0 in range(0, self.m, self.block)]
         self.shape = (2 * self.rows, self.ncols)
         self.size = 2 * self.rows * self.ncols
+        self.out_rows = tuple(int(n) for n in (out_rows or (self.rows, self.rows)))
+        if len(self.out_rows) != 2 or min(self.out_rows) < 1:
+            raise ValueError(f"out_rows={out_rows!r}: two positive row counts")
+        self.row_block = max(1, int(row_block))
         self.backend = provider.backend
         self._workers = provider.threads
         z = provider.zeros_aligned
-        self.real = z((self.rows, self.ncols), np.float64)
         self.head = z((self.rows, self.m), np.complex128)
-        self.head0 = z((self.rows, self.m), np.complex128)
-        self._kt = [np.zeros((self.m_pad, self.rows + 1), np.complex128) for _ in range(2)]
+        self.head0 = z((self.out_rows[0], self.m), np.complex128)
+        self.head1 = self.head if self.out_rows[1] <= self.rows else \
+            z((self.out_rows[1], self.m), np.complex128)
+        self._outs = (self.head0, self.head1)
+        self._kt = [np.zeros((self.m, self.rows + 1), np.complex128) for _ in range(2)]
         self._parity = (1.0, 1.0)
         self._checked = [None, None]      # the parity each kernel's symmetry was checked for
+        self._maps = [None, None]
+        for which in (0, 1):
+            n = self.out_rows[which]
+            self.set_output_map(which, np.minimum(np.arange(n), self.rows - 1), np.ones(n),
+                                np.zeros(n), np.ones(self.m, np.complex128))
+        self._row_blocks = {n: [(r0, min(r0 + self.row_block, n))
+                                for r0 in range(0, n, self.row_block)]
+                            for n in {self.rows, *self.out_rows}}
         t0 = time.perf_counter()
         self._pool = None
+        nw = 1
         if self.backend == "pyfftw":
             fftw, th = provider._pyfftw.FFTW, provider.threads
             flags = (effort or provider.effort,)
-            self._r2c = fftw(self.real, self.head, axes=(1,), direction="FFTW_FORWARD",
-                             flags=flags, threads=th).execute
-            # the blocks: one worker per thread, each with its own two block arrays and
-            # single-threaded plans, taking every n-th block (the kernels release the GIL,
-            # and so does FFTW's execute)
-            nw = max(1, min(th, self.m_pad // self.block))
+            dflags = flags + ("FFTW_DESTROY_INPUT",)
+            # one worker per thread, each with its own arrays and single-threaded plans, taking
+            # every n-th block (the kernels release the GIL, and so does FFTW's execute)
+            nw = max(1, min(th, len(self._col_blocks)))
             self._workers_blocks = []
+            self._row_bufs = []
             for _ in range(nw):
                 ta = z((self.block, 2 * self.rows), np.complex128)
                 tb = z((self.block, 2 * self.rows), np.complex128)
-                plans = [fftw(a, a, axes=(1,), direction=d, flags=flags, threads=1).execute
-                         for a, d in ((ta, "FFTW_FORWARD"), (ta, "FFTW_BACKWARD"),
-                                      (tb, "FFTW_BACKWARD"))]
+                by_width = {}
+                for width in {wd for _, wd in self._col_blocks}:
+                    va, vb = ta[:width], tb[:width]
+                    by_width[width] = (va, vb, *[
+                        fftw(a, a, axes=(1,), direction=d, flags=flags, threads=1).execute
+                        for a, d in ((va, "FFTW_FORWARD"), (va, "FFTW_BACKWARD"),
+                                     (vb, "FFTW_BACKWARD"))])
                 ta[...] = 0
                 tb[...] = 0
-                self._workers_blocks.append((ta, tb, *plans))
+                self._workers_blocks.append(by_width)
+                self._row_bufs.append(z((self.row_block, self.ncols), np.float64))
+
+            def row_plans(n, spec, direction):
+                """One plan per row block b of spec[:n], bound to worker b % nw's buffer."""
+                out = []
+                for b, (r0, r1) in enumerate(self._row_blocks[n]):
+                    buf = self._row_bufs[b % nw][:r1 - r0]
+                    if direction == "FFTW_FORWARD":
+                        f = fftw(buf, spec[r0:r1], axes=(1,), direction=direction,
+                                 flags=flags, threads=1)
+                    else:
+                        f = fftw(spec[r0:r1], buf, axes=(1,), direction=direction,
+                                 flags=dflags, threads=1)
+                    out.append((r0, r1, buf, f.execute))
+                return out
+
+            self._r2c = row_plans(self.rows, self.head, "FFTW_FORWARD")
+            self._c2r = [row_plans(n, h, "FFTW_BACKWARD")
+                         for n, h in zip(self.out_rows, self._outs)]
             if nw > 1:
                 from concurrent.futures import ThreadPoolExecutor
                 self._pool = ThreadPoolExecutor(max_workers=nw - 1,
                                                 thread_name_prefix="gridisc-fft")
-            dflags = flags + ("FFTW_DESTROY_INPUT",)
-            self._c2r = [fftw(h, self.real, axes=(1,), direction="FFTW_BACKWARD",
-                              flags=dflags, threads=th).execute
-                         for h in (self.head0, self.head)]
             # planning with MEASURE scribbles on the arrays: hand them back zeroed
-            for a in (self.real, self.head, self.head0):
+            for a in (self.head, self.head0, self.head1, *self._row_bufs):
                 a[...] = 0
         else:
             import scipy.fft
             self._sfft = scipy.fft
+            self._row_bufs = [np.zeros((self.row_block, self.ncols))]
+        self.n_workers = nw
         self.planning_time = time.perf_counter() - t0
 
     def set_kernels(self, k0: np.ndarray, k1: np.ndarray, parity=(1, -1)) -> None:
@@ -272,57 +328,135 @@ class PaddedConvolution:
             self._checked[which] = parity
         kt = self._kt[which]
         np.multiply(k[:rows + 1].T, scale, out=kt[:self.m])
-        kt[self.m:] = 0.0
         par = list(self._parity)
         par[which] = float(parity)
         self._parity = tuple(par)
 
-    def forward(self) -> None:
-        if self.backend != "pyfftw":
-            f, w = self._sfft, self._workers
-            spec = np.zeros((2 * self.rows, self.m), np.complex128)
-            spec[:self.rows] = f.rfft(self.real, axis=1, workers=w)
-            spec = f.fft(spec, axis=0, workers=w)
-            for h, kt, p in zip((self.head0, self.head), self._kt, self._parity):
-                half = kt[:self.m].T
-                full = np.concatenate([half, p * np.conj(half[1:self.rows][::-1])])
-                h[...] = f.ifft(spec * full, axis=0, norm="forward", workers=w)[:self.rows]
+    def set_output_map(self, which: int, src, wa, wb, col) -> None:
+        """Output ``which``: row f = (wa[f] y[src[f]] + wb[f] y[src[f] + 1]) filtered along
+        the periodic axis by the spectrum ``col`` (see the class). ``src`` has out_rows[which]
+        entries in 0 <= src < rows (src + 1 may be ``rows`` where wb is 0); ``col`` must be
+        the spectrum of a real filter (col[0], and col[ncols/2] for even ncols, real)."""
+        n = self.out_rows[which]
+        src = np.ascontiguousarray(src, dtype=np.int64)
+        wa, wb = (np.ascontiguousarray(w, dtype=np.float64) for w in (wa, wb))
+        col = np.ascontiguousarray(col, dtype=np.complex128)
+        if src.shape != (n,) or wa.shape != (n,) or wb.shape != (n,):
+            raise ValueError(f"output {which} has {n} rows: src, wa, wb need {n} values")
+        if col.shape != (self.m,):
+            raise ValueError(f"col needs {self.m} values, one per wavenumber")
+        if src.min() < 0 or src.max() >= self.rows or np.any((src + 1 >= self.rows) & (wb != 0)):
+            raise ValueError(f"src must address the data rows 0 ... {self.rows - 1}")
+        nyq = [0] + ([self.ncols // 2] if self.ncols % 2 == 0 else [])
+        if np.any(col[nyq].imag != 0):
+            raise ValueError("col is not the spectrum of a real filter (col[0] or the "
+                             "Nyquist value is complex)")
+        self._maps[which] = (src, wa, wb, col)
+
+    # -- forward -----------------------------------------------------------------------------
+    def _run(self, fn, nblocks) -> None:
+        """fn(w) on every worker w (worker 0 on this thread)."""
+        nw = self.n_workers if self.backend == "pyfftw" else 1
+        if nw == 1 or nblocks < 2:
+            for w in range(nw):
+                fn(w)
             return
-        self._r2c()
-        nw = len(self._workers_blocks)
-        if nw == 1:
-            self._blocks(0)
-        else:
-            jobs = [self._pool.submit(self._blocks, w) for w in range(1, nw)]
-            try:
-                self._blocks(0)
-            finally:                  # never leave a worker writing while an error unwinds
-                for j in jobs:
-                    j.result()
+        jobs = [self._pool.submit(fn, w) for w in range(1, nw)]
+        try:
+            fn(0)
+        finally:                      # never leave a worker writing while an error unwinds
+            for j in jobs:
+                j.result()
+
+    def forward(self, fill) -> None:
+        """The input's rows through ``fill(r0, r1, buf)``, then both convolutions into the
+        output heads (see the class)."""
+        if self.backend != "pyfftw":
+            self._forward_scipy(fill)
+            return
+        nw = self.n_workers
+
+        def rows(w):
+            for r0, r1, buf, r2c in self._r2c[w::nw]:
+                fill(r0, r1, buf)
+                r2c()
+        self._run(rows, len(self._r2c))
+        self._run(self._blocks, len(self._col_blocks))
+
+    def forward_array(self, x: np.ndarray) -> None:
+        """:meth:`forward` of a whole (rows, ncols) array (tests, diagnostics)."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (self.rows, self.ncols):
+            raise ValueError(f"input of shape {x.shape}, expected {(self.rows, self.ncols)}")
+
+        def fill(r0, r1, buf):
+            buf[...] = x[r0:r1]
+        self.forward(fill)
+
+    def _forward_scipy(self, fill) -> None:
+        f, w = self._sfft, self._workers
+        x = np.empty((self.rows, self.ncols))
+        buf = self._row_bufs[0]
+        for r0, r1 in self._row_blocks[self.rows]:
+            fill(r0, r1, buf[:r1 - r0])
+            x[r0:r1] = buf[:r1 - r0]
+        spec = np.zeros((2 * self.rows, self.m), np.complex128)
+        spec[:self.rows] = f.rfft(x, axis=1, workers=w)
+        spec = f.fft(spec, axis=0, workers=w)
+        ys = []
+        for kt, p in zip(self._kt, self._parity):
+            half = kt[:self.m].T
+            full = np.concatenate([half, p * np.conj(half[1:self.rows][::-1])])
+            ys.append(f.ifft(spec * full, axis=0, norm="forward", workers=w))
+        for which, (h, y) in enumerate(zip(self._outs, ys)):
+            src, wa, wb, col = self._maps[which]
+            h[:len(src)] = (wa[:, None] * y[src] + wb[:, None] * y[src + 1]) * col
 
     def _blocks(self, w: int) -> None:
-        """Worker w's blocks: w, w + n, w + 2n, ... (n workers)."""
-        ta, tb, fa, ia, ib = self._workers_blocks[w]
+        """Worker w's column blocks: w, w + n, w + 2n, ... (n workers)."""
+        plans = self._workers_blocks[w]
         k0, k1 = self._kt
         p0, p1 = self._parity
+        (s0, a0, b0, c0_), (s1, a1, b1, c1_) = self._maps
+        h0, h1 = self._outs
         gather, products, scatter = self._gather, self._products, self._scatter
-        step = self.block * len(self._workers_blocks)
-        for c0 in range(w * self.block, self.m_pad, step):
+        for c0, width in self._col_blocks[w::self.n_workers]:
+            ta, tb, fa, ia, ib = plans[width]
             gather(self.head, c0, ta)
             fa()
             products(k0, p0, k1, p1, c0, ta, tb)
             ia()
             ib()
-            scatter(tb, c0, self.head0)
-            scatter(ta, c0, self.head)
+            scatter(tb, c0, s0, a0, b0, c0_, h0)
+            scatter(ta, c0, s1, a1, b1, c1_, h1)
 
-    def inverse(self, which: int) -> None:
-        if self.backend == "pyfftw":
-            self._c2r[which]()
-        else:
-            h = self.head0 if which == 0 else self.head
-            self.real[...] = self._sfft.irfft(h, n=self.ncols, axis=1, norm="forward",
-                                              workers=self._workers)
+    # -- inverse -----------------------------------------------------------------------------
+    def inverse_rows(self, which: int, consume) -> None:
+        """Output ``which`` block by block of rows: ``consume(f0, f1, buf)`` with buf the
+        (f1 - f0, ncols) rows [f0, f1) of the output (see the class; destroys that head)."""
+        if self.backend != "pyfftw":
+            n = self.out_rows[which]
+            out = self._sfft.irfft(self._outs[which][:n], n=self.ncols, axis=1,
+                                   norm="forward", workers=self._workers)
+            for f0, f1 in self._row_blocks[n]:
+                consume(f0, f1, out[f0:f1])
+            return
+        plans, nw = self._c2r[which], self.n_workers
+
+        def rows(w):
+            for f0, f1, buf, c2r in plans[w::nw]:
+                c2r()
+                consume(f0, f1, buf)
+        self._run(rows, len(plans))
+
+    def inverse(self, which: int) -> np.ndarray:
+        """The whole output ``which``, (out_rows[which], ncols), as a new array."""
+        out = np.empty((self.out_rows[which], self.ncols))
+
+        def consume(f0, f1, buf):
+            out[f0:f1] = buf
+        self.inverse_rows(which, consume)
+        return out
 
 
 class FFTProvider:
@@ -404,10 +538,12 @@ class FFTProvider:
         return plan
 
     def padded_convolution(self, rows: int, ncols: int, effort: str | None = None,
-                           block: int = 32) -> PaddedConvolution:
+                           block: int = 32, out_rows=None,
+                           row_block: int = 32) -> PaddedConvolution:
         """Two fixed-kernel convolutions of (rows, ncols) real data zero-padded to 2 rows
         (see the class). ``effort``: this plan's FFTW planner flag (default: the provider's)."""
-        plan = PaddedConvolution(self, rows, ncols, self._effort(effort), block)
+        plan = PaddedConvolution(self, rows, ncols, self._effort(effort), block, out_rows,
+                                 row_block)
         self._planned(plan)
         return plan
 

@@ -117,6 +117,8 @@ class Simulation:
             self.memo.pop("stop", None)
             dt0 = self.restart.attrs.get("dt0", None)
             self.dt0 = float(dt0) if dt0 not in (None, "null") else None
+        # a restart's output-only fields are the snapshot's; a new run's are not yet computed
+        self._outputs_fresh = self.restart is not None
 
     # -- restart: everything is validated here, before run() deletes anything ---------------
     def _load_restart(self, path: str) -> None:
@@ -250,6 +252,7 @@ class Simulation:
         return {"time_unit_name": name, "time_unit": float(length)} if name else {}
 
     def _write_snapshot(self, checkpoint: bool = False) -> Path:
+        self._fresh_outputs()
         path = self.outdir / "snapshots" / f"snap_{self.out_index:05d}.h5"
         solver = self.solver
         sstate = solver.solver_state() if hasattr(solver, "solver_state") else None
@@ -280,7 +283,21 @@ class Simulation:
         self.out_index += 1
         return str(self._write_snapshot(checkpoint=True))
 
+    def _fresh_outputs(self) -> None:
+        """Before an output: operators that skipped their output-only fields on the last step
+        (it was not told that an output follows it) bring them up to date."""
+        if not self._outputs_fresh and hasattr(self.solver, "refresh_outputs"):
+            self.solver.refresh_outputs()
+        self._outputs_fresh = True
+
+    def _outputs_due(self, due: bool) -> None:
+        """Tell the solver, before a step, whether an output follows it."""
+        if hasattr(self.solver, "outputs_due"):
+            self.solver.outputs_due(due)
+        self._outputs_fresh = due
+
     def _history_row(self, dt: float, limiter: str) -> dict[str, Any]:
+        self._fresh_outputs()
         row: dict[str, Any] = {"step": self.step, "t": self.t, "dt": dt, "limiter": limiter}
         row.update(self.solver.diagnostics())
         return row
@@ -420,6 +437,9 @@ class Simulation:
                 t_next = times[next_k]
                 hit = self.t + dt >= t_next
                 step_dt = t_next - self.t if hit else dt
+                # a snapshot or history row follows a hit and every history.every-th step;
+                # any other output (a checkpoint, a stop) refreshes the fields first
+                self._outputs_due(hit or (self.step + 1) % history.every == 0)
                 solver.advance(step_dt, self.step)
                 try:
                     # the next time step's pass is also the check of this step

@@ -330,6 +330,16 @@ class ZeusSolver:
     def advance(self, dt: float, step: int) -> None:
         self.integrator.advance(dt, step)
 
+    def outputs_due(self, due: bool) -> None:
+        """Whether an output follows the next step (:meth:`Operator.outputs_due`)."""
+        for op in self.operators:
+            op.outputs_due(due)
+
+    def refresh_outputs(self) -> None:
+        """Output-only fields up to date with the state (:meth:`Operator.refresh_outputs`)."""
+        for op in self.operators:
+            op.refresh_outputs(self.state)
+
     def fields(self) -> dict[str, tuple[np.ndarray, str]]:
         """The fields snapshots save (declared ``save``), with their centring."""
         specs = self.state.specs

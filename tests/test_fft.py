@@ -54,34 +54,52 @@ def test_padded_plan_equals_plan_of_padded_array(shape, wisdom):
         assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
 
 
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("backend", ["pyfftw", "scipy"])
-@pytest.mark.parametrize("shape, block", [((8, 12), 3), ((6, 10), 32), ((5, 9), 2)])
-def test_padded_convolution_equals_numpy(backend, shape, block, wisdom):
-    """Both products of the blocked convolution equal numpy's padded transforms (blocks that
-    divide m = ncols // 2 + 1 or not, and a block wider than m), and a second call with new
-    data gives the new answer (no state left in the blocks)."""
+@pytest.mark.parametrize("shape, block, row_block",
+                         [((8, 12), 3, 3), ((6, 10), 32, 32), ((5, 9), 2, 2)])
+def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_block, wisdom):
+    """Both products of the blocked convolution equal numpy's padded transforms (column and
+    row blocks that divide their axis or not, and blocks wider than it; one or two workers),
+    through the identity output map and a two-tap row map with an azimuthal filter, and a
+    second call with new data gives the new answer (no state left in the blocks)."""
     rows, ncols = shape
+    m = ncols // 2 + 1
     rng = np.random.default_rng(8)
     tables = [rng.normal(size=(2 * rows, ncols)) for _ in range(2)]
     mirror = (-np.arange(ncols)) % ncols
     even, odd = 0.5 * (tables[0] + tables[0][:, mirror]), 0.5 * (tables[1] - tables[1][:, mirror])
     kernels = [np.fft.rfftn(even), np.fft.rfftn(odd)]
-    plan = FFTProvider(backend=backend, wisdom=wisdom).padded_convolution(rows, ncols,
-                                                                         block=block)
+    out_rows = (rows + 1, rows)
+    plan = FFTProvider(backend=backend, threads=threads, wisdom=wisdom).padded_convolution(
+        rows, ncols, block=block, out_rows=out_rows, row_block=row_block)
     with pytest.raises(ValueError, match="parity"):        # half storage needs the symmetry
         plan.set_kernels(np.fft.rfftn(tables[0]), kernels[1], parity=(1, -1))
     plan.set_kernels(*kernels, parity=(1, -1))
+    # output 0: rows + 1 rows, each a two-tap combination of neighbouring rows (clipped)
+    src = np.minimum(np.arange(rows + 1), rows - 2)
+    wa, wb = rng.normal(size=rows + 1), rng.normal(size=rows + 1)
+    col = np.exp(-2j * np.pi * np.arange(m) / ncols)           # a shift by one cell along phi
+    if ncols % 2 == 0:
+        col[-1] = -1.0                                          # real at the Nyquist value
+    with pytest.raises(ValueError, match="real filter"):
+        plan.set_output_map(0, src, wa, wb, np.full(m, 1j))
+    with pytest.raises(ValueError, match="data rows"):
+        plan.set_output_map(0, src + 2, wa, wb, col)
+    plan.set_output_map(0, src, wa, wb, col)
     for _ in range(2):
         x = rng.normal(size=shape)
         padded = np.zeros((2 * rows, ncols))
         padded[:rows] = x
         spec = np.fft.rfftn(padded)
-        plan.real[...] = x
-        plan.forward()
-        for which, k in enumerate(kernels):
-            ref = np.fft.irfftn(spec * k, s=padded.shape, axes=(0, 1))[:rows] * plan.size
-            plan.inverse(which)
-            assert np.abs(plan.real - ref).max() < ROUNDOFF * np.abs(ref).max()
+        plan.forward_array(x)
+        ys = [np.fft.irfftn(spec * k, s=padded.shape, axes=(0, 1))[:rows] * plan.size
+              for k in kernels]
+        # the shift: col = e^{-2 pi i n / ncols} is the spectrum of y[j - 1]
+        ref0 = np.roll(wa[:, None] * ys[0][src] + wb[:, None] * ys[0][src + 1], 1, axis=1)
+        got0, got1 = plan.inverse(0), plan.inverse(1)
+        assert np.abs(got0 - ref0).max() < ROUNDOFF * np.abs(ref0).max()
+        assert np.abs(got1 - ys[1]).max() < ROUNDOFF * np.abs(ys[1]).max()
 
 
 def test_pyfftw_plan_allocates_nothing_and_keeps_arrays(wisdom):
@@ -136,8 +154,7 @@ def test_threads_give_the_same_field(wisdom):
     sigma = np.random.default_rng(4).uniform(0.5, 1.5, (g.n, g.nphi))
     res = []
     for threads in (1, 2):
-        f = SelfGravityField(g, Params(), FFTProvider(threads=threads, wisdom=wisdom),
-                             parallel=threads > 1)
+        f = SelfGravityField(g, Params(), FFTProvider(threads=threads, wisdom=wisdom))
         gr, gp = np.zeros((g.n, g.nphi)), np.zeros((g.n, g.nphi))
         f.compute(sigma, gr, gp)
         assert len(f._pr._workers_blocks) == threads     # the blocks ran on two workers

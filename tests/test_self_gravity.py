@@ -41,15 +41,15 @@ def rel(a, b):
 
 # -- kernels against NumPy ------------------------------------------------------------------
 
-@pytest.mark.parametrize("fill", [K.fill_reduced_density, K.fill_reduced_density_parallel])
-def test_fill_reduced_density(grid, sigma, fill):
+def test_fill_rows(grid, sigma):
     nr, i0 = grid.nr, grid.i0
     x = grid.r_c[i0:grid.i1] / grid.r_c[i0]
     for w in (x ** 0.5, x ** 1.5):
-        buf = np.full((nr, grid.nphi), 7.0)
-        fill(sigma, w, i0, buf)
-        np.testing.assert_allclose(buf, sigma[grid.active] * w[:, None], rtol=RTOL_KERNEL,
-                                   atol=0)
+        for r0, r1 in ((0, nr), (3, 8), (nr - 1, nr)):    # a row block anywhere
+            buf = np.full((r1 - r0, grid.nphi), 7.0)
+            K.fill_rows(sigma, w, i0, r0, buf)
+            np.testing.assert_allclose(buf, sigma[i0 + r0:i0 + r1] * w[r0:r1, None],
+                                       rtol=RTOL_KERNEL, atol=0)
 
 
 def test_fill_reduced_density_mean(grid, sigma):
@@ -80,52 +80,69 @@ def test_fill_kernel_tables(eps2, lam2, chi2):
                                atol=tol * np.abs(kr).max())
 
 
-@pytest.mark.parametrize("parallel", [False, True])
-def test_faces_from_centres(grid, parallel):
+def test_store_and_ghost_rows(grid):
+    """store_rows copies a block of face rows and does the accumulator; ghost_rows zeroes."""
     rng = np.random.default_rng(3)
-    nr, n, m, i0, i1 = grid.nr, grid.n, grid.nphi, grid.i0, grid.i1
-    br, bp = rng.normal(size=(nr, m)), rng.normal(size=(nr, m))
-    wr, wp = rng.uniform(1, 2, nr), rng.uniform(1, 2, nr)
-    gr, gp = np.full((n, m), 9.0), np.full((n, m), 9.0)
-    rfaces = K.radial_faces_parallel if parallel else K.radial_faces
-    pfaces = K.azimuthal_faces_parallel if parallel else K.azimuthal_faces
-    acc_r, acc_p = rng.normal(size=(n, m)), rng.normal(size=(n, m))
-    acc_r0, acc_p0 = acc_r.copy(), acc_p.copy()
+    n, m, i0, i1 = grid.n, grid.nphi, grid.i0, grid.i1
+    buf = rng.normal(size=(i1 + 1 - i0, m))
+    acc0 = rng.normal(size=(n, m))
+    base, ring = rng.normal(size=(n, m)), rng.normal(size=n)
     none = np.zeros(0)
-    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, K.STORE, gr, none, gr, acc_r)
-    pfaces(bp, wp, i0, i1, K.STORE, gp, none, gp, acc_p)
-    assert np.array_equal(acc_r, acc_r0) and np.array_equal(acc_p, acc_p0)   # not asked to add
-    gr2, gp2 = np.full((n, m), 9.0), np.full((n, m), 9.0)
-    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, K.ADD, gr, none, gr2, acc_r)
-    pfaces(bp, wp, i0, i1, K.ADD, gp, none, gp2, acc_p)
-    # the same values, and added to the accumulators on the active faces only (ghosts are 0)
-    assert np.array_equal(gr2, gr) and np.array_equal(gp2, gp)
-    assert np.array_equal(acc_r, acc_r0 + gr) and np.array_equal(acc_p, acc_p0 + gp)
+    g_ref = np.zeros((n, m))
+    g_ref[i0:i1 + 1] = buf
+
+    def run(mode, b, bring, keep=True):
+        g, acc = np.full((n, m), 9.0), acc0.copy()
+        args = (keep, mode, b, bring, g, acc)
+        K.store_rows(buf[:4], i0, *args)                # two blocks ...
+        K.store_rows(buf[4:], i0 + 4, *args)
+        K.ghost_rows(0, i0, *args)                      # ... and the ghosts
+        K.ghost_rows(i1 + 1, n, *args)
+        assert np.array_equal(g, g_ref if keep else np.full((n, m), 9.0))
+        return acc
+    assert np.array_equal(run(K.STORE, base, none), acc0)        # not asked to add
+    assert np.array_equal(run(K.ADD, base, none), acc0 + g_ref)
     # ASSIGN: acc = base + g everywhere, bit for bit what a reset to base and ADD give
-    base_r, base_p = rng.normal(size=(n, m)), rng.normal(size=(n, m))
-    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, K.ASSIGN, base_r, none, gr2, acc_r)
-    pfaces(bp, wp, i0, i1, K.ASSIGN, base_p, none, gp2, acc_p)
-    assert np.array_equal(gr2, gr) and np.array_equal(gp2, gp)
-    assert np.array_equal(acc_r, base_r + gr) and np.array_equal(acc_p, base_p + gp)
-    ring_r, ring_p = rng.normal(size=n), rng.normal(size=n)      # ASSIGN_RING: per-ring base
-    rfaces(br, wr, grid.r_c, grid.r_f, i0, i1, K.ASSIGN_RING, gr2, ring_r, gr2, acc_r)
-    pfaces(bp, wp, i0, i1, K.ASSIGN_RING, gp2, ring_p, gp2, acc_p)
-    assert np.array_equal(gr2, gr) and np.array_equal(gp2, gp)
-    assert np.array_equal(acc_r, ring_r[:, None] + gr)
-    assert np.array_equal(acc_p, ring_p[:, None] + gp)
+    assert np.array_equal(run(K.ASSIGN, base, none), base + g_ref)
+    assert np.array_equal(run(K.ASSIGN_RING, base, ring), ring[:, None] + g_ref)
+    # keep=False: the accumulator alone, the same bits, and the field array untouched
+    assert np.array_equal(run(K.ASSIGN_RING, base, ring, keep=False), ring[:, None] + g_ref)
+    assert np.array_equal(run(K.ADD, base, none, keep=False), acc0 + g_ref)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("backend", ["pyfftw", "scipy"])
+def test_faces_from_centres(grid, sigma, backend, threads, tmp_path):
+    """compute() (face maps applied inside the convolution) equals the docstring's face
+    formulas applied to compute_centres(): g_r linear in r (extrapolated at i0, i1), g_phi
+    the mean of the two cells; ghost faces 0."""
+    f = SelfGravityField(grid, Params(), FFTProvider(threads=threads, backend=backend,
+                                                     wisdom=tmp_path / "w.json"))
+    n, m, i0, i1 = grid.n, grid.nphi, grid.i0, grid.i1
+    gr, gp = np.full((n, m), 9.0), np.full((n, m), 9.0)
+    f.compute(sigma, gr, gp)
+    cr, cp = f.compute_centres(sigma)
     gc = np.zeros((n, m))
-    gc[i0:i1] = br * wr[:, None]
+    gc[i0:i1] = cr
     ref = np.zeros((n, m))
     for i in range(i0, i1 + 1):       # the docstring's formula, face by face
         a = min(max(i - 1, i0), i1 - 2)
         t = (grid.r_f[i] - grid.r_c[a]) / (grid.r_c[a + 1] - grid.r_c[a])
         ref[i] = gc[a] + t * (gc[a + 1] - gc[a])
-    np.testing.assert_allclose(gr, ref, rtol=RTOL_KERNEL, atol=1e-15)
+    # the same sums in another order (spectral, not real-space, interpolation): round-off
+    scale = np.abs(cr).max()
+    assert np.abs(gr - ref).max() < 1e-12 * scale
     pc = np.zeros((n, m))
-    pc[i0:i1] = bp * wp[:, None]
-    np.testing.assert_allclose(gp, 0.5 * (pc + np.roll(pc, 1, axis=1)), rtol=RTOL_KERNEL,
-                               atol=1e-15)
+    pc[i0:i1] = cp
+    assert np.abs(gp - 0.5 * (pc + np.roll(pc, 1, axis=1))).max() < 1e-12 * scale
+    assert not gr[:i0].any() and not gr[i1 + 1:].any()
+    assert not gp[:i0].any() and not gp[i1:].any()
 
+
+def test_radial_faces_1d(grid):
+    rng = np.random.default_rng(3)
+    nr, n, m, i0, i1 = grid.nr, grid.n, grid.nphi, grid.i0, grid.i1
+    br, wr = rng.normal(size=(nr, m)), rng.uniform(1, 2, nr)
     g1 = np.full((n, m), 9.0)
     K.radial_faces_from_centres_1d(br[:, 0].copy(), wr, grid.r_c, grid.r_f, i0, i1, g1)
     np.testing.assert_allclose(g1, np.repeat(ref_1d(grid, br, wr), m, axis=1),

@@ -131,3 +131,53 @@ def test_self_gravity_writes_static_plus_its_field(extra):
         if not extra:
             assert np.array_equal(state["gr"], static["gr"] + state["g_sg_r"])
             assert np.array_equal(state["gphi"], static["gphi"] + state["g_sg_phi"])
+
+
+def test_output_fields_are_skipped_only_between_outputs():
+    """Told that no output follows a step, self-gravity leaves g_sg_r, g_sg_phi alone and
+    the step is otherwise bit for bit the same; refresh_outputs then writes the field of the
+    current Sigma."""
+    from gridisc import problems
+    from gridisc.solvers import ZeusSolver
+    cfg = resolve(parse_argv([*SG_DISC[:3], "nr=16", "nphi=32", "noise=0.01", "outdir=unused"]))
+    a, b = (ZeusSolver(cfg, problems.get(cfg.problem)) for _ in range(2))
+    a.outputs_due(False)
+    for k in range(3):
+        for s in (a, b):
+            dt, _ = s.max_dt(0.0, k)
+            s.advance(dt, k)
+    for key in [*a.state.evolved, "gr", "gphi"]:
+        assert np.array_equal(a.state[key], b.state[key]), key
+    assert not a.state["g_sg_r"].any() and not a.state["g_sg_phi"].any()   # never written
+    assert np.abs(b.state["g_sg_r"]).max() > 0
+    a.refresh_outputs()
+    op = next(op for op in a.operators if op.name == "self_gravity")
+    gr, gp = np.zeros_like(a.state["sigma"]), np.zeros_like(a.state["sigma"])
+    op.field.compute(a.state["sigma"], gr, gp)
+    assert np.array_equal(a.state["g_sg_r"], gr) and np.array_equal(a.state["g_sg_phi"], gp)
+
+
+def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch):
+    """A run writes the self-gravity field only on the steps an output follows; its
+    snapshots and history (every 3 steps) are bitwise those of a run that writes it every
+    step."""
+    from gridisc.solvers import ZeusSolver
+    words = [*SG_DISC[:3], "nr=16", "nphi=32", "noise=0.01", "tmax=0.6", "io.dt_out=0.2",
+             "io.history_every=3"]
+    s1, _ = run(*words, name="skip")
+    def keep_always(self, due):                   # the per-step writes of before
+        for op in self.operators:
+            if op.name == "self_gravity":
+                op.keep = True
+    monkeypatch.setattr(ZeusSolver, "outputs_due", keep_always)
+    s2, _ = run(*words, name="keep")
+    assert s1["status"] == s2["status"] == "ok" and len(s1["snapshots"]) == 4
+    for p1, p2 in zip(s1["snapshots"], s2["snapshots"]):
+        a, b = gridisc.load(p1), gridisc.load(p2)
+        for k in a.fields:
+            assert np.array_equal(a[k], b[k]), k
+        assert np.abs(a["g_sg_r"]).max() > 0          # the t = 0 snapshot too
+    h1 = gridisc.load_history(s1["outdir"], pandas=False)
+    h2 = gridisc.load_history(s2["outdir"], pandas=False)
+    for k in h1:
+        assert np.array_equal(h1[k], h2[k]), k

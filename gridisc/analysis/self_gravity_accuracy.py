@@ -184,8 +184,7 @@ def time_compute(nr, nphi, *, threads=1, mode="full", wisdom=None, reps=10):
     from ..grid import Grid
     from ..physics.self_gravity import Params, SelfGravityField
     g = Grid(nr, 0.5, 10.0, nphi=nphi, spacing="log")
-    f = SelfGravityField(g, Params(mode=mode), FFTProvider(threads=threads, wisdom=wisdom),
-                         parallel=threads > 1)
+    f = SelfGravityField(g, Params(mode=mode), FFTProvider(threads=threads, wisdom=wisdom))
     sigma = np.random.default_rng(0).uniform(0.5, 1.5, (g.n, g.nphi))
     a, b = np.zeros_like(sigma), np.zeros_like(sigma)
     f.compute(sigma, a, b)

@@ -4,8 +4,8 @@ Layout: ``head`` is (rows, m) complex, the r2c spectra along the last axis of th
 (m = ncols // 2 + 1 azimuthal wavenumbers); a block ``t`` is (B, 2 rows) complex, B
 wavenumber columns laid out as contiguous rows of the zero-padded radial axis, so the radial
 transforms of a block run on contiguous data that stays in cache. Kernel spectra ``kt`` are
-stored transposed and on half the padded axis, (m_pad, rows + 1) with m_pad = B ceil(m / B)
-(zero beyond m); the other half follows from the kernel table's parity in phi.
+stored transposed and on half the padded axis, (m, rows + 1); the other half follows from the
+kernel table's parity in phi. The last block is narrower when B does not divide m.
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def gather_block(head, c0, t):
 @jit
 def block_products(kt0, p0, kt1, p1, c0, ta, tb):
     """The two spectral products of one block: tb = ta K0, then ta = ta K1, with the kernels
-    stored on half the padded axis: kt (m_pad, rows + 1) holds K(k, c) for k <= rows, and
+    stored on half the padded axis: kt (m, rows + 1) holds K(k, c) for k <= rows, and
     K(2 rows - k, c) = p conj(K(k, c)) (p = +1 for a kernel table even in phi, -1 odd)."""
     nb, length = ta.shape
     half = kt0.shape[1]
@@ -55,11 +55,28 @@ def block_products(kt0, p0, kt1, p1, c0, ta, tb):
 
 
 @jit
-def scatter_block(t, c0, head):
-    """head[k, c0 + b] = t[b, k] for k < rows and c0 + b < m: only the data rows of the padded
-    inverse are kept. Row-major over ``head`` (k outer): each k writes B contiguous values."""
-    rows, m = head.shape
+def scatter_map(t, c0, src, wa, wb, col, out):
+    """out[f, c0 + b] = (wa[f] t[b, src[f]] + wb[f] t[b, src[f] + 1]) col[c0 + b] for every
+    output row f and c0 + b < m: the data rows of the padded inverse, mapped row by row by a
+    two-tap combination (a weight, an interpolation between two rows) and column by column
+    by a factor (a filter along the periodic axis, applied in its spectrum). The identity map
+    (src[f] = f, wa = 1, wb = 0, col = 1) keeps the data rows as they are. Row-major over
+    ``out`` (f outer): each f writes B contiguous values (measured faster than tiles of 8
+    rows, or a transposing tile buffer). A map with wb = 0 everywhere skips the second tap
+    (skipping col = 1 as well measured no faster: the loop is bound by its writes)."""
+    m = out.shape[1]
     nc = min(t.shape[0], m - c0)
-    for k in range(rows):
-        for b in range(nc):
-            head[k, c0 + b] = t[b, k]
+    two = False
+    for f in range(src.shape[0]):
+        if wb[f] != 0.0:
+            two = True
+    for f in range(src.shape[0]):
+        k = src[f]
+        a = wa[f]
+        if two:
+            bb = wb[f]
+            for b in range(nc):
+                out[f, c0 + b] = (a * t[b, k] + bb * t[b, k + 1]) * col[c0 + b]
+        else:
+            for b in range(nc):
+                out[f, c0 + b] = (a * t[b, k]) * col[c0 + b]

@@ -13,27 +13,28 @@ import math
 
 import numpy as np
 
-from numba import prange
+from numba import njit
 
-from . import jit, serial_and_parallel
+from . import jit
+
+# nogil: the row blocks run on the FFT's worker threads (gridisc.fft.PaddedConvolution)
+nogil = njit(cache=True, error_model="numpy", nogil=True)
 
 
-def _fill_reduced_density(sigma, w, i0, buf):
-    """A reduced density into the (nr, nphi) data rows of the padded transform.
+@nogil
+def fill_rows(sigma, w, i0, r0, buf):
+    """Rows r0 ... r0 + len(buf) - 1 of a reduced density, into a row block of the padded
+    convolution (gridisc.fft.PaddedConvolution.forward; the zero padding is implicit):
 
-    buf[k, j] = sigma[i0+k, j] w[k] for k < nr: S_r with w[k] = (r_c[i0+k]/r0)^{1/2}, S_phi
-    with w[k] = (r_c[i0+k]/r0)^{3/2}. (The zero padding to 2 nr rows is implicit in the plan,
-    gridisc.fft.PaddedRealFFT.)
+        buf[f, j] = sigma[i0 + r0 + f, j] w[r0 + f]
+
+    S_r with w[k] = (r_c[i0+k]/r0)^{1/2}, S_phi with w[k] = (r_c[i0+k]/r0)^{3/2}.
     """
-    nr = w.shape[0]
     nphi = sigma.shape[1]
-    for k in prange(nr):
-        a = w[k]
+    for f in range(buf.shape[0]):
+        a = w[r0 + f]
         for j in range(nphi):
-            buf[k, j] = sigma[i0 + k, j] * a
-
-
-fill_reduced_density, fill_reduced_density_parallel = serial_and_parallel(_fill_reduced_density)
+            buf[f, j] = sigma[i0 + r0 + f, j] * a
 
 
 @jit
@@ -96,86 +97,52 @@ STORE, ADD, ASSIGN, ASSIGN_RING = 0, 1, 2, 3
 
 
 @jit
-def _accumulate_row(g, i, mode, base, base_ring, acc):
-    """Row i of the summed-gravity accumulator from the row of face values just written into
-    ``g`` (still in cache): STORE nothing, ADD acc += g, ASSIGN acc = base + g, ASSIGN_RING
-    acc = base_ring[i] + g. Ghost rows hold g = 0, so ASSIGN gives acc = base there."""
-    nphi = g.shape[1]
+def _accumulate_row(v, f, i, mode, base, base_ring, acc):
+    """Row i of the summed-gravity accumulator from the face values v[f] (a row still in
+    cache): STORE nothing, ADD acc += v, ASSIGN acc = base + v, ASSIGN_RING
+    acc = base_ring[i] + v."""
+    nphi = v.shape[1]
     if mode == ADD:
         for j in range(nphi):
-            acc[i, j] += g[i, j]
+            acc[i, j] += v[f, j]
     elif mode == ASSIGN:
         for j in range(nphi):
-            acc[i, j] = base[i, j] + g[i, j]
+            acc[i, j] = base[i, j] + v[f, j]
     elif mode == ASSIGN_RING:
         b0 = base_ring[i]
         for j in range(nphi):
-            acc[i, j] = b0 + g[i, j]
+            acc[i, j] = b0 + v[f, j]
 
 
-def _radial_faces(buf, w, r_c, r_f, i0, i1, mode, base, base_ring, gr, acc):
-    """Output normalisation and interpolation of g_r to the radial (vr) faces.
-
-    ``buf``: the convolution at the centres, rows k = i - i0 < nr; centre values
-    g_c[k, j] = buf[k, j] w[k] (w carries -G du dphi (r/r0)^{-1/2}; the 1/N of the inverse FFT
-    is in the kernel transform). Faces i0 <= i <= i1, linear in r through cells a, a+1 with
-    a = min(max(i-1, i0), i1-2) (interpolation inside, linear extrapolation at i0 and i1):
-
-        gr[i, j] = g_a + (r_f[i] - r_c[a]) (g_{a+1} - g_a) / (r_c[a+1] - r_c[a])
-
-    Ghost faces (i < i0, i > i1) are set to 0. The summed-gravity accumulator ``acc``, row by
-    row in the same pass (:func:`_accumulate_row`): ``mode`` STORE leaves it alone (pass any
-    arrays), ADD does acc += gr, ASSIGN writes acc = base + gr on every face (ghosts: acc =
-    base), which replaces a reset of acc to ``base`` followed by ADD, bit for bit;
-    ASSIGN_RING the same with base[i, j] = base_ring[i] (a static part constant along rings,
-    as the point mass's: 4 MB less to read).
-    """
-    n = gr.shape[0]
-    nphi = gr.shape[1]
-    for i in prange(n):
-        if i < i0 or i > i1:
+@nogil
+def store_rows(buf, i_first, keep, mode, base, base_ring, g, acc):
+    """Face rows i_first ... i_first + len(buf) - 1 from a block of the convolution's output
+    (already face values, gridisc.fft.PaddedConvolution.inverse_rows): g[i] = buf[i - i_first]
+    if ``keep``, and the summed-gravity accumulator row by row in the same pass
+    (:func:`_accumulate_row`): ``mode`` STORE leaves it alone (pass any arrays), ADD does
+    acc += g, ASSIGN writes acc = base + g, which replaces a reset of acc to ``base``
+    followed by ADD, bit for bit; ASSIGN_RING the same with base[i, j] = base_ring[i] (a
+    static part constant along rings, as the point mass's: 4 MB less to read)."""
+    nphi = g.shape[1]
+    for f in range(buf.shape[0]):
+        i = i_first + f
+        if keep:
             for j in range(nphi):
-                gr[i, j] = 0.0
-        else:
-            a = min(max(i - 1, i0), i1 - 2)
-            ka = a - i0
-            t = (r_f[i] - r_c[a]) / (r_c[a + 1] - r_c[a])
-            wa = w[ka]
-            wb = w[ka + 1]
+                g[i, j] = buf[f, j]
+        _accumulate_row(buf, f, i, mode, base, base_ring, acc)
+
+
+@nogil
+def ghost_rows(lo, hi, keep, mode, base, base_ring, g, acc):
+    """Rows lo <= i < hi hold no face of the field: g[i] = 0 (if ``keep``), and the
+    accumulator as in :func:`store_rows` with a zero field (ASSIGN gives acc = base)."""
+    nphi = g.shape[1]
+    zero = np.zeros((1, nphi))
+    for i in range(lo, hi):
+        if keep:
             for j in range(nphi):
-                ga = buf[ka, j] * wa
-                gb = buf[ka + 1, j] * wb
-                gr[i, j] = ga + t * (gb - ga)
-        _accumulate_row(gr, i, mode, base, base_ring, acc)
-
-
-radial_faces, radial_faces_parallel = serial_and_parallel(_radial_faces)
-
-
-def _azimuthal_faces(buf, w, i0, i1, mode, base, base_ring, gphi, acc):
-    """Output normalisation and the mean of two cells at the azimuthal (vphi) faces.
-
-    Centre values g_c[k, j] = buf[k, j] w[k] (w carries the output weight of the g_phi
-    convolution); active rows gphi[i, j] = (g_c[k, j-1] + g_c[k, j]) / 2 with k = i - i0,
-    periodic in j; ghost rows (i < i0, i >= i1) are set to 0. ``mode``, ``base``, ``acc``
-    as in :func:`_radial_faces`.
-    """
-    n = gphi.shape[0]
-    nphi = gphi.shape[1]
-    for i in prange(n):
-        if i < i0 or i >= i1:
-            for j in range(nphi):
-                gphi[i, j] = 0.0
-        else:
-            k = i - i0
-            h = 0.5 * w[k]
-            gphi[i, 0] = h * (buf[k, nphi - 1] + buf[k, 0])
-            for j in range(1, nphi):
-                gphi[i, j] = h * (buf[k, j - 1] + buf[k, j])
-        _accumulate_row(gphi, i, mode, base, base_ring, acc)
-
-
-azimuthal_faces, azimuthal_faces_parallel = serial_and_parallel(_azimuthal_faces)
+                g[i, j] = 0.0
+        _accumulate_row(zero, 0, i, mode, base, base_ring, acc)
 
 
 @jit

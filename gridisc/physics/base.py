@@ -208,6 +208,18 @@ class Operator:
         return float("inf")
 
     # -- outputs ----------------------------------------------------------------------------
+    def outputs_due(self, due: bool) -> None:
+        """Told before each step of a run whether an output (a history row or a snapshot)
+        follows it. An operator may then skip writing fields that only outputs read (such a
+        field is declared ``save`` and read by no operator) on steps without one. The default
+        does nothing; a bare solver (tests, the bench) is never told, so such fields keep
+        being written every step unless the caller says otherwise."""
+
+    def refresh_outputs(self, state) -> None:
+        """Bring the output-only fields up to date with ``state``: called before an output
+        that follows a step told ``outputs_due(False)`` (a checkpoint on a signal or a
+        stop, or the initial snapshot)."""
+
     def history(self) -> dict[str, Callable[[Any], float]]:
         """History quantities: name -> f(state) -> float (global: reduce with ctx.comm)."""
         return {}

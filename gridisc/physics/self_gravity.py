@@ -45,9 +45,14 @@ mean <S_r>_phi against the ring kernel K_0(k) = sum_j K_r(k, j) over n_k azimuth
 1D grid. For nphi > 1 it equals the azimuthal mean of the ``full`` field of the ring-averaged
 Sigma, to round-off. g_phi = 0.
 
-Faces: see :func:`gridisc.kernels.self_gravity.radial_faces` and ``azimuthal_faces`` (g_r
-linear in r between the two neighbouring centres, extrapolated at the boundary faces i0, i1;
-g_phi the mean of the two neighbouring cells; ghost faces 0).
+Faces: see :func:`face_maps` (g_r linear in r between the two neighbouring centres,
+extrapolated at the boundary faces i0, i1; g_phi the mean of the two neighbouring cells; ghost
+faces 0). Both are linear along the rows and the azimuthal filter is diagonal in the azimuthal
+spectrum, so the convolution applies them, with the output weights, where its column blocks
+leave the data, and its row blocks hand over face values ready to store
+(:class:`gridisc.fft.PaddedConvolution`): no pass over the grid of its own. The axisymmetric
+mode interpolates the same way in real space
+(:func:`gridisc.kernels.self_gravity.radial_faces_from_centres_1d`).
 """
 from __future__ import annotations
 
@@ -145,16 +150,63 @@ def _acc_args(out, acc, base):
     return K.ASSIGN, base, _NO_RING, out, acc
 
 
+def face_maps(w, r_c, r_f, i0, i1, nphi):
+    """The output maps (gridisc.fft.PaddedConvolution.set_output_map) that turn the two
+    convolutions at the centres into face values, with the output weights, in the spectrum.
+
+    ``w`` (nr): the output weight (-G du dphi (r/r0)^{-1/2}, the inverse FFT's 1/N is in the
+    kernel transform), so the centre values are g_c[k, j] = w[k] y[k, j] for k = i - i0.
+
+    - g_r at the radial (vr) faces i0 <= i <= i1 (output row f = i - i0, nr + 1 rows), linear
+      in r through cells a, a+1 with a = min(max(i-1, i0), i1-2) (interpolation inside,
+      linear extrapolation at i0 and i1):
+
+          g_r[i, j] = (1 - t) g_c[a, j] + t g_c[a+1, j],   t = (r_f[i] - r_c[a]) / (r_c[a+1] - r_c[a]),
+
+      src = a - i0, wa = (1 - t) w[a - i0], wb = t w[a + 1 - i0], col = 1;
+    - g_phi at the azimuthal (vphi) faces (r_c[i], phi_f[j]), the mean of the two cells,
+      g_phi[i, j] = (g_c[k, j-1] + g_c[k, j]) / 2, periodic in j: src = k, wa = w[k], wb = 0,
+      and the filter col[n] = (1 + e^{-2 pi i n / nphi}) / 2 on wavenumber n (0 at the Nyquist
+      wavenumber of an even nphi, where the mean of two cells is 0).
+
+    Returns ((src, wa, wb, col) for g_r, the same for g_phi). The interpolation is exact
+    algebra on the same numbers, so the faces equal the centre formula to round-off.
+    """
+    nr = w.shape[0]
+    i = np.arange(i0, i1 + 1)
+    a = np.minimum(np.maximum(i - 1, i0), i1 - 2)
+    t = (r_f[i] - r_c[a]) / (r_c[a + 1] - r_c[a])
+    ka = a - i0
+    m = nphi // 2 + 1
+    one = np.ones(m, np.complex128)
+    mean = 0.5 * (1.0 + np.exp(-2j * np.pi * np.arange(m) / nphi))
+    if nphi % 2 == 0:
+        mean[nphi // 2] = 0.0
+    mean[0] = 1.0
+    return ((ka, (1.0 - t) * w[ka], t * w[ka + 1], one),
+            (np.arange(nr), w.copy(), np.zeros(nr), mean))
+
+
+def centre_maps(w, nphi):
+    """Output maps of the centre values g_c = w y for both outputs (nr + 1 rows for the
+    first, its last row a copy of row nr - 1; nr for the second), unfiltered."""
+    nr = w.shape[0]
+    m = nphi // 2 + 1
+    k = np.minimum(np.arange(nr + 1), nr - 1)
+    one = np.ones(m, np.complex128)
+    return ((k, w[k], np.zeros(nr + 1), one), (np.arange(nr), w.copy(), np.zeros(nr), one))
+
+
 class SelfGravityField:
     """The self-gravity accelerations of a Sigma field: plans, buffers and kernel transforms.
 
     Built once from (grid, params, fft provider); ``compute`` allocates nothing. ``eps_hat``
     is the dimensionless softening used: eps_h h (plummer) or chi (symmetric: eps / r at
-    r = r'). ``parallel`` selects the prange versions of the two per-step kernels.
+    r = r'). With ``fft.threads`` > 1 the row and column blocks of the convolution run on
+    that many workers.
     """
 
-    def __init__(self, grid, params: Params, fft: FFTProvider | None = None, *,
-                 parallel: bool = False):
+    def __init__(self, grid, params: Params, fft: FFTProvider | None = None):
         validate(grid, params)
         self.grid, self.params = grid, params
         self.fft = fft if fft is not None else FFTProvider()
@@ -178,7 +230,12 @@ class SelfGravityField:
         self.w_r_out = c / np.sqrt(x)
         t0 = self.fft.planning_time
         if self.full:       # one forward transform for both components (see the docstring)
-            self._pr = self.fft.padded_convolution(nr, nphi, "FFTW_" + params.planning.upper())
+            self._pr = self.fft.padded_convolution(nr, nphi, "FFTW_" + params.planning.upper(),
+                                                   out_rows=(nr + 1, nr))
+            self._face_maps = face_maps(self.w_r_out, grid.r_c, grid.r_f, i0, i1, nphi)
+            self._centre_maps = centre_maps(self.w_r_out, nphi)
+            for which, mp in enumerate(self._face_maps):
+                self._pr.set_output_map(which, *mp)
         else:
             self._pr = self.fft.real_fft((2 * nr,))
         self._khat_r = None
@@ -186,9 +243,6 @@ class SelfGravityField:
         self._tables = None         # K_phi and K_pot tables (reused by set_h)
         self.set_h(params.h)        # plans the kernel tables' transform too
         self.planning_time = self.fft.planning_time - t0
-        self._fill = K.fill_reduced_density_parallel if parallel else K.fill_reduced_density
-        self._rfaces = K.radial_faces_parallel if parallel else K.radial_faces
-        self._pfaces = K.azimuthal_faces_parallel if parallel else K.azimuthal_faces
 
     def set_h(self, h: float) -> None:
         """(Re)build the kernel tables and their transforms for the aspect ratio h (at
@@ -247,70 +301,70 @@ class SelfGravityField:
 
     # -- the per-step path -------------------------------------------------------------------
     def _transform_density(self, sigma) -> None:
-        """S_r = sigma (r/r0)^{1/2} into the plan, its forward transform and (full mode) both
-        products (:class:`gridisc.fft.PaddedConvolution`)."""
+        """S_r = sigma (r/r0)^{1/2}, its forward transform and (full mode) both products, into
+        the output maps (:class:`gridisc.fft.PaddedConvolution`)."""
         p = self._pr
         if self.full:
-            self._fill(sigma, self.w_r_in, self.i0, p.real)
+            fill, w, i0 = K.fill_rows, self.w_r_in, self.i0
+            p.forward(lambda r0, r1, buf: fill(sigma, w, i0, r0, buf))
         else:
             K.fill_reduced_density_mean(sigma, self.w_r_in, self.i0, p.real)
-        p.forward()
-
-    def _g_r_convolution(self) -> None:
-        """The S_r x K_r convolution into the plan's ``real`` (rows < nr)."""
-        p = self._pr
-        if self.full:
-            p.inverse(0)
-        else:
+            p.forward()
             np.multiply(p.spec, self._khat_r, out=p.spec)
             p.inverse()
 
-    def _g_phi_convolution(self) -> None:
-        """The S_r x K'_phi convolution into the plan's ``real`` (full mode only)."""
-        self._pr.inverse(1)
-
     def compute(self, sigma, gr_out, gphi_out=None, acc_r=None, acc_phi=None,
-                base_r=None, base_phi=None) -> None:
+                base_r=None, base_phi=None, keep=True) -> None:
         """Write the accelerations at the staggered faces into gr_out (and gphi_out).
 
         ``sigma``, ``gr_out``, ``gphi_out``: ghost-inclusive (grid.n, grid.nphi) arrays;
         gphi_out may be None, and g_phi is then not computed (axisymmetric mode writes 0 to
         it). ``acc_r``, ``acc_phi`` (optional, same shape): the summed-gravity accumulators,
         updated in the same pass that writes the faces: acc += g, or, with ``base_r`` /
-        ``base_phi`` given, acc = base + g on every face (see the face kernels; a 1D base is
-        one value per ring).
-        One forward transform of S_r, then g_r and g_phi in turn through the plan's buffers.
+        ``base_phi`` given, acc = base + g on every face (see
+        :func:`gridisc.kernels.self_gravity.store_rows`; a 1D base is one value per ring).
+        ``keep=False`` (full mode, with accumulators) leaves gr_out and gphi_out untouched:
+        the accumulators alone are written.
+        One forward transform of S_r, then g_r and g_phi in turn, row block by row block.
         """
-        g, buf = self.grid, self._pr.real
+        g = self.grid
         self._transform_density(sigma)
-        self._g_r_convolution()
-        if self.full:
-            self._rfaces(buf, self.w_r_out, g.r_c, g.r_f, self.i0, self.i1,
-                         *_acc_args(gr_out, acc_r, base_r))
-            if gphi_out is not None:
-                self._g_phi_convolution()
-                self._pfaces(buf, self.w_r_out, self.i0, self.i1,
-                             *_acc_args(gphi_out, acc_phi, base_phi))
-        else:
-            K.radial_faces_from_centres_1d(buf, self.w_r_out, g.r_c, g.r_f, self.i0, self.i1,
-                                           gr_out)
+        if not self.full:
+            K.radial_faces_from_centres_1d(self._pr.real, self.w_r_out, g.r_c, g.r_f,
+                                           self.i0, self.i1, gr_out)
             if acc_r is not None:
                 b = acc_r if base_r is None else base_r
                 np.add(b if b.ndim == 2 else b[:, None], gr_out, out=acc_r)
             if gphi_out is not None:
                 gphi_out[...] = 0.0
+            return
+        store, p = K.store_rows, self._pr
+        i0, i1, n = self.i0, self.i1, g.n
+        for which, out, acc, base, last in ((0, gr_out, acc_r, base_r, i1 + 1),
+                                            (1, gphi_out, acc_phi, base_phi, i1)):
+            if out is None:
+                continue
+            args = (keep or acc is None,) + _acc_args(out, acc, base)
+            p.inverse_rows(which, lambda f0, f1, buf: store(buf, i0 + f0, *args))
+            K.ghost_rows(0, i0, *args)
+            K.ghost_rows(last, n, *args)
 
     def compute_centres(self, sigma) -> tuple[np.ndarray, np.ndarray]:
         """(g_r, g_phi) at the active cell centres, shape (nr, nphi) (allocates; diagnostics)."""
         nr, nphi = self.nr, self.grid.nphi
-        self._transform_density(sigma)
-        self._g_r_convolution()
         if not self.full:
+            self._transform_density(sigma)
             gr = np.repeat((self._pr.real[:nr] * self.w_r_out)[:, None], nphi, axis=1)
             return gr, np.zeros((nr, nphi))
-        gr = self._pr.real * self.w_r_out[:, None]
-        self._g_phi_convolution()
-        return gr, self._pr.real * self.w_r_out[:, None]
+        p = self._pr
+        try:
+            for which, mp in enumerate(self._centre_maps):
+                p.set_output_map(which, *mp)
+            self._transform_density(sigma)
+            return p.inverse(0)[:nr], p.inverse(1)
+        finally:
+            for which, mp in enumerate(self._face_maps):
+                p.set_output_map(which, *mp)
 
     # -- diagnostics (may allocate) ----------------------------------------------------------
     def cell_mass(self, sigma) -> np.ndarray:
@@ -368,8 +422,7 @@ class SelfGravity(Operator):
         if not ctx.azimuthal and ctx.params.mode == "full":
             raise ConfigError("self_gravity.mode=full needs a 2D scene (an azimuthal "
                               "transport): set self_gravity.mode=axisymmetric")
-        self.field = SelfGravityField(ctx.grid, ctx.params, ctx.fft,
-                                      parallel=getattr(ctx, "threads", 1) > 1)
+        self.field = SelfGravityField(ctx.grid, ctx.params, ctx.fft)
         if self.field.planning_time > 0.5:      # a user waiting on a silent start wants to know
             where = getattr(self.field.fft, "wisdom_path", None)
             log.info("self_gravity: planning the %dx%d FFTs took %.1f s%s", 2 * ctx.grid.nr,
@@ -377,6 +430,7 @@ class SelfGravity(Operator):
                      f" (saved in {where}: the next run of this size plans at once)"
                      if where else "")
         self.add_phi = ctx.azimuthal and self.field.full
+        self.keep = True        # write g_sg_r, g_sg_phi this step (outputs_due)
         self._base = {}         # static gravity it writes under (take_gravity_reset)
         self.steps = 0                     # run state: steps since t = 0, and the h in use
         if self.params.adapt_every > 0:
@@ -406,7 +460,19 @@ class SelfGravity(Operator):
         base = self._base
         self.field.compute(state["sigma"], state["g_sg_r"], g_phi, acc_r=state["gr"],
                            acc_phi=state["gphi"] if self.add_phi else None,
-                           base_r=base.get("gr"), base_phi=base.get("gphi"))
+                           base_r=base.get("gr"), base_phi=base.get("gphi"), keep=self.keep)
+
+    def outputs_due(self, due):
+        """g_sg_r and g_sg_phi are read by outputs only: in full mode they are written on the
+        steps an output follows (8 MB less to write on the others: about 0.8 ms of a
+        512x1024 step)."""
+        self.keep = bool(due) or not self.field.full
+
+    def refresh_outputs(self, state):
+        """g_sg_r, g_sg_phi of the state's own Sigma (an output after a step that did not
+        keep the field it used: a checkpoint, a stop, the initial snapshot)."""
+        g_phi = state["g_sg_phi"] if self.ctx.azimuthal else None
+        self.field.compute(state["sigma"], state["g_sg_r"], g_phi)
 
     def take_gravity_reset(self, static):
         """Self-gravity writes gr (and gphi in full 2D mode) as static + its own field in the
