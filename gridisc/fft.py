@@ -198,9 +198,11 @@ class PaddedConvolution:
       head);
     - ``inverse(which)``: the whole output as a new array (allocates: diagnostics, tests).
 
-    ``fill`` and ``consume`` run on the worker threads when ``threads`` > 1 (blocks w, w + n,
-    ... on worker w, disjoint rows), so they must release the GIL to gain anything (numba
-    ``nogil``) and must only write their own rows.
+    ``fill`` and ``consume`` run on the worker threads when ``threads`` > 1 with pyfftw and
+    there are at least two column blocks (blocks w, w + n, ... on worker w, disjoint rows),
+    so they must release the GIL to gain anything (numba ``nogil``) and must only write their
+    own rows. The scipy backend runs everything on the calling thread (its transforms with
+    ``workers=threads``).
 
     Against the whole-array two-stage transform, the blocks move far less memory: measured at
     512x1024, 1 thread, inside a disc step, about 3 ms less for the column blocks and about
@@ -224,7 +226,8 @@ class PaddedConvolution:
                             for c0 in range(0, self.m, self.block)]
         self.shape = (2 * self.rows, self.ncols)
         self.size = 2 * self.rows * self.ncols
-        self.out_rows = tuple(int(n) for n in (out_rows or (self.rows, self.rows)))
+        self.out_rows = tuple(int(n) for n in
+                              ((self.rows, self.rows) if out_rows is None else out_rows))
         if len(self.out_rows) != 2 or min(self.out_rows) < 1:
             raise ValueError(f"out_rows={out_rows!r}: two positive row counts")
         self.row_block = max(1, int(row_block))

@@ -117,8 +117,8 @@ class Simulation:
             self.memo.pop("stop", None)
             dt0 = self.restart.attrs.get("dt0", None)
             self.dt0 = float(dt0) if dt0 not in (None, "null") else None
-        # a restart's output-only fields are the snapshot's; a new run's are not yet computed
-        self._outputs_fresh = self.restart is not None
+        # operators' output-only fields: not yet computed (a restart loads the evolved fields)
+        self._outputs = "unset"
 
     # -- restart: everything is validated here, before run() deletes anything ---------------
     def _load_restart(self, path: str) -> None:
@@ -284,17 +284,18 @@ class Simulation:
         return str(self._write_snapshot(checkpoint=True))
 
     def _fresh_outputs(self) -> None:
-        """Before an output: operators that skipped their output-only fields on the last step
-        (it was not told that an output follows it) bring them up to date."""
-        if not self._outputs_fresh and hasattr(self.solver, "refresh_outputs"):
-            self.solver.refresh_outputs()
-        self._outputs_fresh = True
+        """Before an output: operators' output-only fields up to date (after a step that was
+        not told an output follows it, or before any step: ``_outputs`` is "untold" or
+        "unset"; "fresh" needs nothing)."""
+        if self._outputs != "fresh" and hasattr(self.solver, "refresh_outputs"):
+            self.solver.refresh_outputs(stepped=self._outputs == "untold")
+        self._outputs = "fresh"
 
     def _outputs_due(self, due: bool) -> None:
         """Tell the solver, before a step, whether an output follows it."""
         if hasattr(self.solver, "outputs_due"):
             self.solver.outputs_due(due)
-        self._outputs_fresh = due
+        self._outputs = "fresh" if due else "untold"
 
     def _history_row(self, dt: float, limiter: str) -> dict[str, Any]:
         self._fresh_outputs()
@@ -331,6 +332,7 @@ class Simulation:
             tw = time.perf_counter()
             solver.warmup()                 # restores the state it stepped
             warmup_s = time.perf_counter() - tw
+            self._outputs = "unset"         # but not the output-only fields it wrote
             t0 = time.perf_counter()
             if stop.signal:
                 raise _Stop(f"stopped by {stop.signal}")

@@ -335,10 +335,10 @@ class ZeusSolver:
         for op in self.operators:
             op.outputs_due(due)
 
-    def refresh_outputs(self) -> None:
+    def refresh_outputs(self, stepped: bool) -> None:
         """Output-only fields up to date with the state (:meth:`Operator.refresh_outputs`)."""
         for op in self.operators:
-            op.refresh_outputs(self.state)
+            op.refresh_outputs(self.state, stepped)
 
     def fields(self) -> dict[str, tuple[np.ndarray, str]]:
         """The fields snapshots save (declared ``save``), with their centring."""

@@ -58,11 +58,16 @@ def test_padded_plan_equals_plan_of_padded_array(shape, wisdom):
 @pytest.mark.parametrize("backend", ["pyfftw", "scipy"])
 @pytest.mark.parametrize("shape, block, row_block",
                          [((8, 12), 3, 3), ((6, 10), 32, 32), ((5, 9), 2, 2)])
-def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_block, wisdom):
+@pytest.mark.parametrize("extra", [1, -2])
+def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_block, extra,
+                                         wisdom):
     """Both products of the blocked convolution equal numpy's padded transforms (column and
     row blocks that divide their axis or not, and blocks wider than it; one or two workers),
-    through the identity output map and a two-tap row map with an azimuthal filter, and a
-    second call with new data gives the new answer (no state left in the blocks)."""
+    each through its own output map: rows + extra rows of a two-tap combination with a shift
+    along phi for output 0, and rows - extra rows of a weight, reading up to the last data
+    row, for output 1 (with extra = -2 output 1 has more rows than the data, so it needs its
+    own head instead of sharing the input's); and a second call with new data gives the new
+    answer (no state left in the blocks)."""
     rows, ncols = shape
     m = ncols // 2 + 1
     rng = np.random.default_rng(8)
@@ -70,15 +75,16 @@ def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_blo
     mirror = (-np.arange(ncols)) % ncols
     even, odd = 0.5 * (tables[0] + tables[0][:, mirror]), 0.5 * (tables[1] - tables[1][:, mirror])
     kernels = [np.fft.rfftn(even), np.fft.rfftn(odd)]
-    out_rows = (rows + 1, rows)
+    out_rows = (rows + extra, rows - extra)
     plan = FFTProvider(backend=backend, threads=threads, wisdom=wisdom).padded_convolution(
         rows, ncols, block=block, out_rows=out_rows, row_block=row_block)
     with pytest.raises(ValueError, match="parity"):        # half storage needs the symmetry
         plan.set_kernels(np.fft.rfftn(tables[0]), kernels[1], parity=(1, -1))
     plan.set_kernels(*kernels, parity=(1, -1))
-    # output 0: rows + 1 rows, each a two-tap combination of neighbouring rows (clipped)
-    src = np.minimum(np.arange(rows + 1), rows - 2)
-    wa, wb = rng.normal(size=rows + 1), rng.normal(size=rows + 1)
+    # output 0: a two-tap combination of neighbouring rows (clipped)
+    n0, n1 = out_rows
+    src = np.minimum(np.arange(n0), rows - 2)
+    wa, wb = rng.normal(size=n0), rng.normal(size=n0)
     col = np.exp(-2j * np.pi * np.arange(m) / ncols)           # a shift by one cell along phi
     if ncols % 2 == 0:
         col[-1] = -1.0                                          # real at the Nyquist value
@@ -87,6 +93,10 @@ def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_blo
     with pytest.raises(ValueError, match="data rows"):
         plan.set_output_map(0, src + 2, wa, wb, col)
     plan.set_output_map(0, src, wa, wb, col)
+    # output 1: one tap, a weight per row, rows read in reverse down from the last data row
+    src1 = (rows - 1 - np.arange(n1)) % rows
+    w1 = rng.normal(size=n1)
+    plan.set_output_map(1, src1, w1, np.zeros(n1), np.ones(m))
     for _ in range(2):
         x = rng.normal(size=shape)
         padded = np.zeros((2 * rows, ncols))
@@ -99,7 +109,8 @@ def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_blo
         ref0 = np.roll(wa[:, None] * ys[0][src] + wb[:, None] * ys[0][src + 1], 1, axis=1)
         got0, got1 = plan.inverse(0), plan.inverse(1)
         assert np.abs(got0 - ref0).max() < ROUNDOFF * np.abs(ref0).max()
-        assert np.abs(got1 - ys[1]).max() < ROUNDOFF * np.abs(ys[1]).max()
+        ref1 = w1[:, None] * ys[1][src1]
+        assert np.abs(got1 - ref1).max() < ROUNDOFF * np.abs(ref1).max()
 
 
 def test_pyfftw_plan_allocates_nothing_and_keeps_arrays(wisdom):

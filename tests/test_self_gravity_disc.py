@@ -150,7 +150,7 @@ def test_output_fields_are_skipped_only_between_outputs():
         assert np.array_equal(a.state[key], b.state[key]), key
     assert not a.state["g_sg_r"].any() and not a.state["g_sg_phi"].any()   # never written
     assert np.abs(b.state["g_sg_r"]).max() > 0
-    a.refresh_outputs()
+    a.refresh_outputs(stepped=True)
     op = next(op for op in a.operators if op.name == "self_gravity")
     gr, gp = np.zeros_like(a.state["sigma"]), np.zeros_like(a.state["sigma"])
     op.field.compute(a.state["sigma"], gr, gp)
@@ -159,19 +159,21 @@ def test_output_fields_are_skipped_only_between_outputs():
 
 def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch):
     """A run writes the self-gravity field only on the steps an output follows; its
-    snapshots and history (every 3 steps) are bitwise those of a run that writes it every
-    step."""
+    snapshots and its history, whose stresses and torque read the field (the fragmentation
+    scene, a row every 3 steps), are bitwise those of a run that writes it every step."""
     from gridisc.solvers import ZeusSolver
-    words = [*SG_DISC[:3], "nr=16", "nphi=32", "noise=0.01", "tmax=0.6", "io.dt_out=0.2",
+    words = ["problem=fragmentation", "res=16", "orbits=0.004", "outputs=1000", "beta=5",
              "io.history_every=3"]
-    s1, _ = run(*words, name="skip")
+    s1, sim = run(*words, name="skip")
+
     def keep_always(self, due):                   # the per-step writes of before
         for op in self.operators:
             if op.name == "self_gravity":
                 op.keep = True
     monkeypatch.setattr(ZeusSolver, "outputs_due", keep_always)
     s2, _ = run(*words, name="keep")
-    assert s1["status"] == s2["status"] == "ok" and len(s1["snapshots"]) == 4
+    assert s1["status"] == s2["status"] == "ok" and len(s1["snapshots"]) == 5
+    assert sim.step > 12                                # rows between the snapshots too
     for p1, p2 in zip(s1["snapshots"], s2["snapshots"]):
         a, b = gridisc.load(p1), gridisc.load(p2)
         for k in a.fields:
@@ -179,5 +181,29 @@ def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch)
         assert np.abs(a["g_sg_r"]).max() > 0          # the t = 0 snapshot too
     h1 = gridisc.load_history(s1["outdir"], pandas=False)
     h2 = gridisc.load_history(s2["outdir"], pandas=False)
+    assert len(h1["step"]) > 6 and np.any(h1["torque_sg"] != 0)
     for k in h1:
         assert np.array_equal(h1[k], h2[k]), k
+
+
+def test_output_after_no_step_is_refreshed(run, tmp_path):
+    """A restart that stops before its first step (run.max_steps reached) writes a checkpoint
+    whose self-gravity field is that of its own Sigma, not what the warm-up's undone steps
+    left behind."""
+    from gridisc.errors import PhysicalStateError
+    from gridisc.simulation import Simulation
+    words = [*SG_DISC, "noise=0.01"]
+    s, sim = run(*words, "tmax=0.2", name="full")
+    cfg = resolve(parse_argv([*words, f"restart={s['snapshots'][-1]}", "tmax=0.4",
+                              f"run.max_steps={sim.step}", f"outdir={tmp_path / 'again'}"]))
+    again = Simulation(cfg)
+    with pytest.raises(PhysicalStateError, match="max_steps"):
+        again.run()
+    solver = again.solver
+    st, g = solver.state, solver.grid
+    op = next(op for op in solver.operators if op.name == "self_gravity")
+    gr, gp = np.zeros_like(st["sigma"]), np.zeros_like(st["sigma"])
+    op.field.compute(st["sigma"], gr, gp)
+    assert np.array_equal(st["g_sg_r"], gr) and np.array_equal(st["g_sg_phi"], gp)
+    ck = gridisc.load(again.snapshots[-1])              # the checkpoint holds that field
+    assert np.array_equal(ck["g_sg_phi"], gp[g.active])

@@ -17,19 +17,16 @@ jit = njit(cache=True, error_model="numpy", nogil=True)
 
 @jit
 def gather_block(head, c0, t):
-    """t[b, k] = head[k, c0 + b] for k < rows, and 0 for rows <= k < 2 rows (the padding) and
-    for columns c0 + b >= m. Column by column (b outer): t is written contiguously, and the
-    block's cache lines of ``head`` are reused from b to b + 1 (measured faster than k outer)."""
-    rows, m = head.shape
+    """t[b, k] = head[k, c0 + b] for k < rows, and 0 for rows <= k < 2 rows (the padding);
+    the block's width is t's (at most m - c0). Column by column (b outer): t is written
+    contiguously, and the block's cache lines of ``head`` are reused from b to b + 1
+    (measured faster than k outer)."""
+    rows = head.shape[0]
     nb, length = t.shape
     for b in range(nb):
         c = c0 + b
-        if c < m:
-            for k in range(rows):
-                t[b, k] = head[k, c]
-        else:
-            for k in range(rows):
-                t[b, k] = 0.0
+        for k in range(rows):
+            t[b, k] = head[k, c]
         for k in range(rows, length):
             t[b, k] = 0.0
 
@@ -57,15 +54,14 @@ def block_products(kt0, p0, kt1, p1, c0, ta, tb):
 @jit
 def scatter_map(t, c0, src, wa, wb, col, out):
     """out[f, c0 + b] = (wa[f] t[b, src[f]] + wb[f] t[b, src[f] + 1]) col[c0 + b] for every
-    output row f and c0 + b < m: the data rows of the padded inverse, mapped row by row by a
+    output row f and the block's columns b < len(t) (at most m - c0): the data rows of the padded inverse, mapped row by row by a
     two-tap combination (a weight, an interpolation between two rows) and column by column
     by a factor (a filter along the periodic axis, applied in its spectrum). The identity map
     (src[f] = f, wa = 1, wb = 0, col = 1) keeps the data rows as they are. Row-major over
     ``out`` (f outer): each f writes B contiguous values (measured faster than tiles of 8
     rows, or a transposing tile buffer). A map with wb = 0 everywhere skips the second tap
     (skipping col = 1 as well measured no faster: the loop is bound by its writes)."""
-    m = out.shape[1]
-    nc = min(t.shape[0], m - c0)
+    nc = t.shape[0]
     two = False
     for f in range(src.shape[0]):
         if wb[f] != 0.0:

@@ -2,8 +2,9 @@
 
 Notation: u = ln(r / r0) with r0 = r_c[i0] (the innermost active centre), du = ln(rmax/rmin)/nr,
 dphi = 2 pi / nphi. Cell k = i - i0 (0 <= k < nr) has its centre at u_k = k du. The convolution
-is zero-padded to 2 nr rows; the buffers here hold the nr data rows (k < nr) only, except the
-1D buffer of the axisymmetric mode, which holds all 2 nr. ``sigma`` is at the cell centres
+is zero-padded to 2 nr rows (implicitly: the full mode's kernels fill and read row blocks of
+the data rows, gridisc.fft.PaddedConvolution); the 1D buffer of the axisymmetric mode holds
+all 2 nr. ``sigma`` is at the cell centres
 (r_c, phi_c); ``gr`` at the inner radial faces (r_f[i], phi_c[j]); ``gphi`` at
 (r_c[i], phi_f[j]), the inner azimuthal face. See ``docs/self_gravity.md`` for the derivation.
 """
@@ -137,17 +138,23 @@ def ghost_rows(lo, hi, keep, mode, base, base_ring, g, acc):
     """Rows lo <= i < hi hold no face of the field: g[i] = 0 (if ``keep``), and the
     accumulator as in :func:`store_rows` with a zero field (ASSIGN gives acc = base)."""
     nphi = g.shape[1]
-    zero = np.zeros((1, nphi))
     for i in range(lo, hi):
         if keep:
             for j in range(nphi):
                 g[i, j] = 0.0
-        _accumulate_row(zero, 0, i, mode, base, base_ring, acc)
+        if mode == ADD:
+            continue                        # acc += 0
+        for j in range(nphi):
+            if mode == ASSIGN:
+                acc[i, j] = base[i, j]
+            elif mode == ASSIGN_RING:
+                acc[i, j] = base_ring[i]
 
 
 @jit
 def radial_faces_from_centres_1d(buf, w_r, r_c, r_f, i0, i1, gr):
-    """Axisymmetric mode: as :func:`radial_faces`, with the 1D centre values
+    """Axisymmetric mode: the radial faces of gridisc.physics.self_gravity.face_maps, in real
+    space, with the 1D centre values
     g_c[k] = buf[k] w_r[k] copied to every column j; ghost faces 0."""
     n = gr.shape[0]
     nphi = gr.shape[1]

@@ -212,13 +212,17 @@ class Operator:
         """Told before each step of a run whether an output (a history row or a snapshot)
         follows it. An operator may then skip writing fields that only outputs read (such a
         field is declared ``save`` and read by no operator) on steps without one. The default
-        does nothing; a bare solver (tests, the bench) is never told, so such fields keep
-        being written every step unless the caller says otherwise."""
+        does nothing; a bare solver (tests, scripts) is never told, so such fields keep
+        being written every step unless the caller says otherwise (``bench`` tells it as a
+        run with ``io.history_every=10`` would)."""
 
-    def refresh_outputs(self, state) -> None:
-        """Bring the output-only fields up to date with ``state``: called before an output
-        that follows a step told ``outputs_due(False)`` (a checkpoint on a signal or a
-        stop, or the initial snapshot)."""
+    def refresh_outputs(self, state, stepped: bool) -> None:
+        """Bring the output-only fields up to date with ``state``, before an output. Called
+        with ``stepped=True`` when the output follows a step told ``outputs_due(False)`` (a
+        wall-clock checkpoint, a signal, a stop): an operator that wrote its fields in that
+        step anyway may keep them. ``stepped=False``: no step has run since the fields were
+        set (the initial snapshot, a restart, after the warm-up's undone steps), so they must
+        be written from ``state``."""
 
     def history(self) -> dict[str, Callable[[Any], float]]:
         """History quantities: name -> f(state) -> float (global: reduce with ctx.comm)."""

@@ -431,6 +431,7 @@ class SelfGravity(Operator):
                      if where else "")
         self.add_phi = ctx.azimuthal and self.field.full
         self.keep = True        # write g_sg_r, g_sg_phi this step (outputs_due)
+        self._stale = False     # g_sg_r, g_sg_phi not written by the last step
         self._base = {}         # static gravity it writes under (take_gravity_reset)
         self.steps = 0                     # run state: steps since t = 0, and the h in use
         if self.params.adapt_every > 0:
@@ -461,6 +462,7 @@ class SelfGravity(Operator):
         self.field.compute(state["sigma"], state["g_sg_r"], g_phi, acc_r=state["gr"],
                            acc_phi=state["gphi"] if self.add_phi else None,
                            base_r=base.get("gr"), base_phi=base.get("gphi"), keep=self.keep)
+        self._stale = not self.keep
 
     def outputs_due(self, due):
         """g_sg_r and g_sg_phi are read by outputs only: in full mode they are written on the
@@ -468,11 +470,16 @@ class SelfGravity(Operator):
         512x1024 step)."""
         self.keep = bool(due) or not self.field.full
 
-    def refresh_outputs(self, state):
-        """g_sg_r, g_sg_phi of the state's own Sigma (an output after a step that did not
-        keep the field it used: a checkpoint, a stop, the initial snapshot)."""
+    def refresh_outputs(self, state, stepped):
+        """g_sg_r, g_sg_phi of the state's own Sigma, if the last step did not write the field
+        it used (an output after a step not told: a checkpoint, a stop), or no step has run
+        since the fields were last set (the initial snapshot, a restart, after the warm-up's
+        steps were undone: ``stepped`` False). The simulation calls it only then."""
+        if stepped and not self._stale:
+            return                      # the last step wrote them (axisymmetric mode)
         g_phi = state["g_sg_phi"] if self.ctx.azimuthal else None
         self.field.compute(state["sigma"], state["g_sg_r"], g_phi)
+        self._stale = False
 
     def take_gravity_reset(self, static):
         """Self-gravity writes gr (and gphi in full 2D mode) as static + its own field in the
