@@ -139,7 +139,7 @@ _NO_RING = np.zeros(0)
 
 
 def _acc_args(out, acc, base):
-    """(mode, base, base_ring, out, acc) for the face kernels: STORE, ADD, or acc = base + g
+    """(mode, base, base_ring, out, acc) for the row kernels: STORE, ADD, or acc = base + g
     with ``base`` a 2D array (ASSIGN) or a 1D one constant along rings (ASSIGN_RING)."""
     if acc is None:
         return K.STORE, out, _NO_RING, out, out
