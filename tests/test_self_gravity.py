@@ -96,8 +96,9 @@ def test_store_and_ghost_rows(grid):
         args = (keep, mode, b, bring, g, acc)
         K.store_rows(buf[:4], i0, *args)                # two blocks ...
         K.store_rows(buf[4:], i0 + 4, *args)
-        K.ghost_rows(0, i0, *args)                      # ... and the ghosts
-        K.ghost_rows(i1 + 1, n, *args)
+        zero = np.zeros((1, m))
+        K.ghost_rows(0, i0, zero, *args)                # ... and the ghosts
+        K.ghost_rows(i1 + 1, n, zero, *args)
         assert np.array_equal(g, g_ref if keep else np.full((n, m), 9.0))
         return acc
     assert np.array_equal(run(K.STORE, base, none), acc0)        # not asked to add

@@ -134,21 +134,12 @@ def store_rows(buf, i_first, keep, mode, base, base_ring, g, acc):
 
 
 @nogil
-def ghost_rows(lo, hi, keep, mode, base, base_ring, g, acc):
-    """Rows lo <= i < hi hold no face of the field: g[i] = 0 (if ``keep``), and the
-    accumulator as in :func:`store_rows` with a zero field (ASSIGN gives acc = base)."""
-    nphi = g.shape[1]
+def ghost_rows(lo, hi, zero, keep, mode, base, base_ring, g, acc):
+    """Rows lo <= i < hi hold no face of the field: :func:`store_rows` of ``zero`` (a (1, nphi)
+    row of zeros, owned by the caller) into each, so g[i] = 0 (if ``keep``) and the
+    accumulator as for a zero field (ASSIGN gives acc = base)."""
     for i in range(lo, hi):
-        if keep:
-            for j in range(nphi):
-                g[i, j] = 0.0
-        if mode == ADD:
-            continue                        # acc += 0
-        for j in range(nphi):
-            if mode == ASSIGN:
-                acc[i, j] = base[i, j]
-            elif mode == ASSIGN_RING:
-                acc[i, j] = base_ring[i]
+        store_rows(zero, i, keep, mode, base, base_ring, g, acc)
 
 
 @jit

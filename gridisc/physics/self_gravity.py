@@ -243,6 +243,7 @@ class SelfGravityField:
         self._tables = None         # K_phi and K_pot tables (reused by set_h)
         self.set_h(params.h)        # plans the kernel tables' transform too
         self.planning_time = self.fft.planning_time - t0
+        self._zero_row = np.zeros((1, nphi))      # the field in the ghost rows
 
     def set_h(self, h: float) -> None:
         """(Re)build the kernel tables and their transforms for the aspect ratio h (at
@@ -346,8 +347,8 @@ class SelfGravityField:
                 continue
             args = (keep or acc is None,) + _acc_args(out, acc, base)
             p.inverse_rows(which, lambda f0, f1, buf: store(buf, i0 + f0, *args))
-            K.ghost_rows(0, i0, *args)
-            K.ghost_rows(last, n, *args)
+            K.ghost_rows(0, i0, self._zero_row, *args)
+            K.ghost_rows(last, n, self._zero_row, *args)
 
     def compute_centres(self, sigma) -> tuple[np.ndarray, np.ndarray]:
         """(g_r, g_phi) at the active cell centres, shape (nr, nphi) (allocates; diagnostics)."""
