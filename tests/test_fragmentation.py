@@ -63,7 +63,6 @@ def test_budgets_close_with_the_boundary_fluxes(tmp_path):
     vol = g.vol_c[a, None] * g.dphi
     r = g.rc[:, None]
     tr = next(op for op in sol.operators if op.name == "transport_r")
-    fm, fl = tr.scratch[1], tr.scratch[3]
 
     def totals():
         sig = s["sigma"][a]
@@ -78,8 +77,9 @@ def test_budgets_close_with_the_boundary_fluxes(tmp_path):
         _, _, m_face = totals()
         sol.advance(dt, step)
         t += dt
-        flux_m += float(np.sum(fm[g.i1] - fm[g.i0])) * g.dphi
-        flux_l += float(np.sum(fl[g.i1] - fl[g.i0])) * g.dphi
+        fm_in, fm_out, fl_in, fl_out = tr.edge_fluxes()
+        flux_m += float(np.sum(fm_out - fm_in)) * g.dphi
+        flux_l += float(np.sum(fl_out - fl_in)) * g.dphi
         torque += float(np.sum(m_face * r * s["g_sg_phi"][a])) * dt
     m1, l1, _ = totals()
     assert flux_m != 0.0                    # the open edges do let mass out

@@ -194,12 +194,40 @@ def test_transport(grid):
     assert np.max(abs(state["sigma"] - s["sigma"])) > 1e-3
 
 
+@pytest.mark.parametrize("chunks", [1, 2, 3, 7])
+@pytest.mark.parametrize("has_vphi", [True, False])
+def test_transport_radial_rows_is_the_plain_kernel_bit_for_bit(chunks, has_vphi):
+    """The streamed 2D transport (a window of rows per chunk, halo rows copied first) gives
+    the plain ten-pass kernel's numbers exactly, for any split into chunks, down to one row
+    per chunk (nr = 7, 7 chunks), and the same boundary fluxes."""
+    for nr, nphi in ((7, 5), (40, 16), (33, 64)):
+        g = Grid(nr, 0.5, 3.0, nphi=nphi, spacing="log")
+        rng = np.random.default_rng(nr)
+        sh = (g.n, nphi)
+        st = {"sigma": rng.uniform(0.5, 1.5, sh), "e": rng.uniform(0.5, 1.5, sh),
+              "vphi": rng.normal(0, 0.5, sh), "vr": rng.normal(0, 0.3, sh)}
+        args = (g.r_c, g.r_f, 1 / g.dr_c, 1 / g.dr_f, g.area_f, g.vol_c, g.vol_f, has_vphi,
+                0.3, 0.01, g.i0, g.i1)
+        a = {k: v.copy() for k, v in st.items()}
+        scr = [np.zeros(sh) for _ in range(7)]
+        K.transport_radial(*args, a["sigma"], a["e"], a["vphi"], a["vr"], *scr)
+        b = {k: v.copy() for k, v in st.items()}
+        edges = np.full((4, nphi), np.nan)
+        K.transport_radial_rows(*args, b["sigma"], b["e"], b["vphi"], b["vr"],
+                                K.radial_window(nphi, chunks), edges)
+        for k in st:
+            assert np.array_equal(a[k], b[k]), (nr, nphi, k)
+        fl_in, fl_out = (scr[3][g.i0], scr[3][g.i1]) if has_vphi else (0.0, 0.0)
+        for got, want in zip(edges, (scr[1][g.i0], scr[1][g.i1], fl_in, fl_out)):
+            assert np.array_equal(got, np.broadcast_to(want, got.shape))
+        assert np.max(abs(b["sigma"] - st["sigma"])) > 1e-3      # it really moved
+
+
 def test_parallel_kernels_have_their_own_cache_entries():
     """numba keys its disk cache by qualified name and line, not by options: a serial and a
     parallel dispatcher of one function would share (and overwrite) entries, and a later
     process could run the serial code when threads were asked for."""
-    pairs = [(K.transport_radial, K.transport_radial_p),
-             (K.apply_forces_radial, K.apply_forces_radial_p),
+    pairs = [(K.apply_forces_radial, K.apply_forces_radial_p),
              (K.apply_vnr_radial, K.apply_vnr_radial_p)]
     for ser, par in pairs:
         assert ser.py_func.__qualname__ != par.py_func.__qualname__

@@ -116,10 +116,11 @@ def transport_phi_np(g, st, s_c, o_c, s_v, o_v):
     return out
 
 
-@pytest.mark.parametrize("shift", [0, 3])
-def test_transport_azimuthal(grid, state, shift):
+@pytest.mark.parametrize("shift,chunks", [(0, 1), (3, 1), (3, 3)])
+def test_transport_azimuthal(grid, state, shift, chunks):
     """Plain transport (no shift), and orbital advection's form: Courant numbers offset by
-    -N and the result shifted by N cells, row by row."""
+    -N and the result shifted by N cells, row by row; with the rings split into one chunk or
+    three (each with its own scratch rows)."""
     g, dt = grid, 0.05
     s_c = dt / (g.r_c * g.dphi)
     s_v = dt / (g.r_f[:-1] * g.dphi)
@@ -131,9 +132,8 @@ def test_transport_azimuthal(grid, state, shift):
             "vr": slice(g.i0 + 1, g.i1)}
     for k, r in rows.items():
         ref[k][r] = np.roll(ref[k][r], shift, axis=1)
-    scratch = [np.zeros_like(st["sigma"]) for _ in range(6)]
     A.transport_azimuthal(s_c, o, s_v, o, n_shift, n_shift, g.i0, g.i1, st["sigma"], st["e"],
-                          st["vr"], st["vphi"], *scratch)
+                          st["vr"], st["vphi"], A.azimuthal_scratch(g.nphi, chunks))
     for k in st:
         np.testing.assert_allclose(st[k], ref[k], rtol=RTOL, atol=1e-15, err_msg=k)
     assert np.max(abs(st["sigma"] - state["sigma"])) > 1e-3    # it really moved

@@ -94,9 +94,8 @@ def test_azimuthal_transport_conserves_on_the_periodic_ring(seed, vamp, shift, n
     o = np.full(g.n, -float(shift))
     n_shift = np.full(g.n, shift, dtype=np.int64)
     st_ = {k: v.copy() for k, v in s.items()}
-    scratch = [np.zeros_like(st_["sigma"]) for _ in range(6)]
     A.transport_azimuthal(s_c, o, s_v, o, n_shift, n_shift, g.i0, g.i1, st_["sigma"],
-                          st_["e"], st_["vr"], st_["vphi"], *scratch)
+                          st_["e"], st_["vr"], st_["vphi"], A.azimuthal_scratch(g.nphi, 1))
     a = slice(g.i0, g.i1)
 
     def rings(x):

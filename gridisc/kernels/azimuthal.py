@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import prange
 
 from . import jit, jitp
@@ -146,51 +147,124 @@ def apply_compression_work_2d(vr, vphi, area_f, vol_c, r_c, dphi, fac, i0, i1, e
 
 
 @jit
-def _ring_slopes(a, i, out):
-    """out[i, c] = van Leer slope of a along ring i at every cell c (periodic), from
-    a[i, c] - a[i, c-1] and a[i, c+1] - a[i, c]. The interior loop has no index wrap, so it
-    vectorises and the limiter's sign test becomes a select: in a noisy disc the branch
-    mispredicted about half the time."""
-    nphi = a.shape[1]
+def _ring_slopes(a, out):
+    """out[c] = van Leer slope of the periodic row a at every cell c, from a[c] - a[c-1] and
+    a[c+1] - a[c]. The interior loop has no index wrap, so it vectorises and the limiter's
+    sign test becomes a select: in a noisy disc the branch mispredicted about half the
+    time."""
+    nphi = a.shape[0]
     if nphi < 2:
-        out[i, 0] = 0.0
+        out[0] = 0.0
         return
-    out[i, 0] = _vl(a[i, 0] - a[i, nphi - 1], a[i, 1] - a[i, 0])
+    out[0] = _vl(a[0] - a[nphi - 1], a[1] - a[0])
     for c in range(1, nphi - 1):
-        out[i, c] = _vl(a[i, c] - a[i, c - 1], a[i, c + 1] - a[i, c])
-    out[i, nphi - 1] = _vl(a[i, nphi - 1] - a[i, nphi - 2], a[i, 0] - a[i, nphi - 1])
+        out[c] = _vl(a[c] - a[c - 1], a[c + 1] - a[c])
+    out[nphi - 1] = _vl(a[nphi - 1] - a[nphi - 2], a[0] - a[nphi - 1])
 
 
 @jit
-def _ring_fluxes(rho, q, nu, i, fm, fe, s_rho, s_q):
-    """Along ring (or vr row) i, at every phi face j with Courant number nu_ij: the van Leer
-    upwind values rho* and q* (index units: a* = a_c + s_c (+-1/2 - nu/2), c = j-1 if nu > 0
-    else j, periodic), the density flux fm = rho* nu and the carried flux fe = fm q*.
-    ``s_rho``, ``s_q``: scratch rows for the slopes (:func:`_ring_slopes`). Both upwind
-    candidates are formed and one is selected, so the face loop does not branch on the sign
-    of nu; the selected value is the same expression, bit for bit, as a branch would give."""
-    nphi = rho.shape[1]
-    _ring_slopes(rho, i, s_rho)
-    _ring_slopes(q, i, s_q)
+def _ring_fluxes(rho, q, nu, fm, fe, s_rho, s_q):
+    """Along one ring (or vr row; all arguments are rows of nphi values), at every phi face j
+    with Courant number nu_j: the van Leer upwind values rho* and q* (index units:
+    a* = a_c + s_c (+-1/2 - nu/2), c = j-1 if nu > 0 else j, periodic), the density flux
+    fm = rho* nu and the carried flux fe = fm q*. ``s_rho``, ``s_q``: scratch rows for the
+    slopes (:func:`_ring_slopes`). Both upwind candidates are formed and one is selected, so
+    the face loop does not branch on the sign of nu; the selected value is the same
+    expression, bit for bit, as a branch would give."""
+    nphi = rho.shape[0]
+    _ring_slopes(rho, s_rho)
+    _ring_slopes(q, s_q)
     for j in range(nphi):
-        v = nu[i, j]
+        v = nu[j]
         cl = j - 1 if j > 0 else nphi - 1
         xl = 0.5 - 0.5 * v
         xr = -0.5 - 0.5 * v
-        rl = rho[i, cl] + s_rho[i, cl] * xl
-        rr = rho[i, j] + s_rho[i, j] * xr
-        ql = q[i, cl] + s_q[i, cl] * xl
-        qr = q[i, j] + s_q[i, j] * xr
+        rl = rho[cl] + s_rho[cl] * xl
+        rr = rho[j] + s_rho[j] * xr
+        ql = q[cl] + s_q[cl] * xl
+        qr = q[j] + s_q[j] * xr
         up = v > 0.0
         r = rl if up else rr
         qs = ql if up else qr
-        fm[i, j] = r * v
-        fe[i, j] = r * v * qs
+        fm[j] = r * v
+        fe[j] = r * v * qs
+
+
+SCRATCH_ROWS = 6      # rows of nphi values that one chunk of transport_azimuthal works in
+
+
+def azimuthal_scratch(nphi, chunks):
+    """The scratch of :func:`transport_azimuthal`: (chunks, SCRATCH_ROWS, nphi) float64, one
+    set of rows per chunk of rings (``chunks`` = the thread count: each thread works on its
+    own rows, 48 kB at nphi = 1024, which stay in L1/L2)."""
+    return np.zeros((max(1, int(chunks)), SCRATCH_ROWS, int(nphi)))
+
+
+@jit
+def _store_shifted(src, k, dst):
+    """dst[(j + k) mod nphi] = src[j] (rows)."""
+    nphi = src.shape[0]
+    k = k % nphi
+    for j in range(nphi - k):
+        dst[j + k] = src[j]
+    for j in range(nphi - k, nphi):
+        dst[j + k - nphi] = src[j]
+
+
+@jit
+def _vr_row(s_v, o_v, n_v, i, sigma, vr, vphi, w):
+    """vr row i (the radial face between rings i-1 and i), in the rows w of one chunk: see
+    :func:`transport_azimuthal`."""
+    nphi = sigma.shape[1]
+    nu, fm, fe, sn, g, spec = w[0], w[1], w[2], w[3], w[4], w[5]
+    sa, sb, va, vb, vri = sigma[i - 1], sigma[i], vphi[i - 1], vphi[i], vr[i]
+    for j in range(nphi):
+        nu[j] = s_v[i] * 0.5 * (va[j] + vb[j]) + o_v[i]
+        spec[j] = 0.5 * (sa[j] + sb[j])
+    _ring_fluxes(spec, vri, nu, fm, fe, sn, g)     # sn, g: free rows here
+    for j in range(nphi):
+        jp = j + 1 if j + 1 < nphi else 0
+        rn = spec[j] - (fm[jp] - fm[j])
+        sn[j] = (spec[j] * vri[j] - (fe[jp] - fe[j])) / rn
+    _store_shifted(sn, n_v[i], vri)
+
+
+@jit
+def _cell_ring(s_c, o_c, n_c, i, sigma, e, vphi, w):
+    """Cell ring i, in the rows w of one chunk: see :func:`transport_azimuthal`."""
+    nphi = sigma.shape[1]
+    nu, fm, fe, sn, g, spec = w[0], w[1], w[2], w[3], w[4], w[5]
+    sig, ei, vp = sigma[i], e[i], vphi[i]
+    for j in range(nphi):
+        nu[j] = s_c[i] * vp[j] + o_c[i]
+        spec[j] = ei[j] / sig[j]
+    _ring_fluxes(sig, spec, nu, fm, fe, sn, g)  # sn, g: free rows here
+    # angular momentum flux at the cell centres c (between faces c and c+1), vphi*
+    # upwinded from face c (nb > 0) or c+1; sn holds the vphi slopes until sn is written
+    _ring_slopes(vp, sn)
+    for c in range(nphi):
+        cp = c + 1 if c + 1 < nphi else 0
+        nb = 0.5 * (nu[c] + nu[cp])
+        vl_ = vp[c] + sn[c] * (0.5 - 0.5 * nb)
+        vr_ = vp[cp] + sn[cp] * (-0.5 - 0.5 * nb)
+        vs = vl_ if nb > 0.0 else vr_
+        g[c] = 0.5 * (fm[c] + fm[cp]) * vs
+    for j in range(nphi):
+        jp = j + 1 if j + 1 < nphi else 0
+        sn[j] = sig[j] - (fm[jp] - fm[j])
+        spec[j] = ei[j] - (fe[jp] - fe[j])       # the new e
+    for j in range(nphi):
+        jm = j - 1 if j > 0 else nphi - 1
+        mom = 0.5 * (sig[jm] + sig[j]) * vp[j] - (g[j] - g[jm])
+        nu[j] = mom / (0.5 * (sn[jm] + sn[j]))    # the new vphi
+    k = n_c[i]
+    _store_shifted(sn, k, sig)
+    _store_shifted(spec, k, ei)
+    _store_shifted(nu, k, vp)
 
 
 @jitp
-def transport_azimuthal(s_c, o_c, s_v, o_v, n_c, n_v, i0, i1, sigma, e, vr, vphi,
-                        nu, fm, fe, g, sn, spec):
+def transport_azimuthal(s_c, o_c, s_v, o_v, n_c, n_v, i0, i1, sigma, e, vr, vphi, scratch):
     """Consistent second-order van Leer transport along phi (periodic), ring by ring.
 
     Courant numbers on the phi faces: for the cell rings ``nu_ij = s_c[i] vphi_ij + o_c[i]``;
@@ -211,58 +285,26 @@ def transport_azimuthal(s_c, o_c, s_v, o_v, n_c, n_v, i0, i1, sigma, e, vr, vphi
     Each new row is stored cyclically shifted by ``n_c[i]`` cells (rings) or ``n_v[i]`` (vr
     rows), new[j + n] = updated[j]: orbital advection's integer shift, done while the row is in
     cache (zeros for plain transport).
+
+    ``scratch`` (:func:`azimuthal_scratch`): the rows are split into len(scratch) contiguous
+    chunks, one per thread, and each chunk works in its own six scratch rows, which stay in
+    cache; only the state is read and written in memory (whole-grid scratch arrays were
+    written back to memory row after row). Rows are independent, so the result does not
+    depend on the chunks, bit for bit.
     """
-    nphi = sigma.shape[1]
+    nch = scratch.shape[0]
     # vr rows (interior radial faces)
-    for i in prange(i0 + 1, i1):
-        for j in range(nphi):
-            nu[i, j] = s_v[i] * 0.5 * (vphi[i - 1, j] + vphi[i, j]) + o_v[i]
-            spec[i, j] = 0.5 * (sigma[i - 1, j] + sigma[i, j])
-        _ring_fluxes(spec, vr, nu, i, fm, fe, sn, g)     # sn, g: free rows here
-        for j in range(nphi):
-            jp = j + 1 if j + 1 < nphi else 0
-            rn = spec[i, j] - (fm[i, jp] - fm[i, j])
-            sn[i, j] = (spec[i, j] * vr[i, j] - (fe[i, jp] - fe[i, j])) / rn
-        _store_shifted(sn, i, n_v[i], vr)
+    nv = i1 - (i0 + 1)
+    for t in prange(nch):
+        w = scratch[t]
+        for i in range(i0 + 1 + (t * nv) // nch, i0 + 1 + ((t + 1) * nv) // nch):
+            _vr_row(s_v, o_v, n_v, i, sigma, vr, vphi, w)
     # cell rings
-    for i in prange(i0, i1):
-        for j in range(nphi):
-            nu[i, j] = s_c[i] * vphi[i, j] + o_c[i]
-            spec[i, j] = e[i, j] / sigma[i, j]
-        _ring_fluxes(sigma, spec, nu, i, fm, fe, sn, g)  # sn, g: free rows here
-        # angular momentum flux at the cell centres c (between faces c and c+1), vphi*
-        # upwinded from face c (nb > 0) or c+1; sn holds the vphi slopes until sn is written
-        _ring_slopes(vphi, i, sn)
-        for c in range(nphi):
-            cp = c + 1 if c + 1 < nphi else 0
-            nb = 0.5 * (nu[i, c] + nu[i, cp])
-            vl_ = vphi[i, c] + sn[i, c] * (0.5 - 0.5 * nb)
-            vr_ = vphi[i, cp] + sn[i, cp] * (-0.5 - 0.5 * nb)
-            vs = vl_ if nb > 0.0 else vr_
-            g[i, c] = 0.5 * (fm[i, c] + fm[i, cp]) * vs
-        for j in range(nphi):
-            jp = j + 1 if j + 1 < nphi else 0
-            sn[i, j] = sigma[i, j] - (fm[i, jp] - fm[i, j])
-            spec[i, j] = e[i, j] - (fe[i, jp] - fe[i, j])       # the new e
-        for j in range(nphi):
-            jm = j - 1 if j > 0 else nphi - 1
-            mom = 0.5 * (sigma[i, jm] + sigma[i, j]) * vphi[i, j] - (g[i, j] - g[i, jm])
-            nu[i, j] = mom / (0.5 * (sn[i, jm] + sn[i, j]))    # the new vphi
-        k = n_c[i]
-        _store_shifted(sn, i, k, sigma)
-        _store_shifted(spec, i, k, e)
-        _store_shifted(nu, i, k, vphi)
-
-
-@jit
-def _store_shifted(src, i, k, dst):
-    """dst[i, (j + k) mod nphi] = src[i, j]."""
-    nphi = src.shape[1]
-    k = k % nphi
-    for j in range(nphi - k):
-        dst[i, j + k] = src[i, j]
-    for j in range(nphi - k, nphi):
-        dst[i, j + k - nphi] = src[i, j]
+    nc = i1 - i0
+    for t in prange(nch):
+        w = scratch[t]
+        for i in range(i0 + (t * nc) // nch, i0 + ((t + 1) * nc) // nch):
+            _cell_ring(s_c, o_c, n_c, i, sigma, e, vphi, w)
 
 
 @jitp

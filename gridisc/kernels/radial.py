@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import prange
 
-from . import jit, serial_and_parallel
+from . import jit, jitp, serial_and_parallel
 
 
 @jit
@@ -281,4 +282,222 @@ def _transport_radial(r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f, has_vp
 apply_forces_radial, apply_forces_radial_p = serial_and_parallel(_apply_forces_radial)
 apply_vnr_radial, apply_vnr_radial_p = serial_and_parallel(_apply_vnr_radial)
 apply_compression_work_radial = jit(_apply_compression_work_radial)
-transport_radial, transport_radial_p = serial_and_parallel(_transport_radial)
+# 1D rows, and the plain reference of transport_radial_rows (which 2D grids use)
+transport_radial = jit(_transport_radial)
+
+
+# -- the same transport, streamed row by row (2D grids) --------------------------------------
+# Window fields of one chunk: rows of nphi values, row r in slot r & 7 (8 slots: a step needs
+# rows r - 3 ... r + 2 of the cells and r - 1 ... r + 1 of the faces).
+_S, _E, _P, _V, _SE, _SL, _FM, _FE, _FL, _G, _SN, _TAIL = range(12)
+RADIAL_WINDOW_FIELDS = 12
+
+
+@jit
+def _w_upwind_row(a, f, v, dt, r_c, r_f, inv_dr_f, out):
+    """out[j] = the van Leer upwind value at face f of the window field a (a[r & 7] is the row of cell r) for the face velocities v: the value
+    :func:`_upwind_cell` gives, bit for bit. Both candidates (c = f - 1 for v > 0, c = f
+    otherwise) are formed and one selected, so the loop has no branch and vectorises."""
+    a0, a1, a2, a3 = a[(f - 2) & 7], a[(f - 1) & 7], a[f & 7], a[(f + 1) & 7]
+    il0, il1, ir1 = inv_dr_f[f - 1], inv_dr_f[f], inv_dr_f[f + 1]
+    xl, xr = r_f[f] - r_c[f - 1], r_f[f] - r_c[f]
+    for j in range(a.shape[1]):
+        vj = v[j]
+        h = 0.5 * vj * dt
+        ul = a1[j] + vanleer((a1[j] - a0[j]) * il0, (a2[j] - a1[j]) * il1) * (xl - h)
+        ur = a2[j] + vanleer((a2[j] - a1[j]) * il1, (a3[j] - a2[j]) * ir1) * (xr - h)
+        out[j] = ul if vj > 0.0 else ur
+
+
+@jit
+def _w_load(w, r, sigma, e, vphi, vr, src, k, has_vphi, omega, r_c):
+    """Old row r of the four fields into the window (from the state, or from the chunk's tail
+    copy at row k of each field when src is True), with e/Sigma and r (vphi + omega r)."""
+    s = r & 7
+    nphi = sigma.shape[1]
+    if src:
+        for j in range(nphi):
+            w[_S, s, j] = w[_TAIL, 2 * _S + k, j]
+            w[_E, s, j] = w[_TAIL, 2 * _E + k, j]
+            w[_P, s, j] = w[_TAIL, 2 * _P + k, j]
+            w[_V, s, j] = w[_TAIL, 2 * _V + k, j]
+    else:
+        for j in range(nphi):
+            w[_S, s, j] = sigma[r, j]
+            w[_E, s, j] = e[r, j]
+            w[_P, s, j] = vphi[r, j]
+            w[_V, s, j] = vr[r, j]
+    _w_spec(w, r, has_vphi, omega, r_c)
+
+
+@jit
+def _w_spec(w, r, has_vphi, omega, r_c):
+    s = r & 7
+    for j in range(w.shape[2]):
+        w[_SE, s, j] = w[_E, s, j] / w[_S, s, j]
+    if has_vphi:
+        for j in range(w.shape[2]):
+            w[_SL, s, j] = r_c[r] * (w[_P, s, j] + omega * r_c[r])
+
+
+@jit
+def _w_face(w, f, full, has_vphi, dt, r_c, r_f, inv_dr_f, area_f):
+    """The fluxes through face f (F_m; with ``full`` also F_e and F_l) from the window, with
+    the formulas of :func:`_transport_radial`; the slot of the G row (free until
+    :func:`_w_centre`) holds the upwind values on the way."""
+    nphi = w.shape[2]
+    sf = f & 7
+    v, fm, fe, fl, tmp = w[_V, sf], w[_FM, sf], w[_FE, sf], w[_FL, sf], w[_G, sf]
+    _w_upwind_row(w[_S], f, v, dt, r_c, r_f, inv_dr_f, tmp)
+    for j in range(nphi):
+        fm[j] = tmp[j] * v[j] * area_f[f] * dt
+    if full:
+        _w_upwind_row(w[_SE], f, v, dt, r_c, r_f, inv_dr_f, tmp)
+        for j in range(nphi):
+            fe[j] = fm[j] * tmp[j]
+        if has_vphi:
+            vm = w[_SN, sf]         # free until the new Sigma of row f: the mean velocities
+            vm[0] = 0.5 * (v[0] + v[nphi - 1])
+            for j in range(1, nphi):
+                vm[j] = 0.5 * (v[j] + v[j - 1])
+            _w_upwind_row(w[_SL], f, vm, dt, r_c, r_f, inv_dr_f, tmp)
+            fl[0] = 0.5 * (fm[0] + fm[nphi - 1]) * tmp[0]
+            for j in range(1, nphi):
+                fl[j] = 0.5 * (fm[j] + fm[j - 1]) * tmp[j]
+
+
+@jit
+def _w_centre(w, c, dt, r_c, r_f, inv_dr_c):
+    """The radial momentum flux G at centre c from the window (faces c - 1 ... c + 2), the
+    upwind face chosen without a branch (as in :func:`_w_upwind_row`)."""
+    V = w[_V]
+    v0, v1, v2, v3 = V[(c - 1) & 7], V[c & 7], V[(c + 1) & 7], V[(c + 2) & 7]
+    fa, fb, g = w[_FM, c & 7], w[_FM, (c + 1) & 7], w[_G, c & 7]
+    i0_, i1_, i2_ = inv_dr_c[c - 1], inv_dr_c[c], inv_dr_c[c + 1]
+    xl, xr = r_c[c] - r_f[c], r_c[c] - r_f[c + 1]
+    for j in range(w.shape[2]):
+        vb = 0.5 * (v1[j] + v2[j])
+        h = 0.5 * vb * dt
+        sl = v1[j] + vanleer((v1[j] - v0[j]) * i0_, (v2[j] - v1[j]) * i1_) * (xl - h)
+        sr = v2[j] + vanleer((v2[j] - v1[j]) * i1_, (v3[j] - v2[j]) * i2_) * (xr - h)
+        vs = sl if vb > 0.0 else sr
+        g[j] = 0.5 * (fa[j] + fb[j]) * vs
+
+
+@jit
+def _w_new_sigma(w, i, vol_c):
+    si, sp = i & 7, (i + 1) & 7
+    iv = 1.0 / vol_c[i]
+    for j in range(w.shape[2]):
+        w[_SN, si, j] = w[_S, si, j] - (w[_FM, sp, j] - w[_FM, si, j]) * iv
+
+
+@jit
+def _w_chunk(w, a, b, r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f, has_vphi, omega,
+             dt, i0, i1, sigma, e, vphi, vr, edges):
+    """Steps a ... b - 1 of :func:`transport_radial_rows` (one chunk; its halo rows are in the
+    window and the tail copy already)."""
+    nphi = sigma.shape[1]
+    lo = a - 3 if a > i0 else a - 2
+    for r in range(lo, a):
+        _w_spec(w, r, has_vphi, omega, r_c)
+    for r in range(a, a + 2):
+        _w_load(w, r, sigma, e, vphi, vr, r >= b, r - b, has_vphi, omega, r_c)
+    _w_face(w, a, True, has_vphi, dt, r_c, r_f, inv_dr_f, area_f)
+    if a > i0:
+        _w_face(w, a - 1, False, has_vphi, dt, r_c, r_f, inv_dr_f, area_f)
+        _w_centre(w, a - 1, dt, r_c, r_f, inv_dr_c)
+        _w_new_sigma(w, a - 1, vol_c)
+    S, E, P, V = w[_S], w[_E], w[_P], w[_V]
+    FM, FE, FL, G, SN = w[_FM], w[_FE], w[_FL], w[_G], w[_SN]
+    for i in range(a, b):
+        _w_load(w, i + 2, sigma, e, vphi, vr, i + 2 >= b, i + 2 - b, has_vphi, omega, r_c)
+        _w_face(w, i + 1, True, has_vphi, dt, r_c, r_f, inv_dr_f, area_f)
+        _w_centre(w, i, dt, r_c, r_f, inv_dr_c)
+        si, sp, sm = i & 7, (i + 1) & 7, (i - 1) & 7
+        if i == i0:
+            for j in range(nphi):
+                edges[0, j] = FM[si, j]
+                edges[2, j] = FL[si, j] if has_vphi else 0.0
+        if i + 1 == i1:
+            for j in range(nphi):
+                edges[1, j] = FM[sp, j]
+                edges[3, j] = FL[sp, j] if has_vphi else 0.0
+        iv = 1.0 / vol_c[i]
+        s_o, s_n, fm0, fm1 = S[si], SN[si], FM[si], FM[sp]
+        e_o, fe0, fe1, e_i, sig_i = E[si], FE[si], FE[sp], e[i], sigma[i]
+        for j in range(nphi):
+            e_i[j] = e_o[j] - (fe1[j] - fe0[j]) * iv
+            s_n[j] = s_o[j] - (fm1[j] - fm0[j]) * iv
+            sig_i[j] = s_n[j]
+        if has_vphi:
+            p_o, fl0, fl1, vp_i = P[si], FL[si], FL[sp], vphi[i]
+            rc, vc = r_c[i], vol_c[i]
+            for j in range(nphi):
+                jm = j - 1 if j > 0 else nphi - 1
+                mphi = 0.5 * (s_o[j] + s_o[jm]) * vc
+                jn = mphi * rc * (p_o[j] + omega * rc) - (fl1[j] - fl0[j])
+                vp_i[j] = jn / (0.5 * (s_n[j] + s_n[jm]) * vc * rc) - omega * rc
+        if i > i0:
+            s_m, sn_m, v_o, g0, g1, vr_i = S[sm], SN[sm], V[si], G[sm], G[si], vr[i]
+            vf = vol_f[i]
+            for j in range(nphi):
+                mom = 0.5 * (s_m[j] + s_o[j]) * v_o[j] * vf - (g1[j] - g0[j])
+                vr_i[j] = mom / (0.5 * (sn_m[j] + s_n[j]) * vf)
+
+
+@jitp
+def transport_radial_rows(r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f, has_vphi, omega,
+                          dt, i0, i1, sigma, e, vphi, vr, scratch, edges):
+    """:func:`_transport_radial`, the same numbers bit for bit, streamed: one sweep over the
+    rows that reads each old row of Sigma, e, vphi, vr once into a window of eight rows (in
+    cache) and writes each new row once, instead of ten whole-grid passes through seven
+    whole-grid scratch arrays (about 30 reads and 20 writes of a grid, against 4 and 4).
+
+    Step i computes the fluxes through face i + 1 (F_m, F_e, F_l: cells i - 1 ... i + 2), G at
+    centre i (faces i - 1 ... i + 2), then the new cell i (Sigma, e, vphi) and the new
+    interior face i (vr), each with the formula and the order of operations of
+    :func:`_transport_radial`. Old rows stay in the window until no later step reads them, so
+    the state can be written behind the sweep.
+
+    Threads: the steps i0 ... i1 - 1 are split into len(scratch) contiguous chunks, one per
+    thread. A chunk reads old rows outside its own (three below, two above), which the
+    neighbouring chunks overwrite, so a first parallel pass copies those halo rows into the
+    chunk's window and tail copy, and then every chunk sweeps; each chunk recomputes the
+    fluxes at the face and the centre below it. ``scratch``: (chunks, RADIAL_WINDOW_FIELDS,
+    8, nphi) float64 (:func:`radial_window`). ``edges`` (4, nphi): F_m at i0 and i1, then F_l
+    at i0 and i1 (the boundary fluxes; F_l zero without vphi).
+    """
+    nch = scratch.shape[0]
+    n = i1 - i0
+    nphi = sigma.shape[1]
+    for t in prange(nch):               # halo rows, before any chunk writes
+        a, b = i0 + (t * n) // nch, i0 + ((t + 1) * n) // nch
+        if a == b:
+            continue
+        w = scratch[t]
+        lo = a - 3 if a > i0 else a - 2
+        for r in range(lo, a):
+            s = r & 7
+            for j in range(nphi):
+                w[_S, s, j] = sigma[r, j]
+                w[_E, s, j] = e[r, j]
+                w[_P, s, j] = vphi[r, j]
+                w[_V, s, j] = vr[r, j]
+        for k in range(2):
+            for j in range(nphi):
+                w[_TAIL, 2 * _S + k, j] = sigma[b + k, j]
+                w[_TAIL, 2 * _E + k, j] = e[b + k, j]
+                w[_TAIL, 2 * _P + k, j] = vphi[b + k, j]
+                w[_TAIL, 2 * _V + k, j] = vr[b + k, j]
+    for t in prange(nch):
+        a, b = i0 + (t * n) // nch, i0 + ((t + 1) * n) // nch
+        if a < b:
+            _w_chunk(scratch[t], a, b, r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f,
+                     has_vphi, omega, dt, i0, i1, sigma, e, vphi, vr, edges)
+
+
+def radial_window(nphi, chunks):
+    """The scratch of :func:`transport_radial_rows`: one window per chunk (thread), about
+    0.75 MB per chunk at nphi = 1024."""
+    return np.zeros((max(1, int(chunks)), RADIAL_WINDOW_FIELDS, 8, int(nphi)))

@@ -20,7 +20,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConfigError
-from ..kernels.azimuthal import integer_shifts, ring_means, transport_azimuthal
+from ..kernels.azimuthal import (azimuthal_scratch, integer_shifts, ring_means,
+                                 transport_azimuthal)
 from .base import Operator
 
 
@@ -37,8 +38,7 @@ class _Azimuthal(Operator):
         grid = self.grid
         if grid.geometry != "cylindrical":
             raise ConfigError(f"{self.name} needs grid.geometry=cylindrical")
-        shape = (grid.n, grid.nphi)
-        self.scratch = [np.zeros(shape) for _ in range(6)]
+        self.scratch = azimuthal_scratch(grid.nphi, ctx.threads)
         self.inv_lc = 1.0 / (grid.r_c * grid.dphi)          # rings of cells
         self.inv_lf = 1.0 / (grid.r_f[:-1] * grid.dphi)     # rows of vr (radial faces)
         self.zero = np.zeros(grid.n)
@@ -64,7 +64,7 @@ class TransportPhi(_Azimuthal):
         np.multiply(self.inv_lf, dt, out=self.s_v)
         transport_azimuthal(self.s_c, self.zero, self.s_v, self.zero, self.no_shift,
                             self.no_shift, g.i0, g.i1, state["sigma"], state["e"], state["vr"],
-                            state["vphi"], *self.scratch)
+                            state["vphi"], self.scratch)
 
 
 class OrbitalAdvection(_Azimuthal):
@@ -97,4 +97,4 @@ class OrbitalAdvection(_Azimuthal):
         integer_shifts(vbar, self.s_c, self.s_v, i0, i1, self.n_c, self.o_c, self.n_v, self.o_v)
         transport_azimuthal(self.s_c, self.o_c, self.s_v, self.o_v, self.n_c, self.n_v, i0, i1,
                             state["sigma"], state["e"], state["vr"], state["vphi"],
-                            *self.scratch)
+                            self.scratch)
