@@ -94,6 +94,9 @@ class _Stop(Exception):
 
 class Simulation:
     def __init__(self, cfg: Config):
+        # the version of the code this process imported, fixed now: the tree may change under
+        # a long run, and its outputs must name the code that runs, not the code at the end
+        code_version()
         self.cfg = cfg
         self.problem = problem_registry.get(cfg.problem)
         self.params = cfg.get(self.problem.name)

@@ -94,3 +94,13 @@ def test_load_reads_format_1(request):
     assert snap.centring == {"sigma": "cell", "e": "cell", "vr": "r_face", "vphi": "phi_face"}
     assert snap["sigma"].shape == (8, 8) and snap.grid["nphi"] == 8
     assert snap.config_values()["grid.spacing"] == "log"
+
+
+def test_version_is_fixed_when_the_run_is_built(tmp_path):
+    """A long run's outputs name the code it imported: the version is taken when the
+    Simulation is built, so a tree edited under the run does not change what it writes."""
+    from gridisc.config import parse_argv, resolve
+    from gridisc.simulation import Simulation
+    gridisc.code_version.cache_clear()
+    Simulation(resolve(parse_argv(["problem=shock", "nr=16", f"outdir={tmp_path}"])))
+    assert gridisc.code_version.cache_info().currsize == 1
