@@ -223,12 +223,28 @@ def test_transport_radial_rows_is_the_plain_kernel_bit_for_bit(chunks, has_vphi)
         assert np.max(abs(b["sigma"] - st["sigma"])) > 1e-3      # it really moved
 
 
+@pytest.mark.parametrize("chunks", [1, 2, 3, 7])
+@pytest.mark.parametrize("budget", [True, False])
+def test_vnr_radial_rows_is_the_plain_kernel_bit_for_bit(chunks, budget):
+    """The streamed radial viscosity (Q in two rows per chunk, each chunk's halo Q computed
+    first) gives the plain two-loop kernel's numbers exactly, down to one row per chunk."""
+    for nr, nphi in ((7, 5), (40, 16)):
+        g = Grid(nr, 0.5, 3.0, nphi=nphi, spacing="log")
+        s = random_state(g)
+        args = (s["sigma"], 2.0, g.dr_c, 1 / g.dr_f, 0.01, g.i0, g.i1)
+        vr, e, acc = s["vr"].copy(), s["e"].copy(), np.zeros_like(s["e"])
+        K.apply_vnr_radial(*args, vr, e, np.zeros_like(e), budget, acc)
+        vr2, e2, acc2 = s["vr"].copy(), s["e"].copy(), np.zeros_like(s["e"])
+        K.apply_vnr_radial_rows(*args, vr2, e2, K.vnr_rows_scratch(nphi, chunks), budget, acc2)
+        assert np.array_equal(vr, vr2) and np.array_equal(e, e2) and np.array_equal(acc, acc2)
+        assert not np.array_equal(vr2, s["vr"]) and not np.array_equal(e2, s["e"])   # moved
+
+
 def test_parallel_kernels_have_their_own_cache_entries():
     """numba keys its disk cache by qualified name and line, not by options: a serial and a
     parallel dispatcher of one function would share (and overwrite) entries, and a later
     process could run the serial code when threads were asked for."""
-    pairs = [(K.apply_forces_radial, K.apply_forces_radial_p),
-             (K.apply_vnr_radial, K.apply_vnr_radial_p)]
+    pairs = [(K.apply_forces_radial, K.apply_forces_radial_p)]
     for ser, par in pairs:
         assert ser.py_func.__qualname__ != par.py_func.__qualname__
         assert par.targetoptions.get("parallel") and not ser.targetoptions.get("parallel")

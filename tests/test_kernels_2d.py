@@ -4,6 +4,7 @@ import pytest
 
 from gridisc.grid import Grid
 from gridisc.kernels import azimuthal as A
+from gridisc.kernels.radial import vnr_rows_scratch
 
 RTOL = 1e-12   # same arithmetic in another order: a few ulps
 
@@ -40,9 +41,11 @@ def test_forces_azimuthal(grid, state):
     np.testing.assert_allclose(v, ref, rtol=RTOL)
 
 
-def test_vnr_azimuthal(grid, state):
+@pytest.mark.parametrize("chunks", [1, 3])
+def test_vnr_azimuthal(grid, state, chunks):
     g, dt, q2 = grid, 0.01, 2.0
-    v, e, qv = state["vphi"].copy(), state["e"].copy(), np.zeros_like(state["e"])
+    v, e = state["vphi"].copy(), state["e"].copy()
+    qv = vnr_rows_scratch(g.nphi, chunks)
     A.apply_vnr_azimuthal(state["sigma"], q2, g.r_c, g.dphi, dt, g.i0, g.i1, v, e, qv,
                           False, np.zeros((0, 0)))
     # with the budget: the same update, and acc gains exactly e_new - e_old cell by cell

@@ -94,33 +94,45 @@ def apply_forces_azimuthal(sigma, e, gphi, r_c, dphi, gm1, gravity, dt, i0, i1, 
             vphi[i, j] += dt * a
 
 
+@jit
+def _vnr_ring(sigma, q2, r_c, dphi, dt, i, vphi, e, qv, budget, acc):
+    """Ring i of :func:`apply_vnr_azimuthal`, with Q in the row qv."""
+    nphi = sigma.shape[1]
+    ip = 1.0 / (r_c[i] * dphi)
+    sg, vp, ei = sigma[i], vphi[i], e[i]
+    for j in range(nphi):
+        jp = j + 1 if j + 1 < nphi else 0
+        dw = vp[jp] - vp[j]
+        if dw < 0.0:
+            q = q2 * sg[j] * dw * dw
+            qv[j] = q
+            old = ei[j]
+            ei[j] = old - dt * q * dw * ip
+            if budget:
+                acc[i, j] += ei[j] - old
+        else:
+            qv[j] = 0.0
+    for j in range(nphi):
+        jm = j - 1 if j > 0 else nphi - 1
+        vp[j] -= dt * (qv[j] - qv[jm]) * ip / (0.5 * (sg[jm] + sg[j]))
+
+
 @jitp
-def apply_vnr_azimuthal(sigma, q2, r_c, dphi, dt, i0, i1, vphi, e, qv, budget, acc):
+def apply_vnr_azimuthal(sigma, q2, r_c, dphi, dt, i0, i1, vphi, e, scratch, budget, acc):
     """Von Neumann-Richtmyer viscous pressure along phi, per cell:
 
         dw_ij = vphi_ij+1 - vphi_ij;  Q_ij = q^2 Sigma_ij dw^2 if dw < 0 else 0
         e_ij -= dt Q_ij dw_ij / (r_c dphi)
         vphi_ij -= dt (Q_ij - Q_ij-1) / (Sigma_f r_c dphi)     (Sigma_f as in the forces).
     With ``budget``: acc += e_new - e_old in the same pass (else acc is not touched).
+    Rings are independent: contiguous chunks of rings, one per thread, each with its Q row in
+    ``scratch[t, 0]`` ((chunks, rows, nphi), :func:`gridisc.kernels.radial.vnr_rows_scratch`).
     """
-    nphi = sigma.shape[1]
-    for i in prange(i0, i1):
-        ip = 1.0 / (r_c[i] * dphi)
-        for j in range(nphi):
-            jp = j + 1 if j + 1 < nphi else 0
-            dw = vphi[i, jp] - vphi[i, j]
-            if dw < 0.0:
-                q = q2 * sigma[i, j] * dw * dw
-                qv[i, j] = q
-                old = e[i, j]
-                e[i, j] = old - dt * q * dw * ip
-                if budget:
-                    acc[i, j] += e[i, j] - old
-            else:
-                qv[i, j] = 0.0
-        for j in range(nphi):
-            jm = j - 1 if j > 0 else nphi - 1
-            vphi[i, j] -= dt * (qv[i, j] - qv[i, jm]) * ip / (0.5 * (sigma[i, jm] + sigma[i, j]))
+    nch = scratch.shape[0]
+    n = i1 - i0
+    for t in prange(nch):
+        for i in range(i0 + (t * n) // nch, i0 + ((t + 1) * n) // nch):
+            _vnr_ring(sigma, q2, r_c, dphi, dt, i, vphi, e, scratch[t, 0], budget, acc)
 
 
 @jitp

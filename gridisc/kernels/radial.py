@@ -280,7 +280,8 @@ def _transport_radial(r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f, has_vp
 
 # serial versions for 1D rows, parallel (prange over radial rows) for 2D grids
 apply_forces_radial, apply_forces_radial_p = serial_and_parallel(_apply_forces_radial)
-apply_vnr_radial, apply_vnr_radial_p = serial_and_parallel(_apply_vnr_radial)
+# 1D rows, and the plain reference of apply_vnr_radial_rows (which 2D grids use)
+apply_vnr_radial = jit(_apply_vnr_radial)
 apply_compression_work_radial = jit(_apply_compression_work_radial)
 # 1D rows, and the plain reference of transport_radial_rows (which 2D grids use)
 transport_radial = jit(_transport_radial)
@@ -501,3 +502,74 @@ def radial_window(nphi, chunks):
     """The scratch of :func:`transport_radial_rows`: one window per chunk (thread), about
     0.75 MB per chunk at nphi = 1024."""
     return np.zeros((max(1, int(chunks)), RADIAL_WINDOW_FIELDS, 8, int(nphi)))
+
+
+@jit
+def _vnr_row(sigma, q2, dr_c, dt, i, vr, e, q, budget, acc):
+    """Row i of the first loop of :func:`_apply_vnr_radial` (Q into the row q, heating into
+    e), with the same expressions."""
+    for j in range(sigma.shape[1]):
+        dv = vr[i + 1, j] - vr[i, j]
+        if dv < 0.0:
+            qq = q2 * sigma[i, j] * dv * dv
+            q[j] = qq
+            old = e[i, j]
+            e[i, j] = old - dt * qq * dv / dr_c[i]
+            if budget:
+                acc[i, j] += e[i, j] - old
+        else:
+            q[j] = 0.0
+
+
+@jit
+def _vnr_face(sigma, inv_dr_f, dt, i, vr, qm, q):
+    """Face i of the second loop of :func:`_apply_vnr_radial`, from the Q rows i - 1 and i
+    (a helper, not a loop in the prange body: numba optimises those worse)."""
+    sm, sp, v = sigma[i - 1], sigma[i], vr[i]
+    for j in range(sigma.shape[1]):
+        sf = 0.5 * (sm[j] + sp[j])
+        v[j] -= dt * (q[j] - qm[j]) * inv_dr_f[i] / sf
+
+
+@jitp
+def apply_vnr_radial_rows(sigma, q2, dr_c, inv_dr_f, dt, i0, i1, vr, e, scratch, budget, acc):
+    """:func:`_apply_vnr_radial`, the same numbers bit for bit, in one sweep over the rows
+    with Q in two rows per thread instead of a whole-grid array (2D grids).
+
+    Step i: Q_i (from the old vr_i, vr_i+1) and the heating of cell i, then vr_i from Q_i-1
+    and Q_i. Threads take contiguous chunks of cells [a, b); a chunk's last Q (row b - 1)
+    reads vr_b, which the next chunk updates, so a first parallel pass computes Q and the
+    heating of each row a - 1 (a > i0) into that chunk's halo row; the chunk below takes it
+    from there. ``scratch``: (chunks, 3, nphi) float64 (:func:`vnr_rows_scratch`).
+    """
+    nch = scratch.shape[0]
+    n = i1 - i0
+    for t in prange(nch):
+        a = i0 + (t * n) // nch
+        if a > i0 and a < i0 + ((t + 1) * n) // nch:
+            _vnr_row(sigma, q2, dr_c, dt, a - 1, vr, e, scratch[t, 0], budget, acc)
+    for t in prange(nch):
+        a, b = i0 + (t * n) // nch, i0 + ((t + 1) * n) // nch
+        if a == b:
+            continue
+        # the halo row of the next non-empty chunk, which holds Q of row b - 1
+        nxt = -1
+        for u in range(t + 1, nch):
+            if i0 + (u * n) // nch < i0 + ((u + 1) * n) // nch:
+                nxt = u
+                break
+        for i in range(a, b):
+            q = scratch[t, 1 + (i & 1)]
+            if i == b - 1 and nxt >= 0:
+                q = scratch[nxt, 0]
+            else:
+                _vnr_row(sigma, q2, dr_c, dt, i, vr, e, q, budget, acc)
+            if i > i0:
+                qm = scratch[t, 0] if i == a else scratch[t, 1 + ((i - 1) & 1)]
+                _vnr_face(sigma, inv_dr_f, dt, i, vr, qm, q)
+
+
+def vnr_rows_scratch(nphi, chunks):
+    """The scratch of :func:`apply_vnr_radial_rows` (and the Q row of
+    :func:`gridisc.kernels.azimuthal.apply_vnr_azimuthal`): (chunks, 3, nphi)."""
+    return np.zeros((max(1, int(chunks)), 3, int(nphi)))

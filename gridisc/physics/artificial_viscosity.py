@@ -21,7 +21,7 @@ import dataclasses
 import numpy as np
 
 from ..kernels.azimuthal import apply_vnr_azimuthal
-from ..kernels.radial import apply_vnr_radial, apply_vnr_radial_p
+from ..kernels.radial import apply_vnr_radial, apply_vnr_radial_rows, vnr_rows_scratch
 from ..params import param
 from ._budget import EnergyBudget, budget_field
 from .base import Operator
@@ -56,10 +56,14 @@ class ArtificialViscosity(Operator):
         super().__init__(ctx)
         grid = self.grid
         self.q2 = self.params.q ** 2
-        self.qv = np.zeros((grid.n, grid.nphi))
         self.inv_dr_f = 1.0 / grid.dr_f
         self.two_d = self.ctx.azimuthal
-        self._radial = apply_vnr_radial_p if self.two_d else apply_vnr_radial
+        if not grid.is_1d:                  # streamed: Q in rows per thread
+            self.qv = vnr_rows_scratch(grid.nphi, ctx.threads)
+            self._radial = apply_vnr_radial_rows
+        else:                               # 1D: Q in a whole-grid column
+            self.qv = np.zeros((grid.n, grid.nphi))
+            self._radial = apply_vnr_radial
         self.budget = EnergyBudget(self, "e_av_heat")
 
     def apply(self, state, dt):
