@@ -186,20 +186,26 @@ def _ring_fluxes(rho, q, nu, fm, fe, s_rho, s_q):
     nphi = rho.shape[0]
     _ring_slopes(rho, s_rho)
     _ring_slopes(q, s_q)
-    for j in range(nphi):
-        v = nu[j]
-        cl = j - 1 if j > 0 else nphi - 1
-        xl = 0.5 - 0.5 * v
-        xr = -0.5 - 0.5 * v
-        rl = rho[cl] + s_rho[cl] * xl
-        rr = rho[j] + s_rho[j] * xr
-        ql = q[cl] + s_q[cl] * xl
-        qr = q[j] + s_q[j] * xr
-        up = v > 0.0
-        r = rl if up else rr
-        qs = ql if up else qr
-        fm[j] = r * v
-        fe[j] = r * v * qs
+    _face_flux(rho, q, nu, fm, fe, s_rho, s_q, 0, nphi - 1)
+    for j in range(1, nphi):        # no index wrap: vectorises
+        _face_flux(rho, q, nu, fm, fe, s_rho, s_q, j, j - 1)
+
+
+@jit
+def _face_flux(rho, q, nu, fm, fe, s_rho, s_q, j, cl):
+    """Face j of :func:`_ring_fluxes`, cl = its left cell (j - 1, periodic)."""
+    v = nu[j]
+    xl = 0.5 - 0.5 * v
+    xr = -0.5 - 0.5 * v
+    rl = rho[cl] + s_rho[cl] * xl
+    rr = rho[j] + s_rho[j] * xr
+    ql = q[cl] + s_q[cl] * xl
+    qr = q[j] + s_q[j] * xr
+    up = v > 0.0
+    r = rl if up else rr
+    qs = ql if up else qr
+    fm[j] = r * v
+    fe[j] = r * v * qs
 
 
 SCRATCH_ROWS = 6      # rows of nphi values that one chunk of transport_azimuthal works in
@@ -224,9 +230,16 @@ def _store_shifted(src, k, dst):
 
 
 @jit
+def _vr_new(spec, vri, fm, fe, sn, j, jp):
+    rn = spec[j] - (fm[jp] - fm[j])
+    sn[j] = (spec[j] * vri[j] - (fe[jp] - fe[j])) / rn
+
+
+@jit
 def _vr_row(s_v, o_v, n_v, i, sigma, vr, vphi, w):
     """vr row i (the radial face between rings i-1 and i), in the rows w of one chunk: see
-    :func:`transport_azimuthal`."""
+    :func:`transport_azimuthal`. The loops that reach across the periodic seam do its one
+    wrapped index apart, so that they vectorise (the same expressions)."""
     nphi = sigma.shape[1]
     nu, fm, fe, sn, g, spec = w[0], w[1], w[2], w[3], w[4], w[5]
     sa, sb, va, vb, vri = sigma[i - 1], sigma[i], vphi[i - 1], vphi[i], vr[i]
@@ -234,16 +247,39 @@ def _vr_row(s_v, o_v, n_v, i, sigma, vr, vphi, w):
         nu[j] = s_v[i] * 0.5 * (va[j] + vb[j]) + o_v[i]
         spec[j] = 0.5 * (sa[j] + sb[j])
     _ring_fluxes(spec, vri, nu, fm, fe, sn, g)     # sn, g: free rows here
-    for j in range(nphi):
-        jp = j + 1 if j + 1 < nphi else 0
-        rn = spec[j] - (fm[jp] - fm[j])
-        sn[j] = (spec[j] * vri[j] - (fe[jp] - fe[j])) / rn
+    for j in range(nphi - 1):
+        _vr_new(spec, vri, fm, fe, sn, j, j + 1)
+    _vr_new(spec, vri, fm, fe, sn, nphi - 1, 0)
     _store_shifted(sn, n_v[i], vri)
 
 
 @jit
+def _centre_flux(vp, nu, fm, sn, g, c, cp):
+    """G at centre c (between faces c and cp = c + 1, periodic): vphi* upwinded from face c
+    (nb > 0) or cp, with the vphi slopes in sn."""
+    nb = 0.5 * (nu[c] + nu[cp])
+    vl_ = vp[c] + sn[c] * (0.5 - 0.5 * nb)
+    vr_ = vp[cp] + sn[cp] * (-0.5 - 0.5 * nb)
+    vs = vl_ if nb > 0.0 else vr_
+    g[c] = 0.5 * (fm[c] + fm[cp]) * vs
+
+
+@jit
+def _cell_new(sig, ei, fm, fe, sn, spec, j, jp):
+    sn[j] = sig[j] - (fm[jp] - fm[j])
+    spec[j] = ei[j] - (fe[jp] - fe[j])       # the new e
+
+
+@jit
+def _vphi_new(sig, vp, g, sn, nu, j, jm):
+    mom = 0.5 * (sig[jm] + sig[j]) * vp[j] - (g[j] - g[jm])
+    nu[j] = mom / (0.5 * (sn[jm] + sn[j]))    # the new vphi
+
+
+@jit
 def _cell_ring(s_c, o_c, n_c, i, sigma, e, vphi, w):
-    """Cell ring i, in the rows w of one chunk: see :func:`transport_azimuthal`."""
+    """Cell ring i, in the rows w of one chunk: see :func:`transport_azimuthal` (the seam's
+    wrapped index apart, as in :func:`_vr_row`)."""
     nphi = sigma.shape[1]
     nu, fm, fe, sn, g, spec = w[0], w[1], w[2], w[3], w[4], w[5]
     sig, ei, vp = sigma[i], e[i], vphi[i]
@@ -254,21 +290,15 @@ def _cell_ring(s_c, o_c, n_c, i, sigma, e, vphi, w):
     # angular momentum flux at the cell centres c (between faces c and c+1), vphi*
     # upwinded from face c (nb > 0) or c+1; sn holds the vphi slopes until sn is written
     _ring_slopes(vp, sn)
-    for c in range(nphi):
-        cp = c + 1 if c + 1 < nphi else 0
-        nb = 0.5 * (nu[c] + nu[cp])
-        vl_ = vp[c] + sn[c] * (0.5 - 0.5 * nb)
-        vr_ = vp[cp] + sn[cp] * (-0.5 - 0.5 * nb)
-        vs = vl_ if nb > 0.0 else vr_
-        g[c] = 0.5 * (fm[c] + fm[cp]) * vs
-    for j in range(nphi):
-        jp = j + 1 if j + 1 < nphi else 0
-        sn[j] = sig[j] - (fm[jp] - fm[j])
-        spec[j] = ei[j] - (fe[jp] - fe[j])       # the new e
-    for j in range(nphi):
-        jm = j - 1 if j > 0 else nphi - 1
-        mom = 0.5 * (sig[jm] + sig[j]) * vp[j] - (g[j] - g[jm])
-        nu[j] = mom / (0.5 * (sn[jm] + sn[j]))    # the new vphi
+    for c in range(nphi - 1):
+        _centre_flux(vp, nu, fm, sn, g, c, c + 1)
+    _centre_flux(vp, nu, fm, sn, g, nphi - 1, 0)
+    for j in range(nphi - 1):
+        _cell_new(sig, ei, fm, fe, sn, spec, j, j + 1)
+    _cell_new(sig, ei, fm, fe, sn, spec, nphi - 1, 0)
+    _vphi_new(sig, vp, g, sn, nu, 0, nphi - 1)
+    for j in range(1, nphi):
+        _vphi_new(sig, vp, g, sn, nu, j, j - 1)
     k = n_c[i]
     _store_shifted(sn, k, sig)
     _store_shifted(spec, k, ei)
