@@ -194,12 +194,13 @@ def test_transport(grid):
     assert np.max(abs(state["sigma"] - s["sigma"])) > 1e-3
 
 
-@pytest.mark.parametrize("chunks", [1, 2, 3, 7])
+@pytest.mark.parametrize("chunks", [1, 2, 3, 7, 13])
 @pytest.mark.parametrize("has_vphi", [True, False])
 def test_transport_radial_rows_is_the_plain_kernel_bit_for_bit(chunks, has_vphi):
     """The streamed 2D transport (a window of rows per chunk, halo rows copied first) gives
     the plain ten-pass kernel's numbers exactly, for any split into chunks, down to one row
-    per chunk (nr = 7, 7 chunks), and the same boundary fluxes."""
+    per chunk (nr = 7, 7 chunks) and empty chunks (13 > 7), and the same boundary fluxes.
+    The window starts as NaN, so a read of a slot that was never written shows."""
     for nr, nphi in ((7, 5), (40, 16), (33, 64)):
         g = Grid(nr, 0.5, 3.0, nphi=nphi, spacing="log")
         rng = np.random.default_rng(nr)
@@ -213,8 +214,9 @@ def test_transport_radial_rows_is_the_plain_kernel_bit_for_bit(chunks, has_vphi)
         K.transport_radial(*args, a["sigma"], a["e"], a["vphi"], a["vr"], *scr)
         b = {k: v.copy() for k, v in st.items()}
         edges = np.full((4, nphi), np.nan)
-        K.transport_radial_rows(*args, b["sigma"], b["e"], b["vphi"], b["vr"],
-                                K.radial_window(nphi, chunks), edges)
+        window = K.radial_window(nphi, chunks)
+        window[...] = np.nan
+        K.transport_radial_rows(*args, b["sigma"], b["e"], b["vphi"], b["vr"], window, edges)
         for k in st:
             assert np.array_equal(a[k], b[k]), (nr, nphi, k)
         fl_in, fl_out = (scr[3][g.i0], scr[3][g.i1]) if has_vphi else (0.0, 0.0)
@@ -223,11 +225,12 @@ def test_transport_radial_rows_is_the_plain_kernel_bit_for_bit(chunks, has_vphi)
         assert np.max(abs(b["sigma"] - st["sigma"])) > 1e-3      # it really moved
 
 
-@pytest.mark.parametrize("chunks", [1, 2, 3, 7])
+@pytest.mark.parametrize("chunks", [1, 2, 3, 7, 13])
 @pytest.mark.parametrize("budget", [True, False])
 def test_vnr_radial_rows_is_the_plain_kernel_bit_for_bit(chunks, budget):
     """The streamed radial viscosity (Q in two rows per chunk, each chunk's halo Q computed
-    first) gives the plain two-loop kernel's numbers exactly, down to one row per chunk."""
+    first) gives the plain two-loop kernel's numbers exactly, down to one row per chunk and
+    with empty chunks (13 > 7 rows); its scratch starts as NaN."""
     for nr, nphi in ((7, 5), (40, 16)):
         g = Grid(nr, 0.5, 3.0, nphi=nphi, spacing="log")
         s = random_state(g)
@@ -235,7 +238,9 @@ def test_vnr_radial_rows_is_the_plain_kernel_bit_for_bit(chunks, budget):
         vr, e, acc = s["vr"].copy(), s["e"].copy(), np.zeros_like(s["e"])
         K.apply_vnr_radial(*args, vr, e, np.zeros_like(e), budget, acc)
         vr2, e2, acc2 = s["vr"].copy(), s["e"].copy(), np.zeros_like(s["e"])
-        K.apply_vnr_radial_rows(*args, vr2, e2, K.vnr_rows_scratch(nphi, chunks), budget, acc2)
+        scratch = K.vnr_rows_scratch(nphi, chunks)
+        scratch[...] = np.nan
+        K.apply_vnr_radial_rows(*args, vr2, e2, scratch, budget, acc2)
         assert np.array_equal(vr, vr2) and np.array_equal(e, e2) and np.array_equal(acc, acc2)
         assert not np.array_equal(vr2, s["vr"]) and not np.array_equal(e2, s["e"])   # moved
 

@@ -142,6 +142,38 @@ def test_transport_azimuthal(grid, state, shift, chunks):
     assert np.max(abs(st["sigma"] - state["sigma"])) > 1e-3    # it really moved
 
 
+@pytest.mark.parametrize("shift", [0, 2])
+def test_azimuthal_kernels_do_not_depend_on_the_chunks(grid, state, shift):
+    """Rings are independent: the transport and the viscosity along phi give the same bits
+    for one chunk of rings, several, and more chunks than rings (empty ones), with scratch
+    that starts as NaN (a read of an unwritten scratch value would show)."""
+    g, dt = grid, 0.05
+    s_c = dt / (g.r_c * g.dphi)
+    s_v = dt / (g.r_f[:-1] * g.dphi)
+    o = np.full(g.n, -float(shift))
+    n_shift = np.full(g.n, shift, dtype=np.int64)
+    results = []
+    for chunks in (1, 2, 5, 3 * g.n):
+        st = {k: state[k].copy() for k in ("sigma", "e", "vr", "vphi")}
+        acc = np.zeros_like(st["e"])
+        scr = A.azimuthal_scratch(g.nphi, chunks)
+        scr[...] = np.nan
+        A.transport_azimuthal(s_c, o, s_v, o, n_shift, n_shift, g.i0, g.i1, st["sigma"],
+                              st["e"], st["vr"], st["vphi"], scr)
+        q = vnr_rows_scratch(g.nphi, chunks)
+        q[...] = np.nan
+        A.apply_vnr_azimuthal(st["sigma"], 2.0, g.r_c, g.dphi, dt, g.i0, g.i1, st["vphi"],
+                              st["e"], q, True, acc)
+        results.append((st, acc))
+    (ref, ref_acc), rest = results[0], results[1:]
+    assert all(np.isfinite(v).all() for v in ref.values())
+    for st, acc in rest:
+        for k in ref:
+            assert np.array_equal(st[k], ref[k]), k
+        assert np.array_equal(acc, ref_acc)
+    assert np.max(abs(ref["sigma"] - state["sigma"])) > 1e-3 and np.any(ref_acc > 0)
+
+
 def test_ring_means(grid, state):
     g = grid
     out = np.zeros(g.n)

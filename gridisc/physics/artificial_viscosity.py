@@ -58,22 +58,25 @@ class ArtificialViscosity(Operator):
         self.q2 = self.params.q ** 2
         self.inv_dr_f = 1.0 / grid.dr_f
         self.two_d = self.ctx.azimuthal
-        if not grid.is_1d:                  # streamed: Q in rows per thread
-            self.qv = vnr_rows_scratch(grid.nphi, ctx.threads)
-            self._radial = apply_vnr_radial_rows
-        else:                               # 1D: Q in a whole-grid column
-            self.qv = np.zeros((grid.n, grid.nphi))
-            self._radial = apply_vnr_radial
+        # Q: rows per thread for the streamed 2D radial kernel and the azimuthal one, a
+        # whole-grid column for the plain 1D radial kernel
+        rows = None if grid.is_1d and not self.two_d else vnr_rows_scratch(grid.nphi,
+                                                                            ctx.threads)
+        if grid.is_1d:
+            self._radial, self._q_radial = apply_vnr_radial, np.zeros((grid.n, grid.nphi))
+        else:
+            self._radial, self._q_radial = apply_vnr_radial_rows, rows
+        self._q_phi = rows
         self.budget = EnergyBudget(self, "e_av_heat")
 
     def apply(self, state, dt):
         g = self.grid
         budget = self.budget.kernel_args(state)      # the kernels add their heating to it
         self._radial(state["sigma"], self.q2, g.dr_c, self.inv_dr_f, dt, g.i0, g.i1,
-                     state["vr"], state["e"], self.qv, *budget)
+                     state["vr"], state["e"], self._q_radial, *budget)
         if self.two_d:
             apply_vnr_azimuthal(state["sigma"], self.q2, g.r_c, g.dphi, dt, g.i0, g.i1,
-                                state["vphi"], state["e"], self.qv, *budget)
+                                state["vphi"], state["e"], self._q_phi, *budget)
 
     def history(self):
         """e_av_heat (with ``budget``): the cumulative energy added by the viscosity."""
