@@ -215,6 +215,7 @@ class PaddedConvolution:
     def __init__(self, provider: "FFTProvider", rows: int, ncols: int,
                  effort: str | None = None, block: int = 32, out_rows=None,
                  row_block: int = 32):
+        from .kernels import huge_page_zeros
         from .kernels.fft_blocks import block_products, gather_block, scatter_map
         self._gather, self._products, self._scatter = gather_block, block_products, \
             scatter_map
@@ -263,8 +264,10 @@ class PaddedConvolution:
             self._workers_blocks = []
             self._row_bufs = []
             for _ in range(nw):
-                ta = z((self.block, 2 * self.rows), np.complex128)
-                tb = z((self.block, 2 * self.rows), np.complex128)
+                # both in huge pages: the scatter reads B rows 16 kB apart for every output
+                # row, each on a 4 kB page of its own otherwise (gather 0.88 -> 0.75 ms a step)
+                ta, tb = (huge_page_zeros((self.block, 2 * self.rows), np.complex128)
+                          for _ in range(2))
                 by_width = {}
                 for width in {wd for _, wd in self._col_blocks}:
                     va, vb = ta[:width], tb[:width]
@@ -275,7 +278,7 @@ class PaddedConvolution:
                 ta[...] = 0
                 tb[...] = 0
                 self._workers_blocks.append(by_width)
-                self._row_bufs.append(z((self.row_block, self.ncols), np.float64))
+                self._row_bufs.append(huge_page_zeros((self.row_block, self.ncols)))
 
             def row_plans(n, spec, direction):
                 """One plan per row block b of spec[:n], bound to worker b % nw's buffer."""

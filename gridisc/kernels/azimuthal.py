@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import prange
 
-from . import jit, jitp
+from . import huge_page_zeros, jit, jitp
 from .radial import dominant_term
 from .radial import vanleer as _vl
 
@@ -215,7 +214,7 @@ def azimuthal_scratch(nphi, chunks):
     """The scratch of :func:`transport_azimuthal`: (chunks, SCRATCH_ROWS, nphi) float64, one
     set of rows per chunk of rings (``chunks`` = the thread count: each thread works on its
     own rows, 48 kB at nphi = 1024, which stay in L1/L2)."""
-    return np.zeros((max(1, int(chunks)), SCRATCH_ROWS, int(nphi)))
+    return huge_page_zeros((max(1, int(chunks)), SCRATCH_ROWS, int(nphi)))
 
 
 @jit

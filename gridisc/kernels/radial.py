@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import prange
 
-from . import jit, jitp, serial_and_parallel
+from . import huge_page_zeros, jit, jitp, serial_and_parallel
 
 
 @jit
@@ -501,7 +500,7 @@ def transport_radial_rows(r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f, ha
 def radial_window(nphi, chunks):
     """The scratch of :func:`transport_radial_rows`: one window per chunk (thread), about
     0.75 MB per chunk at nphi = 1024."""
-    return np.zeros((max(1, int(chunks)), RADIAL_WINDOW_FIELDS, 8, int(nphi)))
+    return huge_page_zeros((max(1, int(chunks)), RADIAL_WINDOW_FIELDS, 8, int(nphi)))
 
 
 @jit
@@ -572,4 +571,4 @@ def apply_vnr_radial_rows(sigma, q2, dr_c, inv_dr_f, dt, i0, i1, vr, e, scratch,
 def vnr_rows_scratch(nphi, chunks):
     """The scratch of :func:`apply_vnr_radial_rows` (and the Q row of
     :func:`gridisc.kernels.azimuthal.apply_vnr_azimuthal`): (chunks, 3, nphi)."""
-    return np.zeros((max(1, int(chunks)), 3, int(nphi)))
+    return huge_page_zeros((max(1, int(chunks)), 3, int(nphi)))
