@@ -16,6 +16,10 @@ ARRAYS_PER_CELL = 100
 # self-gravity's FFT work arrays (pyfftw, not seen by tracemalloc): the radial axis padded to
 # 2 nr, complex, a few of them (densities, kernels, accelerations)
 SG_ARRAYS = 8
+# per-thread scratch in huge pages (gridisc.kernels.huge_page_zeros: at least 4 MB + 2 MB
+# each, whatever the grid): the 2D transports and viscosity, self-gravity's blocks and row
+# buffers; a generous count of them
+HUGE_PAGE_SCRATCH = 10
 
 
 def memory_needed(cfg) -> int:
@@ -25,6 +29,8 @@ def memory_needed(cfg) -> int:
     need = 8 * cells * ARRAYS_PER_CELL
     if "self_gravity" in cfg.physics:
         need += 16 * (2 * nr) * nphi * SG_ARRAYS
+    if nphi > 1:
+        need += HUGE_PAGE_SCRATCH * (6 << 20)
     return need
 
 
