@@ -109,22 +109,28 @@ class _SceneTimer:
         state = self.solver.state
         fields = 8.0 * nr * nphi
         # bytes each operator moves at least: the fields it reads that exist, and those it writes
-        self.traffic = {op.name: fields * (len(set(op.reads) & set(state)) + len(op.writes))
-                        for op in self.solver.operators}
+        # (on every step; what it writes only on output steps, on those)
+        ops = self.solver.operators
+        self.traffic = {op.name: fields * (len(set(op.reads) & set(state)) + len(op.writes)
+                                           - len(op.writes_on_outputs)) for op in ops}
+        self.output_traffic = {op.name: fields * len(op.writes_on_outputs) for op in ops}
         self.traffic["timestep"] = 4 * fields
+        self._due = False
 
     def _timed(self, name, fn):
         t = time.perf_counter()
         fn()
         self.timers[name] = self.timers.get(name, 0.0) + time.perf_counter() - t
-        self.byte_count[name] = self.byte_count.get(name, 0.0) + self.traffic.get(name, 0.0)
+        self.byte_count[name] = self.byte_count.get(name, 0.0) + self.traffic.get(name, 0.0) \
+            + (self.output_traffic.get(name, 0.0) if self._due else 0.0)
 
     def step(self) -> None:
         import numba
         numba.set_num_threads(self.threads)
         box = []
         # as in a run: output-only fields are written on the steps a history row follows
-        self.solver.outputs_due((self.k + 1) % self.history_every == 0)
+        self._due = (self.k + 1) % self.history_every == 0
+        self.solver.outputs_due(self._due)
         t = time.perf_counter()
         self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
         self.solver.integrator.advance(box[0], self.k, timed=self._timed)

@@ -37,3 +37,19 @@ def test_bench_scenes_self_gravity(tmp_path, capsys):
 def test_bench_unknown_scene(capsys):
     assert main(["bench", "scenes=disc,blob"]) == 2
     assert "scenes=blob is not one of disc, disc-sg, disc-sg-patient" in capsys.readouterr().err
+
+
+def test_bench_counts_output_only_writes_on_output_steps():
+    """Self-gravity writes g_sg_r, g_sg_phi only on the steps an output follows: the bench's
+    byte count has them on those steps only (reads Sigma, writes gr, gphi every step)."""
+    from gridisc.bench import _SceneTimer
+    t = _SceneTimer(16, 32, 1, "disc-sg")
+    op = next(o for o in t.solver.operators if o.name == "self_gravity")
+    assert set(op.writes_on_outputs) == {"g_sg_r", "g_sg_phi"}
+    fields = 8.0 * 16 * 32
+    steps = 2 * t.history_every + 3
+    for _ in range(steps):
+        t.step()
+    due = sum((k + 1) % t.history_every == 0 for k in range(steps))
+    assert due == 2
+    assert t.byte_count["self_gravity"] == fields * (3 * steps + 2 * due)

@@ -150,6 +150,8 @@ class Operator:
     requires: tuple[str, ...] = ()
     reads: tuple[str, ...] = ()
     writes: tuple[str, ...] = ()
+    writes_on_outputs: tuple[str, ...] = ()     # of ``writes``, those written only on the
+    # steps an output follows (:meth:`outputs_due`); the bench counts their bytes there only
     gravity = False
     per_step = True
     needs_2d = False

@@ -431,6 +431,8 @@ class SelfGravity(Operator):
                      f" (saved in {where}: the next run of this size plans at once)"
                      if where else "")
         self.add_phi = ctx.azimuthal and self.field.full
+        # full mode writes its output-only fields on output steps only (outputs_due)
+        self.writes_on_outputs = ("g_sg_r", "g_sg_phi") if self.field.full else ()
         self.keep = True        # write g_sg_r, g_sg_phi this step (outputs_due)
         self._stale = False     # g_sg_r, g_sg_phi not written by the last step
         self._base = {}         # static gravity it writes under (take_gravity_reset)
