@@ -28,6 +28,14 @@ def serial_and_parallel(fn):
     return jit(fn), jitp(clone)
 
 
+@jit
+def chunk(t, nch, lo, hi):
+    """Rows [a, b) of chunk t when [lo, hi) is split into nch contiguous chunks (one per
+    thread; sizes differ by at most one, and a chunk may be empty when nch > hi - lo)."""
+    n = hi - lo
+    return lo + (t * n) // nch, lo + ((t + 1) * n) // nch
+
+
 _HUGE_PAGE = 2 << 20        # x86-64
 _MADVISE_MIN = 4 << 20      # numpy asks for transparent huge pages from this size on
 

@@ -13,7 +13,7 @@ import math
 
 from numba import prange
 
-from . import huge_page_zeros, jit, jitp
+from . import chunk, huge_page_zeros, jit, jitp
 from .radial import dominant_term
 from .radial import vanleer as _vl
 
@@ -128,9 +128,9 @@ def apply_vnr_azimuthal(sigma, q2, r_c, dphi, dt, i0, i1, vphi, e, scratch, budg
     ``scratch[t, 0]`` ((chunks, rows, nphi), :func:`gridisc.kernels.radial.vnr_rows_scratch`).
     """
     nch = scratch.shape[0]
-    n = i1 - i0
     for t in prange(nch):
-        for i in range(i0 + (t * n) // nch, i0 + ((t + 1) * n) // nch):
+        a, b = chunk(t, nch, i0, i1)
+        for i in range(a, b):
             _vnr_ring(sigma, q2, r_c, dphi, dt, i, vphi, e, scratch[t, 0], budget, acc)
 
 
@@ -335,16 +335,16 @@ def transport_azimuthal(s_c, o_c, s_v, o_v, n_c, n_v, i0, i1, sigma, e, vr, vphi
     """
     nch = scratch.shape[0]
     # vr rows (interior radial faces)
-    nv = i1 - (i0 + 1)
     for t in prange(nch):
+        a, b = chunk(t, nch, i0 + 1, i1)
         w = scratch[t]
-        for i in range(i0 + 1 + (t * nv) // nch, i0 + 1 + ((t + 1) * nv) // nch):
+        for i in range(a, b):
             _vr_row(s_v, o_v, n_v, i, sigma, vr, vphi, w)
     # cell rings
-    nc = i1 - i0
     for t in prange(nch):
+        a, b = chunk(t, nch, i0, i1)
         w = scratch[t]
-        for i in range(i0 + (t * nc) // nch, i0 + ((t + 1) * nc) // nch):
+        for i in range(a, b):
             _cell_ring(s_c, o_c, n_c, i, sigma, e, vphi, w)
 
 

@@ -12,7 +12,7 @@ import math
 
 from numba import prange
 
-from . import huge_page_zeros, jit, jitp, serial_and_parallel
+from . import chunk, huge_page_zeros, jit, jitp, serial_and_parallel
 
 
 @jit
@@ -310,23 +310,31 @@ def _w_upwind_row(a, f, v, dt, r_c, r_f, inv_dr_f, out):
 
 
 @jit
+def _copy_rows(s0, s1, s2, s3, d0, d1, d2, d3):
+    """d_k[:] = s_k[:] for four rows of one length."""
+    for j in range(s0.shape[0]):
+        d0[j] = s0[j]
+        d1[j] = s1[j]
+        d2[j] = s2[j]
+        d3[j] = s3[j]
+
+
+@jit
+def _w_to_slot(w, r, a0, a1, a2, a3):
+    """Rows a0..a3 (Sigma, e, vphi, vr) into the window slot of row r."""
+    s = r & 7
+    _copy_rows(a0, a1, a2, a3, w[_S, s], w[_E, s], w[_P, s], w[_V, s])
+
+
+@jit
 def _w_load(w, r, sigma, e, vphi, vr, src, k, has_vphi, omega, r_c):
     """Old row r of the four fields into the window (from the state, or from the chunk's tail
     copy at row k of each field when src is True), with e/Sigma and r (vphi + omega r)."""
-    s = r & 7
-    nphi = sigma.shape[1]
     if src:
-        for j in range(nphi):
-            w[_S, s, j] = w[_TAIL, 2 * _S + k, j]
-            w[_E, s, j] = w[_TAIL, 2 * _E + k, j]
-            w[_P, s, j] = w[_TAIL, 2 * _P + k, j]
-            w[_V, s, j] = w[_TAIL, 2 * _V + k, j]
+        t = w[_TAIL]
+        _w_to_slot(w, r, t[2 * _S + k], t[2 * _E + k], t[2 * _P + k], t[2 * _V + k])
     else:
-        for j in range(nphi):
-            w[_S, s, j] = sigma[r, j]
-            w[_E, s, j] = e[r, j]
-            w[_P, s, j] = vphi[r, j]
-            w[_V, s, j] = vr[r, j]
+        _w_to_slot(w, r, sigma[r], e[r], vphi[r], vr[r])
     _w_spec(w, r, has_vphi, omega, r_c)
 
 
@@ -469,29 +477,19 @@ def transport_radial_rows(r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f, ha
     at i0 and i1 (the boundary fluxes; F_l zero without vphi).
     """
     nch = scratch.shape[0]
-    n = i1 - i0
-    nphi = sigma.shape[1]
     for t in prange(nch):               # halo rows, before any chunk writes
-        a, b = i0 + (t * n) // nch, i0 + ((t + 1) * n) // nch
+        a, b = chunk(t, nch, i0, i1)
         if a == b:
             continue
         w = scratch[t]
-        lo = a - 3 if a > i0 else a - 2
-        for r in range(lo, a):
-            s = r & 7
-            for j in range(nphi):
-                w[_S, s, j] = sigma[r, j]
-                w[_E, s, j] = e[r, j]
-                w[_P, s, j] = vphi[r, j]
-                w[_V, s, j] = vr[r, j]
+        for r in range(a - 3 if a > i0 else a - 2, a):
+            _w_to_slot(w, r, sigma[r], e[r], vphi[r], vr[r])
+        tl = w[_TAIL]
         for k in range(2):
-            for j in range(nphi):
-                w[_TAIL, 2 * _S + k, j] = sigma[b + k, j]
-                w[_TAIL, 2 * _E + k, j] = e[b + k, j]
-                w[_TAIL, 2 * _P + k, j] = vphi[b + k, j]
-                w[_TAIL, 2 * _V + k, j] = vr[b + k, j]
+            _copy_rows(sigma[b + k], e[b + k], vphi[b + k], vr[b + k], tl[2 * _S + k],
+                       tl[2 * _E + k], tl[2 * _P + k], tl[2 * _V + k])
     for t in prange(nch):
-        a, b = i0 + (t * n) // nch, i0 + ((t + 1) * n) // nch
+        a, b = chunk(t, nch, i0, i1)
         if a < b:
             _w_chunk(scratch[t], a, b, r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f,
                      has_vphi, omega, dt, i0, i1, sigma, e, vphi, vr, edges)
@@ -542,19 +540,19 @@ def apply_vnr_radial_rows(sigma, q2, dr_c, inv_dr_f, dt, i0, i1, vr, e, scratch,
     from there. ``scratch``: (chunks, 3, nphi) float64 (:func:`vnr_rows_scratch`).
     """
     nch = scratch.shape[0]
-    n = i1 - i0
     for t in prange(nch):
-        a = i0 + (t * n) // nch
-        if a > i0 and a < i0 + ((t + 1) * n) // nch:
+        a, b = chunk(t, nch, i0, i1)
+        if i0 < a < b:
             _vnr_row(sigma, q2, dr_c, dt, a - 1, vr, e, scratch[t, 0], budget, acc)
     for t in prange(nch):
-        a, b = i0 + (t * n) // nch, i0 + ((t + 1) * n) // nch
+        a, b = chunk(t, nch, i0, i1)
         if a == b:
             continue
         # the halo row of the next non-empty chunk, which holds Q of row b - 1
         nxt = -1
         for u in range(t + 1, nch):
-            if i0 + (u * n) // nch < i0 + ((u + 1) * n) // nch:
+            au, bu = chunk(u, nch, i0, i1)
+            if au < bu:
                 nxt = u
                 break
         for i in range(a, b):
