@@ -10,7 +10,8 @@ with ``gm``, ``rng`` and the config). Optional: ``OPTIONAL`` (operator -> the sc
 that switches it on, ``"key=value"``, e.g. ``{"wave_damping": "damping=true"}``; the superset
 of the physics, the physics of a run and the "set ... to use it" errors all derive from it),
 ``analyse(solution, params[, memo])``, ``HISTORY`` (name -> f(grid, state, eos, params) ->
-float, the scene's history quantities), ``on_output(solution, params[, memo])`` (run at each
+float, the scene's history quantities; a tuple of names -> f returning one value per name,
+for quantities computed together), ``on_output(solution, params[, memo])`` (run at each
 output; returns radial profiles name -> array over the cells, saved in the snapshot),
 ``time_unit(config) -> (name, length)`` (progress is shown in it), ``on_analysis(solution,
 params, memo)`` with ``analysis_interval(config)`` (a memo hook between snapshots), ``SOLVERS``,

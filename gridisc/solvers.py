@@ -16,7 +16,7 @@ import numpy as np
 from .boundaries import RadialBoundaries
 from .config import CORE_SECTIONS
 from .eos import IdealGas
-from .errors import ConfigError
+from .errors import ConfigError, GridiscError
 from .grid import Grid
 from .integrator import SLOTS, Integrator, Timestep
 from .kernels.diagnostics import row_integrals
@@ -270,17 +270,24 @@ class ZeusSolver:
         self.initial = self.solution(0.0)
 
     def _history_quantities(self, problem, params) -> dict:
-        """name -> f() of the operators' and the scene's declared history quantities."""
-        out = {}
+        """key -> f() of the operators' and the scene's declared history quantities. A key is
+        a column name (f returns a float) or a tuple of names computed together (f returns
+        one value per name, in order)."""
+        out, seen = {}, set()
         g, s, eos = self.grid, self.state, self.eos
         for op in self.operators:
             for name, fn in op.history().items():
                 out[name] = (lambda fn=fn, p=op.params: fn(g, s, eos, p))
-        for name, fn in problem.history.items():
-            if name in out:
-                raise ConfigError(f"problem {problem.name}: history quantity {name} is also "
-                                  f"declared by an operator")
-            out[name] = (lambda fn=fn: fn(g, s, eos, params))
+                seen.add(name)
+        for key, fn in problem.history.items():
+            names = key if isinstance(key, tuple) else (key,)
+            for name in names:
+                if name in seen:
+                    raise ConfigError(f"problem {problem.name}: history quantity {name} is "
+                                      f"declared twice (by the scene and an operator, or "
+                                      f"twice by the scene)")
+                seen.add(name)
+            out[key] = (lambda fn=fn: fn(g, s, eos, params))
         return out
 
     @property
@@ -394,8 +401,15 @@ class ZeusSolver:
         out = {"mass": tot[0], "e_int": tot[1], "e_kin": tot[2]}
         if has_vphi:
             out["angular_momentum"] = tot[3]
-        for name, fn in self.history_quantities.items():
-            out[name] = float(fn())
+        for key, fn in self.history_quantities.items():
+            if isinstance(key, tuple):
+                values = tuple(fn())
+                if len(values) != len(key):
+                    raise GridiscError(f"history quantities {', '.join(key)}: {len(values)} "
+                                       f"values returned for {len(key)} names")
+                out.update((name, float(v)) for name, v in zip(key, values))
+            else:
+                out[key] = float(fn())
         return out
 
     def warmup(self) -> None:

@@ -263,39 +263,26 @@ def initial_state(grid, params, eos, ctx):
 
 # -- history (f(grid, state, eos, params) -> float, on the full ghost-inclusive state) -------
 
-def _fields(grid, state):
-    a = grid.active
-    sigma, e = state["sigma"][a], state["e"][a]
-    vr_c = 0.5 * (state["vr"][grid.i0:grid.i1] + state["vr"][grid.i0 + 1:grid.i1 + 1])
-    v = state["vphi"][a]
-    vphi_c = 0.5 * (v + np.roll(v, -1, axis=1))
-    g = state["g_sg_r"]
-    gr_c = 0.5 * (g[grid.i0:grid.i1] + g[grid.i0 + 1:grid.i1 + 1])
-    gp = state["g_sg_phi"][a]
-    gp_c = 0.5 * (gp + np.roll(gp, -1, axis=1))
-    return sigma, e, vr_c, vphi_c, gr_c, gp_c
-
-
-def _alphas(grid, state, eos, params):
-    from gridisc.analysis.disc_diagnostics import alpha_profiles, band_mean
-    sigma, e, vr_c, vphi_c, gr_c, gp_c = _fields(grid, state)
-    r = grid.rc
-    a_re, a_gr = alpha_profiles(r, sigma, e, vr_c, vphi_c, gr_c, gp_c, eos.gamma, params.m_star)
+def _ring_history(grid, state, eos, params):
+    """(q_min, sigma_contrast, alpha_reyn, alpha_grav, torque_sg) from one pass over the state
+    (:func:`gridisc.kernels.diagnostics.ring_stats`: the ring means of
+    :mod:`gridisc.analysis.disc_diagnostics`, whose numpy functions give the same numbers
+    from a snapshot). In numpy these five took 25 ms of a 512 x 1024 history row."""
+    from gridisc.analysis.disc_diagnostics import (alphas_from_means, band_mean_rings,
+                                                   toomre_q_means)
+    from gridisc.kernels.diagnostics import ring_stats
+    out = np.empty((6, grid.n))
+    ring_stats(state["sigma"], state["e"], state["vr"], state["vphi"], state["g_sg_r"],
+               state["g_sg_phi"], True, grid.vol_c, grid.dphi, grid.r_c, grid.i0, grid.i1, out)
+    s, e_mean, s_max, t_reyn, gg, torque = out[:, grid.i0:grid.i1]
+    r, gm = grid.rc, params.m_star
+    a_re, a_gr = alphas_from_means(r, s, e_mean, t_reyn, gg, eos.gamma, gm)
     area = grid.vol_c[grid.active] * 2.0 * math.pi
-    return (band_mean(r, area, sigma, a_re, params.band_lo, params.band_hi),
-            band_mean(r, area, sigma, a_gr, params.band_lo, params.band_hi))
-
-
-def _q_min(grid, state, eos, params):
-    from gridisc.analysis.disc_diagnostics import toomre_q_rings
-    a = grid.active
-    return float(np.min(toomre_q_rings(grid.rc, state["sigma"][a], state["e"][a], eos.gamma,
-                                       params.m_star)))
-
-
-def _contrast(grid, state, eos, params):
-    from gridisc.analysis.disc_diagnostics import sigma_contrast
-    return sigma_contrast(state["sigma"][grid.active])
+    q = toomre_q_means(r, s, e_mean, eos.gamma, gm)
+    return (float(np.min(q)), float(np.max(s_max / s)),
+            band_mean_rings(r, area, s, a_re, params.band_lo, params.band_hi),
+            band_mean_rings(r, area, s, a_gr, params.band_lo, params.band_hi),
+            float(np.sum(torque)))
 
 
 def _mdot(grid, state, face, sign):
@@ -304,21 +291,10 @@ def _mdot(grid, state, face, sign):
     return float(sign * np.sum(sf * state["vr"][face]) * grid.r_f[face] * grid.dphi)
 
 
-def _torque_sg(grid, state, eos, params):
-    a = grid.active
-    s = state["sigma"][a]
-    m_face = 0.5 * (s + np.roll(s, 1, axis=1)) * (grid.vol_c[a] * grid.dphi)[:, None]
-    return float(np.sum(m_face * grid.rc[:, None] * state["g_sg_phi"][a]))
-
-
 HISTORY = {
-    "q_min": _q_min,
-    "sigma_contrast": _contrast,
-    "alpha_reyn": lambda grid, state, eos, params: _alphas(grid, state, eos, params)[0],
-    "alpha_grav": lambda grid, state, eos, params: _alphas(grid, state, eos, params)[1],
+    ("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav", "torque_sg"): _ring_history,
     "mdot_inner": lambda grid, state, eos, params: _mdot(grid, state, grid.i0, -1.0),
     "mdot_outer": lambda grid, state, eos, params: _mdot(grid, state, grid.i1, 1.0),
-    "torque_sg": _torque_sg,
 }
 
 

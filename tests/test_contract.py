@@ -122,6 +122,25 @@ def test_operator_time_step_terms_and_declared_outputs(tmp_path, monkeypatch, sc
     assert "gr" not in snap.fields            # accumulators are not saved
 
 
+def test_history_quantities_computed_together(tmp_path, monkeypatch):
+    """A HISTORY key that is a tuple of names: one call gives all of its columns; a name
+    declared twice is refused, naming it."""
+    grouped = RING.format(physics=("point_mass",)).replace(
+        'HISTORY = {"sigma_max"',
+        'HISTORY = {("sigma_lo", "sigma_hi"): lambda grid, state, eos, params:\n'
+        '                (0.5 * state["sigma"][grid.active].min(),\n'
+        '                 2.0 * state["sigma"][grid.active].max()),\n'
+        '            "sigma_max"')
+    assert "sigma_lo" in grouped
+    s, _ = _run(tmp_path, scene(tmp_path, monkeypatch, "ringg", grouped), "tmax=1e-6")
+    rows = list(csv.DictReader(open(Path(s["outdir"]) / "history.csv")))
+    assert (float(rows[0]["sigma_lo"]), float(rows[0]["sigma_hi"]),
+            float(rows[0]["sigma_max"])) == (0.5, 2.0, 1.0)
+    twice = grouped.replace('("sigma_lo", "sigma_hi")', '("sigma_lo", "sigma_max")')
+    with pytest.raises(ConfigError, match="sigma_max is declared twice"):
+        _run(tmp_path, scene(tmp_path, monkeypatch, "ringt", twice), "tmax=1e-6")
+
+
 def test_scalar_max_dt(tmp_path, monkeypatch, scratch_ops):
     name = scene(tmp_path, monkeypatch, "ring4",
                  RING.format(physics=("point_mass", "forces", "test_cap")))

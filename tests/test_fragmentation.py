@@ -52,6 +52,49 @@ def test_setup_matches_meru_bate(tmp_path):
     assert np.max(np.abs(sim.solver.state["vr"][g.i0 + 1:g.i1])) < 1e-9 * 2.0
 
 
+def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
+    """The history's q_min, sigma_contrast, alpha_reyn, alpha_grav and torque_sg (one kernel
+    pass over the state) equal the numpy definitions of gridisc.analysis.disc_diagnostics,
+    applied to the same state, on a noisy disc with a turbulent-like velocity field; and the
+    kernel gives the same bits on one thread and on two."""
+    import numba
+    from gridisc.analysis.disc_diagnostics import (alpha_profiles, band_mean, cell_centred,
+                                                   sigma_contrast, toomre_q_rings)
+    from gridisc.problems import get
+    cfg = _cfg(tmp_path, "res=32", "noise=0.3")
+    sim = Simulation(cfg)
+    sol, g = sim.solver, sim.solver.grid
+    st, a, rng = sol.state, g.active, np.random.default_rng(5)
+    st["vr"][...] = 0.05 * rng.standard_normal(st["vr"].shape)
+    st["vphi"][...] *= 1.0 + 0.05 * rng.standard_normal(st["vphi"].shape)
+    sol.refresh_outputs(False)                     # g_sg_r, g_sg_phi of this Sigma
+    p, gamma = cfg.fragmentation, cfg.eos.gamma
+    numba.set_num_threads(1)
+    got = get("fragmentation").module._ring_history(g, st, sol.eos, p)
+    numba.set_num_threads(2)
+    assert get("fragmentation").module._ring_history(g, st, sol.eos, p) == got
+    numba.set_num_threads(1)
+    sigma, e = st["sigma"][a], st["e"][a]
+    vr_c, vphi_c = cell_centred(st["vr"][g.i0:g.i1 + 1], st["vphi"][a])
+    gr_c, gp_c = cell_centred(st["g_sg_r"][g.i0:g.i1 + 1], st["g_sg_phi"][a])
+    a_re, a_gr = alpha_profiles(g.rc, sigma, e, vr_c, vphi_c, gr_c, gp_c, gamma, p.m_star)
+    area = g.vol_c[a] * 2.0 * math.pi
+    gp = st["g_sg_phi"][a]
+    m_face = 0.5 * (sigma + np.roll(sigma, 1, axis=1)) * (g.vol_c[a] * g.dphi)[:, None]
+    ref = (float(np.min(toomre_q_rings(g.rc, sigma, e, gamma, p.m_star))),
+           sigma_contrast(sigma),
+           band_mean(g.rc, area, sigma, a_re, p.band_lo, p.band_hi),
+           band_mean(g.rc, area, sigma, a_gr, p.band_lo, p.band_hi),
+           float(np.sum(m_face * g.rc[:, None] * gp)))
+    assert all(abs(x) > 0 for x in ref)            # every quantity is exercised
+    # the kernel sums each ring in order, numpy pairwise: they differ by round-off, ~1e-15
+    # relative for sums of like-signed terms; the stresses and the torque sum terms of both
+    # signs and cancel to ~1e-3 of their terms, which allows 1e-15 / 1e-3 -> 1e-11
+    for name, x, y in zip(("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav",
+                           "torque_sg"), got, ref):
+        assert x == pytest.approx(y, rel=1e-11, abs=0), name
+
+
 def test_budgets_close_with_the_boundary_fluxes(tmp_path):
     """Mass and angular momentum change only by the fluxes through the two edge faces (taken
     from the radial transport's own flux arrays) and the self-gravity torque."""

@@ -36,8 +36,12 @@ def cell_centred(vr_faces_full, vphi):
 
 def toomre_q_rings(r, sigma, e, gamma, gm):
     """Q(r) of the rings (module docstring), shape (nr,)."""
-    s = sigma.mean(axis=1)
-    cs = np.sqrt(gamma * (gamma - 1.0) * e.mean(axis=1) / s)
+    return toomre_q_means(r, sigma.mean(axis=1), e.mean(axis=1), gamma, gm)
+
+
+def toomre_q_means(r, s, e_mean, gamma, gm):
+    """Q(r) from the ring means <Sigma> (``s``) and <e>."""
+    cs = np.sqrt(gamma * (gamma - 1.0) * e_mean / s)
     return cs * np.sqrt(gm / r ** 3) / (np.pi * s)
 
 
@@ -54,19 +58,31 @@ def alpha_profiles(r, sigma, e, vr_c, vphi_c, g_r, g_phi, gamma, gm):
     mvr = (sigma * vr_c).mean(axis=1) / s
     mvp = (sigma * vphi_c).mean(axis=1) / s
     t_reyn = (sigma * (vr_c - mvr[:, None]) * (vphi_c - mvp[:, None])).mean(axis=1)
-    pe = gamma * (gamma - 1.0) * e.mean(axis=1)            # <Sigma c_s^2>
+    gg = None if g_r is None else (g_r * g_phi).mean(axis=1)
+    return alphas_from_means(r, s, e.mean(axis=1), t_reyn, gg, gamma, gm)
+
+
+def alphas_from_means(r, s, e_mean, t_reyn, gg, gamma, gm):
+    """(alpha_reyn(r), alpha_grav(r)) from the ring means <Sigma> (``s``), <e>, T_Reyn and
+    <g_r g_phi> (``gg``; None: alpha_grav = 0), as the module docstring defines them."""
+    pe = gamma * (gamma - 1.0) * e_mean                     # <Sigma c_s^2>
     a_reyn = (2.0 / 3.0) * t_reyn / pe
-    if g_r is None:
+    if gg is None:
         return a_reyn, np.zeros_like(a_reyn)
     h = np.sqrt(pe / s) / np.sqrt(gm / r ** 3)                 # H = c_s / Omega_K
-    t_grav = (g_r * g_phi).mean(axis=1) * 2.0 * h / (4.0 * np.pi)
+    t_grav = gg * 2.0 * h / (4.0 * np.pi)
     return a_reyn, (2.0 / 3.0) * t_grav / pe
 
 
 def band_mean(r, ring_area, sigma, values, r_lo, r_hi):
     """Mass-weighted mean of a ring quantity over r_lo <= r <= r_hi (NaN if no ring)."""
+    return band_mean_rings(r, ring_area, sigma.mean(axis=1), values, r_lo, r_hi)
+
+
+def band_mean_rings(r, ring_area, s, values, r_lo, r_hi):
+    """:func:`band_mean` with the rings' <Sigma> (``s``) given."""
     sel = (r >= r_lo) & (r <= r_hi)
     if not np.any(sel):
         return float("nan")
-    m = sigma.mean(axis=1)[sel] * ring_area[sel]
+    m = s[sel] * ring_area[sel]
     return float(np.sum(values[sel] * m) / np.sum(m))

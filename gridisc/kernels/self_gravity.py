@@ -160,3 +160,17 @@ def radial_faces_from_centres_1d(buf, w_r, r_c, r_f, i0, i1, gr):
             v = ga + t * (gb - ga)
         for j in range(nphi):
             gr[i, j] = v
+
+
+@jit
+def weighted_power(spec, w):
+    """sum_k w_k |spec_k|^2 over a 2D spectrum, row by row (the Parseval sum of
+    :meth:`gridisc.physics.self_gravity.SelfGravityField.energy`)."""
+    total = 0.0
+    for k in range(spec.shape[0]):
+        row = 0.0
+        for m in range(spec.shape[1]):
+            z = spec[k, m]
+            row += w[k, m] * (z.real * z.real + z.imag * z.imag)
+        total += row
+    return total

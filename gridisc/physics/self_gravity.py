@@ -280,6 +280,7 @@ class SelfGravityField:
         kphi *= np.exp(-u)[:, None]                 # K'_phi: g_phi from the transform of S_r
         self._kpot = kpot if self.full else kpot.sum(axis=1)
         self._kpot_hat = None
+        self._kpot_w = None          # energy(): Re K_pot's spectrum, weighted
         if self.full:
             # the convolution keeps them (K_r even in phi, K'_phi odd: half of each spectrum),
             # with the inverse FFT's 1/N folded in
@@ -394,8 +395,36 @@ class SelfGravityField:
         return np.repeat((conv * w)[:, None], self.grid.nphi, axis=1)
 
     def energy(self, sigma) -> float:
-        """E = 1/2 sum_i m_i Pot_i over the active cells (the pair energy, self excluded)."""
-        return 0.5 * float(np.sum(self.cell_mass(sigma) * self.potential(sigma)))
+        """E = 1/2 sum_i m_i Pot_i over the active cells (the pair energy, self excluded).
+
+        Full mode, by Parseval's theorem on the padded grid: with s = Sigma (r/r0)^{3/2} (zero
+        in the padding rows), m_i = Sigma r^2 du dphi and Pot = r0 w_out (K_pot * s), w_out =
+        -G du dphi (r/r0)^{-1/2}, each m_i Pot_i = C s_i (K_pot * s)_i with
+        C = -G r0^3 du^2 dphi^2, so
+
+            E = C / (2 N) sum_k |S_k|^2 Re K_pot,k
+
+        over the spectrum of the N = 2 nr nphi padded cells (K_pot is real, so the imaginary
+        parts cancel in pairs); on the r2c half each wavenumber 0 < m < nphi/2 stands for two.
+        One forward transform with the kernel tables' plan, against a numpy convolution
+        (three transforms): 25 -> 6 ms at 512 x 1024. Axisymmetric mode sums m Pot."""
+        if not self.full:
+            return 0.5 * float(np.sum(self.cell_mass(sigma) * self.potential(sigma)))
+        kp, nr = self._kplan, self.nr
+        if self._kpot_w is None:
+            kp.real[...] = self._kpot
+            kp.forward()
+            ncols = kp.real.shape[1]
+            pairs = np.full(kp.spec.shape[1], 2.0)
+            pairs[0] = 1.0
+            if ncols % 2 == 0:
+                pairs[-1] = 1.0
+            self._kpot_w = kp.spec.real * (pairs / kp.real.size)
+        np.multiply(sigma[self.i0:self.i1], self.w_phi_in[:, None], out=kp.real[:nr])
+        kp.real[nr:] = 0.0
+        kp.forward()
+        c = self.r0 ** 3 * self.du * self.grid.dphi * (-self.du * self.dphi_kernel)
+        return 0.5 * c * K.weighted_power(kp.spec, self._kpot_w)
 
 
 # ------------------------------------------------------------------------------------------
