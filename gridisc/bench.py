@@ -9,7 +9,10 @@ thread count are stepped in turn, a few steps each per round (:func:`bench_group
 load from other jobs on a shared machine falls on all of them alike and their ratio (what
 self-gravity adds) is fair. Bytes are estimated from what each operator declares it reads and writes (8 bytes
 per cell per field read, and again per field written): a lower bound, since scratch arrays and
-neighbour re-reads that miss the cache are not counted.
+neighbour re-reads that miss the cache are not counted. The history row that a run records
+every ``io.history_every`` steps (``solver.diagnostics()``) is timed apart, after the steps
+it follows, and shown as ``hist ms`` (per row; bench.json ``history_row_seconds``): it is not
+in the step times.
 
     python -m gridisc bench                                   # 256x512, 512x1024, 1024x2048
     python -m gridisc bench sizes=512x1024 threads=1,2 steps=30 outdir=runs/bench
@@ -105,6 +108,7 @@ class _SceneTimer:
         self.timers: dict[str, float] = {}
         self.byte_count: dict[str, float] = {}
         self.step_times: list[float] = []
+        self.history_times: list[float] = []
         self.k = 0
         state = self.solver.state
         fields = 8.0 * nr * nphi
@@ -135,12 +139,17 @@ class _SceneTimer:
         self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
         self.solver.integrator.advance(box[0], self.k, timed=self._timed)
         self.step_times.append(time.perf_counter() - t)
+        if self._due:          # the history row a run records after this step, timed apart
+            t = time.perf_counter()
+            self.solver.diagnostics()
+            self.history_times.append(time.perf_counter() - t)
         self.k += 1
 
     def reset_timers(self) -> None:
         self.timers.clear()
         self.byte_count.clear()
         self.step_times.clear()
+        self.history_times.clear()
 
     def entry(self) -> dict:
         total = sum(self.step_times)
@@ -153,7 +162,12 @@ class _SceneTimer:
                 "bytes_per_s": sum(self.byte_count.values()) / total,
                 "shares": {k: v / total for k, v in
                            sorted(self.timers.items(), key=lambda kv: -kv[1])},
-                "scene": self.scene, "physics": list(self.solver.physics)}
+                "scene": self.scene, "physics": list(self.solver.physics),
+                # a history row (solver.diagnostics, every io.history_every steps in a run),
+                # not in the step times above: its median, and its share of a run's time
+                "history_every": self.history_every,
+                "history_row_seconds": float(np.median(self.history_times))
+                if self.history_times else None}
 
 
 CHUNK = 5      # steps of one scene in a row, before the next scene's turn
@@ -217,15 +231,18 @@ def main(argv: list[str]) -> int:
                       f"{e['cell_updates_per_s'] / 1e6:.1f} M cell updates/s", flush=True)
     print()
     print(f"{'scene':>15} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'median':>7} "
-          f"{'GB/s':>6} {'of triad':>8} {'sg':>4}  shares")
+          f"{'GB/s':>6} {'of triad':>8} {'sg':>4} {'hist ms':>8}  shares")
     for e in entries:
         shares = ", ".join(f"{k} {v:.0%}" for k, v in e["shares"].items() if v >= 0.01)
         sg = e["shares"].get("self_gravity")
         sg = f"{sg:4.0%}" if sg is not None else f"{'-':>4}"
+        hist = e["history_row_seconds"]
+        hist = f"{hist * 1e3:8.1f}" if hist is not None else f"{'-':>8}"
         print(f"{e['scene']:>15} {e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
               f"{e['cell_updates_per_s'] / 1e6:8.1f} {e['seconds_per_step'] * 1e3:8.2f} "
               f"{e['median_seconds_per_step'] * 1e3:7.2f} "
-              f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg}  {shares}")
+              f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg} {hist}  "
+              f"{shares}")
     for e in entries:          # what self-gravity adds to the same disc, size and threads
         if e["scene"].startswith("disc-sg"):
             base = [b for b in entries if b["scene"] == "disc" and

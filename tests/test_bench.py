@@ -1,6 +1,8 @@
 """The bench command runs and writes comparable records (no timing is asserted here)."""
 import json
 
+import numpy as np
+
 from gridisc.cli import main
 
 
@@ -53,3 +55,8 @@ def test_bench_counts_output_only_writes_on_output_steps():
     due = sum((k + 1) % t.history_every == 0 for k in range(steps))
     assert due == 2
     assert t.byte_count["self_gravity"] == fields * (3 * steps + 2 * due)
+    # the history rows of those steps are timed apart from the steps
+    assert len(t.history_times) == due == 2 and len(t.step_times) == steps
+    e = t.entry()
+    assert e["history_every"] == t.history_every
+    assert e["history_row_seconds"] == float(np.median(t.history_times)) > 0
