@@ -187,6 +187,7 @@ def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
     for st in timers:
         for _ in range(warmup):
             st.step()
+        st.solver.diagnostics()     # its kernels' cache loads and its lazy kernel transform
         st.reset_timers()
     done = 0
     while done < steps:

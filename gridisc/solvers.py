@@ -273,20 +273,23 @@ class ZeusSolver:
         """key -> f() of the operators' and the scene's declared history quantities. A key is
         a column name (f returns a float) or a tuple of names computed together (f returns
         one value per name, in order)."""
-        out, seen = {}, set()
+        out = {}
+        # the columns every history has (diagnostics) and the run's own (Simulation)
+        seen = {"step", "t", "dt", "limiter", "mass", "e_int", "e_kin", "angular_momentum"}
         g, s, eos = self.grid, self.state, self.eos
-        for op in self.operators:
-            for name, fn in op.history().items():
-                out[name] = (lambda fn=fn, p=op.params: fn(g, s, eos, p))
-                seen.add(name)
-        for key, fn in problem.history.items():
-            names = key if isinstance(key, tuple) else (key,)
+
+        def claim(names, who):
             for name in names:
                 if name in seen:
-                    raise ConfigError(f"problem {problem.name}: history quantity {name} is "
-                                      f"declared twice (by the scene and an operator, or "
-                                      f"twice by the scene)")
+                    raise ConfigError(f"{who}: history quantity {name} is declared twice (a "
+                                      f"core column, or by two operators or the scene)")
                 seen.add(name)
+        for op in self.operators:
+            for name, fn in op.history().items():
+                claim((name,), f"operator {op.name}")
+                out[name] = (lambda fn=fn, p=op.params: fn(g, s, eos, p))
+        for key, fn in problem.history.items():
+            claim(key if isinstance(key, tuple) else (key,), f"problem {problem.name}")
             out[key] = (lambda fn=fn: fn(g, s, eos, params))
         return out
 
@@ -403,10 +406,10 @@ class ZeusSolver:
             out["angular_momentum"] = tot[3]
         for key, fn in self.history_quantities.items():
             if isinstance(key, tuple):
-                values = tuple(fn())
-                if len(values) != len(key):
-                    raise GridiscError(f"history quantities {', '.join(key)}: {len(values)} "
-                                       f"values returned for {len(key)} names")
+                values = fn()
+                if not isinstance(values, (tuple, list)) or len(values) != len(key):
+                    raise GridiscError(f"history quantities {', '.join(key)}: the function "
+                                       f"returned {values!r:.60}, not one value per name")
                 out.update((name, float(v)) for name, v in zip(key, values))
             else:
                 out[key] = float(fn())

@@ -272,8 +272,12 @@ def _ring_history(grid, state, eos, params):
                                                    toomre_q_means)
     from gridisc.kernels.diagnostics import ring_stats
     out = np.empty((6, grid.n))
-    ring_stats(state["sigma"], state["e"], state["vr"], state["vphi"], state["g_sg_r"],
-               state["g_sg_phi"], True, grid.vol_c, grid.dphi, grid.r_c, grid.i0, grid.i1, out)
+    g_phi = state.get("g_sg_phi")          # absent on a 1D grid: alpha_grav = torque = 0
+    has_g = g_phi is not None
+    g_r = state["g_sg_r"] if has_g else state["sigma"]
+    ring_stats(state["sigma"], state["e"], state["vr"], state["vphi"], g_r,
+               g_phi if has_g else state["sigma"], has_g, grid.vol_c, grid.dphi, grid.r_c,
+               grid.i0, grid.i1, out)
     s, e_mean, s_max, t_reyn, gg, torque = out[:, grid.i0:grid.i1]
     r, gm = grid.rc, params.m_star
     a_re, a_gr = alphas_from_means(r, s, e_mean, t_reyn, gg, eos.gamma, gm)

@@ -10,7 +10,7 @@ import pytest
 
 from gridisc import load
 from gridisc.config import parse_argv, resolve
-from gridisc.errors import ConfigError
+from gridisc.errors import ConfigError, GridiscError
 from gridisc.physics import REGISTRY
 from gridisc.physics.base import FieldSpec, Operator
 from gridisc.physics.point_mass import point_mass_acceleration
@@ -139,6 +139,13 @@ def test_history_quantities_computed_together(tmp_path, monkeypatch):
     twice = grouped.replace('("sigma_lo", "sigma_hi")', '("sigma_lo", "sigma_max")')
     with pytest.raises(ConfigError, match="sigma_max is declared twice"):
         _run(tmp_path, scene(tmp_path, monkeypatch, "ringt", twice), "tmax=1e-6")
+    core = grouped.replace('("sigma_lo", "sigma_hi")', '("sigma_lo", "mass")')
+    with pytest.raises(ConfigError, match="mass is declared twice"):
+        _run(tmp_path, scene(tmp_path, monkeypatch, "ringc", core), "tmax=1e-6")
+    short = grouped.replace('("sigma_lo", "sigma_hi")', '("sigma_lo", "sigma_hi", "sigma_3")')
+    with pytest.raises(GridiscError, match="not one value per name"):
+        _run(tmp_path, scene(tmp_path, monkeypatch, "rings", short), "tmax=1e-6",
+             "overwrite=true")
 
 
 def test_scalar_max_dt(tmp_path, monkeypatch, scratch_ops):

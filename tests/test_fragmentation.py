@@ -69,11 +69,13 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     st["vphi"][...] *= 1.0 + 0.05 * rng.standard_normal(st["vphi"].shape)
     sol.refresh_outputs(False)                     # g_sg_r, g_sg_phi of this Sigma
     p, gamma = cfg.fragmentation, cfg.eos.gamma
+    ring_history = get("fragmentation").module._ring_history
     numba.set_num_threads(1)
-    got = get("fragmentation").module._ring_history(g, st, sol.eos, p)
-    numba.set_num_threads(2)
-    assert get("fragmentation").module._ring_history(g, st, sol.eos, p) == got
-    numba.set_num_threads(1)
+    got = ring_history(g, st, sol.eos, p)
+    if numba.config.NUMBA_NUM_THREADS >= 2:
+        numba.set_num_threads(2)
+        assert ring_history(g, st, sol.eos, p) == got      # rings in parallel, same bits
+        numba.set_num_threads(1)
     sigma, e = st["sigma"][a], st["e"][a]
     vr_c, vphi_c = cell_centred(st["vr"][g.i0:g.i1 + 1], st["vphi"][a])
     gr_c, gp_c = cell_centred(st["g_sg_r"][g.i0:g.i1 + 1], st["g_sg_phi"][a])
@@ -81,18 +83,36 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     area = g.vol_c[a] * 2.0 * math.pi
     gp = st["g_sg_phi"][a]
     m_face = 0.5 * (sigma + np.roll(sigma, 1, axis=1)) * (g.vol_c[a] * g.dphi)[:, None]
+    torque = m_face * g.rc[:, None] * gp
     ref = (float(np.min(toomre_q_rings(g.rc, sigma, e, gamma, p.m_star))),
            sigma_contrast(sigma),
            band_mean(g.rc, area, sigma, a_re, p.band_lo, p.band_hi),
            band_mean(g.rc, area, sigma, a_gr, p.band_lo, p.band_hi),
-           float(np.sum(m_face * g.rc[:, None] * gp)))
+           float(np.sum(torque)))
     assert all(abs(x) > 0 for x in ref)            # every quantity is exercised
     # the kernel sums each ring in order, numpy pairwise: they differ by round-off, ~1e-15
-    # relative for sums of like-signed terms; the stresses and the torque sum terms of both
-    # signs and cancel to ~1e-3 of their terms, which allows 1e-15 / 1e-3 -> 1e-11
-    for name, x, y in zip(("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav",
-                           "torque_sg"), got, ref):
+    # relative for the sums of like-signed terms (Q, the contrast); the stresses sum terms
+    # of both signs, whose ring sums are smaller than the sum of their magnitudes by a median
+    # factor 7 (Reynolds) and 150 (gravity) here, up to 1e4 in one ring: hence 1e-11
+    for name, x, y in zip(("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav"), got, ref):
         assert x == pytest.approx(y, rel=1e-11, abs=0), name
+    # the net self-gravity torque is ~0 (action and reaction: its terms cancel by ~3e5), so
+    # its round-off is measured against the sum of their magnitudes
+    assert abs(got[4] - ref[4]) < 1e-14 * np.sum(np.abs(torque))
+
+
+def test_ring_history_on_a_1d_grid(tmp_path):
+    """Axisymmetric self-gravity on one cell per ring: no g_phi, so no gravitational stress
+    and no torque; Q and the contrast as the numpy functions give them."""
+    from gridisc.analysis.disc_diagnostics import toomre_q_rings
+    cfg = _cfg(tmp_path, "res=16", "self_gravity.mode=axisymmetric", "grid.nphi=1")
+    sim = Simulation(cfg)
+    g, st = sim.solver.grid, sim.solver.state
+    assert "g_sg_phi" not in st
+    d = sim.solver.diagnostics()
+    assert d["alpha_grav"] == 0.0 and d["torque_sg"] == 0.0 and d["sigma_contrast"] == 1.0
+    q = toomre_q_rings(g.rc, st["sigma"][g.active], st["e"][g.active], cfg.eos.gamma, 1.0)
+    assert d["q_min"] == pytest.approx(float(np.min(q)), rel=1e-14)   # one cell: exact sums
 
 
 def test_budgets_close_with_the_boundary_fluxes(tmp_path):

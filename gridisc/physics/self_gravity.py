@@ -407,7 +407,7 @@ class SelfGravityField:
         over the spectrum of the N = 2 nr nphi padded cells (K_pot is real, so the imaginary
         parts cancel in pairs); on the r2c half each wavenumber 0 < m < nphi/2 stands for two.
         One forward transform with the kernel tables' plan, against a numpy convolution
-        (three transforms): 25 -> 6 ms at 512 x 1024. Axisymmetric mode sums m Pot."""
+        (three transforms): 25 -> 7-10 ms at 512 x 1024. Axisymmetric mode sums m Pot."""
         if not self.full:
             return 0.5 * float(np.sum(self.cell_mass(sigma) * self.potential(sigma)))
         kp, nr = self._kplan, self.nr
@@ -523,8 +523,8 @@ class SelfGravity(Operator):
         return tuple(keys)
 
     def history(self):
-        """e_grav: the disc's gravitational (pair) energy, 1/2 sum m Pot (one more FFT pair
-        of numpy per history row)."""
+        """e_grav: the disc's gravitational (pair) energy, 1/2 sum m Pot (one more forward
+        transform per history row in full mode, :meth:`SelfGravityField.energy`)."""
         return {"e_grav": lambda grid, state, eos, params:
                 self.ctx.comm.sum(self.field.energy(state["sigma"]))}
 
