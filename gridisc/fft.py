@@ -338,6 +338,24 @@ class PaddedConvolution:
         par[which] = float(parity)
         self._parity = tuple(par)
 
+    def set_kernels_from_sum(self, z: np.ndarray, scale: float = 1.0) -> None:
+        """Both kernels (times ``scale``) from ``z``, the padded spectrum (2 rows, m) of the
+        sum of two real tables, table 0 even and table 1 odd in the periodic axis. Along that
+        axis the r2c of an even table is real and of an odd one imaginary, and both are real
+        along the padded axis, so with Z(-k) = Z(2 rows - k)
+
+            K0(k, c) = (Z(k, c) + conj Z(-k, c)) / 2,   K1(k, c) = (Z(k, c) - conj Z(-k, c)) / 2:
+
+        one transform of the sum instead of one per table (parities (+1, -1), exact by
+        construction). ``z`` is only read."""
+        from .kernels.fft_blocks import split_sum_spectrum
+        if z.shape != (2 * self.rows, self.m):
+            raise ValueError(f"kernel spectrum of shape {z.shape}, expected "
+                             f"{(2 * self.rows, self.m)}")
+        split_sum_spectrum(z, float(scale), self._kt[0], self._kt[1])
+        self._parity = (1.0, -1.0)
+        self._checked = [1, -1]
+
     def set_output_map(self, which: int, src, wa, wb, col) -> None:
         """Output ``which``: row f = (wa[f] y[src[f]] + wb[f] y[src[f] + 1]) filtered along
         the periodic axis by the spectrum ``col`` (see the class). ``src`` has out_rows[which]

@@ -113,6 +113,30 @@ def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_blo
         assert np.abs(got1 - ref1).max() < ROUNDOFF * np.abs(ref1).max()
 
 
+@pytest.mark.parametrize("shape", [(8, 12), (5, 9), (6, 2)])
+def test_kernels_from_the_sum_of_an_even_and_an_odd_table(shape, wisdom):
+    """set_kernels_from_sum(spectrum of even + odd) keeps the same half spectra as
+    set_kernels(spectrum of even, of odd), to round-off; and its parity checks pass."""
+    rows, ncols = shape
+    rng = np.random.default_rng(3)
+    t = rng.normal(size=(2 * rows, ncols))
+    mirror = (-np.arange(ncols)) % ncols
+    even = 0.5 * (t + t[:, mirror])
+    t = rng.normal(size=(2 * rows, ncols))
+    odd = 0.5 * (t - t[:, mirror])
+    prov = FFTProvider(backend="scipy", wisdom=wisdom)
+    a = prov.padded_convolution(rows, ncols)
+    a.set_kernels(np.fft.rfftn(even), np.fft.rfftn(odd), parity=(1, -1))
+    b = prov.padded_convolution(rows, ncols)
+    b.set_kernels_from_sum(np.fft.rfftn(even + odd), 0.25)
+    top = max(np.abs(k).max() for k in a._kt)
+    for ka, kb in zip(a._kt, b._kt):
+        assert np.abs(0.25 * ka - kb).max() < ROUNDOFF * top
+    assert b._parity == (1.0, -1.0)
+    with pytest.raises(ValueError, match="expected"):
+        b.set_kernels_from_sum(np.zeros((rows, ncols // 2 + 1), complex))
+
+
 def test_pyfftw_plan_allocates_nothing_and_keeps_arrays(wisdom):
     plan = FFTProvider(backend="pyfftw", wisdom=wisdom).real_fft((8, 6))
     real, spec = plan.real, plan.spec

@@ -80,6 +80,21 @@ def test_fill_kernel_tables(eps2, lam2, chi2):
                                atol=tol * np.abs(kr).max())
 
 
+@pytest.mark.parametrize("eps2, lam2, chi2", [(0.015 ** 2, 0.0, 0.0), (0.0, 0.03, 0.001)])
+def test_fill_kernel_sum_is_the_tables_combined(eps2, lam2, chi2):
+    """The one-pass fill of full 2D mode: kr + kphi e^{-u} and kpot, bit for bit the tables
+    of fill_kernel_tables combined the way the step uses them."""
+    u = np.linspace(-2.0, 2.0, 41)
+    phi = np.arange(32) * 2 * np.pi / 32
+    shape = (u.size, phi.size)
+    kr, kp, kpot = np.empty(shape), np.empty(shape), np.empty(shape)
+    K.fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kp, kpot)
+    emu = np.exp(-u)
+    z, zpot = np.empty(shape), np.empty(shape)
+    K.fill_kernel_sum(u, phi, eps2, lam2, chi2, emu, z, zpot)
+    assert np.array_equal(z, kr + kp * emu[:, None]) and np.array_equal(zpot, kpot)
+
+
 def test_store_and_ghost_rows(grid):
     """store_rows copies a block of face rows and does the accumulator; ghost_rows zeroes."""
     rng = np.random.default_rng(3)

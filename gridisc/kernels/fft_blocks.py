@@ -9,10 +9,11 @@ kernel table's parity in phi. The last block is narrower when B does not divide 
 """
 from __future__ import annotations
 
-from numba import njit
+from numba import njit, prange
 
 # nogil: the block loop runs on several Python threads (gridisc.fft.PaddedConvolution)
 jit = njit(cache=True, error_model="numpy", nogil=True)
+jitp = njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 
 
 @jit
@@ -76,3 +77,28 @@ def scatter_map(t, c0, src, wa, wb, col, out):
         else:
             for b in range(nc):
                 out[f, c0 + b] = (a * t[b, k]) * col[c0 + b]
+
+
+@jitp
+def split_sum_spectrum(z, scale, kt0, kt1):
+    """The half-axis kernel spectra of two tables from the padded spectrum z (2 rows, m) of
+    their sum, table 0 even and table 1 odd in the periodic axis (see
+    :meth:`gridisc.fft.PaddedConvolution.set_kernels_from_sum`): for 0 <= k <= rows,
+
+        kt0[c, k] = scale (z[k, c] + conj z[-k, c]) / 2,
+        kt1[c, k] = scale (z[k, c] - conj z[-k, c]) / 2,     -k modulo 2 rows.
+
+    In tiles of 8 k (rows of z in parallel), so the transposed writes are 128 bytes long."""
+    length, m = z.shape
+    half = kt0.shape[1]
+    h = 0.5 * scale
+    for t in prange((half + 7) // 8):
+        k0 = 8 * t
+        k1 = min(k0 + 8, half)
+        for c in range(m):
+            for k in range(k0, k1):
+                kk = length - k if k > 0 else 0
+                a = z[k, c]
+                b = z[kk, c].conjugate()
+                kt0[c, k] = h * (a + b)
+                kt1[c, k] = h * (a - b)

@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from numba import njit
+from numba import njit, prange
 
-from . import jit
+from . import jit, jitp
 
 # nogil: the row blocks run on the FFT's worker threads (gridisc.fft.PaddedConvolution)
 nogil = njit(cache=True, error_model="numpy", nogil=True)
@@ -89,6 +89,35 @@ def fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot):
             q3 = q * q * q
             kr[k, j] = (eps2 + c + em * 2.0 * s2 * s2) * q3
             kphi[k, j] = sin_full[j] * q3
+            kpot[k, j] = q
+
+
+@jitp
+def fill_kernel_sum(u, phi, eps2, lam2, chi2, emu, z, kpot):
+    """The tables of :func:`fill_kernel_tables` as full 2D self-gravity uses them, in one
+    pass (rows in parallel): z[k, j] = kr[k, j] + kphi[k, j] emu[k], with emu = e^{-u} (so
+    the second term is K'_phi, the kernel that gives g_phi from S_r), and kpot[k, j].
+    K_r is even in phi and K'_phi odd, so one transform of their sum gives both spectra
+    (:meth:`gridisc.fft.PaddedConvolution.set_kernels_from_sum`)."""
+    n = phi.shape[0]
+    sin_half = np.empty(n)
+    sin_full = np.empty(n)
+    for j in range(n):
+        sin_half[j] = math.sin(0.5 * phi[j])
+        sin_full[j] = math.sin(phi[j])
+    for k in prange(u.shape[0]):
+        uk = u[k]
+        em = math.exp(-uk)
+        sh = math.sinh(0.5 * uk)
+        a = eps2 / em + (1.0 + lam2) * 4.0 * sh * sh + chi2
+        c = -math.expm1(-uk)
+        f = emu[k]
+        for j in range(n):
+            s2 = sin_half[j]
+            d = a + 4.0 * s2 * s2
+            q = 1.0 / math.sqrt(d)
+            q3 = q * q * q
+            z[k, j] = (eps2 + c + em * 2.0 * s2 * s2) * q3 + (sin_full[j] * q3) * f
             kpot[k, j] = q
 
 

@@ -268,29 +268,35 @@ class SelfGravityField:
         if self.full and self._kplan is None:
             # the kernel tables' transform: one plan of the (2 nr, nphi) table, made at the
             # first build (planned like the step's, so free from the wisdom after the first
-            # run); K_r is filled straight into its input array
+            # run); the kernel sum is filled straight into its input array
             self._kplan = self.fft.real_fft(shape, "FFTW_" + p.planning.upper())
-        if self._tables is None:        # kept for rebuilds: fresh 8 MB arrays fault in pages
-            self._tables = (np.empty(shape), np.empty(shape))
-        kr = self._kplan.real if self.full else np.empty(shape)
-        kphi, kpot = self._tables
-        K.fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot)
-        self.self_cell = (float(kr[0, 0]), float(kpot[0, 0]))   # what the compensation removes
-        kr[0, 0] = kphi[0, 0] = kpot[0, 0] = 0.0                 # the self-force compensation
-        kphi *= np.exp(-u)[:, None]                 # K'_phi: g_phi from the transform of S_r
-        self._kpot = kpot if self.full else kpot.sum(axis=1)
+        cell = [np.empty((1, 1)) for _ in range(3)]          # the kernels at (0, 0)
+        K.fill_kernel_tables(u[:1], phi[:1], eps2, lam2, chi2, *cell)
+        self.self_cell = (float(cell[0][0, 0]), float(cell[2][0, 0]))  # what is compensated
         self._kpot_hat = None
         self._kpot_w = None          # energy(): Re K_pot's spectrum, weighted
         if self.full:
-            # the convolution keeps them (K_r even in phi, K'_phi odd: half of each spectrum),
-            # with the inverse FFT's 1/N folded in
-            kp, scale = self._kplan, 1.0 / kr.size
+            # one table, K_r + K'_phi (K'_phi = K_phi e^{-u}: g_phi from the transform of S_r),
+            # filled straight into the plan's input, and one transform: K_r is even in phi and
+            # K'_phi odd, so the convolution splits their spectra (set_kernels_from_sum) and
+            # keeps half of each, with the inverse FFT's 1/N folded in. The self cell is left
+            # out of every table (the self-force compensation)
+            if self._tables is None:    # kept for rebuilds: a fresh 8 MB array faults in pages
+                self._tables = (np.empty(shape),)
+            kp, kpot = self._kplan, self._tables[0]
+            K.fill_kernel_sum(u, phi, eps2, lam2, chi2, np.exp(-u), kp.real, kpot)
+            kp.real[0, 0] = kpot[0, 0] = 0.0
+            self._kpot = kpot
             kp.forward()
-            self._pr.set_kernel(0, kp.spec, scale, parity=1)
-            kp.real[...] = kphi
-            kp.forward()
-            self._pr.set_kernel(1, kp.spec, scale, parity=-1)
+            self._pr.set_kernels_from_sum(kp.spec, 1.0 / kp.real.size)
         else:
+            if self._tables is None:
+                self._tables = (np.empty(shape), np.empty(shape))
+            kr = np.empty(shape)
+            kphi, kpot = self._tables
+            K.fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot)
+            kr[0, 0] = kpot[0, 0] = 0.0                  # the self-force compensation
+            self._kpot = kpot.sum(axis=1)
             self._khat_r = self._transform(kr.sum(axis=1), self._khat_r)
 
     def _transform(self, table, out=None):
