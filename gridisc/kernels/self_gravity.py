@@ -70,26 +70,41 @@ def fill_kernel_tables(u, phi, eps2, lam2, chi2, kr, kphi, kpot):
     not a gradient). The forms 4 sinh^2, 4 sin^2 and 1 - e^{-u} cos phi =
     -expm1(-u) + e^{-u} 2 sin^2(phi/2) avoid cancellation near (0, 0).
     """
+    sin_half, sin_full = _sines(phi)
+    for k in range(u.shape[0]):
+        em, a, c = _row_terms(u[k], eps2, lam2, chi2)
+        for j in range(phi.shape[0]):
+            kr[k, j], kphi[k, j], kpot[k, j] = _kernels(em, a, c, eps2, sin_half[j],
+                                                        sin_full[j])
+
+
+@jit
+def _sines(phi):
+    """sin(phi/2) and sin(phi) of the columns (once per column, not once per table entry)."""
     n = phi.shape[0]
-    sin_half = np.empty(n)          # the sines once per column, not once per table entry
+    sin_half = np.empty(n)
     sin_full = np.empty(n)
     for j in range(n):
         sin_half[j] = math.sin(0.5 * phi[j])
         sin_full[j] = math.sin(phi[j])
-    for k in range(u.shape[0]):
-        uk = u[k]
-        em = math.exp(-uk)
-        sh = math.sinh(0.5 * uk)
-        a = eps2 / em + (1.0 + lam2) * 4.0 * sh * sh + chi2
-        c = -math.expm1(-uk)
-        for j in range(n):
-            s2 = sin_half[j]
-            d = a + 4.0 * s2 * s2
-            q = 1.0 / math.sqrt(d)
-            q3 = q * q * q
-            kr[k, j] = (eps2 + c + em * 2.0 * s2 * s2) * q3
-            kphi[k, j] = sin_full[j] * q3
-            kpot[k, j] = q
+    return sin_half, sin_full
+
+
+@jit
+def _row_terms(uk, eps2, lam2, chi2):
+    """(e^{-u}, the u part of d, -expm1(-u)) of a table row (:func:`fill_kernel_tables`)."""
+    em = math.exp(-uk)
+    sh = math.sinh(0.5 * uk)
+    return em, eps2 / em + (1.0 + lam2) * 4.0 * sh * sh + chi2, -math.expm1(-uk)
+
+
+@jit
+def _kernels(em, a, c, eps2, s2, sf):
+    """(K_r, K_phi, K_pot) of one table entry, from its row's terms and its column's sines."""
+    d = a + 4.0 * s2 * s2
+    q = 1.0 / math.sqrt(d)
+    q3 = q * q * q
+    return (eps2 + c + em * 2.0 * s2 * s2) * q3, sf * q3, q
 
 
 @jitp
@@ -99,26 +114,13 @@ def fill_kernel_sum(u, phi, eps2, lam2, chi2, emu, z, kpot):
     the second term is K'_phi, the kernel that gives g_phi from S_r), and kpot[k, j].
     K_r is even in phi and K'_phi odd, so one transform of their sum gives both spectra
     (:meth:`gridisc.fft.PaddedConvolution.set_kernels_from_sum`)."""
-    n = phi.shape[0]
-    sin_half = np.empty(n)
-    sin_full = np.empty(n)
-    for j in range(n):
-        sin_half[j] = math.sin(0.5 * phi[j])
-        sin_full[j] = math.sin(phi[j])
+    sin_half, sin_full = _sines(phi)
     for k in prange(u.shape[0]):
-        uk = u[k]
-        em = math.exp(-uk)
-        sh = math.sinh(0.5 * uk)
-        a = eps2 / em + (1.0 + lam2) * 4.0 * sh * sh + chi2
-        c = -math.expm1(-uk)
+        em, a, c = _row_terms(u[k], eps2, lam2, chi2)
         f = emu[k]
-        for j in range(n):
-            s2 = sin_half[j]
-            d = a + 4.0 * s2 * s2
-            q = 1.0 / math.sqrt(d)
-            q3 = q * q * q
-            z[k, j] = (eps2 + c + em * 2.0 * s2 * s2) * q3 + (sin_full[j] * q3) * f
-            kpot[k, j] = q
+        for j in range(phi.shape[0]):
+            kr, kphi, kpot[k, j] = _kernels(em, a, c, eps2, sin_half[j], sin_full[j])
+            z[k, j] = kr + kphi * f
 
 
 # what the face kernels do with the accumulator ``acc``: nothing, acc += g, acc = base + g
