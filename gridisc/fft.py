@@ -458,20 +458,30 @@ class PaddedConvolution:
     def inverse_rows(self, which: int, consume) -> None:
         """Output ``which`` block by block of rows: ``consume(f0, f1, buf)`` with buf the
         (f1 - f0, ncols) rows [f0, f1) of the output (see the class; destroys that head)."""
+        self.inverse_rows_of(((which, consume),))
+
+    def inverse_rows_of(self, outputs) -> None:
+        """:meth:`inverse_rows` of several outputs, ``outputs`` = ((which, consume), ...),
+        in one pass of the workers (one start and one wait for all of them, and the blocks
+        of each output shared out as :meth:`inverse_rows` does)."""
         if self.backend != "pyfftw":
-            n = self.out_rows[which]
-            out = self._sfft.irfft(self._outs[which][:n], n=self.ncols, axis=1,
-                                   norm="forward", workers=self._workers)
-            for f0, f1 in self._row_blocks[n]:
-                consume(f0, f1, out[f0:f1])
+            for which, consume in outputs:
+                n = self.out_rows[which]
+                out = self._sfft.irfft(self._outs[which][:n], n=self.ncols, axis=1,
+                                       norm="forward", workers=self._workers)
+                for f0, f1 in self._row_blocks[n]:
+                    consume(f0, f1, out[f0:f1])
             return
-        plans, nw = self._c2r[which], self.n_workers
+        nw = self.n_workers
 
         def rows(w):
-            for f0, f1, buf, c2r in plans[w::nw]:
-                c2r()
-                consume(f0, f1, buf)
-        self._run(rows, len(plans))
+            # each block's plan writes into the row buffer of worker b % nw (b its index in
+            # its output): worker w takes those blocks of every output
+            for which, consume in outputs:
+                for f0, f1, buf, c2r in self._c2r[which][w::nw]:
+                    c2r()
+                    consume(f0, f1, buf)
+        self._run(rows, sum(len(self._c2r[which]) for which, _ in outputs))
 
     def inverse(self, which: int) -> np.ndarray:
         """The whole output ``which``, (out_rows[which], ncols), as a new array."""

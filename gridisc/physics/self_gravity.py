@@ -348,12 +348,16 @@ class SelfGravityField:
             return
         store, p = K.store_rows, self._pr
         i0, i1, n = self.i0, self.i1, g.n
+        outputs, ghosts = [], []
         for which, out, acc, base, last in ((0, gr_out, acc_r, base_r, i1 + 1),
                                             (1, gphi_out, acc_phi, base_phi, i1)):
             if out is None:
                 continue
             args = (keep or acc is None,) + _acc_args(out, acc, base)
-            p.inverse_rows(which, lambda f0, f1, buf: store(buf, i0 + f0, *args))
+            outputs.append((which, lambda f0, f1, buf, args=args: store(buf, i0 + f0, *args)))
+            ghosts.append((last, args))
+        p.inverse_rows_of(outputs)          # both outputs in one pass of the workers
+        for last, args in ghosts:
             K.ghost_rows(0, i0, self._zero_row, *args)
             K.ghost_rows(last, n, self._zero_row, *args)
 
