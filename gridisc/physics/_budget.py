@@ -42,5 +42,6 @@ class EnergyBudget:
         if not self.on:
             return {}
         comm, field, vol = self.op.ctx.comm, self.field, self._vol
+        # ring sums, then weighted by the ring's cell volume: no whole-grid temporary
         return {field: lambda grid, state, eos, params:
-                comm.sum(float(np.sum(state[field][grid.active] * vol[:, None])))}
+                comm.sum(float(vol @ state[field][grid.active].sum(axis=1)))}
