@@ -11,7 +11,8 @@ that switches it on, ``"key=value"``, e.g. ``{"wave_damping": "damping=true"}``;
 of the physics, the physics of a run and the "set ... to use it" errors all derive from it),
 ``analyse(solution, params[, memo])``, ``HISTORY`` (name -> f(grid, state, eos, params) ->
 float, the scene's history quantities; a tuple of names -> f returning one value per name,
-for quantities computed together), ``on_output(solution, params[, memo])`` (run at each
+for quantities computed together; ``HISTORY_UNITS``, name -> (units, long name), for the
+history's sidecar), ``on_output(solution, params[, memo])`` (run at each
 output; returns radial profiles name -> array over the cells, saved in the snapshot),
 ``time_unit(config) -> (name, length)`` (progress is shown in it), ``on_analysis(solution,
 params, memo)`` with ``analysis_interval(config)`` (a memo hook between snapshots), ``SOLVERS``,
@@ -131,6 +132,10 @@ class Problem:
     @property
     def history(self) -> dict:
         return dict(getattr(self.module, "HISTORY", {}))
+
+    @property
+    def history_units(self) -> dict:
+        return dict(getattr(self.module, "HISTORY_UNITS", {}))
 
     @property
     def has_output_hook(self) -> bool:

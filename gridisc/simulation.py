@@ -312,7 +312,8 @@ class Simulation:
         self.outdir = self._prepare_outdir()
         self.snapshots: list[str] = []
         self._last_dt, self._last_limiter = 0.0, ""
-        history = History(self.outdir / "history.csv", cfg.io.history_every)
+        history = History(self.outdir / "history.csv", cfg.io.history_every,
+                          getattr(solver, "history_columns", None))
         status, error = "ok", None
         warmup_s, io_s = 0.0, 0.0
         step_start = self.step

@@ -266,6 +266,7 @@ class ZeusSolver:
         self.timestep = Timestep(grid, eos, cfg.run.cfl, self.operators, self.comm)
         self.physics = tuple(op.name for op in self.operators)
         self.history_quantities = self._history_quantities(problem, params)
+        self.history_columns = self._history_columns(problem)
         self._rows = np.zeros((4, grid.n))
         self.initial = self.solution(0.0)
 
@@ -292,6 +293,16 @@ class ZeusSolver:
             claim(key if isinstance(key, tuple) else (key,), f"problem {problem.name}")
             out[key] = (lambda fn=fn: fn(g, s, eos, params))
         return out
+
+    def _history_columns(self, problem) -> dict:
+        """name -> {"units", "long_name"} of the declared history quantities that have them
+        (``Operator.history_units``, the scene's ``HISTORY_UNITS``): the history's sidecar."""
+        units = dict(problem.history_units)
+        for op in self.operators:
+            units.update(op.history_units)
+        names = {n for key in self.history_quantities
+                 for n in (key if isinstance(key, tuple) else (key,))}
+        return {n: {"units": u, "long_name": ln} for n, (u, ln) in units.items() if n in names}
 
     @property
     def n_cells(self) -> int:

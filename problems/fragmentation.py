@@ -30,10 +30,12 @@ its gravity somewhere (c_s >= v_K, or no real vphi) is refused in one line.
 
 Boundaries: ``open`` at both edges (zero gradient; nothing flows in, the disc may accrete onto
 the star and spread): the history columns ``mdot_inner`` and ``mdot_outer`` are the mass
-fluxes out of the grid at the two edge faces (sum Sigma_face vr r_f dphi, rates), and
-``torque_sg`` the self-gravity torque on the disc (sum m_face r g_sg_phi; the Plummer kernel
-conserves angular momentum only approximately), so the mass and the angular momentum budgets
-close. ``damping=true`` adds relaxation towards the initial state near both edges.
+fluxes out of the grid at the two edge faces (sum Sigma_face vr r_f dphi, rates); the
+cumulative ``mass_out_*``, ``j_out_*`` (transport_r) and ``j_sg`` (self_gravity: the time
+integral of ``torque_sg``, sum m_face r g_sg_phi of each step's field and the Sigma it came
+from; the Plummer kernel conserves angular momentum only approximately) close the mass and
+angular momentum budgets to round-off: mass + mass_out_inner + mass_out_outer and
+angular_momentum + j_out_inner + j_out_outer - j_sg are constant. ``damping=true`` adds relaxation towards the initial state near both edges.
 
 Time: ``orbits`` outer orbits (2 pi sqrt(r_out^3/GM), 785 code units) with ``outputs`` snapshots
 per outer orbit; progress is shown in outer orbits; ``run.dt_floor`` = 1e-3 stops a run whose
@@ -43,7 +45,8 @@ History: q_min (min over rings of Q(r)), sigma_contrast (max Sigma/<Sigma>_phi),
 alpha_reyn and alpha_grav (mass-weighted over ``band_lo`` <= r <= ``band_hi``; the stresses in
 :mod:`gridisc.analysis.disc_diagnostics`), e_av_heat, e_pdv, e_cooled (cumulative heating and
 cooling: the budget of an output interval is the difference of two rows), mdot_inner,
-mdot_outer, torque_sg. Each snapshot's ``profiles``: sigma_mean, q, alpha_reyn, alpha_grav.
+mdot_outer; from the operators also e_grav, torque_sg, j_sg (self_gravity), mass_out_*,
+j_out_* (transport_r). Each snapshot's ``profiles``: sigma_mean, q, alpha_reyn, alpha_grav.
 
 Results: ``fragmented``, ``t_fragment`` (when the first confirmed fragment was first seen
 bound, or the collapse time), ``clumps`` (confirmed fragments: radius, angle, mass, peak
@@ -73,8 +76,9 @@ PHYSICS = ("point_mass", "self_gravity", "forces", "artificial_viscosity", "comp
            "beta_cooling", "transport_r", "orbital_advection")
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true"}
 SOLVERS = ("zeus",)
-ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "bound_orbits", "stop_on_fragment",
-                 "min_cells_per_h", "max_track_orbits")
+ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "clump_contour", "clump_min_cells",
+                 "clump_match_radius", "bound_orbits", "stop_on_fragment", "min_cells_per_h",
+                 "max_track_orbits")
 TABLE_COLUMNS = ("fragmented", "resolved", "tracking_resolved", "t_fragment", "n_clumps",
                  "alpha_mean")
 
@@ -105,6 +109,15 @@ class Params:
     band_hi: float = param(20.0, "outer radius of the alpha band", unit="r0", lo=0.0)
     clump_threshold: float = param(10.0, "fragment candidates: Sigma above this times the ring "
                                    "mean", lo=1.0)
+    clump_contour: float = param(0.5, "a candidate's region grows down to this fraction of "
+                                 "its peak Sigma (or its ring mean, if higher): the mass "
+                                 "reported is the mass inside it", lo=0.0, lo_open=True,
+                                 hi=1.0, hi_open=True)
+    clump_min_cells: int = param(4, "a bound region of fewer cells is unresolved, not a "
+                                 "fragment", lo=1)
+    clump_match_radius: float = param(2.0, "the tracker takes a clump at the next look as the "
+                                      "same within this many Hill radii (or region sizes, if "
+                                      "larger) of its predicted place", lo=0.0, lo_open=True)
     bound_orbits: float = param(1.0, "a candidate must stay bound this many local orbits",
                                 unit="orbits", lo=0.0)
     stop_on_fragment: bool = param(False, "end the run once a fragment is confirmed")
@@ -162,13 +175,20 @@ def mass_weighted_h(params) -> float:
     return float(np.sum(aspect_ratio(params, r) * w) / np.sum(w))
 
 
+def _readable_h(h: float) -> float:
+    """h for the resolved config: 6 decimals (at least 5 significant digits for h >= 0.01, the
+    value every run so far used), 6 significant digits below, so that a cold disc's h never
+    rounds to 0."""
+    return round(h, 6) if h >= 0.01 else float(f"{h:.6g}")
+
+
 def DEFAULTS(params):
     t_out = outer_orbit(params)
     return {"grid.nr": params.res,
             "grid.nphi": auto_nphi(params.res, params.r_in, params.r_out),
             "grid.rmin": params.r_in, "grid.rmax": params.r_out, "grid.spacing": "log",
             "eos.gamma": 5.0 / 3.0, "point_mass.gm": params.m_star,
-            "self_gravity.h": round(mass_weighted_h(params), 6),
+            "self_gravity.h": _readable_h(mass_weighted_h(params)),
             "boundary.inner": "open", "boundary.outer": "open",
             "run.tmax": params.orbits * t_out, "io.dt_out": t_out / params.outputs,
             "run.dt_floor": 1e-3,
@@ -264,29 +284,27 @@ def initial_state(grid, params, eos, ctx):
 # -- history (f(grid, state, eos, params) -> float, on the full ghost-inclusive state) -------
 
 def _ring_history(grid, state, eos, params):
-    """(q_min, sigma_contrast, alpha_reyn, alpha_grav, torque_sg) from one pass over the state
+    """(q_min, sigma_contrast, alpha_reyn, alpha_grav) from one pass over the state
     (:func:`gridisc.kernels.diagnostics.ring_stats`: the ring means of
     :mod:`gridisc.analysis.disc_diagnostics`, whose numpy functions give the same numbers
-    from a snapshot). In numpy these five took 25 ms of a 512 x 1024 history row."""
+    from a snapshot). In numpy these took 25 ms of a 512 x 1024 history row."""
     from gridisc.analysis.disc_diagnostics import (alphas_from_means, band_mean_rings,
                                                    toomre_q_means)
     from gridisc.kernels.diagnostics import ring_stats
-    out = np.empty((6, grid.n))
-    g_phi = state.get("g_sg_phi")          # absent on a 1D grid: alpha_grav = torque = 0
+    out = np.empty((5, grid.n))
+    g_phi = state.get("g_sg_phi")          # absent on a 1D grid: alpha_grav = 0
     has_g = g_phi is not None
     g_r = state["g_sg_r"] if has_g else state["sigma"]
     ring_stats(state["sigma"], state["e"], state["vr"], state["vphi"], g_r,
-               g_phi if has_g else state["sigma"], has_g, grid.vol_c, grid.dphi, grid.r_c,
-               grid.i0, grid.i1, out)
-    s, e_mean, s_max, t_reyn, gg, torque = out[:, grid.i0:grid.i1]
+               g_phi if has_g else state["sigma"], has_g, grid.i0, grid.i1, out)
+    s, e_mean, s_max, t_reyn, gg = out[:, grid.i0:grid.i1]
     r, gm = grid.rc, params.m_star
     a_re, a_gr = alphas_from_means(r, s, e_mean, t_reyn, gg, eos.gamma, gm)
     area = grid.vol_c[grid.active] * 2.0 * math.pi
     q = toomre_q_means(r, s, e_mean, eos.gamma, gm)
     return (float(np.min(q)), float(np.max(s_max / s)),
             band_mean_rings(r, area, s, a_re, params.band_lo, params.band_hi),
-            band_mean_rings(r, area, s, a_gr, params.band_lo, params.band_hi),
-            float(np.sum(torque)))
+            band_mean_rings(r, area, s, a_gr, params.band_lo, params.band_hi))
 
 
 def _mdot(grid, state, face, sign):
@@ -296,17 +314,27 @@ def _mdot(grid, state, face, sign):
 
 
 HISTORY = {
-    ("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav", "torque_sg"): _ring_history,
+    ("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav"): _ring_history,
     "mdot_inner": lambda grid, state, eos, params: _mdot(grid, state, grid.i0, -1.0),
     "mdot_outer": lambda grid, state, eos, params: _mdot(grid, state, grid.i1, 1.0),
 }
 
+HISTORY_UNITS = {
+    "q_min": ("1", "minimum over rings of the Toomre Q of the ring means"),
+    "sigma_contrast": ("1", "max over the disc of Sigma / <Sigma>_phi"),
+    "alpha_reyn": ("1", "Reynolds alpha, mass-weighted over the band"),
+    "alpha_grav": ("1", "gravitational alpha, mass-weighted over the band"),
+    "mdot_inner": ("M_star t0^-1", "mass outflow rate through the inner edge"),
+    "mdot_outer": ("M_star t0^-1", "mass outflow rate through the outer edge"),
+}
 
 # -- outputs and the verdict ----------------------------------------------------------------
 
 def _detector(params):
     from gridisc.analysis.fragments import DetectorParams
-    return DetectorParams(threshold=params.clump_threshold, bound_orbits=params.bound_orbits)
+    return DetectorParams(threshold=params.clump_threshold, contour=params.clump_contour,
+                          min_cells=params.clump_min_cells, bound_orbits=params.bound_orbits,
+                          match_radius=params.clump_match_radius)
 
 
 def on_output(sol, params, memo):

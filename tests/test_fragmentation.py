@@ -53,7 +53,7 @@ def test_setup_matches_meru_bate(tmp_path):
 
 
 def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
-    """The history's q_min, sigma_contrast, alpha_reyn, alpha_grav and torque_sg (one kernel
+    """The history's q_min, sigma_contrast, alpha_reyn and alpha_grav (one kernel
     pass over the state) equal the numpy definitions of gridisc.analysis.disc_diagnostics,
     applied to the same state, on a noisy disc with a turbulent-like velocity field; and the
     kernel gives the same bits on one thread and on two."""
@@ -81,14 +81,10 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     gr_c, gp_c = cell_centred(st["g_sg_r"][g.i0:g.i1 + 1], st["g_sg_phi"][a])
     a_re, a_gr = alpha_profiles(g.rc, sigma, e, vr_c, vphi_c, gr_c, gp_c, gamma, p.m_star)
     area = g.vol_c[a] * 2.0 * math.pi
-    gp = st["g_sg_phi"][a]
-    m_face = 0.5 * (sigma + np.roll(sigma, 1, axis=1)) * (g.vol_c[a] * g.dphi)[:, None]
-    torque = m_face * g.rc[:, None] * gp
     ref = (float(np.min(toomre_q_rings(g.rc, sigma, e, gamma, p.m_star))),
            sigma_contrast(sigma),
            band_mean(g.rc, area, sigma, a_re, p.band_lo, p.band_hi),
-           band_mean(g.rc, area, sigma, a_gr, p.band_lo, p.band_hi),
-           float(np.sum(torque)))
+           band_mean(g.rc, area, sigma, a_gr, p.band_lo, p.band_hi))
     assert all(abs(x) > 0 for x in ref)            # every quantity is exercised
     # the kernel sums each ring in order, numpy pairwise: they differ by round-off, ~1e-15
     # relative for the sums of like-signed terms (Q, the contrast); the stresses sum terms
@@ -96,9 +92,6 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     # factor 7 (Reynolds) and 150 (gravity) here, up to 1e4 in one ring: hence 1e-11
     for name, x, y in zip(("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav"), got, ref):
         assert x == pytest.approx(y, rel=1e-11, abs=0), name
-    # the net self-gravity torque is ~0 (action and reaction: its terms cancel by ~3e5), so
-    # its round-off is measured against the sum of their magnitudes
-    assert abs(got[4] - ref[4]) < 1e-14 * np.sum(np.abs(torque))
 
 
 def test_ring_history_on_a_1d_grid(tmp_path):
@@ -132,6 +125,7 @@ def test_budgets_close_with_the_boundary_fluxes(tmp_path):
         m_face = 0.5 * (sig + np.roll(sig, 1, axis=1)) * vol
         return float(np.sum(sig * vol)), float(np.sum(m_face * r * (s["vphi"][a] + 0.0))), m_face
 
+    sg = next(op for op in sol.operators if op.name == "self_gravity")
     m0, l0, _ = totals()
     flux_m = flux_l = torque = 0.0
     t = 0.0
@@ -143,13 +137,40 @@ def test_budgets_close_with_the_boundary_fluxes(tmp_path):
         fm_in, fm_out, fl_in, fl_out = tr.edge_fluxes()
         flux_m += float(np.sum(fm_out - fm_in)) * g.dphi
         flux_l += float(np.sum(fl_out - fl_in)) * g.dphi
-        torque += float(np.sum(m_face * r * s["g_sg_phi"][a])) * dt
+        tq = float(np.sum(m_face * r * s["g_sg_phi"][a]))
+        # the operator's torque of the step: the same sum, its rings in another order
+        assert abs(sg.torque - tq) < 1e-13 * float(np.sum(np.abs(m_face * r * s["g_sg_phi"][a])))
+        torque += tq * dt
     m1, l1, _ = totals()
     assert flux_m != 0.0                    # the open edges do let mass out
     # round-off of 300 steps of sums over the grid
     assert abs(m1 - (m0 - flux_m)) < 1e-12 * m0
     assert abs(l1 - (l0 - flux_l + torque)) < 1e-12 * l0
     assert abs(torque) > 0.0
+    assert abs(sg.j_sg - torque) < 1e-12 * l0       # its integral, the history's j_sg
+
+
+def test_history_closes_the_angular_momentum_budget(run):
+    """From the history alone: mass + mass_out_* and angular_momentum + j_out_* - j_sg stay
+    constant over a run (a row every step), and torque_sg is the torque of each step's own
+    field and Sigma, not the next step's Sigma against this field: a mismatch of one step's
+    orbital advection would give a torque far larger than j_sg's rate."""
+    s, _ = run("problem=fragmentation", "res=32", "orbits=0.03", "outputs=10", "beta=3",
+               "io.history_every=1")
+    assert s["status"] == "ok"
+    h = gridisc.load_history(s["outdir"], pandas=False)
+    m = h["mass"] + h["mass_out_inner"] + h["mass_out_outer"]
+    j = h["angular_momentum"] + h["j_out_inner"] + h["j_out_outer"] - h["j_sg"]
+    assert len(m) > 100 and np.all(h["j_sg"][1:] != 0)
+    # round-off of sums over the grid, accumulated over the run's steps
+    assert np.abs(m / m[0] - 1).max() < 1e-12
+    assert np.abs(j / j[0] - 1).max() < 1e-12
+    # the Plummer kernel's net torque is what the budget needs: without it J drifts by more
+    j_raw = h["angular_momentum"] + h["j_out_inner"] + h["j_out_outer"]
+    assert np.abs(j_raw / j_raw[0] - 1).max() > 100 * np.abs(j / j[0] - 1).max()
+    # j_sg is the integral of torque_sg (rectangle rule over the rows, each the step's rate)
+    dj = np.diff(h["j_sg"])
+    assert np.allclose(dj, h["torque_sg"][1:] * h["dt"][1:], rtol=1e-12, atol=0)
 
 
 def test_short_run_writes_every_diagnostic(run):
@@ -162,9 +183,12 @@ def test_short_run_writes_every_diagnostic(run):
     assert res["alpha_gammie"] == pytest.approx(4 / (9 * 5 / 3 * 2 / 3 * 5))
     hist = gridisc.load_history(s["outdir"], pandas=False)
     for col in ("q_min", "sigma_contrast", "alpha_reyn", "alpha_grav", "e_av_heat", "e_pdv",
-                "e_cooled", "mdot_inner", "mdot_outer", "torque_sg", "mass",
-                "angular_momentum", "e_grav"):
+                "e_cooled", "mdot_inner", "mdot_outer", "torque_sg", "j_sg", "mass",
+                "angular_momentum", "e_grav", "mass_out_inner", "j_out_outer"):
         assert np.all(np.isfinite(hist[col])), col
+    # every column says its units in the sidecar (the scene's and the operators' too)
+    missing = [k for k in hist if k not in ("units", "limiter") and not hist["units"].get(k)]
+    assert not missing, missing
     assert np.all(np.diff(hist["e_cooled"]) > 0)          # cooling removes energy every step
     assert np.all(hist["e_av_heat"] >= 0)                 # viscosity only heats
     # open edges: nothing flows in
@@ -203,6 +227,34 @@ def test_bad_input_is_one_line(tmp_path, words, needle):
         _cfg(tmp_path, "res=16", *words)
     msg = str(exc.value)
     assert needle in msg and "\n" not in msg
+
+
+def test_a_cold_disc_keeps_its_softening(tmp_path):
+    """A very cold disc (Q_out = 1e-6: h ~ 1e-7) is a valid, if unresolved, disc: its
+    resolved softening aspect ratio is the mass-weighted h to 6 significant digits, never
+    rounded to 0 (which was refused as self_gravity.h=0.0, a key the user never set)."""
+    from gridisc.problems import get
+    mod = get("fragmentation").module
+    cfg = _cfg(tmp_path, "res=16", "q_out=1e-6")
+    h = mod.mass_weighted_h(cfg.fragmentation)
+    assert 0 < h < 1e-6
+    assert cfg.self_gravity.h == pytest.approx(h, rel=1e-5)      # 6 significant digits
+    assert _cfg(tmp_path, "res=16").self_gravity.h == round(
+        mod.mass_weighted_h(_cfg(tmp_path, "res=16").fragmentation), 6)   # the default: as before
+
+
+def test_detector_thresholds_are_scene_keys(tmp_path):
+    """Every detector threshold can be set on the command line, and reaches the detector."""
+    from gridisc.problems import get
+    mod = get("fragmentation").module
+    cfg = _cfg(tmp_path, "res=16", "clump_threshold=20", "clump_contour=0.1",
+               "clump_min_cells=9", "clump_match_radius=3", "bound_orbits=2")
+    d = mod._detector(cfg.fragmentation)
+    assert (d.threshold, d.contour, d.min_cells, d.match_radius, d.bound_orbits) == \
+        (20.0, 0.1, 9, 3.0, 2.0)
+    with pytest.raises(ConfigError) as exc:
+        _cfg(tmp_path, "res=16", "clump_contour=1")
+    assert "clump_contour" in str(exc.value) and "\n" not in str(exc.value)
 
 
 def _long(run, beta, orbits, res, name, *extra):

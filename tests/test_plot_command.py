@@ -101,9 +101,33 @@ def test_history_panels_by_prefix():
     assert panels["Toomre Q_min"] == ["q_min"]
     assert panels["max Σ/⟨Σ⟩_φ"] == ["max_sigma_ratio"]
     assert panels["α"] == ["alpha_grav", "alpha_reyn"]
-    assert panels["heating and cooling per interval"] == ["heat_av", "cool_beta"]
+    assert panels["heating and cooling per interval (mean rate)"] == ["heat_av", "cool_beta"]
     assert panels["other"] == ["weird"]
     assert "q_min_band" not in sum(panels.values(), [])
+
+
+def test_budget_rates_and_accounted_totals():
+    """The budget panel shows the mean rate of each cumulative column over intervals that
+    tile the run; the conservation panel shows mass + outflow and J + outflow - j_sg, which
+    are flat when the budget closes, next to mass and J themselves."""
+    from gridisc.analysis.run_plots import budget_rates, conserved_changes, history_panels
+    t = np.linspace(0.0, 10.0, 101)
+    h = {"t": t, "step": t, "dt": t, "e_av_heat": 3.0 * t, "e_pdv": t ** 2,
+         "e_cooled": 2.0 * t, "mass": 1.0 - 0.01 * t, "mass_out_inner": 0.004 * t,
+         "mass_out_outer": 0.006 * t, "angular_momentum": 5.0 - 0.02 * t + 0.001 * t,
+         "j_out_inner": 0.0 * t, "j_out_outer": 0.02 * t, "j_sg": 0.001 * t}
+    panels = dict(history_panels(h))
+    budget = panels["heating and cooling per interval (mean rate)"]
+    assert budget == ["e_av_heat", "e_pdv", "e_cooled"]
+    rates = budget_rates(h, budget, intervals=5)
+    edges, r = rates["e_av_heat"]
+    assert np.allclose(edges, [0, 2, 4, 6, 8, 10]) and np.allclose(r, 3.0)   # linear: exact
+    assert np.allclose(rates["e_pdv"][1], [2, 6, 10, 14, 18])     # d(t^2) / dt at midpoints
+    cons = conserved_changes(h, panels["mass, angular momentum (relative change)"])
+    assert np.allclose(cons["mass + mass_out_inner + mass_out_outer"], 0.0, atol=1e-15)
+    j = cons["angular_momentum + j_out_inner + j_out_outer - j_sg"]
+    assert np.allclose(j, 0.0, atol=1e-15)
+    assert np.abs(cons["mass"]).max() > 0.09 and np.abs(cons["angular_momentum"]).max() > 0.03
 
 
 def test_profiles_and_memo_fragments_are_drawn(runs, tmp_path):

@@ -207,3 +207,19 @@ def test_output_after_no_step_is_refreshed(run, tmp_path):
     assert np.array_equal(st["g_sg_r"], gr) and np.array_equal(st["g_sg_phi"], gp)
     ck = gridisc.load(again.snapshots[-1])              # the checkpoint holds that field
     assert np.array_equal(ck["g_sg_phi"], gp[g.active])
+
+
+@pytest.mark.parametrize("nphi", [1, 2, 5, 8, 13, 96])
+def test_ring_torques_equal_numpy(nphi):
+    """The per-ring torque kernel (four partial sums over phi) equals the numpy sum of
+    m_face r g_phi, for every remainder of nphi mod 4, and writes only its rows."""
+    from gridisc.kernels.self_gravity import ring_torques
+    rng = np.random.default_rng(nphi)
+    sig, buf, w = rng.random((7, nphi)), rng.standard_normal((4, nphi)), rng.random(7)
+    out = np.full(7, -1.0)
+    ring_torques(buf, 2, sig, w, out)
+    ref = w[2:6] * np.sum(0.5 * (sig[2:6] + np.roll(sig[2:6], 1, axis=1)) * buf, axis=1)
+    # sums of nphi terms of both signs in another order: round-off of their magnitudes
+    mag = w[2:6] * np.sum(np.abs(sig[2:6] * buf), axis=1)
+    assert np.all(np.abs(out[2:6] - ref) <= 1e-15 * nphi * mag)
+    assert np.all(out[[0, 1, 6]] == -1.0)

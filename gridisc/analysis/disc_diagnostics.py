@@ -7,7 +7,8 @@ ring. G = 1.
 - Q(r) = c_s(r) Omega_K(r) / (pi <Sigma>), with the ring's adiabatic sound speed
   c_s^2 = gamma (gamma-1) <e> / <Sigma> and kappa = Omega_K (Keplerian epicycles).
 - Reynolds stress (Lodato & Rice 2004 eq. 6; FargoCPT stress.cpp):
-  T_Reyn(r) = <Sigma dvr dvphi>, dvr = vr - <vr>, dvphi = vphi - <vphi> (cell-centred
+  T_Reyn(r) = <Sigma dvr dvphi>, dvr = vr - <Sigma vr>/<Sigma>, dvphi = vphi -
+  <Sigma vphi>/<Sigma> (deviations from the mass-weighted ring means; cell-centred
   velocities: the mean of the two faces of the cell).
 - Gravitational stress: T_grav = (1/4 pi G) int g_r g_phi dz over the disc's vertical extent
   (Lodato & Rice 2004 eq. 7). A 2D code knows the field in the midplane only; we take it

@@ -11,8 +11,10 @@ What it writes into ``out`` (default RUN_DIR/plots):
 - every run: ``profiles.png`` (the snapshots' radial profiles, ``profile_<name>`` such as
   ``sigma_mean``, ``q``, ``alpha_grav``, ``alpha_reyn``, over time; the ring-mean Sigma when a
   scene saves none) and ``history.png`` (the history columns that exist, grouped by name
-  prefix: Q_min, max Sigma/<Sigma>, alpha, the heating and cooling budget, mass and angular
-  momentum, energies);
+  prefix: Q_min, max Sigma/<Sigma>, alpha, the heating and cooling budget as mean rates over
+  intervals of the run (its columns are cumulative), the relative change of mass and angular
+  momentum and of their accounted totals (with the boundary outflows and the self-gravity
+  torque's integral, at round-off when the budget closes), energies);
 - ``movie=true``: ``sigma.gif`` (Pillow, always) and ``sigma.mp4`` where ffmpeg is on the PATH.
 
 matplotlib is imported here only, lazily (Agg backend). Python use::
@@ -35,15 +37,20 @@ from ..errors import ConfigError, GridiscError
 log = logging.getLogger(__name__)
 
 # history panels: title -> name prefixes (a column belongs to the first panel it matches)
+BUDGET = "heating and cooling per interval (mean rate)"
+CONSERVED = "mass, angular momentum (relative change)"
 HISTORY_PANELS = (
     ("Toomre Q_min", ("q_min",)),
     ("max Σ/⟨Σ⟩_φ", ("max_sigma", "sigma_max", "max_rel_sigma", "sigma_contrast")),
     ("α", ("alpha",)),
-    ("heating and cooling per interval", ("heat", "cool", "av_heat", "e_av", "e_comp",
-                                          "compression", "work", "budget", "e_cool")),
-    ("mass, angular momentum (relative change)", ("mass", "angular_momentum")),
+    (BUDGET, ("heat", "cool", "av_heat", "e_av", "e_pdv", "e_comp", "compression", "work",
+              "budget", "e_cool")),
+    (CONSERVED, ("mass", "angular_momentum", "j_out", "j_sg")),
     ("energies", ("e_int", "e_kin", "e_grav")),
 )
+# the budget's columns are cumulative (energy added or removed since t = 0): the panel shows
+# their mean rate over this many intervals of the run (or over the snapshot intervals)
+BUDGET_INTERVALS = 40
 
 
 def _plt():
@@ -333,6 +340,59 @@ def history_panels(h: dict) -> list[tuple[str, list[str]]]:
     return panels
 
 
+def budget_rates(h: dict, names, intervals: int = BUDGET_INTERVALS) -> dict:
+    """{name: (edges, rate)} of cumulative history columns: the mean rate
+    (c(t_b) - c(t_a)) / (t_b - t_a) over ``intervals`` intervals of equal length in t (each
+    edge the history row nearest to it, so the intervals tile the run exactly), the energy a
+    term adds (or a cooling removes) per unit time, interval by interval."""
+    t = np.asarray(h["t"], dtype=float)
+    want = np.linspace(t[0], t[-1], max(1, int(intervals)) + 1)
+    idx = np.unique(np.clip(np.searchsorted(t, want), 0, t.size - 1))
+    idx = idx[np.r_[True, np.diff(t[idx]) > 0]]
+    out = {}
+    if idx.size < 2:
+        return out
+    edges = t[idx]
+    for k in names:
+        c = np.asarray(h[k], dtype=float)[idx]
+        out[k] = (edges, np.diff(c) / np.diff(edges))
+    return out
+
+
+def conserved_changes(h: dict, names) -> dict:
+    """{label: relative change since the first row} of mass and angular momentum, and, where
+    the history has the boundary and self-gravity terms (transport_r's ``mass_out_*``,
+    ``j_out_*``, self_gravity's ``j_sg``), of the accounted totals mass + mass_out_* and
+    J + j_out_* - j_sg, which stay at round-off when the budget closes. Terms whose totals
+    are absent are shown as they are, relative to the first row's value (0 → absolute)."""
+    def rel(y):
+        y = np.asarray(y, dtype=float)
+        ok = np.isfinite(y)
+        y0 = y[ok][0] if np.any(ok) else 1.0
+        return (y - y0) / (abs(y0) or 1.0)
+    out, used = {}, set()
+    for total, terms, sign in (("mass", ("mass_out_inner", "mass_out_outer"), {}),
+                               ("angular_momentum", ("j_out_inner", "j_out_outer", "j_sg"),
+                                {"j_sg": -1.0})):
+        if total not in names:
+            continue
+        out[total] = rel(h[total])
+        used.add(total)
+        have = [k for k in terms if k in names]
+        if have:
+            acc = np.asarray(h[total], dtype=float).copy()
+            for k in have:
+                acc += sign.get(k, 1.0) * np.asarray(h[k], dtype=float)
+            label = total + "".join((" - " if sign.get(k, 1.0) < 0 else " + ") + k
+                                    for k in have)
+            out[label] = rel(acc)
+            used.update(have)
+    for k in names:
+        if k not in used:
+            out[k] = rel(h[k])
+    return out
+
+
 def _history_plot(plt, run_dir, out, unit=("orbits at r0", 2 * math.pi)) -> Path | None:
     from ..history import load_history
     try:
@@ -353,12 +413,15 @@ def _history_plot(plt, run_dir, out, unit=("orbits at r0", 2 * math.pi)) -> Path
         ax.set_visible(False)
     orbits = t / unit[1]
     for ax, (title, names) in zip(axes.flat, panels):
-        for k in names:
-            y = np.asarray(h[k], dtype=float)
-            if title.startswith("mass"):
-                y0 = y[np.isfinite(y)][0] if np.any(np.isfinite(y)) else 1.0
-                y = (y - y0) / (abs(y0) or 1.0)
-            ax.plot(orbits, y, lw=1, label=k)
+        if title == BUDGET:
+            for k, (edges, rate) in budget_rates(h, names).items():
+                ax.stairs(rate, edges / unit[1], lw=1, label=k)
+        elif title == CONSERVED:
+            for k, y in conserved_changes(h, names).items():
+                ax.plot(orbits, y, lw=1, label=k)
+        else:
+            for k in names:
+                ax.plot(orbits, np.asarray(h[k], dtype=float), lw=1, label=k)
         ax.set_title(title, fontsize=9)
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
         ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))

@@ -45,7 +45,7 @@ def row_integrals(sigma, e, vr, vphi, has_vphi, vol_c, dphi, r_c, omega, i0, i1,
 
 
 @jitp
-def ring_stats(sigma, e, vr, vphi, g_r, g_phi, has_g, vol_c, dphi, r_c, i0, i1, out):
+def ring_stats(sigma, e, vr, vphi, g_r, g_phi, has_g, i0, i1, out):
     """The ring means that the disc diagnostics need (gridisc.analysis.disc_diagnostics), in
     one pass over the state per active ring i, into ``out[:, i]``. <x> = sum_j x_j / nphi;
     vr_c, vphi_c (and g_r,c, g_phi,c of the self-gravity) are cell-centred from their faces,
@@ -57,8 +57,6 @@ def ring_stats(sigma, e, vr, vphi, g_r, g_phi, has_g, vol_c, dphi, r_c, i0, i1, 
         out[3] = <Sigma (vr_c - mvr) (vphi_c - mvp)>,  mvr = <Sigma vr_c> / <Sigma>,
                  mvp = <Sigma vphi_c> / <Sigma>           (the Reynolds stress T_Reyn)
         out[4] = <g_r,c g_phi,c>                          (0 without ``has_g``)
-        out[5] = sum_j (Sigma_j-1 + Sigma_j)/2 vol_c dphi r_c g_phi[i, j]
-                 (the ring's self-gravity torque on the vphi faces; 0 without ``has_g``)
 
     The fluctuations take a second pass over the ring (in cache), so T_Reyn is formed from
     the deviations as its definition reads, not as a difference of large sums."""
@@ -71,10 +69,8 @@ def ring_stats(sigma, e, vr, vphi, g_r, g_phi, has_g, vol_c, dphi, r_c, i0, i1, 
         svr = 0.0
         svp = 0.0
         gg = 0.0
-        tq = 0.0
         for j in range(nphi):
             jp = j + 1 if j + 1 < nphi else 0
-            jm = j - 1 if j > 0 else nphi - 1
             s = sigma[i, j]
             s_sum += s
             e_sum += e[i, j]
@@ -83,7 +79,6 @@ def ring_stats(sigma, e, vr, vphi, g_r, g_phi, has_g, vol_c, dphi, r_c, i0, i1, 
             svp += s * 0.5 * (vphi[i, j] + vphi[i, jp])
             if has_g:
                 gg += 0.5 * (g_r[i, j] + g_r[i + 1, j]) * 0.5 * (g_phi[i, j] + g_phi[i, jp])
-                tq += 0.5 * (sigma[i, jm] + s) * g_phi[i, j]
         s_mean = s_sum * inv
         mvr = svr * inv / s_mean
         mvp = svp * inv / s_mean
@@ -97,4 +92,3 @@ def ring_stats(sigma, e, vr, vphi, g_r, g_phi, has_g, vol_c, dphi, r_c, i0, i1, 
         out[2, i] = s_max
         out[3, i] = t * inv
         out[4, i] = gg * inv
-        out[5, i] = tq * vol_c[i] * dphi * r_c[i]

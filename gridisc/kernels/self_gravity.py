@@ -164,6 +164,35 @@ def store_rows(buf, i_first, keep, mode, base, base_ring, g, acc):
         _accumulate_row(buf, f, i, mode, base, base_ring, acc)
 
 
+# reassociation lets LLVM vectorise the one reduction below (its sum order is then the
+# vector's, fixed for a build: runs stay reproducible, and the torque feeds no dynamics)
+_reduce = njit(cache=True, error_model="numpy", nogil=True, fastmath={"reassoc", "nsz"})
+
+
+@_reduce
+def ring_torques(buf, i_first, sigma, w, out):
+    """The self-gravity torque on the rings i_first ... i_first + len(buf) - 1 from a block of
+    g_phi face rows (the convolution's output 1, as :func:`store_rows` gets it):
+
+        out[i] = w[i] sum_j (sigma[i, j-1] + sigma[i, j]) / 2 buf[i - i_first, j],
+        w[i] = r_c[i] vol_c[i] dphi,   j - 1 periodic,
+
+    the mass on the vphi face j times r times g_phi: the torque the step that uses this field
+    applies to vphi. With ``sigma`` the density the field was computed from (the state
+    before the step), so field and mass belong together. Vectorised (fastmath reassociation):
+    0.23 ms at 512 x 1024 with the rows in cache, against 0.44 ms for four interleaved
+    partial sums and more for one running sum, a chain of dependent adds."""
+    nphi = buf.shape[1]
+    for f in range(buf.shape[0]):
+        i = i_first + f
+        row = sigma[i]
+        b = buf[f]
+        t = (row[nphi - 1] + row[0]) * b[0]
+        for j in range(1, nphi):
+            t += (row[j - 1] + row[j]) * b[j]
+        out[i] = 0.5 * w[i] * t
+
+
 @nogil
 def ghost_rows(lo, hi, zero, keep, mode, base, base_ring, g, acc):
     """Rows lo <= i < hi hold no face of the field: :func:`store_rows` of ``zero`` (a (1, nphi)

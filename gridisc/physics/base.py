@@ -230,6 +230,10 @@ class Operator:
         """History quantities: name -> f(state) -> float (global: reduce with ctx.comm)."""
         return {}
 
+    #: units and long names of the history quantities, name -> (units, long name), for the
+    #: history's sidecar ``history.columns.json`` (code units: G = M_star = r0 = 1)
+    history_units: dict[str, tuple[str, str]] = {}
+
     def snapshot_attrs(self) -> dict[str, Any]:
         """Attributes written into every snapshot (e.g. the softening actually used)."""
         return {}

@@ -126,6 +126,8 @@ class BetaCooling(Operator):
     def load_run_state(self, values):
         self.clock = float(values.get("clock", self.clock))
 
+    history_units = {"e_cooled": ("M_star r0^2 t0^-2", "energy removed by the cooling since t = 0")}
+
     def history(self):
         """e_cooled: the total energy removed since t = 0."""
         a = self.grid.active

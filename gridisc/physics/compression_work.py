@@ -60,6 +60,8 @@ class CompressionWork(Operator):
                                       g.dphi, fac, g.i0, g.i1, state["e"],
                                       *self.budget.kernel_args(state))
 
+    history_units = {"e_pdv": ("M_star r0^2 t0^-2", "compression work -P div v added since t = 0")}
+
     def history(self):
         """e_pdv (with ``budget``): the cumulative compression work."""
         return self.budget.history()

@@ -244,6 +244,7 @@ class SelfGravityField:
         self.set_h(params.h)        # plans the kernel tables' transform too
         self.planning_time = self.fft.planning_time - t0
         self._zero_row = np.zeros((1, nphi))      # the field in the ghost rows
+        self._torque_w = grid.r_c * grid.vol_c * grid.dphi    # ring_torques' weights
 
     def set_h(self, h: float) -> None:
         """(Re)build the kernel tables and their transforms for the aspect ratio h (at
@@ -322,7 +323,7 @@ class SelfGravityField:
             p.inverse()
 
     def compute(self, sigma, gr_out, gphi_out=None, acc_r=None, acc_phi=None,
-                base_r=None, base_phi=None, keep=True) -> None:
+                base_r=None, base_phi=None, keep=True, torques=None) -> None:
         """Write the accelerations at the staggered faces into gr_out (and gphi_out).
 
         ``sigma``, ``gr_out``, ``gphi_out``: ghost-inclusive (grid.n, grid.nphi) arrays;
@@ -332,7 +333,10 @@ class SelfGravityField:
         ``base_phi`` given, acc = base + g on every face (see
         :func:`gridisc.kernels.self_gravity.store_rows`; a 1D base is one value per ring).
         ``keep=False`` (full mode, with accumulators) leaves gr_out and gphi_out untouched:
-        the accumulators alone are written.
+        the accumulators alone are written. ``torques`` (optional, (grid.n,), full mode with
+        gphi_out): the torque of this field on each active ring's mass,
+        :func:`gridisc.kernels.self_gravity.ring_torques`, from the g_phi rows in the same
+        pass (the axisymmetric mode has none: g_phi = 0).
         One forward transform of S_r, then g_r and g_phi in turn, row block by row block.
         """
         g = self.grid
@@ -354,7 +358,16 @@ class SelfGravityField:
             if out is None:
                 continue
             args = (keep or acc is None,) + _acc_args(out, acc, base)
-            outputs.append((which, lambda f0, f1, buf, args=args: store(buf, i0 + f0, *args)))
+            if which == 1 and torques is not None:
+                tq, w = K.ring_torques, self._torque_w
+
+                def consume(f0, f1, buf, args=args):
+                    store(buf, i0 + f0, *args)
+                    tq(buf, i0 + f0, sigma, w, torques)
+            else:
+                def consume(f0, f1, buf, args=args):
+                    store(buf, i0 + f0, *args)
+            outputs.append((which, consume))
             ghosts.append((last, args))
         p.inverse_rows_of(outputs)          # both outputs in one pass of the workers
         for last, args in ghosts:
@@ -476,6 +489,10 @@ class SelfGravity(Operator):
         self._stale = False     # g_sg_r, g_sg_phi not written by the last step
         self._base = {}         # static gravity it writes under (take_gravity_reset)
         self.steps = 0                     # run state: steps since t = 0, and the h in use
+        # the torque of the last step's field on the disc and its time integral (run state)
+        self.torque = 0.0
+        self.j_sg = 0.0
+        self._torques = np.zeros(ctx.grid.n) if self.add_phi else None
         if self.params.adapt_every > 0:
             if ctx.gm is None:
                 raise ConfigError("self_gravity.adapt_every needs point_mass (h = c_s / v_K)")
@@ -503,8 +520,13 @@ class SelfGravity(Operator):
         base = self._base
         self.field.compute(state["sigma"], state["g_sg_r"], g_phi, acc_r=state["gr"],
                            acc_phi=state["gphi"] if self.add_phi else None,
-                           base_r=base.get("gr"), base_phi=base.get("gphi"), keep=self.keep)
+                           base_r=base.get("gr"), base_phi=base.get("gphi"), keep=self.keep,
+                           torques=self._torques)
         self._stale = not self.keep
+        if self._torques is not None:
+            g = self.grid
+            self.torque = self.ctx.comm.sum(float(np.sum(self._torques[g.i0:g.i1])))
+            self.j_sg += dt * self.torque
 
     def outputs_due(self, due):
         """g_sg_r and g_sg_phi are read by outputs only: in full mode they are written on the
@@ -532,11 +554,25 @@ class SelfGravity(Operator):
                       else static[k] for k in keys}
         return tuple(keys)
 
+    history_units = {
+        "e_grav": ("M_star r0^2 t0^-2", "gravitational (pair) energy of the disc"),
+        "torque_sg": ("M_star r0^2 t0^-2", "self-gravity torque on the disc in the last step"),
+        "j_sg": ("M_star r0^2 t0^-1", "angular momentum added by the self-gravity since t = 0")}
+
     def history(self):
         """e_grav: the disc's gravitational (pair) energy, 1/2 sum m Pot (one more forward
-        transform per history row in full mode, :meth:`SelfGravityField.energy`)."""
+        transform per history row in full mode, :meth:`SelfGravityField.energy`).
+        torque_sg: the torque that the last step's field applied to the disc,
+        sum m_face r g_sg_phi with the mass of the Sigma it was computed from (the state
+        before that step; :func:`gridisc.kernels.self_gravity.ring_torques`), and j_sg its
+        integral over the run, sum over steps of dt torque: the angular momentum the
+        self-gravity added (not zero for the Plummer kernel, which conserves it only
+        approximately), so that J + j_out_inner + j_out_outer - j_sg stays constant to
+        round-off. Both are 0 where g_phi is (axisymmetric mode, a 1D grid)."""
         return {"e_grav": lambda grid, state, eos, params:
-                self.ctx.comm.sum(self.field.energy(state["sigma"]))}
+                self.ctx.comm.sum(self.field.energy(state["sigma"])),
+                "torque_sg": lambda grid, state, eos, params: self.torque,
+                "j_sg": lambda grid, state, eos, params: self.j_sg}
 
     def snapshot_attrs(self):
         p = self.params
@@ -544,10 +580,13 @@ class SelfGravity(Operator):
                 "self_gravity_eps": self.field.eps_hat, "self_gravity_h": self.field.h}
 
     def run_state(self):
-        return {"steps": float(self.steps), "h": self.field.h}
+        return {"steps": float(self.steps), "h": self.field.h, "torque": self.torque,
+                "j_sg": self.j_sg}
 
     def load_run_state(self, values):
         self.steps = int(values.get("steps", self.steps))
+        self.torque = float(values.get("torque", self.torque))
+        self.j_sg = float(values.get("j_sg", self.j_sg))
         h = float(values.get("h", self.field.h))
         if h != self.field.h:
             self.field.set_h(h)

@@ -75,6 +75,12 @@ class TransportR(Operator):
             return fm[g.i0], fm[g.i1], self._zero_row, self._zero_row
         return fm[g.i0], fm[g.i1], fl[g.i0], fl[g.i1]
 
+    history_units = {
+        "mass_out_inner": ("M_star", "mass out through the inner edge since t = 0"),
+        "mass_out_outer": ("M_star", "mass out through the outer edge since t = 0"),
+        "j_out_inner": ("M_star r0^2 t0^-1", "angular momentum out through the inner edge since t = 0"),
+        "j_out_outer": ("M_star r0^2 t0^-1", "angular momentum out through the outer edge since t = 0")}
+
     def history(self):
         names = list(self.out) if self.has_vphi else ["mass_out_inner", "mass_out_outer"]
         return {k: (lambda grid, state, eos, params, k=k: self.out[k]) for k in names}
