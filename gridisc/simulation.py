@@ -443,9 +443,11 @@ class Simulation:
                 t_next = times[next_k]
                 hit = self.t + dt >= t_next
                 step_dt = t_next - self.t if hit else dt
-                # a snapshot or history row follows a hit and every history.every-th step;
-                # any other output (a checkpoint, a stop) refreshes the fields first
-                self._outputs_due(hit or (self.step + 1) % history.every == 0)
+                # a history row follows every history.every-th step: the step writes the
+                # output-only fields it used (the field of the Sigma before it). A snapshot
+                # follows a hit: it refreshes them to the field of its own Sigma (one more
+                # evaluation per snapshot), as any other output (a checkpoint, a stop) does
+                self._outputs_due(not hit and (self.step + 1) % history.every == 0)
                 solver.advance(step_dt, self.step)
                 try:
                     # the next time step's pass is also the check of this step

@@ -292,7 +292,7 @@ def _ring_history(grid, state, eos, params):
                                                    toomre_q_means)
     from gridisc.kernels.diagnostics import ring_stats
     out = np.empty((5, grid.n))
-    g_phi = state.get("g_sg_phi")          # absent on a 1D grid: alpha_grav = 0
+    g_phi = state.get("g_sg_phi")          # 0 on a 1D grid (absent without self-gravity)
     has_g = g_phi is not None
     g_r = state["g_sg_r"] if has_g else state["sigma"]
     ring_stats(state["sigma"], state["e"], state["vr"], state["vphi"], g_r,

@@ -101,7 +101,7 @@ def test_ring_history_on_a_1d_grid(tmp_path):
     cfg = _cfg(tmp_path, "res=16", "self_gravity.mode=axisymmetric", "grid.nphi=1")
     sim = Simulation(cfg)
     g, st = sim.solver.grid, sim.solver.state
-    assert "g_sg_phi" not in st
+    assert not np.any(st["g_sg_phi"])             # saved, and 0: no azimuthal field
     d = sim.solver.diagnostics()
     assert d["alpha_grav"] == 0.0 and d["torque_sg"] == 0.0 and d["sigma_contrast"] == 1.0
     q = toomre_q_rings(g.rc, st["sigma"][g.active], st["e"][g.active], cfg.eos.gamma, 1.0)

@@ -26,7 +26,9 @@ def test_kuzmin_second_order(fft):
     for key in ("err_gr", "err_pot"):
         o = orders(rows, key)
         print(key, "orders", o)
-        assert min(o) > 1.8          # second order, with margin for the reference's 5 %
+        # second order: the reference's own 5 % of the finest error can move an order
+        # estimate by log2(1.05) = 0.07, so 2 - 0.07 - round-off margin
+        assert min(o) > 1.9
     assert rows[-1]["err_gr"] < 1e-3  # and small in absolute terms at 512 x 512
 
 

@@ -158,9 +158,10 @@ def test_output_fields_are_skipped_only_between_outputs():
 
 
 def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch):
-    """A run writes the self-gravity field only on the steps an output follows; its
-    snapshots and its history, whose stresses and torque read the field (the fragmentation
-    scene, a row every 3 steps), are bitwise those of a run that writes it every step."""
+    """A run writes the self-gravity field only on the steps a history row follows; its
+    snapshots and its history, whose stresses read the field (the fragmentation scene, a row
+    every 3 steps), are bitwise those of a run that writes it every step; and each snapshot
+    holds the field of its own Sigma."""
     from gridisc.solvers import ZeusSolver
     words = ["problem=fragmentation", "res=16", "orbits=0.004", "outputs=1000", "beta=5",
              "io.history_every=3"]
@@ -174,11 +175,22 @@ def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch)
     s2, _ = run(*words, name="keep")
     assert s1["status"] == s2["status"] == "ok" and len(s1["snapshots"]) == 5
     assert sim.step > 12                                # rows between the snapshots too
+    op = next(o for o in sim.solver.operators if o.name == "self_gravity")
     for p1, p2 in zip(s1["snapshots"], s2["snapshots"]):
         a, b = gridisc.load(p1), gridisc.load(p2)
         for k in a.fields:
             assert np.array_equal(a[k], b[k]), k
         assert np.abs(a["g_sg_r"]).max() > 0          # the t = 0 snapshot too
+        # every snapshot holds the field of its own Sigma (refreshed before it is written),
+        # not the field of the step before it
+        g = sim.solver.grid
+        sig = np.zeros((g.n, g.nphi))
+        sig[g.active] = a["sigma"]
+        gr, gp = np.zeros_like(sig), np.zeros_like(sig)
+        op.field.set_h(float(a.attrs["self_gravity_h"]))     # the softening follows the disc
+        op.field.compute(sig, gr, gp)
+        assert np.array_equal(a["g_sg_r"], gr[g.active]), p1    # inner faces, as saved
+        assert np.array_equal(a["g_sg_phi"], gp[g.active]), p1
     h1 = gridisc.load_history(s1["outdir"], pandas=False)
     h2 = gridisc.load_history(s2["outdir"], pandas=False)
     assert len(h1["step"]) > 6 and np.any(h1["torque_sg"] != 0)

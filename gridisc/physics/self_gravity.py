@@ -102,6 +102,9 @@ class Params:
                              lo=0.0)
 
 
+_WARNED_RATIOS: set = set()      # rmax/rmin ratios the symmetric kernel has warned about
+
+
 def symmetric_coefficients(h: float) -> tuple[float, float]:
     """(lam, chi) of the symmetric kernel: lam = 0.4571 h + 0.6737 sqrt(h),
     chi = 0.6472 h - 0.7543 h^2 (fitted for r_out/r_in = 12.5)."""
@@ -220,7 +223,8 @@ class SelfGravityField:
         self.w_phi_in = x ** 1.5
         if params.kernel != "plummer":
             ratio = grid.rmax / grid.rmin
-            if abs(ratio - 12.5) > 2.0:
+            if abs(ratio - 12.5) > 2.0 and ratio not in _WARNED_RATIOS:
+                _WARNED_RATIOS.add(ratio)     # once: the equilibrium builds a field of its own
                 log.warning("self_gravity kernel=symmetric: its lam, chi were fitted for "
                             "rmax/rmin = 12.5, this grid has %.3g", ratio)
         self.full = params.mode == "full"
@@ -464,9 +468,11 @@ class SelfGravity(Operator):
     fields = ("sigma", "gr", "gphi",
               FieldSpec("g_sg_r", centring="r_face", doc="self-gravity radial acceleration",
                         units="r0 t0^-2", save=True),
+              # saved on a 1D grid too (0 there, as in axisymmetric mode): every snapshot of a
+              # self-gravitating run has both components
               FieldSpec("g_sg_phi", centring="phi_face",
                         doc="self-gravity azimuthal acceleration", units="r0 t0^-2",
-                        save=True, needs_2d=True))
+                        save=True))
     reads = ("sigma",)
     writes = ("gr", "gphi", "g_sg_r", "g_sg_phi")
 
@@ -486,7 +492,6 @@ class SelfGravity(Operator):
         # full mode writes its output-only fields on output steps only (outputs_due)
         self.writes_on_outputs = ("g_sg_r", "g_sg_phi") if self.field.full else ()
         self.keep = True        # write g_sg_r, g_sg_phi this step (outputs_due)
-        self._stale = False     # g_sg_r, g_sg_phi not written by the last step
         self._base = {}         # static gravity it writes under (take_gravity_reset)
         self.steps = 0                     # run state: steps since t = 0, and the h in use
         # the torque of the last step's field on the disc and its time integral (run state)
@@ -522,7 +527,6 @@ class SelfGravity(Operator):
                            acc_phi=state["gphi"] if self.add_phi else None,
                            base_r=base.get("gr"), base_phi=base.get("gphi"), keep=self.keep,
                            torques=self._torques)
-        self._stale = not self.keep
         if self._torques is not None:
             g = self.grid
             self.torque = self.ctx.comm.sum(float(np.sum(self._torques[g.i0:g.i1])))
@@ -535,15 +539,14 @@ class SelfGravity(Operator):
         self.keep = bool(due) or not self.field.full
 
     def refresh_outputs(self, state, stepped):
-        """g_sg_r, g_sg_phi of the state's own Sigma, if the last step did not write the field
-        it used (an output after a step not told: a checkpoint, a stop), or no step has run
-        since the fields were last set (the initial snapshot, a restart, after the warm-up's
-        steps were undone: ``stepped`` False). The simulation calls it only then."""
-        if stepped and not self._stale:
-            return                      # the last step wrote them (axisymmetric mode)
+        """g_sg_r, g_sg_phi of the state's own Sigma, before an output that the step before
+        it was not told of: a snapshot, a checkpoint, a stop, the initial snapshot, a
+        restart's outputs before its first step (``stepped`` False). A step writes the field
+        it used, that of the Sigma before it; the refreshed one is that of the Sigma the
+        output saves (the field the next step will use). One more evaluation per snapshot;
+        the history rows between snapshots keep the step's field (told, not refreshed)."""
         g_phi = state["g_sg_phi"] if self.ctx.azimuthal else None
         self.field.compute(state["sigma"], state["g_sg_r"], g_phi)
-        self._stale = False
 
     def take_gravity_reset(self, static):
         """Self-gravity writes gr (and gphi in full 2D mode) as static + its own field in the
