@@ -255,7 +255,7 @@ class Simulation:
         return {"time_unit_name": name, "time_unit": float(length)} if name else {}
 
     def _write_snapshot(self, checkpoint: bool = False) -> Path:
-        self._fresh_outputs()
+        self._fresh_outputs(snapshot=True)
         path = self.outdir / "snapshots" / f"snap_{self.out_index:05d}.h5"
         solver = self.solver
         sstate = solver.solver_state() if hasattr(solver, "solver_state") else None
@@ -286,19 +286,23 @@ class Simulation:
         self.out_index += 1
         return str(self._write_snapshot(checkpoint=True))
 
-    def _fresh_outputs(self) -> None:
-        """Before an output: operators' output-only fields up to date (after a step that was
-        not told an output follows it, or before any step: ``_outputs`` is "untold" or
-        "unset"; "fresh" needs nothing)."""
-        if self._outputs != "fresh" and hasattr(self.solver, "refresh_outputs"):
-            self.solver.refresh_outputs(stepped=self._outputs == "untold")
-        self._outputs = "fresh"
+    def _fresh_outputs(self, snapshot: bool = False) -> None:
+        """Before an output: the operators' output-only fields up to date. ``_outputs`` says
+        what they hold: "fresh" (refreshed from this state), "told" (written by a step told a
+        history row follows it: the field of the state before that step), "untold" (a step
+        not told: stale) or "unset" (no step since they were set: a restart, the warm-up). A
+        history row takes "told" as it is; a snapshot (``snapshot``: also a checkpoint or a
+        stop's) refreshes anything but "fresh", so it holds the fields of its own state."""
+        need = self._outputs != "fresh" if snapshot else self._outputs in ("untold", "unset")
+        if need and hasattr(self.solver, "refresh_outputs"):
+            self.solver.refresh_outputs(stepped=self._outputs != "unset")
+            self._outputs = "fresh"
 
     def _outputs_due(self, due: bool) -> None:
-        """Tell the solver, before a step, whether an output follows it."""
+        """Tell the solver, before a step, whether a history row follows it."""
         if hasattr(self.solver, "outputs_due"):
             self.solver.outputs_due(due)
-        self._outputs = "fresh" if due else "untold"
+        self._outputs = "told" if due else "untold"
 
     def _history_row(self, dt: float, limiter: str) -> dict[str, Any]:
         self._fresh_outputs()

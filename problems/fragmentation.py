@@ -108,7 +108,7 @@ class Params:
     band_lo: float = param(2.0, "inner radius of the alpha band", unit="r0", lo=0.0)
     band_hi: float = param(20.0, "outer radius of the alpha band", unit="r0", lo=0.0)
     clump_threshold: float = param(10.0, "fragment candidates: Sigma above this times the ring "
-                                   "mean", lo=1.0)
+                                   "mean", lo=1.0, lo_open=True)
     clump_contour: float = param(0.5, "a candidate's region grows down to this fraction of "
                                  "its peak Sigma (or its ring mean, if higher): the mass "
                                  "reported is the mass inside it", lo=0.0, lo_open=True,

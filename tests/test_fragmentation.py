@@ -162,9 +162,10 @@ def test_history_closes_the_angular_momentum_budget(run):
     m = h["mass"] + h["mass_out_inner"] + h["mass_out_outer"]
     j = h["angular_momentum"] + h["j_out_inner"] + h["j_out_outer"] - h["j_sg"]
     assert len(m) > 100 and np.all(h["j_sg"][1:] != 0)
-    # round-off of sums over the grid, accumulated over the run's steps
-    assert np.abs(m / m[0] - 1).max() < 1e-12
-    assert np.abs(j / j[0] - 1).max() < 1e-12
+    # round-off of sums over the grid, accumulated over the run's ~380 steps: measured 3e-16;
+    # 1e-14 still fails a torque 3 % off (1.8e-13), which 1e-12 let through
+    assert np.abs(m / m[0] - 1).max() < 1e-14
+    assert np.abs(j / j[0] - 1).max() < 1e-14
     # the Plummer kernel's net torque is what the budget needs: without it J drifts by more
     j_raw = h["angular_momentum"] + h["j_out_inner"] + h["j_out_outer"]
     assert np.abs(j_raw / j_raw[0] - 1).max() > 100 * np.abs(j / j[0] - 1).max()

@@ -142,3 +142,19 @@ def test_failed_append_leaves_the_complete_rows(tmp_path, monkeypatch):
     with pytest.raises(OutputError, match="No space left"):
         h.write()
     assert path.read_bytes() == good
+
+
+@pytest.mark.parametrize("words", [
+    ("problem=riemann", "run.solver=hllc"),
+    ("problem=riemann", "run.solver=exact"),
+    ("problem=disc", "sg=true", "nr=16", "nphi=16", "spacing=log", "tmax=0.05"),
+    ("problem=disc", "sg=true", "nr=16", "nphi=1", "spacing=log", "tmax=0.05",
+     "self_gravity.mode=axisymmetric"),
+])
+def test_every_history_column_has_units(run, words):
+    """The sidecar gives every column units (the scenes' and operators' columns and the
+    reference solvers' too: they declare them)."""
+    s, _ = run(*words)
+    cols = json.loads(sidecar(s["outdir"] + "/history.csv").read_text())["columns"]
+    missing = [k for k, v in cols.items() if k != "limiter" and not v["units"]]
+    assert not missing, missing

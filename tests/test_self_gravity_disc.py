@@ -175,7 +175,6 @@ def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch)
     s2, _ = run(*words, name="keep")
     assert s1["status"] == s2["status"] == "ok" and len(s1["snapshots"]) == 5
     assert sim.step > 12                                # rows between the snapshots too
-    op = next(o for o in sim.solver.operators if o.name == "self_gravity")
     for p1, p2 in zip(s1["snapshots"], s2["snapshots"]):
         a, b = gridisc.load(p1), gridisc.load(p2)
         for k in a.fields:
@@ -183,19 +182,43 @@ def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch)
         assert np.abs(a["g_sg_r"]).max() > 0          # the t = 0 snapshot too
         # every snapshot holds the field of its own Sigma (refreshed before it is written),
         # not the field of the step before it
-        g = sim.solver.grid
-        sig = np.zeros((g.n, g.nphi))
-        sig[g.active] = a["sigma"]
-        gr, gp = np.zeros_like(sig), np.zeros_like(sig)
-        op.field.set_h(float(a.attrs["self_gravity_h"]))     # the softening follows the disc
-        op.field.compute(sig, gr, gp)
-        assert np.array_equal(a["g_sg_r"], gr[g.active]), p1    # inner faces, as saved
-        assert np.array_equal(a["g_sg_phi"], gp[g.active]), p1
+        gr, gp = _field_of_own_sigma(sim, a)
+        assert np.array_equal(a["g_sg_r"], gr) and np.array_equal(a["g_sg_phi"], gp), p1
     h1 = gridisc.load_history(s1["outdir"], pandas=False)
     h2 = gridisc.load_history(s2["outdir"], pandas=False)
     assert len(h1["step"]) > 6 and np.any(h1["torque_sg"] != 0)
     for k in h1:
         assert np.array_equal(h1[k], h2[k]), k
+
+
+def _field_of_own_sigma(sim, snap):
+    """(g_sg_r, g_sg_phi) of a snapshot's own Sigma and h, as saved (active cells)."""
+    op = next(o for o in sim.solver.operators if o.name == "self_gravity")
+    g = sim.solver.grid
+    sig = np.zeros((g.n, g.nphi))
+    sig[g.active] = snap["sigma"]
+    gr, gp = np.zeros_like(sig), np.zeros_like(sig)
+    op.field.set_h(float(snap.attrs["self_gravity_h"]))
+    op.field.compute(sig, gr, gp)
+    return gr[g.active], gp[g.active]
+
+
+@pytest.mark.parametrize("every", [1, 2])
+def test_checkpoint_after_a_history_step_holds_its_own_field(tmp_path, every):
+    """A stop's checkpoint (run.max_steps) right after a step that wrote the field for a
+    history row (io.history_every=1, or 2 with an even step count) holds the field of its
+    own Sigma, not that step's field of the Sigma before it."""
+    from gridisc.errors import PhysicalStateError
+    from gridisc.simulation import Simulation
+    sim = Simulation(resolve(parse_argv([
+        "problem=fragmentation", "res=16", "orbits=0.2", "outputs=1", "beta=3",
+        f"io.history_every={every}", "run.max_steps=40", f"outdir={tmp_path}"])))
+    with pytest.raises(PhysicalStateError, match="max_steps"):
+        sim.run()
+    last = gridisc.load(sim.snapshots[-1])
+    assert last.step == 40
+    gr, gp = _field_of_own_sigma(sim, last)
+    assert np.array_equal(last["g_sg_r"], gr) and np.array_equal(last["g_sg_phi"], gp)
 
 
 def test_output_after_no_step_is_refreshed(run, tmp_path):
@@ -223,8 +246,8 @@ def test_output_after_no_step_is_refreshed(run, tmp_path):
 
 @pytest.mark.parametrize("nphi", [1, 2, 5, 8, 13, 96])
 def test_ring_torques_equal_numpy(nphi):
-    """The per-ring torque kernel (four partial sums over phi) equals the numpy sum of
-    m_face r g_phi, for every remainder of nphi mod 4, and writes only its rows."""
+    """The per-ring torque kernel (a vectorised sum over phi) equals the numpy sum of
+    m_face r g_phi, for nphi below, at and past the vector widths, and writes only its rows."""
     from gridisc.kernels.self_gravity import ring_torques
     rng = np.random.default_rng(nphi)
     sig, buf, w = rng.random((7, nphi)), rng.standard_normal((4, nphi)), rng.random(7)

@@ -342,9 +342,10 @@ def history_panels(h: dict) -> list[tuple[str, list[str]]]:
 
 def budget_rates(h: dict, names, intervals: int = BUDGET_INTERVALS) -> dict:
     """{name: (edges, rate)} of cumulative history columns: the mean rate
-    (c(t_b) - c(t_a)) / (t_b - t_a) over ``intervals`` intervals of equal length in t (each
-    edge the history row nearest to it, so the intervals tile the run exactly), the energy a
-    term adds (or a cooling removes) per unit time, interval by interval."""
+    (c(t_b) - c(t_a)) / (t_b - t_a) over ``intervals`` intervals of about equal length in t
+    (each edge the first history row at or after it, repeated times dropped, so the intervals
+    tile the run exactly), the energy a term adds (or a cooling removes) per unit time,
+    interval by interval. Empty with fewer than two distinct times."""
     t = np.asarray(h["t"], dtype=float)
     want = np.linspace(t[0], t[-1], max(1, int(intervals)) + 1)
     idx = np.unique(np.clip(np.searchsorted(t, want), 0, t.size - 1))

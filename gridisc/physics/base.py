@@ -211,20 +211,20 @@ class Operator:
 
     # -- outputs ----------------------------------------------------------------------------
     def outputs_due(self, due: bool) -> None:
-        """Told before each step of a run whether an output (a history row or a snapshot)
-        follows it. An operator may then skip writing fields that only outputs read (such a
+        """Told before each step of a run whether a history row follows it (a snapshot
+        calls :meth:`refresh_outputs` instead). An operator may then skip writing fields that only outputs read (such a
         field is declared ``save`` and read by no operator) on steps without one. The default
         does nothing; a bare solver (tests, scripts) is never told, so such fields keep
         being written every step unless the caller says otherwise (``bench`` tells it as a
         run with ``io.history_every=10`` would)."""
 
     def refresh_outputs(self, state, stepped: bool) -> None:
-        """Bring the output-only fields up to date with ``state``, before an output. Called
-        with ``stepped=True`` when the output follows a step told ``outputs_due(False)`` (a
-        wall-clock checkpoint, a signal, a stop): an operator that wrote its fields in that
-        step anyway may keep them. ``stepped=False``: no step has run since the fields were
-        set (the initial snapshot, a restart, after the warm-up's undone steps), so they must
-        be written from ``state``."""
+        """Bring the output-only fields up to date with ``state``, before an output: before
+        every snapshot (also a checkpoint's or a stop's), and before a history row that
+        follows a step told ``outputs_due(False)``. ``stepped=True``: a step has run since the
+        fields were last set; ``stepped=False``: none has (the initial snapshot, a restart,
+        after the warm-up's undone steps). Either way the fields should then be those of
+        ``state`` itself (self-gravity recomputes its field from the state's Sigma)."""
 
     def history(self) -> dict[str, Callable[[Any], float]]:
         """History quantities: name -> f(state) -> float (global: reduce with ctx.comm)."""

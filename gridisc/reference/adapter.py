@@ -48,8 +48,20 @@ def _setup(cfg, problem, name):
     return grid, eos, prim
 
 
+# units of the reference solvers' history columns (code units; planar runs: per unit
+# cross-section, cylindrical: over the full 2 pi)
+HISTORY_COLUMNS = {
+    "momentum": {"units": "M_star r0 t0^-1", "long_name": "total momentum (planar)"},
+    "energy": {"units": "M_star r0^2 t0^-2",
+               "long_name": "total energy (cylindrical: without the azimuthal kinetic part)"},
+    "energy_phi": {"units": "M_star r0^2 t0^-2",
+                   "long_name": "azimuthal kinetic energy (cylindrical)"},
+}
+
+
 class HllcAdapter:
     """The Godunov-HLLC reference (:class:`gridisc.reference.hllc.HLLCSolver`)."""
+    history_columns = HISTORY_COLUMNS
     name = "hllc"
 
     def __init__(self, cfg, problem):
@@ -139,6 +151,7 @@ class HllcAdapter:
 
 class ExactAdapter:
     """The exact Riemann solution of a ``riemann`` scene, sampled at the cell centres."""
+    history_columns = HISTORY_COLUMNS
     name = "exact"
 
     def __init__(self, cfg, problem):
