@@ -31,17 +31,22 @@ from .files import atomic_write_text, output_error
 
 log = logging.getLogger("gridisc")
 
-# units and long names of the core columns (code units: G = M_star = r0 = 1, t0 = 1/Omega(r0))
+# units of energies and angular momenta in code units (G = M_star = r0 = 1, t0 = 1/Omega(r0)),
+# shared by the core columns and the operators' (Operator.history_units)
+U_ENERGY = "M_star r0^2 t0^-2"
+U_ANGMOM = "M_star r0^2 t0^-1"
+
+# units and long names of the core columns
 COLUMNS: dict[str, dict[str, str]] = {
     "step": {"units": "1", "long_name": "step number"},
     "t": {"units": "t0", "long_name": "time"},
     "dt": {"units": "t0", "long_name": "time step that led to this row"},
     "limiter": {"units": "", "long_name": "time-step term that bound dt"},
     "mass": {"units": "M_star", "long_name": "total mass"},
-    "e_int": {"units": "M_star r0^2 t0^-2", "long_name": "total internal energy"},
-    "e_kin": {"units": "M_star r0^2 t0^-2",
+    "e_int": {"units": U_ENERGY, "long_name": "total internal energy"},
+    "e_kin": {"units": U_ENERGY,
               "long_name": "total kinetic energy in the grid's frame"},
-    "angular_momentum": {"units": "M_star r0^2 t0^-1",
+    "angular_momentum": {"units": U_ANGMOM,
                          "long_name": "total angular momentum (inertial frame)"},
 }
 

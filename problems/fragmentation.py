@@ -35,7 +35,9 @@ cumulative ``mass_out_*``, ``j_out_*`` (transport_r) and ``j_sg`` (self_gravity:
 integral of ``torque_sg``, sum m_face r g_sg_phi of each step's field and the Sigma it came
 from; the Plummer kernel conserves angular momentum only approximately) close the mass and
 angular momentum budgets to round-off: mass + mass_out_inner + mass_out_outer and
-angular_momentum + j_out_inner + j_out_outer - j_sg are constant. ``damping=true`` adds relaxation towards the initial state near both edges.
+angular_momentum + j_out_inner + j_out_outer - j_sg are constant (without ``damping`` and
+``indirect``, whose torques no column counts). ``damping=true`` adds relaxation towards the
+initial state near both edges.
 
 Time: ``orbits`` outer orbits (2 pi sqrt(r_out^3/GM), 785 code units) with ``outputs`` snapshots
 per outer orbit; progress is shown in outer orbits; ``run.dt_floor`` = 1e-3 stops a run whose

@@ -20,6 +20,7 @@ import dataclasses
 
 import numpy as np
 
+from ..history import U_ENERGY
 from ..kernels.azimuthal import apply_vnr_azimuthal
 from ..kernels.radial import apply_vnr_radial, apply_vnr_radial_rows, vnr_rows_scratch
 from ..params import param
@@ -78,8 +79,8 @@ class ArtificialViscosity(Operator):
             apply_vnr_azimuthal(state["sigma"], self.q2, g.r_c, g.dphi, dt, g.i0, g.i1,
                                 state["vphi"], state["e"], self._q_phi, *budget)
 
-    history_units = {"e_av_heat": ("M_star r0^2 t0^-2", "energy added by the artificial viscosity "
-                                           "since t = 0")}
+    history_units = {"e_av_heat": (U_ENERGY, "energy added by the artificial viscosity since "
+                                             "t = 0")}
 
     def history(self):
         """e_av_heat (with ``budget``): the cumulative energy added by the viscosity."""

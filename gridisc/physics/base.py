@@ -212,8 +212,9 @@ class Operator:
     # -- outputs ----------------------------------------------------------------------------
     def outputs_due(self, due: bool) -> None:
         """Told before each step of a run whether a history row follows it (a snapshot
-        calls :meth:`refresh_outputs` instead). An operator may then skip writing fields that only outputs read (such a
-        field is declared ``save`` and read by no operator) on steps without one. The default
+        calls :meth:`refresh_outputs` instead). An operator may then skip writing fields that
+        only outputs read (such a field is declared ``save`` and read by no operator) on steps
+        without one. The default
         does nothing; a bare solver (tests, scripts) is never told, so such fields keep
         being written every step unless the caller says otherwise (``bench`` tells it as a
         run with ``io.history_every=10`` would)."""

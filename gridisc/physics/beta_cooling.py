@@ -42,6 +42,7 @@ import math
 import numpy as np
 
 from ..errors import ConfigError
+from ..history import U_ENERGY
 from ..kernels.cooling import KEPLERIAN, LOCAL, MEAN, beta_cool, beta_cool_p
 from ..params import param
 from .base import FieldSpec, Operator
@@ -126,7 +127,7 @@ class BetaCooling(Operator):
     def load_run_state(self, values):
         self.clock = float(values.get("clock", self.clock))
 
-    history_units = {"e_cooled": ("M_star r0^2 t0^-2", "energy removed by the cooling since t = 0")}
+    history_units = {"e_cooled": (U_ENERGY, "energy removed by the cooling since t = 0")}
 
     def history(self):
         """e_cooled: the total energy removed since t = 0."""

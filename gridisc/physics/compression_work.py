@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 
 
+from ..history import U_ENERGY
 from ..kernels.azimuthal import apply_compression_work_2d
 from ..kernels.radial import apply_compression_work_radial
 from ..params import param
@@ -60,7 +61,7 @@ class CompressionWork(Operator):
                                       g.dphi, fac, g.i0, g.i1, state["e"],
                                       *self.budget.kernel_args(state))
 
-    history_units = {"e_pdv": ("M_star r0^2 t0^-2", "compression work -P div v added since t = 0")}
+    history_units = {"e_pdv": (U_ENERGY, "compression work -P div v added since t = 0")}
 
     def history(self):
         """e_pdv (with ``budget``): the cumulative compression work."""

@@ -64,6 +64,7 @@ import numpy as np
 
 from ..errors import ConfigError, PhysicalStateError
 from ..fft import FFTProvider
+from ..history import U_ANGMOM, U_ENERGY
 from ..kernels import self_gravity as K
 from ..params import param
 
@@ -362,15 +363,12 @@ class SelfGravityField:
             if out is None:
                 continue
             args = (keep or acc is None,) + _acc_args(out, acc, base)
-            if which == 1 and torques is not None:
-                tq, w = K.ring_torques, self._torque_w
+            tq = torques is not None and which == 1     # g_phi's rows: the ring torques too
 
-                def consume(f0, f1, buf, args=args):
-                    store(buf, i0 + f0, *args)
-                    tq(buf, i0 + f0, sigma, w, torques)
-            else:
-                def consume(f0, f1, buf, args=args):
-                    store(buf, i0 + f0, *args)
+            def consume(f0, f1, buf, args=args, tq=tq):
+                store(buf, i0 + f0, *args)
+                if tq:
+                    K.ring_torques(buf, i0 + f0, sigma, self._torque_w, torques)
             outputs.append((which, consume))
             ghosts.append((last, args))
         p.inverse_rows_of(outputs)          # both outputs in one pass of the workers
@@ -558,9 +556,9 @@ class SelfGravity(Operator):
         return tuple(keys)
 
     history_units = {
-        "e_grav": ("M_star r0^2 t0^-2", "gravitational (pair) energy of the disc"),
-        "torque_sg": ("M_star r0^2 t0^-2", "self-gravity torque on the disc in the last step"),
-        "j_sg": ("M_star r0^2 t0^-1", "angular momentum added by the self-gravity since t = 0")}
+        "e_grav": (U_ENERGY, "gravitational (pair) energy of the disc"),
+        "torque_sg": (U_ENERGY, "self-gravity torque on the disc in the last step"),
+        "j_sg": (U_ANGMOM, "angular momentum added by the self-gravity since t = 0")}
 
     def history(self):
         """e_grav: the disc's gravitational (pair) energy, 1/2 sum m Pot (one more forward

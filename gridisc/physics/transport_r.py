@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..history import U_ANGMOM
 from ..kernels.radial import radial_window, transport_radial, transport_radial_rows
 from .base import Operator
 
@@ -78,8 +79,8 @@ class TransportR(Operator):
     history_units = {
         "mass_out_inner": ("M_star", "mass out through the inner edge since t = 0"),
         "mass_out_outer": ("M_star", "mass out through the outer edge since t = 0"),
-        "j_out_inner": ("M_star r0^2 t0^-1", "angular momentum out through the inner edge since t = 0"),
-        "j_out_outer": ("M_star r0^2 t0^-1", "angular momentum out through the outer edge since t = 0")}
+        "j_out_inner": (U_ANGMOM, "angular momentum out through the inner edge since t = 0"),
+        "j_out_outer": (U_ANGMOM, "angular momentum out through the outer edge since t = 0")}
 
     def history(self):
         names = list(self.out) if self.has_vphi else ["mass_out_inner", "mass_out_outer"]

@@ -14,6 +14,7 @@ import numpy as np
 from ..eos import IdealGas
 from ..errors import ConfigError, PhysicalStateError
 from ..grid import Grid
+from ..history import U_ENERGY
 from ..solvers import Solution, initial_fields
 from . import exact
 from .hllc import HLLCSolver
@@ -52,9 +53,9 @@ def _setup(cfg, problem, name):
 # cross-section, cylindrical: over the full 2 pi)
 HISTORY_COLUMNS = {
     "momentum": {"units": "M_star r0 t0^-1", "long_name": "total momentum (planar)"},
-    "energy": {"units": "M_star r0^2 t0^-2",
+    "energy": {"units": U_ENERGY,
                "long_name": "total energy (cylindrical: without the azimuthal kinetic part)"},
-    "energy_phi": {"units": "M_star r0^2 t0^-2",
+    "energy_phi": {"units": U_ENERGY,
                    "long_name": "azimuthal kinetic energy (cylindrical)"},
 }
 
