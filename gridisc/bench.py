@@ -22,6 +22,8 @@ in the step times.
 (FFT self-gravity, full 2D mode, the FFT plans made before the warm-up, so planning and the
 numba cache loads stay out of the timings); ``disc-sg-patient`` plans them with FFTW_PATIENT
 (``self_gravity.planning=patient``: about 40 s cold at 512x1024, then from the saved wisdom);
+``disc-sg-single`` computes the convolution in float32 (``self_gravity.precision=single``:
+the direct sum to ~3e-7 of the field instead of ~1e-14);
 ``fragmentation`` is the full step of that scene (self-gravity, beta cooling, artificial
 viscosity with its energy budget, compression work, orbital advection).
 """
@@ -39,6 +41,7 @@ from .errors import ConfigError
 
 SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"],
           "disc-sg-patient": ["problem=disc", "sg=true", "self_gravity.planning=patient"],
+          "disc-sg-single": ["problem=disc", "sg=true", "self_gravity.precision=single"],
           # the full fragmentation step: self-gravity, beta cooling, AV (with its budget),
           # compression work, orbital advection
           "fragmentation": ["problem=fragmentation"]}

@@ -210,16 +210,28 @@ class PaddedConvolution:
     arrays). ``block`` = B columns (32: two (32, 2 rows) complex blocks stay in a 2 MB L2 at
     rows = 512); ``row_block`` = R rows (32: a (32, 1024) real and its (32, 513) spectrum,
     0.5 MB each). The scipy backend computes the same numbers with whole-array transforms.
+
+    ``dtype`` float64 (default) or float32: the precision of everything the convolution
+    holds and transforms (row buffers, heads, blocks, kernel spectra, output maps; complex64
+    with float32). ``fill`` then writes float32 rows and ``consume`` gets them; the kernel
+    spectra given to :meth:`set_kernels` are rounded once to it. In float32 FFTW's c2c runs
+    about twice as fast as in float64, its r2c and c2r hardly faster (measured here: 16
+    against 35 us for 16 c2c of 1024, 29 against 30 us for 32 r2c), and every block moves
+    half the bytes.
     """
 
     def __init__(self, provider: "FFTProvider", rows: int, ncols: int,
                  effort: str | None = None, block: int = 32, out_rows=None,
-                 row_block: int = 32):
+                 row_block: int = 32, dtype=np.float64):
         from .kernels import huge_page_zeros
         from .kernels.fft_blocks import block_products, gather_block, scatter_map
         self._gather, self._products, self._scatter = gather_block, block_products, \
             scatter_map
         self.rows, self.ncols = int(rows), int(ncols)
+        self.dtype = rdt = np.dtype(dtype)
+        if rdt not in (np.float64, np.float32):
+            raise ValueError(f"dtype={dtype!r}: float64 or float32")
+        self.cdtype = cdt = np.result_type(rdt, np.complex64)
         self.m = self.ncols // 2 + 1
         self.block = max(1, min(int(block), self.m))
         # column blocks of B wavenumbers, the last one narrower when B does not divide m
@@ -235,12 +247,12 @@ class PaddedConvolution:
         self.backend = provider.backend
         self._workers = provider.threads
         z = provider.zeros_aligned
-        self.head = z((self.rows, self.m), np.complex128)
-        self.head0 = z((self.out_rows[0], self.m), np.complex128)
+        self.head = z((self.rows, self.m), cdt)
+        self.head0 = z((self.out_rows[0], self.m), cdt)
         self.head1 = self.head if self.out_rows[1] <= self.rows else \
-            z((self.out_rows[1], self.m), np.complex128)
+            z((self.out_rows[1], self.m), cdt)
         self._outs = (self.head0, self.head1)
-        self._kt = [np.zeros((self.m, self.rows + 1), np.complex128) for _ in range(2)]
+        self._kt = [np.zeros((self.m, self.rows + 1), cdt) for _ in range(2)]
         self._parity = (1.0, 1.0)
         self._checked = [None, None]      # the parity each kernel's symmetry was checked for
         self._maps = [None, None]
@@ -266,7 +278,7 @@ class PaddedConvolution:
             for _ in range(nw):
                 # both in huge pages: the scatter reads B rows 16 kB apart for every output
                 # row, each on a 4 kB page of its own otherwise (gather 0.88 -> 0.75 ms a step)
-                ta, tb = (huge_page_zeros((self.block, 2 * self.rows), np.complex128)
+                ta, tb = (huge_page_zeros((self.block, 2 * self.rows), cdt)
                           for _ in range(2))
                 by_width = {}
                 for width in {wd for _, wd in self._col_blocks}:
@@ -278,7 +290,7 @@ class PaddedConvolution:
                 ta[...] = 0
                 tb[...] = 0
                 self._workers_blocks.append(by_width)
-                self._row_bufs.append(huge_page_zeros((self.row_block, self.ncols)))
+                self._row_bufs.append(huge_page_zeros((self.row_block, self.ncols), rdt))
 
             def row_plans(n, spec, direction):
                 """One plan per row block b of spec[:n], bound to worker b % nw's buffer."""
@@ -307,7 +319,7 @@ class PaddedConvolution:
         else:
             import scipy.fft
             self._sfft = scipy.fft
-            self._row_bufs = [np.zeros((self.row_block, self.ncols))]
+            self._row_bufs = [np.zeros((self.row_block, self.ncols), rdt)]
         self.n_workers = nw
         self.planning_time = time.perf_counter() - t0
 
@@ -363,8 +375,8 @@ class PaddedConvolution:
         the spectrum of a real filter (col[0], and col[ncols/2] for even ncols, real)."""
         n = self.out_rows[which]
         src = np.ascontiguousarray(src, dtype=np.int64)
-        wa, wb = (np.ascontiguousarray(w, dtype=np.float64) for w in (wa, wb))
-        col = np.ascontiguousarray(col, dtype=np.complex128)
+        wa, wb = (np.ascontiguousarray(w, dtype=self.dtype) for w in (wa, wb))
+        col = np.ascontiguousarray(col, dtype=self.cdtype)
         if src.shape != (n,) or wa.shape != (n,) or wb.shape != (n,):
             raise ValueError(f"output {which} has {n} rows: src, wa, wb need {n} values")
         if col.shape != (self.m,):
@@ -409,7 +421,7 @@ class PaddedConvolution:
 
     def forward_array(self, x: np.ndarray) -> None:
         """:meth:`forward` of a whole (rows, ncols) array (tests, diagnostics)."""
-        x = np.asarray(x, dtype=np.float64)
+        x = np.asarray(x, dtype=self.dtype)
         if x.shape != (self.rows, self.ncols):
             raise ValueError(f"input of shape {x.shape}, expected {(self.rows, self.ncols)}")
 
@@ -419,12 +431,12 @@ class PaddedConvolution:
 
     def _forward_scipy(self, fill) -> None:
         f, w = self._sfft, self._workers
-        x = np.empty((self.rows, self.ncols))
+        x = np.empty((self.rows, self.ncols), self.dtype)
         buf = self._row_bufs[0]
         for r0, r1 in self._row_blocks[self.rows]:
             fill(r0, r1, buf[:r1 - r0])
             x[r0:r1] = buf[:r1 - r0]
-        spec = np.zeros((2 * self.rows, self.m), np.complex128)
+        spec = np.zeros((2 * self.rows, self.m), self.cdtype)
         spec[:self.rows] = f.rfft(x, axis=1, workers=w)
         spec = f.fft(spec, axis=0, workers=w)
         ys = []
@@ -440,7 +452,7 @@ class PaddedConvolution:
         """Worker w's column blocks: w, w + n, w + 2n, ... (n workers)."""
         plans = self._workers_blocks[w]
         k0, k1 = self._kt
-        p0, p1 = self._parity
+        p0, p1 = (self.dtype.type(p) for p in self._parity)
         (s0, a0, b0, c0_), (s1, a1, b1, c1_) = self._maps
         h0, h1 = self._outs
         gather, products, scatter = self._gather, self._products, self._scatter
@@ -484,7 +496,7 @@ class PaddedConvolution:
         self._run(rows, sum(len(self._c2r[which]) for which, _ in outputs))
 
     def inverse(self, which: int) -> np.ndarray:
-        """The whole output ``which``, (out_rows[which], ncols), as a new array."""
+        """The whole output ``which``, (out_rows[which], ncols), as a new array (float64)."""
         out = np.empty((self.out_rows[which], self.ncols))
 
         def consume(f0, f1, buf):
@@ -573,11 +585,11 @@ class FFTProvider:
 
     def padded_convolution(self, rows: int, ncols: int, effort: str | None = None,
                            block: int = 32, out_rows=None,
-                           row_block: int = 32) -> PaddedConvolution:
+                           row_block: int = 32, dtype=np.float64) -> PaddedConvolution:
         """Two fixed-kernel convolutions of (rows, ncols) real data zero-padded to 2 rows
         (see the class). ``effort``: this plan's FFTW planner flag (default: the provider's)."""
         plan = PaddedConvolution(self, rows, ncols, self._effort(effort), block, out_rows,
-                                 row_block)
+                                 row_block, dtype)
         self._planned(plan)
         return plan
 

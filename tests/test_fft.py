@@ -59,15 +59,19 @@ def test_padded_plan_equals_plan_of_padded_array(shape, wisdom):
 @pytest.mark.parametrize("shape, block, row_block",
                          [((8, 12), 3, 3), ((6, 10), 32, 32), ((5, 9), 2, 2)])
 @pytest.mark.parametrize("extra", [1, -2])
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
 def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_block, extra,
-                                         wisdom):
+                                         dtype, wisdom):
     """Both products of the blocked convolution equal numpy's padded transforms (column and
     row blocks that divide their axis or not, and blocks wider than it; one or two workers),
     each through its own output map: rows + extra rows of a two-tap combination with a shift
     along phi for output 0, and rows - extra rows of a weight, reading up to the last data
     row, for output 1 (with extra = -2 output 1 has more rows than the data, so it needs its
     own head instead of sharing the input's); and a second call with new data gives the new
-    answer (no state left in the blocks)."""
+    answer (no state left in the blocks). In float32 too, to float32 round-off."""
+    # float32: 6e-8 a rounding, over a few butterfly levels, the kernels' rounding and the
+    # two-tap map: 2e-6 of the largest value (the measured errors are 1e-7 to 5e-7)
+    tol = ROUNDOFF if dtype == "float64" else 2e-6
     rows, ncols = shape
     m = ncols // 2 + 1
     rng = np.random.default_rng(8)
@@ -77,7 +81,8 @@ def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_blo
     kernels = [np.fft.rfftn(even), np.fft.rfftn(odd)]
     out_rows = (rows + extra, rows - extra)
     plan = FFTProvider(backend=backend, threads=threads, wisdom=wisdom).padded_convolution(
-        rows, ncols, block=block, out_rows=out_rows, row_block=row_block)
+        rows, ncols, block=block, out_rows=out_rows, row_block=row_block, dtype=dtype)
+    assert plan.head.dtype == np.result_type(dtype, np.complex64)
     with pytest.raises(ValueError, match="parity"):        # half storage needs the symmetry
         plan.set_kernels(np.fft.rfftn(tables[0]), kernels[1], parity=(1, -1))
     plan.set_kernels(*kernels, parity=(1, -1))
@@ -108,9 +113,9 @@ def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_blo
         # the shift: col = e^{-2 pi i n / ncols} is the spectrum of y[j - 1]
         ref0 = np.roll(wa[:, None] * ys[0][src] + wb[:, None] * ys[0][src + 1], 1, axis=1)
         got0, got1 = plan.inverse(0), plan.inverse(1)
-        assert np.abs(got0 - ref0).max() < ROUNDOFF * np.abs(ref0).max()
+        assert np.abs(got0 - ref0).max() < tol * np.abs(ref0).max()
         ref1 = w1[:, None] * ys[1][src1]
-        assert np.abs(got1 - ref1).max() < ROUNDOFF * np.abs(ref1).max()
+        assert np.abs(got1 - ref1).max() < tol * np.abs(ref1).max()
 
 
 @pytest.mark.parametrize("shape", [(8, 12), (5, 9), (6, 2)])

@@ -191,6 +191,33 @@ def test_fft_equals_direct_sum(grid, sigma, fft, kernel):
     assert abs(f.energy(sigma) / e_ref - 1) < EXACT
 
 
+# float32 round-off of the transforms and of the kernel spectra, over the ~log2(N) butterfly
+# levels: measured 2-3e-7 of the largest value at 48x96; 2e-6 leaves a margin of 7
+SINGLE = 2e-6
+
+
+@pytest.mark.parametrize("backend", ["pyfftw", "scipy"])
+@pytest.mark.parametrize("kernel", ["plummer", "symmetric"])
+def test_single_precision_equals_direct_sum(grid, sigma, fft, backend, kernel, tmp_path):
+    """precision=single: the direct sum to float32 round-off, and no better (the convolution
+    really runs in float32), with both backends; the field lands in float64 arrays."""
+    if backend == "pyfftw":
+        pytest.importorskip("pyfftw")
+    p = Params(kernel=kernel, precision="single")
+    f = SelfGravityField(grid, p, FFTProvider(backend=backend, wisdom=tmp_path / "w.json"))
+    gr, gp = f.compute_centres(sigma)
+    ref = direct_sum(grid, sigma, Params(kernel=kernel))
+    for got, want in ((gr, ref[0]), (gp, ref[1])):
+        assert got.dtype == np.float64
+        assert 1e-9 < rel(got, want) < SINGLE
+    out_r, out_p = np.zeros((grid.n, grid.nphi)), np.zeros((grid.n, grid.nphi))
+    f.compute(sigma, out_r, out_p)
+    d = SelfGravityField(grid, Params(kernel=kernel), fft)
+    dr, dp = np.zeros_like(out_r), np.zeros_like(out_p)
+    d.compute(sigma, dr, dp)
+    assert 1e-9 < rel(out_r, dr) < SINGLE and 1e-9 < rel(out_p, dp) < SINGLE
+
+
 def test_compensation_is_fargo_term(grid, sigma, fft):
     """Excluding the self cell = the sum over all cells + G Sigma du dphi / eps_hat."""
     p = Params()
@@ -287,6 +314,8 @@ def test_momentum(grid, sigma, fft):
     (dict(spacing="log"), Params(kernel="symmetric", h=0.9), "self_gravity.h"),
     (dict(spacing="log"), Params(h=-0.1), "self_gravity.h"),
     (dict(nphi=1, spacing="log"), Params(), "mode=axisymmetric"),
+    (dict(spacing="log"), Params(mode="axisymmetric", precision="single"), "mode=full"),
+    (dict(spacing="log"), Params(precision="half"), "precision"),
 ])
 def test_bad_input(kw, params, match, fft):
     kw = dict(dict(nphi=8), **kw)
@@ -320,7 +349,7 @@ def test_operator_adds_to_the_accumulators(grid, sigma, fft):
     assert e < 0 and e == op.field.energy(sigma)
     attrs = op.snapshot_attrs()
     assert attrs == {"self_gravity_kernel": "plummer", "self_gravity_mode": "full",
-                     "self_gravity_eps": pytest.approx(0.015), "self_gravity_h": 0.05}
+                     "self_gravity_precision": "double", "self_gravity_eps": pytest.approx(0.015), "self_gravity_h": 0.05}
     with pytest.raises(ConfigError, match="mode=axisymmetric"):
         SelfGravity(SimpleNamespace(grid=grid, eos=None, params=Params(), fft=fft,
                                     azimuthal=False, threads=1, gm=1.0))

@@ -33,6 +33,21 @@ def test_self_gravitating_disc_stays_in_equilibrium(run):
     assert np.ptp(hist["e_grav"]) < 1e-9 * abs(hist["e_grav"][0])
 
 
+def test_single_precision_disc_stays_in_equilibrium(run):
+    """self_gravity.precision=single: the balance is built with the float32 field, and a Sigma
+    that moves by less than float32 resolves gives that field bit for bit, so the disc stays
+    as steady as in double (the same 1e-8 bound, 2 orbits; measured ~1e-13 over 10)."""
+    s, sim = run(*SG_DISC, "self_gravity.precision=single", f"tmax={2 * ORBIT}",
+                 "io.history_every=100", name="single")
+    res = s["results"]
+    assert res["max_rel_sigma_change"] < 1e-8
+    assert res["max_vr_over_vk"] < 1e-10
+    snap = gridisc.load(s["outdir"])
+    assert snap.attrs["self_gravity_precision"] == "single"
+    sg = next(op for op in sim.solver.operators if op.name == "self_gravity")
+    assert sg.field._pr.dtype == np.float32
+
+
 def test_balance_without_self_gravity_is_not_steady(run):
     """The check above can fail: the same disc with its self-gravity left out of the balance
     (a hand-made initial state) moves at once."""

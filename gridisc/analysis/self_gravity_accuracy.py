@@ -115,16 +115,18 @@ def direct_sum(grid, sigma, params, *, mass=None, rows=None, cols=None, self_cel
 
 
 def kuzmin_errors(nr, *, eps_h=1.2, h=0.1, rmin=0.02, rmax=20.0, band=(0.1, 3.0),
-                  fft=None, n_eval=48, timing=False):
+                  fft=None, n_eval=48, timing=False, precision="double"):
     """Max relative errors of Pot and g_r at the centres with band[0] < r < band[1].
 
-    Returns dict(nr, nphi, du, err_pot, err_gr, seconds) (``seconds`` = the fastest of 7 ``compute``
-    calls after a warm-up, if ``timing``). nphi = nr (cells about square for rmax/rmin = 1000).
+    Returns dict(nr, nphi, du, err_pot, err_gr, seconds, gr) (``seconds`` = the fastest of 7
+    ``compute`` calls after a warm-up, if ``timing``; ``gr`` the g_r profile compared). nphi =
+    nr (cells about square for rmax/rmin = 1000). ``precision`` is self_gravity's: it changes
+    g_r (the convolution), not Pot (a float64 numpy diagnostic).
     """
     from ..grid import Grid
     from ..physics.self_gravity import Params, SelfGravityField
     g = Grid(nr, rmin, rmax, nphi=nr, spacing="log")
-    f = SelfGravityField(g, Params(eps_h=eps_h, h=h), fft)
+    f = SelfGravityField(g, Params(eps_h=eps_h, h=h, precision=precision), fft)
     sigma = np.repeat(kuzmin_sigma(g.r_c)[:, None], g.nphi, axis=1)
     gr, _ = f.compute_centres(sigma)
     pot = f.potential(sigma)
@@ -148,7 +150,21 @@ def kuzmin_errors(nr, *, eps_h=1.2, h=0.1, rmin=0.02, rmax=20.0, band=(0.1, 3.0)
             ts.append(time.perf_counter() - t0)
         seconds = min(ts)
     return dict(nr=nr, nphi=g.nphi, du=f.du, err_pot=float(err_pot), err_gr=float(err_gr),
-                seconds=seconds)
+                seconds=seconds, gr=gr[idx, 0] + g_in + g_out)
+
+
+def precision_table(sizes=(128, 256, 512, 1024), fft=None):
+    """Rows of (nr, the Kuzmin g_r error in double and in single, the largest difference of
+    the two g_r profiles relative to the largest |g_r|, and one ``compute`` in each): what
+    ``precision=single`` costs in accuracy against what the discretisation already costs."""
+    rows = []
+    for n in sizes:
+        d, s = (kuzmin_errors(n, fft=fft, timing=True, precision=p)
+                for p in ("double", "single"))
+        diff = float(np.abs(s["gr"] - d["gr"]).max() / np.abs(d["gr"]).max())
+        rows.append(dict(nr=n, err_double=d["err_gr"], err_single=s["err_gr"], diff=diff,
+                         ms_double=1e3 * d["seconds"], ms_single=1e3 * s["seconds"]))
+    return rows
 
 
 def orders(rows, key):
@@ -197,8 +213,17 @@ def time_compute(nr, nphi, *, threads=1, mode="full", wisdom=None, reps=10):
 
 
 def main(argv=None):
-    """``[out.png]``: the Kuzmin table (and figure); ``timing NRxNPHI [threads]``: the cost."""
+    """``[out.png]``: the Kuzmin table (and figure); ``timing NRxNPHI [threads]``: the cost;
+    ``precision``: double against single (:func:`precision_table`)."""
     argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["precision"]:
+        print("| nr x nphi | error g_r, double | error g_r, single | single - double | "
+              "one compute, double | single |")
+        print("| --- | --- | --- | --- | --- | --- |")
+        for r in precision_table():
+            print(f"| {r['nr']}x{r['nr']} | {r['err_double']:.3e} | {r['err_single']:.3e} | "
+                  f"{r['diff']:.1e} | {r['ms_double']:.1f} ms | {r['ms_single']:.1f} ms |")
+        return
     if argv[:1] == ["timing"]:
         nr, nphi = (int(x) for x in argv[1].split("x"))
         threads = int(argv[2]) if len(argv) > 2 else 1

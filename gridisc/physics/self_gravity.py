@@ -45,6 +45,15 @@ mean <S_r>_phi against the ring kernel K_0(k) = sum_j K_r(k, j) over n_k azimuth
 1D grid. For nphi > 1 it equals the azimuthal mean of the ``full`` field of the ring-averaged
 Sigma, to round-off. g_phi = 0.
 
+Precision ``single`` (full mode): the convolution (S_r rows, their spectra, the column blocks,
+the kernel spectra, the output maps) is float32/complex64; the kernel tables are computed and
+transformed in float64 and rounded once, and the face values are stored into the float64
+accelerations. The error against the direct sum is then float32 round-off, ~3e-7 of the
+largest field at 48x96 (``double``: ~1e-14), far below the discretisation error of the field
+(1e-4 to 1e-3 against the Kuzmin disc); FFTW's float32 c2c runs twice as fast and every block
+moves half the bytes. A Sigma that changes by less than float32 resolves gives the same field
+bit for bit, so a steady disc stays steady (the equilibrium test holds at the same 1e-13).
+
 Faces: see :func:`face_maps` (g_r linear in r between the two neighbouring centres,
 extrapolated at the boundary faces i0, i1; g_phi the mean of the two neighbouring cells; ghost
 faces 0). Both are linear along the rows and the azimuthal filter is diagonal in the azimuthal
@@ -73,6 +82,7 @@ log = logging.getLogger(__name__)
 KERNELS = ("plummer", "symmetric")
 MODES = ("full", "axisymmetric")
 PLANNING = ("measure", "patient")
+PRECISIONS = ("double", "single")
 CHI_H_MAX = 0.6472 / 0.7543     # chi = 0.6472 h - 0.7543 h^2 > 0 needs h below this
 
 
@@ -91,6 +101,11 @@ class Params:
                           "measure (about 1 s cold at 512x1024) or patient (about 40 s cold, "
                           "then free from the saved wisdom; compute measured 13-17 % faster)",
                           choices=PLANNING)
+    precision: str = param("double", "floating point of the full-mode convolution: double "
+                           "(the direct sum to ~1e-14) or single (float32 transforms and "
+                           "kernel spectra: the direct sum to ~3e-7 of the largest field, "
+                           "a quarter to a third cheaper at 512x1024)",
+                           choices=PRECISIONS)
     h: float = param(0.05, "the one disc aspect ratio in eps_hat = eps_h h and in the "
                      "symmetric kernel's lam, chi; a scene sets it from its reference aspect "
                      "ratio", lo=0.0, lo_open=True)
@@ -103,6 +118,7 @@ class Params:
                              lo=0.0)
 
 
+_DTYPES = {"double": np.float64, "single": np.float32}
 _WARNED_RATIOS: set = set()      # rmax/rmin ratios the symmetric kernel has warned about
 
 
@@ -134,6 +150,12 @@ def validate(grid, p: Params) -> None:
     if p.kernel == "symmetric" and not p.h < CHI_H_MAX:
         raise ConfigError(f"self_gravity.h={p.h} gives chi <= 0 for kernel=symmetric: set "
                           f"self_gravity.h to the disc aspect ratio (0 < h < {CHI_H_MAX:.3f})")
+    if p.precision not in PRECISIONS:
+        raise ConfigError(f"self_gravity.precision={p.precision!r} is not one of "
+                          f"{', '.join(PRECISIONS)}")
+    if p.precision == "single" and p.mode != "full":
+        raise ConfigError("self_gravity.precision=single needs self_gravity.mode=full (the "
+                          "axisymmetric mode's 1D transforms are always double)")
     if p.mode == "full" and grid.nphi == 1:
         raise ConfigError("self_gravity.mode=full needs grid.nphi > 1: set "
                           "self_gravity.mode=axisymmetric on a 1D grid")
@@ -236,7 +258,8 @@ class SelfGravityField:
         t0 = self.fft.planning_time
         if self.full:       # one forward transform for both components (see the docstring)
             self._pr = self.fft.padded_convolution(nr, nphi, "FFTW_" + params.planning.upper(),
-                                                   out_rows=(nr + 1, nr))
+                                                   out_rows=(nr + 1, nr),
+                                                   dtype=_DTYPES[params.precision])
             self._face_maps = face_maps(self.w_r_out, grid.r_c, grid.r_f, i0, i1, nphi)
             self._centre_maps = centre_maps(self.w_r_out, nphi)
             for which, mp in enumerate(self._face_maps):
@@ -578,6 +601,7 @@ class SelfGravity(Operator):
     def snapshot_attrs(self):
         p = self.params
         return {"self_gravity_kernel": p.kernel, "self_gravity_mode": p.mode,
+                "self_gravity_precision": p.precision,
                 "self_gravity_eps": self.field.eps_hat, "self_gravity_h": self.field.h}
 
     def run_state(self):
