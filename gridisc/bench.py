@@ -25,7 +25,8 @@ numba cache loads stay out of the timings); ``disc-sg-patient`` plans them with 
 ``disc-sg-single`` computes the convolution in float32 (``self_gravity.precision=single``:
 the direct sum to ~3e-7 of the field instead of ~1e-14);
 ``fragmentation`` is the full step of that scene (self-gravity, beta cooling, artificial
-viscosity with its energy budget, compression work, orbital advection).
+viscosity with its energy budget, compression work, orbital advection), and
+``fragmentation-single`` the same with ``self_gravity.precision=single``.
 """
 from __future__ import annotations
 
@@ -44,7 +45,8 @@ SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"],
           "disc-sg-single": ["problem=disc", "sg=true", "self_gravity.precision=single"],
           # the full fragmentation step: self-gravity, beta cooling, AV (with its budget),
           # compression work, orbital advection
-          "fragmentation": ["problem=fragmentation"]}
+          "fragmentation": ["problem=fragmentation"],
+          "fragmentation-single": ["problem=fragmentation", "self_gravity.precision=single"]}
 
 
 @njit(cache=True, parallel=True)
@@ -234,7 +236,7 @@ def main(argv: list[str]) -> int:
                 print(f"  {e['scene']} {nr}x{nphi} threads={t}: "
                       f"{e['cell_updates_per_s'] / 1e6:.1f} M cell updates/s", flush=True)
     print()
-    print(f"{'scene':>15} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'median':>7} "
+    print(f"{'scene':>20} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'median':>7} "
           f"{'GB/s':>6} {'of triad':>8} {'sg':>4} {'hist ms':>8}  shares")
     for e in entries:
         shares = ", ".join(f"{k} {v:.0%}" for k, v in e["shares"].items() if v >= 0.01)
@@ -242,7 +244,7 @@ def main(argv: list[str]) -> int:
         sg = f"{sg:4.0%}" if sg is not None else f"{'-':>4}"
         hist = e["history_row_seconds"]
         hist = f"{hist * 1e3:8.1f}" if hist is not None else f"{'-':>8}"
-        print(f"{e['scene']:>15} {e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
+        print(f"{e['scene']:>20} {e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
               f"{e['cell_updates_per_s'] / 1e6:8.1f} {e['seconds_per_step'] * 1e3:8.2f} "
               f"{e['median_seconds_per_step'] * 1e3:7.2f} "
               f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg} {hist}  "

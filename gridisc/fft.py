@@ -185,7 +185,7 @@ class PaddedConvolution:
     ``rows``). Then:
 
     - ``forward(fill)``: for each block of R data rows [r0, r1): ``fill(r0, r1, buf)`` writes
-      those rows of the input into ``buf`` (a (r1 - r0, ncols) float64 array in cache), and
+      those rows of the input into ``buf`` (a (r1 - r0, ncols) array of ``dtype``, in cache), and
       an r2c along axis 1 puts their spectra into ``head`` (rows, m); then, for each block of
       B wavenumber columns: gather (transposed, zero padding added), c2c along the padded
       axis, the products with k0 and k1, two inverse c2c, and scatter through the output maps

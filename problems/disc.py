@@ -64,6 +64,7 @@ def DEFAULTS(params):
 
 def initial_state(grid, params, eos, ctx):
     from gridisc.physics.point_mass import point_mass_acceleration
+    from gridisc.physics.self_gravity import check_seed
     r = grid.r_cells
     gm = ctx.gm
     sigma = params.sigma0 * r ** -params.p
@@ -77,6 +78,8 @@ def initial_state(grid, params, eos, ctx):
         gr = gr + g_sg
         w_target = w_target - r * 0.5 * (g_sg + np.append(g_sg[1:], g_sg[-1]))
     vphi = balanced_vphi(grid, sigma, e, gr, eos.gamma, grid.omega_frame, w_target)
+    if params.sg:
+        check_seed(ctx.config.self_gravity, params.noise)
     sigma2, e2 = noisy_rings(sigma, e, grid.nphi, params.noise, ctx.rng)
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
 

@@ -262,6 +262,7 @@ def _field_of(sol):
 def initial_state(grid, params, eos, ctx):
     from gridisc.equilibrium import balanced_vphi, noisy_rings, self_gravity_of
     from gridisc.physics.point_mass import point_mass_acceleration
+    from gridisc.physics.self_gravity import check_seed
     r = grid.r_cells
     gm = ctx.gm
     sigma = sigma0(params) * r ** -params.p
@@ -279,6 +280,7 @@ def initial_state(grid, params, eos, ctx):
         raise ConfigError(f"problem fragmentation: no rotating equilibrium at r = "
                           f"{grid.r_c[grid.i0 + i]:.3g} (pressure exceeds gravity): lower "
                           f"q_out or m_disc")
+    check_seed(ctx.config.self_gravity, params.noise)
     sigma2, e2 = noisy_rings(sigma, e, grid.nphi, params.noise, ctx.rng)
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
 

@@ -70,7 +70,7 @@ def test_padded_convolution_equals_numpy(backend, threads, shape, block, row_blo
     own head instead of sharing the input's); and a second call with new data gives the new
     answer (no state left in the blocks). In float32 too, to float32 round-off."""
     # float32: 6e-8 a rounding, over a few butterfly levels, the kernels' rounding and the
-    # two-tap map: 2e-6 of the largest value (the measured errors are 1e-7 to 5e-7)
+    # two-tap map: 2e-6 of the largest value (the measured errors are 8e-8 to 5e-7)
     tol = ROUNDOFF if dtype == "float64" else 2e-6
     rows, ncols = shape
     m = ncols // 2 + 1

@@ -349,7 +349,8 @@ def test_operator_adds_to_the_accumulators(grid, sigma, fft):
     assert e < 0 and e == op.field.energy(sigma)
     attrs = op.snapshot_attrs()
     assert attrs == {"self_gravity_kernel": "plummer", "self_gravity_mode": "full",
-                     "self_gravity_precision": "double", "self_gravity_eps": pytest.approx(0.015), "self_gravity_h": 0.05}
+                     "self_gravity_precision": "double",
+                     "self_gravity_eps": pytest.approx(0.015), "self_gravity_h": 0.05}
     with pytest.raises(ConfigError, match="mode=axisymmetric"):
         SelfGravity(SimpleNamespace(grid=grid, eos=None, params=Params(), fft=fft,
                                     azimuthal=False, threads=1, gm=1.0))

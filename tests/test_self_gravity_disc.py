@@ -48,6 +48,23 @@ def test_single_precision_disc_stays_in_equilibrium(run):
     assert sg.field._pr.dtype == np.float32
 
 
+@pytest.mark.parametrize("noise, warned", [(1e-6, True), (1e-3, False)])
+def test_single_precision_warns_of_small_seeds(tmp_path, caplog, noise, warned):
+    """precision=single with a seed too small for its round-off says so (one line); a seed
+    of 1e-3 does not."""
+    import logging
+
+    from gridisc.simulation import Simulation
+    cfg = resolve(parse_argv(SG_DISC[:2] + ["nr=16", "nphi=32", "self_gravity.precision=single",
+                                            f"noise={noise}", f"outdir={tmp_path / 'o'}"]))
+    with caplog.at_level(logging.WARNING):
+        Simulation(cfg)
+    hits = [r.getMessage() for r in caplog.records if "precision=single" in r.getMessage()]
+    assert bool(hits) == warned
+    if warned:
+        assert "precision=double" in hits[0] and "\n" not in hits[0]
+
+
 def test_balance_without_self_gravity_is_not_steady(run):
     """The check above can fail: the same disc with its self-gravity left out of the balance
     (a hand-made initial state) moves at once."""

@@ -51,8 +51,11 @@ transformed in float64 and rounded once, and the face values are stored into the
 accelerations. The error against the direct sum is then float32 round-off, ~3e-7 of the
 largest field at 48x96 (``double``: ~1e-14), far below the discretisation error of the field
 (1e-4 to 1e-3 against the Kuzmin disc); FFTW's float32 c2c runs twice as fast and every block
-moves half the bytes. A Sigma that changes by less than float32 resolves gives the same field
-bit for bit, so a steady disc stays steady (the equilibrium test holds at the same 1e-13).
+moves half the bytes. The round-off is relative to the *largest* field: the field of a
+perturbation of relative amplitude A is accurate to about 5e-8/A of itself (so single is for
+seeds of 1e-4 and more; the disc scenes warn below, :func:`check_seed`). A steady disc stays
+steady (the equilibrium test holds at the same ~1e-13: the balance is built with the float32
+field, and a Sigma that moves by ~1e-13 nearly always rounds to the same float32 rows).
 
 Faces: see :func:`face_maps` (g_r linear in r between the two neighbouring centres,
 extrapolated at the boundary faces i0, i1; g_phi the mean of the two neighbouring cells; ghost
@@ -104,7 +107,8 @@ class Params:
     precision: str = param("double", "floating point of the full-mode convolution: double "
                            "(the direct sum to ~1e-14) or single (float32 transforms and "
                            "kernel spectra: the direct sum to ~3e-7 of the largest field, "
-                           "a quarter to a third cheaper at 512x1024)",
+                           "so for perturbations of 1e-4 and more; self-gravity about 28 % "
+                           "cheaper at 512x1024)",
                            choices=PRECISIONS)
     h: float = param(0.05, "the one disc aspect ratio in eps_hat = eps_h h and in the "
                      "symmetric kernel's lam, chi; a scene sets it from its reference aspect "
@@ -159,6 +163,21 @@ def validate(grid, p: Params) -> None:
     if p.mode == "full" and grid.nphi == 1:
         raise ConfigError("self_gravity.mode=full needs grid.nphi > 1: set "
                           "self_gravity.mode=axisymmetric on a 1D grid")
+
+
+# below this seed amplitude the float32 field of the perturbation is off by more than ~1e-3
+# of itself (its round-off is ~3e-7 of the largest field; measured for an m = 2 perturbation
+# of amplitude A: 4e-6 at A = 1e-2, 5e-4 at 1e-4, 4e-2 at 1e-6)
+SINGLE_MIN_SEED = 1e-4
+
+
+def check_seed(params: Params, noise: float) -> None:
+    """Warn (one line) when a scene seeds perturbations too small for precision=single."""
+    if params.precision == "single" and 0.0 < noise < SINGLE_MIN_SEED:
+        log.warning("self_gravity.precision=single: its round-off (~3e-7 of the largest field) "
+                    "is ~%.0e of the field of a noise=%g perturbation: use "
+                    "self_gravity.precision=double for small-amplitude studies",
+                    5e-8 / noise, noise)
 
 
 _NO_RING = np.zeros(0)
