@@ -253,7 +253,8 @@ class PaddedConvolution:
             z((self.out_rows[1], self.m), cdt)
         self._outs = (self.head0, self.head1)
         self._kt = [np.zeros((self.m, self.rows + 1), cdt) for _ in range(2)]
-        self._parity = (1.0, 1.0)
+        # the kernels' parities, as scalars of the dtype (so the block products stay in it)
+        self._parity = (self.dtype.type(1.0), self.dtype.type(1.0))
         self._checked = [None, None]      # the parity each kernel's symmetry was checked for
         self._maps = [None, None]
         for which in (0, 1):
@@ -347,7 +348,7 @@ class PaddedConvolution:
         kt = self._kt[which]
         np.multiply(k[:rows + 1].T, scale, out=kt[:self.m])
         par = list(self._parity)
-        par[which] = float(parity)
+        par[which] = self.dtype.type(parity)
         self._parity = tuple(par)
 
     def set_kernels_from_sum(self, z: np.ndarray, scale: float = 1.0) -> None:
@@ -365,7 +366,7 @@ class PaddedConvolution:
             raise ValueError(f"kernel spectrum of shape {z.shape}, expected "
                              f"{(2 * self.rows, self.m)}")
         split_sum_spectrum(z, float(scale), self._kt[0], self._kt[1])
-        self._parity = (1.0, -1.0)
+        self._parity = (self.dtype.type(1.0), self.dtype.type(-1.0))
         self._checked = [1, -1]
 
     def set_output_map(self, which: int, src, wa, wb, col) -> None:
@@ -452,7 +453,7 @@ class PaddedConvolution:
         """Worker w's column blocks: w, w + n, w + 2n, ... (n workers)."""
         plans = self._workers_blocks[w]
         k0, k1 = self._kt
-        p0, p1 = (self.dtype.type(p) for p in self._parity)
+        p0, p1 = self._parity
         (s0, a0, b0, c0_), (s1, a1, b1, c1_) = self._maps
         h0, h1 = self._outs
         gather, products, scatter = self._gather, self._products, self._scatter
