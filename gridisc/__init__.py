@@ -14,7 +14,7 @@ _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 __version__ = "0.1.0"
 
-from .errors import ConfigError, GridiscError, OutputError, PhysicalStateError  # noqa: E402
+from gridisc.errors import ConfigError, GridiscError, OutputError, PhysicalStateError  # noqa: E402
 
 _LAZY = {"load": ".io", "load_history": ".history", "to_xarray": ".interop", "to_yt": ".interop"}
 
@@ -63,8 +63,8 @@ def code_version() -> str:
 
 def run(args: list[str] | dict | None = None, progress=None):
     """Run a scene from ``key=value`` words (or a dict); returns the summary dict."""
-    from .config import resolve, parse_argv
-    from .simulation import Simulation
+    from gridisc.config import resolve, parse_argv
+    from gridisc.simulation import Simulation
     if isinstance(args, dict):
         args = [f"{k}={v}" for k, v in args.items()]
     cfg = resolve(parse_argv(list(args or [])))

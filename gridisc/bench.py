@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"],
           "disc-sg-patient": ["problem=disc", "sg=true", "self_gravity.planning=patient"],
@@ -70,7 +70,7 @@ def stream_triad(threads: int, n: int = 1 << 24, repeat: int = 5) -> float:
 
 
 def _parse(argv: list[str]) -> dict:
-    from .words import parse_words, split_list
+    from gridisc.words import parse_words, split_list
     opts = parse_words(argv, {"sizes": "256x512,512x1024,1024x2048", "threads": "1",
                               "scenes": "disc",
                               "steps": "20", "warmup": "3", "outdir": ""}, where="bench")
@@ -102,9 +102,9 @@ class _SceneTimer:
     operator timed (so that several scenes can be interleaved step by step)."""
 
     def __init__(self, nr: int, nphi: int, threads: int, scene: str):
-        from . import problems
-        from .config import parse_argv, resolve
-        from .solvers import ZeusSolver
+        from gridisc import problems
+        from gridisc.config import parse_argv, resolve
+        from gridisc.solvers import ZeusSolver
         cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
                                   f"threads={threads}", "outdir=unused"]))
         self.solver = ZeusSolver(cfg, problems.get(cfg.problem))
@@ -213,7 +213,7 @@ def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int,
 
 def main(argv: list[str]) -> int:
     if argv[:1] == ["startup"]:           # start-up times: gridisc/startup_bench.py
-        from .startup_bench import main as startup_main
+        from gridisc.startup_bench import main as startup_main
         return startup_main(argv[1:])
     opts = _parse(argv)
     out = Path(opts["outdir"] or f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
@@ -222,7 +222,7 @@ def main(argv: list[str]) -> int:
     except OSError as exc:
         raise ConfigError(f"bench: outdir {out} cannot be written: {exc.strerror}") from None
     import numba
-    from . import code_version
+    from gridisc import code_version
     stream = {t: stream_triad(t) for t in sorted(set(opts["threads"]))}
     numba.set_num_threads(1)
     entries = []

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 KINDS = ("reflecting", "outflow", "open", "fixed")
 

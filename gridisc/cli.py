@@ -103,10 +103,10 @@ def compile_notice(stream=None):
 
 def _markdown_parameters() -> str:
     """Every schema as markdown: the source of docs/parameters.md."""
-    from .config import CORE_SECTIONS, describe_markdown
-    from .physics import REGISTRY
-    from .problems import available, get
-    from .solvers import HllcSection
+    from gridisc.config import CORE_SECTIONS, describe_markdown
+    from gridisc.physics import REGISTRY
+    from gridisc.problems import available, get
+    from gridisc.solvers import HllcSection
     out = ["# Parameters", "",
            "Generated from the schemas by `python -m gridisc describe --markdown`; "
            "`python -m gridisc describe problem=<name>` shows the active keys of one scene "
@@ -125,7 +125,7 @@ def _markdown_parameters() -> str:
 def _markdown_problems() -> str:
     """The problem catalogue, docs/problems.md, from the shipped scenes' docstrings and
     declarations (``python -m gridisc list --markdown``)."""
-    from .problems import builtin_dir, get, available
+    from gridisc.problems import builtin_dir, get, available
     out = ["# Problems", "",
            "Generated from the scenes' docstrings and declarations by "
            "`python -m gridisc list --markdown > docs/problems.md`. "
@@ -172,8 +172,8 @@ def _main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     argv = list(sys.argv[1:] if argv is None else argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    from .errors import ConfigError, GridiscError, OutputError, PhysicalStateError
-    from .commands import COMMANDS, command_help, usage
+    from gridisc.errors import ConfigError, GridiscError, OutputError, PhysicalStateError
+    from gridisc.commands import COMMANDS, command_help, usage
     if argv and argv[0] in ("-h", "--help", "help"):
         print(usage())
         return 0
@@ -188,28 +188,28 @@ def _main(argv: list[str] | None = None) -> int:
             print(_markdown_problems())
             return 0
         if cmd == "list":
-            from .problems import available, builtin_dir, doc_line
+            from gridisc.problems import available, builtin_dir, doc_line
             for name, path in available().items():
                 where = "" if path.parent.resolve() == builtin_dir().resolve() else \
                     f"  [{path}]"
                 print(f"{name:<12} {doc_line(path)}{where}")
             return 0
         if cmd == "describe" and "--errors" in argv:
-            from .error_cases import markdown
+            from gridisc.error_cases import markdown
             print(markdown())
             return 0
         if cmd == "describe" and "--markdown" in argv:
             print(_markdown_parameters())
             return 0
         if cmd == "describe":
-            from .config import describe, parse_argv, resolve
+            from gridisc.config import describe, parse_argv, resolve
             cfg = resolve(parse_argv(argv))
             print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}\n")
             print(describe(cfg))
             return 0
         if cmd == "run":
-            from .config import parse_argv, resolve
-            from .simulation import Simulation
+            from gridisc.config import parse_argv, resolve
+            from gridisc.simulation import Simulation
             cfg = resolve(parse_argv(argv))
             with compile_notice():
                 sim = Simulation(cfg)
@@ -221,7 +221,7 @@ def _main(argv: list[str] | None = None) -> int:
             _print_results(summary)
             return 0
         if cmd in ("study", "bench", "sweep", "plot"):
-            from . import commands
+            from gridisc import commands
             return commands.dispatch(cmd, argv)
         print(f"error: unknown command {cmd!r}; commands: {', '.join(COMMANDS)} "
               f"(python -m gridisc --help)", file=sys.stderr)

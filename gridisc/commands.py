@@ -6,7 +6,7 @@ prints that command's own page (its module docstring).
 """
 from __future__ import annotations
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 # name -> (the words it takes, what it does, the module whose docstring is its --help page)
 COMMANDS = {
@@ -50,13 +50,13 @@ def command_help(cmd: str) -> str:
 
 def dispatch(cmd: str, argv: list[str]) -> int:
     if cmd == "bench":
-        from .bench import main as bench_main
+        from gridisc.bench import main as bench_main
         return bench_main(argv)
     if cmd == "sweep":
-        from .sweep import main as sweep_main
+        from gridisc.sweep import main as sweep_main
         return sweep_main(argv)
     if cmd == "plot":
-        from .analysis.run_plots import main as plot_main
+        from gridisc.analysis.run_plots import main as plot_main
         return plot_main(argv)
     if cmd == "study":
         if not argv or "=" in argv[0]:
@@ -64,7 +64,7 @@ def dispatch(cmd: str, argv: list[str]) -> int:
                               "studies: entropy")
         name, rest = argv[0], argv[1:]
         if name == "entropy":
-            from .analysis.entropy_study import main as study_main
+            from gridisc.analysis.entropy_study import main as study_main
             return study_main(rest)
         raise ConfigError(f"unknown study {name!r}; studies: entropy")
     raise ConfigError(f"unknown command {cmd!r}")

@@ -21,8 +21,8 @@ import typing
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError
-from .params import default_of, fields_of, param
+from gridisc.errors import ConfigError
+from gridisc.params import default_of, fields_of, param
 
 SOLVERS = ("zeus", "hllc", "exact")
 BOUNDARIES = ("reflecting", "outflow", "open", "fixed")
@@ -166,7 +166,7 @@ def _toml_value(v: Any) -> str:
 def parse_argv(args: list[str]) -> list[tuple[str, str]]:
     """Split ``key=value`` words; anything else, or a key given twice (except ``config=``,
     whose files stack), is an error. The one word parser is :mod:`gridisc.words`."""
-    from .words import split_words
+    from gridisc.words import split_words
     return split_words(args)
 
 
@@ -334,8 +334,8 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
     ``argv_pairs`` are the command-line ``(key, value)`` words. ``base_layer`` (used on restart)
     is a flat {"section.key": value} dict that replaces defaults, problem defaults and file.
     """
-    from . import problems as problem_registry
-    from .solvers import active_sections, check_requirements, check_slots, sort_by_slot
+    from gridisc import problems as problem_registry
+    from gridisc.solvers import active_sections, check_requirements, check_slots, sort_by_slot
 
     cli = [(k, v) for k, v in argv_pairs if k != "config"]
     files = [v for k, v in argv_pairs if k == "config"]
@@ -433,7 +433,7 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
 def restart_layer(path: str) -> tuple[dict[str, Any], str]:
     """Restart policy, first half: the snapshot's configuration replaces the defaults, the
     scene's DEFAULTS and any file (reads the snapshot: the one file access of resolve)."""
-    from .io import load
+    from gridisc.io import load
     snap = load(path)
     layer = {k: v for k, v in snap.config_values().items()
              if k not in ("run.restart", "run.outdir", "run.overwrite")}

@@ -33,7 +33,7 @@ class Case:
 
 # -- setups: files a case needs -------------------------------------------------------------
 def _finished_run(tmp_path: Path, name: str = "src", *words: str) -> Path:
-    from .cli import main
+    from gridisc.cli import main
     out = tmp_path / name
     if not out.exists():
         code = main(["problem=shock", "nr=50", "tmax=0.05", "dt_out=0.025", *words,

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -223,8 +223,8 @@ class PaddedConvolution:
     def __init__(self, provider: "FFTProvider", rows: int, ncols: int,
                  effort: str | None = None, block: int = 32, out_rows=None,
                  row_block: int = 32, dtype=np.float64):
-        from .kernels import huge_page_zeros
-        from .kernels.fft_blocks import block_products, gather_block, scatter_map
+        from gridisc.kernels import huge_page_zeros
+        from gridisc.kernels.fft_blocks import block_products, gather_block, scatter_map
         self._gather, self._products, self._scatter = gather_block, block_products, \
             scatter_map
         self.rows, self.ncols = int(rows), int(ncols)
@@ -361,7 +361,7 @@ class PaddedConvolution:
 
         one transform of the sum instead of one per table (parities (+1, -1), exact by
         construction). ``z`` is only read."""
-        from .kernels.fft_blocks import split_sum_spectrum
+        from gridisc.kernels.fft_blocks import split_sum_spectrum
         if z.shape != (2 * self.rows, self.m):
             raise ValueError(f"kernel spectrum of shape {z.shape}, expected "
                              f"{(2 * self.rows, self.m)}")

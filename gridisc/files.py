@@ -20,7 +20,7 @@ import re
 import tempfile
 from pathlib import Path
 
-from .errors import OutputError
+from gridisc.errors import OutputError
 
 log = logging.getLogger("gridisc")
 

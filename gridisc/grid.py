@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 
 class Grid:

@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import GridiscError
-from .files import atomic_write_text, output_error
+from gridisc.errors import GridiscError
+from gridisc.files import atomic_write_text, output_error
 
 log = logging.getLogger("gridisc")
 

@@ -18,9 +18,9 @@ import math
 
 import numpy as np
 
-from .errors import ConfigError, PhysicalStateError
-from .kernels.azimuthal import compute_rate_2d
-from .kernels.radial import compute_rate_radial, compute_rate_radial_rows
+from gridisc.errors import ConfigError, PhysicalStateError
+from gridisc.kernels.azimuthal import compute_rate_2d
+from gridisc.kernels.radial import compute_rate_radial, compute_rate_radial_rows
 
 SOURCE_SLOTS = ("self_gravity", "point_mass", "indirect_term", "forces",
                 "artificial_viscosity", "compression_work", "beta_cooling")
@@ -49,7 +49,7 @@ class Timestep:
     """
 
     def __init__(self, grid, eos, cfl, operators, comm=None):
-        from .physics.base import SerialComm
+        from gridisc.physics.base import SerialComm
         self.grid, self.eos, self.cfl = grid, eos, cfl
         self.comm = comm if comm is not None else SerialComm()
         terms = {t for op in operators for t in op.rate_terms}

@@ -20,11 +20,11 @@ import os
 
 import numpy as np
 
-from .errors import GridiscError
+from gridisc.errors import GridiscError
 
 
 def _snapshot(snapshot):
-    from .io import Snapshot, load
+    from gridisc.io import Snapshot, load
     return snapshot if isinstance(snapshot, Snapshot) else load(snapshot)
 
 
@@ -73,7 +73,7 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
         import xarray as xr
     except ImportError:
         raise GridiscError("to_xarray needs xarray: pip install xarray") from None
-    from .io import CENTRINGS, FIELD_ATTRS, _COORD_ATTRS
+    from gridisc.io import CENTRINGS, FIELD_ATTRS, _COORD_ATTRS
     snap = _snapshot(snapshot)
     g = snap.grid
     coords = {"r": g["r_centres"], "phi": g["phi_centres"], "r_edge": g["r_faces"],

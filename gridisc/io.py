@@ -37,10 +37,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import GridiscError
-from .files import (atomic_write_bytes, atomic_write_text, clean_stale_temporaries,  # noqa: F401
-                    output_error)
-from .history import History, load_history, read_history  # noqa: F401
+from gridisc.errors import GridiscError
+from gridisc.files import atomic_write_bytes, atomic_write_text, clean_stale_temporaries, output_error
+from gridisc.history import History, load_history, read_history  # noqa: F401
 
 FORMAT = "gridisc-snapshot"
 FORMAT_VERSION = 2

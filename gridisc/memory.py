@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 NG = 2                      # radial ghost cells per side (gridisc.grid.Grid.ng)
 

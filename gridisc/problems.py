@@ -35,7 +35,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 
 def builtin_dir() -> Path:

@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 STAMP = "run_stamp.json"
 CONNECT_TIMEOUT_S = 10.0      # how long engine=dask waits for scheduler=ADDRESS to answer
@@ -62,7 +62,7 @@ class RunResult:
 
 
 def _one_line(exc: BaseException) -> str:
-    from .errors import GridiscError
+    from gridisc.errors import GridiscError
     text = (str(exc).strip().splitlines() or [""])[0]
     return text if isinstance(exc, GridiscError) else f"{type(exc).__name__}: {text}"
 
@@ -93,7 +93,7 @@ def execute(words: list[str], outdir: str, version: str) -> dict:
         return {"status": "failed", "summary": summary, "error": _one_line(exc),
                 "elapsed_s": time.perf_counter() - t0}
     elapsed = time.perf_counter() - t0
-    from .io import atomic_write_text
+    from gridisc.io import atomic_write_text
     atomic_write_text(out / STAMP, json.dumps({"words": list(words), "gridisc_version": version,
                                                 "elapsed_s": elapsed}) + "\n")
     return {"status": "ok", "summary": summary, "error": None, "elapsed_s": elapsed}
@@ -266,7 +266,7 @@ def run_specs(specs: list[RunSpec], root: Path, executor: cf.Executor | Engine, 
     One progress line per finished run: done/total (reused runs count as done), its status,
     steps and time, the campaign's elapsed time and an ETA from the runs finished so far.
     """
-    from . import code_version
+    from gridisc import code_version
     engine = executor if isinstance(executor, Engine) else None
     ex = engine.executor if engine else executor
     root = Path(root).resolve()

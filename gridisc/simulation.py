@@ -30,12 +30,12 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from . import code_version
-from . import problems as problem_registry
-from .config import RESTART_MAY_CHANGE, Config, default_outdir
-from .errors import ConfigError, GridiscError, OutputError, PhysicalStateError
-from .io import History, load, read_history, write_json, write_snapshot, atomic_write_text
-from .solvers import make_solver
+from gridisc import code_version
+from gridisc import problems as problem_registry
+from gridisc.config import RESTART_MAY_CHANGE, Config, default_outdir
+from gridisc.errors import ConfigError, GridiscError, OutputError, PhysicalStateError
+from gridisc.io import History, load, read_history, write_json, write_snapshot, atomic_write_text
+from gridisc.solvers import make_solver
 
 log = logging.getLogger("gridisc")
 
@@ -228,7 +228,7 @@ class Simulation:
             probe = out / ".gridisc-write-test"
             probe.write_text("ok")
             probe.unlink()
-            from .io import clean_stale_temporaries     # what a killed write (kill -9) left
+            from gridisc.io import clean_stale_temporaries     # what a killed write (kill -9) left
             clean_stale_temporaries(out)
         except OSError as exc:
             raise ConfigError(f"outdir {out} cannot be written: {exc.strerror or exc}") from None

@@ -13,17 +13,17 @@ from typing import Any
 
 import numpy as np
 
-from .boundaries import RadialBoundaries
-from .config import CORE_SECTIONS
-from .eos import IdealGas
-from .errors import ConfigError, GridiscError
-from .grid import Grid
-from .integrator import SLOTS, Integrator, Timestep
-from .kernels.diagnostics import row_integrals
-from .params import param
-from .physics import REGISTRY
-from .physics.base import BuildContext, SerialComm, _LazyFFT, field_names
-from .state import FIELDS, State, field_registry
+from gridisc.boundaries import RadialBoundaries
+from gridisc.config import CORE_SECTIONS
+from gridisc.eos import IdealGas
+from gridisc.errors import ConfigError, GridiscError
+from gridisc.grid import Grid
+from gridisc.integrator import SLOTS, Integrator, Timestep
+from gridisc.kernels.diagnostics import row_integrals
+from gridisc.params import param
+from gridisc.physics import REGISTRY
+from gridisc.physics.base import BuildContext, SerialComm, _LazyFFT, field_names
+from gridisc.state import FIELDS, State, field_registry
 
 
 @dataclasses.dataclass(frozen=True)
@@ -190,7 +190,7 @@ def initial_fields(problem, grid, params, eos, cfg, ctx: SceneContext | None = N
 def check_fields(state, grid) -> None:
     """Raise PhysicalStateError naming the first non-finite or out-of-range value of the
     evolved fields (sigma must be > 0, e >= 0) on the active cells."""
-    from .errors import PhysicalStateError
+    from gridisc.errors import PhysicalStateError
     a = grid.active
     for k in state.evolved:
         x = state[k][a]
@@ -440,14 +440,14 @@ class ZeusSolver:
 
 def make_solver(cfg, problem):
     solver = cfg.run.solver
-    from .memory import check_memory
+    from gridisc.memory import check_memory
     check_memory(cfg)           # before anything is allocated
     if solver == "zeus":
         return ZeusSolver(cfg, problem)
     if solver == "hllc":
-        from .reference.adapter import HllcAdapter
+        from gridisc.reference.adapter import HllcAdapter
         return HllcAdapter(cfg, problem)
     if solver == "exact":
-        from .reference.adapter import ExactAdapter
+        from gridisc.reference.adapter import ExactAdapter
         return ExactAdapter(cfg, problem)
     raise ConfigError(f"unknown solver {solver!r}")

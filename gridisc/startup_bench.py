@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 HERE = Path(__file__).resolve().parent.parent
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .physics.base import FieldSpec
+from gridisc.physics.base import FieldSpec
 
 _U_V = "r0 t0^-1"
 FIELDS: dict[str, FieldSpec] = {f.name: f for f in (
@@ -32,7 +32,7 @@ FIELDS: dict[str, FieldSpec] = {f.name: f for f in (
 def field_registry(operator_classes, params=None) -> dict[str, FieldSpec]:
     """The core fields plus those the given operators create (a name declared twice with
     different specs is an error); ``params``: operator name -> its parameters."""
-    from .physics.base import field_specs
+    from gridisc.physics.base import field_specs
     out = dict(FIELDS)
     for cls in operator_classes:
         for spec in field_specs(cls, (params or {}).get(cls.name)):

@@ -26,9 +26,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError
-from .runner import RunResult, RunSpec, check_engine
-from .words import parse_bracket, split_list, split_words
+from gridisc.errors import ConfigError
+from gridisc.runner import RunResult, RunSpec, check_engine
+from gridisc.words import parse_bracket, split_list, split_words
 
 W = "sweep"
 OWN = {"outdir": "", "engine": "local", "workers": "2", "scheduler": "", "retries": "0",
@@ -124,7 +124,7 @@ def make_spec(opts, assign: dict[str, str]) -> RunSpec:
 def validate(opts, specs: list[RunSpec]) -> None:
     """Resolve every run's configuration before any runs: a bad key or value is a one-line
     error naming the run."""
-    from .config import parse_argv, resolve
+    from gridisc.config import parse_argv, resolve
     for s in specs:
         try:
             resolve(parse_argv([*s.words, f"outdir={opts['outdir'] / 'runs' / s.name}"]))
@@ -143,7 +143,7 @@ def scalar(v: Any) -> bool:
 
 def result_columns(problem_name: str, results: list[RunResult]) -> list[str]:
     """The scene's ``TABLE_COLUMNS`` if it names them, else every scalar result (in order)."""
-    from . import problems
+    from gridisc import problems
     try:
         named = getattr(problems.get(problem_name).module, "TABLE_COLUMNS", None)
     except ConfigError:
@@ -200,7 +200,7 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 
 def problem_of(opts) -> str:
     """The scene (the first one, if problem= is swept)."""
-    from .config import Run
+    from gridisc.config import Run
     for k in ("problem", "run.problem"):
         if k in opts["swept"]:
             return opts["swept"][k][0]
@@ -212,12 +212,12 @@ def problem_of(opts) -> str:
 
 
 def main(argv: list[str], log=None) -> int:
-    from .runner import Engine, run_specs
+    from gridisc.runner import Engine, run_specs
     log = log or (lambda m: print(m, flush=True))
     opts = parse(argv)
     out = opts["outdir"]
     if opts["bracket"] is not None:
-        from .analysis.bracket import main as bracket_main
+        from gridisc.analysis.bracket import main as bracket_main
         return bracket_main(opts, log)
     assigns = grid(opts)
     specs = [make_spec(opts, a) for a in assigns]

@@ -19,7 +19,7 @@ import math
 import re
 from typing import Any, Callable, Iterable
 
-from .errors import ConfigError
+from gridisc.errors import ConfigError
 
 _BRACKET = re.compile(r"^bracket\((.*)\)$")
 

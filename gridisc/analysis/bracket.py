@@ -25,8 +25,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
-from ..runner import RunResult, run_specs
+from gridisc.errors import ConfigError
+from gridisc.runner import RunResult, run_specs
 
 MAX_ROUNDS = 64           # a width halves at least every round: 64 rounds span 2**64
 
@@ -86,7 +86,7 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
     """The rounds. ``slots``: how many runs execute at once (an int, or a callable asked
     each round, since a cluster's workers may still be arriving). Returns the points, and
     every run's (assignment, result) in order."""
-    from ..sweep import grid, make_spec, validate
+    from gridisc.sweep import grid, make_spec, validate
     key, lo, hi = opts["bracket"]
     tol, predicate = opts["tol"], opts["predicate"]
     points = [Point(a, lo, hi) for a in grid(opts)]
@@ -121,7 +121,7 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
 
 
 def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[str, Any]]:
-    from ..sweep import threads_of
+    from gridisc.sweep import threads_of
     rows = []
     for p in points:
         row: dict[str, Any] = dict(p.assign)
@@ -145,8 +145,8 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
 
 
 def main(opts, log) -> int:
-    from ..runner import Engine
-    from ..sweep import W, problem_of, result_columns, table, write_csv
+    from gridisc.runner import Engine
+    from gridisc.sweep import W, problem_of, result_columns, table, write_csv
     key = opts["bracket"][0]
     out: Path = opts["outdir"]
     try:
@@ -159,7 +159,7 @@ def main(opts, log) -> int:
               table(assigns, results, result_columns(problem_of(opts), results)))
     rows = boundary_rows(points, key, opts["predicate"])
     write_csv(out / "boundary.csv", rows)
-    from .sweep_plot import boundary_figure
+    from gridisc.analysis.sweep_plot import boundary_figure
     fig = boundary_figure(rows, key, opts["predicate"], list(opts["swept"]), opts["x"],
                           out / "boundary.png")
     log(f"boundary: {out / 'boundary.csv'}; figure: {fig}; table: {out / 'table.csv'} "

@@ -19,9 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
-from ..runner import Engine, RunSpec, check_engine, run_specs
-from ..words import convert_list, parse_words, split_list
+from gridisc.errors import ConfigError
+from gridisc.runner import Engine, RunSpec, check_engine, run_specs
+from gridisc.words import convert_list, parse_words, split_list
 
 DEFAULTS = {
     "q": "0,0.25,0.5,0.75,1,1.41,2,2.41,3",
@@ -177,8 +177,8 @@ def main(argv: list[str]) -> int:
     # figures and the report are made from the runs that finished
     write_csv(opts["outdir"] / "table.csv",
               [{**r, "status": "ok", "error": ""} for r in rows] + failed if failed else rows)
-    from .entropy_report import write_report
-    from .plots import entropy_figures
+    from gridisc.analysis.entropy_report import write_report
+    from gridisc.analysis.plots import entropy_figures
     figs = entropy_figures(rows, opts["outdir"])
     wall = time.perf_counter() - t0
     report = write_report(rows, opts, figs, wall)

@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from gridisc.errors import ConfigError
 
 G = 1.0      # code units (G = M_star = r0 = 1)
 

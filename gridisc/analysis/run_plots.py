@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, GridiscError
+from gridisc.errors import ConfigError, GridiscError
 
 log = logging.getLogger(__name__)
 
@@ -84,7 +84,7 @@ def main(argv: list[str]) -> int:
 
 def plot_run(run_dir, out=None, movie: bool = False) -> list[Path]:
     """Write the run's PNGs (and the movie) into ``out``; returns the paths written."""
-    from ..io import load, snapshots_in
+    from gridisc.io import load, snapshots_in
     run_dir = Path(run_dir)
     paths = snapshots_in(run_dir)
     if not paths:
@@ -142,7 +142,7 @@ def _light(snap):
 def _clumps(snap) -> dict:
     """{'bound': [Clump], 'confirmed': [dict]} of a snapshot: the detector's bound clumps
     (none if the run has no self-gravity) and the confirmed fragments in its scene memo."""
-    from .fragments import find_clumps_in_snapshot
+    from gridisc.analysis.fragments import find_clumps_in_snapshot
     try:
         bound = [c for c in find_clumps_in_snapshot(snap) if c.bound]
     except (ConfigError, KeyError):
@@ -211,7 +211,7 @@ def _circle(ax, r, phi, radius, color, ls):
 
 
 def _sigma_maps(plt, paths, lights, clumps, norm, out) -> list[Path]:
-    from ..io import load
+    from gridisc.io import load
     k = len(paths)
     pick = sorted(set(np.linspace(0, k - 1, min(6, k)).round().astype(int)))
     ncol = min(3, len(pick))
@@ -395,7 +395,7 @@ def conserved_changes(h: dict, names) -> dict:
 
 
 def _history_plot(plt, run_dir, out, unit=("orbits at r0", 2 * math.pi)) -> Path | None:
-    from ..history import load_history
+    from gridisc.history import load_history
     try:
         h = load_history(run_dir, pandas=False)
     except GridiscError:
@@ -443,7 +443,7 @@ def _writers():
 
 
 def _movie_2d(plt, paths, clumps, norm, out) -> list[Path]:
-    from ..io import load
+    from gridisc.io import load
     written = []
     for name, writer in _writers():
         fig = plt.figure(figsize=(6.0, 5.2), layout="constrained")

@@ -14,10 +14,10 @@ import numpy as np
 
 def noisy_disc(nr=64, nphi=128, noise=0.1, seed=1):
     """(grid, FFT g_r, g_phi, direct g_r, g_phi) at the centres for Sigma = 1e-3/r (1 + noise)."""
-    from ..fft import FFTProvider
-    from ..grid import Grid
-    from ..physics.self_gravity import Params, SelfGravityField
-    from .self_gravity_accuracy import direct_sum
+    from gridisc.fft import FFTProvider
+    from gridisc.grid import Grid
+    from gridisc.physics.self_gravity import Params, SelfGravityField
+    from gridisc.analysis.self_gravity_accuracy import direct_sum
     g = Grid(nr, 1.0, 10.0, nphi=nphi, spacing="log")
     rng = np.random.default_rng(seed)
     sigma = 1e-3 / g.r_c[:, None] * (1 + noise * rng.uniform(-1, 1, (g.n, g.nphi)))

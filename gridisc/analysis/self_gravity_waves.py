@@ -43,9 +43,9 @@ def ring_wave(outdir, q, kh, nr=300, eps_h=0.3, sg=True, cfl=None):
         words += ["sg=true", "self_gravity.mode=axisymmetric", f"self_gravity.eps_h={eps_h}"]
     if cfl:
         words.append(f"run.cfl={cfl}")
-    from ..config import parse_argv, resolve
-    from ..problems import get
-    from ..solvers import ZeusSolver
+    from gridisc.config import parse_argv, resolve
+    from gridisc.problems import get
+    from gridisc.solvers import ZeusSolver
     cfg = resolve(parse_argv(words))
     sol = ZeusSolver(cfg, get("disc"))
     g, st, gam = sol.grid, sol.state, cfg.eos.gamma

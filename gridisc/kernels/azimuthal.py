@@ -13,9 +13,9 @@ import math
 
 from numba import prange
 
-from . import chunk, huge_page_zeros, jit, jitp
-from .radial import dominant_term
-from .radial import vanleer as _vl
+from gridisc.kernels import chunk, huge_page_zeros, jit, jitp
+from gridisc.kernels.radial import dominant_term
+from gridisc.kernels.radial import vanleer as _vl
 
 
 @jitp

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from numba import prange
 
-from . import jitp
+from gridisc.kernels import jitp
 
 
 @jitp

@@ -12,7 +12,7 @@ import math
 
 from numba import prange
 
-from . import chunk, huge_page_zeros, jit, jitp, serial_and_parallel
+from gridisc.kernels import chunk, huge_page_zeros, jit, jitp, serial_and_parallel
 
 
 @jit

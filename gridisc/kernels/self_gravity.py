@@ -16,7 +16,7 @@ import numpy as np
 
 from numba import njit, prange
 
-from . import jit, jitp
+from gridisc.kernels import jit, jitp
 
 # nogil: the row blocks run on the FFT's worker threads (gridisc.fft.PaddedConvolution)
 nogil = njit(cache=True, error_model="numpy", nogil=True)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib
 import pkgutil
 
-from .base import REGISTRY, BuildContext, FieldSpec, Operator
+from gridisc.physics.base import REGISTRY, BuildContext, FieldSpec, Operator
 
 for _m in sorted(m.name for m in pkgutil.iter_modules(__path__)):
     if _m != "base" and not _m.startswith("_"):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import FieldSpec
+from gridisc.physics.base import FieldSpec
 
 
 def budget_field(name: str, doc: str) -> FieldSpec:

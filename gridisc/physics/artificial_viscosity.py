@@ -20,12 +20,12 @@ import dataclasses
 
 import numpy as np
 
-from ..history import U_ENERGY
-from ..kernels.azimuthal import apply_vnr_azimuthal
-from ..kernels.radial import apply_vnr_radial, apply_vnr_radial_rows, vnr_rows_scratch
-from ..params import param
-from ._budget import EnergyBudget, budget_field
-from .base import Operator
+from gridisc.history import U_ENERGY
+from gridisc.kernels.azimuthal import apply_vnr_azimuthal
+from gridisc.kernels.radial import apply_vnr_radial, apply_vnr_radial_rows, vnr_rows_scratch
+from gridisc.params import param
+from gridisc.physics._budget import EnergyBudget, budget_field
+from gridisc.physics.base import Operator
 
 
 @dataclasses.dataclass(frozen=True)

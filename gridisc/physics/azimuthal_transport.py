@@ -19,10 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..kernels.azimuthal import (azimuthal_scratch, integer_shifts, ring_means,
-                                 transport_azimuthal)
-from .base import Operator
+from gridisc.errors import ConfigError
+from gridisc.kernels.azimuthal import azimuthal_scratch, integer_shifts, ring_means, transport_azimuthal
+from gridisc.physics.base import Operator
 
 
 class _Azimuthal(Operator):

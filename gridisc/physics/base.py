@@ -27,7 +27,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..errors import ConfigError
+from gridisc.errors import ConfigError
 
 CENTRINGS = ("cell", "r_face", "phi_face")
 """Where a field lives: ``cell`` (r_c, phi_c); ``r_face`` (the inner radial face r_f, phi_c:
@@ -89,7 +89,7 @@ class _LazyFFT:
 
     def get(self):
         if self._provider is None:
-            from ..fft import FFTProvider
+            from gridisc.fft import FFTProvider
             self._provider = FFTProvider(threads=self.threads)
         return self._provider
 

@@ -41,11 +41,11 @@ import math
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..history import U_ENERGY
-from ..kernels.cooling import KEPLERIAN, LOCAL, MEAN, beta_cool, beta_cool_p
-from ..params import param
-from .base import FieldSpec, Operator
+from gridisc.errors import ConfigError
+from gridisc.history import U_ENERGY
+from gridisc.kernels.cooling import KEPLERIAN, LOCAL, MEAN, beta_cool, beta_cool_p
+from gridisc.params import param
+from gridisc.physics.base import FieldSpec, Operator
 
 OMEGAS = {"keplerian": KEPLERIAN, "mean": MEAN, "local": LOCAL}
 

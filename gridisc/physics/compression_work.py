@@ -16,12 +16,12 @@ from __future__ import annotations
 import dataclasses
 
 
-from ..history import U_ENERGY
-from ..kernels.azimuthal import apply_compression_work_2d
-from ..kernels.radial import apply_compression_work_radial
-from ..params import param
-from ._budget import EnergyBudget, budget_field
-from .base import Operator
+from gridisc.history import U_ENERGY
+from gridisc.kernels.azimuthal import apply_compression_work_2d
+from gridisc.kernels.radial import apply_compression_work_radial
+from gridisc.params import param
+from gridisc.physics._budget import EnergyBudget, budget_field
+from gridisc.physics.base import Operator
 
 
 @dataclasses.dataclass(frozen=True)

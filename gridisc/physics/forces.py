@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kernels.azimuthal import apply_forces_azimuthal
-from ..kernels.radial import apply_forces_radial, apply_forces_radial_p
-from ..errors import ConfigError
-from .base import Operator
+from gridisc.kernels.azimuthal import apply_forces_azimuthal
+from gridisc.kernels.radial import apply_forces_radial, apply_forces_radial_p
+from gridisc.errors import ConfigError
+from gridisc.physics.base import Operator
 
 
 def curvature_coefficients(grid) -> tuple[np.ndarray, np.ndarray]:
@@ -46,7 +46,7 @@ class Forces(Operator):
     @classmethod
     def check_physics(cls, physics, sections, scene):
         super().check_physics(physics, sections, scene)
-        from . import REGISTRY
+        from gridisc.physics import REGISTRY
         if sections["grid"].geometry == "cylindrical" and \
                 not any(REGISTRY[n].gravity for n in physics if n in REGISTRY):
             raise ConfigError(f"problem {scene}: forces in cylindrical geometry needs a gravity "
@@ -56,8 +56,8 @@ class Forces(Operator):
     def __init__(self, ctx):
         super().__init__(ctx)
         grid = self.grid
-        from . import REGISTRY
-        from .base import field_names
+        from gridisc.physics import REGISTRY
+        from gridisc.physics.base import field_names
         gravity_ops = [REGISTRY[n] for n in ctx.physics if REGISTRY[n].gravity]
         # static switches, chosen once: curvature in cylindrical geometry; the accumulated
         # gravity gr if any gravity operator is active, gphi if one of them declares it

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..kernels.azimuthal import indirect_sums
-from .base import Operator
+from gridisc.errors import ConfigError
+from gridisc.kernels.azimuthal import indirect_sums
+from gridisc.physics.base import Operator
 
 
 class IndirectTerm(Operator):

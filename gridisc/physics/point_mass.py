@@ -18,9 +18,9 @@ from __future__ import annotations
 import dataclasses
 
 
-from ..errors import ConfigError
-from ..params import param
-from .base import Operator
+from gridisc.errors import ConfigError
+from gridisc.params import param
+from gridisc.physics.base import Operator
 
 
 @dataclasses.dataclass(frozen=True)

@@ -74,11 +74,11 @@ import math
 
 import numpy as np
 
-from ..errors import ConfigError, PhysicalStateError
-from ..fft import FFTProvider
-from ..history import U_ANGMOM, U_ENERGY
-from ..kernels import self_gravity as K
-from ..params import param
+from gridisc.errors import ConfigError, PhysicalStateError
+from gridisc.fft import FFTProvider
+from gridisc.history import U_ANGMOM, U_ENERGY
+from gridisc.kernels import self_gravity as K
+from gridisc.params import param
 
 log = logging.getLogger(__name__)
 
@@ -496,7 +496,7 @@ class SelfGravityField:
 
 # ------------------------------------------------------------------------------------------
 # The operator: it adds its share to the summed gravity accumulators every step
-from .base import FieldSpec, Operator  # noqa: E402
+from gridisc.physics.base import FieldSpec, Operator  # noqa: E402
 
 
 class SelfGravity(Operator):

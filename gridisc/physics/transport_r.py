@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..history import U_ANGMOM
-from ..kernels.radial import radial_window, transport_radial, transport_radial_rows
-from .base import Operator
+from gridisc.history import U_ANGMOM
+from gridisc.kernels.radial import radial_window, transport_radial, transport_radial_rows
+from gridisc.physics.base import Operator
 
 
 class TransportR(Operator):

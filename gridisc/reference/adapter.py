@@ -11,13 +11,13 @@ import math
 
 import numpy as np
 
-from ..eos import IdealGas
-from ..errors import ConfigError, PhysicalStateError
-from ..grid import Grid
-from ..history import U_ENERGY
-from ..solvers import Solution, initial_fields
-from . import exact
-from .hllc import HLLCSolver
+from gridisc.eos import IdealGas
+from gridisc.errors import ConfigError, PhysicalStateError
+from gridisc.grid import Grid
+from gridisc.history import U_ENERGY
+from gridisc.solvers import Solution, initial_fields
+from gridisc.reference import exact
+from gridisc.reference.hllc import HLLCSolver
 
 
 class _CentredGrid:
