@@ -1,3 +1,3 @@
-from gridisc.cli import main
+from gridisc.cli.main import main
 
 raise SystemExit(main())

@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from gridisc.params import param
+from gridisc.config.params import param
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r",
            "orbital_advection", "transport_phi")

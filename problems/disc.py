@@ -24,8 +24,8 @@ import dataclasses
 
 import numpy as np
 
-from gridisc.equilibrium import balanced_vphi, noisy_rings, self_gravity_of, toomre_q  # noqa: F401
-from gridisc.params import param
+from gridisc.scene.equilibrium import balanced_vphi, noisy_rings, self_gravity_of, toomre_q  # noqa: F401
+from gridisc.config.params import param
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true",
@@ -64,7 +64,7 @@ def DEFAULTS(params):
 
 def initial_state(grid, params, eos, ctx):
     from gridisc.physics.point_mass import point_mass_acceleration
-    from gridisc.physics.self_gravity import check_seed
+    from gridisc.gravity.field import check_seed
     r = grid.r_cells
     gm = ctx.gm
     sigma = params.sigma0 * r ** -params.p

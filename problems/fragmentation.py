@@ -24,7 +24,7 @@ the stable inner disc (without it, at res = 128, that disc cools 500-fold and th
 
 Initial state: vr = 0, vphi from the *discrete* radial balance of the ZEUS source step (star
 + the disc's own FFT field of the initial axisymmetric Sigma, pressure, curvature;
-:func:`gridisc.equilibrium.balanced_vphi`), then Sigma and e multiplied by 1 + noise U(-1, 1)
+:func:`gridisc.scene.equilibrium.balanced_vphi`), then Sigma and e multiplied by 1 + noise U(-1, 1)
 (``noise`` = 0.01, the run's seeded generator, ``seed=``). A disc whose pressure would exceed
 its gravity somewhere (c_s >= v_K, or no real vphi) is refused in one line.
 
@@ -72,7 +72,7 @@ import math
 import numpy as np
 
 from gridisc.errors import ConfigError
-from gridisc.params import param
+from gridisc.config.params import param
 
 PHYSICS = ("point_mass", "self_gravity", "forces", "artificial_viscosity", "compression_work",
            "beta_cooling", "transport_r", "orbital_advection")
@@ -240,8 +240,8 @@ def time_unit(cfg):
 def _sg_field(grid_section, sg_params):
     """The self-gravity field the diagnostics use: the operator's (same grid and parameters),
     built once per run's grid; its h is set to the operator's current one at each output."""
-    from gridisc.grid import Grid
-    from gridisc.physics.self_gravity import SelfGravityField
+    from gridisc.mesh.grid import Grid
+    from gridisc.gravity.field import SelfGravityField
     return SelfGravityField(Grid.from_config(grid_section), sg_params)
 
 
@@ -260,9 +260,9 @@ def _field_of(sol):
 
 
 def initial_state(grid, params, eos, ctx):
-    from gridisc.equilibrium import balanced_vphi, noisy_rings, self_gravity_of
+    from gridisc.scene.equilibrium import balanced_vphi, noisy_rings, self_gravity_of
     from gridisc.physics.point_mass import point_mass_acceleration
-    from gridisc.physics.self_gravity import check_seed
+    from gridisc.gravity.field import check_seed
     r = grid.r_cells
     gm = ctx.gm
     sigma = sigma0(params) * r ** -params.p

@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import numpy as np
 
-from gridisc.params import param
+from gridisc.config.params import param
 from gridisc.analysis.entropy import entropy_measures
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")

@@ -33,7 +33,7 @@ import dataclasses
 import numpy as np
 
 from gridisc.errors import ConfigError
-from gridisc.params import param
+from gridisc.config.params import param
 
 PHYSICS = ("forces", "artificial_viscosity", "compression_work", "transport_r")
 SOLVERS = ("zeus", "hllc", "exact")
@@ -67,7 +67,7 @@ def _known_case(params) -> None:
     """A one-line error, with the nearest case, for a case that is not in CASES (this runs
     before the section's own range check, because DEFAULTS depends on the case)."""
     if params.case != "custom" and params.case not in CASES:
-        from gridisc.config import choice_error
+        from gridisc.config.convert import choice_error
         raise choice_error("riemann.case", params.case, tuple(CASES) + ("custom",))
 
 

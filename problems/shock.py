@@ -32,7 +32,7 @@ import dataclasses
 import math
 import numpy as np
 
-from gridisc.params import param
+from gridisc.config.params import param
 from gridisc.analysis.entropy import entropy_change, entropy_measures
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")

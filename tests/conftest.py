@@ -4,8 +4,9 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import pytest  # noqa: E402
 
-from gridisc.config import parse_argv, resolve  # noqa: E402
-from gridisc.simulation import Simulation  # noqa: E402
+from gridisc.config.convert import parse_argv  # noqa: E402
+from gridisc.config.resolve import resolve  # noqa: E402
+from gridisc.engine.simulation import Simulation  # noqa: E402
 
 
 def run_scene(tmp_path, *words, name="run"):

@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from gridisc.cli import main
+from gridisc.cli.main import main
 
 
 def test_bench_writes_json(tmp_path, capsys):
@@ -44,7 +44,7 @@ def test_bench_unknown_scene(capsys):
 def test_bench_counts_output_only_writes_on_output_steps():
     """Self-gravity writes g_sg_r, g_sg_phi only on the steps an output follows: the bench's
     byte count has them on those steps only (reads Sigma, writes gr, gphi every step)."""
-    from gridisc.bench import _SceneTimer
+    from gridisc.cli.bench import _SceneTimer
     t = _SceneTimer(16, 32, 1, "disc-sg")
     op = next(o for o in t.solver.operators if o.name == "self_gravity")
     assert set(op.writes_on_outputs) == {"g_sg_r", "g_sg_phi"}

@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from gridisc.config import parse_argv, resolve
-from gridisc.eos import IdealGas
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
+from gridisc.mesh.eos import IdealGas
 from gridisc.errors import ConfigError
-from gridisc.grid import Grid
+from gridisc.mesh.grid import Grid
 from gridisc.kernels import cooling as K
 from gridisc.physics.base import standalone_context
 from gridisc.physics.beta_cooling import BetaCooling, Params, ramp_factor

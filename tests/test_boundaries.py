@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from gridisc.boundaries import RadialBoundaries
-from gridisc.grid import Grid
+from gridisc.mesh.boundaries import RadialBoundaries
+from gridisc.mesh.grid import Grid
 
 
 def test_open_boundary_clips_inflow_and_copies_cells():

@@ -4,8 +4,9 @@ accumulated fluxes continue exactly across a restart."""
 import numpy as np
 
 import gridisc
-from gridisc.config import parse_argv, resolve
-from gridisc.simulation import Simulation
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
+from gridisc.engine.simulation import Simulation
 
 WORDS = ["problem=disc", "nr=32", "nphi=64", "inner=open", "outer=open", "noise=0.05",
          "seed=1", "tmax=6", "history_every=1", "dt_out=2"]

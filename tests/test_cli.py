@@ -5,9 +5,10 @@ from pathlib import Path
 
 import pytest
 
-from gridisc.cli import main
-from gridisc.config import parse_argv, resolve
-from gridisc.error_cases import SIMPLE
+from gridisc.cli.main import main
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
+from gridisc.cli.error_cases import SIMPLE
 
 HERE = Path(__file__).resolve().parent
 
@@ -34,7 +35,7 @@ def err(capsys, argv, code=2):
     return e
 
 
-# the bad-input classes are listed once, in gridisc/error_cases.py (the source of docs/errors.md)
+# the bad-input classes are listed once, in gridisc/cli/error_cases.py (the source of docs/errors.md)
 BAD = [(list(c.words), c.message) for c in SIMPLE]
 
 

@@ -9,13 +9,15 @@ import numpy as np
 import pytest
 
 from gridisc import load
-from gridisc.config import parse_argv, resolve
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
 from gridisc.errors import ConfigError, GridiscError
 from gridisc.physics import REGISTRY
-from gridisc.physics.base import FieldSpec, Operator
+from gridisc.mesh.fields import FieldSpec
+from gridisc.physics.base import Operator
 from gridisc.physics.point_mass import point_mass_acceleration
-from gridisc.problems import available, get
-from gridisc.simulation import Simulation
+from gridisc.scene.loader import available, get
+from gridisc.engine.simulation import Simulation
 
 A0 = 0.25          # the scratch gravity operator's constant outward acceleration
 
@@ -169,7 +171,7 @@ def _run(tmp_path, name, *words):
            'def initial_state(g, p, e, c):\n    return {}\n', "replaced by OPTIONAL"),
 ])
 def test_scene_declarations_are_enforced(tmp_path, monkeypatch, capsys, physics, body, msg):
-    from gridisc.cli import main
+    from gridisc.cli.main import main
     text = body.format(physics=physics) if physics else body
     name = scene(tmp_path, monkeypatch, f"bad{abs(hash(msg)) % 1000}", text)
     assert main([f"problem={name}", f"outdir={tmp_path / 'o'}"]) == 2

@@ -8,8 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from gridisc.cli import main
-from gridisc.config import describe, nearest, parse_argv, resolve
+from gridisc.cli.main import main
+from gridisc.config.describe import describe
+from gridisc.config.convert import nearest, parse_argv
+from gridisc.config.resolve import resolve
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = ["shock", "linear", "riemann", "disc", "blob"]

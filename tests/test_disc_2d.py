@@ -6,8 +6,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridisc.config import parse_argv, resolve
-from gridisc.simulation import Simulation
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
+from gridisc.engine.simulation import Simulation
 
 HERE = Path(__file__).resolve().parent
 ORBIT = 2 * math.pi
@@ -199,7 +200,7 @@ def test_indirect_term(tmp_path):
 
 
 def test_2d_bad_input(capsys, monkeypatch):
-    from gridisc.cli import main
+    from gridisc.cli.main import main
     monkeypatch.setenv("GRIDISC_PROBLEMS", str(HERE / "problems"))
     for argv, msg in ((["problem=disc", "nphi=0"], "must be >= 1"),
                       (["problem=disc", "rmin=0"], "log grid needs grid.rmin > 0"),

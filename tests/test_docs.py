@@ -1,7 +1,7 @@
 """The docs' parameter tables are the schemas' (regenerate with the command in the file)."""
 from pathlib import Path
 
-from gridisc.cli import _markdown_parameters, _markdown_problems
+from gridisc.cli.main import _markdown_parameters, _markdown_problems
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 

@@ -10,7 +10,7 @@ entropy s is ~2 % low, which is ~13 % of the entropy *change*.
 import pytest
 
 from gridisc.analysis.entropy_report import INTEGRAL, PROBE, verdict
-from gridisc.analysis.entropy_study import parse, plan, run_all, table_rows
+from gridisc.campaign.entropy_study import parse, plan, run_all, table_rows
 from gridisc.analysis.plots import select
 
 

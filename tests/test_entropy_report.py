@@ -6,7 +6,7 @@ import re
 import pytest
 
 from gridisc.analysis import entropy_report as er
-from gridisc.analysis.entropy_study import parse
+from gridisc.campaign.entropy_study import parse
 
 # converged levels by q (shaped like the measured ones: q = 0.5 a factor ~3.6 low, q >= 1
 # rising with q); the runs approach them as 1 + C / nr

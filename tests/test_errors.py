@@ -1,4 +1,4 @@
-"""Every bad-input class of gridisc/error_cases.py gets what docs/errors.md says: its exit
+"""Every bad-input class of gridisc/cli/error_cases.py gets what docs/errors.md says: its exit
 status, one line starting ``error:`` with the documented fragment, no traceback. The docs table
 is the generated one."""
 import os
@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 import gridisc
-from gridisc.cli import main
-from gridisc.error_cases import CASES, OTHER, corrupt, markdown
+from gridisc.cli.main import main
+from gridisc.cli.error_cases import CASES, OTHER, corrupt, markdown
 from gridisc.errors import GridiscError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,7 +72,7 @@ def test_load_of_a_non_hdf5_file(tmp_path):
 
 
 def test_memory_error_is_one_line(capsys, monkeypatch, tmp_path):
-    import gridisc.simulation as sim
+    import gridisc.engine.simulation as sim
 
     def boom(*a, **k):
         raise MemoryError()
@@ -84,8 +84,10 @@ def test_memory_error_is_one_line(capsys, monkeypatch, tmp_path):
 
 def test_memory_estimate_is_generous_and_refuses_before_allocating(monkeypatch, tmp_path):
     import tracemalloc
-    from gridisc import memory, problems, solvers
-    from gridisc.config import parse_argv, resolve
+    from gridisc.engine import memory, solvers
+    from gridisc.scene import loader as problems
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.resolve import resolve
     cfg = resolve(parse_argv(["problem=disc", "nr=64", "nphi=128"]))
     tracemalloc.start()
     s = solvers.make_solver(cfg, problems.get("disc"))
@@ -95,12 +97,12 @@ def test_memory_estimate_is_generous_and_refuses_before_allocating(monkeypatch, 
     assert peak < memory.memory_needed(cfg)         # the estimate covers what is allocated
     # with little memory available, a small run is refused before anything is built
     monkeypatch.setattr(memory, "memory_available", lambda: 1000)
-    monkeypatch.setattr(solvers, "ZeusSolver", None)  # building anything would fail loudly
+    monkeypatch.setattr(solvers, "solver_class", None)  # building anything would fail loudly
     with pytest.raises(gridisc.ConfigError, match="1 kB is available"):
         solvers.make_solver(cfg, problems.get("disc"))
 
 
 def test_memory_estimate_uses_the_grids_ghost_count():
-    from gridisc import memory
-    from gridisc.grid import Grid
+    from gridisc.engine import memory
+    from gridisc.mesh.grid import Grid
     assert memory.NG == Grid.ng

@@ -10,9 +10,9 @@ import pytest
 
 import gridisc
 from gridisc.errors import ConfigError
-from gridisc.fft import FFTProvider, default_wisdom_path
-from gridisc.grid import Grid
-from gridisc.physics.self_gravity import Params, SelfGravityField
+from gridisc.gravity.fft import FFTProvider, default_wisdom_path
+from gridisc.mesh.grid import Grid
+from gridisc.gravity.field import Params, SelfGravityField
 
 ROUNDOFF = 1e-12    # two FFT libraries, different butterflies: ~1e-15 relative per transform
 
@@ -207,9 +207,9 @@ def test_scene_without_self_gravity_never_imports_pyfftw(tmp_path):
     code = textwrap.dedent(f"""
         import sys
         import gridisc
-        import gridisc.fft, gridisc.physics.self_gravity   # importing alone is lazy too
+        import gridisc.gravity.fft, gridisc.physics.self_gravity   # importing alone is lazy too
         from gridisc.config import parse_argv, resolve
-        from gridisc.simulation import Simulation
+        from gridisc.engine.simulation import Simulation
         cfg = resolve(parse_argv(["problem=disc", "nr=16", "nphi=32", "tmax=0.1",
                                   "outdir={tmp_path / 'run'}"]))
         Simulation(cfg).run()

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 import gridisc
-from gridisc.config import parse_argv, resolve
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
 from gridisc.errors import ConfigError
-from gridisc.simulation import Simulation
+from gridisc.engine.simulation import Simulation
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -60,7 +61,7 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     import numba
     from gridisc.analysis.disc_diagnostics import (alpha_profiles, band_mean, cell_centred,
                                                    sigma_contrast, toomre_q_rings)
-    from gridisc.problems import get
+    from gridisc.scene.loader import get
     cfg = _cfg(tmp_path, "res=32", "noise=0.3")
     sim = Simulation(cfg)
     sol, g = sim.solver, sim.solver.grid
@@ -234,7 +235,7 @@ def test_a_cold_disc_keeps_its_softening(tmp_path):
     """A very cold disc (Q_out = 1e-6: h ~ 1e-7) is a valid, if unresolved, disc: its
     resolved softening aspect ratio is the mass-weighted h to 6 significant digits, never
     rounded to 0 (which was refused as self_gravity.h=0.0, a key the user never set)."""
-    from gridisc.problems import get
+    from gridisc.scene.loader import get
     mod = get("fragmentation").module
     cfg = _cfg(tmp_path, "res=16", "q_out=1e-6")
     h = mod.mass_weighted_h(cfg.fragmentation)
@@ -246,7 +247,7 @@ def test_a_cold_disc_keeps_its_softening(tmp_path):
 
 def test_detector_thresholds_are_scene_keys(tmp_path):
     """Every detector threshold can be set on the command line, and reaches the detector."""
-    from gridisc.problems import get
+    from gridisc.scene.loader import get
     mod = get("fragmentation").module
     cfg = _cfg(tmp_path, "res=16", "clump_threshold=20", "clump_contour=0.1",
                "clump_min_cells=9", "clump_match_radius=3", "bound_orbits=2")
@@ -322,7 +323,7 @@ def test_restart_continues_exactly(run):
 def test_diagnostics_use_the_operators_current_softening(run):
     """The detector's and alpha_grav's self-gravity follow the softening the operator uses
     now (it changes with self_gravity.adapt_every as the disc cools), not the initial one."""
-    from gridisc.problems import get
+    from gridisc.scene.loader import get
     s, sim = run("problem=fragmentation", "res=16", "orbits=0.1", "outputs=4", "beta=2",
                  "floor=0.2", "self_gravity.adapt_every=5", name="soft")
     op = next(o for o in sim.solver.operators if o.name == "self_gravity")
@@ -335,7 +336,7 @@ def test_tracking_verdict_flags_a_coarse_output_cadence():
     """Bound candidates seen one output interval = 1.4 local orbits apart cannot be followed
     (the tracker predicts Keplerian motion and matches within 2 Hill radii): the verdict says
     so and how many outputs per outer orbit would do; a fine cadence passes."""
-    from gridisc import problems
+    from gridisc.scene import loader as problems
     scene = problems.get("fragmentation").module
     params = scene.Params(detect_per_orbit=0.0)          # looks at the 4 snapshots only
     assert scene._tracking_verdict({}, params, False) == {"tracking_resolved": None}

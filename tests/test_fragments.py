@@ -1,6 +1,6 @@
 """The fragment detector on synthetic Sigma fields (gridisc.analysis.fragments).
 
-A log polar grid (gridisc.grid.Grid), a power-law disc Sigma = 1e-3 / r in Keplerian rotation,
+A log polar grid (gridisc.mesh.grid.Grid), a power-law disc Sigma = 1e-3 / r in Keplerian rotation,
 and on top of it Gaussian clumps (cold, dense, moving with the Keplerian velocity of their
 centre) or a warm logarithmic spiral ridge in sheared Keplerian rotation.
 """
@@ -13,7 +13,7 @@ import pytest
 
 from gridisc.analysis.fragments import (Clump, DetectorParams, FragmentTracker, find_clumps,
                                         _pair_energy)
-from gridisc.grid import Grid
+from gridisc.mesh.grid import Grid
 
 GAMMA = 1.4
 EPS_HAT = 0.3 * 0.05          # the solver's default eps_h h

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import gridisc
-from gridisc import history as history_mod
+from gridisc.io import history as history_mod
 from gridisc.errors import GridiscError, OutputError
-from gridisc.history import History, read_history, sidecar
+from gridisc.io.history import History, read_history, sidecar
 
 
 def _row(step, **extra):

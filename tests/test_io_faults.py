@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 
 import gridisc
-from gridisc import files, io
+from gridisc.io import snapshot as io
+from gridisc.io import files
 from gridisc.errors import GridiscError, OutputError
-from gridisc.grid import Grid
-from gridisc.history import History
+from gridisc.mesh.grid import Grid
+from gridisc.io.history import History
 
 
 def _write(path, value=1.0):
@@ -80,7 +81,7 @@ def test_a_killed_write_leaves_a_temporary_that_the_restart_removes(run, tmp_pat
     target = snaps / "snap_00009.h5"
     script = textwrap.dedent(f"""
         import os, signal
-        from gridisc import files
+        from gridisc.io import files
         real = files.write_all
         def dying(fd, data):
             real(fd, bytes(data)[:100])
@@ -141,8 +142,9 @@ def test_an_hdf5_failure_is_an_output_error(tmp_path, monkeypatch):
 def test_disk_full_mid_run_keeps_earlier_outputs(tmp_path, monkeypatch):
     """The third snapshot cannot be written: the run stops with OutputError, the snapshots
     before it load, the history holds the rows up to the last snapshot, no temporary is left."""
-    from gridisc.config import parse_argv, resolve
-    from gridisc.simulation import Simulation
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.resolve import resolve
+    from gridisc.engine.simulation import Simulation
     out = tmp_path / "r"
     sim = Simulation(resolve(parse_argv(["problem=shock", "nr=64", "tmax=0.5", "dt_out=0.1",
                                          "history_every=1", f"outdir={out}"])))

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import gridisc
-from gridisc.grid import Grid
-from gridisc.io import write_snapshot
+from gridisc.mesh.grid import Grid
+from gridisc.io.snapshot import write_snapshot
 
 xr = pytest.importorskip("xarray")
 pytest.importorskip("h5netcdf")

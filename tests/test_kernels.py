@@ -4,7 +4,7 @@ import numpy as np
 from gridisc.physics.base import standalone_context
 import pytest
 
-from gridisc.grid import Grid
+from gridisc.mesh.grid import Grid
 from gridisc.kernels import radial as K
 
 # Kernels and references evaluate the same arithmetic in a different order: agreement to a few
@@ -57,7 +57,7 @@ def test_rate(grid):
 @pytest.mark.parametrize("grid", GRIDS)
 def test_forces(grid):
     from gridisc.physics.forces import Forces
-    from gridisc.eos import IdealGas
+    from gridisc.mesh.eos import IdealGas
     g, s, dt, gamma = grid, random_state(grid), 0.01, 1.4
     cyl = g.geometry == "cylindrical"
     vr = s["vr"].copy()
@@ -180,7 +180,7 @@ def transport_np(g, s, dt, has_vphi):
 @pytest.mark.parametrize("grid", GRIDS)
 def test_transport(grid):
     from gridisc.physics.transport_r import TransportR
-    from gridisc.eos import IdealGas
+    from gridisc.mesh.eos import IdealGas
     g, dt = grid, 0.02
     s = random_state(grid)
     cyl = g.geometry == "cylindrical"

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from gridisc.grid import Grid
+from gridisc.mesh.grid import Grid
 from gridisc.kernels import azimuthal as A
 from gridisc.kernels.radial import vnr_rows_scratch
 

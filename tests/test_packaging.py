@@ -41,7 +41,7 @@ def test_installed_wheel_runs_a_scene_from_anywhere(wheel, tmp_path):
     elsewhere.mkdir()
     env = dict(os.environ, PYTHONPATH=str(target))
     env.pop("GRIDISC_PROBLEMS", None)
-    code = ("import gridisc, gridisc.problems as p; print(gridisc.__file__); "
+    code = ("import gridisc, gridisc.scene.loader as p; print(gridisc.__file__); "
             "print(p.builtin_dir()); print(sorted(p.available()))")
     out = subprocess.run([sys.executable, "-c", code], cwd=elsewhere, env=env,
                          capture_output=True, text=True, timeout=120, check=True).stdout

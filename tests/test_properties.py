@@ -5,10 +5,12 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gridisc.config import Config, parse_argv, resolve
-from gridisc.eos import IdealGas
+from gridisc.config.schema import Config
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
+from gridisc.mesh.eos import IdealGas
 from gridisc.errors import ConfigError
-from gridisc.grid import Grid
+from gridisc.mesh.grid import Grid
 from gridisc.kernels import azimuthal as A
 from gridisc.physics.base import standalone_context
 from gridisc.physics.transport_r import TransportR

@@ -43,7 +43,7 @@ def test_restart_2d_orbital_advection(run):
 
 def test_restart_refuses_to_mix_runs(run, capsys):
     """Continuing in place never silently mixes two runs' outputs or changes the physics."""
-    from gridisc.cli import main
+    from gridisc.cli.main import main
     full, _ = run("problem=shock", "nr=50", "tmax=0.2", "dt_out=0.05", name="g")
     snap = full["snapshots"][1]
     before = {p: open(p, "rb").read() for p in full["snapshots"]}
@@ -83,7 +83,7 @@ def test_restart_extends_tmax_and_changes_cadence(run, capsys):
     """A later tmax continues the run (with dt_out = 0 too), a new dt_out numbers the new
     snapshots on from the restart point, and a restart with nothing left to do is an error."""
     import gridisc
-    from gridisc.cli import main
+    from gridisc.cli.main import main
     a, _ = run("problem=shock", "nr=100", "tmax=0.1", name="a")
     snap = a["snapshots"][-1]
     b, _ = run(f"restart={snap}", "tmax=0.2", name="b")
@@ -99,7 +99,7 @@ def test_restart_extends_tmax_and_changes_cadence(run, capsys):
 
 def test_restart_not_from_a_config_file(run, tmp_path, capsys):
     from pathlib import Path
-    from gridisc.cli import main
+    from gridisc.cli.main import main
     a, _ = run("problem=shock", "nr=50", "tmax=0.1", "dt_out=0.05", name="a")
     toml = (Path(a["outdir"]) / "config.toml").read_text()
     assert not [ln for ln in toml.splitlines() if ln.startswith("restart")]   # reproduces the run

@@ -4,10 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from gridisc.config import parse_argv, resolve
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
 from gridisc.errors import ConfigError
-from gridisc.problems import available, get
-from gridisc.simulation import Simulation
+from gridisc.scene.loader import available, get
+from gridisc.engine.simulation import Simulation
 
 OMEGA = 1.0     # a frame co-rotating with the gas at r0: vphi in the frame is far from vK
 

@@ -7,8 +7,8 @@ from hypothesis import given, strategies as st
 
 import gridisc
 from gridisc.errors import ConfigError
-from gridisc.runner import STAMP, Engine, InlineExecutor, RunSpec, run_specs
-from gridisc.words import convert_list, parse_bracket, parse_words, split_list, split_words
+from gridisc.campaign.runner import STAMP, Engine, InlineExecutor, RunSpec, run_specs
+from gridisc.config.words import convert_list, parse_bracket, parse_words, split_list, split_words
 
 HERE = Path(__file__).resolve().parent
 
@@ -41,12 +41,12 @@ def test_split_words_and_duplicates():
 
 
 def test_duplicate_key_on_the_command_line(capsys):
-    from gridisc.cli import main
+    from gridisc.cli.main import main
     assert main(["problem=shock", "nr=100", "nr=200", "outdir=/nonexistent/never"]) == 2
     e = capsys.readouterr().err.strip()
     assert e.startswith("error: ") and len(e.splitlines()) == 1 and "given twice" in e
     # and through the config parser that existing callers use
-    from gridisc.config import parse_argv
+    from gridisc.config.convert import parse_argv
     with pytest.raises(ConfigError, match="given twice"):
         parse_argv(["q=1", "q=2"])
 
@@ -99,7 +99,7 @@ def test_reuse_by_words_and_version(tmp_path, monkeypatch):
     moved = [RunSpec("other-name", specs[0].words)]
     assert run_specs(moved, tmp_path, InlineExecutor(), log=quiet)[0].reused
     # another code version: nothing is reused
-    monkeypatch.setattr(gridisc, "code_version", lambda: "0.0.0+other")
+    monkeypatch.setattr(gridisc.version, "code_version", lambda: "0.0.0+other")
     res3 = run_specs(specs, tmp_path, InlineExecutor(), log=quiet)
     assert not any(r.reused for r in res3)
 
@@ -147,7 +147,7 @@ def test_results_come_back_through_the_executor(tmp_path):
 def test_study_records_a_failed_run_and_finishes_the_rest(tmp_path):
     """study entropy on the runner: a run that becomes unphysical (Toro 5 without viscosity
     at CFL 1, as in test_cli) is a failed row with its error; the others are in the table."""
-    from gridisc.analysis.entropy_study import failed_rows, parse, run_all, table_rows
+    from gridisc.campaign.entropy_study import failed_rows, parse, run_all, table_rows
     opts = parse(["workers=1", f"outdir={tmp_path}"])
     runs = [{"name": "ok", "problem": "riemann", "solver": "zeus", "q": 1.41, "nr": 100,
              "words": ["problem=riemann", "case=sod", "q=1.41", "nr=100"]},

@@ -10,10 +10,10 @@ import pytest
 
 from gridisc.analysis.self_gravity_accuracy import direct_sum
 from gridisc.errors import ConfigError
-from gridisc.fft import FFTProvider
-from gridisc.grid import Grid
+from gridisc.gravity.fft import FFTProvider
+from gridisc.mesh.grid import Grid
 from gridisc.kernels import self_gravity as K
-from gridisc.physics.self_gravity import Params, SelfGravityField, symmetric_coefficients
+from gridisc.gravity.field import Params, SelfGravityField, symmetric_coefficients
 
 RTOL_KERNEL = 1e-13     # same arithmetic, another order or a stabler form: a few ulps
 EXACT = 1e-10           # the issue's bound: FFT round-off (~1e-13 measured) with margin
@@ -331,7 +331,7 @@ def test_operator_adds_to_the_accumulators(grid, sigma, fft):
     from types import SimpleNamespace
 
     from gridisc.physics.self_gravity import SelfGravity
-    from gridisc.physics.base import SerialComm
+    from gridisc.engine.comm import SerialComm
     ctx = SimpleNamespace(grid=grid, eos=None, params=Params(), fft=fft, azimuthal=True,
                           threads=1, gm=1.0, comm=SerialComm())
     op = SelfGravity(ctx)
@@ -382,7 +382,7 @@ def test_patient_planning_gives_the_same_field(grid, sigma, tmp_path):
     """self_gravity.planning=patient changes only how FFTW plans: the same field to round-off
     (a different plan sums in a different order: 1e-13 is ~500 ulps of the largest value)."""
     pytest.importorskip("pyfftw")
-    from gridisc.fft import FFTProvider
+    from gridisc.gravity.fft import FFTProvider
     a = SelfGravityField(grid, Params(), FFTProvider(wisdom=False))
     b = SelfGravityField(grid, Params(planning="patient"), FFTProvider(wisdom=False))
     ga, pa = a.compute_centres(sigma)

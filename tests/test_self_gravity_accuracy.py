@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from gridisc.analysis.self_gravity_accuracy import direct_sum, kuzmin_errors, orders
-from gridisc.fft import FFTProvider
-from gridisc.grid import Grid
-from gridisc.physics.self_gravity import Params, SelfGravityField
+from gridisc.gravity.fft import FFTProvider
+from gridisc.mesh.grid import Grid
+from gridisc.gravity.field import Params, SelfGravityField
 
 
 @pytest.fixture(scope="module")

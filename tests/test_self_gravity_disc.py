@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import gridisc
-from gridisc.config import parse_argv, resolve
+from gridisc.config.convert import parse_argv
+from gridisc.config.resolve import resolve
 
 ORBIT = 2 * math.pi
 # Q = c_s Omega / (pi Sigma) = h0 / (pi sigma0) r^-1 here: Q_min = 2 at the outer edge r = 2.5
@@ -54,7 +55,7 @@ def test_single_precision_warns_of_small_seeds(tmp_path, caplog, noise, warned):
     of 1e-3 does not."""
     import logging
 
-    from gridisc.simulation import Simulation
+    from gridisc.engine.simulation import Simulation
     cfg = resolve(parse_argv(SG_DISC[:2] + ["nr=16", "nphi=32", "self_gravity.precision=single",
                                             f"noise={noise}", f"outdir={tmp_path / 'o'}"]))
     with caplog.at_level(logging.WARNING):
@@ -68,21 +69,21 @@ def test_single_precision_warns_of_small_seeds(tmp_path, caplog, noise, warned):
 def test_balance_without_self_gravity_is_not_steady(run):
     """The check above can fail: the same disc with its self-gravity left out of the balance
     (a hand-made initial state) moves at once."""
-    from gridisc.solvers import initial_fields
+    from gridisc.engine.initial import initial_fields
     s, sim = run(*SG_DISC, "tmax=0.5", name="ref")
     solver = sim.solver
     moved = solver.solution(0.5).vr_faces
     assert np.max(np.abs(moved)) < 1e-12
     # remove the SG term from the balance: vphi of the disc without self-gravity
     cfg = resolve(parse_argv(SG_DISC[:1] + SG_DISC[2:] + ["tmax=0.5"]))
-    from gridisc.problems import get
+    from gridisc.scene.loader import get
     p = get("disc")
     bare = initial_fields(p, solver.grid, cfg.get("disc"), solver.eos, cfg)
     assert not np.allclose(bare["vphi"], solver.ctx.initial["vphi"], rtol=1e-6, atol=0)
 
 
 def test_noise_is_seeded(tmp_path):
-    from gridisc.simulation import Simulation
+    from gridisc.engine.simulation import Simulation
 
     def sigma(seed):
         cfg = resolve(parse_argv(["problem=disc", "noise=0.01", f"seed={seed}", "nr=16",
@@ -106,7 +107,7 @@ def test_noise_is_seeded(tmp_path):
     (["problem=disc", "sg=true", "self_gravity.kernel=bessel"], "is not one of"),
 ])
 def test_bad_input(tmp_path, capsys, words, msg):
-    from gridisc.cli import main
+    from gridisc.cli.main import main
     assert main(words + [f"outdir={tmp_path / 'o'}"]) == 2
     err = capsys.readouterr().err.strip()
     assert msg in err and len(err.splitlines()) == 1, err
@@ -139,8 +140,8 @@ def test_self_gravity_writes_static_plus_its_field(extra):
     """Self-gravity takes over the accumulators' reset (gr = static + g_sg in its face pass):
     after every step gr holds exactly the static part, self-gravity and, with the indirect
     term, that term's share, and repeating a step's gravity does not accumulate."""
-    from gridisc import problems
-    from gridisc.solvers import ZeusSolver
+    from gridisc.scene import loader as problems
+    from gridisc.engine.zeus import ZeusSolver
     cfg = resolve(parse_argv(["problem=disc", "sg=true", "nr=16", "nphi=32", "outdir=unused",
                               *extra]))
     solver = ZeusSolver(cfg, problems.get(cfg.problem))
@@ -169,8 +170,8 @@ def test_output_fields_are_skipped_only_between_outputs():
     """Told that no output follows a step, self-gravity leaves g_sg_r, g_sg_phi alone and
     the step is otherwise bit for bit the same; refresh_outputs then writes the field of the
     current Sigma."""
-    from gridisc import problems
-    from gridisc.solvers import ZeusSolver
+    from gridisc.scene import loader as problems
+    from gridisc.engine.zeus import ZeusSolver
     cfg = resolve(parse_argv([*SG_DISC[:3], "nr=16", "nphi=32", "noise=0.01", "outdir=unused"]))
     a, b = (ZeusSolver(cfg, problems.get(cfg.problem)) for _ in range(2))
     a.outputs_due(False)
@@ -194,7 +195,7 @@ def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch)
     snapshots and its history, whose stresses read the field (the fragmentation scene, a row
     every 3 steps), are bitwise those of a run that writes it every step; and each snapshot
     holds the field of its own Sigma."""
-    from gridisc.solvers import ZeusSolver
+    from gridisc.engine.zeus import ZeusSolver
     words = ["problem=fragmentation", "res=16", "orbits=0.004", "outputs=1000", "beta=5",
              "io.history_every=3"]
     s1, sim = run(*words, name="skip")
@@ -241,7 +242,7 @@ def test_checkpoint_after_a_history_step_holds_its_own_field(tmp_path, every):
     history row (io.history_every=1, or 2 with an even step count) holds the field of its
     own Sigma, not that step's field of the Sigma before it."""
     from gridisc.errors import PhysicalStateError
-    from gridisc.simulation import Simulation
+    from gridisc.engine.simulation import Simulation
     sim = Simulation(resolve(parse_argv([
         "problem=fragmentation", "res=16", "orbits=0.2", "outputs=1", "beta=3",
         f"io.history_every={every}", "run.max_steps=40", f"outdir={tmp_path}"])))
@@ -258,7 +259,7 @@ def test_output_after_no_step_is_refreshed(run, tmp_path):
     whose self-gravity field is that of its own Sigma, not what the warm-up's undone steps
     left behind."""
     from gridisc.errors import PhysicalStateError
-    from gridisc.simulation import Simulation
+    from gridisc.engine.simulation import Simulation
     words = [*SG_DISC, "noise=0.01"]
     s, sim = run(*words, "tmax=0.2", name="full")
     cfg = resolve(parse_argv([*words, f"restart={s['snapshots'][-1]}", "tmax=0.4",

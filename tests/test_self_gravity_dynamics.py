@@ -2,14 +2,14 @@
 omega^2 = kappa^2 - 2 pi G Sigma |k| e^{-|k| eps} + c_s^2 k^2 (eps = eps_hat r).
 
 The set-up, and what makes the WKB relation apply here, are in the docstring of
-:mod:`gridisc.analysis.self_gravity_waves`, which makes and measures the runs.
+:mod:`gridisc.campaign.self_gravity_waves`, which makes and measures the runs.
 """
 import math
 
 import numpy as np
 import pytest
 
-from gridisc.analysis.self_gravity_waves import AMP, measured_omega2
+from gridisc.campaign.self_gravity_waves import AMP, measured_omega2
 
 
 def test_ring_oscillation_frequency(tmp_path):

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import gridisc
-from gridisc.cli import main
+from gridisc.cli.main import main
 
 # a 2D disc with seeded noise (so the flow is not trivially steady) and a tmax far away
 DISC = ["problem=disc", "nr=24", "nphi=32", "noise=0.05", "dt_out=0.5"]
@@ -91,7 +91,7 @@ def test_max_steps_saves_the_reached_state(tmp_path, capsys):
 def test_a_killed_writes_temporary_is_removed_by_the_restart(tmp_path):
     out = tmp_path / "r"
     assert main(["problem=shock", "nr=50", "tmax=0.05", "dt_out=0.01", f"outdir={out}"]) == 0
-    # what kill -9 during the write of snap_00003 leaves (gridisc.files.new_temporary's name)
+    # what kill -9 during the write of snap_00003 leaves (gridisc.io.files.new_temporary's name)
     stale = out / "snapshots" / ".snap_00003.h5.a1b2c3d4.tmp"
     stale.write_bytes(b"half a file")
     (out / "snapshots" / "snap_00003.h5").unlink()
@@ -111,8 +111,9 @@ def test_signal_during_warmup_stops_cleanly(tmp_path, monkeypatch):
     import os
     import signal as sig
 
-    from gridisc.config import parse_argv, resolve
-    from gridisc.simulation import Simulation
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.resolve import resolve
+    from gridisc.engine.simulation import Simulation
     sim = Simulation(resolve(parse_argv(["problem=shock", "nr=64", "tmax=0.5",
                                          f"outdir={tmp_path / 'w'}"])))
     real = sim.solver.warmup

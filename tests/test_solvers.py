@@ -66,7 +66,7 @@ def test_hllc_shock_converges(run):
 
 
 def test_solver_errors(capsys):
-    from gridisc.cli import main
+    from gridisc.cli.main import main
     for argv, msg in ((["problem=disc", "solver=hllc"], "1D scenes only"),
                       (["problem=shock", "solver=hllc", "q=1"], "solver=hllc does not use it"),
                       (["problem=shock", "solver=zeus", "limiter=mc"], "only with solver=hllc"),

@@ -8,8 +8,8 @@ from pathlib import Path
 
 from numba import njit
 
-from gridisc.cli import compile_notice, main
-from gridisc.startup_bench import _parse
+from gridisc.cli.main import compile_notice, main
+from gridisc.cli.startup_bench import _parse
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from gridisc.cli import main
-from gridisc.runner import STAMP, InlineExecutor
+from gridisc.cli.main import main
+from gridisc.campaign.runner import STAMP, InlineExecutor
 
 HERE = Path(__file__).resolve().parent
 TIMES = ("wall_time_s", "elapsed_s", "cpu_hours")        # all that may differ between runs
@@ -113,8 +113,8 @@ def test_bracketing_converges_in_the_expected_rounds(tmp_path, thresholds, slots
     """bracket(2,20), tol=0.5: with one point and 2 free slots, 2 values per round (k = 2):
     18 / 3**n <= 0.5 needs n = 4 rounds; two points share the slots (k = 1, bisection):
     18 / 2**n <= 0.5 needs n = 6; one point on 4 slots: 18 / 5**n <= 0.5 needs n = 3."""
-    from gridisc import sweep
-    from gridisc.analysis import bracket
+    from gridisc.campaign import sweep
+    from gridisc.campaign import bracket
     opts = sweep.parse(["problem=threshold", "beta=bracket(2,20)", "tol=0.5",
                         f"threshold={thresholds}", f"outdir={tmp_path}"])
     points, assigns, results = bracket.run(opts, InlineExecutor(), slots, log=lambda m: None)
@@ -204,7 +204,7 @@ def test_dask_not_installed(capsys, tmp_path, monkeypatch):
 
 def test_unreachable_scheduler(capsys, tmp_path, monkeypatch):
     import socket
-    from gridisc import runner
+    from gridisc.campaign import runner
     monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 1.0)
     with socket.socket() as s:                 # a free port nobody listens on
         s.bind(("127.0.0.1", 0))

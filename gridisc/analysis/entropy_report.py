@@ -315,7 +315,7 @@ def write_report(rows, opts, figs, wall_s: float) -> Path:
     path = Path(opts["outdir"]) / "report.md"
     qs = sorted({r["q"] for r in select(rows, solver="zeus")})
     nrs = sorted({r["nr"] for r in rows if r["problem"] in ("linear", "shock")})
-    from gridisc import code_version
+    from gridisc.version import code_version
     lines = ["# Entropy-convergence study (Rice et al. 2014, Sect. 4)", "",
              f"gridisc {code_version()}.", "",
              f"Regenerate (from the directory it was run in): `{regenerate_command(opts)}` "

@@ -84,7 +84,7 @@ def main(argv: list[str]) -> int:
 
 def plot_run(run_dir, out=None, movie: bool = False) -> list[Path]:
     """Write the run's PNGs (and the movie) into ``out``; returns the paths written."""
-    from gridisc.io import load, snapshots_in
+    from gridisc.io.snapshot import load, snapshots_in
     run_dir = Path(run_dir)
     paths = snapshots_in(run_dir)
     if not paths:
@@ -211,7 +211,7 @@ def _circle(ax, r, phi, radius, color, ls):
 
 
 def _sigma_maps(plt, paths, lights, clumps, norm, out) -> list[Path]:
-    from gridisc.io import load
+    from gridisc.io.snapshot import load
     k = len(paths)
     pick = sorted(set(np.linspace(0, k - 1, min(6, k)).round().astype(int)))
     ncol = min(3, len(pick))
@@ -395,7 +395,7 @@ def conserved_changes(h: dict, names) -> dict:
 
 
 def _history_plot(plt, run_dir, out, unit=("orbits at r0", 2 * math.pi)) -> Path | None:
-    from gridisc.history import load_history
+    from gridisc.io.history import load_history
     try:
         h = load_history(run_dir, pandas=False)
     except GridiscError:
@@ -443,7 +443,7 @@ def _writers():
 
 
 def _movie_2d(plt, paths, clumps, norm, out) -> list[Path]:
-    from gridisc.io import load
+    from gridisc.io.snapshot import load
     written = []
     for name, writer in _writers():
         fig = plt.figure(figsize=(6.0, 5.2), layout="constrained")

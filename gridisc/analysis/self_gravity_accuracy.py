@@ -82,7 +82,7 @@ def direct_sum(grid, sigma, params, *, mass=None, rows=None, cols=None, self_cel
     symmetric: the force -m (x_i - x_s)/(d^2 + eps^2)^{3/2}, eps^2 = lam^2 dr^2 + chi^2 r r'.
     ``mass`` defaults to the FFT quadrature Sigma r_c^2 du dphi. Returns (g_r, g_phi, pot).
     """
-    from gridisc.physics.self_gravity import symmetric_coefficients
+    from gridisc.gravity.field import symmetric_coefficients
     i0, i1 = grid.i0, grid.i1
     du = math.log(grid.rmax / grid.rmin) / grid.nr
     rc = grid.r_c[i0:i1]
@@ -123,8 +123,8 @@ def kuzmin_errors(nr, *, eps_h=1.2, h=0.1, rmin=0.02, rmax=20.0, band=(0.1, 3.0)
     nr (cells about square for rmax/rmin = 1000). ``precision`` is self_gravity's: it changes
     g_r (the convolution), not Pot (a float64 numpy diagnostic).
     """
-    from gridisc.grid import Grid
-    from gridisc.physics.self_gravity import Params, SelfGravityField
+    from gridisc.mesh.grid import Grid
+    from gridisc.gravity.field import Params, SelfGravityField
     g = Grid(nr, rmin, rmax, nphi=nr, spacing="log")
     f = SelfGravityField(g, Params(eps_h=eps_h, h=h, precision=precision), fft)
     sigma = np.repeat(kuzmin_sigma(g.r_c)[:, None], g.nphi, axis=1)
@@ -196,9 +196,9 @@ def plot(rows, path):
 
 def time_compute(nr, nphi, *, threads=1, mode="full", wisdom=None, reps=10):
     """(planning seconds, fastest of ``reps`` compute calls in seconds) on a random Sigma."""
-    from gridisc.fft import FFTProvider
-    from gridisc.grid import Grid
-    from gridisc.physics.self_gravity import Params, SelfGravityField
+    from gridisc.gravity.fft import FFTProvider
+    from gridisc.mesh.grid import Grid
+    from gridisc.gravity.field import Params, SelfGravityField
     g = Grid(nr, 0.5, 10.0, nphi=nphi, spacing="log")
     f = SelfGravityField(g, Params(mode=mode), FFTProvider(threads=threads, wisdom=wisdom))
     sigma = np.random.default_rng(0).uniform(0.5, 1.5, (g.n, g.nphi))
@@ -231,7 +231,7 @@ def main(argv=None):
         print(f"{nr}x{nphi} threads={threads}: planning {plan:.2f} s, "
               f"one compute {1e3 * sec:.1f} ms")
         return
-    from gridisc.fft import FFTProvider
+    from gridisc.gravity.fft import FFTProvider
     fft = FFTProvider()
     rows = [kuzmin_errors(n, fft=fft, timing=True) for n in (128, 256, 512, 1024)]
     print("| nr x nphi | du | error Pot | error g_r | one compute |")

@@ -14,9 +14,9 @@ import numpy as np
 
 def noisy_disc(nr=64, nphi=128, noise=0.1, seed=1):
     """(grid, FFT g_r, g_phi, direct g_r, g_phi) at the centres for Sigma = 1e-3/r (1 + noise)."""
-    from gridisc.fft import FFTProvider
-    from gridisc.grid import Grid
-    from gridisc.physics.self_gravity import Params, SelfGravityField
+    from gridisc.gravity.fft import FFTProvider
+    from gridisc.mesh.grid import Grid
+    from gridisc.gravity.field import Params, SelfGravityField
     from gridisc.analysis.self_gravity_accuracy import direct_sum
     g = Grid(nr, 1.0, 10.0, nphi=nphi, spacing="log")
     rng = np.random.default_rng(seed)

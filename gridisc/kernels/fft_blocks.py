@@ -1,4 +1,4 @@
-"""Column-block kernels of the blocked padded convolution (:class:`gridisc.fft.PaddedConvolution`).
+"""Column-block kernels of the blocked padded convolution (:class:`gridisc.gravity.convolution.PaddedConvolution`).
 
 Layout: ``head`` is (rows, m) complex, the r2c spectra along the last axis of the data rows
 (m = ncols // 2 + 1 azimuthal wavenumbers); a block ``t`` is (B, 2 rows) complex, B
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from numba import njit, prange
 
-# nogil: the block loop runs on several Python threads (gridisc.fft.PaddedConvolution)
+# nogil: the block loop runs on several Python threads (gridisc.gravity.convolution.PaddedConvolution)
 jit = njit(cache=True, error_model="numpy", nogil=True)
 jitp = njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 
@@ -83,7 +83,7 @@ def scatter_map(t, c0, src, wa, wb, col, out):
 def split_sum_spectrum(z, scale, kt0, kt1):
     """The half-axis kernel spectra of two tables from the padded spectrum z (2 rows, m) of
     their sum, table 0 even and table 1 odd in the periodic axis (see
-    :meth:`gridisc.fft.PaddedConvolution.set_kernels_from_sum`): for 0 <= k <= rows,
+    :meth:`gridisc.gravity.convolution.PaddedConvolution.set_kernels_from_sum`): for 0 <= k <= rows,
 
         kt0[c, k] = scale (z[k, c] + conj z[-k, c]) / 2,
         kt1[c, k] = scale (z[k, c] - conj z[-k, c]) / 2,     -k modulo 2 rows.

@@ -3,7 +3,7 @@
 Notation: u = ln(r / r0) with r0 = r_c[i0] (the innermost active centre), du = ln(rmax/rmin)/nr,
 dphi = 2 pi / nphi. Cell k = i - i0 (0 <= k < nr) has its centre at u_k = k du. The convolution
 is zero-padded to 2 nr rows (implicitly: the full mode's kernels fill and read row blocks of
-the data rows, gridisc.fft.PaddedConvolution); the 1D buffer of the axisymmetric mode holds
+the data rows, gridisc.gravity.convolution.PaddedConvolution); the 1D buffer of the axisymmetric mode holds
 all 2 nr. ``sigma`` is at the cell centres
 (r_c, phi_c); ``gr`` at the inner radial faces (r_f[i], phi_c[j]); ``gphi`` at
 (r_c[i], phi_f[j]), the inner azimuthal face. See ``docs/self_gravity.md`` for the derivation.
@@ -18,14 +18,14 @@ from numba import njit, prange
 
 from gridisc.kernels import jit, jitp
 
-# nogil: the row blocks run on the FFT's worker threads (gridisc.fft.PaddedConvolution)
+# nogil: the row blocks run on the FFT's worker threads (gridisc.gravity.convolution.PaddedConvolution)
 nogil = njit(cache=True, error_model="numpy", nogil=True)
 
 
 @nogil
 def fill_rows(sigma, w, i0, r0, buf):
     """Rows r0 ... r0 + len(buf) - 1 of a reduced density, into a row block of the padded
-    convolution (gridisc.fft.PaddedConvolution.forward; the zero padding is implicit):
+    convolution (gridisc.gravity.convolution.PaddedConvolution.forward; the zero padding is implicit):
 
         buf[f, j] = sigma[i0 + r0 + f, j] w[r0 + f]
 
@@ -113,7 +113,7 @@ def fill_kernel_sum(u, phi, eps2, lam2, chi2, emu, z, kpot):
     pass (rows in parallel): z[k, j] = kr[k, j] + kphi[k, j] emu[k], with emu = e^{-u} (so
     the second term is K'_phi, the kernel that gives g_phi from S_r), and kpot[k, j].
     K_r is even in phi and K'_phi odd, so one transform of their sum gives both spectra
-    (:meth:`gridisc.fft.PaddedConvolution.set_kernels_from_sum`)."""
+    (:meth:`gridisc.gravity.convolution.PaddedConvolution.set_kernels_from_sum`)."""
     sin_half, sin_full = _sines(phi)
     for k in prange(u.shape[0]):
         em, a, c = _row_terms(u[k], eps2, lam2, chi2)
@@ -149,7 +149,7 @@ def _accumulate_row(v, f, i, mode, base, base_ring, acc):
 @nogil
 def store_rows(buf, i_first, keep, mode, base, base_ring, g, acc):
     """Face rows i_first ... i_first + len(buf) - 1 from a block of the convolution's output
-    (already face values, gridisc.fft.PaddedConvolution.inverse_rows): g[i] = buf[i - i_first]
+    (already face values, gridisc.gravity.convolution.PaddedConvolution.inverse_rows): g[i] = buf[i - i_first]
     if ``keep``, and the summed-gravity accumulator row by row in the same pass
     (:func:`_accumulate_row`): ``mode`` STORE leaves it alone (pass any arrays), ADD does
     acc += g, ASSIGN writes acc = base + g, which replaces a reset of acc to ``base``
@@ -225,7 +225,7 @@ def radial_faces_from_centres_1d(buf, w_r, r_c, r_f, i0, i1, gr):
 @jit
 def weighted_power(spec, w):
     """sum_k w_k |spec_k|^2 over a 2D spectrum, row by row (the Parseval sum of
-    :meth:`gridisc.physics.self_gravity.SelfGravityField.energy`)."""
+    :meth:`gridisc.gravity.field.SelfGravityField.energy`)."""
     total = 0.0
     for k in range(spec.shape[0]):
         row = 0.0

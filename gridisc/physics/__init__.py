@@ -10,7 +10,8 @@ from __future__ import annotations
 import importlib
 import pkgutil
 
-from gridisc.physics.base import REGISTRY, BuildContext, FieldSpec, Operator
+from gridisc.physics.base import REGISTRY, BuildContext, Operator
+from gridisc.mesh.fields import FieldSpec
 
 for _m in sorted(m.name for m in pkgutil.iter_modules(__path__)):
     if _m != "base" and not _m.startswith("_"):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gridisc.physics.base import FieldSpec
+from gridisc.mesh.fields import FieldSpec
 
 
 def budget_field(name: str, doc: str) -> FieldSpec:

@@ -20,10 +20,10 @@ import dataclasses
 
 import numpy as np
 
-from gridisc.history import U_ENERGY
+from gridisc.io.history import U_ENERGY
 from gridisc.kernels.azimuthal import apply_vnr_azimuthal
 from gridisc.kernels.radial import apply_vnr_radial, apply_vnr_radial_rows, vnr_rows_scratch
-from gridisc.params import param
+from gridisc.config.params import param
 from gridisc.physics._budget import EnergyBudget, budget_field
 from gridisc.physics.base import Operator
 

@@ -4,8 +4,8 @@ An operator is one physical effect in one file of ``gridisc/physics/``. Defining
 :class:`Operator` with a ``name`` registers it (there is no hand-kept list). It declares:
 
 - ``name`` (registry name, config section and docs page) and ``slot`` (where the integrator
-  runs it, :data:`gridisc.integrator.SLOTS`); ``Params``, its config schema (or None);
-- ``fields``: the fields it needs, by name (a core field of :data:`gridisc.state.FIELDS`) or as
+  runs it, :data:`gridisc.engine.slots.SLOTS`); ``Params``, its config schema (or None);
+- ``fields``: the fields it needs, by name (a core field of :data:`gridisc.mesh.fields.FIELDS`) or as
   a :class:`FieldSpec` for a field it creates (centring, parity, boundaries, saved or not);
 - ``requires``: operators that must be active with it (:meth:`Operator.check_physics` may add
   conditions, e.g. ``forces`` needs a gravity operator in cylindrical geometry);
@@ -27,72 +27,10 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from gridisc.engine.comm import SerialComm
 from gridisc.errors import ConfigError
-
-CENTRINGS = ("cell", "r_face", "phi_face")
-"""Where a field lives: ``cell`` (r_c, phi_c); ``r_face`` (the inner radial face r_f, phi_c:
-vr, gr); ``phi_face`` (r_c, the inner azimuthal face phi_f: vphi, gphi). The one vocabulary of
-the boundaries (radially a ``r_face`` field is face-centred, the others cell-centred) and the
-snapshots."""
-
-
-@dataclasses.dataclass(frozen=True)
-class FieldSpec:
-    """A field of the State: its centring, parity under a radial reflection, doc, unit, whether
-    the boundary conditions apply to it (it is evolved), whether snapshots save it, and whether
-    it exists only in 2D scenes."""
-    name: str
-    centring: str
-    doc: str
-    parity: int = +1
-    units: str = ""
-    boundaries: bool = False
-    save: bool = False
-    needs_2d: bool = False          # allocated only in a 2D scene (an azimuthal transport)
-
-    def __post_init__(self):
-        if self.centring not in CENTRINGS:
-            raise ValueError(f"field {self.name}: centring {self.centring!r} is not one of "
-                             f"{', '.join(CENTRINGS)}")
-        if self.parity not in (-1, 1):
-            raise ValueError(f"field {self.name}: parity must be +1 or -1")
-
-    @property
-    def radial_centring(self) -> str:
-        """``face`` for fields on the radial faces, else ``cell`` (for the boundaries)."""
-        return "face" if self.centring == "r_face" else "cell"
-
-
-class SerialComm:
-    """The communicator of a run on one process. Every global reduction of a step goes
-    through it (the time step, the indirect term's sums, the history totals), so a radial
-    domain decomposition can replace it without touching the operators."""
-    size = 1
-    rank = 0
-
-    def sum(self, x: float) -> float:
-        return x
-
-    def max(self, x: float) -> float:
-        return x
-
-    def min(self, x: float) -> float:
-        return x
-
-
-class _LazyFFT:
-    """The FFT provider, built on first use: a scene without FFTs never imports pyfftw."""
-
-    def __init__(self, threads: int):
-        self.threads = threads
-        self._provider = None
-
-    def get(self):
-        if self._provider is None:
-            from gridisc.fft import FFTProvider
-            self._provider = FFTProvider(threads=self.threads)
-        return self._provider
-
+from gridisc.gravity.lazy import LazyFFT
+from gridisc.mesh.fields import FieldSpec
 
 @dataclasses.dataclass(frozen=True)
 class BuildContext:
@@ -120,7 +58,7 @@ class BuildContext:
     threads: int = 1
     initial: Mapping[str, np.ndarray] = dataclasses.field(default_factory=dict)
     params: Any = None
-    _fft: _LazyFFT | None = None
+    _fft: LazyFFT | None = None
 
     @property
     def fft(self):
@@ -266,4 +204,4 @@ def standalone_context(grid, eos, params=None, *, physics: tuple[str, ...] = (),
     return BuildContext(grid=grid, eos=eos, sections={}, physics=tuple(physics), gm=gm,
                         rng=np.random.default_rng(seed), azimuthal=(not grid.is_1d)
                         if azimuthal is None else azimuthal, cfl=cfl,
-                        initial=dict(initial or {}), params=params, _fft=_LazyFFT(1))
+                        initial=dict(initial or {}), params=params, _fft=LazyFFT(1))

@@ -42,10 +42,11 @@ import math
 import numpy as np
 
 from gridisc.errors import ConfigError
-from gridisc.history import U_ENERGY
+from gridisc.io.history import U_ENERGY
 from gridisc.kernels.cooling import KEPLERIAN, LOCAL, MEAN, beta_cool, beta_cool_p
-from gridisc.params import param
-from gridisc.physics.base import FieldSpec, Operator
+from gridisc.config.params import param
+from gridisc.mesh.fields import FieldSpec
+from gridisc.physics.base import Operator
 
 OMEGAS = {"keplerian": KEPLERIAN, "mean": MEAN, "local": LOCAL}
 

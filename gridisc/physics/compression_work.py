@@ -16,10 +16,10 @@ from __future__ import annotations
 import dataclasses
 
 
-from gridisc.history import U_ENERGY
+from gridisc.io.history import U_ENERGY
 from gridisc.kernels.azimuthal import apply_compression_work_2d
 from gridisc.kernels.radial import apply_compression_work_radial
-from gridisc.params import param
+from gridisc.config.params import param
 from gridisc.physics._budget import EnergyBudget, budget_field
 from gridisc.physics.base import Operator
 

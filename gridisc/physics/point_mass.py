@@ -19,7 +19,7 @@ import dataclasses
 
 
 from gridisc.errors import ConfigError
-from gridisc.params import param
+from gridisc.config.params import param
 from gridisc.physics.base import Operator
 
 

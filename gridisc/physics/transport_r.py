@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gridisc.history import U_ANGMOM
+from gridisc.io.history import U_ANGMOM
 from gridisc.kernels.radial import radial_window, transport_radial, transport_radial_rows
 from gridisc.physics.base import Operator
 

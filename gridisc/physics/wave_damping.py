@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from gridisc.errors import ConfigError
-from gridisc.params import param
+from gridisc.config.params import param
 from gridisc.physics.base import Operator
 
 

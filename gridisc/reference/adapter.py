@@ -1,7 +1,7 @@
 """Run a gridisc scene with a reference solver (``solver=hllc`` or ``solver=exact``).
 
 The adapters give the reference solvers the same interface as the ZEUS solver (see
-:mod:`gridisc.solvers`), so a scene, its outputs, its analysis and restarts are unchanged. The
+:mod:`gridisc.engine.solvers`), so a scene, its outputs, its analysis and restarts are unchanged. The
 reference solvers keep every variable at cell centres, so the snapshots of these runs store
 ``vr`` with centring ``cell``. Imported only when a reference solver is chosen.
 """
@@ -11,11 +11,12 @@ import math
 
 import numpy as np
 
-from gridisc.eos import IdealGas
+from gridisc.mesh.eos import IdealGas
 from gridisc.errors import ConfigError, PhysicalStateError
-from gridisc.grid import Grid
-from gridisc.history import U_ENERGY
-from gridisc.solvers import Solution, initial_fields
+from gridisc.mesh.grid import Grid
+from gridisc.io.history import U_ENERGY
+from gridisc.engine.solution import Solution
+from gridisc.engine.initial import initial_fields
 from gridisc.reference import exact
 from gridisc.reference.hllc import HLLCSolver
 

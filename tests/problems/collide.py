@@ -3,7 +3,7 @@ import dataclasses
 
 import numpy as np
 
-from gridisc.params import param
+from gridisc.config.params import param
 
 PHYSICS = ("forces", "transport_r")
 

@@ -1,5 +1,5 @@
 """Test scene: the shock problem declared as a 2D scene (with orbital advection)."""
-from gridisc.problems import get
+from gridisc.scene.loader import get
 
 _shock = get("shock").module
 PHYSICS = _shock.PHYSICS + ("orbital_advection",)

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from gridisc.params import param
+from gridisc.config.params import param
 
 PHYSICS = ("forces", "transport_r")
 TABLE_COLUMNS = ("fragmented", "beta_seen", "n_clumps")

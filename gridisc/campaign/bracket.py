@@ -1,0 +1,172 @@
+"""Find where a boolean result flips: ``sweep ... beta=bracket(lo,hi) tol=T``.
+
+For each combination of the other swept keys (a *point*), the bracket [lo, hi] is narrowed
+until it is at most ``tol`` wide, its two ends evaluated with different outcomes of the
+predicate (default ``results["fragmented"]``): for the fragmentation boundary, the largest
+beta that fragmented and the smallest that did not.
+
+Rounds run in parallel, not as a serial bisection: each round puts k = max(1, slots //
+active points) values inside every active bracket, evenly spaced, so the bracket shrinks by a
+factor k + 1 per round and every free worker is busy. Round 0 also evaluates both ends. A
+bracket of width W therefore converges after ``ceil(log(W / tol) / log(k + 1))`` rounds
+(with k fixed; k grows when other points finish first).
+
+A point stops as ``not bracketed`` when the predicate is the same at both ends,
+``non-monotonic`` when it flips more than once (the first flip is reported), or ``failed``
+when one of its runs failed (its error is kept). Writes ``boundary.csv`` (one row per point,
+with the cost: mean wall time per run and the total CPU-hours of the point), the sweep's
+``table.csv`` (every run) and ``boundary.png``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from gridisc.errors import ConfigError
+from gridisc.campaign.runner import RunResult, run_specs
+
+MAX_ROUNDS = 64           # a width halves at least every round: 64 rounds span 2**64
+
+
+@dataclasses.dataclass
+class Point:
+    assign: dict[str, str]                          # the other swept keys
+    lo: float
+    hi: float
+    evals: dict[float, RunResult] = dataclasses.field(default_factory=dict)
+    status: str = "running"
+    note: str = ""
+    rounds: int = 0
+
+
+def values_in(lo: float, hi: float, k: int, ends: bool) -> list[float]:
+    """k values splitting [lo, hi] into k + 1 equal parts (and the ends themselves)."""
+    inner = [lo + (hi - lo) * i / (k + 1) for i in range(1, k + 1)]
+    return [lo, *inner, hi] if ends else inner
+
+
+def outcome(r: RunResult, predicate: str) -> bool:
+    res = (r.summary or {}).get("results") or {}
+    if predicate not in res:
+        bools = [k for k, v in res.items() if isinstance(v, bool)]
+        raise ConfigError(f"sweep: predicate={predicate}: the scene's results have no "
+                          f"{predicate!r}; its boolean results: {', '.join(bools) or 'none'}")
+    v = res[predicate]
+    if not isinstance(v, bool):
+        raise ConfigError(f"sweep: predicate={predicate}: {predicate} = {v!r} is not a "
+                          f"boolean result")
+    return v
+
+
+def update(p: Point, predicate: str, tol: float) -> None:
+    """Narrow the point's bracket from everything evaluated so far."""
+    bad = [r for r in p.evals.values() if not r.ok]
+    if bad:
+        p.status, p.note = "failed", bad[0].error or "a run failed"
+        return
+    vals = sorted(p.evals)
+    outs = [outcome(p.evals[v], predicate) for v in vals]
+    flips = [i for i in range(len(vals) - 1) if outs[i] != outs[i + 1]]
+    if not flips:
+        p.status, p.note = "not bracketed", f"{predicate} is {outs[0]} at every value"
+        return
+    i = flips[0]
+    p.lo, p.hi = vals[i], vals[i + 1]
+    if len(flips) > 1:
+        p.status = "non-monotonic"
+        p.note = f"{predicate} flips {len(flips)} times; the first flip is reported"
+    elif p.hi - p.lo <= tol * (1 + 1e-9):       # the 1e-9: equal spacing in floating point
+        p.status = "converged"
+
+
+def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
+    """The rounds. ``slots``: how many runs execute at once (an int, or a callable asked
+    each round, since a cluster's workers may still be arriving). Returns the points, and
+    every run's (assignment, result) in order."""
+    from gridisc.campaign.sweep import grid, make_spec, validate
+    key, lo, hi = opts["bracket"]
+    tol, predicate = opts["tol"], opts["predicate"]
+    points = [Point(a, lo, hi) for a in grid(opts)]
+    assigns: list[dict[str, str]] = []
+    results: list[RunResult] = []
+    for rnd in range(MAX_ROUNDS):
+        active = [p for p in points if p.status == "running"]
+        if not active:
+            break
+        k = max(1, (slots() if callable(slots) else slots) // len(active))
+        batch = [(p, v) for p in active for v in values_in(p.lo, p.hi, k, rnd == 0)
+                 if v not in p.evals]
+        specs = [make_spec(opts, {**p.assign, key: repr(v)}) for p, v in batch]
+        if rnd == 0:
+            validate(opts, specs)          # both ends of every point: bad input, no run starts
+        res = run_specs(specs, opts["outdir"] / "runs", executor, retries=opts["retries"],
+                        log=log, label=f"bracket round {rnd + 1}")
+        for (p, v), r in zip(batch, res):
+            p.evals[v] = r
+            p.rounds = rnd + 1
+            assigns.append({**p.assign, key: repr(v)})
+            results.append(r)
+        for p in active:
+            update(p, predicate, tol)
+            where = ", ".join(f"{a}={b}" for a, b in p.assign.items()) or "the bracket"
+            log(f"  {where}: {key} in [{p.lo:.6g}, {p.hi:.6g}] (width {p.hi - p.lo:.3g}) "
+                f"{p.status}{': ' + p.note if p.note else ''}")
+    for p in points:
+        if p.status == "running":
+            p.status, p.note = "stopped", f"not within tol after {MAX_ROUNDS} rounds"
+    return points, assigns, results
+
+
+def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[str, Any]]:
+    from gridisc.campaign.sweep import threads_of
+    rows = []
+    for p in points:
+        row: dict[str, Any] = dict(p.assign)
+        ends = {v: outcome(r, predicate) for v, r in p.evals.items()} \
+            if p.status in ("converged", "non-monotonic", "stopped") else {}
+        t = [v for v in (p.lo, p.hi) if ends.get(v) is True]
+        f = [v for v in (p.lo, p.hi) if ends.get(v) is False]
+        row[f"{key}_{predicate}"] = t[0] if t else ""
+        row[f"{key}_not_{predicate}"] = f[0] if f else ""
+        row[key] = (p.lo + p.hi) / 2 if ends else ""
+        row["width"] = p.hi - p.lo if ends else ""
+        el = [r.elapsed_s for r in p.evals.values() if math.isfinite(r.elapsed_s)]
+        row.update({"status": p.status, "note": p.note, "rounds": p.rounds,
+                    "runs": len(p.evals),
+                    "wall_time_per_run_s": sum(el) / len(el) if el else "",
+                    "cpu_hours": sum(r.elapsed_s * threads_of(r.spec.words)
+                                     for r in p.evals.values()
+                                     if math.isfinite(r.elapsed_s)) / 3600})
+        rows.append(row)
+    return rows
+
+
+def main(opts, log) -> int:
+    from gridisc.campaign.runner import Engine
+    from gridisc.campaign.sweep import W, problem_of, result_columns, table, write_csv
+    key = opts["bracket"][0]
+    out: Path = opts["outdir"]
+    try:
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
+    with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
+        points, assigns, results = run(opts, eng, lambda: eng.slots, log)
+    write_csv(out / "table.csv",
+              table(assigns, results, result_columns(problem_of(opts), results)))
+    rows = boundary_rows(points, key, opts["predicate"])
+    write_csv(out / "boundary.csv", rows)
+    from gridisc.analysis.sweep_plot import boundary_figure
+    fig = boundary_figure(rows, key, opts["predicate"], list(opts["swept"]), opts["x"],
+                          out / "boundary.png")
+    log(f"boundary: {out / 'boundary.csv'}; figure: {fig}; table: {out / 'table.csv'} "
+        f"({len(results)} runs, {sum(r.reused for r in results)} reused)")
+    bad = [r for r in rows if r["status"] != "converged"]
+    if bad:
+        print(f"sweep: {len(bad)} of {len(rows)} point(s) did not converge (see the status "
+              f"column of boundary.csv)", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,263 @@
+"""``python -m gridisc bench``: the speed of the 2D step, per operator, against memory bandwidth.
+
+Runs the ``disc`` scene (adiabatic, artificial viscosity, orbital advection) at each size for a
+fixed number of steps after a warm-up (numba compilation, or loading it from the cache, stays
+out of the timings), and reports cell updates per second for the whole step (from the mean
+step; the median step beside it), each operator's share, and the bytes the step moves per
+second against a STREAM-like triad measured in the same run. Several scenes at one size and
+thread count are stepped in turn, a few steps each per round (:func:`bench_group`), so that
+load from other jobs on a shared machine falls on all of them alike and their ratio (what
+self-gravity adds) is fair. Bytes are estimated from what each operator declares it reads and writes (8 bytes
+per cell per field read, and again per field written): a lower bound, since scratch arrays and
+neighbour re-reads that miss the cache are not counted. The history row that a run records
+every ``io.history_every`` steps (``solver.diagnostics()``) is timed apart, after the steps
+it follows, and shown as ``hist ms`` (per row; bench.json ``history_row_seconds``): it is not
+in the step times.
+
+    python -m gridisc bench                                   # 256x512, 512x1024, 1024x2048
+    python -m gridisc bench sizes=512x1024 threads=1,2 steps=30 outdir=runs/bench
+    python -m gridisc bench scenes=disc,disc-sg sizes=512x1024   # the price of self-gravity
+
+``scenes=`` lists what to time (default ``disc``): ``disc-sg`` is the same disc with ``sg=true``
+(FFT self-gravity, full 2D mode, the FFT plans made before the warm-up, so planning and the
+numba cache loads stay out of the timings); ``disc-sg-patient`` plans them with FFTW_PATIENT
+(``self_gravity.planning=patient``: about 40 s cold at 512x1024, then from the saved wisdom);
+``disc-sg-single`` computes the convolution in float32 (``self_gravity.precision=single``:
+the direct sum to ~3e-7 of the field instead of ~1e-14);
+``fragmentation`` is the full step of that scene (self-gravity, beta cooling, artificial
+viscosity with its energy budget, compression work, orbital advection), and
+``fragmentation-single`` the same with ``self_gravity.precision=single``.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gridisc.errors import ConfigError
+
+SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"],
+          "disc-sg-patient": ["problem=disc", "sg=true", "self_gravity.planning=patient"],
+          "disc-sg-single": ["problem=disc", "sg=true", "self_gravity.precision=single"],
+          # the full fragmentation step: self-gravity, beta cooling, AV (with its budget),
+          # compression work, orbital advection
+          "fragmentation": ["problem=fragmentation"],
+          "fragmentation-single": ["problem=fragmentation", "self_gravity.precision=single"]}
+
+
+def stream_triad(threads: int, n: int = 1 << 24, repeat: int = 5) -> float:
+    """Best-of-``repeat`` triad bandwidth in bytes/s (24 bytes per element, STREAM's count)."""
+    import numba
+    from gridisc.kernels.triad import triad
+    numba.set_num_threads(threads)
+    a, b, c = np.zeros(n), np.ones(n), np.full(n, 2.0)
+    triad(a, b, c, 3.0)
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        triad(a, b, c, 3.0)
+        best = min(best, time.perf_counter() - t)
+    return 24.0 * n / best
+
+
+def _parse(argv: list[str]) -> dict:
+    from gridisc.config.words import parse_words, split_list
+    opts = parse_words(argv, {"sizes": "256x512,512x1024,1024x2048", "threads": "1",
+                              "scenes": "disc",
+                              "steps": "20", "warmup": "3", "outdir": ""}, where="bench")
+    try:
+        sizes = [tuple(int(x) for x in s.lower().split("x"))
+                 for s in split_list(opts["sizes"], "sizes", where="bench")]
+        threads = [int(t) for t in split_list(opts["threads"], "threads", where="bench")]
+        steps, warmup = int(opts["steps"]), int(opts["warmup"])
+        scenes = split_list(opts["scenes"], "scenes", where="bench")
+    except ValueError:
+        raise ConfigError("bench: sizes=NRxNPHI[,...] threads=N[,...] steps=N warmup=N") \
+            from None
+    if any(len(s) != 2 or min(s) < 4 for s in sizes) or steps < 1 or warmup < 1 or \
+            min(threads) < 1:
+        raise ConfigError("bench: sizes need nr, nphi >= 4; steps, warmup, threads >= 1")
+    bad = [s for s in scenes if s not in SCENES]
+    if bad:
+        raise ConfigError(f"bench: scenes={bad[0]} is not one of {', '.join(SCENES)}")
+    import numba
+    if max(threads) > numba.config.NUMBA_NUM_THREADS:
+        raise ConfigError(f"bench: threads={max(threads)} exceeds the "
+                          f"{numba.config.NUMBA_NUM_THREADS} threads numba can use here")
+    return {"sizes": sizes, "threads": threads, "steps": steps, "warmup": warmup,
+            "outdir": opts["outdir"], "scenes": scenes}
+
+
+class _SceneTimer:
+    """One scene's solver at one size and thread count, stepped one step at a time with every
+    operator timed (so that several scenes can be interleaved step by step)."""
+
+    def __init__(self, nr: int, nphi: int, threads: int, scene: str):
+        from gridisc.scene import loader as problems
+        from gridisc.config.convert import parse_argv
+        from gridisc.config.resolve import resolve
+        from gridisc.engine.zeus import ZeusSolver
+        cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
+                                  f"threads={threads}", "outdir=unused"]))
+        self.solver = ZeusSolver(cfg, problems.get(cfg.problem))
+        self.history_every = cfg.io.history_every
+        self.nr, self.nphi, self.threads, self.scene = nr, nphi, threads, scene
+        self.timers: dict[str, float] = {}
+        self.byte_count: dict[str, float] = {}
+        self.step_times: list[float] = []
+        self.history_times: list[float] = []
+        self.k = 0
+        state = self.solver.state
+        fields = 8.0 * nr * nphi
+        # bytes each operator moves at least: the fields it reads that exist, and those it writes
+        # (on every step; what it writes only on output steps, on those)
+        ops = self.solver.operators
+        self.traffic = {op.name: fields * (len(set(op.reads) & set(state)) + len(op.writes)
+                                           - len(op.writes_on_outputs)) for op in ops}
+        self.output_traffic = {op.name: fields * len(op.writes_on_outputs) for op in ops}
+        self.traffic["timestep"] = 4 * fields
+        self._due = False
+
+    def _timed(self, name, fn):
+        t = time.perf_counter()
+        fn()
+        self.timers[name] = self.timers.get(name, 0.0) + time.perf_counter() - t
+        self.byte_count[name] = self.byte_count.get(name, 0.0) + self.traffic.get(name, 0.0) \
+            + (self.output_traffic.get(name, 0.0) if self._due else 0.0)
+
+    def step(self) -> None:
+        import numba
+        numba.set_num_threads(self.threads)
+        box = []
+        # as in a run: output-only fields are written on the steps a history row follows
+        self._due = (self.k + 1) % self.history_every == 0
+        self.solver.outputs_due(self._due)
+        t = time.perf_counter()
+        self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
+        self.solver.integrator.advance(box[0], self.k, timed=self._timed)
+        self.step_times.append(time.perf_counter() - t)
+        if self._due:          # the history row a run records after this step, timed apart
+            t = time.perf_counter()
+            self.solver.diagnostics()
+            self.history_times.append(time.perf_counter() - t)
+        self.k += 1
+
+    def reset_timers(self) -> None:
+        self.timers.clear()
+        self.byte_count.clear()
+        self.step_times.clear()
+        self.history_times.clear()
+
+    def entry(self) -> dict:
+        total = sum(self.step_times)
+        steps = len(self.step_times)
+        cells = self.nr * self.nphi
+        return {"nr": self.nr, "nphi": self.nphi, "threads": self.threads, "steps": steps,
+                "seconds_per_step": total / steps,
+                "median_seconds_per_step": float(np.median(self.step_times)),
+                "cell_updates_per_s": cells * steps / total,
+                "bytes_per_s": sum(self.byte_count.values()) / total,
+                "shares": {k: v / total for k, v in
+                           sorted(self.timers.items(), key=lambda kv: -kv[1])},
+                "scene": self.scene, "physics": list(self.solver.physics),
+                # a history row (solver.diagnostics, every io.history_every steps in a run),
+                # not in the step times above: its median, and its share of a run's time
+                "history_every": self.history_every,
+                "history_row_seconds": float(np.median(self.history_times))
+                if self.history_times else None}
+
+
+CHUNK = 5      # steps of one scene in a row, before the next scene's turn
+
+
+def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
+                scenes: list[str], chunk: int = CHUNK) -> list[dict]:
+    """Time the scenes at one size and thread count, interleaved: ``chunk`` steps of each scene
+    in turn, round after round, so that a burst of load on a shared machine lands on every
+    scene alike and their time ratios stay comparable. (Chunks, not single steps: a scene
+    stepped right after another finds its fields evicted from the cache, which measured about
+    10 % slower for every scene; within a chunk it runs as in a real run.) Warm-up steps
+    (numba compilation or its cache load, first touches) are not timed. All the scenes'
+    solvers exist at once: the memory is their sum (python -m gridisc bench scenes=X for one)."""
+    import numba
+    timers = [_SceneTimer(nr, nphi, threads, sc) for sc in scenes]
+    for st in timers:
+        for _ in range(warmup):
+            st.step()
+        st.solver.diagnostics()     # its kernels' cache loads and its lazy kernel transform
+        st.reset_timers()
+    done = 0
+    while done < steps:
+        n = min(chunk, steps - done)
+        for st in timers:
+            for _ in range(n):
+                st.step()
+        done += n
+    numba.set_num_threads(1)
+    return [st.entry() for st in timers]
+
+
+def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int,
+              scene: str = "disc") -> dict:
+    """One scene alone (see :func:`bench_group`)."""
+    return bench_group(nr, nphi, threads, steps, warmup, [scene])[0]
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["startup"]:           # start-up times: gridisc/cli/startup_bench.py
+        from gridisc.cli.startup_bench import main as startup_main
+        return startup_main(argv[1:])
+    opts = _parse(argv)
+    out = Path(opts["outdir"] or f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"bench: outdir {out} cannot be written: {exc.strerror}") from None
+    import numba
+    from gridisc.version import code_version
+    stream = {t: stream_triad(t) for t in sorted(set(opts["threads"]))}
+    numba.set_num_threads(1)
+    entries = []
+    for nr, nphi in opts["sizes"]:
+        for t in opts["threads"]:
+            group = bench_group(nr, nphi, t, opts["steps"], opts["warmup"], opts["scenes"])
+            for e in group:
+                e["stream_triad_bytes_per_s"] = stream[t]
+                e["bandwidth_fraction"] = e["bytes_per_s"] / stream[t]
+                entries.append(e)
+                print(f"  {e['scene']} {nr}x{nphi} threads={t}: "
+                      f"{e['cell_updates_per_s'] / 1e6:.1f} M cell updates/s", flush=True)
+    print()
+    print(f"{'scene':>20} {'size':>10} {'thr':>3} {'Mcell/s':>8} {'ms/step':>8} {'median':>7} "
+          f"{'GB/s':>6} {'of triad':>8} {'sg':>4} {'hist ms':>8}  shares")
+    for e in entries:
+        shares = ", ".join(f"{k} {v:.0%}" for k, v in e["shares"].items() if v >= 0.01)
+        sg = e["shares"].get("self_gravity")
+        sg = f"{sg:4.0%}" if sg is not None else f"{'-':>4}"
+        hist = e["history_row_seconds"]
+        hist = f"{hist * 1e3:8.1f}" if hist is not None else f"{'-':>8}"
+        print(f"{e['scene']:>20} {e['nr']:>4}x{e['nphi']:<5} {e['threads']:>3} "
+              f"{e['cell_updates_per_s'] / 1e6:8.1f} {e['seconds_per_step'] * 1e3:8.2f} "
+              f"{e['median_seconds_per_step'] * 1e3:7.2f} "
+              f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg} {hist}  "
+              f"{shares}")
+    for e in entries:          # what self-gravity adds to the same disc, size and threads
+        if e["scene"].startswith("disc-sg"):
+            base = [b for b in entries if b["scene"] == "disc" and
+                    (b["nr"], b["nphi"], b["threads"]) == (e["nr"], e["nphi"], e["threads"])]
+            if base:
+                e["sg_added_fraction"] = e["seconds_per_step"] / base[0]["seconds_per_step"] - 1
+                print(f"self-gravity ({e['scene']}) adds {e['sg_added_fraction']:.0%} to the "
+                      f"disc step at "
+                      f"{e['nr']}x{e['nphi']}, {e['threads']} thread(s)")
+    for t, bw in stream.items():
+        print(f"STREAM-like triad, {t} thread(s): {bw / 1e9:.1f} GB/s")
+    result = {"gridisc_version": code_version(), "machine": {"cpus": os.cpu_count()},
+              "stream_triad_bytes_per_s": {str(k): v for k, v in stream.items()},
+              "entries": entries}
+    (out / "bench.json").write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {out / 'bench.json'}")
+    return 0

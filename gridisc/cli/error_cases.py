@@ -1,0 +1,217 @@
+"""Every class of bad input and what it gets: one list, the source of ``docs/errors.md``
+(``python -m gridisc describe --errors``) and of the test cases (tests/test_errors.py).
+
+A case is a command line (``words``, or ``setup(tmp_path) -> words`` when it needs files made
+first), the exit status, a fragment of the one-line message, and the row of the docs table.
+Exit statuses: 2 bad input (nothing written, no output touched), 3 a run that stopped on an
+unphysical state or at ``run.max_steps`` (its outputs so far kept), 141 output into a closed pipe.
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Callable
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    what: str                               # the docs row: the bad input
+    code: int                               # exit status
+    message: str                            # a fragment of the one-line message
+    words: tuple[str, ...] = ()
+    setup: Callable[[Path], list[str]] | None = None    # makes files, returns the words
+    pipe: bool = False                      # stdout is a pipe closed by its reader
+    example: str = ""                       # the docs' example when words need a setup
+
+    def argv(self, tmp_path: Path) -> list[str]:
+        return list(self.setup(tmp_path)) if self.setup else list(self.words)
+
+    @property
+    def shown(self) -> str:
+        return self.example or " ".join(self.words)
+
+
+# -- setups: files a case needs -------------------------------------------------------------
+def _finished_run(tmp_path: Path, name: str = "src", *words: str) -> Path:
+    from gridisc.cli.main import main
+    out = tmp_path / name
+    if not out.exists():
+        code = main(["problem=shock", "nr=50", "tmax=0.05", "dt_out=0.025", *words,
+                     f"outdir={out}"])
+        assert code == 0, f"the setup run failed ({code})"
+    return out
+
+
+def corrupt(path: Path, where: str = "middle") -> Path:
+    """A copy of snapshot ``path`` with 64 bytes inverted (a bit-flipped file), beside it."""
+    data = bytearray(Path(path).read_bytes())
+    k = {"middle": int(0.92 * len(data)),                  # the root's metadata blocks
+         "config": data.find(b'"config"'),                 # the resolved config's JSON
+         "format": data.find(b"format_version")}[where]
+    for j in range(k, min(k + 64, len(data))):
+        data[j] ^= 0xFF
+    bad = Path(path).with_name(f"flipped_{where}.h5")
+    bad.write_bytes(bytes(data))
+    return bad
+
+
+def _restart_corrupted(tmp_path):
+    snap = _finished_run(tmp_path) / "snapshots" / "snap_00001.h5"
+    return [f"restart={corrupt(snap)}", f"outdir={tmp_path / 'cont'}"]
+
+
+def _binary_config(tmp_path):
+    f = tmp_path / "binary.toml"
+    f.write_bytes(bytes(range(256)) * 4)
+    return ["problem=shock", f"config={f}"]
+
+
+def _bad_toml(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("[grid\nnr = 3")
+    return ["problem=shock", f"config={f}"]
+
+
+def _later_snapshots(tmp_path):
+    snap = _finished_run(tmp_path) / "snapshots" / "snap_00001.h5"
+    return [f"restart={snap}"]
+
+
+def _other_run(tmp_path):
+    a = _finished_run(tmp_path)
+    b = _finished_run(tmp_path, "other", "q=2")
+    import shutil
+    foreign = a / "snapshots" / "snap_00009.h5"
+    shutil.copy(b / "snapshots" / "snap_00001.h5", foreign)
+    return [f"restart={foreign}", "overwrite=true"]
+
+
+def _restart_changed(tmp_path):
+    snap = _finished_run(tmp_path) / "snapshots" / "snap_00001.h5"
+    return [f"restart={snap}", "q=2", f"outdir={tmp_path / 'cont'}"]
+
+
+def _existing_outdir(tmp_path):
+    out = _finished_run(tmp_path)
+    return ["problem=shock", "nr=50", "tmax=0.05", f"outdir={out}"]
+
+
+def _unwritable(tmp_path):
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    return ["problem=shock", "nr=50", "tmax=0.05", f"outdir={f}/sub"]
+
+
+def _max_steps(tmp_path):
+    return ["problem=shock", "nr=50", "max_steps=3", f"outdir={tmp_path / 'ms'}"]
+
+
+def _unphysical(tmp_path):
+    return ["problem=shock", "nr=200", "q=10", "cfl=1", "retries=0",
+            f"outdir={tmp_path / 'bad'}"]
+
+
+# -- the list -------------------------------------------------------------------------------
+# the simple command-line classes first (tests/test_cli.py runs these against an existing run
+# that must stay untouched)
+SIMPLE = [
+    Case("unknown problem", 2, "unknown problem 'nosuch'", ("problem=nosuch",)),
+    Case("misspelt problem", 2, "did you mean shock", ("problem=shok",)),
+    Case("unknown bare key", 2, "did you mean", ("problem=shock", "nrr=100")),
+    Case("unknown section key", 2, "grid.nr", ("problem=shock", "grid.nrr=100")),
+    Case("key of an inactive operator (bare)", 2, "point_mass is not active",
+         ("problem=riemann", "gm=2")),
+    Case("key of an inactive operator (section.key)", 2, "point_mass is not active",
+         ("problem=riemann", "point_mass.gm=2")),
+    Case("ZEUS key under another solver", 2, "solver=hllc does not use it",
+         ("problem=riemann", "solver=hllc", "q=1")),
+    Case("hllc key under ZEUS", 2, "only with solver=hllc", ("problem=shock", "limiter=mc")),
+    Case("not an int", 2, "is not a valid int", ("problem=shock", "nr=abc")),
+    Case("not a float", 2, "is not a valid float", ("problem=shock", "q=fast")),
+    Case("not a bool", 2, "is not a valid bool", ("problem=shock", "overwrite=maybe")),
+    Case("too few cells", 2, "must be >= 4", ("problem=shock", "nr=3")),
+    Case("negative q", 2, "must be >= 0", ("problem=shock", "q=-1")),
+    Case("cfl = 0", 2, "must be > 0", ("problem=shock", "cfl=0")),
+    Case("cfl > 1", 2, "must be <= 1", ("problem=shock", "cfl=1.5")),
+    Case("tmax = 0", 2, "must be > 0", ("problem=shock", "tmax=0")),
+    Case("tmax < 0", 2, "must be > 0", ("problem=shock", "tmax=-1")),
+    Case("value outside the choices", 2, "is not one of uniform, log",
+         ("problem=shock", "spacing=cubic")),
+    Case("unknown Riemann case", 2, "did you mean riemann.case=toro5",
+         ("problem=riemann", "case=toro9")),
+    Case("missing config file", 2, "does not exist",
+         ("problem=shock", "config=/nonexistent/x.toml")),
+    Case("a word without =", 2, "expected key=value", ("problem=shock", "nr")),
+    Case("a key given twice", 2, "is given twice", ("problem=shock", "nr=10", "nr=20")),
+    Case("custom-case key without case=custom", 2, "set case=custom",
+         ("problem=riemann", "rho_l=2")),
+    Case("incomplete custom case", 2, "needs u_l", ("problem=riemann", "case=custom", "rho_l=1")),
+    Case("non-positive custom state", 2, "must be > 0",
+         ("problem=riemann", "case=custom", "rho_l=-1", "u_l=0", "p_l=1", "rho_r=1", "u_r=0",
+          "p_r=1")),
+    Case("geometry a scene cannot use", 2, "riemann needs grid.geometry=planar",
+         ("problem=riemann", "solver=zeus", "grid.geometry=cylindrical", "rmin=0.5")),
+    Case("solver a scene cannot use", 2, "cannot run problem shock",
+         ("problem=shock", "solver=exact")),
+    Case("2D grid for a 1D reference solver", 2, "runs 1D scenes only",
+         ("problem=shock", "solver=hllc", "nphi=4")),
+    Case("rotating frame on a planar scene", 2, "set grid.omega_frame=0",
+         ("problem=riemann", "omega_frame=1")),
+    Case("arrays that cannot fit in memory (1D)", 2, "of memory, but",
+         ("problem=shock", "nr=1000000000000")),
+    Case("arrays that cannot fit in memory (2D)", 2, "lower grid.nr or grid.nphi",
+         ("problem=disc", "nr=100000", "nphi=100000")),
+    Case("nonexistent restart snapshot", 2, "no such snapshot",
+         ("restart=/nonexistent/snap_00001.h5",)),
+]
+
+OTHER = [
+    Case("unknown command", 2, "unknown command 'frobnicate'", ("frobnicate",)),
+    Case("config file that is not TOML", 2, "cannot be read", setup=_bad_toml,
+         example="problem=shock config=bad.toml"),
+    Case("binary config file", 2, "is not a text (TOML) file", setup=_binary_config,
+         example="problem=shock config=/bin/ls"),
+    Case("bit-flipped (corrupted) snapshot to restart from", 2, "is damaged",
+         setup=_restart_corrupted, example="restart=flipped.h5"),
+    Case("restart that would replace later snapshots", 2, "set overwrite=true",
+         setup=_later_snapshots, example="restart=run/snapshots/snap_00001.h5"),
+    Case("snapshot of another run put into a run directory", 2, "does not belong to the run",
+         setup=_other_run, example="restart=run/snapshots/snap_00009.h5 overwrite=true"),
+    Case("restart that changes the physics", 2, "start a new run", setup=_restart_changed,
+         example="restart=run/snapshots/snap_00001.h5 q=2"),
+    Case("outdir that already holds a run", 2, "already holds a run", setup=_existing_outdir,
+         example="problem=shock outdir=run"),
+    Case("outdir that cannot be written", 2, "cannot be written", setup=_unwritable,
+         example="problem=shock outdir=a_file/sub"),
+    Case("a run that becomes unphysical", 3, "lower run.cfl", setup=_unphysical,
+         example="problem=shock q=10 cfl=1 retries=0"),
+    Case("run.max_steps reached before tmax", 3, "run.max_steps=3 reached", setup=_max_steps,
+         example="problem=shock max_steps=3"),
+    Case("output into a pipe closed early", 141, "", ("describe", "problem=shock"), pipe=True,
+         example="describe problem=shock | head -1"),
+]
+
+CASES = SIMPLE + OTHER
+
+
+def markdown() -> str:
+    """docs/errors.md: the table of every bad-input class."""
+    out = ["# Errors", "",
+           "Generated from `gridisc/cli/error_cases.py` by `python -m gridisc describe --errors "
+           "> docs/errors.md`; tests/test_errors.py runs every row.", "",
+           "Each error is one line on stderr starting `error:`, without a traceback. Exit "
+           "status 2: bad input, caught before anything is written (existing outputs are "
+           "untouched). Exit status 3: a run that stopped on an unphysical state or at "
+           "`run.max_steps`; its snapshots so far, its history and a `summary.json` (status "
+           "`failed`, `last_good_snapshot`) are kept. Exit 141: the reader of the output went "
+           "away (as for a C tool), quietly. An interrupted run (SIGINT, SIGTERM, SIGHUP) "
+           "exits 130 after a checkpoint: see [running.md](running.md#restarts).", "",
+           "| bad input | example | exit | the message contains |",
+           "| --- | --- | --- | --- |"]
+    for c in CASES:
+        msg = f"`{c.message}`" if c.message else "(nothing)"
+        out.append(f"| {c.what} | `{c.shown}` | {c.code} | {msg} |")
+    out += ["", "From Python, `gridisc.load` of a missing, non-HDF5, damaged or bit-flipped "
+            "file raises one `gridisc.GridiscError` naming the file. A `MemoryError` that the "
+            "up-front memory estimate did not foresee is also one line (exit 2).", ""]
+    return "\n".join(out)

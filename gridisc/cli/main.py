@@ -1,0 +1,249 @@
+"""The command line: ``python -m gridisc [command] key=value ...``.
+
+Commands (``gridisc.cli.commands.COMMANDS``, listed by ``--help``): ``run`` (the default),
+``describe``, ``list``, ``study``, ``bench``, ``sweep``. Errors a user can cause are printed on
+one line without a traceback, with a non-zero exit status (2 for bad input, 3 for a run that
+became unphysical, 4 for a failed write, 130 for a stopped run, 141 for a closed pipe).
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import sys
+
+
+
+
+def _fmt_time(s: float) -> str:
+    if not math.isfinite(s):
+        return "?"
+    if s < 60:
+        return f"{s:.0f}s"
+    return f"{int(s // 60)}m{int(s % 60):02d}s"
+
+
+class Progress:
+    """A one-line progress display on a terminal; plain periodic log lines otherwise."""
+
+    def __init__(self, every_s: float, stream=None):
+        stream = sys.stderr if stream is None else stream    # the current one, not import-time's
+        self.tty = stream.isatty()
+        self.every_s = every_s
+        self.stream = stream
+        self.last = -1e9
+
+    def __call__(self, p: dict) -> None:
+        if p.get("unit"):
+            u = p["unit_length"]
+            when = f"{p['t'] / u:.4g}/{p['tmax'] / u:.4g} {p['unit']}"
+        else:
+            when = f"t={p['t']:.5g}/{p['tmax']:.5g}"
+        rate = f"  {p['steps_per_s']:.3g} steps/s" if "steps_per_s" in p else ""
+        line = (f"{when}  step {p['step']}  dt={p['dt']:.3g} ({p['limiter']}){rate}  "
+                f"elapsed {_fmt_time(p['elapsed_s'])}  ETA {_fmt_time(p['eta_s'])}")
+        if self.tty:
+            self.stream.write("\r" + line.ljust(100))
+            self.stream.flush()
+        elif p["elapsed_s"] - self.last >= self.every_s:
+            self.last = p["elapsed_s"]
+            self.stream.write(line + "\n")
+            self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+
+
+def _print_results(summary: dict) -> None:
+    print(f"problem {summary['problem']} (solver {summary['solver']}) reached "
+          f"t={summary['t']:.6g} in {summary['steps']} steps, "
+          f"{summary['step_time_s']:.3g} s ({summary['cell_updates_per_s']:.3g} cell updates/s)")
+    if summary.get("stopped_early"):
+        print(f"stopped early: {summary['stopped_early']}")
+    if summary.get("retries"):
+        print(f"retried steps: {summary['retries']} (unphysical states redone with smaller dt)")
+    print("results:")
+    for k, v in summary.get("results", {}).items():
+        if isinstance(v, float):
+            print(f"  {k:<36} {v:.6g}")
+        elif isinstance(v, (dict, list)):
+            s = json.dumps(v)
+            print(f"  {k:<36} {s if len(s) < 100 else '(in summary.json)'}")
+        else:
+            print(f"  {k:<36} {v}")
+    print(f"outputs in {summary['outdir']}")
+
+
+def compile_notice(stream=None):
+    """A context in which numba's first real compilation (a cold cache: the first run, or
+    the first after a code change) prints one line; loading from the cache prints nothing.
+
+    numba broadcasts ``numba:compile`` only on a cache miss, just before compiling, so the
+    line comes before the wait, not after it."""
+    from numba.core import event
+
+    class Notice(event.Listener):
+        said = False
+
+        def on_start(self, ev):
+            if not self.said:
+                self.said = True
+                out = stream or sys.stderr
+                out.write("compiling kernels (first run only; later runs load them from "
+                          "numba's cache) ...\n")
+                out.flush()
+
+        def on_end(self, ev):
+            pass
+
+    return event.install_listener("numba:compile", Notice())
+
+
+def _markdown_parameters() -> str:
+    """Every schema as markdown: the source of docs/parameters.md."""
+    from gridisc.config.schema import CORE_SECTIONS
+    from gridisc.config.describe import describe_markdown
+    from gridisc.physics import REGISTRY
+    from gridisc.scene.loader import available, get
+    from gridisc.reference.schema import HllcSection
+    out = ["# Parameters", "",
+           "Generated from the schemas by `python -m gridisc describe --markdown`; "
+           "`python -m gridisc describe problem=<name>` shows the active keys of one scene "
+           "with the values it would use and where each came from.", "",
+           "## Core sections", "", describe_markdown(CORE_SECTIONS),
+           "## Operators", "",
+           describe_markdown({n: c.Params for n, c in REGISTRY.items() if c.Params}),
+           "## Solvers", "", describe_markdown({"hllc": HllcSection}), "## Problems", ""]
+    for name in available():
+        p = get(name)
+        if p.Params is not None:
+            out.append(describe_markdown({name: p.Params}))
+    return "\n".join(out)
+
+
+def _markdown_problems() -> str:
+    """The problem catalogue, docs/problems.md, from the shipped scenes' docstrings and
+    declarations (``python -m gridisc list --markdown``)."""
+    from gridisc.scene.loader import builtin_dir, get, available
+    out = ["# Problems", "",
+           "Generated from the scenes' docstrings and declarations by "
+           "`python -m gridisc list --markdown > docs/problems.md`. "
+           "`python -m gridisc describe problem=<name>` shows a scene's keys with the values "
+           "it would use; [parameters.md](parameters.md) has every table; "
+           "[adding_a_scene.md](adding_a_scene.md) says how to write one.", ""]
+    for name, path in available().items():
+        if path.parent.resolve() != builtin_dir().resolve():
+            continue
+        p = get(name)
+        doc = (p.module.__doc__ or "").strip().splitlines()
+        out += [f"## `{name}` — {doc[0] if doc else ''}", ""]
+        body = "\n".join(doc[1:]).strip()
+        if body:
+            out += [body, ""]
+        always = [n for n in p.declared_physics if n not in p.optional]
+        out.append(f"Physics: {', '.join(f'`{n}`' for n in always) or 'none'}.")
+        if p.optional:
+            out.append("Optional: " + "; ".join(f"`{op}` with `{sw}`"
+                                                for op, sw in p.switches.items()) + ".")
+        out.append(f"Solvers: {', '.join(p.solvers)}.")
+        if p.Params is not None:
+            out.append(f"Keys: [`{name}.*`](parameters.md#{name}).")
+        out.append("")
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line; output into a closed pipe (``describe | head -1``) ends quietly."""
+    try:
+        code = _main(argv)
+        sys.stdout.flush()          # a closed pipe shows here, not in the exit-time flush
+        return code
+    except BrokenPipeError:
+        # the reader is gone: send what is left to /dev/null, so the interpreter's own flush
+        # at exit has nowhere to fail; 141 = 128 + SIGPIPE, what a C tool's shell reports
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return 141
+
+
+def _main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    from gridisc.errors import ConfigError, GridiscError, OutputError, PhysicalStateError
+    from gridisc.cli.commands import COMMANDS, command_help, usage
+    if argv and argv[0] in ("-h", "--help", "help"):
+        print(usage())
+        return 0
+    cmd = "run"
+    if argv and "=" not in argv[0]:
+        cmd = argv.pop(0)
+    if cmd in COMMANDS and any(a in ("-h", "--help") for a in argv):
+        print(command_help(cmd))
+        return 0
+    try:
+        if cmd == "list" and "--markdown" in argv:
+            print(_markdown_problems())
+            return 0
+        if cmd == "list":
+            from gridisc.scene.loader import available, builtin_dir, doc_line
+            for name, path in available().items():
+                where = "" if path.parent.resolve() == builtin_dir().resolve() else \
+                    f"  [{path}]"
+                print(f"{name:<12} {doc_line(path)}{where}")
+            return 0
+        if cmd == "describe" and "--errors" in argv:
+            from gridisc.cli.error_cases import markdown
+            print(markdown())
+            return 0
+        if cmd == "describe" and "--markdown" in argv:
+            print(_markdown_parameters())
+            return 0
+        if cmd == "describe":
+            from gridisc.config.describe import describe
+            from gridisc.config.convert import parse_argv
+            from gridisc.config.resolve import resolve
+            cfg = resolve(parse_argv(argv))
+            print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}\n")
+            print(describe(cfg))
+            return 0
+        if cmd == "run":
+            from gridisc.config.convert import parse_argv
+            from gridisc.config.resolve import resolve
+            from gridisc.engine.simulation import Simulation
+            cfg = resolve(parse_argv(argv))
+            with compile_notice():
+                sim = Simulation(cfg)
+                prog = Progress(cfg.io.progress_s)
+                try:
+                    summary = sim.run(progress=prog)
+                finally:
+                    prog.close()
+            _print_results(summary)
+            return 0
+        if cmd in ("study", "bench", "sweep", "plot"):
+            from gridisc.cli import commands
+            return commands.dispatch(cmd, argv)
+        print(f"error: unknown command {cmd!r}; commands: {', '.join(COMMANDS)} "
+              f"(python -m gridisc --help)", file=sys.stderr)
+        return 2
+    except PhysicalStateError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+    except OutputError as exc:                  # a write failed mid-run (disk full, ...)
+        print(f"error: {exc}", file=sys.stderr)
+        return 4
+    except (ConfigError, GridiscError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        # an allocation the up-front estimate (gridisc.engine.memory.check_memory) did not foresee
+        print("error: out of memory: the run needs more memory than is available; lower "
+              "grid.nr or grid.nphi", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        print(f"interrupted{': ' + str(exc) if str(exc) else ''}", file=sys.stderr)
+        return 130

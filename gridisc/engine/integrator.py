@@ -1,0 +1,210 @@
+"""The fixed step order (the one place ordering is decided) and the time step.
+
+ZEUS/FARGO operator splitting, one step:
+
+    sources:    reset the gravity accumulators gr, gphi to their static part (the point
+                mass), then self_gravity -> indirect_term (each ADDS its face accelerations)
+                -> forces -> artificial_viscosity -> compression_work -> beta_cooling
+    boundaries
+    transport:  transport_r, then the azimuthal transport (transport_phi | orbital_advection);
+                the order of the two sweeps alternates from step to step; boundaries after each
+    after:      wave_damping, then boundaries
+
+Each slot holds at most one operator.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gridisc.engine.slots import AFTER_SLOTS, SLOTS, SOURCE_SLOTS, TRANSPORT_SLOTS
+from gridisc.errors import ConfigError, PhysicalStateError
+from gridisc.kernels.azimuthal import compute_rate_2d
+from gridisc.kernels.radial import compute_rate_radial, compute_rate_radial_rows
+
+LIMITERS = ("sound", "advection", "artificial_viscosity")
+
+
+class Timestep:
+    """dt = C / max over rings of sqrt(hydro_i^2 + sum_ops row_i), capped by every operator's
+    scalar max_dt, and the name of the term that bound it.
+
+    The hydro terms come from one fused kernel per cell (which also checks that the state is
+    physical): the sound crossing (always), the advection (with ``transport_r``; along phi with
+    ``transport_phi``, or with the residual velocity only under ``orbital_advection``) and the
+    artificial viscosity (with ``artificial_viscosity``). The azimuthal terms are included only
+    when an azimuthal transport is active: a scene without one is axisymmetric by declaration,
+    and then runs with nphi > 1 exactly as in 1D.
+
+    Any operator may add its own term without an edit here: a per-ring (1/dt)^2 row
+    (``row_dt_term``, :meth:`Operator.inv_dt2_rows`; since it is constant along a ring, adding
+    it to the ring's largest hydro term is exact) or a scalar ``max_dt`` (``scalar_dt_term``).
+    The global maximum goes through the run's communicator. The limiter is ``sound``,
+    ``advection``, ``artificial_viscosity`` or the name of the operator whose term dominated.
+    """
+
+    def __init__(self, grid, eos, cfl, operators, comm=None):
+        from gridisc.engine.comm import SerialComm
+        self.grid, self.eos, self.cfl = grid, eos, cfl
+        self.comm = comm if comm is not None else SerialComm()
+        terms = {t for op in operators for t in op.rate_terms}
+        self.use_adv = "advection_r" in terms
+        av = [op for op in operators if "artificial_viscosity" in op.rate_terms]
+        self.use_av = bool(av)
+        self.q2 = av[0].q2 if av else 0.0
+        self.azimuthal = [op for op in operators if op.slot == "azimuthal_transport"]
+        self.two_d = bool(self.azimuthal)
+        self.row_ops = [op for op in operators if op.row_dt_term]
+        self.scalar_ops = [op for op in operators if op.scalar_dt_term]
+        n = grid.n
+        if self.two_d or self.row_ops:
+            self.rate_row = np.zeros(n)
+            self.which_row = np.zeros(n, dtype=np.int64)
+            self.bad_row = np.full(n, -1, dtype=np.int64)
+        self.op_rows = {op.name: np.zeros(n) for op in self.row_ops}
+        self.tot_row = np.zeros(n)
+
+    def _hydro_rows(self, state, t, step) -> None:
+        g = self.grid
+        if self.two_d:
+            vbar = self.azimuthal[0].shift_velocity(state)
+            compute_rate_2d(state["sigma"], state["e"], state["vr"], state["vphi"], vbar,
+                            g.dr_c, g.r_c, g.dphi, self.eos.gamma, self.q2, True, self.use_av,
+                            g.i0, g.i1, self.rate_row, self.which_row, self.bad_row)
+        else:
+            compute_rate_radial_rows(state["sigma"], state["e"], state["vr"], g.dr_c,
+                                     self.eos.gamma, self.q2, self.use_adv, self.use_av, g.i0,
+                                     g.i1, self.rate_row, self.which_row, self.bad_row)
+        a = slice(g.i0, g.i1)
+        if self.bad_row[a].max() >= 0:
+            i = int(np.argmax(self.bad_row[a] >= 0)) + g.i0
+            raise PhysicalStateError(_bad_message(state, g, i, int(self.bad_row[i]), t, step))
+
+    def __call__(self, state, t: float, step: int) -> tuple[float, str]:
+        g = self.grid
+        a = slice(g.i0, g.i1)
+        if self.two_d or self.row_ops:
+            self._hydro_rows(state, t, step)
+            if not self.row_ops:
+                k = int(np.argmax(self.rate_row[a]))
+                rate, which = float(self.rate_row[a][k]), LIMITERS[int(self.which_row[a][k])]
+            else:
+                tot = self.tot_row
+                np.multiply(self.rate_row, self.rate_row, out=tot)
+                for op in self.row_ops:
+                    row = self.op_rows[op.name]
+                    row[...] = 0.0
+                    op.inv_dt2_rows(state, row)
+                    tot += row
+                k = int(np.argmax(tot[a])) + g.i0
+                rate = math.sqrt(float(tot[k]))
+                which, best = LIMITERS[int(self.which_row[k])], self.rate_row[k] ** 2
+                for op in self.row_ops:
+                    if self.op_rows[op.name][k] > best:
+                        which, best = op.name, self.op_rows[op.name][k]
+        else:
+            rate, w, bad = compute_rate_radial(state["sigma"], state["e"], state["vr"],
+                                               g.dr_c, self.eos.gamma, self.q2,
+                                               self.use_adv, self.use_av, g.i0, g.i1)
+            if bad >= 0:
+                i, j = divmod(bad, g.nphi)
+                raise PhysicalStateError(_bad_message(state, g, i, j, t, step))
+            which = LIMITERS[w]
+        rate = self.comm.max(rate)
+        if rate <= 0.0 and not self.scalar_ops:
+            raise PhysicalStateError(f"step {step}, t={t:.6g}: zero signal speed everywhere; "
+                                     f"cannot set a time step")
+        dt = self.cfl / rate if rate > 0.0 else math.inf
+        for op in self.scalar_ops:
+            dt_op = self.comm.min(float(op.max_dt(state)))
+            if dt_op < dt:
+                dt, which = dt_op, op.name
+        if not math.isfinite(dt):
+            raise PhysicalStateError(f"step {step}, t={t:.6g}: no term limits the time step")
+        return dt, which
+
+
+def _bad_message(state, g, i, j, t, step) -> str:
+    vals = {k: float(state[k][i, j]) for k in ("sigma", "e", "vr", "vphi") if k in state}
+    bad = [k for k, v in vals.items() if v != v] + \
+        [k for k in ("sigma",) if k in vals and vals[k] <= 0] + \
+        [k for k in ("e",) if k in vals and vals[k] < 0]
+    if "vr" in state and state["vr"][i + 1, j] != state["vr"][i + 1, j]:
+        bad.append("vr (outer face)")
+    what = ", ".join(dict.fromkeys(bad)) or "a field"
+    where = f"cell (ir={i - g.i0}, jphi={j}) at r={g.r_c[i]:.6g}"
+    shown = ", ".join(f"{k}={v:.4g}" for k, v in vals.items())
+    return f"unphysical state after step {step} at t={t:.6g}: {what} bad ({shown}) in {where}"
+
+
+class Integrator:
+    """Runs the operators in slot order."""
+
+    def __init__(self, operators, boundaries, state):
+        by_slot: dict[str, object] = {}
+        for op in operators:
+            if op.slot not in SLOTS:
+                raise ConfigError(f"operator {op.name} has unknown slot {op.slot!r}")
+            if op.slot in by_slot:
+                raise ConfigError(f"{by_slot[op.slot].name} and {op.name} both claim the "
+                                  f"{op.slot} slot: declare only one of them")
+            by_slot[op.slot] = op
+        self.sources = [by_slot[s] for s in SOURCE_SLOTS if s in by_slot and by_slot[s].per_step]
+        self.transport = [by_slot[s] for s in TRANSPORT_SLOTS if s in by_slot]
+        self.after = [by_slot[s] for s in AFTER_SLOTS if s in by_slot]
+        self.boundaries = boundaries
+        self.state = state
+        self.evolved = state.evolved       # the same arrays for the whole run
+        # the gravity accumulators: every gravity operator adds its share. The static part
+        # (static_gravity, e.g. the point mass) is summed once; if any gravity operator works
+        # every step, the accumulators are reset to that static part at the start of each step
+        self.gravity_static: dict[str, np.ndarray] = {}
+        gravity = [op for op in operators if type(op).gravity]     # the declaration
+        if gravity:
+            gr = state["gr"]
+            gphi = state.get("gphi")
+            gr[...] = 0.0
+            if gphi is not None:
+                gphi[...] = 0.0
+            for op in gravity:
+                op.static_gravity(gr, gphi)
+            if any(type(op).per_step for op in gravity):
+                self.gravity_static = {k: state[k].copy() for k in ("gr", "gphi") if k in state}
+                # the first per-step gravity source may write static + its share itself
+                first = next((op for op in self.sources if type(op).gravity), None)
+                taken = set(first.take_gravity_reset(self.gravity_static)) if first else set()
+                self._reset_keys = [k for k in self.gravity_static if k not in taken]
+
+    def advance(self, dt: float, step: int, timed=None) -> None:
+        """One step. ``timed(name, fn)`` (used by ``bench``) wraps each operator and each
+        boundary pass, to time them; None runs them directly."""
+        state, bc, ev = self.state, self.boundaries, self.evolved
+
+        def run(name, fn):
+            if timed is None:
+                fn()
+            else:
+                timed(name, fn)
+
+        def boundaries():
+            bc.apply(ev)
+
+        run("boundaries", boundaries)
+        if self.gravity_static and self._reset_keys:
+            run("gravity_reset", self._reset_gravity)
+        for op in self.sources:
+            run(op.name, lambda op=op: op.apply(state, dt))
+        run("boundaries", boundaries)
+        sweeps = self.transport if step % 2 == 0 else self.transport[::-1]
+        for op in sweeps:
+            run(op.name, lambda op=op: op.apply(state, dt))
+            run("boundaries", boundaries)
+        if self.after:
+            for op in self.after:
+                run(op.name, lambda op=op: op.apply(state, dt))
+            run("boundaries", boundaries)
+
+    def _reset_gravity(self) -> None:
+        for k in self._reset_keys:
+            np.copyto(self.state[k], self.gravity_static[k])

@@ -1,0 +1,259 @@
+"""Solvers: what advances a scene. ``zeus`` is the production solver; ``hllc`` and ``exact``
+are the independent references of :mod:`gridisc.reference`, imported only when chosen.
+
+A solver offers: ``grid``, ``eos``, ``max_dt(t, step) -> (dt, limiter)``, ``advance(dt,
+step)``, ``fields() -> {name: (active array, centring)}``, ``load_fields(...)``,
+``solution(t)`` (cell-centred primitives for the scene's analysis), ``diagnostics()``,
+``warmup()`` and ``extra_results()``.
+"""
+from __future__ import annotations
+
+
+import numpy as np
+
+from gridisc.errors import ConfigError, GridiscError
+from gridisc.config.schema import CORE_SECTIONS
+from gridisc.engine.comm import SerialComm
+from gridisc.engine.initial import SceneContext, check_fields, initial_fields
+from gridisc.engine.integrator import Integrator, Timestep
+from gridisc.engine.contract import sort_by_slot
+from gridisc.engine.solution import Solution
+from gridisc.gravity.lazy import LazyFFT
+from gridisc.kernels.diagnostics import row_integrals
+from gridisc.mesh.boundaries import RadialBoundaries
+from gridisc.mesh.eos import IdealGas
+from gridisc.mesh.fields import FIELDS, field_registry
+from gridisc.mesh.grid import Grid
+from gridisc.mesh.state import State
+from gridisc.physics import REGISTRY
+from gridisc.physics.base import BuildContext, field_names
+
+
+def _set_threads(n: int) -> None:
+    import numba
+    top = numba.config.NUMBA_NUM_THREADS
+    if n > top:
+        raise ConfigError(f"run.threads={n} exceeds the {top} threads numba can use here")
+    numba.set_num_threads(n)
+
+
+class ZeusSolver:
+    """The staggered ZEUS/FARGO finite-difference solver."""
+    name = "zeus"
+
+    def __init__(self, cfg, problem):
+        self.cfg = cfg
+        self.grid = grid = Grid.from_config(cfg.grid)
+        self.eos = eos = IdealGas(cfg.eos.gamma)
+        params = cfg.get(problem.name)
+        self.comm = SerialComm()
+        fft = LazyFFT(cfg.run.threads)
+        scene_ctx = SceneContext(cfg, fft=fft)
+        init = initial_fields(problem, grid, params, eos, cfg, scene_ctx)
+        _set_threads(cfg.run.threads)
+        # built in step order; azimuthal operators are not built at all on a 1D grid
+        classes = [REGISTRY[n] for n in sort_by_slot(cfg.physics)]
+        classes = [c for c in classes if not (c.needs_2d and grid.is_1d)]
+        op_params = {c.name: cfg.get(c.name) if c.Params else None for c in classes}
+        specs = field_registry(classes, op_params)
+        azimuthal = any(c.slot == "azimuthal_transport" for c in classes)
+        wanted = set(init).union(*(field_names(c, op_params[c.name]) for c in classes))
+        names = [k for k in specs if k in wanted          # core fields first, in their order
+                 and (azimuthal or not specs[k].needs_2d)]
+        self.state = state = State(grid, names, specs)
+        for k, a in init.items():
+            state[k][...] = a
+        initial = {}
+        for k, a in init.items():
+            a = a.copy()
+            a.setflags(write=False)
+            initial[k] = a
+        self.gm = scene_ctx.gm
+        ctx = BuildContext(grid=grid, eos=eos, sections={k: cfg.get(k) for k in CORE_SECTIONS},
+                           physics=tuple(c.name for c in classes), gm=scene_ctx.gm,
+                           smoothing=scene_ctx.smoothing, rng=scene_ctx.rng, comm=self.comm,
+                           azimuthal=azimuthal, cfl=cfg.run.cfl, threads=cfg.run.threads,
+                           initial=initial, _fft=fft)
+        self.ctx = ctx
+        self.operators = [cls(ctx.for_operator(cfg.get(cls.name) if cls.Params else None))
+                          for cls in classes]
+        ev = state.evolved
+        self.boundaries = RadialBoundaries(grid, cfg.boundary.inner, cfg.boundary.outer,
+                                           {k: specs[k].radial_centring for k in ev},
+                                           {k: specs[k].parity for k in ev})
+        self.boundaries.hold(ev)
+        self.boundaries.apply(ev)
+        self.integrator = Integrator(self.operators, self.boundaries, state)
+        self.timestep = Timestep(grid, eos, cfg.run.cfl, self.operators, self.comm)
+        self.physics = tuple(op.name for op in self.operators)
+        self.history_quantities = self._history_quantities(problem, params)
+        self.history_columns = self._history_columns(problem)
+        self._rows = np.zeros((4, grid.n))
+        self.initial = self.solution(0.0)
+
+    def _history_quantities(self, problem, params) -> dict:
+        """key -> f() of the operators' and the scene's declared history quantities. A key is
+        a column name (f returns a float) or a tuple of names computed together (f returns
+        one value per name, in order)."""
+        out = {}
+        # the columns every history has (diagnostics) and the run's own (Simulation)
+        seen = {"step", "t", "dt", "limiter", "mass", "e_int", "e_kin", "angular_momentum"}
+        g, s, eos = self.grid, self.state, self.eos
+
+        def claim(names, who):
+            for name in names:
+                if name in seen:
+                    raise ConfigError(f"{who}: history quantity {name} is declared twice (a "
+                                      f"core column, or by two operators or the scene)")
+                seen.add(name)
+        for op in self.operators:
+            for name, fn in op.history().items():
+                claim((name,), f"operator {op.name}")
+                out[name] = (lambda fn=fn, p=op.params: fn(g, s, eos, p))
+        for key, fn in problem.history.items():
+            claim(key if isinstance(key, tuple) else (key,), f"problem {problem.name}")
+            out[key] = (lambda fn=fn: fn(g, s, eos, params))
+        return out
+
+    def _history_columns(self, problem) -> dict:
+        """name -> {"units", "long_name"} of the declared history quantities that have them
+        (``Operator.history_units``, the scene's ``HISTORY_UNITS``): the history's sidecar."""
+        units = dict(problem.history_units)
+        for op in self.operators:
+            units.update(op.history_units)
+        names = {n for key in self.history_quantities
+                 for n in (key if isinstance(key, tuple) else (key,))}
+        return {n: {"units": u, "long_name": ln} for n, (u, ln) in units.items() if n in names}
+
+    @property
+    def n_cells(self) -> int:
+        return self.grid.nr * self.grid.nphi
+
+    def max_dt(self, t: float, step: int) -> tuple[float, str]:
+        return self.timestep(self.state, t, step)
+
+    def check(self, t: float, step: int) -> None:
+        self.timestep(self.state, t, step)
+
+    def check_initial(self) -> None:
+        """Every evolved field finite, sigma > 0 and e >= 0 on the active cells, before the
+        first output; the error names the field, the cell and its value."""
+        check_fields(self.state, self.grid)
+        self.check(0.0, 0)
+
+    def copy_state(self, into: dict | None = None) -> dict:
+        """The evolved fields, copied into ``into`` (reused, so no allocation per step), and the
+        operators' run-state scalars."""
+        ev = self.state.evolved
+        if into is None:
+            into = {k: v.copy() for k, v in ev.items()}
+        else:
+            for k, v in ev.items():
+                np.copyto(into[k], v)
+        into["_ops"] = {op.name: op.run_state() for op in self.operators}
+        return into
+
+    def restore_state(self, saved: dict) -> None:
+        self.state.restore({k: v for k, v in saved.items() if k != "_ops"})
+        for op in self.operators:
+            op.load_run_state(saved["_ops"].get(op.name, {}))
+
+    def solver_state(self) -> dict:
+        """What a snapshot must carry beyond the fields: the operators' run-state scalars."""
+        return {f"{op.name}.{k}": np.float64(v) for op in self.operators
+                for k, v in op.run_state().items()}
+
+    def load_solver_state(self, values: dict) -> None:
+        for op in self.operators:
+            prefix = op.name + "."
+            op.load_run_state({k[len(prefix):]: float(v) for k, v in values.items()
+                               if k.startswith(prefix)})
+
+    def advance(self, dt: float, step: int) -> None:
+        self.integrator.advance(dt, step)
+
+    def outputs_due(self, due: bool) -> None:
+        """Whether an output follows the next step (:meth:`Operator.outputs_due`)."""
+        for op in self.operators:
+            op.outputs_due(due)
+
+    def refresh_outputs(self, stepped: bool) -> None:
+        """Output-only fields up to date with the state (:meth:`Operator.refresh_outputs`)."""
+        for op in self.operators:
+            op.refresh_outputs(self.state, stepped)
+
+    def fields(self) -> dict[str, tuple[np.ndarray, str]]:
+        """The fields snapshots save (declared ``save``), with their centring."""
+        specs = self.state.specs
+        out = {}
+        for k in self.state.saved:
+            attrs = {"doc": specs[k].doc, "units": specs[k].units}
+            if k not in FIELDS:
+                attrs["long_name"] = specs[k].doc       # the core fields have short names
+            out[k] = (self.state.active(k), specs[k].centring, attrs)
+        return out
+
+    def snapshot_attrs(self) -> dict:
+        out = {}
+        for op in self.operators:
+            out.update(op.snapshot_attrs())
+        return out
+
+    def load_fields(self, fields: dict[str, np.ndarray]) -> None:
+        """Load the evolved fields of a snapshot (derived saved fields are recomputed)."""
+        ev = self.state.evolved
+        for k, a in fields.items():
+            if k in ev:
+                self.state[k][self.grid.active] = a
+        self.boundaries.apply(ev)
+
+    def _vr_centred(self) -> np.ndarray:
+        g, vr = self.grid, self.state["vr"]
+        return 0.5 * (vr[g.i0:g.i1] + vr[g.i0 + 1:g.i1 + 1])
+
+    def solution(self, t: float) -> Solution:
+        g, s = self.grid, self.state
+        a = g.active
+        vr = s["vr"]
+        vr_c = self._vr_centred()
+        vphi_c = None
+        if "vphi" in s:
+            v = s.active("vphi")
+            vphi_c = 0.5 * (v + np.roll(v, -1, axis=1))
+        return Solution(t=t, r=g.r_c[a], r_f=g.r_f[g.i0:g.i1 + 1], sigma=s["sigma"][a].copy(),
+                        p=self.eos.pressure(s["e"][a]), vr=vr_c, vphi=vphi_c,
+                        gamma=self.eos.gamma, geometry=g.geometry,
+                        vr_faces=vr[g.i0:g.i1].copy(), initial=getattr(self, "initial", None),
+                        gm=self.gm, config=self.cfg, attrs=self.snapshot_attrs())
+
+    def diagnostics(self) -> dict[str, float]:
+        g, s = self.grid, self.state
+        has_vphi = "vphi" in s
+        vphi = s["vphi"] if has_vphi else s["sigma"]
+        row_integrals(s["sigma"], s["e"], s["vr"], vphi, has_vphi, g.vol_c, g.dphi, g.r_c,
+                      g.omega_frame, g.i0, g.i1, self._rows)
+        tot = [self.comm.sum(float(x)) for x in self._rows[:, g.i0:g.i1].sum(axis=1)]
+        out = {"mass": tot[0], "e_int": tot[1], "e_kin": tot[2]}
+        if has_vphi:
+            out["angular_momentum"] = tot[3]
+        for key, fn in self.history_quantities.items():
+            if isinstance(key, tuple):
+                values = fn()
+                if not isinstance(values, (tuple, list)) or len(values) != len(key):
+                    raise GridiscError(f"history quantities {', '.join(key)}: the function "
+                                       f"returned {values!r:.60}, not one value per name")
+                out.update((name, float(v)) for name, v in zip(key, values))
+            else:
+                out[key] = float(fn())
+        return out
+
+    def warmup(self) -> None:
+        """Compile (or load from numba's cache) every kernel on a throw-away step."""
+        saved = self.copy_state()              # fields and the operators' run state
+        dt, _ = self.max_dt(0.0, 0)
+        self.advance(dt, 0)
+        self.advance(dt, 1)
+        self.restore_state(saved)
+
+    def extra_results(self) -> dict:
+        return {}

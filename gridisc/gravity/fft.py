@@ -1,0 +1,287 @@
+"""The FFT provider: real-to-complex plans of a fixed shape that run in place, pyfftw or scipy.
+
+An :class:`FFTProvider` hands out :class:`RealFFT` plans (and :class:`PaddedRealFFT`, for
+data zero-padded to twice its rows, which never transforms the padding along the rows, and
+:class:`PaddedConvolution`, two fixed-kernel convolutions of such data, blocked for cache). A plan
+owns two preallocated arrays, ``real`` (float64, the given shape) and ``spec`` (complex128, the
+last axis ``n // 2 + 1``), and transforms between them over *all* their axes (2D r2c/c2r, or
+1D for a 1D shape):
+
+- ``plan.forward()``: spec <- DFT(real), unnormalised: spec[k] = sum_x real[x] e^{-2 pi i k.x/n};
+- ``plan.inverse()``: real <- unnormalised inverse DFT of spec (the sum with e^{+...}), so
+  ``inverse(forward(x)) = plan.size * x``; a caller folds ``1 / plan.size`` into a constant.
+  The inverse may overwrite ``spec`` (FFTW's c2r always destroys its input).
+
+Backends, chosen once when the provider is built:
+
+- ``pyfftw``: ``pyfftw.FFTW`` plans with ``FFTW_MEASURE`` (by default) and ``threads``,
+  executed with ``execute()`` on the plan's own SIMD-aligned arrays, so a call allocates
+  nothing. Planning with MEASURE takes 0.3-15 s per shape, so the accumulated FFTW wisdom is
+  loaded from and saved to a per-user cache file (:func:`default_wisdom_path`), written
+  atomically (temporary file, then rename); a second run of the same size plans at once.
+  ``planning_time`` (seconds, summed over the provider's plans) lets a caller report it.
+- ``scipy``: ``scipy.fft.rfftn``/``irfftn`` with ``workers=threads``; the result is copied into
+  the plan's arrays, so each call allocates one temporary (scipy.fft has no ``out=``).
+
+``backend="auto"`` takes pyfftw when it imports, else scipy. Importing this module imports
+neither: pyfftw is imported when the first pyfftw provider is built.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gridisc.errors import ConfigError
+from gridisc.gravity.convolution import PaddedConvolution
+
+log = logging.getLogger(__name__)
+
+BACKENDS = ("auto", "pyfftw", "scipy")
+EFFORTS = ("FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT", "FFTW_EXHAUSTIVE")
+SLOW_PLANNING_S = 1.0      # planning longer than this is logged at INFO level
+
+
+def default_wisdom_path() -> Path:
+    """``$XDG_CACHE_HOME/gridisc/fftw_wisdom.json``, or ``~/.cache/gridisc/fftw_wisdom.json``."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "gridisc" / "fftw_wisdom.json"
+
+
+def _import_pyfftw():
+    import pyfftw
+    return pyfftw
+
+
+class RealFFT:
+    """A real <-> complex transform of one fixed shape over all axes (see the module docstring)."""
+
+    def __init__(self, provider: "FFTProvider", shape: tuple[int, ...], effort: str | None = None):
+        self.shape = tuple(int(s) for s in shape)
+        self.spec_shape = self.shape[:-1] + (self.shape[-1] // 2 + 1,)
+        self.size = int(np.prod(self.shape))
+        self.axes = tuple(range(len(self.shape)))
+        self.backend = provider.backend
+        self.real = provider.zeros_aligned(self.shape, np.float64)
+        self.spec = provider.zeros_aligned(self.spec_shape, np.complex128)
+        self._workers = provider.threads
+        t0 = time.perf_counter()
+        if self.backend == "pyfftw":
+            fftw = provider._pyfftw.FFTW
+            flags = (effort or provider.effort,)
+            self._fwd = fftw(self.real, self.spec, axes=self.axes, direction="FFTW_FORWARD",
+                             flags=flags, threads=provider.threads)
+            self._inv = fftw(self.spec, self.real, axes=self.axes, direction="FFTW_BACKWARD",
+                             flags=flags + ("FFTW_DESTROY_INPUT",), threads=provider.threads)
+            # planning with MEASURE scribbles on the arrays: hand them back zeroed
+            self.real[...] = 0.0
+            self.spec[...] = 0.0
+            self.forward = self._fwd.execute
+            self.inverse = self._inv.execute
+        else:
+            import scipy.fft
+            self._sfft = scipy.fft
+        self.planning_time = time.perf_counter() - t0
+
+    # scipy path (the pyfftw path binds forward/inverse to FFTW.execute in __init__)
+    def forward(self) -> None:
+        self.spec[...] = self._sfft.rfftn(self.real, axes=self.axes, workers=self._workers)
+
+    def inverse(self) -> None:
+        self.real[...] = self._sfft.irfftn(self.spec, s=self.shape, axes=self.axes,
+                                           norm="forward", workers=self._workers)
+
+
+class PaddedRealFFT:
+    """The 2D real transform of a (2 rows, ncols) array whose rows >= ``rows`` are zero.
+
+    ``real`` is (rows, ncols): only the data rows exist, the zero padding is implicit. ``spec``
+    is (2 rows, ncols // 2 + 1), the same numbers as a :class:`RealFFT` of the padded array.
+    It runs in two stages, so the padding is never transformed along the rows:
+
+    - ``forward()``: spec[:rows] <- r2c of ``real`` along axis 1; spec[rows:] <- 0; then an
+      in-place c2c along axis 0 (length 2 rows);
+    - ``inverse()``: in-place inverse c2c along axis 0, then c2r of spec[:rows] along axis 1
+      into ``real``: only the first ``rows`` rows of the padded result, unnormalised like
+      :class:`RealFFT` (``size`` = 2 rows ncols). ``spec`` is destroyed.
+
+    Measured at 512x1024 (padded 1024x1024), 1 thread: 6.1 ms per forward+inverse pair against
+    9.4 ms for the 2D plan of the padded array, with bitwise equal spectra.
+    """
+
+    def __init__(self, provider: "FFTProvider", rows: int, ncols: int, effort: str | None = None):
+        self.rows, self.ncols = int(rows), int(ncols)
+        self.shape = (2 * self.rows, self.ncols)
+        self.spec_shape = (2 * self.rows, self.ncols // 2 + 1)
+        self.size = 2 * self.rows * self.ncols
+        self.backend = provider.backend
+        self.real = provider.zeros_aligned((self.rows, self.ncols), np.float64)
+        self.spec = provider.zeros_aligned(self.spec_shape, np.complex128)
+        self._head, self._tail = self.spec[:self.rows], self.spec[self.rows:]
+        self._workers = provider.threads
+        t0 = time.perf_counter()
+        if self.backend == "pyfftw":
+            fftw, th = provider._pyfftw.FFTW, provider.threads
+            flags = (effort or provider.effort,)
+            self._a = fftw(self.real, self._head, axes=(1,), direction="FFTW_FORWARD",
+                           flags=flags, threads=th).execute
+            self._b = fftw(self.spec, self.spec, axes=(0,), direction="FFTW_FORWARD",
+                           flags=flags, threads=th).execute
+            self._bi = fftw(self.spec, self.spec, axes=(0,), direction="FFTW_BACKWARD",
+                            flags=flags, threads=th).execute
+            self._ai = fftw(self._head, self.real, axes=(1,), direction="FFTW_BACKWARD",
+                            flags=flags + ("FFTW_DESTROY_INPUT",), threads=th).execute
+            self.real[...] = 0.0
+            self.spec[...] = 0.0
+        else:
+            import scipy.fft
+            self._sfft = scipy.fft
+        self.planning_time = time.perf_counter() - t0
+
+    def forward(self) -> None:
+        if self.backend == "pyfftw":
+            self._a()
+            self._tail[...] = 0.0
+            self._b()
+        else:
+            f, w = self._sfft, self._workers
+            self._head[...] = f.rfft(self.real, axis=1, workers=w)
+            self._tail[...] = 0.0
+            self.spec[...] = f.fft(self.spec, axis=0, workers=w)
+
+    def inverse(self) -> None:
+        if self.backend == "pyfftw":
+            self._bi()
+            self._ai()
+        else:
+            f, w = self._sfft, self._workers
+            t = f.ifft(self.spec, axis=0, norm="forward", workers=w)
+            self.real[...] = f.irfft(t[:self.rows], n=self.ncols, axis=1, norm="forward",
+                                     workers=w)
+
+
+class FFTProvider:
+    """Builds :class:`RealFFT` plans with one backend and thread count.
+
+    ``threads``: FFTW threads or scipy workers (default 1: two FFT threads were erratic on the
+    2-core machines, PERFORMANCE.md). ``backend``: auto | pyfftw | scipy. ``wisdom``: the
+    wisdom file (default :func:`default_wisdom_path`), or False to neither load nor save.
+    ``effort``: the FFTW planner flag (FFTW_MEASURE; FFTW_ESTIMATE plans instantly but runs
+    about 25 % slower).
+    """
+
+    def __init__(self, threads: int = 1, backend: str = "auto", *, wisdom=None,
+                 effort: str = "FFTW_MEASURE"):
+        if backend not in BACKENDS:
+            raise ConfigError(f"fft backend={backend!r} is not one of {', '.join(BACKENDS)}")
+        if int(threads) < 1:
+            raise ConfigError(f"fft threads={threads} must be >= 1")
+        self.threads = int(threads)
+        self.effort = effort
+        self.planning_time = 0.0
+        self._pyfftw = None
+        self._saved = None
+        if backend in ("auto", "pyfftw"):
+            try:
+                self._pyfftw = _import_pyfftw()
+            except ImportError:
+                if backend == "pyfftw":
+                    raise ConfigError("fft backend=pyfftw but pyfftw does not import: "
+                                      "pip install pyfftw, or use backend=scipy") from None
+        self.backend = "pyfftw" if self._pyfftw is not None else "scipy"
+        if wisdom is None:
+            wisdom = default_wisdom_path()
+        self.wisdom_path = Path(wisdom) if wisdom is not False else None
+        self.wisdom_loaded = False
+        if self.backend == "pyfftw" and self.wisdom_path is not None:
+            self.wisdom_loaded = self._load_wisdom()
+
+    # -- arrays -------------------------------------------------------------------------------
+    def empty_aligned(self, shape, dtype=np.float64) -> np.ndarray:
+        """An uninitialised array, SIMD-aligned for FFTW when the backend is pyfftw."""
+        if self._pyfftw is not None:
+            return self._pyfftw.empty_aligned(shape, dtype=dtype)
+        return np.empty(shape, dtype=dtype)
+
+    def zeros_aligned(self, shape, dtype=np.float64) -> np.ndarray:
+        a = self.empty_aligned(shape, dtype)
+        a[...] = 0
+        return a
+
+    # -- plans --------------------------------------------------------------------------------
+    def real_fft(self, shape, effort: str | None = None) -> RealFFT:
+        """A plan for real arrays of ``shape`` (1D or 2D), transformed over all axes.
+        ``effort``: this plan's FFTW planner flag (default: the provider's)."""
+        if isinstance(shape, int):
+            shape = (shape,)
+        plan = RealFFT(self, shape, self._effort(effort))
+        self._planned(plan)
+        return plan
+
+    @staticmethod
+    def _effort(effort):
+        if effort is not None and effort not in EFFORTS:
+            raise ConfigError(f"fft effort={effort!r} is not one of {', '.join(EFFORTS)}")
+        return effort
+
+    def _planned(self, plan) -> None:
+        self.planning_time += plan.planning_time
+        if plan.planning_time > SLOW_PLANNING_S:
+            log.info("planning FFTs of shape %s took %.1f s", plan.shape, plan.planning_time)
+        if self.backend == "pyfftw" and self.wisdom_path is not None:
+            self._save_wisdom()
+
+    def padded_real_fft(self, rows: int, ncols: int, effort: str | None = None) -> PaddedRealFFT:
+        """A plan for (rows, ncols) real data zero-padded to (2 rows, ncols) (see the class).
+        ``effort``: this plan's FFTW planner flag (default: the provider's)."""
+        plan = PaddedRealFFT(self, rows, ncols, self._effort(effort))
+        self._planned(plan)
+        return plan
+
+    def padded_convolution(self, rows: int, ncols: int, effort: str | None = None,
+                           block: int = 32, out_rows=None,
+                           row_block: int = 32, dtype=np.float64) -> PaddedConvolution:
+        """Two fixed-kernel convolutions of (rows, ncols) real data zero-padded to 2 rows
+        (see the class). ``effort``: this plan's FFTW planner flag (default: the provider's)."""
+        plan = PaddedConvolution(self, rows, ncols, self._effort(effort), block, out_rows,
+                                 row_block, dtype)
+        self._planned(plan)
+        return plan
+
+    # -- wisdom -------------------------------------------------------------------------------
+    def _load_wisdom(self) -> bool:
+        try:
+            data = json.loads(self.wisdom_path.read_text())
+            if data.get("pyfftw") != self._pyfftw.__version__:
+                return False
+            w = tuple(s.encode("latin-1") for s in data["wisdom"])
+            ok = bool(self._pyfftw.import_wisdom(w)[0])
+            self._saved = self._pyfftw.export_wisdom()     # rewrite only when plans add to it
+            return ok
+        except (OSError, ValueError, KeyError, TypeError):
+            return False       # missing or unreadable wisdom only costs planning time
+
+    def _save_wisdom(self) -> None:
+        w = self._pyfftw.export_wisdom()
+        if w == self._saved:
+            return
+        self._saved = w
+        data = {"pyfftw": self._pyfftw.__version__, "wisdom": [b.decode("latin-1") for b in w]}
+        path = self.wisdom_path
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
+            with os.fdopen(fd, "w") as f:
+                json.dump(data, f)
+            os.replace(tmp, path)
+        except OSError as exc:     # a read-only cache must not stop a run
+            log.warning("could not save FFTW wisdom to %s: %s", path, exc)
+
+    def describe(self) -> dict:
+        return dict(backend=self.backend, threads=self.threads, effort=self.effort,
+                    planning_time=self.planning_time, wisdom_loaded=self.wisdom_loaded)

@@ -1,0 +1,139 @@
+"""Snapshots in the tools discs are analysed with: xarray and yt (both optional).
+
+``xarray.open_dataset(snapshot, engine="h5netcdf")`` already opens a snapshot as it is
+stored, every field on its own staggered dimensions. :func:`to_xarray` adds what a file
+cannot: every field moved to the cell centres (so ``ds.vr + ds.vphi`` aligns), Cartesian
+``x``, ``y`` for plotting the disc face-on, and the time as a coordinate for concatenation.
+:func:`to_yt` hands the cell-centred fields to ``yt.load_uniform_grid`` as a polar dataset.
+
+Moving to the centres (the discrete formulae; i, j index cells, f the face arrays):
+
+- ``r_face`` -> cell: ``q_c[i] = q_f[i] + (q_f[i+1] - q_f[i]) (r_c[i] - r_f[i]) / (r_f[i+1] -
+  r_f[i])``, linear in r. The outermost face (``r_f[nr]``) is not in the snapshot: its value
+  is extrapolated linearly from the last two faces, so the outermost ring is approximate.
+- ``phi_face`` -> cell: the same in phi, periodic (``q_f[nphi] = q_f[0]``), which on the
+  uniform azimuthal grid is the mean of the two faces. Exact up to rounding.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from gridisc.errors import GridiscError
+
+
+def _snapshot(snapshot):
+    from gridisc.io.snapshot import Snapshot, load
+    return snapshot if isinstance(snapshot, Snapshot) else load(snapshot)
+
+
+def _to_cells_r(q: np.ndarray, r_f: np.ndarray, r_c: np.ndarray) -> np.ndarray:
+    nr = q.shape[0]
+    if nr == 1:
+        return q.copy()
+    outer = q[-1] + (q[-1] - q[-2]) * (r_f[nr] - r_f[nr - 1]) / (r_f[nr - 1] - r_f[nr - 2])
+    qf = np.concatenate([q, outer[None]], axis=0)
+    w = ((r_c - r_f[:-1]) / (r_f[1:] - r_f[:-1]))[:, None]
+    return qf[:-1] + (qf[1:] - qf[:-1]) * w
+
+
+def _to_cells_phi(q: np.ndarray, phi_f: np.ndarray, phi_c: np.ndarray) -> np.ndarray:
+    qf = np.concatenate([q, q[:, :1]], axis=1)
+    w = ((phi_c - phi_f[:-1]) / (phi_f[1:] - phi_f[:-1]))[None, :]
+    return qf[:, :-1] + (qf[:, 1:] - qf[:, :-1]) * w
+
+
+def cell_centred(snapshot) -> dict[str, np.ndarray]:
+    """Every field of a snapshot (a Snapshot or a path) at the cell centres, shape (nr, nphi)."""
+    snap = _snapshot(snapshot)
+    g = snap.grid
+    out = {}
+    for name, a in snap.fields.items():
+        c = snap.centring[name]
+        if c == "r_face":
+            a = _to_cells_r(a, g["r_faces"], g["r_centres"])
+        elif c == "phi_face":
+            a = _to_cells_phi(a, g["phi_faces"], g["phi_centres"])
+        out[name] = a
+    return out
+
+
+def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
+    """A snapshot (a Snapshot or a path) as an ``xarray.Dataset``.
+
+    ``centred=True``: every field on (r, phi) at the cell centres (see the module docstring
+    for how staggered fields are moved), with coordinates ``r``, ``phi``, ``x = r cos phi``,
+    ``y = r sin phi``, the cell edges ``r_edge``, ``phi_edge`` and a scalar ``time``.
+    ``centred=False``: the fields on their own dimensions, as stored (``r_face``,
+    ``phi_face``). Attributes: the snapshot's root attributes, and each field's ``units``,
+    ``long_name``, ``doc`` and ``centring``.
+    """
+    try:
+        import xarray as xr
+    except ImportError:
+        raise GridiscError("to_xarray needs xarray: pip install xarray") from None
+    from gridisc.io.snapshot import CENTRINGS, FIELD_ATTRS, _COORD_ATTRS
+    snap = _snapshot(snapshot)
+    g = snap.grid
+    coords = {"r": g["r_centres"], "phi": g["phi_centres"], "r_edge": g["r_faces"],
+              "phi_edge": g["phi_faces"]}
+    if not centred:
+        coords.update(r_face=g["r_inner_faces"], phi_face=g["phi_inner_faces"])
+    cvars = {k: (k, v, {"units": _COORD_ATTRS[k][0], "long_name": _COORD_ATTRS[k][1]})
+             for k, v in coords.items()}
+    data = cell_centred(snap) if centred else snap.fields
+    dvars = {}
+    for name, a in data.items():
+        attrs = {**FIELD_ATTRS.get(name, {}), **snap.field_attrs.get(name, {})}
+        attrs["centring"] = snap.centring[name]
+        dims = CENTRINGS[snap.centring[name]]
+        if centred:
+            dims = ("r", "phi")
+            if snap.centring[name] != "cell":
+                attrs["centring"] = f"cell (moved from {snap.centring[name]})"
+        dvars[name] = (dims, a, attrs)
+    ds = xr.Dataset(dvars, coords=cvars, attrs=dict(snap.attrs))
+    r2, p2 = np.meshgrid(g["r_centres"], g["phi_centres"], indexing="ij")
+    ds = ds.assign_coords(
+        x=(("r", "phi"), r2 * np.cos(p2), {"units": "r0", "long_name": "x = r cos(phi)"}),
+        y=(("r", "phi"), r2 * np.sin(p2), {"units": "r0", "long_name": "y = r sin(phi)"}),
+        time=((), snap.time, {"units": "t0", "long_name": "time"}))
+    return ds
+
+
+def to_yt(snapshot, **kwargs):
+    """A snapshot (a Snapshot or a path) as a yt polar dataset (``yt.load_uniform_grid``).
+
+    Fields, all cell-centred: ``density`` (Sigma: yt then computes the cell mass as
+    Sigma r dr dphi dz with dz = 1), ``velocity_r``, ``velocity_theta`` (the azimuthal
+    velocity in the grid's frame), ``velocity_z`` (zero), and every snapshot field under its
+    own name. yt's "polar" axes are (r, theta, z); the radial cell widths come from the grid,
+    so a log-spaced grid is exact. One code unit of length, mass and time is passed as 1 cm,
+    1 g and 1 s: the numbers are code units, whatever label yt prints. ``kwargs`` go to
+    ``load_uniform_grid`` (for example ``length_unit=(1.0, "au")``).
+    """
+    try:
+        import yt
+    except ImportError:
+        raise GridiscError("to_yt needs yt: pip install yt") from None
+    snap = _snapshot(snapshot)
+    g = snap.grid
+    if g.get("geometry", "cylindrical") != "cylindrical":
+        raise GridiscError(f"to_yt: {snap.path} is on a {g.get('geometry')} grid; only a "
+                           f"cylindrical (r, phi) grid maps to yt's polar geometry")
+    cells = cell_centred(snap)
+    nr, nphi = cells["sigma"].shape
+    data = {name: a[:, :, None] for name, a in cells.items()}
+    data["density"] = data["sigma"]
+    data["velocity_r"] = data.get("vr", np.zeros((nr, nphi, 1)))
+    data["velocity_theta"] = data.get("vphi", np.zeros((nr, nphi, 1)))
+    data["velocity_z"] = np.zeros((nr, nphi, 1))
+    r_f, phi_f = g["r_faces"], g["phi_faces"]
+    args = dict(length_unit=1.0, mass_unit=1.0, time_unit=1.0, sim_time=snap.time,
+                geometry="polar", periodicity=(False, True, False),
+                bbox=np.array([[r_f[0], r_f[-1]], [phi_f[0], phi_f[-1]], [0.0, 1.0]]),
+                cell_widths=[np.diff(r_f), np.diff(phi_f), np.ones(1)],
+                dataset_name=str(snap.path))
+    args.update(kwargs)
+    return yt.load_uniform_grid(data, (nr, nphi, 1), **args)

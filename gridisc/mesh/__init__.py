@@ -1,0 +1,2 @@
+"""The mesh: grids, the State, field specs and centrings, radial boundaries, the
+equation of state."""

@@ -1,0 +1,2 @@
+"""Scenes: the loader and contract of the scene modules (the shipped ones live in the
+top-level ``problems/`` folder), and the equilibrium helpers their initial states use."""
