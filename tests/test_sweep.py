@@ -113,7 +113,7 @@ def test_bracketing_converges_in_the_expected_rounds(tmp_path, thresholds, slots
     """bracket(2,20), tol=0.5: with one point and 2 free slots, 2 values per round (k = 2):
     18 / 3**n <= 0.5 needs n = 4 rounds; two points share the slots (k = 1, bisection):
     18 / 2**n <= 0.5 needs n = 6; one point on 4 slots: 18 / 5**n <= 0.5 needs n = 3."""
-    from gridisc.campaign import sweep
+    from gridisc.campaign import specs as sweep
     from gridisc.campaign import bracket
     opts = sweep.parse(["problem=threshold", "beta=bracket(2,20)", "tol=0.5",
                         f"threshold={thresholds}", f"outdir={tmp_path}"])

@@ -27,6 +27,8 @@ from typing import Any
 
 from gridisc.errors import ConfigError
 from gridisc.campaign.runner import RunResult, run_specs
+from gridisc.campaign.specs import (W, grid, make_spec, problem_of, result_columns, table,
+                                    threads_of, validate, write_csv)
 
 MAX_ROUNDS = 64           # a width halves at least every round: 64 rounds span 2**64
 
@@ -86,7 +88,6 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
     """The rounds. ``slots``: how many runs execute at once (an int, or a callable asked
     each round, since a cluster's workers may still be arriving). Returns the points, and
     every run's (assignment, result) in order."""
-    from gridisc.campaign.sweep import grid, make_spec, validate
     key, lo, hi = opts["bracket"]
     tol, predicate = opts["tol"], opts["predicate"]
     points = [Point(a, lo, hi) for a in grid(opts)]
@@ -121,7 +122,6 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
 
 
 def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[str, Any]]:
-    from gridisc.campaign.sweep import threads_of
     rows = []
     for p in points:
         row: dict[str, Any] = dict(p.assign)
@@ -146,7 +146,6 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
 
 def main(opts, log) -> int:
     from gridisc.campaign.runner import Engine
-    from gridisc.campaign.sweep import W, problem_of, result_columns, table, write_csv
     key = opts["bracket"][0]
     out: Path = opts["outdir"]
     try:

@@ -33,12 +33,12 @@ class Case:
 
 # -- setups: files a case needs -------------------------------------------------------------
 def _finished_run(tmp_path: Path, name: str = "src", *words: str) -> Path:
-    from gridisc.cli.main import main
+    import gridisc                  # the front door, not the CLI: the table drives the CLI
     out = tmp_path / name
     if not out.exists():
-        code = main(["problem=shock", "nr=50", "tmax=0.05", "dt_out=0.025", *words,
-                     f"outdir={out}"])
-        assert code == 0, f"the setup run failed ({code})"
+        summary = gridisc.run(["problem=shock", "nr=50", "tmax=0.05", "dt_out=0.025", *words,
+                               f"outdir={out}"])
+        assert summary["status"] == "ok", f"the setup run failed ({summary['status']})"
     return out
 
 

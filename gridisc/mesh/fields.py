@@ -58,10 +58,10 @@ FIELDS: dict[str, FieldSpec] = {f.name: f for f in (
 def field_registry(operator_classes, params=None) -> dict[str, FieldSpec]:
     """The core fields plus those the given operators create (a name declared twice with
     different specs is an error); ``params``: operator name -> its parameters."""
-    from gridisc.physics.base import field_specs
     out = dict(FIELDS)
     for cls in operator_classes:
-        for spec in field_specs(cls, (params or {}).get(cls.name)):
+        created = cls.fields_for((params or {}).get(cls.name))
+        for spec in (f for f in created if isinstance(f, FieldSpec)):
             if spec.name in out and out[spec.name] != spec:
                 raise ValueError(f"field {spec.name} is declared twice, differently "
                                  f"({cls.name})")

@@ -1,0 +1,199 @@
+"""The run specs of a sweep: its words parsed (the swept keys, the bracket, the common
+words), the product of values, one :class:`~gridisc.campaign.runner.RunSpec` per point with
+a stable name, their validation before anything runs, and the results table.
+
+Both :mod:`gridisc.campaign.sweep` and :mod:`gridisc.campaign.bracket` build on it."""
+from __future__ import annotations
+
+import csv
+import hashlib
+import itertools
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+from gridisc.errors import ConfigError
+from gridisc.campaign.runner import RunResult, RunSpec, check_engine
+from gridisc.config.words import parse_bracket, split_list, split_words
+
+W = "sweep"
+OWN = {"outdir": "", "engine": "local", "workers": "2", "scheduler": "", "retries": "0",
+       "tol": "", "predicate": "fragmented", "x": ""}
+BRACKET_ONLY = ("tol", "predicate", "x")
+RESERVED = ("run.outdir", "overwrite", "run.overwrite", "restart", "run.restart")
+
+
+def parse(argv: list[str]) -> dict[str, Any]:
+    """The sweep's words: its own keys, the swept keys (in order), the bracket, the rest."""
+    own = dict(OWN)
+    given: set[str] = set()
+    swept: dict[str, list[str]] = {}
+    common: list[str] = []
+    bracket: tuple[str, float, float] | None = None
+    for k, v in split_words(argv, where=W):
+        if k in OWN:
+            own[k] = v
+            given.add(k)
+            continue
+        if k in RESERVED:
+            raise ConfigError(f"sweep: {k}= is set by the sweep for each run (every run writes "
+                              f"<outdir>/runs/<name>/); leave it out")
+        if k == "config":
+            common.append(f"config={Path(v).expanduser().resolve()}")
+            continue
+        b = parse_bracket(v, k, where=W)
+        if b is not None:
+            if bracket is not None:
+                raise ConfigError(f"sweep: only one key can be a bracket ({bracket[0]} and {k})")
+            bracket = (k, *b)
+            continue
+        items = split_list(v, k, where=W, allow_empty=True)
+        if len(items) > 1:
+            if len(set(items)) != len(items):
+                raise ConfigError(f"sweep: {k}={v} lists a value twice")
+            swept[k] = items
+        else:
+            common.append(f"{k}={v}")
+    if not own["outdir"]:
+        raise ConfigError("sweep: give outdir=DIR, the sweep's directory (rerun with the same "
+                          "one to resume or extend it)")
+    workers = check_engine(own["engine"], own["workers"], own["scheduler"], W)
+    try:
+        retries = int(own["retries"])
+    except ValueError:
+        retries = -1
+    if retries < 0:
+        raise ConfigError(f"sweep: retries={own['retries']!r} must be an integer >= 0")
+    tol = None
+    if bracket is None:
+        extra = sorted(k for k in BRACKET_ONLY if k in given)
+        if extra:
+            raise ConfigError(f"sweep: {', '.join(extra)}= only go with a key=bracket(lo,hi)")
+    else:
+        try:
+            tol = float(own["tol"])
+        except ValueError:
+            raise ConfigError("sweep: a bracket needs tol=, a number > 0 (the width to find "
+                              "the boundary to)") from None
+        if not (tol > 0 and math.isfinite(tol)):
+            raise ConfigError(f"sweep: tol={own['tol']} must be a number > 0")
+        if own["x"] and own["x"] not in swept:
+            raise ConfigError(f"sweep: x={own['x']} is not a swept key "
+                              f"({', '.join(swept) or 'none'})")
+    return {"outdir": Path(own["outdir"]).expanduser().resolve(), "engine": own["engine"],
+            "workers": workers, "scheduler": own["scheduler"], "retries": retries,
+            "swept": swept, "common": common, "bracket": bracket, "tol": tol,
+            "predicate": own["predicate"], "x": own["x"]}
+
+
+def canonical(words: list[str]) -> tuple[str, ...]:
+    """A run's words in one order (config files in their order first, then sorted), so the
+    same run is recognised however the command line was ordered."""
+    cfg = [w for w in words if w.startswith("config=")]
+    return tuple(cfg + sorted(w for w in words if not w.startswith("config=")))
+
+
+def run_name(assign: dict[str, str], words: tuple[str, ...]) -> str:
+    """A readable directory name from the swept values, plus a hash of all the words (two
+    different runs never share a directory)."""
+    readable = "_".join(f"{k}{v}" for k, v in assign.items()) or "run"
+    readable = re.sub(r"[^A-Za-z0-9.+-]+", "-", readable)[:80]
+    h = hashlib.sha1("\0".join(words).encode()).hexdigest()[:8]
+    return f"{readable}-{h}"
+
+
+def make_spec(opts, assign: dict[str, str]) -> RunSpec:
+    words = canonical(opts["common"] + [f"{k}={v}" for k, v in assign.items()])
+    return RunSpec(run_name(assign, words), words)
+
+
+def validate(opts, specs: list[RunSpec]) -> None:
+    """Resolve every run's configuration before any runs: a bad key or value is a one-line
+    error naming the run."""
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.resolve import resolve
+    for s in specs:
+        try:
+            resolve(parse_argv([*s.words, f"outdir={opts['outdir'] / 'runs' / s.name}"]))
+        except ConfigError as exc:
+            raise ConfigError(f"sweep ({s.name.rsplit('-', 1)[0]}): {exc}") from None
+
+
+def grid(opts) -> list[dict[str, str]]:
+    keys = list(opts["swept"])
+    return [dict(zip(keys, vals)) for vals in itertools.product(*opts["swept"].values())]
+
+
+def scalar(v: Any) -> bool:
+    return isinstance(v, (bool, int, float, str)) or v is None
+
+
+def result_columns(problem_name: str, results: list[RunResult]) -> list[str]:
+    """The scene's ``TABLE_COLUMNS`` if it names them, else every scalar result (in order)."""
+    from gridisc.scene import loader as problems
+    try:
+        named = getattr(problems.get(problem_name).module, "TABLE_COLUMNS", None)
+    except ConfigError:
+        named = None
+    if named:
+        return list(named)
+    cols: list[str] = []
+    for r in results:
+        for k, v in ((r.summary or {}).get("results") or {}).items():
+            if scalar(v) and k not in cols:
+                cols.append(k)
+    return cols
+
+
+def threads_of(words) -> int:
+    for w in words:
+        k, v = w.split("=", 1)
+        if k in ("threads", "run.threads"):
+            try:
+                return int(v)
+            except ValueError:
+                return 1
+    return 1
+
+
+def table(assigns: list[dict[str, str]], results: list[RunResult], cols: list[str]):
+    rows = []
+    for a, r in zip(assigns, results):
+        res = (r.summary or {}).get("results") or {}
+        row: dict[str, Any] = dict(a)
+        for c in cols:
+            v = res.get(c, "")
+            row[c] = v if scalar(v) else ""
+        s = r.summary or {}
+        row.update({"status": r.status, "error": r.error or "", "steps": s.get("steps", ""),
+                    "wall_time_s": s.get("wall_time_s", ""), "elapsed_s": r.elapsed_s,
+                    "cpu_hours": r.elapsed_s * threads_of(r.spec.words) / 3600,
+                    "run": Path(r.outdir).name})
+        rows.append(row)
+    return rows
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    cols: list[str] = []
+    for r in rows:
+        cols += [k for k in r if k not in cols]
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+    tmp.replace(path)
+
+
+def problem_of(opts) -> str:
+    """The scene (the first one, if problem= is swept)."""
+    from gridisc.config.schema import Run
+    for k in ("problem", "run.problem"):
+        if k in opts["swept"]:
+            return opts["swept"][k][0]
+    for w in opts["common"]:
+        k, v = w.split("=", 1)
+        if k in ("problem", "run.problem"):
+            return v
+    return Run.problem
