@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from gridisc.config.params import param
+from gridisc.scene import param
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r",
            "orbital_advection", "transport_phi")
@@ -46,7 +46,7 @@ DEFAULTS = {"grid.nr": 33, "grid.nphi": 1024, "grid.rmin": 0.9, "grid.rmax": 1.1
             "boundary.inner": "reflecting", "boundary.outer": "reflecting"}
 
 
-def blob(r, phi, params):
+def _blob(r, phi, params):
     x, y = r * np.cos(phi), r * np.sin(phi)
     x0, y0 = params.r0 * np.cos(params.phi0), params.r0 * np.sin(params.phi0)
     return 1.0 + params.amp * np.exp(-((x - x0) ** 2 + (y - y0) ** 2) / params.width ** 2)
@@ -54,7 +54,7 @@ def blob(r, phi, params):
 
 def initial_state(grid, params, eos, ctx):
     r = grid.r_cells[:, None]
-    sigma = blob(r, grid.phi_c[None, :], params)
+    sigma = _blob(r, grid.phi_c[None, :], params)
     p = params.cs0 ** 2 / eos.gamma * (sigma ** eos.gamma if params.isentropic
                                        else np.ones_like(sigma))
     # Keplerian, measured in the frame rotating at grid.omega_frame
@@ -62,12 +62,12 @@ def initial_state(grid, params, eos, ctx):
     return {"sigma": sigma, "p": p, "vr": np.zeros_like(sigma), "vphi": vphi}
 
 
-def analyse(sol, params):
+def analyse(sol, params, memo):
     r = sol.r[:, None]
     nphi = sol.sigma.shape[1]
     phi_c = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
     omega = sol.initial.vphi / r                     # each ring's angular velocity (in the frame)
-    exact = blob(r, phi_c[None, :] - omega * sol.t, params)
+    exact = _blob(r, phi_c[None, :] - omega * sol.t, params)
     vol = (0.5 * (sol.r_f[1:] ** 2 - sol.r_f[:-1] ** 2))[:, None] * np.ones((1, nphi))
     err = np.sum(np.abs(sol.sigma - exact) * vol) / np.sum(vol) / max(params.amp, 1e-300)
     m0 = np.sum(sol.initial.sigma * vol)

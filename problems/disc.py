@@ -25,7 +25,7 @@ import dataclasses
 import numpy as np
 
 from gridisc.scene.equilibrium import balanced_vphi, noisy_rings, self_gravity_of, toomre_q  # noqa: F401
-from gridisc.config.params import param
+from gridisc.scene import param
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true",
@@ -84,7 +84,7 @@ def initial_state(grid, params, eos, ctx):
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
 
 
-def analyse(sol, params):
+def analyse(sol, params, memo):
     s0 = sol.initial.sigma
     vk = np.sqrt(sol.gm / sol.r)[:, None]
     out = {"max_rel_sigma_change": float(np.max(np.abs(sol.sigma - s0) / s0)),

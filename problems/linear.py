@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import numpy as np
 
-from gridisc.config.params import param
+from gridisc.scene import param
 from gridisc.analysis.entropy import entropy_measures
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
@@ -47,7 +47,7 @@ def initial_state(grid, params, eos, ctx):
             "vphi": np.sqrt(ctx.gm / r) - grid.omega_frame * r}     # Keplerian, in the frame
 
 
-def analyse(sol, params):
+def analyse(sol, params, memo):
     out = entropy_measures(sol, params.cs0 ** 2 / sol.gamma)
     out["max_abs_vr"] = float(np.max(np.abs(sol.vr)))
     return out

@@ -33,13 +33,13 @@ import dataclasses
 import numpy as np
 
 from gridisc.errors import ConfigError
-from gridisc.config.params import param
+from gridisc.scene import param
 
 PHYSICS = ("forces", "artificial_viscosity", "compression_work", "transport_r")
 SOLVERS = ("zeus", "hllc", "exact")
 
 # (rho_l, u_l, p_l, rho_r, u_r, p_r, x0, t_end)
-CASES = {
+_CASES = {
     "sod": (1.0, 0.0, 1.0, 0.125, 0.0, 0.1, 0.5, 0.2),
     "toro1": (1.0, 0.0, 1.0, 0.125, 0.0, 0.1, 0.5, 0.25),
     "toro2": (1.0, -2.0, 0.4, 1.0, 2.0, 0.4, 0.5, 0.15),
@@ -47,13 +47,13 @@ CASES = {
     "toro4": (1.0, 0.0, 0.01, 1.0, 0.0, 100.0, 0.5, 0.035),
     "toro5": (5.99924, 19.5975, 460.894, 5.99242, -6.19633, 46.0950, 0.5, 0.035),
 }
-STATE_KEYS = ("rho_l", "u_l", "p_l", "rho_r", "u_r", "p_r")
+_STATE_KEYS = ("rho_l", "u_l", "p_l", "rho_r", "u_r", "p_r")
 
 
 @dataclasses.dataclass(frozen=True)
 class Params:
     """A planar Riemann problem."""
-    case: str = param("sod", "which shock tube", choices=tuple(CASES) + ("custom",))
+    case: str = param("sod", "which shock tube", choices=tuple(_CASES) + ("custom",))
     rho_l: float | None = param(None, "left density (case=custom)")
     u_l: float | None = param(None, "left velocity (case=custom)")
     p_l: float | None = param(None, "left pressure (case=custom)")
@@ -64,22 +64,22 @@ class Params:
 
 
 def _known_case(params) -> None:
-    """A one-line error, with the nearest case, for a case that is not in CASES (this runs
+    """A one-line error, with the nearest case, for a case that is not in _CASES (this runs
     before the section's own range check, because DEFAULTS depends on the case)."""
-    if params.case != "custom" and params.case not in CASES:
+    if params.case != "custom" and params.case not in _CASES:
         from gridisc.config.convert import choice_error
-        raise choice_error("riemann.case", params.case, tuple(CASES) + ("custom",))
+        raise choice_error("riemann.case", params.case, tuple(_CASES) + ("custom",))
 
 
 def states(params):
     """(left, right, x0) of the chosen case."""
     _known_case(params)
     if params.case == "custom":
-        vals = [getattr(params, k) for k in STATE_KEYS]
+        vals = [getattr(params, k) for k in _STATE_KEYS]
         left, right = tuple(vals[:3]), tuple(vals[3:])
         x0 = 0.5 if params.x0 is None else params.x0
     else:
-        c = CASES[params.case]
+        c = _CASES[params.case]
         left, right = c[0:3], c[3:6]
         x0 = c[6] if params.x0 is None else params.x0
     return left, right, x0
@@ -87,7 +87,7 @@ def states(params):
 
 def DEFAULTS(params):
     _known_case(params)
-    tmax = 0.2 if params.case == "custom" else CASES[params.case][7]
+    tmax = 0.2 if params.case == "custom" else _CASES[params.case][7]
     return {"grid.geometry": "planar", "grid.rmin": 0.0, "grid.rmax": 1.0, "grid.nr": 400,
             "grid.spacing": "uniform", "run.tmax": tmax, "eos.gamma": 1.4,
             "boundary.inner": "outflow", "boundary.outer": "outflow"}
@@ -95,12 +95,12 @@ def DEFAULTS(params):
 
 def validate(cfg):
     p = cfg.get("riemann")
-    given = [k for k in STATE_KEYS if cfg.sources[f"riemann.{k}"] != "default"]
+    given = [k for k in _STATE_KEYS if cfg.sources[f"riemann.{k}"] != "default"]
     if p.case != "custom" and given:
         raise ConfigError(f"riemann: {', '.join(given)} given with case={p.case}; set "
                           f"case=custom to give the states yourself")
     if p.case == "custom":
-        missing = [k for k in STATE_KEYS if getattr(p, k) is None]
+        missing = [k for k in _STATE_KEYS if getattr(p, k) is None]
         if missing:
             raise ConfigError(f"riemann case=custom needs {', '.join(missing)}")
         if p.rho_l <= 0 or p.rho_r <= 0 or p.p_l <= 0 or p.p_r <= 0:
@@ -118,7 +118,7 @@ def initial_state(grid, params, eos, ctx):
             "vr": np.where(xv < x0, ul, np.where(xv > x0, ur, 0.5 * (ul + ur)))}
 
 
-def analyse(sol, params):
+def analyse(sol, params, memo):
     rho = np.mean(sol.sigma, axis=1)
     out = {"density_profile": {"x": sol.r.tolist(), "rho": rho.tolist()}}
     from gridisc.reference import exact

@@ -32,7 +32,7 @@ import dataclasses
 import math
 import numpy as np
 
-from gridisc.config.params import param
+from gridisc.scene import param
 from gridisc.analysis.entropy import entropy_change, entropy_measures
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
@@ -68,7 +68,7 @@ def initial_state(grid, params, eos, ctx):
             "vphi": np.sqrt(gm / r) - grid.omega_frame * r}     # Keplerian, in the frame
 
 
-def shock_radius(r: np.ndarray, p: np.ndarray, threshold: float) -> float:
+def _shock_radius(r: np.ndarray, p: np.ndarray, threshold: float) -> float:
     """Outermost r where p crosses ``threshold`` * p[-1], scanning inwards; NaN if none."""
     p_thr = threshold * p[-1]
     above = np.nonzero(p > p_thr)[0]
@@ -81,10 +81,10 @@ def shock_radius(r: np.ndarray, p: np.ndarray, threshold: float) -> float:
     return float(r[i] + f * (r[i + 1] - r[i]))
 
 
-def analyse(sol, params):
+def analyse(sol, params, memo):
     s0 = params.cs0 ** 2 / sol.gamma
     out = entropy_measures(sol, s0)
-    out["shock_radius"] = shock_radius(sol.r, np.mean(sol.p, axis=1), params.shock_threshold)
+    out["shock_radius"] = _shock_radius(sol.r, np.mean(sol.p, axis=1), params.shock_threshold)
     ds = entropy_change(sol, s0)
     for rp in params.probe_radii:
         out[f"entropy_change_at_r{rp:g}"] = float(np.interp(rp, sol.r, ds))

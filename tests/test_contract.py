@@ -169,6 +169,23 @@ def _run(tmp_path, name, *words):
     (None, '"""No initial state."""\nPHYSICS = ("forces",)\n', "has no initial_state"),
     (None, '"""Old style."""\nPHYSICS = ()\ndef physics(p):\n    return ()\n'
            'def initial_state(g, p, e, c):\n    return {}\n', "replaced by OPTIONAL"),
+    # a misspelled hook would never run: it is refused, with the name it was meant to be
+    (None, RING.format(physics=("point_mass", "forces")) +
+     "    def analyze(solution, params, memo):\n        return {'x': 1}\n",
+     "unknown name 'analyze' (did you mean analyse?)"),
+    (None, RING.format(physics=("point_mass", "forces")) + "    HISTROY = {}\n",
+     "unknown name 'HISTROY' (did you mean HISTORY?)"),
+    # a hook takes the contract's arguments: none is told apart by how many it has
+    (None, RING.format(physics=("point_mass", "forces")) +
+     "    def analyse(solution, params):\n        return {}\n",
+     "analyse takes 2 argument(s); the contract's analyse takes 3"),
+    (None, RING.format(physics=("point_mass", "forces")) + "    OPTIONAL = ['wave_damping']\n",
+     "OPTIONAL must be a dict"),
+    # an operator with a slot that does not exist fails when its class is defined
+    (None, RING.format(physics=("point_mass", "forces")) +
+     "    from gridisc.physics.base import Operator\n"
+     "    class _Late(Operator):\n        name = 'test_late'\n        slot = 'sources'\n",
+     "operator test_late: unknown slot 'sources'"),
 ])
 def test_scene_declarations_are_enforced(tmp_path, monkeypatch, capsys, physics, body, msg):
     from gridisc.cli.main import main
@@ -309,3 +326,34 @@ def test_gravity_reset_only_with_per_step_gravity(tmp_path):
     assert integ().gravity_static == {}
     assert set(integ("sg=true").gravity_static) == {"gr", "gphi"}
     assert set(integ("indirect=true").gravity_static) == {"gr", "gphi"}
+
+
+def test_a_helper_that_is_private_or_imported_is_not_refused(tmp_path, monkeypatch):
+    body = RING.format(physics=("point_mass", "forces")) + \
+        "    from math import sqrt\n    _CASES = (1, 2)\n    def _helper(x):\n        return sqrt(x)\n"
+    name = scene(tmp_path, monkeypatch, "helpers", body)
+    assert get(name).name == name
+
+
+def test_unknown_slot_names_the_slots():
+    from gridisc.engine.slots import SLOTS
+    with pytest.raises(ConfigError) as exc:
+        class Bad(Operator):
+            name = "test_bad_slot"
+            slot = "transport_radial"
+    msg = str(exc.value)
+    assert "did you mean transport_r?" in msg and ", ".join(SLOTS) in msg and "\n" not in msg
+    assert "test_bad_slot" not in REGISTRY
+
+
+def test_the_documented_step_order_is_the_slots():
+    """Each documented copy of the step order is the one generated from SLOTS."""
+    import gridisc.engine.integrator as integrator
+    from gridisc.engine.slots import step_order
+    text = step_order(REGISTRY)
+    docs = Path(__file__).resolve().parent.parent / "docs"
+    for page in ("zeus_scheme.md", "disc_2d.md"):
+        assert "```\n" + text + "\n```" in (docs / page).read_text() or \
+            text + "\n```" in (docs / page).read_text(), f"docs/{page}: regenerate the step order"
+    indented = "\n".join("    " + line for line in text.splitlines())
+    assert indented in integrator.__doc__

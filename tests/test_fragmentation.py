@@ -2,8 +2,6 @@
 diagnostic written, bad input; slow: beta = 3 fragments, beta = 20 settles (Gammie's alpha)."""
 import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,20 +11,6 @@ from gridisc.config.convert import parse_argv
 from gridisc.config.resolve import resolve
 from gridisc.errors import ConfigError
 from gridisc.engine.simulation import Simulation
-
-
-@pytest.fixture(autouse=True, scope="module")
-def detector():
-    """The real detector if it is there, else the test stub with the same API."""
-    try:
-        import gridisc.analysis.fragments  # noqa: F401
-        yield
-    except ImportError:
-        sys.path.insert(0, str(Path(__file__).parent))
-        import _fragments_stub
-        sys.modules["gridisc.analysis.fragments"] = _fragments_stub
-        yield
-        del sys.modules["gridisc.analysis.fragments"]
 
 
 def _cfg(tmp_path, *words):
@@ -61,7 +45,6 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     import numba
     from gridisc.analysis.disc_diagnostics import (alpha_profiles, band_mean, cell_centred,
                                                    sigma_contrast, toomre_q_rings)
-    from gridisc.scene.loader import get
     cfg = _cfg(tmp_path, "res=32", "noise=0.3")
     sim = Simulation(cfg)
     sol, g = sim.solver, sim.solver.grid
@@ -70,7 +53,7 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     st["vphi"][...] *= 1.0 + 0.05 * rng.standard_normal(st["vphi"].shape)
     sol.refresh_outputs(False)                     # g_sg_r, g_sg_phi of this Sigma
     p, gamma = cfg.fragmentation, cfg.eos.gamma
-    ring_history = get("fragmentation").module._ring_history
+    from gridisc.analysis.fragmentation import ring_history
     numba.set_num_threads(1)
     got = ring_history(g, st, sol.eos, p)
     if numba.config.NUMBA_NUM_THREADS >= 2:
@@ -238,11 +221,11 @@ def test_a_cold_disc_keeps_its_softening(tmp_path):
     from gridisc.scene.loader import get
     mod = get("fragmentation").module
     cfg = _cfg(tmp_path, "res=16", "q_out=1e-6")
-    h = mod.mass_weighted_h(cfg.fragmentation)
+    h = mod._mass_weighted_h(cfg.fragmentation)
     assert 0 < h < 1e-6
     assert cfg.self_gravity.h == pytest.approx(h, rel=1e-5)      # 6 significant digits
     assert _cfg(tmp_path, "res=16").self_gravity.h == round(
-        mod.mass_weighted_h(_cfg(tmp_path, "res=16").fragmentation), 6)   # the default: as before
+        mod._mass_weighted_h(_cfg(tmp_path, "res=16").fragmentation), 6)   # the default: as before
 
 
 def test_detector_thresholds_are_scene_keys(tmp_path):
@@ -251,7 +234,8 @@ def test_detector_thresholds_are_scene_keys(tmp_path):
     mod = get("fragmentation").module
     cfg = _cfg(tmp_path, "res=16", "clump_threshold=20", "clump_contour=0.1",
                "clump_min_cells=9", "clump_match_radius=3", "bound_orbits=2")
-    d = mod._detector(cfg.fragmentation)
+    from gridisc.analysis.fragmentation import detector_params
+    d = detector_params(cfg.fragmentation)
     assert (d.threshold, d.contour, d.min_cells, d.match_radius, d.bound_orbits) == \
         (20.0, 0.1, 9, 3.0, 2.0)
     with pytest.raises(ConfigError) as exc:
@@ -260,8 +244,6 @@ def test_detector_thresholds_are_scene_keys(tmp_path):
 
 
 def _long(run, beta, orbits, res, name, *extra):
-    if getattr(sys.modules["gridisc.analysis.fragments"], "STUB", False):
-        pytest.skip("needs the real fragment detector (gridisc/analysis/fragments.py)")
     s, _ = run("problem=fragmentation", f"res={res}", f"orbits={orbits}", f"beta={beta}",
                "outputs=4", *extra, name=name)
     return s
@@ -323,12 +305,12 @@ def test_restart_continues_exactly(run):
 def test_diagnostics_use_the_operators_current_softening(run):
     """The detector's and alpha_grav's self-gravity follow the softening the operator uses
     now (it changes with self_gravity.adapt_every as the disc cools), not the initial one."""
-    from gridisc.scene.loader import get
     s, sim = run("problem=fragmentation", "res=16", "orbits=0.1", "outputs=4", "beta=2",
                  "floor=0.2", "self_gravity.adapt_every=5", name="soft")
     op = next(o for o in sim.solver.operators if o.name == "self_gravity")
     assert op.field.h < 0.95 * sim.cfg.self_gravity.h          # it did follow the disc
-    field, _ = get("fragmentation").module._field_of(sim.solver.solution(s["t"]))
+    from gridisc.analysis.fragmentation import diagnostic_field
+    field, _ = diagnostic_field(sim.solver.solution(s["t"]))
     assert field.h == op.field.h and field.eps_hat == op.field.eps_hat
 
 
@@ -336,9 +318,9 @@ def test_tracking_verdict_flags_a_coarse_output_cadence():
     """Bound candidates seen one output interval = 1.4 local orbits apart cannot be followed
     (the tracker predicts Keplerian motion and matches within 2 Hill radii): the verdict says
     so and how many outputs per outer orbit would do; a fine cadence passes."""
+    from gridisc.analysis import fragmentation as scene
     from gridisc.scene import loader as problems
-    scene = problems.get("fragmentation").module
-    params = scene.Params(detect_per_orbit=0.0)          # looks at the 4 snapshots only
+    params = problems.get("fragmentation").Params(detect_per_orbit=0.0)          # looks at the 4 snapshots only
     assert scene._tracking_verdict({}, params, False) == {"tracking_resolved": None}
     coarse = {"bound_seen": {"outputs": 7, "orbits_per_output": 1.4, "r": 8.0}}
     v = scene._tracking_verdict(coarse, params, False)

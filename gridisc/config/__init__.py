@@ -2,14 +2,23 @@
 resolution of the layers (:mod:`.resolve`), ``describe`` (:mod:`.describe`), the runtime
 parameter helper (:mod:`.params`) and the one ``key=value`` word parser (:mod:`.words`).
 
-The public front doors ``gridisc.config.resolve`` and ``gridisc.config.parse_argv`` stay here.
+The public front doors ``gridisc.config.resolve`` and ``gridisc.config.parse_argv`` stay here,
+loaded on first use: importing a submodule (a scene's ``param``) loads nothing else.
 """
 from __future__ import annotations
 
-from gridisc.config.convert import choice_error, convert, parse_argv
-from gridisc.config.describe import describe, describe_markdown
-from gridisc.config.resolve import default_outdir, resolve
-from gridisc.config.schema import CORE_SECTIONS, RESTART_MAY_CHANGE, Config
+#: public name -> the submodule that defines it
+_PUBLIC = {"resolve": "resolve", "default_outdir": "resolve", "parse_argv": "convert",
+           "convert": "convert", "choice_error": "convert", "describe": "describe",
+           "describe_markdown": "describe", "Config": "schema", "CORE_SECTIONS": "schema",
+           "RESTART_MAY_CHANGE": "schema"}
 
-__all__ = ["CORE_SECTIONS", "RESTART_MAY_CHANGE", "Config", "choice_error", "convert",
-           "default_outdir", "describe", "describe_markdown", "parse_argv", "resolve"]
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        import importlib
+        return getattr(importlib.import_module(f"{__name__}.{_PUBLIC[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = sorted(_PUBLIC)

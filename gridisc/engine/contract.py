@@ -5,7 +5,7 @@ config.resolve imports this module; it imports nothing of config but the schemas
 from __future__ import annotations
 
 from gridisc.config.schema import CORE_SECTIONS
-from gridisc.engine.slots import SLOTS
+from gridisc.engine.slots import SLOTS, one_per_slot
 from gridisc.errors import ConfigError
 from gridisc.physics import REGISTRY
 from gridisc.reference.schema import HllcSection
@@ -61,15 +61,9 @@ def sort_by_slot(physics) -> tuple[str, ...]:
 def check_slots(problem, physics: tuple[str, ...], slots: bool = True) -> None:
     """Every name is a known operator, and (``slots``) each step slot holds at most one of
     them (e.g. transport_phi | orbital_advection)."""
-    taken: dict[str, str] = {}
     for n in physics:
         if n not in REGISTRY:
             raise ConfigError(f"problem {problem.name} uses unknown physics {n!r}; known: "
                               f"{', '.join(REGISTRY)}")
-        if not slots:
-            continue
-        slot = REGISTRY[n].slot
-        if slot in taken:
-            raise ConfigError(f"problem {problem.name}: {taken[slot]} and {n} both claim the "
-                              f"{slot} slot; declare only one of them")
-        taken[slot] = n
+    if slots:
+        one_per_slot([REGISTRY[n] for n in physics], f"problem {problem.name}: ")

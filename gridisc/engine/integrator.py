@@ -1,14 +1,17 @@
-"""The fixed step order (the one place ordering is decided) and the time step.
+"""The integrator (one step, in the order of :mod:`gridisc.engine.slots`) and the time step.
 
-ZEUS/FARGO operator splitting, one step:
+ZEUS/FARGO operator splitting, one step (:func:`gridisc.engine.slots.step_order`):
 
-    sources:    reset the gravity accumulators gr, gphi to their static part (the point
-                mass), then self_gravity -> indirect_term (each ADDS its face accelerations)
-                -> forces -> artificial_viscosity -> compression_work -> beta_cooling
-    boundaries
-    transport:  transport_r, then the azimuthal transport (transport_phi | orbital_advection);
-                the order of the two sweeps alternates from step to step; boundaries after each
-    after:      wave_damping, then boundaries
+    boundaries: the ghost cells of the evolved fields
+    sources:    self_gravity -> point_mass -> indirect_term -> forces ->
+                artificial_viscosity -> compression_work -> beta_cooling (the gravity
+                accumulators gr, gphi reset to their static part (point_mass), then each
+                gravity operator ADDS its face accelerations; every source acts with the
+                full dt)
+    boundaries: again
+    transport:  transport_r -> orbital_advection | transport_phi (the two sweeps swap order
+                every step; boundaries after each)
+    after:      wave_damping (then boundaries)
 
 Each slot holds at most one operator.
 """
@@ -18,8 +21,8 @@ import math
 
 import numpy as np
 
-from gridisc.engine.slots import AFTER_SLOTS, SLOTS, SOURCE_SLOTS, TRANSPORT_SLOTS
-from gridisc.errors import ConfigError, PhysicalStateError
+from gridisc.engine.slots import AFTER_SLOTS, SOURCE_SLOTS, TRANSPORT_SLOTS, one_per_slot
+from gridisc.errors import PhysicalStateError
 from gridisc.kernels.azimuthal import compute_rate_2d
 from gridisc.kernels.radial import compute_rate_radial, compute_rate_radial_rows
 
@@ -142,14 +145,7 @@ class Integrator:
     """Runs the operators in slot order."""
 
     def __init__(self, operators, boundaries, state):
-        by_slot: dict[str, object] = {}
-        for op in operators:
-            if op.slot not in SLOTS:
-                raise ConfigError(f"operator {op.name} has unknown slot {op.slot!r}")
-            if op.slot in by_slot:
-                raise ConfigError(f"{by_slot[op.slot].name} and {op.name} both claim the "
-                                  f"{op.slot} slot: declare only one of them")
-            by_slot[op.slot] = op
+        by_slot = one_per_slot(operators, "")       # each slot is known (Operator checks it)
         self.sources = [by_slot[s] for s in SOURCE_SLOTS if s in by_slot and by_slot[s].per_step]
         self.transport = [by_slot[s] for s in TRANSPORT_SLOTS if s in by_slot]
         self.after = [by_slot[s] for s in AFTER_SLOTS if s in by_slot]

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from gridisc.errors import GridiscError
-from gridisc.io.files import (atomic_write_bytes, atomic_write_text, clean_stale_temporaries, output_error)
+from gridisc.io.files import (atomic_write_bytes, atomic_write_text, output_error)
 from gridisc.io.history import History, load_history, read_history  # noqa: F401
 
 FORMAT = "gridisc-snapshot"

@@ -4,7 +4,8 @@ An operator is one physical effect in one file of ``gridisc/physics/``. Defining
 :class:`Operator` with a ``name`` registers it (there is no hand-kept list). It declares:
 
 - ``name`` (registry name, config section and docs page) and ``slot`` (where the integrator
-  runs it, :data:`gridisc.engine.slots.SLOTS`); ``Params``, its config schema (or None);
+  runs it, :data:`gridisc.engine.slots.SLOTS`; an unknown slot is a one-line error when the
+  class is defined); ``Params``, its config schema (or None);
 - ``fields``: the fields it needs, by name (a core field of :data:`gridisc.mesh.fields.FIELDS`) or as
   a :class:`FieldSpec` for a field it creates (centring, parity, boundaries, saved or not);
 - ``requires``: operators that must be active with it (:meth:`Operator.check_physics` may add
@@ -28,6 +29,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from gridisc.engine.comm import SerialComm
+from gridisc.engine.slots import SLOTS, unknown_slot
 from gridisc.errors import ConfigError
 from gridisc.gravity.lazy import LazyFFT
 from gridisc.mesh.fields import FieldSpec
@@ -100,6 +102,8 @@ class Operator:
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
         if cls.name:
+            if cls.slot not in SLOTS:
+                raise ConfigError(unknown_slot(f"operator {cls.name}", cls.slot))
             if cls.name in REGISTRY and REGISTRY[cls.name] is not cls:
                 raise TypeError(f"two operators are named {cls.name!r}")
             REGISTRY[cls.name] = cls

@@ -1,25 +1,16 @@
 """Find and load scenes: ``problems/<name>.py`` modules (shipped in the package as
-``gridisc.scenes``).
+``gridisc.scenes``), each checked against the scene contract.
 
 A scene module has a docstring (its first line is the one-line doc shown by ``list``; the
-whole docstring is the scene's entry in ``docs/problems.md``), ``PHYSICS`` (the operators
-always on), a frozen dataclass ``Params`` (its config section is named after the scene),
-``DEFAULTS`` (a dict of ``"section.key"`` values, or a function of ``Params`` returning one)
-and ``initial_state(grid, params, eos, ctx)`` (``ctx``: :class:`gridisc.engine.initial.SceneContext`,
-with ``gm``, ``rng`` and the config). Optional: ``OPTIONAL`` (operator -> the scene setting
-that switches it on, ``"key=value"``, e.g. ``{"wave_damping": "damping=true"}``; the superset
-of the physics, the physics of a run and the "set ... to use it" errors all derive from it),
-``analyse(solution, params[, memo])``, ``HISTORY`` (name -> f(grid, state, eos, params) ->
-float, the scene's history quantities; a tuple of names -> f returning one value per name,
-for quantities computed together; ``HISTORY_UNITS``, name -> (units, long name), for the
-history's sidecar), ``on_output(solution, params[, memo])`` (run at each
-output; returns radial profiles name -> array over the cells, saved in the snapshot),
-``time_unit(config) -> (name, length)`` (progress is shown in it), ``on_analysis(solution,
-params, memo)`` with ``analysis_interval(config)`` (a memo hook between snapshots), ``SOLVERS``,
-``ANALYSIS_ONLY`` and ``validate(config)``. ``memo`` is the scene's own JSON-able dict for the
-run: kept across outputs, saved in every snapshot and restored on restart; setting
-``memo["stop"]`` to a reason in ``on_output`` ends the run cleanly after that output (status
-ok, ``stopped_early`` in the summary). See ``docs/adding_a_scene.md``.
+whole docstring is the scene's entry in ``docs/problems.md``) and the names of
+:data:`CONTRACT`: ``PHYSICS`` and ``initial_state(grid, params, eos, ctx)`` (``ctx``:
+:class:`gridisc.engine.initial.SceneContext`, with ``gm``, ``rng`` and the config) always,
+the others optional with no-op defaults (:class:`Scene`). Any other public name the module
+itself defines is refused at load with a did-you-mean, and every hook must take the
+arguments of :data:`HOOK_ARGS` (:func:`check_module`). ``memo`` is the scene's own JSON-able
+dict for the run: kept across outputs, saved in every snapshot and restored on restart;
+setting ``memo["stop"]`` to a reason in ``on_output`` ends the run cleanly after that output
+(status ok, ``stopped_early`` in the summary). See ``docs/adding_a_scene.md``.
 
 Search path: the directories in ``$GRIDISC_PROBLEMS`` (``:``-separated), then ``./problems``,
 then the scenes shipped with gridisc.
@@ -82,10 +73,46 @@ def available() -> dict[str, Path]:
     return found
 
 
+#: The scene contract: every public name a scene module may define, and what it is. A scene
+#: defines ``initial_state`` and ``PHYSICS``; everything else is optional. Any other public
+#: name the module itself defines is refused at load with a did-you-mean (a misspelled hook,
+#: ``analyze``, would otherwise never run): helpers are private (``_name``).
+CONTRACT: dict[str, str] = {
+    "PHYSICS": "the operators always on (a tuple of names)",
+    "OPTIONAL": "operator -> the scene setting 'key=value' that switches it on",
+    "Params": "a frozen dataclass: the scene's config section, named after it",
+    "DEFAULTS": "'section.key' -> value, or a function of Params returning that dict",
+    "SOLVERS": "the solvers that can run it (default: zeus, hllc)",
+    "ANALYSIS_ONLY": "scene parameters used only by the analysis (free to change on restart)",
+    "TABLE_COLUMNS": "the results a sweep's table.csv shows (default: every scalar result)",
+    "HISTORY": "name (or tuple of names) -> f(grid, state, eos, params): history quantities",
+    "HISTORY_UNITS": "name -> (units, long name), for the history's sidecar",
+    "initial_state": "initial_state(grid, params, eos, ctx) -> fields",
+    "validate": "validate(config): the scene's own checks of a resolved configuration",
+    "time_unit": "time_unit(config) -> (name, length): the unit progress is shown in",
+    "on_output": "on_output(solution, params, memo) -> radial profiles: at every snapshot",
+    "analysis_interval": "analysis_interval(config) -> code time between on_analysis calls",
+    "on_analysis": "on_analysis(solution, params, memo): between snapshots (memo only)",
+    "analyse": "analyse(solution, params, memo) -> results: at the end of an ok run",
+    "states": "states(params) -> (left, right, x0): a Riemann problem (solver=exact)",
+}
+#: each hook's arguments: a hook takes exactly these, so none is told apart by its arity
+HOOK_ARGS: dict[str, tuple[str, ...]] = {
+    "initial_state": ("grid", "params", "eos", "ctx"), "validate": ("config",),
+    "time_unit": ("config",), "on_output": ("solution", "params", "memo"),
+    "analysis_interval": ("config",), "on_analysis": ("solution", "params", "memo"),
+    "analyse": ("solution", "params", "memo"), "states": ("params",), "DEFAULTS": ("params",),
+}
+
+
 @dataclasses.dataclass(frozen=True)
-class Problem:
+class Scene:
+    """A loaded scene module with the contract's defaults filled in (no-op hooks)."""
     name: str
     module: ModuleType
+
+    def _get(self, key: str, default: Any = None) -> Any:
+        return getattr(self.module, key, default)
 
     @property
     def doc(self) -> str:
@@ -93,25 +120,25 @@ class Problem:
 
     @property
     def Params(self) -> type | None:
-        return getattr(self.module, "Params", None)
+        return self._get("Params")
 
     @property
     def DEFAULTS(self) -> Any:
-        return getattr(self.module, "DEFAULTS", {})
+        return self._get("DEFAULTS", {})
 
     @property
     def solvers(self) -> tuple[str, ...]:
-        return tuple(getattr(self.module, "SOLVERS", ("zeus", "hllc")))
+        return tuple(self._get("SOLVERS", ("zeus", "hllc")))
 
     @property
     def analysis_only(self) -> tuple[str, ...]:
         """Scene parameters used only by ``analyse`` (free to change on a restart)."""
-        return tuple(getattr(self.module, "ANALYSIS_ONLY", ()))
+        return tuple(self._get("ANALYSIS_ONLY", ()))
 
     @property
     def optional(self) -> dict[str, str]:
         """Operator -> the scene setting ``key=value`` that switches it on."""
-        return dict(getattr(self.module, "OPTIONAL", {}))
+        return dict(self._get("OPTIONAL", {}))
 
     @property
     def switches(self) -> dict[str, str]:
@@ -121,32 +148,31 @@ class Problem:
     @property
     def declared_physics(self) -> tuple[str, ...]:
         """The superset: always-on PHYSICS plus every OPTIONAL operator."""
-        return tuple(dict.fromkeys(tuple(getattr(self.module, "PHYSICS", ())) +
-                                   tuple(self.optional)))
+        return tuple(dict.fromkeys(tuple(self._get("PHYSICS", ())) + tuple(self.optional)))
 
     def physics_for(self, params: Any) -> tuple[str, ...]:
         """The physics of a run with these scene parameters."""
         on = [op for op, sw in self.optional.items() if switch_is_on(self, params, sw)]
-        return tuple(dict.fromkeys(tuple(getattr(self.module, "PHYSICS", ())) + tuple(on)))
+        return tuple(dict.fromkeys(tuple(self._get("PHYSICS", ())) + tuple(on)))
 
     @property
     def history(self) -> dict:
-        return dict(getattr(self.module, "HISTORY", {}))
+        return dict(self._get("HISTORY", {}))
 
     @property
     def history_units(self) -> dict:
-        return dict(getattr(self.module, "HISTORY_UNITS", {}))
+        return dict(self._get("HISTORY_UNITS", {}))
 
     @property
     def has_output_hook(self) -> bool:
-        return callable(getattr(self.module, "on_output", None))
+        return hasattr(self.module, "on_output")
 
     def analysis_interval(self, cfg) -> float:
         """Code time between the scene's ``on_analysis`` calls (``analysis_interval(cfg)``;
         0: none). They run between snapshots, on the reached state, and write nothing but the
         memo (saved with the next snapshot)."""
-        fn = getattr(self.module, "analysis_interval", None)
-        if not callable(fn) or not callable(getattr(self.module, "on_analysis", None)):
+        fn = self._get("analysis_interval")
+        if fn is None or self._get("on_analysis") is None:
             return 0.0
         return float(fn(cfg) or 0.0)
 
@@ -154,31 +180,26 @@ class Problem:
         self.module.on_analysis(solution, params, memo)
 
     def on_output(self, solution, params, memo: dict) -> dict:
-        fn = getattr(self.module, "on_output", None)
-        if not callable(fn):
-            return {}
-        out = fn(solution, params, memo) if _n_args(fn) >= 3 else fn(solution, params)
-        return dict(out or {})
+        fn = self._get("on_output")
+        return {} if fn is None else dict(fn(solution, params, memo) or {})
 
     def time_unit(self, cfg) -> tuple[str, float]:
         """(name, length) of the time unit progress is shown in: the scene's ``time_unit``
         (e.g. outer orbits), else code time."""
-        fn = getattr(self.module, "time_unit", None)
-        return tuple(fn(cfg)) if callable(fn) else ("", 1.0)
+        fn = self._get("time_unit")
+        return tuple(fn(cfg)) if fn is not None else ("", 1.0)
 
     def validate(self, cfg) -> None:
-        fn = getattr(self.module, "validate", None)
-        if callable(fn):
+        fn = self._get("validate")
+        if fn is not None:
             fn(cfg)
 
     def initial_state(self, grid, params, eos, config) -> dict:
         return self.module.initial_state(grid, params, eos, config)
 
     def analyse(self, solution, params, memo: dict | None = None) -> dict:
-        fn = getattr(self.module, "analyse", None)
-        if not callable(fn):
-            return {}
-        return fn(solution, params, memo or {}) if _n_args(fn) >= 3 else fn(solution, params)
+        fn = self._get("analyse")
+        return {} if fn is None else fn(solution, params, memo or {})
 
 
 @lru_cache(maxsize=None)
@@ -190,15 +211,7 @@ def _load(path: str, name: str) -> ModuleType:
     return mod
 
 
-def _n_args(fn) -> int:
-    import inspect
-    try:
-        return len(inspect.signature(fn).parameters)
-    except (TypeError, ValueError):
-        return 2
-
-
-def switch_is_on(problem: "Problem", params: Any, setting: str) -> bool:
+def switch_is_on(problem: "Scene", params: Any, setting: str) -> bool:
     """Whether ``key=value`` holds for the scene parameters (bools compare as true/false)."""
     key, _, want = setting.partition("=")
     if params is None or not hasattr(params, key):
@@ -210,19 +223,73 @@ def switch_is_on(problem: "Problem", params: Any, setting: str) -> bool:
     return str(have) == want.strip()
 
 
+def _defined_here(mod: ModuleType, value: Any) -> bool:
+    """Whether a public name of the module is the scene's own (not an imported module,
+    function, class or ``__future__`` feature)."""
+    import __future__
+    import types
+    if isinstance(value, (types.ModuleType, __future__._Feature)):
+        return False
+    if isinstance(value, (types.FunctionType, type)):
+        return getattr(value, "__module__", None) == mod.__name__
+    return not callable(value) or isinstance(value, dict)
+
+
+def _positional(fn) -> int | None:
+    """How many positional arguments ``fn`` takes (None: any number, or unknown)."""
+    import inspect
+    try:
+        ps = inspect.signature(fn).parameters.values()
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is p.VAR_POSITIONAL for p in ps):
+        return None
+    return sum(p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in ps)
+
+
 def check_module(name: str, mod: ModuleType) -> None:
-    """A scene module declares what the contract needs (one-line errors otherwise)."""
-    if not callable(getattr(mod, "initial_state", None)):
-        raise ConfigError(f"problem {name} has no initial_state(grid, params, eos, ctx) "
-                          f"function")
+    """A scene module keeps the contract (:data:`CONTRACT`): one-line ConfigErrors for a
+    missing ``initial_state`` or ``PHYSICS``, an unknown public name (with a did-you-mean),
+    or a hook with the wrong arguments."""
+    import difflib
     if callable(getattr(mod, "physics", None)) or hasattr(mod, "SWITCHES"):
         raise ConfigError(f"problem {name}: physics(params) and SWITCHES are replaced by "
                           f"OPTIONAL = {{operator: 'key=value'}}; see docs/adding_a_scene.md")
-    if not hasattr(mod, "PHYSICS"):
+    for key, value in vars(mod).items():
+        if key.startswith("_") or key in CONTRACT or not _defined_here(mod, value):
+            continue
+        close = difflib.get_close_matches(key, list(CONTRACT), n=1, cutoff=0.6) or \
+            difflib.get_close_matches(key.lower(), [c.lower() for c in CONTRACT], n=1,
+                                      cutoff=0.6)
+        hint = ""
+        if close:
+            match = next(c for c in CONTRACT if c.lower() == close[0].lower())
+            hint = f" (did you mean {match}?)"
+        raise ConfigError(f"problem {name}: unknown name {key!r}{hint}; a scene defines only "
+                          f"the names of the contract ({', '.join(CONTRACT)}): make a helper "
+                          f"private (_{key}); see docs/adding_a_scene.md")
+    if not callable(getattr(mod, "initial_state", None)):
+        raise ConfigError(f"problem {name} has no initial_state(grid, params, eos, ctx) "
+                          f"function")
+    if not isinstance(getattr(mod, "PHYSICS", None), (tuple, list)):
         raise ConfigError(f"problem {name} has no PHYSICS tuple")
+    for hook, args in HOOK_ARGS.items():
+        fn = getattr(mod, hook, None)
+        if fn is None or (hook == "DEFAULTS" and isinstance(fn, dict)):
+            continue
+        if not callable(fn):
+            raise ConfigError(f"problem {name}: {hook} must be a function {hook}"
+                              f"({', '.join(args)})")
+        n = _positional(fn)
+        if n is not None and n != len(args):
+            raise ConfigError(f"problem {name}: {hook} takes {n} argument(s); the contract's "
+                              f"{hook} takes {len(args)}: {hook}({', '.join(args)})")
+    for key, kind in (("OPTIONAL", dict), ("HISTORY", dict), ("HISTORY_UNITS", dict)):
+        if hasattr(mod, key) and not isinstance(getattr(mod, key), kind):
+            raise ConfigError(f"problem {name}: {key} must be a dict")
 
 
-def get(name: str) -> Problem:
+def get(name: str) -> Scene:
     found = available()
     if name not in found:
         known = ", ".join(sorted(found)) or "(none found)"
@@ -232,4 +299,4 @@ def get(name: str) -> Problem:
         raise ConfigError(f"unknown problem {name!r}{hint} known problems: {known}")
     mod = _load(str(found[name]), name)
     check_module(name, mod)
-    return Problem(name, mod)
+    return Scene(name, mod)

@@ -3,7 +3,7 @@ import dataclasses
 
 import numpy as np
 
-from gridisc.config.params import param
+from gridisc.scene import param
 
 PHYSICS = ("forces", "transport_r")
 

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from gridisc.config.params import param
+from gridisc.scene import param
 
 PHYSICS = ("forces", "transport_r")
 TABLE_COLUMNS = ("fragmented", "beta_seen", "n_clumps")
@@ -34,7 +34,7 @@ def initial_state(grid, params, eos, config):
     return {"sigma": np.ones(grid.n), "p": np.ones(grid.n)}
 
 
-def analyse(sol, params):
+def analyse(sol, params, memo):
     if params.beta == params.explode:
         raise RuntimeError(f"synthetic failure at beta={params.beta:g}")
     if params.beta == params.die:
