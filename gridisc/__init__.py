@@ -29,7 +29,7 @@ def __getattr__(name: str):
 
 def run(args: list[str] | dict | None = None, progress=None):
     """Run a scene from ``key=value`` words (or a dict); returns the summary dict."""
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     from gridisc.config.convert import parse_argv
     from gridisc.engine.simulation import Simulation
     if isinstance(args, dict):

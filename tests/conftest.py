@@ -5,7 +5,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import pytest  # noqa: E402
 
 from gridisc.config.convert import parse_argv  # noqa: E402
-from gridisc.config.resolve import resolve  # noqa: E402
+from gridisc.config.layers import resolve  # noqa: E402
 from gridisc.engine.simulation import Simulation  # noqa: E402
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 from gridisc.mesh.eos import IdealGas
 from gridisc.errors import ConfigError
 from gridisc.mesh.grid import Grid

@@ -5,7 +5,7 @@ import numpy as np
 
 import gridisc
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 from gridisc.engine.simulation import Simulation
 
 WORDS = ["problem=disc", "nr=32", "nphi=64", "inner=open", "outer=open", "noise=0.05",

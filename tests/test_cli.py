@@ -7,7 +7,7 @@ import pytest
 
 from gridisc.cli.main import main
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 from gridisc.cli.error_cases import SIMPLE
 
 HERE = Path(__file__).resolve().parent

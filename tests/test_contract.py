@@ -10,7 +10,7 @@ import pytest
 
 from gridisc import load
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 from gridisc.errors import ConfigError, GridiscError
 from gridisc.physics import REGISTRY
 from gridisc.mesh.fields import FieldSpec

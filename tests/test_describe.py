@@ -11,7 +11,7 @@ import pytest
 from gridisc.cli.main import main
 from gridisc.config.describe import describe
 from gridisc.config.convert import nearest, parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = ["shock", "linear", "riemann", "disc", "blob"]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 from gridisc.engine.simulation import Simulation
 
 HERE = Path(__file__).resolve().parent

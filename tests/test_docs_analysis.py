@@ -17,7 +17,7 @@ def _needs(block):
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     from gridisc.config.convert import parse_argv
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     from gridisc.engine.simulation import Simulation
     root = tmp_path_factory.mktemp("analysis")
     words = re.search(r"`python -m gridisc (problem=disc[^`]*) outdir=runs/eq`",

@@ -87,7 +87,7 @@ def test_memory_estimate_is_generous_and_refuses_before_allocating(monkeypatch, 
     from gridisc.engine import memory, solvers
     from gridisc.scene import loader as problems
     from gridisc.config.convert import parse_argv
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     cfg = resolve(parse_argv(["problem=disc", "nr=64", "nphi=128"]))
     tracemalloc.start()
     s = solvers.make_solver(cfg, problems.get("disc"))

@@ -8,7 +8,7 @@ import pytest
 
 import gridisc
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 from gridisc.errors import ConfigError
 from gridisc.engine.simulation import Simulation
 

@@ -137,3 +137,20 @@ def test_top_level_holds_only_the_front_door():
     # the one-release re-export shims of the old public paths
     assert top == ["__init__.py", "__main__.py", "errors.py", "params.py", "simulation.py",
                    "version.py"]
+
+
+def test_the_public_paths_still_work():
+    """The front doors docs and users call keep working after the move (the shims of
+    gridisc.simulation and gridisc.params are for one release)."""
+    import importlib
+    for m in module_names():                 # every submodule imported: none shadows a name
+        if not m.startswith("gridisc.scenes") and m != "gridisc.__main__":
+            importlib.import_module(m)
+    import gridisc.config
+    import gridisc.simulation
+    from gridisc.engine.simulation import Simulation
+    assert gridisc.config.resolve.__module__ == "gridisc.config.layers"
+    assert callable(gridisc.config.parse_argv)
+    assert gridisc.simulation.Simulation is Simulation
+    assert callable(gridisc.run) and callable(gridisc.load) and callable(gridisc.load_history)
+    assert gridisc.io.load is gridisc.load

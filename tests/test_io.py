@@ -56,7 +56,7 @@ def test_interrupted_run_keeps_history_and_summary(tmp_path, monkeypatch):
     """Ctrl-C mid-run: the snapshots so far stay, and history.csv and summary.json say where
     the run stopped."""
     from gridisc.config.convert import parse_argv
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     from gridisc.engine.simulation import Simulation
     sim = Simulation(resolve(parse_argv(["problem=shock", "nr=1000", "tmax=0.5", "dt_out=0.1",
                                          "history_every=1", f"outdir={tmp_path / 'r'}"])))
@@ -101,7 +101,7 @@ def test_version_is_fixed_when_the_run_is_built(tmp_path):
     """A long run's outputs name the code it imported: the version is taken when the
     Simulation is built, so a tree edited under the run does not change what it writes."""
     from gridisc.config.convert import parse_argv
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     from gridisc.engine.simulation import Simulation
     gridisc.code_version.cache_clear()
     Simulation(resolve(parse_argv(["problem=shock", "nr=16", f"outdir={tmp_path}"])))

@@ -143,7 +143,7 @@ def test_disk_full_mid_run_keeps_earlier_outputs(tmp_path, monkeypatch):
     """The third snapshot cannot be written: the run stops with OutputError, the snapshots
     before it load, the history holds the rows up to the last snapshot, no temporary is left."""
     from gridisc.config.convert import parse_argv
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     from gridisc.engine.simulation import Simulation
     out = tmp_path / "r"
     sim = Simulation(resolve(parse_argv(["problem=shock", "nr=64", "tmax=0.5", "dt_out=0.1",

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from gridisc.config.schema import Config
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 from gridisc.mesh.eos import IdealGas
 from gridisc.errors import ConfigError
 from gridisc.mesh.grid import Grid

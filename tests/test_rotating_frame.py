@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 from gridisc.errors import ConfigError
 from gridisc.scene.loader import available, get
 from gridisc.engine.simulation import Simulation

@@ -6,7 +6,7 @@ import pytest
 
 import gridisc
 from gridisc.config.convert import parse_argv
-from gridisc.config.resolve import resolve
+from gridisc.config.layers import resolve
 
 ORBIT = 2 * math.pi
 # Q = c_s Omega / (pi Sigma) = h0 / (pi sigma0) r^-1 here: Q_min = 2 at the outer edge r = 2.5

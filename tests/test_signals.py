@@ -112,7 +112,7 @@ def test_signal_during_warmup_stops_cleanly(tmp_path, monkeypatch):
     import signal as sig
 
     from gridisc.config.convert import parse_argv
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     from gridisc.engine.simulation import Simulation
     sim = Simulation(resolve(parse_argv(["problem=shock", "nr=64", "tmax=0.5",
                                          f"outdir={tmp_path / 'w'}"])))

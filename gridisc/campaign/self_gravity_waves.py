@@ -44,7 +44,7 @@ def ring_wave(outdir, q, kh, nr=300, eps_h=0.3, sg=True, cfl=None):
     if cfl:
         words.append(f"run.cfl={cfl}")
     from gridisc.config.convert import parse_argv
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     from gridisc.scene.loader import get
     from gridisc.engine.zeus import ZeusSolver
     cfg = resolve(parse_argv(words))

@@ -112,7 +112,7 @@ def validate(opts, specs: list[RunSpec]) -> None:
     """Resolve every run's configuration before any runs: a bad key or value is a one-line
     error naming the run."""
     from gridisc.config.convert import parse_argv
-    from gridisc.config.resolve import resolve
+    from gridisc.config.layers import resolve
     for s in specs:
         try:
             resolve(parse_argv([*s.words, f"outdir={opts['outdir'] / 'runs' / s.name}"]))

@@ -98,7 +98,7 @@ class _SceneTimer:
     def __init__(self, nr: int, nphi: int, threads: int, scene: str):
         from gridisc.scene import loader as problems
         from gridisc.config.convert import parse_argv
-        from gridisc.config.resolve import resolve
+        from gridisc.config.layers import resolve
         from gridisc.engine.zeus import ZeusSolver
         cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
                                   f"threads={threads}", "outdir=unused"]))

@@ -11,10 +11,10 @@ from gridisc.errors import ConfigError
 # name -> (the words it takes, what it does, the module whose docstring is its --help page)
 COMMANDS = {
     "run": ("key=value ...", "run a scene (the default command): problem=shock q=1.41 ...",
-            "gridisc.config.resolve"),
+            "gridisc.config.layers"),
     "describe": ("key=value ... | --markdown | --errors", "every valid key of a scene, its "
                  "value and where it came from; --markdown: all parameter tables; --errors: "
-                 "the table of bad inputs (docs/errors.md)", "gridisc.config.resolve"),
+                 "the table of bad inputs (docs/errors.md)", "gridisc.config.layers"),
     "list": ("[--markdown]", "the problems and their one-line docs; --markdown: the problem "
              "catalogue (docs/problems.md)", "gridisc.scene.loader"),
     "study": ("entropy key=value ...", "the Rice et al. (2014) Sect. 4 entropy study",

@@ -205,14 +205,14 @@ def _main(argv: list[str] | None = None) -> int:
         if cmd == "describe":
             from gridisc.config.describe import describe
             from gridisc.config.convert import parse_argv
-            from gridisc.config.resolve import resolve
+            from gridisc.config.layers import resolve
             cfg = resolve(parse_argv(argv))
             print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}\n")
             print(describe(cfg))
             return 0
         if cmd == "run":
             from gridisc.config.convert import parse_argv
-            from gridisc.config.resolve import resolve
+            from gridisc.config.layers import resolve
             from gridisc.engine.simulation import Simulation
             cfg = resolve(parse_argv(argv))
             with compile_notice():

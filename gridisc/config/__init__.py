@@ -1,17 +1,17 @@
 """Typed, layered configuration: schemas (:mod:`.schema`), conversion (:mod:`.convert`),
-resolution of the layers (:mod:`.resolve`), ``describe`` (:mod:`.describe`), the runtime
+resolution of the layers (:mod:`.layers`), ``describe`` (:mod:`.describe`), the runtime
 parameter helper (:mod:`.params`) and the one ``key=value`` word parser (:mod:`.words`).
 
-The public front doors ``gridisc.config.resolve`` and ``gridisc.config.parse_argv`` stay here,
+The public front doors ``gridisc.config.layers`` and ``gridisc.config.parse_argv`` stay here,
 loaded on first use: importing a submodule (a scene's ``param``) loads nothing else.
 """
 from __future__ import annotations
 
 #: public name -> the submodule that defines it
-_PUBLIC = {"resolve": "resolve", "default_outdir": "resolve", "parse_argv": "convert",
-           "convert": "convert", "choice_error": "convert", "describe": "describe",
-           "describe_markdown": "describe", "Config": "schema", "CORE_SECTIONS": "schema",
-           "RESTART_MAY_CHANGE": "schema"}
+#: (no public name is also a submodule's name, which would shadow it once that is imported)
+_PUBLIC = {"resolve": "layers", "default_outdir": "layers", "parse_argv": "convert",
+           "choice_error": "convert", "describe_markdown": "describe", "Config": "schema",
+           "CORE_SECTIONS": "schema", "RESTART_MAY_CHANGE": "schema"}
 
 
 def __getattr__(name: str):

@@ -33,7 +33,7 @@ from typing import Any, Callable
 from gridisc.version import code_version
 from gridisc.scene import loader as problem_registry
 from gridisc.config.schema import RESTART_MAY_CHANGE, Config
-from gridisc.config.resolve import default_outdir
+from gridisc.config.layers import default_outdir
 from gridisc.errors import ConfigError, GridiscError, OutputError, PhysicalStateError
 from gridisc.io.history import History, read_history
 from gridisc.io.snapshot import load, write_json, write_snapshot
