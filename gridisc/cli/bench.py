@@ -115,9 +115,12 @@ class _SceneTimer:
         # bytes each operator moves at least: the fields it reads that exist, and those it writes
         # (on every step; what it writes only on output steps, on those)
         ops = self.solver.operators
-        self.traffic = {op.name: fields * (len(set(op.reads) & set(state)) + len(op.writes)
-                                           - len(op.writes_on_outputs)) for op in ops}
-        self.output_traffic = {op.name: fields * len(op.writes_on_outputs) for op in ops}
+        # the declared fields this run has (a budget field exists only with its switch on)
+        def have(names):
+            return len(set(names) & set(state))
+        self.traffic = {op.name: fields * (have(op.reads) + have(op.writes)
+                                           - have(op.writes_on_outputs)) for op in ops}
+        self.output_traffic = {op.name: fields * have(op.writes_on_outputs) for op in ops}
         self.traffic["timestep"] = 4 * fields
         self._due = False
 

@@ -44,8 +44,8 @@ class ArtificialViscosity(Operator):
     fields = ("sigma", "e", "vr",
               budget_field("e_av_heat", "cumulative internal energy per area added by the "
                            "artificial viscosity"))
-    reads = ("sigma", "vr", "vphi")
-    writes = ("vr", "vphi", "e")
+    reads = ("sigma", "e", "vr", "vphi", "e_av_heat")
+    writes = ("vr", "vphi", "e", "e_av_heat")
     rate_terms = ("artificial_viscosity",)
 
     @classmethod

@@ -170,7 +170,9 @@ class Operator:
         ``state`` itself (self-gravity recomputes its field from the state's Sigma)."""
 
     def history(self) -> dict[str, Callable[[Any], float]]:
-        """History quantities: name -> f(state) -> float (global: reduce with ctx.comm)."""
+        """History quantities: name -> f(grid, state, eos, params) -> float, called on the
+        full ghost-inclusive state with this operator's params (global: reduce with
+        ctx.comm); a tuple of names -> f returning one value per name, in order."""
         return {}
 
     #: units and long names of the history quantities, name -> (units, long name), for the

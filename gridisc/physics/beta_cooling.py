@@ -82,8 +82,8 @@ class BetaCooling(Operator):
               FieldSpec("e_cooled", centring="cell", units="M_star t0^-2",
                         doc="cumulative internal energy per area removed by beta cooling",
                         boundaries=True, save=True))
-    reads = ("e", "vphi")
-    writes = ("e",)
+    reads = ("sigma", "e", "vphi", "e_cooled")
+    writes = ("e", "e_cooled")
 
     def __init__(self, ctx):
         super().__init__(ctx)

@@ -38,8 +38,8 @@ class CompressionWork(Operator):
     fields = ("e", "vr",
               budget_field("e_pdv", "cumulative internal energy per area added by "
                            "compression work (negative: expansion)"))
-    reads = ("e", "vr", "vphi")
-    writes = ("e",)
+    reads = ("e", "vr", "vphi", "e_pdv")
+    writes = ("e", "e_pdv")
 
     @classmethod
     def fields_for(cls, params):

@@ -40,7 +40,7 @@ class Forces(Operator):
     name = "forces"
     slot = "forces"
     fields = ("sigma", "e", "vr")
-    reads = ("sigma", "e", "vphi", "gr", "gphi")
+    reads = ("sigma", "e", "vr", "vphi", "gr", "gphi")
     writes = ("vr", "vphi")
 
     @classmethod

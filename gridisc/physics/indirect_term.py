@@ -22,7 +22,7 @@ class IndirectTerm(Operator):
     name = "indirect_term"
     slot = "indirect_term"
     fields = ("gr", "gphi")
-    reads = ("sigma",)
+    reads = ("sigma", "gr", "gphi")
     writes = ("gr", "gphi")
     gravity = True
     needs_2d = True

@@ -32,7 +32,7 @@ class SelfGravity(Operator):
               FieldSpec("g_sg_phi", centring="phi_face",
                         doc="self-gravity azimuthal acceleration", units="r0 t0^-2",
                         save=True))
-    reads = ("sigma",)
+    reads = ("sigma", "e")              # e: to re-measure h (adapt_every), narrowed below
     writes = ("gr", "gphi", "g_sg_r", "g_sg_phi")
 
     def __init__(self, ctx):
@@ -50,6 +50,7 @@ class SelfGravity(Operator):
         self.add_phi = ctx.azimuthal and self.field.full
         # full mode writes its output-only fields on output steps only (outputs_due)
         self.writes_on_outputs = ("g_sg_r", "g_sg_phi") if self.field.full else ()
+        self.reads = ("sigma", "e") if self.params.adapt_every > 0 else ("sigma",)
         self.keep = True        # write g_sg_r, g_sg_phi this step (outputs_due)
         self._base = {}         # static gravity it writes under (take_gravity_reset)
         self.steps = 0                     # run state: steps since t = 0, and the h in use
