@@ -12,6 +12,7 @@ every value.
 """
 from __future__ import annotations
 
+import dataclasses
 import difflib
 from pathlib import Path
 from typing import Any
@@ -72,42 +73,93 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
     ``argv_pairs`` are the command-line ``(key, value)`` words. ``base_layer`` (used on restart)
     is a flat {"section.key": value} dict that replaces defaults, problem defaults and file.
     """
-    from gridisc.scene import loader as problem_registry
-    from gridisc.engine.contract import (active_sections, check_requirements, check_slots, sort_by_slot)
+    layers = _layers(argv_pairs, base_layer, base_source)
+    problem, solver = _scene_and_solver(layers)
+    pparams = _scene_params(problem, solver, layers)
+    physics = _physics(problem, pparams)
+    sections = _ActiveSections(problem, solver, physics)
+    values = _key_values(problem, pparams, sections, layers)
+    return _config(problem, physics, sections, values)
 
+
+# the steps of resolve, in their order ------------------------------------------------------
+
+@dataclasses.dataclass
+class _Layers:
+    """The layers as given: the command line, the config files, and on a restart the
+    snapshot's configuration (the base layer, which replaces the defaults and any file)."""
+    cli: list[tuple[str, str]]
+    files: list[str]
+    restart: str                           # the restart snapshot given ('' for a new run)
+    file_layer: dict[str, Any]
+    file_source: str
+    base_layer: dict[str, Any] | None
+    base_source: str
+
+
+def _layers(argv_pairs: list[tuple[str, str]], base_layer: dict[str, Any] | None,
+            base_source: str) -> _Layers:
+    """Split the words into the command line and the config files, read the files and, on a
+    restart, the snapshot's configuration (a restart takes no config file)."""
     cli = [(k, v) for k, v in argv_pairs if k != "config"]
     files = [v for k, v in argv_pairs if k == "config"]
-    restart = [v for k, v in cli if k in ("restart", "run.restart")]
-    if restart and restart[-1] and files:
+    restart = _restart_given(cli)
+    if restart and files:
         raise ConfigError("config= cannot be combined with restart=: a restart continues the "
                           "snapshot's own configuration (change tmax, io.* or threads on the "
                           "command line)")
-    if restart and restart[-1] and base_layer is None:
-        base_layer, base_source = restart_layer(restart[-1])
+    if restart and base_layer is None:
+        base_layer, base_source = restart_layer(restart)
+    return _Layers(cli=cli, files=files, restart=restart, file_layer=_file_layer(files),
+                   file_source="file " + ", ".join(files) if files else "",
+                   base_layer=base_layer, base_source=base_source)
+
+
+def _restart_given(cli: list[tuple[str, str]]) -> str:
+    """The snapshot restart= names (the last one given), or ''."""
+    restarts = [v for k, v in cli if k in ("restart", "run.restart")]
+    return restarts[-1] if restarts else ""
+
+
+def _file_layer(files: list[str]) -> dict[str, Any]:
+    """The config files, later ones over earlier ones (restart= is not theirs to give)."""
     file_layer: dict[str, Any] = {}
     for path in files:
         file_layer.update(load_toml(path))
     if any(k in ("restart", "run.restart") and v for k, v in file_layer.items()):
         raise ConfigError("restart= goes on the command line, not in a config file")
-    file_source = "file " + ", ".join(files) if files else ""
+    return file_layer
 
-    def early(names: tuple[str, ...], default: str) -> str:
-        for k, v in reversed(cli):
-            if k in names:
-                return v
-        for layer in (file_layer, base_layer or {}):
-            for n in names:
-                if n in layer:
-                    return str(layer[n])
-        return default
 
-    problem_name = early(("problem", "run.problem"), Run.problem)
-    problem = problem_registry.get(problem_name)
-    solver = early(("solver", "run.solver"), default=str(_problem_default(problem, "run.solver",
-                                                                          Run.solver)))
+def _early(names: tuple[str, ...], default: str, layers: _Layers) -> str:
+    """A value needed before the keys are known (the scene, the solver): the last one on the
+    command line, else the file's, else the snapshot's."""
+    for k, v in reversed(layers.cli):
+        if k in names:
+            return v
+    for layer in (layers.file_layer, layers.base_layer or {}):
+        for n in names:
+            if n in layer:
+                return str(layer[n])
+    return default
+
+
+def _scene_and_solver(layers: _Layers) -> tuple[Any, str]:
+    """The scene (problem=) and the solver (solver=, else the scene's default)."""
+    from gridisc.scene import loader as problem_registry
+    problem = problem_registry.get(_early(("problem", "run.problem"), Run.problem, layers))
+    solver = _early(("solver", "run.solver"),
+                    str(_problem_default(problem, "run.solver", Run.solver)), layers)
     if solver not in SOLVERS:
         raise choice_error("solver", solver, SOLVERS)
-    # the problem's own section first: its parameters may select the physics and defaults
+    return problem, solver
+
+
+def _scene_params(problem, solver: str, layers: _Layers) -> Any:
+    """The scene's own section first (code defaults < the file, or the snapshot < the command
+    line): its parameters may select the physics and the scene's DEFAULTS. Every key is
+    checked against the sections of the physics the scene declares."""
+    from gridisc.engine.contract import active_sections, check_slots
     declared = problem.declared_physics
     check_slots(problem, tuple(dict.fromkeys(declared)), slots=False)
     active0, inactive0, schemas0 = active_sections(problem, solver, declared)
@@ -115,54 +167,87 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
     pvals: dict[str, Any] = {}
     if problem.Params is not None:
         pvals = {f"{problem.name}.{f.name}": default_of(f) for f in fields_of(problem.Params)}
-        layers = [base_layer or {}] if base_layer is not None else [file_layer]
-        for k, v in [kv for layer in layers for kv in layer.items()] + cli:
+        lower = layers.base_layer if layers.base_layer is not None else layers.file_layer
+        for k, v in list(lower.items()) + layers.cli:
             key = keys0.resolve(k, schemas0)
             if key.startswith(problem.name + "."):
-                sec, f = keys0.full[key]
+                _, f = keys0.full[key]
                 pvals[key] = convert(v, _type_of(problem.Params, f.name), key)
                 check_range(f, pvals[key], key)      # before its values select physics
-    pparams = _build(problem.name, problem.Params, pvals) if problem.Params else None
+    return _build(problem.name, problem.Params, pvals) if problem.Params else None
+
+
+def _physics(problem, pparams: Any) -> list[str]:
+    """The operators the scene's parameters select, their slots checked, in the step order."""
+    from gridisc.engine.contract import check_slots, sort_by_slot
     physics = problem.physics_for(pparams)
     check_slots(problem, physics)
-    physics = sort_by_slot(physics)
-    active, inactive, inactive_schemas = active_sections(problem, solver, physics)
-    keys = _Keys(active, inactive)
+    return sort_by_slot(physics)
 
-    # layer 0: code defaults
-    values: dict[str, Any] = {k: default_of(f) for k, (s, f) in keys.full.items()}
-    sources: dict[str, str] = {k: "default" for k in keys.full}
 
-    def apply(layer: dict[str, Any], source: str) -> None:
+class _ActiveSections:
+    """The sections of the scene, its physics and its solver (with their keys), and the
+    inactive ones (with why, for the error a key of theirs gets)."""
+
+    def __init__(self, problem, solver: str, physics):
+        from gridisc.engine.contract import active_sections
+        self.active, inactive, self.inactive_schemas = active_sections(problem, solver, physics)
+        self.keys = _Keys(self.active, inactive)
+
+
+class _Values:
+    """The value of every active key and where it came from, layer over layer."""
+
+    def __init__(self, sections: _ActiveSections):
+        self.sections = sections
+        # layer 0: code defaults
+        self.values: dict[str, Any] = {k: default_of(f)
+                                       for k, (s, f) in sections.keys.full.items()}
+        self.sources: dict[str, str] = {k: "default" for k in sections.keys.full}
+
+    def apply(self, layer: dict[str, Any], source: str) -> None:
+        keys = self.sections.keys
         for raw_key, raw in layer.items():
-            key = keys.resolve(raw_key, inactive_schemas)
+            key = keys.resolve(raw_key, self.sections.inactive_schemas)
             sec, f = keys.full[key]
-            typ = _type_of(active[sec], f.name)
+            typ = _type_of(self.sections.active[sec], f.name)
             val = convert(raw, typ, key)
             check_range(f, val, key)
-            values[key] = val
-            sources[key] = source
+            self.values[key] = val
+            self.sources[key] = source
 
-    if base_layer is not None:
-        apply(base_layer, base_source)
-        before = dict(values)
-        apply(dict(cli), "command line")
-        if restart and restart[-1]:
-            check_restart_changes(problem, before, values)
-    else:
-        # layer 1: the problem's DEFAULTS, which may depend on the problem's own parameters
-        defaults = problem.DEFAULTS
-        if callable(defaults):
-            defaults = defaults(pparams)
-        apply(dict(defaults), f"problem {problem.name}")
-        apply(file_layer, file_source)
-        apply(dict(cli), "command line")
 
-    absolute_paths(values)
-    sections = {s: _build(s, sch, values) for s, sch in active.items()}
-    cfg = Config(sections=sections, sources=sources, physics=tuple(physics))
-    problem.validate(cfg)        # the scene's own checks first: they name the scene's fix
-    check_requirements(problem, physics, sections)
+def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layers) -> _Values:
+    """The layers over the code defaults: on a restart the snapshot's configuration, then the
+    command line (which may change only what a restart may); else the scene's DEFAULTS, the
+    files, the command line."""
+    vals = _Values(sections)
+    if layers.base_layer is not None:
+        vals.apply(layers.base_layer, layers.base_source)
+        before = dict(vals.values)
+        vals.apply(dict(layers.cli), "command line")
+        if layers.restart:
+            check_restart_changes(problem, before, vals.values)
+        return vals
+    # layer 1: the problem's DEFAULTS, which may depend on the problem's own parameters
+    defaults = problem.DEFAULTS
+    if callable(defaults):
+        defaults = defaults(pparams)
+    vals.apply(dict(defaults), f"problem {problem.name}")
+    vals.apply(layers.file_layer, layers.file_source)
+    vals.apply(dict(layers.cli), "command line")
+    return vals
+
+
+def _config(problem, physics, sections: _ActiveSections, vals: _Values) -> Config:
+    """The policies on the values, one frozen section each, then the checks: the scene's own
+    first (they name the scene's fix), then its operators' requirements."""
+    from gridisc.engine.contract import check_requirements
+    absolute_paths(vals.values)
+    built = {s: _build(s, sch, vals.values) for s, sch in sections.active.items()}
+    cfg = Config(sections=built, sources=vals.sources, physics=tuple(physics))
+    problem.validate(cfg)
+    check_requirements(problem, physics, built)
     return cfg
 
 

@@ -1,0 +1,82 @@
+"""A run's directory, made ready before anything is written: chosen (``outdir=``, a restart's
+own run directory, or a new one under ``runs/``), checked free of another run (a restart into
+the snapshot's own run: free of later snapshots) and writable, and cleared of the outputs a
+rerun replaces. A directory whose run failed before its first snapshot blocks no rerun."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from gridisc.config.layers import default_outdir
+from gridisc.config.schema import Config
+from gridisc.engine.restart import drop_later_snapshots, own_run_dir, source_run_dir
+from gridisc.errors import ConfigError
+from gridisc.io.files import clean_stale_temporaries
+from gridisc.io.snapshot import Snapshot
+
+
+def prepare_outdir(cfg: Config, restart: Snapshot | None, out_index: int) -> Path:
+    """The run directory: chosen, checked free (on a restart into the snapshot's own run:
+    free of the snapshots after ``out_index``) and writable, and cleared of what a rerun
+    replaces."""
+    source = source_run_dir(restart) if restart is not None else None
+    out = choose_outdir(cfg, restart)
+    continuing = source is not None and out.resolve() == source.resolve()
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"outdir {out} exists and is not a directory")
+    if continuing:
+        drop_later_snapshots(out, out_index, cfg.run.overwrite)
+    elif out.exists() and any(out.iterdir()) and not cfg.run.overwrite \
+            and not failed_before_start(out):
+        raise ConfigError(f"outdir {out} already holds a run; choose another outdir or set "
+                          f"overwrite=true")
+    check_writable(out)
+    if (cfg.run.overwrite and not continuing) or failed_before_start(out):
+        clear_outputs(out)
+    return out
+
+
+def choose_outdir(cfg: Config, restart: Snapshot | None) -> Path:
+    """outdir= if given; else a restart's own run directory; else a new runs/ directory."""
+    if cfg.run.outdir:
+        return Path(cfg.run.outdir)
+    if restart is not None:
+        return own_run_dir(restart)
+    try:
+        return default_outdir(cfg)
+    except OSError as exc:
+        raise ConfigError(f"cannot create a run directory under runs/: "
+                          f"{exc.strerror or exc}") from None
+
+
+def failed_before_start(out: Path) -> bool:
+    """A run directory whose run failed before its first snapshot: it blocks no rerun."""
+    if any((out / "snapshots").glob("snap_*.h5")) if (out / "snapshots").exists() else False:
+        return False
+    try:
+        s = json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return s.get("status") == "failed" and not s.get("snapshots")
+
+
+def check_writable(out: Path) -> None:
+    """The run directory and its snapshots/ exist and take a file; stale temporaries of an
+    earlier process go."""
+    try:
+        (out / "snapshots").mkdir(parents=True, exist_ok=True)
+        probe = out / ".gridisc-write-test"
+        probe.write_text("ok")
+        probe.unlink()
+        clean_stale_temporaries(out)
+    except OSError as exc:
+        raise ConfigError(f"outdir {out} cannot be written: {exc.strerror or exc}") from None
+
+
+def clear_outputs(out: Path) -> None:
+    """The outputs of the run this one replaces: snapshots, summary and history."""
+    for f in (out / "snapshots").glob("snap_*.h5"):
+        f.unlink()
+    for name in ("summary.json", "history.csv", "history.columns.json"):
+        if (out / name).exists():
+            (out / name).unlink()
