@@ -12,9 +12,12 @@ from gridisc.errors import ConfigError
 COMMANDS = {
     "run": ("key=value ...", "run a scene (the default command): problem=shock q=1.41 ...",
             "gridisc.config.layers"),
-    "describe": ("key=value ... | --markdown | --errors", "every valid key of a scene, its "
-                 "value and where it came from; --markdown: all parameter tables; --errors: "
-                 "the table of bad inputs (docs/errors.md)", "gridisc.config.layers"),
+    "describe": ("key=value ... | --markdown | --errors | --step-order", "every valid key of "
+                 "a scene, its value and where it came from; --markdown: all parameter "
+                 "tables; --errors: the table of bad inputs (docs/errors.md); --step-order: "
+                 "the step order, slot by slot, with the operators that can fill each (as "
+                 "documented in docs/zeus_scheme.md)",
+                 "gridisc.config.layers"),
     "list": ("[--markdown]", "the problems and their one-line docs; --markdown: the problem "
              "catalogue (docs/problems.md)", "gridisc.scene.loader"),
     "study": ("entropy key=value ...", "the Rice et al. (2014) Sect. 4 entropy study",

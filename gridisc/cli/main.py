@@ -1,19 +1,19 @@
 """The command line: ``python -m gridisc [command] key=value ...``.
 
 Commands (``gridisc.cli.commands.COMMANDS``, listed by ``--help``): ``run`` (the default),
-``describe``, ``list``, ``study``, ``bench``, ``sweep``. Errors a user can cause are printed on
-one line without a traceback, with a non-zero exit status (2 for bad input, 3 for a run that
-became unphysical, 4 for a failed write, 130 for a stopped run, 141 for a closed pipe).
+``describe``, ``list``, ``study``, ``bench``, ``sweep``, ``plot``, each run by its function in
+``HANDLERS``. Errors a user can cause are printed on one line without a traceback, with a
+non-zero exit status (2 for bad input, 3 for a run that became unphysical, 4 for a failed
+write, 130 for a stopped run, 141 for a closed pipe; the table is :func:`_failures`).
 """
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import math
 import os
 import sys
-
-
 
 
 def _fmt_time(s: float) -> str:
@@ -169,81 +169,138 @@ def main(argv: list[str] | None = None) -> int:
         return 141
 
 
+def _list(argv: list[str]) -> int:
+    """``list``: the problems and their one-line docs; ``--markdown``: docs/problems.md."""
+    if "--markdown" in argv:
+        print(_markdown_problems())
+        return 0
+    from gridisc.scene.loader import available, builtin_dir, doc_line
+    for name, path in available().items():
+        where = "" if path.parent.resolve() == builtin_dir().resolve() else f"  [{path}]"
+        print(f"{name:<12} {doc_line(path)}{where}")
+    return 0
+
+
+def _describe(argv: list[str]) -> int:
+    """``describe``: a scene's keys with their values and where each came from; the flags
+    ``--errors`` (docs/errors.md), ``--markdown`` (docs/parameters.md) and ``--step-order``
+    (the documented step order) print one table each instead."""
+    if "--errors" in argv:
+        from gridisc.cli.error_cases import markdown
+        print(markdown())
+        return 0
+    if "--markdown" in argv:
+        print(_markdown_parameters())
+        return 0
+    if "--step-order" in argv:
+        from gridisc.engine.slots import step_order
+        from gridisc.physics import REGISTRY
+        print(step_order(REGISTRY))
+        return 0
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.describe import describe
+    from gridisc.config.layers import resolve
+    cfg = resolve(parse_argv(argv))
+    print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}\n")
+    print(describe(cfg))
+    return 0
+
+
+def _run(argv: list[str]) -> int:
+    """``run`` (the default command): one simulation, with a progress line and a summary."""
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.engine.simulation import Simulation
+    cfg = resolve(parse_argv(argv))
+    with compile_notice():
+        sim = Simulation(cfg)
+        prog = Progress(cfg.io.progress_s)
+        try:
+            summary = sim.run(progress=prog)
+        finally:
+            prog.close()
+    _print_results(summary)
+    return 0
+
+
+def _dispatch(cmd: str, argv: list[str]) -> int:
+    """The commands beyond one run (study, bench, sweep, plot): each module's own main, through
+    :func:`gridisc.cli.commands.dispatch`."""
+    from gridisc.cli import commands
+    return commands.dispatch(cmd, argv)
+
+
+#: command -> the function that runs it on the rest of the words (the commands' words and
+#: help pages are in gridisc.cli.commands.COMMANDS)
+HANDLERS = {"run": _run, "describe": _describe, "list": _list,
+            **{cmd: functools.partial(_dispatch, cmd) for cmd in ("study", "bench", "sweep",
+                                                                  "plot")}}
+
+
+def _failures():
+    """(exception classes, exit status, its one-line message to stderr), the first match
+    wins: how each error a user can cause ends a command."""
+    from gridisc.errors import ConfigError, GridiscError, OutputError, PhysicalStateError
+    return (
+        (PhysicalStateError, 3, lambda exc: f"error: {exc}"),
+        (OutputError, 4, lambda exc: f"error: {exc}"),     # a write failed mid-run (disk full)
+        ((ConfigError, GridiscError), 2, lambda exc: f"error: {exc}"),
+        # an allocation the up-front estimate (gridisc.engine.memory.check_memory) did not
+        # foresee
+        (MemoryError, 2, lambda exc: "error: out of memory: the run needs more memory than "
+                                     "is available; lower grid.nr or grid.nphi"),
+        (KeyboardInterrupt, 130,
+         lambda exc: f"interrupted{': ' + str(exc) if str(exc) else ''}"),
+    )
+
+
+def _failed(exc: BaseException) -> int | None:
+    """The exit status of an error a user can cause, after printing its one line; None for
+    anything else (a bug, which keeps its traceback)."""
+    for classes, status, message in _failures():
+        if isinstance(exc, classes):
+            print(message(exc), file=sys.stderr)
+            return status
+    return None
+
+
+def _split_command(argv: list[str]) -> tuple[str, list[str]]:
+    """(the command, its words): the first word unless it is a key=value (then ``run``)."""
+    if argv and "=" not in argv[0]:
+        return argv[0], argv[1:]
+    return "run", argv
+
+
+def _help(argv: list[str]) -> str | None:
+    """The help page the words ask for (``--help``: the commands; ``<command> --help``: that
+    command's page), else None."""
+    from gridisc.cli.commands import COMMANDS, command_help, usage
+    if argv and argv[0] in ("-h", "--help", "help"):
+        return usage()
+    cmd, words = _split_command(argv)
+    if cmd in COMMANDS and any(a in ("-h", "--help") for a in words):
+        return command_help(cmd)
+    return None
+
+
 def _main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     argv = list(sys.argv[1:] if argv is None else argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    from gridisc.errors import ConfigError, GridiscError, OutputError, PhysicalStateError
-    from gridisc.cli.commands import COMMANDS, command_help, usage
-    if argv and argv[0] in ("-h", "--help", "help"):
-        print(usage())
+    page = _help(argv)
+    if page is not None:
+        print(page)
         return 0
-    cmd = "run"
-    if argv and "=" not in argv[0]:
-        cmd = argv.pop(0)
-    if cmd in COMMANDS and any(a in ("-h", "--help") for a in argv):
-        print(command_help(cmd))
-        return 0
-    try:
-        if cmd == "list" and "--markdown" in argv:
-            print(_markdown_problems())
-            return 0
-        if cmd == "list":
-            from gridisc.scene.loader import available, builtin_dir, doc_line
-            for name, path in available().items():
-                where = "" if path.parent.resolve() == builtin_dir().resolve() else \
-                    f"  [{path}]"
-                print(f"{name:<12} {doc_line(path)}{where}")
-            return 0
-        if cmd == "describe" and "--errors" in argv:
-            from gridisc.cli.error_cases import markdown
-            print(markdown())
-            return 0
-        if cmd == "describe" and "--markdown" in argv:
-            print(_markdown_parameters())
-            return 0
-        if cmd == "describe":
-            from gridisc.config.describe import describe
-            from gridisc.config.convert import parse_argv
-            from gridisc.config.layers import resolve
-            cfg = resolve(parse_argv(argv))
-            print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}\n")
-            print(describe(cfg))
-            return 0
-        if cmd == "run":
-            from gridisc.config.convert import parse_argv
-            from gridisc.config.layers import resolve
-            from gridisc.engine.simulation import Simulation
-            cfg = resolve(parse_argv(argv))
-            with compile_notice():
-                sim = Simulation(cfg)
-                prog = Progress(cfg.io.progress_s)
-                try:
-                    summary = sim.run(progress=prog)
-                finally:
-                    prog.close()
-            _print_results(summary)
-            return 0
-        if cmd in ("study", "bench", "sweep", "plot"):
-            from gridisc.cli import commands
-            return commands.dispatch(cmd, argv)
+    cmd, argv = _split_command(argv)
+    if cmd not in HANDLERS:
+        from gridisc.cli.commands import COMMANDS
         print(f"error: unknown command {cmd!r}; commands: {', '.join(COMMANDS)} "
               f"(python -m gridisc --help)", file=sys.stderr)
         return 2
-    except PhysicalStateError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
-    except OutputError as exc:                  # a write failed mid-run (disk full, ...)
-        print(f"error: {exc}", file=sys.stderr)
-        return 4
-    except (ConfigError, GridiscError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except MemoryError:
-        # an allocation the up-front estimate (gridisc.engine.memory.check_memory) did not foresee
-        print("error: out of memory: the run needs more memory than is available; lower "
-              "grid.nr or grid.nphi", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as exc:
-        print(f"interrupted{': ' + str(exc) if str(exc) else ''}", file=sys.stderr)
-        return 130
+    try:
+        return HANDLERS[cmd](argv)
+    except BaseException as exc:        # a user's error ends in one line; a bug re-raises
+        status = _failed(exc)
+        if status is None:
+            raise
+        return status

@@ -70,20 +70,36 @@ class PaddedConvolution:
     def __init__(self, provider, rows: int, ncols: int,
                  effort: str | None = None, block: int = 32, out_rows=None,
                  row_block: int = 32, dtype=np.float64):
-        from gridisc.kernels import huge_page_zeros
         from gridisc.kernels.fft_blocks import block_products, gather_block, scatter_map
         self._gather, self._products, self._scatter = gather_block, block_products, \
             scatter_map
+        self._set_sizes(rows, ncols, dtype, block, out_rows, row_block)
+        self.backend = provider.backend
+        self._workers = provider.threads
+        self._allocate_heads(provider.zeros_aligned)
+        self._clear_kernels()
+        self._set_identity_maps()
+        self._row_blocks = {n: self._split_rows(n) for n in {self.rows, *self.out_rows}}
+        t0 = time.perf_counter()
+        self._pool = None
+        if self.backend == "pyfftw":
+            self.n_workers = self._plan_pyfftw(provider, effort)
+        else:
+            self.n_workers = self._plan_scipy()
+        self.planning_time = time.perf_counter() - t0
+
+    # -- construction, step by step ----------------------------------------------------------
+    def _set_sizes(self, rows, ncols, dtype, block, out_rows, row_block) -> None:
+        """The sizes and precisions: data (rows, ncols), m wavenumbers, the padded shape, the
+        column blocks of B wavenumbers, the output row counts, R rows per row block."""
         self.rows, self.ncols = int(rows), int(ncols)
-        self.dtype = rdt = np.dtype(dtype)
-        if rdt not in (np.float64, np.float32):
+        self.dtype = np.dtype(dtype)
+        if self.dtype not in (np.float64, np.float32):
             raise ValueError(f"dtype={dtype!r}: float64 or float32")
-        self.cdtype = cdt = np.result_type(rdt, np.complex64)
+        self.cdtype = np.result_type(self.dtype, np.complex64)
         self.m = self.ncols // 2 + 1
         self.block = max(1, min(int(block), self.m))
-        # column blocks of B wavenumbers, the last one narrower when B does not divide m
-        self._col_blocks = [(c0, min(self.block, self.m - c0))
-                            for c0 in range(0, self.m, self.block)]
+        self._col_blocks = self._split_columns()
         self.shape = (2 * self.rows, self.ncols)
         self.size = 2 * self.rows * self.ncols
         self.out_rows = tuple(int(n) for n in
@@ -91,86 +107,108 @@ class PaddedConvolution:
         if len(self.out_rows) != 2 or min(self.out_rows) < 1:
             raise ValueError(f"out_rows={out_rows!r}: two positive row counts")
         self.row_block = max(1, int(row_block))
-        self.backend = provider.backend
-        self._workers = provider.threads
-        z = provider.zeros_aligned
-        self.head = z((self.rows, self.m), cdt)
-        self.head0 = z((self.out_rows[0], self.m), cdt)
+
+    def _split_columns(self) -> list[tuple[int, int]]:
+        """(first wavenumber, width) of each column block of B wavenumbers, the last one
+        narrower when B does not divide m."""
+        return [(c0, min(self.block, self.m - c0)) for c0 in range(0, self.m, self.block)]
+
+    def _split_rows(self, n: int) -> list[tuple[int, int]]:
+        """[r0, r1) of each block of R rows of n."""
+        return [(r0, min(r0 + self.row_block, n)) for r0 in range(0, n, self.row_block)]
+
+    def _allocate_heads(self, zeros) -> None:
+        """The spectra the blocks pass on: ``head`` (the input's row spectra, then output 1
+        when it fits), ``head0`` (output 0) and ``head1``."""
+        cdt = self.cdtype
+        self.head = zeros((self.rows, self.m), cdt)
+        self.head0 = zeros((self.out_rows[0], self.m), cdt)
         self.head1 = self.head if self.out_rows[1] <= self.rows else \
-            z((self.out_rows[1], self.m), cdt)
+            zeros((self.out_rows[1], self.m), cdt)
         self._outs = (self.head0, self.head1)
-        self._kt = [np.zeros((self.m, self.rows + 1), cdt) for _ in range(2)]
+
+    def _clear_kernels(self) -> None:
+        """Zero kernel spectra (the halves that :meth:`set_kernel` fills), both even."""
+        self._kt = [np.zeros((self.m, self.rows + 1), self.cdtype) for _ in range(2)]
         # the kernels' parities, as scalars of the dtype (so the block products stay in it)
         self._parity = (self.dtype.type(1.0), self.dtype.type(1.0))
         self._checked = [None, None]      # the parity each kernel's symmetry was checked for
+
+    def _set_identity_maps(self) -> None:
+        """Each output is y itself (row f from data row min(f, rows - 1), no filter)."""
         self._maps = [None, None]
         for which in (0, 1):
             n = self.out_rows[which]
             self.set_output_map(which, np.minimum(np.arange(n), self.rows - 1), np.ones(n),
                                 np.zeros(n), np.ones(self.m, np.complex128))
-        self._row_blocks = {n: [(r0, min(r0 + self.row_block, n))
-                                for r0 in range(0, n, self.row_block)]
-                            for n in {self.rows, *self.out_rows}}
-        t0 = time.perf_counter()
-        self._pool = None
-        nw = 1
-        if self.backend == "pyfftw":
-            fftw, th = provider._pyfftw.FFTW, provider.threads
-            flags = (effort or provider.effort,)
-            dflags = flags + ("FFTW_DESTROY_INPUT",)
-            # one worker per thread, each with its own arrays and single-threaded plans, taking
-            # every n-th block (the kernels release the GIL, and so does FFTW's execute)
-            nw = max(1, min(th, len(self._col_blocks)))
-            self._workers_blocks = []
-            self._row_bufs = []
-            for _ in range(nw):
-                # both in huge pages: the scatter reads B rows 16 kB apart for every output
-                # row, each on a 4 kB page of its own otherwise (gather 0.88 -> 0.75 ms a step)
-                ta, tb = (huge_page_zeros((self.block, 2 * self.rows), cdt)
-                          for _ in range(2))
-                by_width = {}
-                for width in {wd for _, wd in self._col_blocks}:
-                    va, vb = ta[:width], tb[:width]
-                    by_width[width] = (va, vb, *[
-                        fftw(a, a, axes=(1,), direction=d, flags=flags, threads=1).execute
-                        for a, d in ((va, "FFTW_FORWARD"), (va, "FFTW_BACKWARD"),
-                                     (vb, "FFTW_BACKWARD"))])
-                ta[...] = 0
-                tb[...] = 0
-                self._workers_blocks.append(by_width)
-                self._row_bufs.append(huge_page_zeros((self.row_block, self.ncols), rdt))
 
-            def row_plans(n, spec, direction):
-                """One plan per row block b of spec[:n], bound to worker b % nw's buffer."""
-                out = []
-                for b, (r0, r1) in enumerate(self._row_blocks[n]):
-                    buf = self._row_bufs[b % nw][:r1 - r0]
-                    if direction == "FFTW_FORWARD":
-                        f = fftw(buf, spec[r0:r1], axes=(1,), direction=direction,
-                                 flags=flags, threads=1)
-                    else:
-                        f = fftw(spec[r0:r1], buf, axes=(1,), direction=direction,
-                                 flags=dflags, threads=1)
-                    out.append((r0, r1, buf, f.execute))
-                return out
+    def _plan_scipy(self) -> int:
+        """The scipy backend: whole-array transforms on the calling thread, one row buffer."""
+        import scipy.fft
+        self._sfft = scipy.fft
+        self._row_bufs = [np.zeros((self.row_block, self.ncols), self.dtype)]
+        return 1
 
-            self._r2c = row_plans(self.rows, self.head, "FFTW_FORWARD")
-            self._c2r = [row_plans(n, h, "FFTW_BACKWARD")
-                         for n, h in zip(self.out_rows, self._outs)]
-            if nw > 1:
-                from concurrent.futures import ThreadPoolExecutor
-                self._pool = ThreadPoolExecutor(max_workers=nw - 1,
-                                                thread_name_prefix="gridisc-fft")
-            # planning with MEASURE scribbles on the arrays: hand them back zeroed
-            for a in (self.head, self.head0, self.head1, *self._row_bufs):
-                a[...] = 0
-        else:
-            import scipy.fft
-            self._sfft = scipy.fft
-            self._row_bufs = [np.zeros((self.row_block, self.ncols), rdt)]
-        self.n_workers = nw
-        self.planning_time = time.perf_counter() - t0
+    def _plan_pyfftw(self, provider, effort) -> int:
+        """The FFTW plans: one worker per thread (at most one per column block), each with its
+        own arrays and single-threaded plans, taking every n-th block (the kernels release
+        the GIL, and so does FFTW's execute); the pool of the workers beyond this thread.
+        Returns the number of workers."""
+        from gridisc.kernels import huge_page_zeros
+        fftw = provider._pyfftw.FFTW
+        flags = (effort or provider.effort,)
+        nw = max(1, min(provider.threads, len(self._col_blocks)))
+        self._workers_blocks = []
+        self._row_bufs = []
+        for _ in range(nw):
+            self._workers_blocks.append(self._plan_column_blocks(fftw, flags))
+            self._row_bufs.append(huge_page_zeros((self.row_block, self.ncols), self.dtype))
+        self._r2c = self._plan_row_blocks(fftw, flags, nw, self.rows, self.head,
+                                          "FFTW_FORWARD")
+        self._c2r = [self._plan_row_blocks(fftw, flags, nw, n, h, "FFTW_BACKWARD")
+                     for n, h in zip(self.out_rows, self._outs)]
+        if nw > 1:
+            from concurrent.futures import ThreadPoolExecutor
+            self._pool = ThreadPoolExecutor(max_workers=nw - 1, thread_name_prefix="gridisc-fft")
+        # planning with MEASURE scribbles on the arrays: hand them back zeroed
+        for a in (self.head, self.head0, self.head1, *self._row_bufs):
+            a[...] = 0
+        return nw
 
+    def _plan_column_blocks(self, fftw, flags) -> dict:
+        """One worker's column blocks: width -> (ta, tb, forward c2c of ta, inverse c2c of ta,
+        inverse c2c of tb), on views of two (B, 2 rows) complex arrays of its own."""
+        from gridisc.kernels import huge_page_zeros
+        # both in huge pages: the scatter reads B rows 16 kB apart for every output
+        # row, each on a 4 kB page of its own otherwise (gather 0.88 -> 0.75 ms a step)
+        ta, tb = (huge_page_zeros((self.block, 2 * self.rows), self.cdtype) for _ in range(2))
+        by_width = {}
+        for width in {wd for _, wd in self._col_blocks}:
+            va, vb = ta[:width], tb[:width]
+            by_width[width] = (va, vb, *[
+                fftw(a, a, axes=(1,), direction=d, flags=flags, threads=1).execute
+                for a, d in ((va, "FFTW_FORWARD"), (va, "FFTW_BACKWARD"),
+                             (vb, "FFTW_BACKWARD"))])
+        ta[...] = 0
+        tb[...] = 0
+        return by_width
+
+    def _plan_row_blocks(self, fftw, flags, nw, n, spec, direction) -> list:
+        """(r0, r1, buf, execute) for each row block b of spec[:n]: an r2c (forward) from, or
+        a c2r (backward, destroying its input) into, worker b % nw's row buffer."""
+        out = []
+        for b, (r0, r1) in enumerate(self._row_blocks[n]):
+            buf = self._row_bufs[b % nw][:r1 - r0]
+            if direction == "FFTW_FORWARD":
+                f = fftw(buf, spec[r0:r1], axes=(1,), direction=direction,
+                         flags=flags, threads=1)
+            else:
+                f = fftw(spec[r0:r1], buf, axes=(1,), direction=direction,
+                         flags=flags + ("FFTW_DESTROY_INPUT",), threads=1)
+            out.append((r0, r1, buf, f.execute))
+        return out
+
+    # -- kernels and output maps -------------------------------------------------------------
     def set_kernels(self, k0: np.ndarray, k1: np.ndarray, parity=(1, -1)) -> None:
         """The two kernels' padded spectra, (2 rows, ncols // 2 + 1) complex, of kernel tables
         with the given parities in the periodic axis (+1 even, -1 odd: then the spectrum has

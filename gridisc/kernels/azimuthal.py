@@ -14,7 +14,7 @@ import math
 from numba import prange
 
 from gridisc.kernels import chunk, huge_page_zeros, jit, jitp
-from gridisc.kernels.radial import dominant_term
+from gridisc.kernels.radial import ring_rate
 from gridisc.kernels.radial import vanleer as _vl
 
 
@@ -30,47 +30,13 @@ def compute_rate_2d(sigma, e, vr, vphi, vbar, dr_c, r_c, dphi, gamma, q2, use_ad
     orbital advection) and the viscous terms only where the cell compresses. Writes, per ring,
     ``rate_row`` (sqrt of the maximum), ``which_row`` (0 sound, 1 advection, 2 artificial
     viscosity, for the dominant term in that ring's limiting cell) and ``bad_row`` (first j with
-    sigma <= 0, e < 0 or NaN, else -1).
+    sigma <= 0, e < 0 or NaN, else -1): :func:`gridisc.kernels.radial.ring_rate` over each
+    ring, with the cell rate of :func:`gridisc.kernels.radial.cell_rate_2d`.
     """
-    nphi = sigma.shape[1]
     for i in prange(i0, i1):
-        ir = 1.0 / dr_c[i]
-        ip = 1.0 / (r_c[i] * dphi)
-        g2 = ir * ir + ip * ip
-        best = 0.0
-        wh = 0
-        bad = -1
-        vb = vbar[i]
-        for j in range(nphi):
-            jp = j + 1 if j + 1 < nphi else 0
-            s = sigma[i, j]
-            ee = e[i, j]
-            v0 = vr[i, j]
-            v1 = vr[i + 1, j]
-            w0 = vphi[i, j] - vb
-            w1 = vphi[i, jp] - vb
-            if not (s > 0.0) or not (ee >= 0.0) or v0 != v0 or v1 != v1 or w0 != w0:
-                if bad < 0:
-                    bad = j
-                continue
-            r_cs = gamma * (gamma - 1.0) * ee / s * g2
-            r_adv = 0.0
-            r_av = 0.0
-            if use_adv:
-                a = max(abs(v0), abs(v1)) * ir
-                b = max(abs(w0), abs(w1)) * ip
-                r_adv = a * a + b * b
-            if use_av:      # min(., 0): only compression counts, without a branch that a
-                # noisy disc mispredicts (an expansion adds exactly +0, so bitwise the same)
-                a = 4.0 * q2 * min(v1 - v0, 0.0) * ir
-                r_av += a * a
-                a = 4.0 * q2 * min(w1 - w0, 0.0) * ip
-                r_av += a * a
-            tot = r_cs + r_adv + r_av
-            if tot > best:
-                best = tot
-                wh = dominant_term(r_cs, r_adv, r_av)
-        rate_row[i] = math.sqrt(best)
+        tot, wh, bad = ring_rate(sigma, e, vr, vphi, vbar[i], i, 1.0 / dr_c[i],
+                                 1.0 / (r_c[i] * dphi), gamma, q2, use_adv, use_av, 0.0, 0)
+        rate_row[i] = math.sqrt(tot)
         which_row[i] = wh
         bad_row[i] = bad
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from numba import prange
+from numba import njit, prange
 
 from gridisc.kernels import chunk, huge_page_zeros, jit, jitp, serial_and_parallel
 
@@ -24,6 +24,7 @@ def vanleer(dl, dr):
     return 0.0
 
 
+# -- the time step: one check-and-argmax loop, radial (1D) or 2D cell rates ------------------
 @jit
 def dominant_term(r_cs, r_adv, r_av):
     """Which time-step term is largest: 0 sound, 1 advection, 2 artificial viscosity."""
@@ -57,13 +58,78 @@ def cell_rate(s, ee, v0, v1, inv, gamma, q2, use_adv, use_av):
 
 
 @jit
+def cell_rate_2d(s, ee, v0, v1, w0, w1, ir, ip, g2, gamma, q2, use_adv, use_av):
+    """One cell's (1/dt^2, sound, advection, viscosity terms) for
+    :func:`gridisc.kernels.azimuthal.compute_rate_2d`: c_s^2 g2 + (max(|v0|, |v1|) ir)^2 +
+    (max(|w0|, |w1|) ip)^2 (if ``use_adv``) + (4 q^2 min(dv, 0) ir)^2 + (4 q^2 min(dw, 0) ip)^2
+    (if ``use_av``), with ir = 1/dr, ip = 1/(r dphi), g2 = ir^2 + ip^2, w the azimuthal face
+    velocities relative to the ring's shift velocity."""
+    r_cs = gamma * (gamma - 1.0) * ee / s * g2
+    r_adv = 0.0
+    r_av = 0.0
+    if use_adv:
+        a = max(abs(v0), abs(v1)) * ir
+        b = max(abs(w0), abs(w1)) * ip
+        r_adv = a * a + b * b
+    if use_av:      # min(., 0): only compression counts, without a branch that a
+        # noisy disc mispredicts (an expansion adds exactly +0, so bitwise the same)
+        a = 4.0 * q2 * min(v1 - v0, 0.0) * ir
+        r_av += a * a
+        a = 4.0 * q2 * min(w1 - w0, 0.0) * ip
+        r_av += a * a
+    return r_cs + r_adv + r_av, r_cs, r_adv, r_av
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def ring_rate(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av, best, wh):
+    """The check-and-argmax loop of the rate kernels, over ring i, continuing a running
+    maximum: (the largest of ``best`` and the 1/dt^2 of the ring's physical cells, the dominant
+    term (:func:`dominant_term`) of the first cell that exceeded ``best`` with it, else ``wh``;
+    the first j with sigma <= 0, e < 0 or a NaN velocity, else -1). A bad cell is skipped.
+
+    ``vphi`` None: the radial rate of :func:`cell_rate` with ir = 1/dr (``vb``, ``ip`` unused);
+    else the 2D rate of :func:`cell_rate_2d` with w = vphi - vb and ip = 1/(r dphi). numba
+    compiles one version for each (the branches on a None argument go at compile time), and
+    inlines it into each kernel (``inline="always"``: called, one call per ring, the 1D
+    kernel took about three times as long).
+    """
+    nphi = sigma.shape[1]
+    g2 = ir * ir + ip * ip
+    bad = -1
+    for j in range(nphi):
+        s = sigma[i, j]
+        ee = e[i, j]
+        v0 = vr[i, j]
+        v1 = vr[i + 1, j]
+        if vphi is None:
+            w0 = w1 = 0.0
+        else:
+            jp = j + 1 if j + 1 < nphi else 0
+            w0 = vphi[i, j] - vb
+            w1 = vphi[i, jp] - vb
+        if not (s > 0.0) or not (ee >= 0.0) or v0 != v0 or v1 != v1 or w0 != w0:
+            if bad < 0:
+                bad = j
+            continue
+        if vphi is None:
+            tot, r_cs, r_adv, r_av = cell_rate(s, ee, v0, v1, ir, gamma, q2, use_adv, use_av)
+        else:
+            tot, r_cs, r_adv, r_av = cell_rate_2d(s, ee, v0, v1, w0, w1, ir, ip, g2, gamma, q2,
+                                                  use_adv, use_av)
+        if tot > best:
+            best = tot
+            wh = dominant_term(r_cs, r_adv, r_av)
+    return best, wh, bad
+
+
+@jit
 def compute_rate_radial(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1):
     """Largest inverse time step over the active cells, and the physical-state check.
 
     Per cell, 1/dt^2 = (c_s/dr)^2 + (v/dr)^2 + (4 q^2 |dv| / dr)^2 with
     c_s^2 = gamma (gamma-1) e / sigma, v = max(|vr_i|, |vr_i+1|) (if ``use_adv``) and
     dv = vr_i+1 - vr_i the compression across the cell (only dv < 0, if ``use_av``)
-    (:func:`cell_rate`).
+    (:func:`cell_rate`, over each ring by :func:`ring_rate`).
 
     Returns (rate, limiter, bad): ``rate`` = max sqrt(1/dt^2); ``limiter`` 0 = sound,
     1 = advection, 2 = artificial viscosity for the dominant term in the limiting cell;
@@ -74,18 +140,10 @@ def compute_rate_radial(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1):
     best = 0.0
     which = 0
     for i in range(i0, i1):
-        inv = 1.0 / dr_c[i]
-        for j in range(nphi):
-            s = sigma[i, j]
-            ee = e[i, j]
-            v0 = vr[i, j]
-            v1 = vr[i + 1, j]
-            if not (s > 0.0) or not (ee >= 0.0) or v0 != v0 or v1 != v1:
-                return -1.0, 0, i * nphi + j
-            tot, r_cs, r_adv, r_av = cell_rate(s, ee, v0, v1, inv, gamma, q2, use_adv, use_av)
-            if tot > best:
-                best = tot
-                which = dominant_term(r_cs, r_adv, r_av)
+        best, which, bad = ring_rate(sigma, e, vr, None, 0.0, i, 1.0 / dr_c[i], 0.0, gamma,
+                                     q2, use_adv, use_av, best, which)
+        if bad >= 0:
+            return -1.0, 0, i * nphi + bad
     return math.sqrt(best), which, -1
 
 
@@ -97,26 +155,10 @@ def compute_rate_radial_rows(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0,
     (0 sound, 1 advection, 2 artificial viscosity) and ``bad_row[i]`` the first unphysical j
     (sigma <= 0, e < 0 or NaN), else -1. Used when an operator adds a per-ring time-step term.
     """
-    nphi = sigma.shape[1]
     for i in range(i0, i1):
-        inv = 1.0 / dr_c[i]
-        best = 0.0
-        wh = 0
-        bad = -1
-        for j in range(nphi):
-            s = sigma[i, j]
-            ee = e[i, j]
-            v0 = vr[i, j]
-            v1 = vr[i + 1, j]
-            if not (s > 0.0) or not (ee >= 0.0) or v0 != v0 or v1 != v1:
-                if bad < 0:
-                    bad = j
-                continue
-            tot, r_cs, r_adv, r_av = cell_rate(s, ee, v0, v1, inv, gamma, q2, use_adv, use_av)
-            if tot > best:
-                best = tot
-                wh = dominant_term(r_cs, r_adv, r_av)
-        rate_row[i] = math.sqrt(best)
+        tot, wh, bad = ring_rate(sigma, e, vr, None, 0.0, i, 1.0 / dr_c[i], 0.0, gamma, q2,
+                                 use_adv, use_av, 0.0, 0)
+        rate_row[i] = math.sqrt(tot)
         which_row[i] = wh
         bad_row[i] = bad
 
