@@ -357,3 +357,10 @@ def test_the_documented_step_order_is_the_slots():
             text + "\n```" in (docs / page).read_text(), f"docs/{page}: regenerate the step order"
     indented = "\n".join("    " + line for line in text.splitlines())
     assert indented in integrator.__doc__
+
+
+def test_describe_step_order_prints_the_slots(capsys):
+    from gridisc.cli.main import main
+    from gridisc.engine.slots import step_order
+    assert main(["describe", "--step-order"]) == 0
+    assert capsys.readouterr().out.strip() == step_order(REGISTRY)

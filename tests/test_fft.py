@@ -1,4 +1,8 @@
-"""The FFT provider: both backends give the same transforms; wisdom; lazy pyfftw import."""
+"""The FFT provider: both backends give numpy's transforms and the direct-sum field; wisdom;
+lazy pyfftw import.
+
+The backend is a test parameter: only its ``pyfftw`` value carries the skip mark, so where
+pyfftw is missing the scipy fallback (what such a machine runs) is still tested in full."""
 import json
 import os
 import subprocess
@@ -9,14 +13,22 @@ import numpy as np
 import pytest
 
 import gridisc
+from gridisc.analysis.self_gravity_accuracy import direct_sum
 from gridisc.errors import ConfigError
 from gridisc.gravity.fft import FFTProvider, default_wisdom_path
-from gridisc.mesh.grid import Grid
 from gridisc.gravity.field import Params, SelfGravityField
+from gridisc.mesh.grid import Grid
 
 ROUNDOFF = 1e-12    # two FFT libraries, different butterflies: ~1e-15 relative per transform
 
-pyfftw = pytest.importorskip("pyfftw")
+try:
+    import pyfftw
+except ImportError:      # the scipy fallback is what runs then, and what is tested
+    pyfftw = None
+
+needs_pyfftw = pytest.mark.skipif(pyfftw is None, reason="pyfftw does not import")
+# every test of a backend takes this parameter: the skip is on the pyfftw value only
+BACKENDS = [pytest.param("pyfftw", marks=needs_pyfftw), "scipy"]
 
 
 @pytest.fixture
@@ -24,38 +36,38 @@ def wisdom(tmp_path):
     return tmp_path / "cache" / "w.json"
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("shape", [(16, 12), (10, 9), (14,)])
-def test_backends_agree_with_numpy(shape, wisdom):
+def test_backends_agree_with_numpy(backend, shape, wisdom):
     x = np.random.default_rng(5).normal(size=shape)
-    for backend in ("pyfftw", "scipy"):
-        plan = FFTProvider(backend=backend, wisdom=wisdom).real_fft(shape)
-        assert plan.backend == backend
-        plan.real[...] = x
-        plan.forward()
-        ref = np.fft.rfftn(x)
-        assert np.abs(plan.spec - ref).max() < ROUNDOFF * np.abs(ref).max()
-        plan.inverse()                       # unnormalised: size * x
-        assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
+    plan = FFTProvider(backend=backend, wisdom=wisdom).real_fft(shape)
+    assert plan.backend == backend
+    plan.real[...] = x
+    plan.forward()
+    ref = np.fft.rfftn(x)
+    assert np.abs(plan.spec - ref).max() < ROUNDOFF * np.abs(ref).max()
+    plan.inverse()                       # unnormalised: size * x
+    assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("shape", [(8, 12), (5, 9)])
-def test_padded_plan_equals_plan_of_padded_array(shape, wisdom):
+def test_padded_plan_equals_plan_of_padded_array(backend, shape, wisdom):
     x = np.random.default_rng(6).normal(size=shape)
     padded = np.zeros((2 * shape[0], shape[1]))
     padded[:shape[0]] = x
     ref = np.fft.rfftn(padded)
-    for backend in ("pyfftw", "scipy"):
-        plan = FFTProvider(backend=backend, wisdom=wisdom).padded_real_fft(*shape)
-        plan.spec[...] = 99.0                  # stale values in the padding rows are cleared
-        plan.real[...] = x
-        plan.forward()
-        assert np.abs(plan.spec - ref).max() < ROUNDOFF * np.abs(ref).max()
-        plan.inverse()                         # the first rows of the padded inverse
-        assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
+    plan = FFTProvider(backend=backend, wisdom=wisdom).padded_real_fft(*shape)
+    plan.spec[...] = 99.0                  # stale values in the padding rows are cleared
+    plan.real[...] = x
+    plan.forward()
+    assert np.abs(plan.spec - ref).max() < ROUNDOFF * np.abs(ref).max()
+    plan.inverse()                         # the first rows of the padded inverse
+    assert np.abs(plan.real / plan.size - x).max() < ROUNDOFF * np.abs(x).max()
 
 
 @pytest.mark.parametrize("threads", [1, 2])
-@pytest.mark.parametrize("backend", ["pyfftw", "scipy"])
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("shape, block, row_block",
                          [((8, 12), 3, 3), ((6, 10), 32, 32), ((5, 9), 2, 2)])
 @pytest.mark.parametrize("extra", [1, -2])
@@ -142,16 +154,22 @@ def test_kernels_from_the_sum_of_an_even_and_an_odd_table(shape, wisdom):
         b.set_kernels_from_sum(np.zeros((rows, ncols // 2 + 1), complex))
 
 
-def test_pyfftw_plan_allocates_nothing_and_keeps_arrays(wisdom):
-    plan = FFTProvider(backend="pyfftw", wisdom=wisdom).real_fft((8, 6))
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_plan_starts_zeroed_and_keeps_its_arrays(backend, wisdom):
+    """A plan hands back zeroed arrays (FFTW's planning scribbles on them) and transforms in
+    place between the same two arrays, which callers keep references to."""
+    plan = FFTProvider(backend=backend, wisdom=wisdom).real_fft((8, 6))
     real, spec = plan.real, plan.spec
-    assert not real.any() and not spec.any()          # planning scribbles; handed back zeroed
+    assert not real.any() and not spec.any()
     real[...] = 1.0
     plan.forward()
     assert plan.real is real and plan.spec is spec
-    assert abs(spec[0, 0] - 48.0) < 1e-12
+    assert abs(spec[0, 0] - 48.0) < 1e-12                # the sum of 48 ones, exact
+    plan.inverse()
+    assert plan.real is real and np.abs(real - 48.0).max() < 1e-12
 
 
+@needs_pyfftw
 def test_wisdom_is_saved_and_loaded(wisdom):
     p = FFTProvider(backend="pyfftw", wisdom=wisdom)
     p.real_fft((24, 20))
@@ -161,6 +179,14 @@ def test_wisdom_is_saved_and_loaded(wisdom):
     assert FFTProvider(backend="pyfftw", wisdom=wisdom).wisdom_loaded
     wisdom.write_text("not json")                        # a broken cache only costs time
     assert not FFTProvider(backend="pyfftw", wisdom=wisdom).wisdom_loaded
+
+
+def test_scipy_backend_writes_no_wisdom(wisdom):
+    """The fallback has no planner: it neither reads nor writes the wisdom file."""
+    p = FFTProvider(backend="scipy", wisdom=wisdom)
+    p.real_fft((24, 20))
+    p.padded_convolution(6, 10)
+    assert p.backend == "scipy" and not p.wisdom_loaded and not wisdom.exists()
 
 
 def test_default_wisdom_path(monkeypatch, tmp_path):
@@ -175,10 +201,50 @@ def test_bad_backend():
         FFTProvider(threads=0)
 
 
+# the field of a 32 x 64 grid against its O(N^2) direct sum: FFT round-off (~1e-13 measured
+# in tests/test_self_gravity.py) with a margin, the bound that file uses
+EXACT = 1e-10
+
+
+def _rel(a, b):
+    return np.abs(a - b).max() / np.abs(b).max()
+
+
+@pytest.fixture(scope="module")
+def sg_grid():
+    return Grid(32, 1.0, 10.0, nphi=64, spacing="log")
+
+
+@pytest.fixture(scope="module")
+def sg_sigma(sg_grid):
+    return np.random.default_rng(2).uniform(0.5, 1.5, (sg_grid.n, sg_grid.nphi))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("mode", ["full", "axisymmetric"])
-def test_scipy_fallback_gives_the_same_field(mode, wisdom):
-    g = Grid(32, 1.0, 10.0, nphi=64, spacing="log")
-    sigma = np.random.default_rng(2).uniform(0.5, 1.5, (g.n, g.nphi))
+def test_field_equals_the_direct_sum(backend, mode, sg_grid, sg_sigma, wisdom):
+    """Each backend's field is the direct sum over the cells (of the ring means, in
+    axisymmetric mode), so the fallback is checked against the physics, not only against
+    pyfftw."""
+    g, sigma = sg_grid, sg_sigma
+    f = SelfGravityField(g, Params(mode=mode), FFTProvider(backend=backend, wisdom=wisdom))
+    assert f.fft.backend == backend
+    gr, gp = f.compute_centres(sigma)
+    if mode == "full":
+        ref = direct_sum(g, sigma, Params())
+        assert _rel(gr, ref[0]) < EXACT and _rel(gp, ref[1]) < EXACT
+    else:
+        ring = np.repeat(sigma.mean(axis=1, keepdims=True), g.nphi, axis=1)
+        ref = direct_sum(g, ring, Params(), cols=[0])
+        assert _rel(gr, np.repeat(ref[0], g.nphi, axis=1)) < EXACT and not gp.any()
+
+
+@needs_pyfftw
+@pytest.mark.parametrize("mode", ["full", "axisymmetric"])
+def test_backends_give_the_same_field(mode, sg_grid, sg_sigma, wisdom):
+    """The two backends' face fields agree to FFT round-off (a comparison of the two, so it
+    needs both)."""
+    g, sigma = sg_grid, sg_sigma
     out = []
     for backend in ("pyfftw", "scipy"):
         f = SelfGravityField(g, Params(mode=mode), FFTProvider(backend=backend, wisdom=wisdom))
@@ -189,15 +255,20 @@ def test_scipy_fallback_gives_the_same_field(mode, wisdom):
         assert np.abs(a - b).max() <= ROUNDOFF * max(np.abs(b).max(), 1.0)
 
 
-def test_threads_give_the_same_field(wisdom):
-    g = Grid(32, 1.0, 10.0, nphi=64, spacing="log")
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_threads_give_the_same_field(backend, sg_grid, wisdom):
+    """Two FFT threads (pyfftw: two workers over the column blocks; scipy: workers=2) give
+    the one-thread field to round-off."""
+    g = sg_grid
     sigma = np.random.default_rng(4).uniform(0.5, 1.5, (g.n, g.nphi))
     res = []
     for threads in (1, 2):
-        f = SelfGravityField(g, Params(), FFTProvider(threads=threads, wisdom=wisdom))
+        f = SelfGravityField(g, Params(), FFTProvider(threads=threads, backend=backend,
+                                                      wisdom=wisdom))
         gr, gp = np.zeros((g.n, g.nphi)), np.zeros((g.n, g.nphi))
         f.compute(sigma, gr, gp)
-        assert len(f._pr._workers_blocks) == threads     # the blocks ran on two workers
+        if backend == "pyfftw":
+            assert len(f._pr._workers_blocks) == threads     # the blocks ran on two workers
         res.append((gr, gp))
     for a, b in zip(*res):
         assert np.abs(a - b).max() <= ROUNDOFF * np.abs(a).max()

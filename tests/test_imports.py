@@ -154,3 +154,12 @@ def test_the_public_paths_still_work():
     assert gridisc.simulation.Simulation is Simulation
     assert callable(gridisc.run) and callable(gridisc.load) and callable(gridisc.load_history)
     assert gridisc.io.load is gridisc.load
+
+
+def test_a_source_tree_runs_its_own_scenes():
+    """Run from a source tree (as in CI and this checkout), the shipped scenes are this
+    tree's problems/ folder, not those of whichever tree an editable install points at."""
+    from gridisc.scene.loader import builtin_dir
+    tree = ROOT.parent
+    if (tree / "pyproject.toml").exists():
+        assert builtin_dir() == tree / "problems"

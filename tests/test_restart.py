@@ -1,5 +1,6 @@
 """A restart from any snapshot continues exactly as the uninterrupted run."""
 import numpy as np
+import pytest
 
 import gridisc
 
@@ -109,7 +110,51 @@ def test_restart_not_from_a_config_file(run, tmp_path, capsys):
     assert "command line" in capsys.readouterr().err
 
 
+def _shock_radius(r, p, threshold):
+    """The outermost radius where p crosses threshold * p[-1] (the undisturbed outer
+    pressure), interpolated linearly between the two cells around the crossing: the
+    shock scene's definition, written again here."""
+    target = threshold * p[-1]
+    i = np.nonzero(p > target)[0].max()           # the last cell above it; i + 1 is below
+    return r[i] + (p[i] - target) / (p[i] - p[i + 1]) * (r[i + 1] - r[i])
+
+
 def test_analysis_only_parameters_may_change_on_restart(run):
-    a, _ = run("problem=shock", "nr=50", "tmax=0.1", "dt_out=0.05", name="a")
-    b, _ = run(f"restart={a['snapshots'][1]}", "shock_threshold=3", name="b")
-    assert b["t"] == 0.1
+    """A restart with the shock scene's analysis-only keys changed (shock_threshold,
+    probe_radii) continues the same physics, bit for bit, and its results are the analysis
+    that the new keys ask for, of those same fields."""
+    full, sim_full = run("problem=shock", "nr=200", "tmax=0.4", "dt_out=0.2", name="full")
+    part, sim = run(f"restart={full['snapshots'][1]}", "shock_threshold=3",
+                    "probe_radii=1.01,1.02", name="part")
+    assert part["restarted_from"] and part["steps_this_run"] > 0
+    assert part["t"] == full["t"] and part["steps"] == full["steps"]
+    for name, a in sim_full.solver.state.evolved.items():
+        assert np.array_equal(a, sim.solver.state[name]), name
+    snap_full, snap = gridisc.load(full["outdir"]), gridisc.load(part["outdir"])
+    for k in snap_full.fields:
+        assert np.array_equal(snap.fields[k], snap_full.fields[k]), k
+    # the new keys are recorded with the run ...
+    cfg = snap.config_values()
+    assert cfg["shock.shock_threshold"] == 3.0 and cfg["shock.probe_radii"] == [1.01, 1.02]
+    # ... and are the ones its results used: the shock radius at the new threshold (the
+    # same fields, so the same arithmetic: to a few ulps of r), not at the old one
+    gamma = cfg["eos.gamma"]
+    r = snap.grid["r_centres"]
+    p = (gamma - 1.0) * snap["e"][:, 0]
+    res, old = part["results"], full["results"]
+    assert res["shock_radius"] == pytest.approx(_shock_radius(r, p, 3.0), rel=1e-14)
+    assert old["shock_radius"] == pytest.approx(_shock_radius(r, p, 2.0), rel=1e-14)
+    assert res["shock_radius"] < old["shock_radius"]     # a higher threshold: further in
+    # the entropy change |s - s0| / s0 at the new probe radii, inside the shocked shell,
+    # and no longer at the old ones (the scene's formula, grouped differently: a few ulps of
+    # ds ~ 1e-2, so 1e-12 relative)
+    s0 = cfg["shock.cs0"] ** 2 / gamma
+    ds = np.abs(p / snap["sigma"][:, 0] ** gamma - s0) / s0
+    for rp in (1.01, 1.02):
+        assert res[f"entropy_change_at_r{rp:g}"] == pytest.approx(np.interp(rp, r, ds),
+                                                                  rel=1e-12)
+        assert res[f"entropy_change_at_r{rp:g}"] > 1e-3     # the shell really is there
+    assert not [k for k in res if k.startswith("entropy_change_at_r1.1")]
+    # what does not depend on the analysis keys is what the uninterrupted run reported
+    for k in ("max_entropy_change", "entropy_change_integral"):
+        assert res[k] == old[k], k

@@ -1,26 +1,101 @@
 """Choosing a solver per run: the same scene, outputs and measures under zeus, hllc and exact."""
 import numpy as np
-import pytest
 
 import gridisc
 
+# Toro (2009), test 1 (Table 4.1, gamma = 1.4, x0 = 0.5, t = 0.25) and its star state from
+# Table 4.2 (p*, u*, rho*_L, rho*_R), printed to 5 decimals: they agree with an exact
+# solution to half a unit in the last digit
+GAMMA = 1.4
+TORO1_LEFT, TORO1_RIGHT, TORO1_T, TORO1_X0 = (1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 0.25, 0.5
+TORO1_STAR = (0.30313, 0.92745, 0.42632, 0.26557)
+TABLE = 0.5e-5
 
-def test_riemann_reports_exact_star_and_l1_under_every_solver(run):
-    out = {}
-    for solver in ("zeus", "hllc", "exact"):
-        s, _ = run("problem=riemann", "case=toro1", "nr=200", f"solver={solver}", name=solver)
-        out[solver] = s["results"]
-        # Toro Table 4.2, test 1
-        assert s["results"]["p_star"] == pytest.approx(0.30313, rel=1e-5)
-        assert s["results"]["u_star"] == pytest.approx(0.92745, rel=1e-5)
-    assert out["exact"]["l1_density"] == 0.0               # sampled where it is compared
-    # exact cell averages vs centre samples differ only in the cells a wave crosses
-    assert out["exact"]["l1_density_avg"] < 2e-3
-    # both solvers are first order at discontinuities: L1 ~ 1e-2 at nr = 200; HLLC resolves
-    # the contact more sharply than ZEUS with artificial viscosity
-    for solver in ("zeus", "hllc"):
-        assert out[solver]["l1_density_avg"] < 2e-2
-    assert out["hllc"]["l1_density_avg"] < out["zeus"]["l1_density_avg"]
+
+def _toro1_waves():
+    """Where the waves of test 1 are at t (Toro ch. 4, from the table's star state): the
+    left rarefaction's head and tail, the contact, the right shock."""
+    (rl, ul, pl), (rr, ur, pr) = TORO1_LEFT, TORO1_RIGHT
+    p_s, u_s, _, _ = TORO1_STAR
+    a_l, a_r = np.sqrt(GAMMA * pl / rl), np.sqrt(GAMMA * pr / rr)
+    a_sl = a_l * (p_s / pl) ** ((GAMMA - 1) / (2 * GAMMA))                 # Toro (4.54)
+    s_r = ur + a_r * np.sqrt((GAMMA + 1) / (2 * GAMMA) * p_s / pr +
+                             (GAMMA - 1) / (2 * GAMMA))                     # Toro (4.59)
+    x0, t = TORO1_X0, TORO1_T
+    return x0 + (ul - a_l) * t, x0 + (u_s - a_sl) * t, x0 + u_s * t, x0 + s_r * t
+
+
+def _plateaux(x, dx):
+    """Cell masks of the undisturbed left state, the two star regions and the undisturbed
+    right state, each kept two cells clear of the waves that bound it."""
+    head, tail, contact, shock = _toro1_waves()
+    m = 2 * dx
+    return {"left": x < head - m, "star_l": (x > tail + m) & (x < contact - m),
+            "star_r": (x > contact + m) & (x < shock - m), "right": x > shock + m}
+
+
+def test_exact_solver_gives_toro_star_states(run):
+    """solver=exact, through the adapter, the snapshot and the scene's analysis: every cell
+    of a plateau holds Toro's tabulated state, the undisturbed ones exactly; the reported
+    p_star, u_star are the table's; and the centre samples differ from the exact cell
+    averages only in the cells a discontinuity crosses, by at most the jump there."""
+    nr = 400
+    s, _ = run("problem=riemann", "case=toro1", f"nr={nr}", "solver=exact")
+    snap = gridisc.load(s["outdir"])
+    assert snap.time == TORO1_T and snap.solver == "exact"
+    x, dx = snap.grid["r_centres"], 1.0 / nr
+    rho, u, p = snap["sigma"][:, 0], snap["vr"][:, 0], (GAMMA - 1) * snap["e"][:, 0]
+    regions = _plateaux(x, dx)
+    p_s, u_s, rho_sl, rho_sr = TORO1_STAR
+    for name, want in (("left", TORO1_LEFT), ("right", TORO1_RIGHT)):
+        got = rho[regions[name]], u[regions[name]], p[regions[name]]
+        assert all(np.all(g == w) for g, w in zip(got, want)), name       # untouched
+    for name, rho_s in (("star_l", rho_sl), ("star_r", rho_sr)):
+        mask = regions[name]
+        assert mask.sum() > 20, name
+        for got, want in ((rho[mask], rho_s), (u[mask], u_s), (p[mask], p_s)):
+            assert np.abs(got - want).max() <= TABLE, name
+    res = s["results"]
+    assert abs(res["p_star"] - p_s) <= TABLE and abs(res["u_star"] - u_s) <= TABLE
+    # a centre sample differs from its cell's average by at most the jump of a discontinuity
+    # crossing the cell (contact: rho*_L - rho*_R; shock: rho*_R - rho_R), and by
+    # O(dx^2 |rho''|) < dx^2 in the smooth fan (and at its two kinks)
+    jumps = abs(rho_sl - rho_sr) + abs(rho_sr - TORO1_RIGHT[0])
+    assert 0.0 < res["l1_density_avg"] <= jumps * dx + dx ** 2
+
+
+def test_hllc_and_zeus_converge_to_the_exact_solution(run):
+    """L1 distance to the exact cell averages as nr doubles: HLLC (MUSCL-Hancock, second order
+    in smooth flow) converges at least as h^(2/3) where the contact smears and as h at the
+    shock and the fan, so each doubling must gain more than a factor 2^(1/2); ZEUS must
+    converge too, and less sharply than HLLC at every resolution (artificial viscosity
+    spreads the contact more). The plateau a solver computes is Toro's rho* to within its
+    own L1 error over the plateau's width (mean |rho - rho*| over the plateau cannot exceed
+    the L1 sum over the grid)."""
+    rho_sl, rho_sr = TORO1_STAR[2:]
+    errors = {}
+    for solver in ("hllc", "zeus"):
+        errors[solver] = []
+        for nr in (100, 200, 400, 800):
+            s, _ = run("problem=riemann", "case=toro1", f"nr={nr}", f"solver={solver}",
+                       name=f"{solver}{nr}")
+            l1 = s["results"]["l1_density_avg"]
+            errors[solver].append(l1)
+            if nr == 400:
+                snap = gridisc.load(s["outdir"])
+                x, dx = snap.grid["r_centres"], 1.0 / nr
+                rho = snap["sigma"][:, 0]
+                for name, rho_s in (("star_l", rho_sl), ("star_r", rho_sr)):
+                    mask = _plateaux(x, dx)[name]
+                    width = mask.sum() * dx
+                    assert abs(rho[mask].mean() - rho_s) <= l1 / width + TABLE, (solver, name)
+    e = np.array(errors["hllc"])
+    assert np.all(e[:-1] / e[1:] > 2 ** 0.5), e
+    z = np.array(errors["zeus"])
+    assert np.all(z[:-1] > z[1:]), z
+    assert np.all(e < z), (e, z)
+    # both are first order at the discontinuities: L1 ~ 1e-2 at nr = 100
+    assert z[0] < 2e-2
 
 
 def test_hllc_shock_same_measures(run):

@@ -33,7 +33,7 @@ def builtin_dir() -> Path:
     """The shipped scenes: the installed ``gridisc.scenes`` package (the top-level
     ``problems/`` folder of the source tree, mapped into the package), or that folder itself
     when gridisc runs from a source tree that is not installed."""
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parent.parent          # gridisc/
     tree = here.parent / "problems"
     if tree.is_dir() and (here.parent / "pyproject.toml").exists():
         return tree
