@@ -53,7 +53,7 @@ def _blob(r, phi, params):
 
 
 def initial_state(grid, params, eos, ctx):
-    r = grid.r_cells[:, None]
+    r = grid.r_c[:, None]
     sigma = _blob(r, grid.phi_c[None, :], params)
     p = params.cs0 ** 2 / eos.gamma * (sigma ** eos.gamma if params.isentropic
                                        else np.ones_like(sigma))

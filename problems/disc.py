@@ -65,7 +65,7 @@ def DEFAULTS(params):
 def initial_state(grid, params, eos, ctx):
     from gridisc.physics.point_mass import point_mass_acceleration
     from gridisc.gravity.field import check_seed
-    r = grid.r_cells
+    r = grid.r_c
     gm = ctx.gm
     sigma = params.sigma0 * r ** -params.p
     cs = params.h0 * np.sqrt(gm) * r ** -params.s

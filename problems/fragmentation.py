@@ -240,7 +240,7 @@ def initial_state(grid, params, eos, ctx):
     from gridisc.scene.equilibrium import balanced_vphi, noisy_rings, self_gravity_of
     from gridisc.physics.point_mass import point_mass_acceleration
     from gridisc.gravity.field import check_seed
-    r = grid.r_cells
+    r = grid.r_c
     gm = ctx.gm
     sigma = _sigma0(params) * r ** -params.p
     p = sigma * _sound_speed2(params, r) / eos.gamma

@@ -39,7 +39,7 @@ DEFAULTS = {"grid.rmin": 0.5, "grid.rmax": 1.5, "grid.nr": 1000, "grid.spacing":
 
 
 def initial_state(grid, params, eos, ctx):
-    r = grid.r_cells
+    r = grid.r_c
     k = params.cs0 ** 2 / eos.gamma
     rv = grid.r_vr
     return {"sigma": np.ones_like(r), "p": np.full_like(r, k),

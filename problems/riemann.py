@@ -111,7 +111,7 @@ def validate(cfg):
 
 def initial_state(grid, params, eos, ctx):
     (rl, ul, pl), (rr, ur, pr), x0 = states(params)
-    x = grid.r_cells
+    x = grid.r_c
     xv = grid.r_vr
     return {"sigma": np.where(x < x0, rl, rr), "p": np.where(x < x0, pl, pr),
             # a face exactly on x0 gets the mean velocity, so mirrored problems stay mirrored

@@ -60,7 +60,7 @@ DEFAULTS = {"grid.rmin": 0.5, "grid.rmax": 1.5, "grid.nr": 1000, "grid.spacing":
 
 
 def initial_state(grid, params, eos, ctx):
-    r = grid.r_cells
+    r = grid.r_c
     gm = ctx.gm
     sigma = np.where(r < params.r_jump, 1.0, params.sigma_out)
     k = params.cs0 ** 2 / eos.gamma

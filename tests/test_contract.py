@@ -80,7 +80,7 @@ RING = '''
                 float(state["sigma"][grid.active].max())}}
 
     def initial_state(grid, params, eos, ctx):
-        r = grid.r_cells
+        r = grid.r_c
         return {{"sigma": np.ones_like(r), "p": np.full_like(r, 1e-6),
                 "vphi": np.sqrt(ctx.gm / r)}}
 '''
@@ -272,7 +272,7 @@ MEMO_SCENE = '''
                 "io.dt_out": 0.01}
 
     def initial_state(grid, params, eos, ctx):
-        r = grid.r_cells
+        r = grid.r_c
         return {"sigma": np.ones_like(r), "p": np.full_like(r, 1e-4),
                 "vphi": np.sqrt(ctx.gm / r)}
 

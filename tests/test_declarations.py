@@ -484,7 +484,7 @@ RING = '''
     DEFAULTS = {"grid.nr": 16, "grid.rmin": 0.5, "grid.rmax": 1.5}
 
     def initial_state(grid, params, eos, ctx):
-        r = grid.r_cells
+        r = grid.r_c
         return {"sigma": np.ones_like(r), "p": np.full_like(r, 1e-6),
                 "vphi": np.sqrt(ctx.gm / r)}
 '''

@@ -28,10 +28,10 @@ def test_setup_matches_meru_bate(tmp_path):
     mass = np.sum(s["sigma"][a] * g.vol_c[a, None] * g.dphi)
     # the continuous profile's mass; the grid's quadrature differs by O(du^2) = 5e-3
     assert mass == pytest.approx(0.1, rel=5e-3)
-    q = toomre_q_rings(g.rc, s["sigma"][a], s["e"][a], cfg.eos.gamma, 1.0)
+    q = toomre_q_rings(g.r_c_active, s["sigma"][a], s["e"][a], cfg.eos.gamma, 1.0)
     # Q ~ r^-3/4 decreases outward; Q(r_out) = 2 at the edge, the last centre is inside it
     assert np.all(np.diff(q) < 0)
-    assert q[-1] == pytest.approx(2.0 * (g.rc[-1] / 25.0) ** -0.75, rel=1e-9)
+    assert q[-1] == pytest.approx(2.0 * (g.r_c_active[-1] / 25.0) ** -0.75, rel=1e-9)
     # the smooth disc starts in the discrete balance (star + its own field + pressure)
     sim.solver.advance(0.0625, 0)
     assert np.max(np.abs(sim.solver.state["vr"][g.i0 + 1:g.i1])) < 1e-9 * 2.0
@@ -63,12 +63,12 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     sigma, e = st["sigma"][a], st["e"][a]
     vr_c, vphi_c = cell_centred(st["vr"][g.i0:g.i1 + 1], st["vphi"][a])
     gr_c, gp_c = cell_centred(st["g_sg_r"][g.i0:g.i1 + 1], st["g_sg_phi"][a])
-    a_re, a_gr = alpha_profiles(g.rc, sigma, e, vr_c, vphi_c, gr_c, gp_c, gamma, p.m_star)
+    a_re, a_gr = alpha_profiles(g.r_c_active, sigma, e, vr_c, vphi_c, gr_c, gp_c, gamma, p.m_star)
     area = g.vol_c[a] * 2.0 * math.pi
-    ref = (float(np.min(toomre_q_rings(g.rc, sigma, e, gamma, p.m_star))),
+    ref = (float(np.min(toomre_q_rings(g.r_c_active, sigma, e, gamma, p.m_star))),
            sigma_contrast(sigma),
-           band_mean(g.rc, area, sigma, a_re, p.band_lo, p.band_hi),
-           band_mean(g.rc, area, sigma, a_gr, p.band_lo, p.band_hi))
+           band_mean(g.r_c_active, area, sigma, a_re, p.band_lo, p.band_hi),
+           band_mean(g.r_c_active, area, sigma, a_gr, p.band_lo, p.band_hi))
     assert all(abs(x) > 0 for x in ref)            # every quantity is exercised
     # the kernel sums each ring in order, numpy pairwise: they differ by round-off, ~1e-15
     # relative for the sums of like-signed terms (Q, the contrast); the stresses sum terms
@@ -88,7 +88,7 @@ def test_ring_history_on_a_1d_grid(tmp_path):
     assert not np.any(st["g_sg_phi"])             # saved, and 0: no azimuthal field
     d = sim.solver.diagnostics()
     assert d["alpha_grav"] == 0.0 and d["torque_sg"] == 0.0 and d["sigma_contrast"] == 1.0
-    q = toomre_q_rings(g.rc, st["sigma"][g.active], st["e"][g.active], cfg.eos.gamma, 1.0)
+    q = toomre_q_rings(g.r_c_active, st["sigma"][g.active], st["e"][g.active], cfg.eos.gamma, 1.0)
     assert d["q_min"] == pytest.approx(float(np.min(q)), rel=1e-14)   # one cell: exact sums
 
 
@@ -101,7 +101,7 @@ def test_budgets_close_with_the_boundary_fluxes(tmp_path):
     g, s = sol.grid, sol.state
     a = g.active
     vol = g.vol_c[a, None] * g.dphi
-    r = g.rc[:, None]
+    r = g.r_c_active[:, None]
     tr = next(op for op in sol.operators if op.name == "transport_r")
 
     def totals():

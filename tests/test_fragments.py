@@ -22,7 +22,7 @@ SIGMA_BG = 1e-3
 
 def disc(nr=256, nphi=768, h=0.05):
     g = Grid(nr, 0.4, 2.5, nphi=nphi, spacing="log")
-    r_c, r_f, phi_c = g.rc, g.r_f[g.i0:g.i1 + 1], g.phi_c
+    r_c, r_f, phi_c = g.r_c_active, g.r_f[g.i0:g.i1 + 1], g.phi_c
     R, P = np.meshgrid(r_c, phi_c, indexing="ij")
     sigma = SIGMA_BG / R
     cs2 = (h * h) / R                                       # c_s = h v_K

@@ -92,12 +92,12 @@ def test_to_xarray_moves_staggered_fields_to_the_centres(tmp_path):
     ds = gridisc.to_xarray(tmp_path / "s.h5")
     assert ds.vr.dims == ("r", "phi") == ds.vphi.dims
     # 1e-14: a few roundings of numbers of order 1
-    np.testing.assert_allclose(ds.vr.values, 3.0 - 2.0 * np.broadcast_to(g.rc[:, None], (nr, nphi)),
+    np.testing.assert_allclose(ds.vr.values, 3.0 - 2.0 * np.broadcast_to(g.r_c_active[:, None], (nr, nphi)),
                                rtol=0, atol=1e-14)
     mean = 0.5 * (np.cos(phi_face) + np.roll(np.cos(phi_face), -1, axis=1))
     np.testing.assert_allclose(ds.vphi.values, mean, rtol=0, atol=1e-15)
     assert ds.vr.attrs["units"] == "r0 t0^-1" and "moved from r_face" in ds.vr.attrs["centring"]
-    np.testing.assert_allclose(ds.x.values, g.rc[:, None] * np.cos(g.phi_c)[None, :])
+    np.testing.assert_allclose(ds.x.values, g.r_c_active[:, None] * np.cos(g.phi_c)[None, :])
     assert float(ds.time) == 1.25
     raw = gridisc.to_xarray(tmp_path / "s.h5", centred=False)
     assert raw.vr.dims == ("r_face", "phi")

@@ -42,6 +42,6 @@ def test_fargocpt_direct_sum_with_true_areas(fft):
     gr, _ = SelfGravityField(g, p, fft).compute_centres(sigma)
     mass = sigma[g.active] * (g.vol_c[g.active] * g.dphi)[:, None]
     ref = direct_sum(g, sigma, p, mass=mass, cols=[0])[0][:, 0]
-    err = np.abs(gr.mean(axis=1) / ref - 1)[g.rc > 2]
+    err = np.abs(gr.mean(axis=1) / ref - 1)[g.r_c_active > 2]
     print(f"FargoCPT check: max rel error of <g_r> for r > 2: {err.max():.2e}")
     assert err.max() < 1.4e-3

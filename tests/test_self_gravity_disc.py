@@ -94,7 +94,7 @@ def test_noise_is_seeded(tmp_path):
     np.testing.assert_array_equal(a, b)                    # reproducible
     assert not np.array_equal(a, c)
     smooth = 1e-3 * np.repeat(Simulation(resolve(parse_argv(
-        ["problem=disc", "nr=16", "nphi=32", f"outdir={tmp_path / 's'}"]))).solver.grid.rc[:, None]
+        ["problem=disc", "nr=16", "nphi=32", f"outdir={tmp_path / 's'}"]))).solver.grid.r_c_active[:, None]
         ** -1.0, 32, axis=1)
     rel = a / smooth - 1
     assert 0.005 < np.max(np.abs(rel)) <= 0.01 + 1e-15     # amplitude as asked

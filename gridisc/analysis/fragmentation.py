@@ -52,7 +52,7 @@ def ring_history(grid, state, eos, params):
     ring_stats(state["sigma"], state["e"], state["vr"], state["vphi"], g_r,
                g_phi if has_g else state["sigma"], has_g, grid.i0, grid.i1, out)
     s, e_mean, s_max, t_reyn, gg = out[:, grid.i0:grid.i1]
-    r, gm = grid.rc, params.m_star
+    r, gm = grid.r_c_active, params.m_star
     a_re, a_gr = alphas_from_means(r, s, e_mean, t_reyn, gg, eos.gamma, gm)
     area = grid.vol_c[grid.active] * 2.0 * math.pi
     q = toomre_q_means(r, s, e_mean, eos.gamma, gm)

@@ -130,7 +130,7 @@ def kuzmin_errors(nr, *, eps_h=1.2, h=0.1, rmin=0.02, rmax=20.0, band=(0.1, 3.0)
     sigma = np.repeat(kuzmin_sigma(g.r_c)[:, None], g.nphi, axis=1)
     gr, _ = f.compute_centres(sigma)
     pot = f.potential(sigma)
-    rc = g.rc
+    rc = g.r_c_active
     idx = np.nonzero((rc > band[0]) & (rc < band[1]))[0]
     idx = idx[np.linspace(0, idx.size - 1, min(n_eval, idx.size)).astype(int)]
     r = rc[idx]

@@ -146,8 +146,8 @@ def _early(names: tuple[str, ...], default: str, layers: _Layers) -> str:
 
 def _scene_and_solver(layers: _Layers) -> tuple[Any, str]:
     """The scene (problem=) and the solver (solver=, else the scene's default)."""
-    from gridisc.scene import loader as problem_registry
-    problem = problem_registry.get(_early(("problem", "run.problem"), Run.problem, layers))
+    from gridisc.scene import loader as scenes
+    problem = scenes.get(_early(("problem", "run.problem"), Run.problem, layers))
     solver = _early(("solver", "run.solver"),
                     str(_problem_default(problem, "run.solver", Run.solver)), layers)
     if solver not in SOLVERS:

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any, Callable, NamedTuple
 
 from gridisc.version import code_version
-from gridisc.scene import loader as problem_registry
+from gridisc.scene import loader as scenes
 from gridisc.config.schema import Config
 from gridisc.errors import OutputError, PhysicalStateError
 from gridisc.io.history import History
@@ -77,7 +77,7 @@ class Simulation:
         # a long run, and its outputs must name the code that runs, not the code at the end
         code_version()
         self.cfg = cfg
-        self.problem = problem_registry.get(cfg.problem)
+        self.problem = scenes.get(cfg.problem)
         self.params = cfg.get(self.problem.name)
         self.solver = make_solver(cfg, self.problem)
         self.t, self.step, self.out_index = 0.0, 0, 0

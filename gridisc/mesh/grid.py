@@ -90,10 +90,11 @@ class Grid:
         return cls(g.nr, g.rmin, g.rmax, nphi=g.nphi, spacing=g.spacing, geometry=g.geometry,
                    omega_frame=g.omega_frame)
 
-    # positions where each centring lives (active part), used by problems' initial states
+    # the active part of a position array: one name per range (r_c: all n centres, ghosts
+    # included; r_c_active: the nr active ones; r_f, r_vr likewise for the faces)
     @property
-    def rc(self) -> np.ndarray:
-        """Active cell centres."""
+    def r_c_active(self) -> np.ndarray:
+        """Active cell centres (length nr)."""
         return self.r_c[self.active]
 
     @property
@@ -109,12 +110,16 @@ class Grid:
                     rmax=self.rmax, spacing=self.spacing, ng=self.ng,
                     omega_frame=self.omega_frame)
 
-    # full (ghost-inclusive) positions, for initial states: every solver's grid has these
     @property
     def r_cells(self) -> np.ndarray:
-        """All cell centres, ghosts included (length n)."""
+        """Deprecated (one release): ``r_c``, all cell centres with the ghosts."""
+        import warnings
+        warnings.warn("Grid.r_cells is Grid.r_c (all cell centres, ghosts included)",
+                      DeprecationWarning, stacklevel=2)
         return self.r_c
 
+    # where each centring lives, ghosts included, for initial states: every solver's grid
+    # has r_c and r_vr (a Godunov solver's vr sits at the centres)
     @property
     def r_vr(self) -> np.ndarray:
         """Radii where this solver stores vr, ghosts included: ZEUS inner faces (length n)."""

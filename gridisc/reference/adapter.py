@@ -104,7 +104,7 @@ class HllcAdapter:
                 i = int(bad[0])
                 raise PhysicalStateError(f"unphysical state after step {step} at t={t:.6g}: "
                                          f"{k}={p[k][i]:.4g} in cell ir={i} at "
-                                         f"r={self.grid.rc[i]:.6g}")
+                                         f"r={self.grid.r_c_active[i]:.6g}")
 
     def advance(self, dt, step):
         self.solver.step(dt)
@@ -130,7 +130,7 @@ class HllcAdapter:
     def solution(self, t):
         p = self.solver.primitives()
         g = self.grid
-        return Solution(t=t, r=g.rc, r_f=g.r_f[g.i0:g.i1 + 1], sigma=p["rho"][:, None],
+        return Solution(t=t, r=g.r_c_active, r_f=g.r_f[g.i0:g.i1 + 1], sigma=p["rho"][:, None],
                         p=p["p"][:, None], vr=p["u"][:, None],
                         vphi=p["vphi"][:, None] if "vphi" in p else None,
                         gamma=self.eos.gamma, geometry=g.geometry,
@@ -170,7 +170,7 @@ class ExactAdapter:
         return self.grid.nr
 
     def _sample(self, t):
-        x = self.grid.rc
+        x = self.grid.r_c_active
         if t <= 0.0:
             rho = np.where(x < self.x0, self.left[0], self.right[0])
             u = np.where(x < self.x0, self.left[1], self.right[1])
@@ -204,7 +204,7 @@ class ExactAdapter:
     def solution(self, t):
         rho, u, p = self._sample(t)
         g = self.grid
-        return Solution(t=t, r=g.rc, r_f=g.r_f[g.i0:g.i1 + 1], sigma=rho[:, None],
+        return Solution(t=t, r=g.r_c_active, r_f=g.r_f[g.i0:g.i1 + 1], sigma=rho[:, None],
                         p=p[:, None], vr=u[:, None], vphi=None, gamma=self.eos.gamma,
                         geometry=g.geometry, vr_faces=u[:, None],
                         initial=getattr(self, "initial", None))
