@@ -137,6 +137,63 @@ def test_warm_spiral_arm_is_not_a_fragment():
     assert not any(c.bound for c in detect(f, **FULL))
 
 
+def ring_of_clumps(n, mass=3e-3, width=0.05, r0=1.2, cs=0.02, h=0.05):
+    """n equal Gaussian clumps spaced evenly on one ring (a ring breaking up)."""
+    f = disc(h=h)
+    for k in range(n):
+        f = add_clump(f, r0, 0.3 + 2 * math.pi * k / n, mass, width, cs=cs)
+    return f
+
+
+@pytest.mark.parametrize("n", [1, 4, 6, 8])
+def test_a_ring_that_breaks_up_is_seen(n):
+    """n bound clumps of 3e-3 M_star on one ring are all found. The ring mean they raise
+    would hide them: at width 0.05 the peaks stand 48, 14, 9.6 and 7.3 times above their
+    ring's mean for n = 1, 4, 6, 8 (below the threshold 10 from n = 6 on), but 230 times
+    above its median."""
+    f = ring_of_clumps(n)
+    i = int(np.argmax(f["sigma"].max(axis=1)))
+    if n >= 6:                                  # the case the mean-based threshold missed
+        assert f["sigma"][i].max() < 10 * f["sigma"][i].mean()
+    bound = [c for c in detect(f) if c.bound]
+    assert len(bound) == n
+    # each where it was put: the centres within a clump width of the injected ones
+    want = sorted((0.3 + 2 * math.pi * k / n) % (2 * math.pi) for k in range(n))
+    got = sorted(c.phi for c in bound)
+    assert np.allclose(got, want, atol=0.05 / 1.2)
+    assert all(c.energy_ratio < 0.2 for c in bound)     # cold, co-moving: 0.06 each
+
+
+def test_a_ring_of_warm_overdensities_is_not_bound():
+    """The same ring of eight overdensities, hot (c_s = 0.3 v_K-ish): seen, none bound."""
+    clumps = detect(ring_of_clumps(8, cs=0.3))
+    assert len(clumps) == 8 and not any(c.bound for c in clumps)
+
+
+def test_an_extended_cold_clump_of_low_contrast_is_found():
+    """A broad cold clump standing only 7 times above its ring's median (6 times its mean)
+    in a cold disc (h = 0.01): below the candidate threshold 10, but a local maximum above
+    bound_threshold = 5 whose region is bound is a fragment."""
+    r0, w = 1.5, 0.08
+    f = add_clump(disc(h=0.01), r0, 1.0, 6 * (SIGMA_BG / r0) * 2 * math.pi * w * w, w,
+                  cs=0.003)
+    i = int(np.argmax(f["sigma"].max(axis=1)))
+    assert f["sigma"][i].max() < 10 * np.median(f["sigma"][i])
+    assert not detect(f, bound_threshold=10.0)             # the threshold alone misses it
+    bound = [c for c in detect(f) if c.bound]
+    assert len(bound) == 1
+    assert abs(bound[0].r - r0) < w and abs(bound[0].phi - 1.0) < w / r0
+
+
+def test_weak_unbound_maxima_are_not_reported():
+    """Local maxima between bound_threshold and threshold are kept only when bound: the same
+    low-contrast clump in a warm disc (h = 0.05) is not in the list at all."""
+    r0, w = 1.5, 0.08
+    f = add_clump(disc(h=0.05), r0, 1.0, 6 * (SIGMA_BG / r0) * 2 * math.pi * w * w, w,
+                  cs=0.003)
+    assert detect(f) == []
+
+
 def test_two_separated_clumps_count_as_two():
     f = add_clump(disc(), 1.0, 1.0, 2e-3, 0.02)
     f = add_clump(f, 1.7, 4.0, 3e-3, 0.03)

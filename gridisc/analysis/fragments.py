@@ -3,11 +3,17 @@
 Algorithm (docs/fragmentation.md, "Fragment detection", gives every threshold's reason):
 
 1. Candidates: cells that are local maxima of Sigma over their 3x3 neighbourhood (periodic in
-   phi, not across the radial edges) with Sigma > ``threshold`` <Sigma>_phi (the ring mean of
-   their own ring), taken from the highest peak down.
+   phi, not across the radial edges) with Sigma > ``threshold`` med_phi(Sigma), the azimuthal
+   MEDIAN of their own ring, taken from the highest peak down. The median, not the mean: a
+   ring that breaks up into clumps raises its own mean (eight clumps of 3e-3 M_star on one
+   ring lifted it until no peak stood 10 times above it) but not its median, while fewer
+   than half of its cells are in clumps. Local maxima between ``bound_threshold`` and
+   ``threshold`` times the median are candidates too, but are kept only if bound: an
+   extended cold clump has a low peak contrast (7, say) and is still a fragment, while a
+   warm spiral arm or an unbound overdensity of that contrast is not reported at all.
 2. Region: the cells connected to the peak (8-neighbour flood fill, periodic in phi) with
-   Sigma >= max(``contour`` Sigma_peak, <Sigma>_phi of their ring), not already in a higher
-   clump's region, and within a distance R of the peak. R is the Hill radius
+   Sigma >= max(``contour`` Sigma_peak, med_phi(Sigma) of their ring), not already in a
+   higher clump's region, and within a distance R of the peak. R is the Hill radius
    R_H = r_c (M_c / (3 M_star))^(1/3), found by iterating R <- R_H(M(R)) down from an upper
    bound (R_0 = r_peak / 2); M(R) grows with R, so the iteration decreases monotonically.
 3. Energies of the region's cells (masses m_i = Sigma_i dA_i with the TRUE cell areas
@@ -52,16 +58,20 @@ G = 1.0      # code units (G = M_star = r0 = 1)
 @dataclasses.dataclass(frozen=True)
 class DetectorParams:
     """Thresholds of the detector (each one's reason in docs/fragmentation.md)."""
-    threshold: float = 10.0     # candidate: local max of Sigma above threshold * <Sigma>_phi
-    contour: float = 0.5        # region grows down to contour * peak (or the ring mean if higher)
+    threshold: float = 10.0     # candidate: local max of Sigma above threshold * med_phi(Sigma)
+    contour: float = 0.5        # region grows down to contour * peak (or the ring median if higher)
     min_cells: int = 4          # fewer cells: unresolved, not a fragment
     bound_orbits: float = 1.0   # bound this many local orbits (2 pi / Omega_K(r)) to confirm
     match_radius: float = 2.0   # in Hill radii: same clump at the next output if within this
+    bound_threshold: float = 5.0   # weaker local maxima (above this * median) kept if bound
 
     def __post_init__(self):
         if not self.threshold > 1:
             raise ConfigError(f"fragments threshold={self.threshold} must be > 1 (a clump is "
-                              f"denser than its ring mean)")
+                              f"denser than its ring median)")
+        if not 1 < self.bound_threshold <= self.threshold:
+            raise ConfigError(f"fragments bound_threshold={self.bound_threshold} must be > 1 "
+                              f"and <= threshold={self.threshold}")
         if not 0 < self.contour < 1:
             raise ConfigError(f"fragments contour={self.contour} must be in (0, 1)")
         if self.min_cells < 1:
@@ -171,8 +181,8 @@ def find_clumps(r_c, phi_c, r_f, sigma, vr_c, vphi_c, e, gamma, gm, eps_hat,
         return []
     dphi = 2.0 * math.pi / nphi
     area = 0.5 * (r_f[1:] ** 2 - r_f[:-1] ** 2) * dphi            # (nr,)
-    ring = sigma.mean(axis=1)
-    cand = _local_maxima(sigma) & (sigma > params.threshold * ring[:, None])
+    ring = np.median(sigma, axis=1)                 # robust to the ring's own clumps
+    cand = _local_maxima(sigma) & (sigma > params.bound_threshold * ring[:, None])
     ci, cj = np.nonzero(cand)
     order = np.argsort(-sigma[ci, cj], kind="stable")
     taken = np.zeros(sigma.shape, dtype=bool)
@@ -185,8 +195,10 @@ def find_clumps(r_c, phi_c, r_f, sigma, vr_c, vphi_c, e, gamma, gm, eps_hat,
         reg_idx = _region(i, j, sigma, ring, taken, r_c, phi_c, area, gm, params)
         ii, jj = reg_idx
         taken[ii, jj] = True
-        clumps.append(_energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp,
-                                gm, eps_hat, omega_frame, params))
+        c = _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, gm,
+                      eps_hat, omega_frame, params)
+        if c.bound or sigma[i, j] > params.threshold * ring[i]:
+            clumps.append(c)
     return clumps
 
 
