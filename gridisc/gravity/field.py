@@ -62,8 +62,8 @@ extrapolated at the boundary faces i0, i1; g_phi the mean of the two neighbourin
 faces 0). Both are linear along the rows and the azimuthal filter is diagonal in the azimuthal
 spectrum, so the convolution applies them, with the output weights, where its column blocks
 leave the data, and its row blocks hand over face values ready to store
-(:class:`gridisc.gravity.convolution.PaddedConvolution`): no pass over the grid of its own. The axisymmetric
-mode interpolates the same way in real space
+(:class:`~gridisc.gravity.convolution.PaddedConvolution`): no pass over the grid of its own.
+The axisymmetric mode interpolates the same way in real space
 (:func:`gridisc.kernels.self_gravity.radial_faces_from_centres_1d`).
 """
 from __future__ import annotations
@@ -195,7 +195,7 @@ def _acc_args(out, acc, base):
 
 
 def face_maps(w, r_c, r_f, i0, i1, nphi):
-    """The output maps (gridisc.gravity.convolution.PaddedConvolution.set_output_map) that turn the two
+    """The output maps (:meth:`PaddedConvolution.set_output_map`) that turn the two
     convolutions at the centres into face values, with the output weights, in the spectrum.
 
     ``w`` (nr): the output weight (-G du dphi (r/r0)^{-1/2}, the inverse FFT's 1/N is in the
