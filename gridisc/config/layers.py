@@ -228,6 +228,7 @@ def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layer
         vals.apply(dict(layers.cli), "command line")
         if layers.restart:
             check_restart_changes(problem, before, vals.values)
+            regrid_policy(vals.values, vals.sources)
         return vals
     # layer 1: the problem's DEFAULTS, which may depend on the problem's own parameters
     defaults = problem.DEFAULTS
@@ -236,6 +237,9 @@ def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layer
     vals.apply(dict(defaults), f"problem {problem.name}")
     vals.apply(layers.file_layer, layers.file_source)
     vals.apply(dict(layers.cli), "command line")
+    if vals.values.get("run.regrid", 1) != 1:
+        raise ConfigError(f"run.regrid={vals.values['run.regrid']} refines a snapshot's grid: "
+                          f"it needs restart=SNAP (and a new outdir=)")
     return vals
 
 
@@ -259,8 +263,24 @@ def restart_layer(path: str) -> tuple[dict[str, Any], str]:
     from gridisc.io.snapshot import load
     snap = load(path)
     layer = {k: v for k, v in snap.config_values().items()
-             if k not in ("run.restart", "run.outdir", "run.overwrite")}
+             if k not in ("run.restart", "run.outdir", "run.overwrite", "run.regrid")}
     return layer, f"restart {path}"
+
+
+def regrid_policy(values: dict[str, Any], sources: dict[str, str]) -> None:
+    """Restart policy for run.regrid = k > 1: the grid has k times the snapshot's cells in r
+    and in phi (the state is prolonged onto it, gridisc.mesh.regrid), recorded as such."""
+    k = values.get("run.regrid", 1)
+    if k == 1:
+        return
+    if not values.get("run.outdir"):
+        raise ConfigError(f"run.regrid={k}: give a new outdir= for the refined run (the "
+                          f"snapshot's own run keeps its grid)")
+    for key in ("grid.nr", "grid.nphi"):
+        if key == "grid.nphi" and values[key] == 1:
+            continue                          # an axisymmetric run stays axisymmetric
+        values[key] = values[key] * k
+        sources[key] = f"{sources[key]}, refined x{k} (run.regrid)"
 
 
 def check_restart_changes(problem, before: dict[str, Any], values: dict[str, Any]) -> None:

@@ -39,6 +39,9 @@ class Run:
     dt_floor: float = param(0.0, "stop cleanly (a final snapshot, the scene's verdict) when the "
                             "time step falls below this fraction of its initial value, as in a "
                             "collapse; 0: never", lo=0.0, hi=1.0, hi_open=True)
+    regrid: int = param(1, "on a restart: continue on a grid refined by this integer factor "
+                        "in r and phi (a conservative prolongation of the snapshot's state; "
+                        "needs restart= and a new outdir=); 1: the snapshot's grid", lo=1)
     seed: int = param(0, "seed of the run's random generator (initial noise; recorded in "
                       "every output, so a run is reproducible)", lo=0)
 
@@ -84,7 +87,7 @@ class Io:
 # what a restart may change and still continue the same run (plus every io.* key)
 RESTART_MAY_CHANGE = ("run.tmax", "run.max_steps", "run.outdir", "run.overwrite",
                       "run.restart", "run.threads", "run.retries", "run.checkpoint_every",
-                      "run.dt_floor")
+                      "run.dt_floor", "run.regrid")
 
 CORE_SECTIONS: dict[str, type] = {"run": Run, "grid": GridSection, "boundary": Boundary,
                                   "eos": Eos, "io": Io}

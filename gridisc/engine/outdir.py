@@ -22,6 +22,9 @@ def prepare_outdir(cfg: Config, restart: Snapshot | None, out_index: int) -> Pat
     source = source_run_dir(restart) if restart is not None else None
     out = choose_outdir(cfg, restart)
     continuing = source is not None and out.resolve() == source.resolve()
+    if continuing and cfg.run.regrid > 1:
+        raise ConfigError(f"run.regrid={cfg.run.regrid}: {out} is the snapshot's own run, on "
+                          f"the coarse grid; give a new outdir= for the refined run")
     if out.exists() and not out.is_dir():
         raise ConfigError(f"outdir {out} exists and is not a directory")
     if continuing:

@@ -17,6 +17,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from gridisc.config.schema import RESTART_MAY_CHANGE, Config
 from gridisc.errors import ConfigError, GridiscError, PhysicalStateError
 from gridisc.io.history import History, read_history
@@ -45,7 +47,10 @@ def open_restart(path: str, cfg: Config, problem, solver) -> Snapshot:
         check_same_run(snap, source / "config.json", problem)
     if source is not None and (source / "history.csv").exists():
         check_history(source / "history.csv")
-    load_state(snap, solver)
+    if cfg.run.regrid > 1:
+        load_refined(snap, cfg, solver)
+    else:
+        load_state(snap, solver)
     check_before_tmax(snap, cfg)
     return snap
 
@@ -106,6 +111,33 @@ def load_state(snap: Snapshot, solver) -> None:
                           f"restart from an earlier snapshot") from None
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"restart: {snap.path} does not fit this grid: {exc}") from None
+
+
+def load_refined(snap: Snapshot, cfg: Config, solver) -> None:
+    """``run.regrid`` = k: the snapshot's state prolonged onto the k-times finer grid of this
+    run (conserving mass, angular momentum and energy, :mod:`gridisc.mesh.regrid`), with the
+    operators' run state (cooling clock, softening, boundary fluxes) as it was."""
+    from gridisc.mesh.grid import Grid
+    from gridisc.mesh.regrid import prolong
+    v = snap.config_values()
+    coarse = Grid(v["grid.nr"], v["grid.rmin"], v["grid.rmax"], nphi=v["grid.nphi"],
+                  spacing=v["grid.spacing"], geometry=v["grid.geometry"],
+                  omega_frame=v["grid.omega_frame"])
+    fine, fields = prolong(snap.fields, snap.centring, coarse, cfg.run.regrid,
+                           cfg.boundary.inner, cfg.boundary.outer)
+    g = solver.grid
+    if (fine.nr, fine.nphi) != (g.nr, g.nphi) or not np.allclose(
+            fine.r_f, g.r_f, rtol=1e-13, atol=0):
+        raise ConfigError(f"restart: the refined grid of {snap.path} ({fine.nr} x {fine.nphi}) "
+                          f"is not this run's ({g.nr} x {g.nphi})")
+    solver.load_fields(fields)
+    if snap.solver_state and hasattr(solver, "load_solver_state"):
+        solver.load_solver_state(snap.solver_state)
+    try:
+        solver.check(snap.time, snap.step)
+    except PhysicalStateError as exc:
+        raise ConfigError(f"restart: the refined state of {snap.path} is unphysical ({exc})") \
+            from None
 
 
 def check_before_tmax(snap: Snapshot, cfg: Config) -> None:
