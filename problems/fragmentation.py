@@ -17,10 +17,13 @@ towards the initial state. Grid: logarithmic (required), ``res`` radial cells an
 res's nphi (a warning says so). ``self_gravity.h`` is the
 disc's mass-weighted aspect ratio int (c_s/v_K) Sigma r dr / int Sigma r dr (0.077 with the
 defaults; the Plummer softening is eps_h h r), unless given, and it follows the disc as it
-cools: ``self_gravity.adapt_every`` = 20 re-measures it every 20 steps. ``beta_cooling.floor``
-= 0.1: cooling stops at a tenth of the initial temperature of each ring, which binds only in
-the stable inner disc (without it, at res = 128, that disc cools 500-fold and the run fails;
-``floor=0`` gives pure beta cooling).
+cools: ``self_gravity.adapt_every`` = 20 re-measures it every 20 steps. Cooling is pure beta
+cooling in the alpha band, as in MB12; ``beta_cooling.floor`` = 0.1 with ``floor_rmax`` =
+``band_lo`` stops it at a tenth of the initial temperature inside r = 2 only (the stable
+inner disc, Q >= 4.2 there even at the floor; without it that disc cools until H is far
+below a cell and the run fails), and ``floor_outer`` = 1e-6 at a millionth beyond (the voids
+a collapsing clump empties, where round-off would turn e negative). docs/fragmentation.md
+lists every default that is not MB12's.
 
 Initial state: vr = 0, vphi from the *discrete* radial balance of the ZEUS source step (star
 + the disc's own FFT field of the initial axisymmetric Sigma, pressure, curvature;
@@ -55,7 +58,11 @@ bound, or the collapse time), ``clumps`` (confirmed fragments: radius, angle, ma
 Sigma, energy ratio), ``n_clumps``, ``collapsed`` (stopped by run.dt_floor), ``quasi_steady``,
 ``alpha_mean`` (mean alpha_reyn + alpha_grav over the outputs of the settled interval, the
 second half of the run; NaN with fewer than 3 outputs there), ``alpha_gammie`` = 4 / (9 gamma
-(gamma-1) beta), and whether the verdict can be trusted: ``resolved`` (H spans at least
+(gamma-1) beta), the cooling actually done in the band (``cooling_fraction``, ``beta_eff``,
+``alpha_cooling``, ``floor_mass_fraction``; ``cooling_limited`` and a note when a floor
+withheld more than 3 %), when the disc became gravito-turbulent (``t_turbulent``) and whether
+the first fragment formed before that (``fragment_in_transient``), and whether the verdict
+can be trusted: ``resolved`` (H spans at least
 ``min_cells_per_h`` cells where Q < ``q_active``) and ``tracking_resolved`` (the bound
 candidates were looked at often enough to be followed), each with a note when not. The
 detector and tracker run at every snapshot and ``detect_per_orbit`` times per outer orbit
@@ -78,9 +85,25 @@ PHYSICS = ("point_mass", "self_gravity", "forces", "artificial_viscosity", "comp
            "beta_cooling", "transport_r", "orbital_advection")
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true"}
 SOLVERS = ("zeus",)
-ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "clump_contour", "clump_min_cells",
-                 "clump_match_radius", "bound_orbits", "stop_on_fragment", "min_cells_per_h",
-                 "max_track_orbits")
+ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "clump_bound_threshold",
+                 "clump_contour", "clump_min_cells", "clump_match_radius", "bound_orbits",
+                 "stop_on_fragment", "min_cells_per_h", "max_track_orbits")
+DEPARTURES = {
+    "beta_cooling.floor": "cooling stops at this fraction of the initial temperature inside "
+                          "floor_rmax (MB12: pure beta cooling everywhere); at Q >= 4.2 there, "
+                          "that disc is stable either way",
+    "beta_cooling.floor_rmax": "the floor acts only inside the alpha band's inner edge: the band "
+                               "cools by pure beta cooling (cooling_fraction reports it)",
+    "beta_cooling.floor_outer": "beyond floor_rmax cooling stops at this fraction only: the "
+                                "voids a collapsing clump empties, where round-off would turn e "
+                                "negative",
+    "grid.nr": "a log grid of res cells (MB12: SPH particles); `resolved` says where H spans too "
+               "few cells",
+    "self_gravity.eps_h": "Plummer softening eps_h h r, h following the disc (SPH: adaptive)",
+    "artificial_viscosity.q": "von Neumann-Richtmyer viscosity (SPH: alpha/beta viscosity)",
+    "boundary.inner": "open edges (MB12: an accretion radius)",
+    "run.dt_floor": "a collapsing clump ends the run with a final snapshot",
+}
 TABLE_COLUMNS = ("fragmented", "resolved", "tracking_resolved", "t_fragment", "n_clumps",
                  "alpha_mean")
 
@@ -109,8 +132,13 @@ class Params:
                            lo=0.0, lo_open=True)
     band_lo: float = param(2.0, "inner radius of the alpha band", unit="r0", lo=0.0)
     band_hi: float = param(20.0, "outer radius of the alpha band", unit="r0", lo=0.0)
-    clump_threshold: float = param(10.0, "fragment candidates: Sigma above this times the ring "
-                                   "mean", lo=1.0, lo_open=True)
+    clump_threshold: float = param(10.0, "fragment candidates: local maxima of Sigma above "
+                                   "this times their ring's azimuthal median", lo=1.0,
+                                   lo_open=True)
+    clump_bound_threshold: float = param(5.0, "weaker local maxima, above this times the "
+                                         "ring median, are kept when bound (an extended cold "
+                                         "clump); at most clump_threshold", lo=1.0,
+                                         lo_open=True)
     clump_contour: float = param(0.5, "a candidate's region grows down to this fraction of "
                                  "its peak Sigma (or its ring mean, if higher): the mass "
                                  "reported is the mass inside it", lo=0.0, lo_open=True,
@@ -126,10 +154,10 @@ class Params:
     min_cells_per_h: float = param(4.0, "the verdict is marked unresolved if the scale height "
                                    "H = c_s/Omega_K spans fewer radial cells than this where "
                                    "the disc is unstable (Q < q_active)", lo=0.0)
-    detect_per_orbit: float = param(40.0, "run the fragment detector and tracker this many "
+    detect_per_orbit: float = param(150.0, "run the fragment detector and tracker this many "
                                     "times per outer orbit between snapshots (0: at snapshots "
-                                    "only); 40 keeps clumps at r >= 5 within the tracker's reach",
-                                    lo=0.0)
+                                    "only); 150 keeps clumps at r >= 2 (the alpha band) within "
+                                    "the tracker's reach", lo=0.0)
     max_track_orbits: float = param(0.3, "the tracker can follow a clump between outputs at "
                                     "most this many local orbits apart; bound candidates seen "
                                     "at a coarser cadence mark the verdict", lo=0.0,
@@ -196,10 +224,14 @@ def DEFAULTS(params):
             "run.dt_floor": 1e-3,
             # the heating budget of the history: the AV and compression counters
             "artificial_viscosity.budget": True, "compression_work.budget": True,
-            # the softening follows the cooling disc's aspect ratio (docs/self_gravity.md),
-            # and a temperature floor keeps the stable inner disc (Q >> 1) from cooling to
-            # nothing (docs/fragmentation.md)
-            "self_gravity.adapt_every": 20, "beta_cooling.floor": 0.1}
+            # the softening follows the cooling disc's aspect ratio (docs/self_gravity.md);
+            # a temperature floor keeps the stable inner disc, inside the alpha band, from
+            # cooling to nothing; beyond it the disc cools by pure beta cooling, as in MB12,
+            # down to 1e-6 of its initial temperature (round-off protection in the voids a
+            # collapsing clump empties, where e would otherwise turn negative; docs/
+            # fragmentation.md measures what it withholds)
+            "self_gravity.adapt_every": 20, "beta_cooling.floor": 0.1,
+            "beta_cooling.floor_rmax": params.band_lo, "beta_cooling.floor_outer": 1e-6}
 
 
 def validate(cfg):
@@ -219,6 +251,9 @@ def validate(cfg):
     if not math.isclose(cfg.point_mass.gm, p.m_star, rel_tol=1e-12):
         raise ConfigError("problem fragmentation: set fragmentation.m_star instead of "
                           "point_mass.gm")
+    if p.clump_bound_threshold > p.clump_threshold:
+        raise ConfigError(f"fragmentation.clump_bound_threshold={p.clump_bound_threshold:g} "
+                          f"must not exceed clump_threshold={p.clump_threshold:g}")
     if p.band_hi <= p.band_lo:
         raise ConfigError(f"fragmentation.band_hi={p.band_hi:g} must exceed band_lo="
                           f"{p.band_lo:g}")

@@ -56,7 +56,7 @@ def test_kernel_matches_numpy(mode, parallel):
     total = kern(s["vphi"], s["sigma"], g.r_c, np.sqrt(1.0 / g.r_c ** 3), inv_beta,
                  np.zeros(g.n), g.vol_c, g.dphi, g.omega_frame,
                  {"keplerian": 0, "mean": 1, "local": 2}[mode], f, dt, g.i0, g.i1, s["e"],
-                 s["e_cooled"])
+                 s["e_cooled"], np.zeros((1, 1)))
     om = _numpy_omega(g, s["vphi"], mode, g.omega_frame)
     want = e0 * np.exp(-dt * f * om * inv_beta[:, None])
     a = g.active
@@ -142,10 +142,40 @@ def test_floor_stops_cooling_and_never_heats():
     spec = rng.uniform(0.2, 0.8, g.n)
     s["e"][g.i0 + 2, 3] = 0.1 * spec[g.i0 + 2] * s["sigma"][g.i0 + 2, 3]    # below the floor
     e0 = s["e"].copy()
+    e_floor = np.zeros_like(e0)
     K.beta_cool(s["vphi"], s["sigma"], g.r_c, np.sqrt(1.0 / g.r_c ** 3), np.full(g.n, 10.0),
-                spec, g.vol_c, g.dphi, 0.0, 0, 1.0, 50.0, g.i0, g.i1, s["e"], s["e_cooled"])
+                spec, g.vol_c, g.dphi, 0.0, 0, 1.0, 50.0, g.i0, g.i1, s["e"], s["e_cooled"],
+                e_floor)
     a = g.active
     want = np.maximum(e0 * 0.0, np.minimum(e0, spec[:, None] * s["sigma"]))     # 500 e-folds
     np.testing.assert_allclose(s["e"][a], np.maximum(want[a], 0.0), rtol=1e-14)
     assert s["e"][g.i0 + 2, 3] == e0[g.i0 + 2, 3]
+    # what the floor held back is the nominal cooling less the cooling done: e_cooled +
+    # e_floor is e0 (1 - exp(-dt Omega / beta)), cell by cell, to round-off (the kernel takes
+    # 1/beta = 10 here, dt = 50)
+    nominal = -e0 * np.expm1(-50.0 * 10.0 * np.sqrt(1.0 / g.r_c ** 3)[:, None])
+    np.testing.assert_allclose((s["e_cooled"] + e_floor)[a], nominal[a], rtol=1e-12,
+                               atol=1e-15 * np.abs(e0).max())
+    assert np.all(e_floor[a] >= 0) and e_floor[a].max() > 0
     np.testing.assert_allclose(s["e_cooled"][a], (e0 - s["e"])[a], rtol=1e-12, atol=1e-300)
+
+
+def test_floor_profiles():
+    """The floor of e/Sigma per ring: the fraction floor of the initial ring mean, inside
+    floor_rmax only when that is set; the irradiation floor cs_irr^2 (r/r0)^-irr_slope /
+    (gamma - 1); the larger of the two where both act."""
+    from gridisc.physics.beta_cooling import Params, floor_specific_energy
+    r = np.geomspace(0.5, 8.0, 9)
+    e0 = np.outer(r ** -0.5, np.ones(4)) * 2.0          # e/Sigma = 2 r^-1/2 with Sigma = 1
+    s0 = np.ones_like(e0)
+    gamma = 5 / 3
+    frac = floor_specific_energy(Params(floor=0.1), r, e0, s0, gamma)
+    np.testing.assert_allclose(frac, 0.2 * r ** -0.5, rtol=1e-14)
+    inner = floor_specific_energy(Params(floor=0.1, floor_rmax=2.0), r, e0, s0, gamma)
+    np.testing.assert_allclose(inner, np.where(r <= 2.0, 0.2 * r ** -0.5, 0.0), rtol=1e-14)
+    irr = floor_specific_energy(Params(cs_irr=0.05, irr_slope=0.5), r, e0, s0, gamma)
+    np.testing.assert_allclose(irr, 0.05 ** 2 * r ** -0.5 / (gamma - 1), rtol=1e-14)
+    both = floor_specific_energy(Params(floor=0.1, floor_rmax=2.0, cs_irr=0.05), r, e0, s0,
+                                 gamma)
+    np.testing.assert_allclose(both, np.maximum(inner, irr), rtol=1e-14)
+    assert not floor_specific_energy(Params(), r, e0, s0, gamma).any()

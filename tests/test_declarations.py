@@ -46,7 +46,7 @@ from gridisc.scene.loader import available, get
 
 STEPS = 4
 #: hooks that take the State first and may write (apply, refresh_outputs), or only read
-WRITING_HOOKS = ("apply", "refresh_outputs")
+WRITING_HOOKS = ("apply", "refresh_outputs", "before_history")
 READING_HOOKS = ("inv_dt2_rows", "max_dt", "shift_velocity")
 
 
@@ -286,6 +286,10 @@ PARAMETERS = [
     ["problem=fragmentation", "beta_cooling.omega=mean", "beta_cooling.floor=0"],
     ["problem=fragmentation", "beta_cooling.omega=local", "beta_cooling.ramp=1"],
     ["problem=fragmentation", "self_gravity.mode=axisymmetric", "indirect=true"],
+    # a floor that binds in the first steps (fast cooling, a floor at every radius and an
+    # irradiation floor): e_floor is written
+    ["problem=fragmentation", "beta=0.001", "beta_cooling.floor=0.9",
+     "beta_cooling.floor_rmax=0", "beta_cooling.cs_irr=0.01"],
 ]
 
 
@@ -314,6 +318,7 @@ def _step(s):
         s.advance(dt, k)
         t += dt
     s.refresh_outputs(True)
+    s.diagnostics()                     # a history row: the operators' before_history first
 
 
 def guarded_run(words, tmp, seen: Seen, before_guard=None):
@@ -386,6 +391,7 @@ def test_declarations_name_fields():
         assert created <= set(cls.writes), f"{name} creates {created - set(cls.writes)} " \
                                            f"but does not declare writing them"
         assert set(cls.writes_on_outputs) <= set(cls.writes), name
+        assert set(cls.writes_in_history) <= set(cls.writes), name
 
 
 @pytest.mark.parametrize("ident", IDS)

@@ -51,7 +51,8 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
     st, a, rng = sol.state, g.active, np.random.default_rng(5)
     st["vr"][...] = 0.05 * rng.standard_normal(st["vr"].shape)
     st["vphi"][...] *= 1.0 + 0.05 * rng.standard_normal(st["vphi"].shape)
-    sol.refresh_outputs(False)                     # g_sg_r, g_sg_phi of this Sigma
+    for op in sol.operators:                       # what a history row does first:
+        op.before_history(st)                      # the centred field of this Sigma
     p, gamma = cfg.fragmentation, cfg.eos.gamma
     from gridisc.analysis.fragmentation import ring_history
     numba.set_num_threads(1)
@@ -62,8 +63,10 @@ def test_ring_history_equals_the_numpy_diagnostics(tmp_path):
         numba.set_num_threads(1)
     sigma, e = st["sigma"][a], st["e"][a]
     vr_c, vphi_c = cell_centred(st["vr"][g.i0:g.i1 + 1], st["vphi"][a])
-    gr_c, gp_c = cell_centred(st["g_sg_r"][g.i0:g.i1 + 1], st["g_sg_phi"][a])
-    a_re, a_gr = alpha_profiles(g.r_c_active, sigma, e, vr_c, vphi_c, gr_c, gp_c, gamma, p.m_star)
+    field = next(op for op in sol.operators if op.name == "self_gravity").field
+    gr_c, gp_c = field.compute_centres(st["sigma"])        # what the snapshots' profiles use
+    a_re, a_gr = alpha_profiles(g.r_c_active, sigma, e, vr_c, vphi_c, gr_c, gp_c, gamma,
+                                p.m_star)
     area = g.vol_c[a] * 2.0 * math.pi
     ref = (float(np.min(toomre_q_rings(g.r_c_active, sigma, e, gamma, p.m_star))),
            sigma_contrast(sigma),
@@ -233,14 +236,17 @@ def test_detector_thresholds_are_scene_keys(tmp_path):
     from gridisc.scene.loader import get
     mod = get("fragmentation").module
     cfg = _cfg(tmp_path, "res=16", "clump_threshold=20", "clump_contour=0.1",
-               "clump_min_cells=9", "clump_match_radius=3", "bound_orbits=2")
+               "clump_min_cells=9", "clump_match_radius=3", "bound_orbits=2",
+               "clump_bound_threshold=5")
     from gridisc.analysis.fragmentation import detector_params
     d = detector_params(cfg.fragmentation)
-    assert (d.threshold, d.contour, d.min_cells, d.match_radius, d.bound_orbits) == \
-        (20.0, 0.1, 9, 3.0, 2.0)
-    with pytest.raises(ConfigError) as exc:
-        _cfg(tmp_path, "res=16", "clump_contour=1")
-    assert "clump_contour" in str(exc.value) and "\n" not in str(exc.value)
+    assert (d.threshold, d.contour, d.min_cells, d.match_radius, d.bound_orbits,
+            d.bound_threshold) == (20.0, 0.1, 9, 3.0, 2.0, 5.0)
+    for bad, key in (("clump_contour=1", "clump_contour"),
+                     ("clump_bound_threshold=11", "clump_bound_threshold")):
+        with pytest.raises(ConfigError) as exc:
+            _cfg(tmp_path, "res=16", bad)
+        assert key in str(exc.value) and "\n" not in str(exc.value)
 
 
 def _long(run, beta, orbits, res, name, *extra):
@@ -366,7 +372,7 @@ def test_sparse_outputs_with_bound_candidates_mark_the_verdict(run, monkeypatch)
 
 
 def test_detector_between_snapshots_confirms_and_stops(run, monkeypatch):
-    """With the default cadence (40 looks per outer orbit between the 4 snapshots) the same
+    """With the default cadence (150 looks per outer orbit between the 4 snapshots) the same
     clump is followed, confirmed after one local orbit at r = 8 (142 code units), and
     stop_on_fragment ends the run there with a final snapshot; a restart from a snapshot
     before the confirmation reaches the same verdict at the same time."""
@@ -378,8 +384,117 @@ def test_detector_between_snapshots_confirms_and_stops(run, monkeypatch):
     orbit8 = 2 * math.pi * 8.0 ** 1.5
     assert res["fragmented"] and res["tracking_resolved"] is True
     assert res["t_fragment"] == 0.0                # first seen bound (at the first output)
-    # confirmed, and stopped, at the first look one local orbit later (looks: every 19.6)
-    assert orbit8 <= s["t"] < orbit8 + 785.398 / 40 + 1e-9
+    # confirmed, and stopped, at the first look one local orbit later (looks: every 5.2)
+    assert orbit8 <= s["t"] < orbit8 + 785.398 / 150 + 1e-9
     assert sim.stopped_early and "stop_on_fragment" in sim.stopped_early
     part, _ = run(*words, f"restart={s['snapshots'][0]}", name="part")
     assert part["results"]["t_fragment"] == res["t_fragment"]
+
+
+def test_cooling_verdict_from_the_counters():
+    """The cooling done against the nominal beta cooling, from the band totals of e_cooled
+    and e_floor at the outputs of the settled interval (t >= 50 here)."""
+    from gridisc.analysis.fragmentation import cooling_verdict
+    gamma, beta = 5 / 3, 3.0
+    # rows [t, cooled, withheld, floor mass fraction]: over t = 50..100, 6 units done and
+    # 2 withheld: 75 % of the nominal cooling, beta_eff = 4
+    memo = {"cooling": [[0.0, 0.0, 0.0, 0.0], [50.0, 4.0, 1.0, 0.2], [75.0, 7.0, 2.0, 0.3],
+                        [100.0, 10.0, 3.0, 0.4]]}
+    v = cooling_verdict(memo, 50.0, 100.0, beta, gamma)
+    assert v["cooling_fraction"] == pytest.approx(0.75, rel=1e-14)
+    assert v["beta_eff"] == pytest.approx(4.0, rel=1e-14)
+    assert v["alpha_cooling"] == pytest.approx(4 / (9 * gamma * (gamma - 1) * 4.0), rel=1e-14)
+    assert v["floor_mass_fraction"] == pytest.approx(0.3, rel=1e-14)
+    assert v["cooling_limited"] is True and "withheld 25%" in v["cooling_note"]
+    # nothing withheld: the nominal beta, no note
+    free = {"cooling": [[50.0, 4.0, 0.0, 0.0], [100.0, 10.0, 0.0, 0.0]]}
+    v = cooling_verdict(free, 50.0, 100.0, beta, gamma)
+    assert v["cooling_fraction"] == 1.0 and v["beta_eff"] == beta and not v["cooling_limited"]
+    assert "cooling_note" not in v
+
+
+def test_transient_verdict():
+    """t_turbulent is the first output whose band alpha reaches alpha_cooling / 2; a fragment
+    confirmed before it formed in the switch-on transient."""
+    from gridisc.analysis.fragmentation import _transient_verdict
+    series = np.array([[0.0, 0.0, 0.0, 3.0, 1.0], [10.0, 0.01, 0.01, 1.5, 1.2],
+                       [20.0, 0.03, 0.04, 1.1, 2.0], [30.0, 0.05, 0.05, 1.0, 3.0]])
+    v = _transient_verdict(series, 0.13, 15.0, True, 10.0)
+    assert v["t_turbulent"] == 20.0 and v["t_turbulent_orbits"] == 2.0
+    assert v["fragment_in_transient"] is True and "switch-on" in v["transient_note"]
+    v = _transient_verdict(series, 0.13, 25.0, True, 10.0)
+    assert v["fragment_in_transient"] is False and "transient_note" not in v
+    assert _transient_verdict(series, 0.13, None, False, 10.0)["fragment_in_transient"] is None
+    assert _transient_verdict(series[:2], 0.13, 5.0, True, 10.0)["t_turbulent"] is None
+
+
+def test_a_floor_that_binds_in_the_band_says_so(run):
+    """The old default (a floor of 0.1 at every radius) withholds most of the cooling in the
+    alpha band of a cooled disc: the verdict says so in one line. The default keeps the floor
+    inside band_lo, and the band then cools by the nominal beta cooling to round-off."""
+    words = ("problem=fragmentation", "res=16", "orbits=0.5", "outputs=8", "beta=1",
+             "detect_per_orbit=0")
+    s, sim = run(*words, "beta_cooling.floor_rmax=0", name="everywhere")
+    r = s["results"]
+    assert r["cooling_limited"] is True and r["cooling_fraction"] < 0.97
+    assert r["beta_eff"] == pytest.approx(1.0 / r["cooling_fraction"], rel=1e-12)
+    assert "floor withheld" in r["cooling_note"] and r["floor_mass_fraction"] > 0
+    assert "e_floor" in sim.solver.state                 # declared with a floor only
+    s, sim = run(*words, name="default")
+    r = s["results"]
+    assert sim.cfg.beta_cooling.floor_rmax == sim.cfg.fragmentation.band_lo
+    # the band is outside the 0.1 floor: there only floor_outer = 1e-6 of the initial
+    # temperature acts, in the rings that cool without gravito-turbulent heating (res 16
+    # resolves none), and withholds a few 1e-4 of the cooling
+    assert 0.999 < r["cooling_fraction"] <= 1.0 and not r["cooling_limited"]
+    assert r["beta_eff"] == pytest.approx(1.0, rel=1e-3)
+    s, sim = run(*words, "beta_cooling.floor=0", "beta_cooling.floor_outer=0", name="none")
+    assert "e_floor" not in sim.solver.state and s["results"]["cooling_fraction"] == 1.0
+
+
+def test_history_and_snapshot_alpha_grav_are_one(run):
+    """The history's alpha_grav at an output time is the band mean of that snapshot's
+    alpha_grav profile: one definition (the field at the cell centres, of the output's own
+    Sigma), to round-off."""
+    import gridisc
+    from gridisc.analysis.disc_diagnostics import band_mean
+    s, sim = run("problem=fragmentation", "res=32", "orbits=0.5", "outputs=8", "beta=3",
+                 "noise=0.1", "io.history_every=1", "detect_per_orbit=0")
+    import csv
+    from pathlib import Path
+    with open(Path(s["outdir"]) / "history.csv") as f:
+        table = list(csv.DictReader(f))
+    p = sim.cfg.fragmentation
+    checked = 0
+    for snap_path in sorted((Path(s["outdir"]) / "snapshots").glob("snap_*.h5"))[1:]:
+        snap = gridisc.load(snap_path)
+        row = next((r for r in table if float(r["t"]) == snap.time), None)
+        if row is None:
+            continue
+        r_c, r_f = snap.grid["r_centres"], snap.grid["r_faces"]
+        area = 0.5 * (r_f[1:] ** 2 - r_f[:-1] ** 2) * 2.0 * math.pi
+        want = band_mean(r_c, area, snap["sigma"], snap.profiles["alpha_grav"], p.band_lo,
+                         p.band_hi)
+        assert abs(want) > 0
+        # the two sum the same products in different orders (a kernel's ring loop, numpy's
+        # pairwise mean) over terms of both signs: 1e-10 of the magnitude
+        assert float(row["alpha_grav"]) == pytest.approx(want, rel=1e-10)
+        checked += 1
+    assert checked >= 3
+
+
+def test_describe_lists_every_departure_from_mb12(capsys):
+    """describe problem=fragmentation names each default that is not MB12's, with its value:
+    every key of the scene's DEPARTURES is a key of its resolved configuration, and the
+    floor's keys (the departure that changed the answer) are among them."""
+    from gridisc.cli.main import main
+    from gridisc.scene.loader import get
+    dep = get("fragmentation").departures
+    floor_keys = {"beta_cooling.floor", "beta_cooling.floor_rmax", "beta_cooling.floor_outer"}
+    assert floor_keys <= set(dep)
+    assert main(["describe", "problem=fragmentation"]) == 0
+    out = capsys.readouterr().out
+    cfg = resolve(parse_argv(["problem=fragmentation"]))
+    for key in dep:
+        sec, name = key.split(".")
+        assert f"  {key} = {getattr(cfg.get(sec), name)!r}: " in out, key

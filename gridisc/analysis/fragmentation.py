@@ -46,9 +46,9 @@ def ring_history(grid, state, eos, params):
                                                    toomre_q_means)
     from gridisc.kernels.diagnostics import ring_stats
     out = np.empty((5, grid.n))
-    g_phi = state.get("g_sg_phi")          # 0 on a 1D grid (absent without self-gravity)
+    g_phi = state.get("g_sg_phi_c")        # 0 on a 1D grid (absent without self-gravity)
     has_g = g_phi is not None
-    g_r = state["g_sg_r"] if has_g else state["sigma"]
+    g_r = state["g_sg_r_c"] if has_g else state["sigma"]
     ring_stats(state["sigma"], state["e"], state["vr"], state["vphi"], g_r,
                g_phi if has_g else state["sigma"], has_g, grid.i0, grid.i1, out)
     s, e_mean, s_max, t_reyn, gg = out[:, grid.i0:grid.i1]
@@ -86,8 +86,10 @@ HISTORY_UNITS = {
 
 def detector_params(params):
     from gridisc.analysis.fragments import DetectorParams
-    return DetectorParams(threshold=params.clump_threshold, contour=params.clump_contour,
-                          min_cells=params.clump_min_cells, bound_orbits=params.bound_orbits,
+    return DetectorParams(threshold=params.clump_threshold,
+                          bound_threshold=params.clump_bound_threshold,
+                          contour=params.clump_contour, min_cells=params.clump_min_cells,
+                          bound_orbits=params.bound_orbits,
                           match_radius=params.clump_match_radius)
 
 
@@ -114,10 +116,104 @@ def output_diagnostics(sol, params, memo, t_orbit):
            float(np.min(q)), sigma_contrast(sol.sigma)]
     memo.setdefault("series", []).append(row)
     memo.setdefault("resolution", []).append([sol.t, *_cells_per_h(sol, e, q, params)])
+    cooling = _cooling_row(sol, e, params)
+    if cooling is not None:
+        memo.setdefault("cooling", []).append(cooling)
     profiles = {"sigma_mean": sol.sigma.mean(axis=1), "q": q, "alpha_reyn": a_re,
                 "alpha_grav": a_gr}
     _track(sol, params, memo, e, eps_hat, t_orbit)
     return profiles
+
+
+def _cooling_row(sol, e, params):
+    """[t, cooled, withheld, floor mass fraction] of the alpha band at this output: the band
+    totals of beta_cooling's cell counters e_cooled and e_floor (energy, sum x vol dphi) and
+    the fraction of the band's mass in cells at a temperature floor (e <= the floor's e/Sigma
+    times Sigma, to 1e-9); None without beta cooling."""
+    from gridisc.physics.beta_cooling import floor_specific_energy, has_floor
+    cf = sol.cell_fields
+    if "e_cooled" not in cf:
+        return None
+    nphi = sol.sigma.shape[1]
+    vol = 0.5 * (sol.r_f[1:] ** 2 - sol.r_f[:-1] ** 2) * (2.0 * math.pi / nphi)
+    band = (sol.r >= params.band_lo) & (sol.r <= params.band_hi)
+    cooled = float(np.sum(cf["e_cooled"][band] * vol[band, None]))
+    held = float(np.sum(cf["e_floor"][band] * vol[band, None])) if "e_floor" in cf else 0.0
+    p = sol.config.beta_cooling
+    frac = 0.0
+    if has_floor(p) and sol.initial is not None:
+        ini = sol.initial
+        spec = floor_specific_energy(p, sol.r, ini.p / (sol.gamma - 1.0), ini.sigma, sol.gamma)
+        at = e[band] <= (1.0 + 1e-9) * spec[band, None] * sol.sigma[band]
+        m = sol.sigma[band] * vol[band, None]
+        frac = float(np.sum(m[at]) / np.sum(m))
+    return [sol.t, cooled, held, frac]
+
+
+#: the cooling done may fall short of the nominal beta cooling by this much before the
+#: verdict says so: the floors are the only limiter, and 3 % is within the settled alpha's
+#: own scatter (a shortfall above it changes which beta the run measures)
+COOLING_SHORTFALL = 0.03
+#: quasi-steady needs alpha_mean within this factor of the alpha the cooling done implies:
+#: Gammie's balance holds for the resolved stress; at 2-4 cells per H the stresses measured
+#: were 0.5-0.9 of it (docs/fragmentation.md), a run further off is not in thermal balance
+QUASI_STEADY_ALPHA_FACTOR = 2.0
+
+
+def cooling_verdict(memo, t_settle, t_end, beta, gamma):
+    """The cooling actually done in the alpha band over the settled interval, against the
+    nominal beta cooling (done + what a floor withheld): its fraction, the effective beta
+    (beta / fraction), Gammie's alpha for that cooling (alpha_cooling) and the mean mass
+    fraction of the band at a floor. Empty without cooling rows."""
+    rows = np.array(memo.get("cooling", []), dtype=float).reshape(-1, 4)
+    sel = (rows[:, 0] >= t_settle) & (rows[:, 0] <= t_end) if len(rows) else []
+    rows = rows[sel] if len(rows) else rows
+    gammie = 4.0 / (9.0 * gamma * (gamma - 1.0) * beta)
+    if len(rows) < 2:
+        return {"alpha_cooling": gammie, "beta_eff": None, "cooling_fraction": None,
+                "floor_mass_fraction": None}
+    done = rows[-1, 1] - rows[0, 1]
+    nominal = done + (rows[-1, 2] - rows[0, 2])
+    fraction = done / nominal if nominal > 0 else float("nan")
+    beta_eff = beta / fraction if fraction > 0 else float("inf")
+    out = {"cooling_fraction": float(fraction), "beta_eff": float(beta_eff),
+           "alpha_cooling": 4.0 / (9.0 * gamma * (gamma - 1.0) * beta_eff),
+           "floor_mass_fraction": float(np.mean(rows[:, 3]))}
+    if fraction < 1.0 - COOLING_SHORTFALL:
+        out["cooling_limited"] = True
+        out["cooling_note"] = (f"a temperature floor withheld {1.0 - fraction:.0%} of the "
+                               f"nominal beta cooling in the alpha band (effective beta "
+                               f"{beta_eff:.3g} for beta = {beta:g}; "
+                               f"{out['floor_mass_fraction']:.0%} of its mass at the floor): "
+                               f"this is not the pure beta-cooled disc, and alpha is judged "
+                               f"against alpha_cooling")
+    else:
+        out["cooling_limited"] = False
+    return out
+
+
+def _transient_verdict(series, alpha_cooling, t_frag, fragmented, t_orbit):
+    """When the disc first became gravito-turbulent, t_turbulent: the first output at which
+    the band's alpha (Reynolds + gravitational) reached alpha_cooling /
+    QUASI_STEADY_ALPHA_FACTOR, the stress the cooling calls for (None: never). A fragment
+    confirmed before then formed in the laminar-to-turbulent switch-on, whose sharp front can
+    seed fragments that a disc already in gravito-turbulence would not form (Paardekooper,
+    Baruteau & Meru 2011): ``fragment_in_transient`` says so, with a note."""
+    alpha = series[:, 1] + series[:, 2] if len(series) else np.array([])
+    hot = np.nonzero(alpha >= alpha_cooling / QUASI_STEADY_ALPHA_FACTOR)[0]
+    t_turb = float(series[hot[0], 0]) if len(hot) else None
+    out = {"t_turbulent": t_turb,
+           "t_turbulent_orbits": None if t_turb is None else t_turb / t_orbit,
+           "fragment_in_transient": None}
+    if fragmented and t_frag is not None:
+        early = t_turb is None or t_frag < t_turb
+        out["fragment_in_transient"] = bool(early)
+        if early:
+            out["transient_note"] = ("the first fragment formed before the disc became "
+                                     "gravito-turbulent (the switch-on transient): restart a "
+                                     "relaxed turbulent state, or ramp the cooling "
+                                     "(beta_cooling.ramp), before counting it")
+    return out
 
 
 def track_between_outputs(sol, params, memo, t_orbit):
@@ -203,15 +299,20 @@ def verdict(sol, params, memo, t_orbit):
     alpha = series[sel, 1] + series[sel, 2] if len(series) else np.array([])
     # fewer than 3 outputs in the settled interval: not enough data for a mean (NaN)
     alpha_mean = float(np.mean(alpha)) if len(alpha) >= 3 else float("nan")
-    quasi = bool(not fragmented and not collapsed and len(alpha) >= 3 and alpha_mean > 0
-                 and np.std(alpha) < 0.5 * alpha_mean)
     cooling = sol.config.beta_cooling
     beta = cooling.beta
+    cool = cooling_verdict(memo, t_settle, t_end, beta, sol.gamma)
+    ratio = alpha_mean / cool["alpha_cooling"]
+    quasi = bool(not fragmented and not collapsed and len(alpha) >= 3 and alpha_mean > 0
+                 and np.std(alpha) < 0.5 * alpha_mean
+                 and 1.0 / QUASI_STEADY_ALPHA_FACTOR <= ratio <= QUASI_STEADY_ALPHA_FACTOR)
     out = {"fragmented": fragmented, "t_fragment": t_frag,
            "t_fragment_orbits": None if t_frag is None else t_frag / t_orbit,
            "clumps": clumps, "n_clumps": len(clumps), "collapsed": collapsed,
            "quasi_steady": quasi, "alpha_mean": alpha_mean, "n_settled_outputs": int(len(alpha)),
-           "alpha_gammie": 4.0 / (9.0 * sol.gamma * (sol.gamma - 1.0) * beta)}
+           "alpha_gammie": 4.0 / (9.0 * sol.gamma * (sol.gamma - 1.0) * beta),
+           **cool, "alpha_over_cooling": float(ratio)}
+    out.update(_transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented, t_orbit))
     if cooling.beta_slope != 0.0:
         out["alpha_gammie_note"] = "beta varies with r: alpha_gammie uses beta at r0"
     out.update(_resolution_verdict(memo, params, fragmented))

@@ -119,7 +119,8 @@ class _SceneTimer:
         def have(names):
             return len(set(names) & set(state))
         self.traffic = {op.name: fields * (have(op.reads) + have(op.writes)
-                                           - have(op.writes_on_outputs)) for op in ops}
+                                           - have(op.writes_on_outputs)
+                                           - have(op.writes_in_history)) for op in ops}
         self.output_traffic = {op.name: fields * have(op.writes_on_outputs) for op in ops}
         self.traffic["timestep"] = 4 * fields
         self._due = False

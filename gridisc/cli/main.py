@@ -200,8 +200,17 @@ def _describe(argv: list[str]) -> int:
     from gridisc.config.convert import parse_argv
     from gridisc.config.describe import describe
     from gridisc.config.layers import resolve
+    from gridisc.scene.loader import get
     cfg = resolve(parse_argv(argv))
     print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}\n")
+    departures = get(cfg.problem).departures
+    if departures:
+        print("defaults that depart from the published setup this scene reproduces:")
+        for key, why in departures.items():
+            sec, _, name = key.partition(".")
+            value = getattr(cfg.get(sec), name, "?") if cfg.get(sec) is not None else "?"
+            print(f"  {key} = {value!r}: {why}")
+        print()
     print(describe(cfg))
     return 0
 

@@ -24,6 +24,9 @@ class Solution:
     initial: "Solution | None" = None       # the same at t = 0
     config: Any = None                      # the run's resolved configuration
     attrs: dict = dataclasses.field(default_factory=dict)   # the operators' snapshot_attrs
+    # the operators' saved cell-centred fields (e.g. beta_cooling's e_cooled), active cells,
+    # as read-only views of the state (valid while the hook runs)
+    cell_fields: dict = dataclasses.field(default_factory=dict)
 
     @property
     def dr(self) -> np.ndarray:

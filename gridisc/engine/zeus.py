@@ -224,10 +224,23 @@ class ZeusSolver:
                         p=self.eos.pressure(s["e"][a]), vr=vr_c, vphi=vphi_c,
                         gamma=self.eos.gamma, geometry=g.geometry,
                         vr_faces=vr[g.i0:g.i1].copy(), initial=getattr(self, "initial", None),
-                        gm=self.gm, config=self.cfg, attrs=self.snapshot_attrs())
+                        gm=self.gm, config=self.cfg, attrs=self.snapshot_attrs(),
+                        cell_fields=self._cell_fields())
+
+    def _cell_fields(self) -> dict[str, np.ndarray]:
+        """The operators' saved cell-centred fields on the active cells, read-only views."""
+        s, a, out = self.state, self.grid.active, {}
+        for k in s.saved:
+            if k not in FIELDS and s.specs[k].centring == "cell":
+                v = s[k][a]
+                v.setflags(write=False)
+                out[k] = v
+        return out
 
     def diagnostics(self) -> dict[str, float]:
         g, s = self.grid, self.state
+        for op in self.operators:
+            op.before_history(s)
         has_vphi = "vphi" in s
         vphi = s["vphi"] if has_vphi else s["sigma"]
         row_integrals(s["sigma"], s["e"], s["vr"], vphi, has_vphi, g.vol_c, g.dphi, g.r_c,

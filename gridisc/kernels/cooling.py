@@ -15,12 +15,15 @@ KEPLERIAN, MEAN, LOCAL = 0, 1, 2
 
 
 def _beta_cool(vphi, sigma, r_c, omega_k, inv_beta, spec_floor, vol_c, dphi, omega_frame, mode,
-               ramp, dt, i0, i1, e, e_cooled):
+               ramp, dt, i0, i1, e, e_cooled, e_floor):
     """e <- e exp(-dt ramp |Omega| / beta_i) in every active cell, but not below the floor
     e_f = spec_floor_i sigma (a specific energy per ring; 0: none; cooling never heats, so a
     cell already below it keeps its e); returns the energy removed, sum of de vol_c dphi.
     ``de = -e expm1(-x)`` (accurate for small x) is also added to the per-cell counter
-    ``e_cooled`` (energy per area). Omega by ``mode``:
+    ``e_cooled`` (energy per area). Where the floor binds, the cooling it withholds,
+    -e expm1(-x) - de >= 0, is added to ``e_floor`` (energy per area; so e_cooled + e_floor is
+    the nominal beta cooling, and e_floor is touched only where a floor binds: with
+    spec_floor = 0 it is never indexed, and a (1, 1) placeholder serves). Omega by ``mode``:
     KEPLERIAN ``omega_k[i]``; MEAN (<vphi>_phi + omega_frame r_c) / r_c per ring; LOCAL
     ((vphi_j + vphi_j+1)/2 + omega_frame r_c) / r_c, the cell's own (inertial) rotation."""
     nphi = e.shape[1]
@@ -45,7 +48,9 @@ def _beta_cool(vphi, sigma, r_c, omega_k, inv_beta, spec_floor, vol_c, dphi, ome
             de = -e[i, j] * em
             ef = spec_floor[i] * sigma[i, j]
             if e[i, j] - de < ef:
-                de = e[i, j] - ef if e[i, j] > ef else 0.0
+                held = e[i, j] - ef if e[i, j] > ef else 0.0
+                e_floor[i, j] += de - held
+                de = held
             e[i, j] -= de
             e_cooled[i, j] += de
             ring += de

@@ -48,15 +48,16 @@ def row_integrals(sigma, e, vr, vphi, has_vphi, vol_c, dphi, r_c, omega, i0, i1,
 def ring_stats(sigma, e, vr, vphi, g_r, g_phi, has_g, i0, i1, out):
     """The ring means that the disc diagnostics need (gridisc.analysis.disc_diagnostics), in
     one pass over the state per active ring i, into ``out[:, i]``. <x> = sum_j x_j / nphi;
-    vr_c, vphi_c (and g_r,c, g_phi,c of the self-gravity) are cell-centred from their faces,
-    vr_c = (vr[i, j] + vr[i+1, j]) / 2, vphi_c = (vphi[i, j] + vphi[i, j+1]) / 2:
+    vr_c, vphi_c are cell-centred from their faces, vr_c = (vr[i, j] + vr[i+1, j]) / 2,
+    vphi_c = (vphi[i, j] + vphi[i, j+1]) / 2; g_r, g_phi of the self-gravity are given at the
+    cell centres (the field computed there, not a mean of face values):
 
         out[0] = <Sigma>
         out[1] = <e>
         out[2] = max_j Sigma
         out[3] = <Sigma (vr_c - mvr) (vphi_c - mvp)>,  mvr = <Sigma vr_c> / <Sigma>,
                  mvp = <Sigma vphi_c> / <Sigma>           (the Reynolds stress T_Reyn)
-        out[4] = <g_r,c g_phi,c>                          (0 without ``has_g``)
+        out[4] = <g_r g_phi>                              (0 without ``has_g``)
 
     The fluctuations take a second pass over the ring (in cache), so T_Reyn is formed from
     the deviations as its definition reads, not as a difference of large sums."""
@@ -78,7 +79,7 @@ def ring_stats(sigma, e, vr, vphi, g_r, g_phi, has_g, i0, i1, out):
             svr += s * 0.5 * (vr[i, j] + vr[i + 1, j])
             svp += s * 0.5 * (vphi[i, j] + vphi[i, jp])
             if has_g:
-                gg += 0.5 * (g_r[i, j] + g_r[i + 1, j]) * 0.5 * (g_phi[i, j] + g_phi[i, jp])
+                gg += g_r[i, j] * g_phi[i, j]
         s_mean = s_sum * inv
         mvr = svr * inv / s_mean
         mvp = svp * inv / s_mean

@@ -92,6 +92,8 @@ class Operator:
     writes: tuple[str, ...] = ()
     writes_on_outputs: tuple[str, ...] = ()     # of ``writes``, those written only on the
     # steps an output follows (:meth:`outputs_due`); the bench counts their bytes there only
+    writes_in_history: tuple[str, ...] = ()     # of ``writes``, those written only by
+    # :meth:`before_history`, in a history row (not in a step: the bench leaves them out)
     gravity = False
     per_step = True
     needs_2d = False
@@ -160,6 +162,12 @@ class Operator:
         does nothing; a bare solver (tests, scripts) is never told, so such fields keep
         being written every step unless the caller says otherwise (``bench`` tells it as a
         run with ``io.history_every=10`` would)."""
+
+    def before_history(self, state) -> None:
+        """Before every history row, on the state the row describes: bring the fields that
+        only history quantities read up to date with it (self-gravity's cell-centred field,
+        so the row's gravitational stress is that of the state's own Sigma, as a snapshot's).
+        The default does nothing."""
 
     def refresh_outputs(self, state, stepped: bool) -> None:
         """Bring the output-only fields up to date with ``state``, before an output: before

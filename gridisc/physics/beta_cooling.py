@@ -31,8 +31,19 @@ measuring beta_crit may want a ramp of a few orbits.
 
 Bookkeeping: the field ``e_cooled`` (cell, saved, restored on a restart) is the cumulative
 energy per area removed in each cell, and the history column ``e_cooled`` its total over the
-disc, sum e_cooled vol_c dphi; the time since the start (the ramp's clock) is the operator's
-run state, saved in every snapshot, so the ramp restarts exactly. Kernel: :func:`gridisc.kernels.cooling.beta_cool`.
+disc, sum e_cooled vol_c dphi.
+
+Floors (none by default): ``floor`` keeps e/Sigma above a fraction of its initial ring mean,
+at every radius or only at r <= ``floor_rmax``; ``cs_irr`` keeps the temperature above an
+irradiation profile T_irr(r) ~ r^-irr_slope (:func:`floor_specific_energy`; the larger of the
+two acts). Where a floor binds, the cell cools to the floor and no further (cooling never
+heats), and the field ``e_floor`` (declared only when a floor is set) counts the cooling it
+withheld, so e_cooled + e_floor is the nominal beta cooling cell by cell: the
+fragmentation verdict reports the fraction of the nominal cooling actually done.
+
+The time since the start (the ramp's clock) is the operator's
+run state, saved in every snapshot, so the ramp restarts exactly. Kernel:
+:func:`gridisc.kernels.cooling.beta_cool`.
 """
 from __future__ import annotations
 
@@ -65,6 +76,36 @@ class Params:
     floor: float = param(0.0, "temperature floor: cooling stops where e/Sigma would fall below "
                          "floor x its initial ring-mean value at that radius (0: none)",
                          lo=0.0, hi=1.0)
+    floor_rmax: float = param(0.0, "the floor (floor=) acts only at r <= floor_rmax, e.g. in "
+                              "a stable inner disc (0: at every radius)", unit="r0", lo=0.0)
+    floor_outer: float = param(0.0, "the floor's fraction beyond floor_rmax (0: none there)",
+                               lo=0.0, hi=1.0)
+    cs_irr: float = param(0.0, "irradiation floor: cooling stops where the isothermal sound "
+                          "speed would fall below cs_irr (r/r0)^(-irr_slope/2), the "
+                          "temperature T_irr(r) ~ r^-irr_slope a star's irradiation keeps "
+                          "(0: none)", unit="r0 Omega0", lo=0.0)
+    irr_slope: float = param(0.5, "T_irr(r) ~ r^-irr_slope of the irradiation floor (1/2: a "
+                             "flared disc irradiated by its star)")
+
+
+def floor_specific_energy(p: Params, r_c, initial_e, initial_sigma, gamma: float):
+    """The floor of e/Sigma per ring (length n; 0 where no floor acts): the larger of the
+    fraction floor, floor x <e/Sigma>_phi of the initial state at r_c <= floor_rmax (every
+    radius if floor_rmax = 0) and floor_outer x the same beyond it, and the irradiation floor
+    c_irr(r)^2 / (gamma - 1) with the isothermal c_irr(r)^2 = cs_irr^2 (r/r0)^-irr_slope."""
+    r_c = np.asarray(r_c, dtype=np.float64)
+    spec = np.zeros(r_c.shape)
+    if p.floor > 0 or p.floor_outer > 0:
+        t0 = np.mean(initial_e / initial_sigma, axis=1)
+        inside = r_c <= p.floor_rmax if p.floor_rmax > 0 else np.ones(r_c.shape, bool)
+        spec = np.where(inside, p.floor, p.floor_outer) * t0
+    if p.cs_irr > 0:
+        spec = np.maximum(spec, p.cs_irr ** 2 * r_c ** -p.irr_slope / (gamma - 1.0))
+    return spec
+
+
+def has_floor(p: Params) -> bool:
+    return p.floor > 0 or p.floor_outer > 0 or p.cs_irr > 0
 
 
 def ramp_factor(t: float, t_ramp: float) -> float:
@@ -78,12 +119,24 @@ class BetaCooling(Operator):
     name = "beta_cooling"
     slot = "beta_cooling"
     Params = Params
+    #: the cooling a floor withheld, so e_cooled + e_floor is the nominal (the last of
+    #: ``fields``; declared only where a floor is set)
+    FLOOR_FIELD = FieldSpec("e_floor", centring="cell", units="M_star t0^-2",
+                            doc="cumulative internal energy per area that a temperature floor "
+                            "kept from being cooled (e_cooled + e_floor: the nominal beta "
+                            "cooling)", boundaries=True, save=True)
     fields = ("sigma", "e", "vphi",
               FieldSpec("e_cooled", centring="cell", units="M_star t0^-2",
                         doc="cumulative internal energy per area removed by beta cooling",
-                        boundaries=True, save=True))
-    reads = ("sigma", "e", "vphi", "e_cooled")
-    writes = ("e", "e_cooled")
+                        boundaries=True, save=True),
+              FLOOR_FIELD)
+    reads = ("sigma", "e", "vphi", "e_cooled", "e_floor")
+    writes = ("e", "e_cooled", "e_floor")
+
+    @classmethod
+    def fields_for(cls, params):
+        """The floor's counter only where a floor is set."""
+        return cls.fields if params is not None and has_floor(params) else cls.fields[:-1]
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -107,18 +160,21 @@ class BetaCooling(Operator):
         self._vphi = None if "vphi" in ctx.initial else np.zeros((g.n, g.nphi))
         self.clock = 0.0        # time since the cooling started (drives the ramp; run state)
         self.spec_floor = np.zeros(g.n)
-        if p.floor > 0:
+        self._no_floor = np.zeros((1, 1))     # never indexed: nothing binds without a floor
+        if has_floor(p):
             ini = ctx.initial
-            self.spec_floor = p.floor * np.mean(ini["e"] / ini["sigma"], axis=1)
+            self.spec_floor = floor_specific_energy(p, g.r_c, ini["e"], ini["sigma"],
+                                                    ctx.eos.gamma)
 
     def apply(self, state, dt):
         g = self.grid
         t = self.clock
         f = ramp_factor(t + 0.5 * dt, self.t_ramp)
         vphi = state["vphi"] if self._vphi is None else self._vphi
+        held = state["e_floor"] if "e_floor" in state else self._no_floor
         self._kernel(vphi, state["sigma"], g.r_c, self.omega_k, self.inv_beta, self.spec_floor,
                      g.vol_c, g.dphi, g.omega_frame, self.mode, f, dt, g.i0, g.i1, state["e"],
-                     state["e_cooled"])
+                     state["e_cooled"], held)
         if self.t_ramp > 0.0 and t < self.t_ramp:
             self.clock = t + dt           # only while ramping: after it the clock is unused
 
@@ -128,11 +184,17 @@ class BetaCooling(Operator):
     def load_run_state(self, values):
         self.clock = float(values.get("clock", self.clock))
 
-    history_units = {"e_cooled": (U_ENERGY, "energy removed by the cooling since t = 0")}
+    history_units = {"e_cooled": (U_ENERGY, "energy removed by the cooling since t = 0"),
+                     "e_floor": (U_ENERGY, "cooling a temperature floor withheld since t = 0")}
 
     def history(self):
-        """e_cooled: the total energy removed since t = 0."""
+        """e_cooled: the total energy removed since t = 0; with a floor, e_floor: the total
+        it kept from being cooled (e_cooled + e_floor: the nominal beta cooling)."""
         a = self.grid.active
         vol = self.grid.vol_c[a, None] * self.grid.dphi
-        return {"e_cooled": lambda grid, state, eos, params:
-                self.ctx.comm.sum(float(np.sum(state["e_cooled"][a] * vol)))}
+        out = {"e_cooled": lambda grid, state, eos, params:
+               self.ctx.comm.sum(float(np.sum(state["e_cooled"][a] * vol)))}
+        if has_floor(self.params):
+            out["e_floor"] = lambda grid, state, eos, params: \
+                self.ctx.comm.sum(float(np.sum(state["e_floor"][a] * vol)))
+        return out

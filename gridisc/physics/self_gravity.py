@@ -31,9 +31,18 @@ class SelfGravity(Operator):
               # self-gravitating run has both components
               FieldSpec("g_sg_phi", centring="phi_face",
                         doc="self-gravity azimuthal acceleration", units="r0 t0^-2",
-                        save=True))
+                        save=True),
+              # the field at the cell centres, of the state's own Sigma, before every history
+              # row (before_history): the gravitational stress of the history is the one the
+              # snapshots' profiles use (the mean of face values would smooth it, 8-13 % low)
+              FieldSpec("g_sg_r_c", centring="cell", units="r0 t0^-2",
+                        doc="self-gravity radial acceleration at the cell centres (history)"),
+              FieldSpec("g_sg_phi_c", centring="cell", units="r0 t0^-2",
+                        doc="self-gravity azimuthal acceleration at the cell centres "
+                        "(history)"))
     reads = ("sigma", "e")              # e: to re-measure h (adapt_every), narrowed below
-    writes = ("gr", "gphi", "g_sg_r", "g_sg_phi")
+    writes = ("gr", "gphi", "g_sg_r", "g_sg_phi", "g_sg_r_c", "g_sg_phi_c")
+    writes_in_history = ("g_sg_r_c", "g_sg_phi_c")
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -107,6 +116,14 @@ class SelfGravity(Operator):
         the history rows between snapshots keep the step's field (told, not refreshed)."""
         g_phi = state["g_sg_phi"] if self.ctx.azimuthal else None
         self.field.compute(state["sigma"], state["g_sg_r"], g_phi)
+
+    def before_history(self, state):
+        """g_sg_r_c, g_sg_phi_c: the field of the state's own Sigma at the cell centres (one
+        more convolution per history row, :meth:`SelfGravityField.compute_centres`)."""
+        a = self.grid.active
+        g_r, g_phi = self.field.compute_centres(state["sigma"])
+        state["g_sg_r_c"][a] = g_r
+        state["g_sg_phi_c"][a] = g_phi
 
     def take_gravity_reset(self, static):
         """Self-gravity writes gr (and gphi in full 2D mode) as static + its own field in the

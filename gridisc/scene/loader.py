@@ -85,6 +85,8 @@ CONTRACT: dict[str, str] = {
     "SOLVERS": "the solvers that can run it (default: zeus, hllc)",
     "ANALYSIS_ONLY": "scene parameters used only by the analysis (free to change on restart)",
     "TABLE_COLUMNS": "the results a sweep's table.csv shows (default: every scalar result)",
+    "DEPARTURES": "'section.key' -> why: the defaults that depart from the published setup "
+                  "the scene reproduces (describe lists them)",
     "HISTORY": "name (or tuple of names) -> f(grid, state, eos, params): history quantities",
     "HISTORY_UNITS": "name -> (units, long name), for the history's sidecar",
     "initial_state": "initial_state(grid, params, eos, ctx) -> fields",
@@ -154,6 +156,11 @@ class Scene:
         """The physics of a run with these scene parameters."""
         on = [op for op, sw in self.optional.items() if switch_is_on(self, params, sw)]
         return tuple(dict.fromkeys(tuple(self._get("PHYSICS", ())) + tuple(on)))
+
+    @property
+    def departures(self) -> dict[str, str]:
+        """'section.key' -> why, for the defaults that depart from the published setup."""
+        return dict(self._get("DEPARTURES", {}))
 
     @property
     def history(self) -> dict:
@@ -284,7 +291,8 @@ def check_module(name: str, mod: ModuleType) -> None:
         if n is not None and n != len(args):
             raise ConfigError(f"problem {name}: {hook} takes {n} argument(s); the contract's "
                               f"{hook} takes {len(args)}: {hook}({', '.join(args)})")
-    for key, kind in (("OPTIONAL", dict), ("HISTORY", dict), ("HISTORY_UNITS", dict)):
+    for key, kind in (("OPTIONAL", dict), ("HISTORY", dict), ("HISTORY_UNITS", dict),
+                      ("DEPARTURES", dict)):
         if hasattr(mod, key) and not isinstance(getattr(mod, key), kind):
             raise ConfigError(f"problem {name}: {key} must be a dict")
 
