@@ -260,9 +260,9 @@ def _long(run, beta, orbits, res, name, *extra):
                    "4-5 outer orbits at res <= 256, gravito-turbulent once the softening "
                    "follows h (docs/fragmentation.md). strict: a pass is reported")
 def test_beta3_fragments(run):
-    # the issue's claim. Measured (docs/fragmentation.md): it FAILS here - res 64 gives only
-    # single-cell candidates in the inner disc, res 128 stops at 4.0 outer orbits with a
-    # negative e at r = 0.42 (the unresolved, over-cooled inner disc), no fragment
+    # the issue's claim. Measured (docs/fragmentation.md): it FAILS here - with MB12's cooling
+    # res 128 runs its 4 outer orbits with no fragment (not gravito-turbulent: H spans 0.006
+    # cells in the band's inner rings), and res 256 is quasi-steady at alpha 0.08
     s = _long(run, 3, 4, 128, "b3", "stop_on_fragment=true")
     res = s["results"]
     print(json.dumps({k: res[k] for k in ("fragmented", "t_fragment_orbits", "n_clumps",
@@ -277,8 +277,9 @@ def test_beta3_fragments(run):
                    "softening followed h, still failing with it; docs/fragmentation.md)")
 def test_beta20_settles_with_gammies_alpha(run):
     # the outer cooling time is beta / Omega(r_out) = 3.2 outer orbits: give the disc several.
-    # Measured: no fragment, but alpha_mean = 1.1e-3 (alpha_reyn noisy) vs alpha_gammie = 0.02,
-    # so quasi_steady is false and this FAILS at res 64 (docs/fragmentation.md)
+    # Measured with the floor at every radius: no fragment, but alpha_mean = 1.1e-3 (alpha_reyn
+    # noisy) vs alpha_gammie = 0.02, so quasi_steady is false and this FAILS at res 64; with
+    # MB12's cooling it still fails (this run, 2026-12-24)
     s = _long(run, 20, 16, 64, "b20")
     res = s["results"]
     print(json.dumps({k: res[k] for k in ("fragmented", "quasi_steady", "alpha_mean",
