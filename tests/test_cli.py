@@ -148,3 +148,13 @@ def test_import_sets_passive_omp_wait(tmp_path):
                           "print(os.environ.get('OMP_WAIT_POLICY'))"], env=env,
                          capture_output=True, text=True, check=True).stdout.strip()
     assert out == "PASSIVE"
+
+
+def test_no_words_prints_the_usage_and_runs_nothing(tmp_path, monkeypatch, capsys):
+    """`python -m gridisc` alone prints the usage (exit 2), and writes no run."""
+    from gridisc.cli.main import main
+    monkeypatch.chdir(tmp_path)
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    assert "python -m gridisc" in err and "describe" in err
+    assert not (tmp_path / "runs").exists()

@@ -300,6 +300,10 @@ def _main(argv: list[str] | None = None) -> int:
     if page is not None:
         print(page)
         return 0
+    if not argv:                        # no words: the usage, not a default run
+        from gridisc.cli.commands import usage
+        print(usage(), file=sys.stderr)
+        return 2
     cmd, argv = _split_command(argv)
     if cmd not in HANDLERS:
         from gridisc.cli.commands import COMMANDS
