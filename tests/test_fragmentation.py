@@ -499,3 +499,45 @@ def test_describe_lists_every_departure_from_mb12(capsys):
     for key in dep:
         sec, name = key.split(".")
         assert f"  {key} = {getattr(cfg.get(sec), name)!r}: " in out, key
+
+
+def test_cooling_verdict_skips_the_jump_of_a_regrid():
+    """A regrid splits the counters over finer cells, so the band's totals can jump where the
+    band edge cuts a coarse cell: only differences between rows of one grid count."""
+    from gridisc.analysis.fragmentation import cooling_verdict
+    memo = {"cooling": [[50.0, 4.0, 0.0, 0.0, 32.0], [75.0, 7.0, 0.0, 0.0, 32.0],
+                        # the regrid: withheld jumps by 5 (the inner disc's counter moved in)
+                        [80.0, 7.5, 5.0, 0.0, 64.0], [100.0, 10.5, 5.0, 0.0, 64.0]]}
+    v = cooling_verdict(memo, 50.0, 100.0, 3.0, 5 / 3)
+    assert v["cooling_fraction"] == 1.0 and not v["cooling_limited"]
+
+
+def test_a_floor_that_withholds_all_cooling_still_gives_a_verdict(run):
+    """An irradiation floor above the disc's own temperature: nothing cools, the verdict says
+    so (cooling_fraction 0, beta_eff inf) and the run ends ok, no division by zero."""
+    s, _ = run("problem=fragmentation", "res=16", "orbits=0.5", "outputs=8", "beta=3",
+               "detect_per_orbit=0", "beta_cooling.cs_irr=1.0", name="hot")
+    r = s["results"]
+    assert s["status"] == "ok"
+    assert r["cooling_fraction"] == 0.0 and r["cooling_limited"] and r["beta_eff"] == math.inf
+    assert math.isnan(r["alpha_over_cooling"]) and r["quasi_steady"] is False
+
+
+def test_a_snapshot_without_e_floor_restarts(run, tmp_path, caplog):
+    """A snapshot made before e_floor existed: the restart starts the counter at 0 and says
+    so, instead of refusing the snapshot."""
+    import shutil
+    from pathlib import Path
+    import h5py
+    s, _ = run("problem=fragmentation", "res=16", "orbits=0.2", "outputs=10",
+               "detect_per_orbit=0", name="src")
+    snap = sorted((Path(s["outdir"]) / "snapshots").glob("snap_*.h5"))[1]
+    old = tmp_path / "old.h5"
+    shutil.copy(snap, old)
+    with h5py.File(old, "r+") as f:
+        group = next(g for g in (f, f.get("fields")) if g is not None and "e_floor" in g)
+        del group["e_floor"]
+    assert "e_floor" not in gridisc.load(old).fields
+    with caplog.at_level("WARNING", logger="gridisc"):
+        s2, sim = run(f"restart={old}", name="cont")
+    assert s2["status"] == "ok" and "lacks e_floor" in caplog.text

@@ -161,3 +161,34 @@ def test_kinetic_energy_matches_the_history():
     a = g.active
     ke = kinetic_energy(s["sigma"][a], s["vr"][g.i0:g.i1 + 1], s["vphi"][a], g)
     assert ke == pytest.approx(sim.solver.diagnostics()["e_kin"], rel=1e-13)
+
+
+def test_an_axisymmetric_run_regrids_in_r_only(tmp_path):
+    """nphi = 1 stays 1: the shock ring refined x2 in r conserves mass, energy and angular
+    momentum to round-off and runs on."""
+    gridisc.run(["problem=shock", "nr=100", "tmax=0.2", "dt_out=0.1",
+                 f"outdir={tmp_path / 'c'}"])
+    snap = tmp_path / "c" / "snapshots" / "snap_00001.h5"
+    same = _sim(f"restart={snap}", f"outdir={tmp_path / 'same'}")
+    fine = _sim(f"restart={snap}", f"outdir={tmp_path / 'fine'}", "regrid=2")
+    assert (fine.cfg.grid.nr, fine.cfg.grid.nphi) == (200, 1)
+    a, b = same.solver.diagnostics(), fine.solver.diagnostics()
+    for key in ("mass", "angular_momentum", "e_int"):       # round-off of 100-200 terms
+        assert b[key] == pytest.approx(a[key], rel=1e-13), key
+    assert fine.run()["status"] == "ok"
+
+
+def test_after_a_regrid_the_verdict_is_the_fine_grids(coarse_run, tmp_path):
+    """The settled alpha, the cooling and the resolution are judged on the outputs after the
+    regrid only (the coarse outputs say nothing of the fine grid); t_regrid says when."""
+    snap = sorted((coarse_run / "snapshots").glob("snap_*.h5"))[-2]
+    t0 = gridisc.load(snap).time
+    s = _sim(f"restart={snap}", f"outdir={tmp_path / 'fine'}", "regrid=2").run()
+    r = s["results"]
+    assert r["t_regrid"] == t0
+    n_fine = sum(1 for p in (tmp_path / "fine" / "snapshots").glob("snap_*.h5")
+                 if gridisc.load(p).time > t0)
+    assert r["n_settled_outputs"] <= n_fine
+    memo = json.loads(gridisc.load(tmp_path / "fine").attrs["scene_memo"])
+    fine_res = [row for row in memo["resolution"] if row[0] > t0]
+    assert r["cells_per_h_min"] == min(row[1] for row in fine_res)

@@ -126,10 +126,12 @@ def output_diagnostics(sol, params, memo, t_orbit):
 
 
 def _cooling_row(sol, e, params):
-    """[t, cooled, withheld, floor mass fraction] of the alpha band at this output: the band
+    """[t, cooled, withheld, floor mass fraction, nr] of the alpha band at this output: the band
     totals of beta_cooling's cell counters e_cooled and e_floor (energy, sum x vol dphi) and
     the fraction of the band's mass in cells at a temperature floor (e <= the floor's e/Sigma
-    times Sigma, to 1e-9); None without beta cooling."""
+    times Sigma, to 1e-9), and the grid's ring count (a regrid splits the counters over
+    finer cells, so the band's totals may jump where the band edge cuts a coarse cell: the
+    verdict takes differences only between rows of one grid); None without beta cooling."""
     from gridisc.physics.beta_cooling import floor_specific_energy, has_floor
     cf = sol.cell_fields
     if "e_cooled" not in cf:
@@ -147,7 +149,7 @@ def _cooling_row(sol, e, params):
         at = e[band] <= (1.0 + 1e-9) * spec[band, None] * sol.sigma[band]
         m = sol.sigma[band] * vol[band, None]
         frac = float(np.sum(m[at]) / np.sum(m))
-    return [sol.t, cooled, held, frac]
+    return [sol.t, cooled, held, frac, float(sol.sigma.shape[0])]
 
 
 #: the cooling done may fall short of the nominal beta cooling by this much before the
@@ -165,16 +167,21 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma):
     nominal beta cooling (done + what a floor withheld): its fraction, the effective beta
     (beta / fraction), Gammie's alpha for that cooling (alpha_cooling) and the mean mass
     fraction of the band at a floor. Empty without cooling rows."""
-    rows = np.array(memo.get("cooling", []), dtype=float).reshape(-1, 4)
+    rows = [r + [0.0] * (5 - len(r)) for r in memo.get("cooling", [])]   # 4 columns before
+    rows = np.array(rows, dtype=float).reshape(-1, 5)
     sel = (rows[:, 0] >= t_settle) & (rows[:, 0] <= t_end) if len(rows) else []
     rows = rows[sel] if len(rows) else rows
     gammie = 4.0 / (9.0 * gamma * (gamma - 1.0) * beta)
-    if len(rows) < 2:
+    same = rows[1:, 4] == rows[:-1, 4] if len(rows) > 1 else np.zeros(0, bool)
+    if not same.any():
         return {"alpha_cooling": gammie, "beta_eff": None, "cooling_fraction": None,
                 "floor_mass_fraction": None}
-    done = rows[-1, 1] - rows[0, 1]
-    nominal = done + (rows[-1, 2] - rows[0, 2])
-    fraction = done / nominal if nominal > 0 else float("nan")
+    done = float(np.sum(np.diff(rows[:, 1])[same]))
+    nominal = done + float(np.sum(np.diff(rows[:, 2])[same]))
+    if not nominal > 0:                     # no cooling to judge in the interval
+        return {"alpha_cooling": gammie, "beta_eff": None, "cooling_fraction": None,
+                "floor_mass_fraction": float(np.mean(rows[:, 3]))}
+    fraction = done / nominal
     beta_eff = beta / fraction if fraction > 0 else float("inf")
     out = {"cooling_fraction": float(fraction), "beta_eff": float(beta_eff),
            "alpha_cooling": 4.0 / (9.0 * gamma * (gamma - 1.0) * beta_eff),
@@ -292,17 +299,22 @@ def verdict(sol, params, memo, t_orbit):
     clumps = confirmed if confirmed else (bound_now if fragmented else [])
     series = np.array(memo.get("series", []), dtype=float).reshape(-1, 5)
     t_end = sol.t
-    t_settle = 0.5 * t_end
+    t_regrid = last_regrid(memo)
+    # the settled interval: the second half of the run, and only on the last grid (after a
+    # regrid the coarse outputs say nothing of the fine grid's alpha, cooling or resolution)
+    t_settle = max(0.5 * t_end, t_regrid if t_regrid is not None else -np.inf)
     if t_frag is not None:
         t_end = min(t_end, t_frag)
     sel = (series[:, 0] >= t_settle) & (series[:, 0] <= t_end) if len(series) else []
+    if t_regrid is not None and len(series):
+        sel &= series[:, 0] > t_regrid
     alpha = series[sel, 1] + series[sel, 2] if len(series) else np.array([])
     # fewer than 3 outputs in the settled interval: not enough data for a mean (NaN)
     alpha_mean = float(np.mean(alpha)) if len(alpha) >= 3 else float("nan")
     cooling = sol.config.beta_cooling
     beta = cooling.beta
     cool = cooling_verdict(memo, t_settle, t_end, beta, sol.gamma)
-    ratio = alpha_mean / cool["alpha_cooling"]
+    ratio = alpha_mean / cool["alpha_cooling"] if cool["alpha_cooling"] > 0 else float("nan")
     quasi = bool(not fragmented and not collapsed and len(alpha) >= 3 and alpha_mean > 0
                  and np.std(alpha) < 0.5 * alpha_mean
                  and 1.0 / QUASI_STEADY_ALPHA_FACTOR <= ratio <= QUASI_STEADY_ALPHA_FACTOR)
@@ -311,11 +323,11 @@ def verdict(sol, params, memo, t_orbit):
            "clumps": clumps, "n_clumps": len(clumps), "collapsed": collapsed,
            "quasi_steady": quasi, "alpha_mean": alpha_mean, "n_settled_outputs": int(len(alpha)),
            "alpha_gammie": 4.0 / (9.0 * sol.gamma * (sol.gamma - 1.0) * beta),
-           **cool, "alpha_over_cooling": float(ratio)}
+           **cool, "alpha_over_cooling": float(ratio), "t_regrid": t_regrid}
     out.update(_transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented, t_orbit))
     if cooling.beta_slope != 0.0:
         out["alpha_gammie_note"] = "beta varies with r: alpha_gammie uses beta at r0"
-    out.update(_resolution_verdict(memo, params, fragmented))
+    out.update(_resolution_verdict(memo, params, fragmented, t_regrid))
     out.update(_tracking_verdict(memo, params, fragmented))
     return out
 
@@ -345,13 +357,21 @@ def _tracking_verdict(memo, params, fragmented):
     return out
 
 
-def _resolution_verdict(memo, params, fragmented):
+def last_regrid(memo) -> float | None:
+    """When the run was last continued on a finer grid (restart regrid=k), or None."""
+    regrids = memo.get("regrids") or []
+    return float(regrids[-1][0]) if regrids else None
+
+
+def _resolution_verdict(memo, params, fragmented, t_regrid=None):
     """Whether the run resolved the scale on which the disc fragments: the fewest cells per H
     over the outputs, where the disc was unstable. Below min_cells_per_h the unstable
     wavelengths (~2 pi H and shorter) are damped by the scheme's diffusion and smoothed by the
     softening, so "not fragmented" is not evidence of stability, and a clump may be a grid
     artefact: the verdict says so."""
     res = np.array(memo.get("resolution", []), dtype=float).reshape(-1, 3)
+    if t_regrid is not None and len(res):
+        res = res[res[:, 0] > t_regrid]            # the last grid's outputs only
     if not len(res):
         return {"resolved": None}
     k = int(np.argmin(res[:, 1]))

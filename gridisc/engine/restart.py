@@ -66,6 +66,16 @@ def check_same_setup(snap: Snapshot, cfg: Config, solver) -> None:
                           f"{', '.join(snap.physics)}, not {', '.join(solver.physics)}")
     missing = [k for k in solver.state.evolved if k not in snap.fields] \
         if hasattr(solver, "state") else []
+    later = [k for k in missing if solver.state.specs[k].restart_default is not None]
+    if later:
+        import logging
+        logging.getLogger("gridisc").warning(
+            "restart: %s lacks %s (made before the field existed): it starts at %s here, so "
+            "it counts from the restart on", snap.path, ", ".join(later),
+            ", ".join(str(solver.state.specs[k].restart_default) for k in later))
+        for k in later:
+            solver.state[k][...] = solver.state.specs[k].restart_default
+    missing = [k for k in missing if k not in later]
     if missing:
         raise ConfigError(f"restart: {snap.path} lacks the field(s) {', '.join(missing)}")
 
@@ -123,8 +133,11 @@ def load_refined(snap: Snapshot, cfg: Config, solver) -> None:
     coarse = Grid(v["grid.nr"], v["grid.rmin"], v["grid.rmax"], nphi=v["grid.nphi"],
                   spacing=v["grid.spacing"], geometry=v["grid.geometry"],
                   omega_frame=v["grid.omega_frame"])
-    fine, fields = prolong(snap.fields, snap.centring, coarse, cfg.run.regrid,
-                           cfg.boundary.inner, cfg.boundary.outer)
+    try:
+        fine, fields = prolong(snap.fields, snap.centring, coarse, cfg.run.regrid,
+                               cfg.boundary.inner, cfg.boundary.outer)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"restart: {snap.path} cannot be refined: {exc}") from None
     g = solver.grid
     if (fine.nr, fine.nphi) != (g.nr, g.nphi) or not np.allclose(
             fine.r_f, g.r_f, rtol=1e-13, atol=0):

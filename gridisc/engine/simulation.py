@@ -100,6 +100,8 @@ class Simulation:
         self.t, self.step, self.out_index = r.t, r.step, r.out_index
         self.limiter_counts, self.retries = r.limiter_counts, r.retries
         self.memo, self.dt0 = r.memo, r.dt0
+        if self.cfg.run.regrid > 1:          # the scene's verdict judges the finer grid apart
+            self.memo.setdefault("regrids", []).append([r.t, self.cfg.run.regrid])
 
     # -- outputs ---------------------------------------------------------------------------
     def _meta(self, checkpoint: bool = False) -> dict[str, Any]:

@@ -49,7 +49,8 @@ def _beta_cool(vphi, sigma, r_c, omega_k, inv_beta, spec_floor, vol_c, dphi, ome
             ef = spec_floor[i] * sigma[i, j]
             if e[i, j] - de < ef:
                 held = e[i, j] - ef if e[i, j] > ef else 0.0
-                e_floor[i, j] += de - held
+                if ef > 0.0:                 # (without a floor e_floor is a placeholder)
+                    e_floor[i, j] += de - held
                 de = held
             e[i, j] -= de
             e_cooled[i, j] += de

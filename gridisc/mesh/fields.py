@@ -24,6 +24,9 @@ class FieldSpec:
     boundaries: bool = False
     save: bool = False
     needs_2d: bool = False          # allocated only in a 2D scene (an azimuthal transport)
+    # a cumulative counter a snapshot made before the field existed lacks: a restart starts
+    # it at this value (None: the snapshot must hold the field)
+    restart_default: float | None = None
 
     def __post_init__(self):
         if self.centring not in CENTRINGS:

@@ -45,9 +45,14 @@ from gridisc.mesh.grid import Grid
 
 
 def refined(grid: Grid, k: int) -> Grid:
-    """The grid with k times the cells in r and phi between the same edges."""
-    return Grid(grid.nr * k, grid.rmin, grid.rmax, nphi=grid.nphi * k, spacing=grid.spacing,
-                geometry=grid.geometry, omega_frame=grid.omega_frame)
+    """The grid with k times the cells in r and phi between the same edges (an axisymmetric
+    grid, nphi = 1, stays axisymmetric)."""
+    return Grid(grid.nr * k, grid.rmin, grid.rmax, nphi=grid.nphi * _kphi(grid, k),
+                spacing=grid.spacing, geometry=grid.geometry, omega_frame=grid.omega_frame)
+
+
+def _kphi(grid: Grid, k: int) -> int:
+    return k if grid.nphi > 1 else 1
 
 
 def _minmod(a, b):
@@ -73,7 +78,8 @@ def _prolong_cell(q, coarse: Grid, fine: Grid, k: int, linear: bool = True):
     """A cell-centred field (nr, nphi) onto the fine cells, conservatively (module doc)."""
     q = np.asarray(q, dtype=np.float64)
     nr, nphi = q.shape
-    out = np.repeat(np.repeat(q, k, axis=0), k, axis=1)
+    kp = _kphi(coarse, k)
+    out = np.repeat(np.repeat(q, k, axis=0), kp, axis=1)
     if not linear:
         return out
     v_f, xbar, x_f = _children(coarse, fine, k)
@@ -81,7 +87,7 @@ def _prolong_cell(q, coarse: Grid, fine: Grid, k: int, linear: bool = True):
         d = np.diff(q, axis=0) / np.diff(xbar)[:, None]
         s_x = np.zeros_like(q)
         s_x[1:-1] = _minmod(d[:-1], d[1:])
-        out += np.repeat(np.repeat(s_x, k, axis=0), k, axis=1) * \
+        out += np.repeat(np.repeat(s_x, k, axis=0), kp, axis=1) * \
             (x_f - np.repeat(xbar, k))[:, None]
     if nphi > 2:
         dphi = coarse.dphi
@@ -128,7 +134,7 @@ def prolong(fields: dict[str, np.ndarray], centrings: dict[str, str], coarse: Gr
     rf_c, rf_f = coarse.r_f[coarse.i0:coarse.i1 + 1], fine.r_f[fine.i0:fine.i1 + 1]
     t = (rf_f[:-1] - np.repeat(rf_c[:-1], k)) / np.repeat(np.diff(rf_c), k)
     lo, hi = np.repeat(vr_c[:-1], k, axis=0), np.repeat(vr_c[1:], k, axis=0)
-    out["vr"] = np.repeat((1.0 - t)[:, None] * lo + t[:, None] * hi, k, axis=1)
+    out["vr"] = np.repeat((1.0 - t)[:, None] * lo + t[:, None] * hi, _kphi(coarse, k), axis=1)
     vphi_f = None
     if "vphi" in fields:
         vphi_f = _prolong_vphi(np.asarray(fields["vphi"], dtype=np.float64), sigma,
@@ -165,9 +171,10 @@ def _prolong_vphi(vphi, sigma, sigma_f, coarse: Grid, fine: Grid, k: int) -> np.
     dr = r_fn - np.repeat(r, k)
     ell_r = np.repeat(ell, k, axis=0) + np.repeat(s, k, axis=0) * dr[:, None]   # (k nr, nphi)
     # in phi: linear between the coarse faces J and J + 1 (periodic)
-    n = np.arange(k) / k
+    kp = _kphi(coarse, k)
+    n = np.arange(kp) / kp
     nxt = np.roll(ell_r, -1, axis=1)
-    ell_f = (ell_r[:, :, None] * (1.0 - n) + nxt[:, :, None] * n).reshape(k * nr, k * nphi)
+    ell_f = (ell_r[:, :, None] * (1.0 - n) + nxt[:, :, None] * n).reshape(k * nr, kp * nphi)
     # each coarse ring's angular momentum, sum_faces (Sigma_j-1 + Sigma_j)/2 l V, restored
     v_c = coarse.vol_c[coarse.active] * coarse.dphi
     v_f = fine.vol_c[fine.active] * fine.dphi

@@ -124,7 +124,7 @@ class BetaCooling(Operator):
     FLOOR_FIELD = FieldSpec("e_floor", centring="cell", units="M_star t0^-2",
                             doc="cumulative internal energy per area that a temperature floor "
                             "kept from being cooled (e_cooled + e_floor: the nominal beta "
-                            "cooling)", boundaries=True, save=True)
+                            "cooling)", boundaries=True, save=True, restart_default=0.0)
     fields = ("sigma", "e", "vphi",
               FieldSpec("e_cooled", centring="cell", units="M_star t0^-2",
                         doc="cumulative internal energy per area removed by beta cooling",
