@@ -168,6 +168,12 @@ class Params:
     indirect: bool = param(False, "add the indirect term (star-centred frame)")
     damping: bool = param(False, "add wave-damping zones towards the initial state")
 
+    def __post_init__(self):
+        # checked here, before DEFAULTS derives the grid from the radii
+        if not self.r_out > self.r_in:
+            raise ConfigError(f"fragmentation.r_in={self.r_in:g} must be below "
+                              f"r_out={self.r_out:g}")
+
 
 def _outer_orbit(params) -> float:
     return 2.0 * math.pi * math.sqrt(params.r_out ** 3 / params.m_star)

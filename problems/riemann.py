@@ -107,6 +107,10 @@ def validate(cfg):
             raise ConfigError("riemann: densities and pressures must be > 0")
     if cfg.grid.geometry != "planar":
         raise ConfigError("riemann needs grid.geometry=planar")
+    x0 = states(p)[2]
+    if not cfg.grid.rmin < x0 < cfg.grid.rmax:
+        raise ConfigError(f"riemann: x0={x0:g} is outside the grid ({cfg.grid.rmin:g}, "
+                          f"{cfg.grid.rmax:g}): there would be no discontinuity to follow")
 
 
 def initial_state(grid, params, eos, ctx):

@@ -32,6 +32,7 @@ import dataclasses
 import math
 import numpy as np
 
+from gridisc.errors import ConfigError
 from gridisc.scene import param
 from gridisc.analysis.entropy import entropy_change, entropy_measures
 
@@ -57,6 +58,13 @@ class Params:
 DEFAULTS = {"grid.rmin": 0.5, "grid.rmax": 1.5, "grid.nr": 1000, "grid.spacing": "uniform",
             "run.tmax": 2.2, "eos.gamma": 1.4, "boundary.inner": "reflecting",
             "boundary.outer": "reflecting"}
+
+
+def validate(cfg):
+    p, g = cfg.get("shock"), cfg.grid
+    if not g.rmin < p.r_jump < g.rmax:
+        raise ConfigError(f"shock: r_jump={p.r_jump:g} is outside the grid ({g.rmin:g}, "
+                          f"{g.rmax:g}): there would be no density step to drive a shock")
 
 
 def initial_state(grid, params, eos, ctx):

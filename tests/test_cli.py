@@ -5,6 +5,8 @@ from pathlib import Path
 
 import pytest
 
+from gridisc.errors import ConfigError
+
 from gridisc.cli.main import main
 from gridisc.config.convert import parse_argv
 from gridisc.config.layers import resolve
@@ -90,9 +92,10 @@ def test_layers(tmp_path):
         "command line"
     assert cfg.run.cfl == 0.3
     assert cfg.io.dt_out == 0.0 and cfg.sources["io.dt_out"] == "default"
-    # section.key and a bare key reach the same value; the last word wins
-    cfg = resolve(parse_argv(["problem=shock", "artificial_viscosity.q=0.5", "q=0.25"]))
-    assert cfg.artificial_viscosity.q == 0.25
+    # section.key and a bare key are one key: given both ways, it is given twice (an error,
+    # not "the last word wins", which hid which value a run used)
+    with pytest.raises(ConfigError, match="artificial_viscosity.q is given twice"):
+        resolve(parse_argv(["problem=shock", "artificial_viscosity.q=0.5", "q=0.25"]))
     # a case-dependent problem default
     assert resolve(parse_argv(["problem=riemann", "case=toro3"])).run.tmax == 0.012
 

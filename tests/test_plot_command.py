@@ -160,3 +160,13 @@ def test_profiles_and_memo_fragments_are_drawn(runs, tmp_path):
     a = mpimg.imread(tmp_path / "a" / "sigma_last.png")
     b = mpimg.imread(tmp_path / "b" / "sigma_last.png")
     assert a.shape == b.shape and np.abs(a - b).max() > 0.1      # the circle is drawn
+
+
+def test_plot_into_an_unwritable_out_is_one_line(tmp_path, capsys):
+    """out= that cannot be created: a one-line error (exit 2), no traceback."""
+    import gridisc
+    from gridisc.cli.main import main
+    gridisc.run(["problem=shock", "nr=50", "tmax=0.05", f"outdir={tmp_path / 'run'}"])
+    assert main(["plot", str(tmp_path / "run"), "out=/proc/gridisc-cannot"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "cannot be created" in err and len(err.splitlines()) == 1

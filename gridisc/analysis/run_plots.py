@@ -90,7 +90,11 @@ def plot_run(run_dir, out=None, movie: bool = False) -> list[Path]:
     if not paths:
         raise ConfigError(f"plot: {run_dir} has no snapshots/snap_*.h5 (is it a run directory?)")
     out = Path(out) if out else run_dir / "plots"
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"plot: out={out} cannot be created: {exc.strerror or exc}") \
+            from None
     first = load(paths[0])
     plt = _plt()
     written = []

@@ -207,8 +207,13 @@ class _Values:
 
     def apply(self, layer: dict[str, Any], source: str) -> None:
         keys = self.sections.keys
+        given: dict[str, str] = {}            # this layer's keys, as they were spelt
         for raw_key, raw in layer.items():
             key = keys.resolve(raw_key, self.sections.inactive_schemas)
+            if key in given:
+                raise ConfigError(f"{key} is given twice ({given[key]}= and {raw_key}= are "
+                                  f"one key); give it once")
+            given[key] = raw_key
             sec, f = keys.full[key]
             typ = _type_of(self.sections.active[sec], f.name)
             val = convert(raw, typ, key)
