@@ -248,8 +248,8 @@ def test_checkpoint_after_a_history_step_holds_its_own_field(tmp_path, every):
         f"io.history_every={every}", "run.max_steps=40", f"outdir={tmp_path}"])))
     with pytest.raises(PhysicalStateError, match="max_steps"):
         sim.run()
-    last = gridisc.load(sim.snapshots[-1])
-    assert last.step == 40
+    last = gridisc.load(sim.summary["last_good_snapshot"])   # the checkpoint
+    assert last.step == 40 and last.path.parent.name == "checkpoints"
     gr, gp = _field_of_own_sigma(sim, last)
     assert np.array_equal(last["g_sg_r"], gr) and np.array_equal(last["g_sg_phi"], gp)
 
@@ -273,7 +273,7 @@ def test_output_after_no_step_is_refreshed(run, tmp_path):
     gr, gp = np.zeros_like(st["sigma"]), np.zeros_like(st["sigma"])
     op.field.compute(st["sigma"], gr, gp)
     assert np.array_equal(st["g_sg_r"], gr) and np.array_equal(st["g_sg_phi"], gp)
-    ck = gridisc.load(again.snapshots[-1])              # the checkpoint holds that field
+    ck = gridisc.load(again.summary["last_good_snapshot"])   # the checkpoint holds that field
     assert np.array_equal(ck["g_sg_phi"], gp[g.active])
 
 

@@ -65,7 +65,8 @@ def test_a_failed_run_whose_summary_cannot_be_written_keeps_its_error(tmp_path, 
     assert "(summary.json could not be written: cannot write" in msg
     assert "last good snapshot: " in msg and sim.summary["status"] == "failed"
     assert sorted(p.name for p in (out / "snapshots").glob("snap_*.h5")) == \
-        ["snap_00000.h5", "snap_00001.h5"]                 # the first and the max_steps one
+        ["snap_00000.h5"]                                  # the first output
+    assert (out / "checkpoints" / "checkpoint.h5").exists()   # and the max_steps state
 
 
 def test_the_cli_says_it_in_one_line(tmp_path, monkeypatch, capsys):

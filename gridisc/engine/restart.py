@@ -180,14 +180,14 @@ def resumed(snap: Snapshot) -> Resumed:
 def source_run_dir(snap: Snapshot) -> Path | None:
     """The run directory a restart snapshot belongs to (None if it is a loose file)."""
     p = snap.path.parent
-    return p.parent if p.name == "snapshots" else None
+    return p.parent if p.name in ("snapshots", "checkpoints") else None
 
 
 def own_run_dir(snap: Snapshot) -> Path:
     """Where the continued run writes when no outdir= is given: the snapshot's own run."""
     source = source_run_dir(snap)
     if source is None:
-        raise ConfigError(f"restart: {snap.path} is not inside a run's snapshots/ directory; "
+        raise ConfigError(f"restart: {snap.path} is not inside a run's snapshots/ or checkpoints/; "
                           f"give outdir= for the continued run")
     return source
 
@@ -210,4 +210,5 @@ def drop_later_snapshots(out: Path, out_index: int, overwrite: bool) -> None:
 def resume_history(history: History, snap: Snapshot, step: int) -> None:
     """The history continues from the source run's rows up to ``step``."""
     source = source_run_dir(snap)
-    history.resume(step, source / "history.csv" if source else None)
+    history.resume(step, source / "history.csv" if source else None,
+                   expect_row=snap.path.parent.name != "checkpoints")

@@ -123,36 +123,52 @@ class Simulation:
         atomic_write_text(self.outdir / "config.toml", self.cfg.to_toml())
 
     def _write_snapshot(self, checkpoint: bool = False) -> Path:
+        """The next numbered snapshot (``checkpoint``: a stop's final one, flagged so)."""
         self._fresh_outputs(snapshot=True)
         path = self.outdir / "snapshots" / f"snap_{self.out_index:05d}.h5"
+        solver = self.solver
+        # the scene's output hook: radial profiles saved beside the fields; it may update the
+        # memo (saved with this snapshot) and ask the run to stop
+        profiles = self.problem.on_output(solver.solution(self.t), self.params, self.memo) \
+            if self.problem.has_output_hook else {}
+        self._write_state(path, checkpoint, profiles)
+        self.snapshots.append(str(path))
+        self._snap_step = self.step
+        return path
+
+    def _write_state(self, path: Path, checkpoint: bool, profiles: dict) -> None:
         solver = self.solver
         sstate = solver.solver_state() if hasattr(solver, "solver_state") else None
         meta = self._meta(checkpoint)
         if hasattr(solver, "snapshot_attrs"):
             meta.update(solver.snapshot_attrs())
-        # the scene's output hook: radial profiles saved beside the fields; it may update the
-        # memo (saved with this snapshot) and ask the run to stop
-        profiles = self.problem.on_output(solver.solution(self.t), self.params, self.memo) \
-            if self.problem.has_output_hook else {}
         meta["scene_memo"] = json.dumps(self.memo)
         write_snapshot(path, grid=solver.grid, fields=solver.fields(), time=self.t,
                        step=self.step, meta=meta, solver_state=sstate, profiles=profiles)
-        self.snapshots.append(str(path))
-        self._snap_step = self.step
+
+    def _write_checkpoint(self) -> Path:
+        """The reached state in ``checkpoints/checkpoint.h5``, outside the run's outputs: the
+        scene's output hook does not see it, no history row is added, the snapshots' numbering
+        does not move, and the one file is replaced (atomically) each time. A checkpoint (a
+        wall-clock setting or a signal) changes how a run is computed, never its outputs,
+        history or verdict; ``restart=`` from it continues them exactly."""
+        self._fresh_outputs(snapshot=True)
+        path = self.outdir / "checkpoints" / "checkpoint.h5"
+        path.parent.mkdir(exist_ok=True)
+        self._write_state(path, True, {})
         return path
 
     def _checkpoint(self, history) -> str | None:
-        """Save the reached state (if it is physical) as the next numbered snapshot."""
+        """Save the reached state (if it is physical) as the run's checkpoint (the history up
+        to it is written first, so a restart from it continues the history)."""
         try:
             self.solver.check(self.t, self.step)
         except PhysicalStateError:
             return None
         if self.snapshots and self._snap_step == self.step:
             return self.snapshots[-1]                 # already written at this step
-        history.add(self._history_row(self._last_dt, self._last_limiter))
         history.write()
-        self.out_index += 1
-        return str(self._write_snapshot(checkpoint=True))
+        return str(self._write_checkpoint())
 
     def _fresh_outputs(self, snapshot: bool = False) -> None:
         """Before an output: the operators' output-only fields up to date. ``_outputs`` (an
@@ -420,10 +436,12 @@ class Simulation:
             return
         ti = time.perf_counter()
         history.write()
-        self.out_index += 1
-        self._write_snapshot(checkpoint=not s.hit)
         if s.hit:
+            self.out_index += 1
+            self._write_snapshot()
             c.next_k += 1
+        else:
+            self._write_checkpoint()
         c.last_ckpt = time.perf_counter()
         c.io_s += c.last_ckpt - ti
 

@@ -121,16 +121,17 @@ class History:
     def add(self, row: dict[str, Any]) -> None:
         self.rows.append(row)
 
-    def resume(self, step: int, source: Path | None = None) -> None:
+    def resume(self, step: int, source: Path | None = None, expect_row: bool = True) -> None:
         """Continue a run at ``step``: rewrite the history once with the rows up to ``step``
         of ``source`` (the continued run's history file; default: this one). Later rows of the
-        earlier run are dropped. No source file: start a new history."""
+        earlier run are dropped. No source file: start a new history. ``expect_row``: a
+        snapshot's step has a row (a checkpoint's need not: it adds none)."""
         source = Path(source) if source is not None else self.path
         if not source.exists():
             return
         header, rows = read_history(source)
         kept = [r for r in rows if int(r[0]) <= step]
-        if not kept or int(kept[-1][0]) != step:
+        if not kept or (expect_row and int(kept[-1][0]) != step):
             # every snapshot step has a row, so the history lacks rows the snapshot has seen
             log.warning("history %s has no row at the restart step %d (last: %s); it is "
                         "incomplete before the restart", source, step,

@@ -1,0 +1,62 @@
+"""Checkpoints are outside the science: a wall-clock checkpoint or a signal's changes how a
+run is computed, never its outputs, its history or its verdict (issue 23, item 1)."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gridisc
+from gridisc.config.convert import parse_argv
+from gridisc.config.layers import resolve
+from gridisc.engine.simulation import Simulation
+from gridisc.errors import PhysicalStateError
+
+
+def _times(out):
+    return [gridisc.load(p).time for p in sorted((Path(out) / "snapshots").glob("snap_*.h5"))]
+
+
+def _history(out):
+    return (Path(out) / "history.csv").read_text()
+
+
+def test_checkpoints_do_not_change_the_fragmentation_verdict(tmp_path):
+    """The issue's case, smaller: with checkpoints every 0.03 s of wall clock the verdict, the
+    snapshots and the history are those of the run without them (they differed: the
+    checkpoints entered the scene's output series, alpha_mean 3.9e-5 against 8.5e-5)."""
+    words = ["problem=fragmentation", "res=16", "orbits=0.5", "beta=3", "outputs=8"]
+    plain = gridisc.run([*words, f"outdir={tmp_path / 'plain'}"])
+    ckpt = gridisc.run([*words, "checkpoint_every=0.0005", f"outdir={tmp_path / 'ckpt'}"])
+    assert (tmp_path / "ckpt" / "checkpoints" / "checkpoint.h5").exists()   # some were written
+    assert json.dumps(ckpt["results"], sort_keys=True) == \
+        json.dumps(plain["results"], sort_keys=True)
+    assert _times(tmp_path / "ckpt") == _times(tmp_path / "plain")
+    assert _history(tmp_path / "ckpt") == _history(tmp_path / "plain")
+
+
+def test_a_restart_from_a_checkpoint_continues_the_1d_series(tmp_path):
+    """A 1D run restarted from a mid-interval checkpoint: its snapshots come at the output
+    times of the uninterrupted run (no checkpoint among them), numbered the same, with the
+    same bits, and its history is the same."""
+    words = ["problem=shock", "nr=400", "tmax=1", "dt_out=0.2"]
+    straight = tmp_path / "straight"
+    gridisc.run([*words, f"outdir={straight}"])
+    cut = tmp_path / "cut"
+    n_steps = gridisc.load(straight).step
+    # stop at a step between two outputs: run.max_steps saves the reached state as a checkpoint
+    sim = Simulation(resolve(parse_argv([*words, f"max_steps={n_steps // 2 + 1}",
+                                         f"outdir={cut}"])))
+    with pytest.raises(PhysicalStateError, match="max_steps"):
+        sim.run()
+    ckpt = Path(sim.summary["last_good_snapshot"])
+    assert ckpt.parent.name == "checkpoints" and 0 < gridisc.load(ckpt).time < 1
+    gridisc.run([f"restart={ckpt}", "max_steps=10000000"])
+    assert _times(cut) == _times(straight)
+    names = lambda d: sorted(p.name for p in (d / "snapshots").glob("*.h5"))   # noqa: E731
+    assert names(cut) == names(straight)
+    for p in sorted((straight / "snapshots").glob("snap_*.h5")):
+        a, b = gridisc.load(p), gridisc.load(cut / "snapshots" / p.name)
+        for k in a.fields:
+            assert np.array_equal(a[k], b[k]), (p.name, k)
+    assert _history(cut) == _history(straight)
