@@ -269,7 +269,7 @@ MEMO_SCENE = '''
     import numpy as np
     PHYSICS = ("point_mass", "forces", "transport_r")
     DEFAULTS = {"grid.nr": 16, "grid.rmin": 0.5, "grid.rmax": 1.5, "run.tmax": 1.0,
-                "io.dt_out": 0.01}
+                "io.dt_out": 0.01, "io.dense_outputs": True}   # outputs finer than the step
 
     def initial_state(grid, params, eos, ctx):
         r = grid.r_c

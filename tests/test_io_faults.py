@@ -174,7 +174,8 @@ def test_disk_full_on_a_small_tmpfs(tmp_path):
     try:
         out = mnt / "r"
         p = subprocess.run([sys.executable, "-m", "gridisc", "problem=shock", "nr=1000",
-                            "tmax=0.5", "dt_out=0.02", f"outdir={out}"],
+                            "tmax=0.5", "dt_out=0.02", "io.max_output_gb=0",
+                            f"outdir={out}"],
                            capture_output=True, text=True)
         assert p.returncode != 0
         assert "No space left on device" in p.stderr and "Traceback" not in p.stderr

@@ -18,7 +18,8 @@ import gridisc
 from gridisc.cli.main import main
 
 # a 2D disc with seeded noise (so the flow is not trivially steady) and a tmax far away
-DISC = ["problem=disc", "nr=24", "nphi=32", "noise=0.05", "dt_out=0.5"]
+# tmax=1e6 below: a run that only a signal ends (io.max_output_gb=0: no volume check)
+DISC = ["problem=disc", "nr=24", "nphi=32", "noise=0.05", "dt_out=0.5", "io.max_output_gb=0"]
 
 
 def _env():
@@ -90,7 +91,8 @@ def test_max_steps_saves_the_reached_state(tmp_path, capsys):
 
 def test_a_killed_writes_temporary_is_removed_by_the_restart(tmp_path):
     out = tmp_path / "r"
-    assert main(["problem=shock", "nr=50", "tmax=0.05", "dt_out=0.01", f"outdir={out}"]) == 0
+    assert main(["problem=shock", "nr=50", "tmax=0.05", "dt_out=0.01", "io.dense_outputs=true",
+                 f"outdir={out}"]) == 0
     # what kill -9 during the write of snap_00003 leaves (gridisc.io.files.new_temporary's name)
     stale = out / "snapshots" / ".snap_00003.h5.a1b2c3d4.tmp"
     stale.write_bytes(b"half a file")

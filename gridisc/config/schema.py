@@ -82,6 +82,11 @@ class Io:
     history_every: int = param(10, "record a history row every this many steps", lo=1)
     progress_s: float = param(10.0, "seconds between progress lines when not on a terminal",
                               unit="s", lo=0.0, lo_open=True)
+    max_output_gb: float = param(5.0, "refuse a run whose snapshots would exceed this many GB "
+                                 "(or the free disk) before it starts; 0: no check",
+                                 unit="GB", lo=0.0)
+    dense_outputs: bool = param(False, "allow io.dt_out more than 10 times below the run's "
+                                "first time step (the output times then set the step)")
 
 
 # what a restart may change and still continue the same run (plus every io.* key)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+from pathlib import Path
 import math
 from typing import Any
 
@@ -92,3 +93,46 @@ class Cadence:
     unit: float
     saved: Any = None               # the state before the step, to retry it from
     io_s: float = 0.0
+
+
+#: io.dt_out more than this many times below the first time step is refused (unless
+#: io.dense_outputs): the outputs would then cut every step short, forcing the run's step down
+#: by that factor (the issue's case: 80 times); a short test run with a coarser dt_out than
+#: its step only ends its steps on the outputs
+DENSE_OUTPUTS = 10.0
+
+
+def check_output_plan(cfg, solver, t: float, step: int, out_index: int, where: Path) -> None:
+    """Before a run writes anything: refuse an output plan that would flood the disk or set
+    the time step. The snapshots still to come, times the bytes of one, must stay within
+    ``io.max_output_gb`` and the free disk at ``where``; and ``io.dt_out`` must not be below
+    the first time step by more than DENSE_OUTPUTS (each output would then end a step early,
+    forcing the steps down; ``io.dense_outputs=true`` allows it). One-line ConfigErrors with the numbers."""
+    import shutil
+    from gridisc.errors import ConfigError, PhysicalStateError
+    io = cfg.io
+    times = OutputTimes(cfg.run.tmax, io.dt_out)
+    n = max(len(times) - times.next_after(t), 0) + 1          # the rest, and a final one
+    one = sum(a.nbytes for a, *_ in solver.fields().values()) + 65536
+    need = n * one
+    limit = io.max_output_gb * 1e9 if io.max_output_gb > 0 else float("inf")
+    probe = where
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free = shutil.disk_usage(probe).free if io.max_output_gb > 0 else float("inf")
+    if need > min(limit, free):
+        which = (f"io.max_output_gb={io.max_output_gb:g}" if limit <= free
+                 else f"the {free / 1e9:.3g} GB free at {probe}")
+        raise ConfigError(f"io.dt_out={io.dt_out:g} would write {n} snapshots of "
+                          f"{one / 1e6:.3g} MB, {need / 1e9:.3g} GB, beyond {which}: raise "
+                          f"io.dt_out (or io.max_output_gb)")
+    if io.dt_out > 0 and not io.dense_outputs:
+        try:
+            dt, _ = solver.max_dt(t, step)
+        except PhysicalStateError:
+            return                    # the run's own check of the state reports it
+        if io.dt_out < dt / DENSE_OUTPUTS:
+            raise ConfigError(f"io.dt_out={io.dt_out:g} is {dt / io.dt_out:.3g} times below the "
+                              f"first time step {dt:.3g}: the output times would set the time "
+                              f"step; give io.dt_out >= {dt / DENSE_OUTPUTS:.3g}, or "
+                              f"io.dense_outputs=true to allow it")

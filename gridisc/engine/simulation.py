@@ -46,7 +46,7 @@ from gridisc.io.snapshot import write_snapshot
 from gridisc.io.files import atomic_write_text
 from gridisc.engine.ending import Ending, raise_unless_ok, write_summary
 from gridisc.engine.outdir import prepare_outdir
-from gridisc.engine.outputs import Cadence, OutputFields, OutputTimes
+from gridisc.engine.outputs import Cadence, OutputFields, OutputTimes, check_output_plan
 from gridisc.engine.restart import open_restart, resume_history, resumed
 from gridisc.engine.signals import SignalStop, StopRequested
 from gridisc.engine.solvers import make_solver
@@ -89,6 +89,8 @@ class Simulation:
         self.limiter_counts: dict[str, int] = {}
         if cfg.run.restart:
             self._continue_from(cfg.run.restart)
+        check_output_plan(cfg, self.solver, self.t, self.step, self.out_index,
+                          Path(cfg.run.outdir or "runs").absolute())
         # operators' output-only fields: not yet computed (a restart loads the evolved fields)
         self._outputs = OutputFields.UNSET
 
