@@ -236,12 +236,16 @@ def DEFAULTS(params):
             # down to 1e-6 of its initial temperature (round-off protection in the voids a
             # collapsing clump empties, where e would otherwise turn negative; docs/
             # fragmentation.md measures what it withholds)
-            "self_gravity.adapt_every": 20, "beta_cooling.floor": 0.1,
+            "self_gravity.adapt_every": 20, "self_gravity.centred_field": True,
+            "beta_cooling.floor": 0.1,
             "beta_cooling.floor_rmax": params.band_lo, "beta_cooling.floor_outer": 1e-6}
 
 
 def validate(cfg):
     p, g = cfg.get("fragmentation"), cfg.grid
+    if not cfg.self_gravity.centred_field:
+        raise ConfigError("problem fragmentation: its history's alpha_grav needs the field at "
+                          "the cell centres: remove self_gravity.centred_field=false")
     if g.spacing != "log":
         raise ConfigError("problem fragmentation needs grid.spacing=log (FFT self-gravity, "
                           "near-square cells): remove grid.spacing")

@@ -541,3 +541,15 @@ def test_a_snapshot_without_e_floor_restarts(run, tmp_path, caplog):
     with caplog.at_level("WARNING", logger="gridisc"):
         s2, sim = run(f"restart={old}", name="cont")
     assert s2["status"] == "ok" and "lacks e_floor" in caplog.text
+
+
+def test_the_centred_field_only_where_a_scene_asks_for_it(tmp_path):
+    """The history's centred self-gravity field (one more convolution a row) is built for the
+    fragmentation scene, which reads it, and not for the disc scene, whose history does not."""
+    frag = Simulation(_cfg(tmp_path, "res=16"))
+    assert "g_sg_r_c" in frag.solver.state and "g_sg_phi_c" in frag.solver.state
+    disc = Simulation(resolve(parse_argv(["problem=disc", "sg=true", "nr=16", "nphi=32",
+                                          f"outdir={tmp_path / 'd'}"])))
+    assert "g_sg_r_c" not in disc.solver.state and "g_sg_phi_c" not in disc.solver.state
+    with pytest.raises(ConfigError, match="centred_field"):
+        _cfg(tmp_path, "res=16", "self_gravity.centred_field=false")

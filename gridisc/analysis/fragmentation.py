@@ -99,7 +99,6 @@ def output_diagnostics(sol, params, memo, t_orbit):
     from gridisc.analysis.disc_diagnostics import (alpha_profiles, band_mean, sigma_contrast,
                                                    toomre_q_rings)
     gamma, gm = sol.gamma, sol.gm
-    omega_frame = sol.config.grid.omega_frame
     e = sol.p / (gamma - 1.0)
     g_r = g_phi = None
     field, grid = diagnostic_field(sol)
@@ -171,16 +170,15 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma):
     rows = np.array(rows, dtype=float).reshape(-1, 5)
     sel = (rows[:, 0] >= t_settle) & (rows[:, 0] <= t_end) if len(rows) else []
     rows = rows[sel] if len(rows) else rows
-    gammie = 4.0 / (9.0 * gamma * (gamma - 1.0) * beta)
+    unjudged = {"alpha_cooling": 4.0 / (9.0 * gamma * (gamma - 1.0) * beta),
+                "beta_eff": None, "cooling_fraction": None, "floor_mass_fraction": None}
     same = rows[1:, 4] == rows[:-1, 4] if len(rows) > 1 else np.zeros(0, bool)
     if not same.any():
-        return {"alpha_cooling": gammie, "beta_eff": None, "cooling_fraction": None,
-                "floor_mass_fraction": None}
+        return unjudged
     done = float(np.sum(np.diff(rows[:, 1])[same]))
     nominal = done + float(np.sum(np.diff(rows[:, 2])[same]))
     if not nominal > 0:                     # no cooling to judge in the interval
-        return {"alpha_cooling": gammie, "beta_eff": None, "cooling_fraction": None,
-                "floor_mass_fraction": float(np.mean(rows[:, 3]))}
+        return {**unjudged, "floor_mass_fraction": float(np.mean(rows[:, 3]))}
     fraction = done / nominal
     beta_eff = beta / fraction if fraction > 0 else float("inf")
     out = {"cooling_fraction": float(fraction), "beta_eff": float(beta_eff),

@@ -1,11 +1,6 @@
-"""Solvers: what advances a scene. ``zeus`` is the production solver; ``hllc`` and ``exact``
-are the independent references of :mod:`gridisc.reference`, imported only when chosen.
-
-A solver offers: ``grid``, ``eos``, ``max_dt(t, step) -> (dt, limiter)``, ``advance(dt,
-step)``, ``fields() -> {name: (active array, centring)}``, ``load_fields(...)``,
-``solution(t)`` (cell-centred primitives for the scene's analysis), ``diagnostics()``,
-``warmup()`` and ``extra_results()``.
-"""
+"""The ZEUS/FARGO solver: builds a scene's grid, State and operators (in slot order) and
+advances them with the integrator; the interface every solver offers is described in
+:mod:`gridisc.engine.solvers`."""
 from __future__ import annotations
 
 

@@ -119,6 +119,9 @@ class Params:
                              lo=0)
     adapt_tol: float = param(1e-3, "relative change of the measured h that rebuilds the kernels",
                              lo=0.0)
+    centred_field: bool = param(False, "also keep the field at the cell centres of each history "
+                                "row's state (g_sg_r_c, g_sg_phi_c; one more convolution a "
+                                "row), for a history's gravitational stress")
 
 
 _DTYPES = {"double": np.float64, "single": np.float32}

@@ -58,13 +58,18 @@ FIELDS: dict[str, FieldSpec] = {f.name: f for f in (
 )}
 
 
+def field_specs(cls, params=None) -> list[FieldSpec]:
+    """The fields an operator class creates (with these parameters): the FieldSpecs of its
+    ``fields_for``."""
+    return [f for f in cls.fields_for(params) if isinstance(f, FieldSpec)]
+
+
 def field_registry(operator_classes, params=None) -> dict[str, FieldSpec]:
     """The core fields plus those the given operators create (a name declared twice with
     different specs is an error); ``params``: operator name -> its parameters."""
     out = dict(FIELDS)
     for cls in operator_classes:
-        created = cls.fields_for((params or {}).get(cls.name))
-        for spec in (f for f in created if isinstance(f, FieldSpec)):
+        for spec in field_specs(cls, (params or {}).get(cls.name)):
             if spec.name in out and out[spec.name] != spec:
                 raise ValueError(f"field {spec.name} is declared twice, differently "
                                  f"({cls.name})")

@@ -32,7 +32,7 @@ from gridisc.engine.comm import SerialComm
 from gridisc.engine.slots import SLOTS, unknown_slot
 from gridisc.errors import ConfigError
 from gridisc.gravity.lazy import LazyFFT
-from gridisc.mesh.fields import FieldSpec
+from gridisc.mesh.fields import FieldSpec, field_specs  # noqa: F401 (its home is mesh)
 
 @dataclasses.dataclass(frozen=True)
 class BuildContext:
@@ -198,11 +198,6 @@ class Operator:
 
     def load_run_state(self, values: Mapping[str, float]) -> None:
         """Restore what :meth:`run_state` returned."""
-
-
-def field_specs(cls: type[Operator], params=None) -> list[FieldSpec]:
-    """The fields an operator class creates (with these parameters)."""
-    return [f for f in cls.fields_for(params) if isinstance(f, FieldSpec)]
 
 
 def field_names(cls: type[Operator], params=None) -> list[str]:

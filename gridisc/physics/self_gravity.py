@@ -41,8 +41,15 @@ class SelfGravity(Operator):
                         doc="self-gravity azimuthal acceleration at the cell centres "
                         "(history)"))
     reads = ("sigma", "e")              # e: to re-measure h (adapt_every), narrowed below
+    # (the last two fields: declared, and computed before each history row, only with
+    # centred_field)
     writes = ("gr", "gphi", "g_sg_r", "g_sg_phi", "g_sg_r_c", "g_sg_phi_c")
     writes_in_history = ("g_sg_r_c", "g_sg_phi_c")
+
+    @classmethod
+    def fields_for(cls, params):
+        """The centred field only with ``centred_field``."""
+        return cls.fields if params is not None and params.centred_field else cls.fields[:-2]
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -118,8 +125,11 @@ class SelfGravity(Operator):
         self.field.compute(state["sigma"], state["g_sg_r"], g_phi)
 
     def before_history(self, state):
-        """g_sg_r_c, g_sg_phi_c: the field of the state's own Sigma at the cell centres (one
-        more convolution per history row, :meth:`SelfGravityField.compute_centres`)."""
+        """(``centred_field``) g_sg_r_c, g_sg_phi_c: the field of the state's own Sigma at the
+        cell centres (one more convolution per history row,
+        :meth:`SelfGravityField.compute_centres`)."""
+        if not self.params.centred_field:
+            return
         a = self.grid.active
         g_r, g_phi = self.field.compute_centres(state["sigma"])
         state["g_sg_r_c"][a] = g_r

@@ -239,7 +239,7 @@ def _defined_here(mod: ModuleType, value: Any) -> bool:
         return False
     if isinstance(value, (types.FunctionType, type)):
         return getattr(value, "__module__", None) == mod.__name__
-    return not callable(value) or isinstance(value, dict)
+    return not callable(value)
 
 
 def _positional(fn) -> int | None:
