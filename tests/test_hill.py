@@ -205,6 +205,10 @@ def test_kernels_match_numpy():
     x3, y3 = vx.copy(), vy.copy()
     H.rotate_hill_p(a, b, NG, NG + nx, x3, y3)
     assert np.array_equal(x3, x2) and np.array_equal(y3, y2)      # rows are independent
+    # rotate_hill (one pass, the shears pipelined) against the three passes, bit for bit
+    x4, y4 = vx.copy(), vy.copy()
+    H.rotate_hill_rows(a, b, NG, NG + nx, x4, y4)
+    assert np.array_equal(x4, x2) and np.array_equal(y4, y2)
 
 
 def test_one_line_errors():

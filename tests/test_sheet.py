@@ -57,20 +57,29 @@ def test_a_blob_crosses_the_shearing_boundary_intact(tmp_path):
 
 
 def _discrete_w2(k, dx, g, sg):
-    """omega^2 = kappa^2 + K^2 A of the linear axisymmetric wave on the grid: A = c_s^2 -
-    2 pi G Sigma0 / |k| (c_s = Sigma0 = Omega = kappa = 1), K = (2/dx) sin(k dx / 2) the wave
-    number of the centred differences. From rest the wave is dSigma(t) = c0 + c1 C(t),
-    C = cos(omega t) (cosh where omega^2 < 0): the initial bump is part steady (geostrophic)
-    and part wave."""
+    """omega^2 = kappa^2 cos^2(k dx / 2) + K^2 A of the linear axisymmetric wave on the grid:
+    A = c_s^2 - 2 pi G Sigma0 / |k| (c_s = Sigma0 = Omega = kappa = 1), K = (2/dx) sin(k dx / 2)
+    the wave number of the centred differences, and cos(k dx / 2) twice, the two-point means
+    by which Hill's rotation reads vy' on the x faces and vx on the y faces (the four-point
+    means of a y-independent field). From rest the wave is dSigma(t) = c0 + c1 C(t) (+ a
+    phase term of order omega dt, the staggering of the step), C = cos(omega t) (cosh where
+    omega^2 < 0): the initial bump is part steady (geostrophic) and part wave."""
     kd = 2 / dx * math.sin(k * dx / 2)
-    return 1.0 + kd ** 2 * (1.0 - (2 * math.pi * g / k if sg else 0.0))
+    return math.cos(k * dx / 2) ** 2 + kd ** 2 * (1.0 - (2 * math.pi * g / k if sg else 0.0))
+
+
+def _continuum_w2(k, g, sg):
+    """omega^2 = kappa^2 - 2 pi G Sigma0 |k| + c_s^2 k^2 (the issue's relation)."""
+    return 1.0 + k * k - (2 * math.pi * g * k if sg else 0.0)
 
 
 def _fit_rate(t, a, unstable, guess):
-    """The rate w of the best least-squares fit a = c0 + c1 C(w t) over a fine grid of w."""
+    """The rate w of the best least-squares fit a = c0 + c1 C(w t) + c2 S(w t) over a fine
+    grid of w (S = sin, or sinh where unstable)."""
     best = (math.inf, 0.0)
     for w in np.linspace(0.8 * guess, 1.2 * guess, 4001):
-        basis = np.c_[np.ones_like(t), np.cosh(w * t) if unstable else np.cos(w * t)]
+        basis = np.c_[np.ones_like(t), np.cosh(w * t) if unstable else np.cos(w * t),
+                      np.sinh(w * t) if unstable else np.sin(w * t)]
         c, *_ = np.linalg.lstsq(basis, a, rcond=None)
         r = float(np.sum((basis @ c - a) ** 2))
         if r < best[0]:
@@ -78,28 +87,36 @@ def _fit_rate(t, a, unstable, guess):
     return best[1]
 
 
-@pytest.mark.parametrize("sg,Q", [(False, 1.5), (True, 1.5), (True, 0.5)])
-def test_a_density_wave_follows_the_discrete_dispersion_relation(tmp_path, sg, Q):
-    """Stable without and with self-gravity at Q = 1.5 (omega^2 = 1.62 and 0.57 here), and
-    growing at Q = 0.5 (omega^2 = -1.5): the measured rate against the discrete relation.
+@pytest.mark.parametrize("sg,Q,n", [(False, 1.5, 64), (True, 1.5, 64), (True, 1.5, 128),
+                                    (True, 0.5, 64)])
+def test_a_density_wave_follows_the_dispersion_relation(tmp_path, sg, Q, n):
+    """Stable without and with self-gravity at Q = 1.5 (omega^2 = 1.61 and 0.56 here), and
+    growing at Q = 0.5 (omega^2 = -1.5), at the default cfl: the measured rate against the
+    discrete relation, and against the continuum one at 128 cells (16 per wavelength).
 
-    Tolerances: 1 % without self-gravity (the issue's; measured 0.1 % at cfl 0.5). With it the
-    explicit coupling of the field to the split step is first order in dt: at Q = 1.5 the wave
-    is 1.7, 1.2 and 1.0 % slow at cfl 0.1, 0.05 and 0.025, tending to about 0.8 % (a spatial
-    difference from the relation still to be explained), and at Q = 0.5 it grows 0.7 % fast
-    at cfl 0.05: so cfl 0.05 and 1.5 %."""
-    L, n, mode, amp = 16.0, 64, 2, 1e-6
+    Tolerances. Discrete: 0.1 % for the waves, for the time error of the second-order split
+    step (measured 0.025 % without and 0.005 % with self-gravity at Q = 1.5) and the fit's grid
+    of w (1e-4); 0.5 % for the growth, whose time error is larger (omega dt = 0.15 here) and
+    second order (0.36, 0.09, 0.02 % slow at cfl 0.5, 0.25, 0.125).
+    Continuum: 1 %, the issue's; the grid's own relation is 0.18 % from it at 128 cells
+    (0.73 % at 64). Before Hill's rotation was split around the kicks (Strang), the balanced
+    part grew at a rate of order dt where gravity beats pressure, and the wave measured 1.7 %
+    slow at cfl 0.1 against this relation."""
+    L, mode, amp = 16.0, 2, 1e-6
     words = ["wave=density", f"amp={amp}", f"n={n}", "ny=4", f"L={L}", f"mode={mode}",
-             "orbits=4" if sg and Q > 1 else ("orbits=1.5" if Q > 1 else "orbits=0.6"), "io.history_every=1", f"Q={Q}",
-             "artificial_viscosity.q=0"]
+             "orbits=4" if sg and Q > 1 else ("orbits=1.5" if Q > 1 else "orbits=0.6"),
+             "io.history_every=1", f"Q={Q}", "artificial_viscosity.q=0"]
     if sg:
-        words += ["sg=true", "cfl=0.05"]
-    out, h = _run(tmp_path, f"dw{sg}{Q}", *words)
+        words += ["sg=true"]
+    out, h = _run(tmp_path, f"dw{sg}{Q}{n}", *words)
     t, a = np.asarray(h["t"]), np.asarray(h["mode_amp"])
-    w2 = _discrete_w2(2 * math.pi * mode / L, L / n, 1.0 / (math.pi * Q), sg)
+    k, g = 2 * math.pi * mode / L, 1.0 / (math.pi * Q)
+    w2 = _discrete_w2(k, L / n, g, sg)
     assert (w2 < 0) == (Q < 1)
     w = _fit_rate(t, a, w2 < 0, math.sqrt(abs(w2)))
-    assert w == pytest.approx(math.sqrt(abs(w2)), rel=0.015 if sg else 0.01)
+    assert w == pytest.approx(math.sqrt(abs(w2)), rel=5e-3 if w2 < 0 else 1e-3)
+    if n >= 128:
+        assert w == pytest.approx(math.sqrt(abs(_continuum_w2(k, g, sg))), rel=0.01)
 
 
 def test_a_sheet_restarted_continues_bitwise(tmp_path):

@@ -29,7 +29,10 @@ dSigma the mean of the four cells) is conserved by the scheme up to its truncati
   A_y dy) vy', a relative O((ky dy)^2 / 6) rate; with the van Leer fraction of the shift this
   is the spatial part, measured -1.6 % of pv at 32^2 and -0.3 % at 64^2 (cfl 0.025);
 - the Coriolis coupling and the continuity equation are in separate substeps (sources, then
-  transport): first order in dt, measured +2.7 % at cfl 0.1 at the end, halving with dt.
+  transport): an error of about first order in dt, measured at the end of the run (32^2)
+  +1.2 % at cfl 0.1 and +7.6 % at cfl 0.5 over the spatial part (with Hill's rotation
+  whole before the kicks, until 2026-12-24: +1.8 % and +11 %; split around them (Strang),
+  the axisymmetric modes are neutral, but not this sheared one).
 
 How kx(t) is measured (the scene's ``kx_wave``): the y Fourier mode ky of each row of pv,
 c_i; the phase step between neighbouring rows, arg(sum_i c_{i+1} conj(c_i)) / dx. It needs
@@ -106,8 +109,9 @@ def test_the_wave_swings_at_kx0_plus_S_t_ky(runs):
 
 
 def test_the_potential_vorticity_amplitude_is_conserved(runs):
-    """|pv(t)| / |pv(0)| - 1 within 3 %: measured -1.6 % (spatial, second order) and +1.5 %
-    at the end (where the first-order splitting error has overtaken it). The vorticity w
+    """|pv(t)| / |pv(0)| - 1 within 3 %: measured -1.4 % (spatial, second order) and +0.5 %
+    at the end (where the splitting error has overtaken it; -1.7 and +1.2 % before Hill's
+    rotation was split around the kicks). The vorticity w
     alone is not conserved here (|k| H ~ 2: compressible): it moves by 26 %, so dropping
     the dSigma term (or getting its factor 2 - q wrong) fails the check."""
     _, h = runs["wave"]

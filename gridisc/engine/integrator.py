@@ -4,10 +4,12 @@ ZEUS/FARGO operator splitting, one step (:func:`gridisc.engine.slots.step_order`
 
     boundaries: the ghost cells of the evolved fields
     sources:    hill -> self_gravity | sheet_gravity -> point_mass -> indirect_term ->
-                forces -> artificial_viscosity -> compression_work -> beta_cooling (the
-                gravity accumulators gr, gphi reset to their static part (point_mass), then
-                each gravity operator ADDS its face accelerations; every source acts with
-                the full dt; hill first, on the ghost rows the boundary pass just filled)
+                forces -> artificial_viscosity -> hill (second half) -> compression_work ->
+                beta_cooling (the gravity accumulators gr, gphi reset to their static part
+                (point_mass), then each gravity operator ADDS its face accelerations; every
+                source acts with the full dt, except hill: half of its rotation first, on
+                the ghost rows the boundary pass just filled, and the other half after the
+                velocity kicks (Strang))
     boundaries: again
     transport:  transport_r -> orbital_advection | transport_phi (the two sweeps swap order
                 every step; boundaries after each)
@@ -160,17 +162,35 @@ def _bad_message(state, g, i, j, t, step) -> str:
     return f"unphysical state after step {step} at t={t:.6g}: {what} bad ({shown}) in {where}"
 
 
+class _SecondPart:
+    """An operator's second part (:attr:`Operator.second_slot`) as a source of the step: its
+    ``apply`` is the operator's ``apply_second``; timed under the operator's name."""
+    gravity = False
+    per_step = True
+
+    def __init__(self, op):
+        self.op, self.name, self.slot = op, op.name, op.second_slot
+        self.writes = op.writes
+
+    def apply(self, state, dt: float) -> None:
+        self.op.apply_second(state, dt)
+
+
 class Integrator:
     """Runs the operators in slot order."""
 
     def __init__(self, operators, boundaries, state, comm=None):
         by_slot = one_per_slot(operators, "")       # each slot is known (Operator checks it)
-        self.sources = [by_slot[s] for s in SOURCE_SLOTS if s in by_slot and by_slot[s].per_step]
+        self.sources = [by_slot[s] if by_slot[s].slot == s else _SecondPart(by_slot[s])
+                        for s in SOURCE_SLOTS if s in by_slot and by_slot[s].per_step]
         self.transport = [by_slot[s] for s in TRANSPORT_SLOTS if s in by_slot]
         self.after = [by_slot[s] for s in AFTER_SLOTS if s in by_slot]
         self.boundaries = boundaries
         self.state = state
         self.evolved = state.evolved       # the same arrays for the whole run
+        #: per source, the evolved fields it writes (the sheet's pass after each source)
+        self._wrote = {op.name: {k: a for k, a in self.evolved.items() if k in op.writes}
+                       for op in self.sources}
         # the gravity accumulators: every gravity operator adds its share. The static part
         # (static_gravity, e.g. the point mass) is summed once; if any gravity operator works
         # every step, the accumulators are reset to that static part at the start of each step
@@ -220,13 +240,16 @@ class Integrator:
         run("boundaries", boundaries)
         if self.gravity_static and self._reset_keys:
             run("gravity_reset", self._reset_gravity)
-        # on the shearing sheet each source is followed by a boundary pass: the face at
-        # x = -Lx/2 is evolved and its image at +Lx/2 is a ghost, which the next source reads
+        # on the shearing sheet each source is followed by a boundary pass over the evolved
+        # fields it wrote (its ``writes``): the face at x = -Lx/2 is evolved and its image at
+        # +Lx/2 is a ghost, which the next source reads; the ghosts of the fields it left
+        # alone are already those of the pass before (the passes of the sources all stand at
+        # the step's start), so every ghost after the sources is as a full pass leaves it
         each = getattr(bc, "time_dependent", False)
         for op in self.sources:
             run(op.name, lambda op=op: op.apply(state, dt))
-            if each:
-                run("boundaries", boundaries)
+            if each and self._wrote[op.name]:
+                run("boundaries", lambda op=op: bc.apply(self._wrote[op.name]))
         if not each:
             run("boundaries", boundaries)
         sweeps = self.transport if step % 2 == 0 else self.transport[::-1]

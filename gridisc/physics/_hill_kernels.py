@@ -163,4 +163,24 @@ def _rotate_hill(alpha, beta, i0, i1, vx, vy):
         _kick_vx_row(vy, a, i, vx)
 
 
-rotate_hill, rotate_hill_p = serial_and_parallel(_rotate_hill)
+rotate_hill_rows, rotate_hill_p = serial_and_parallel(_rotate_hill)
+
+
+@jit
+def rotate_hill(alpha, beta, i0, i1, vx, vy):
+    """:func:`_rotate_hill` in one pass over the rows (one thread), bit for bit the same: the
+    three shears pipelined, so that each row is read from memory once (the three passes of
+    the row-parallel form read vx and vy three times: 172 -> 75 us at 512^2 on this machine).
+    At row r (from i0 - 1 to i1): the first shear of vx row r (it reads vy rows r - 1 and r,
+    which the second shear has not reached yet), the second of vy row r - 1 (it reads vx rows
+    r - 1 and r, both after the first) and the third of vx row r - 1 (it reads vy rows r - 2
+    and r - 1, both after the second; no later second shear reads vx row r - 1). Every
+    element sees the same operations in the same order as in the three passes."""
+    a = 0.25 * alpha
+    b = 0.25 * beta
+    for r in range(i0 - 1, i1 + 1):
+        _kick_vx_row(vy, a, r, vx)
+        if r - 1 >= i0 - 1:
+            _kick_vy_row(vx, b, r - 1, vy)
+        if r - 1 >= i0:
+            _kick_vx_row(vy, a, r - 1, vx)

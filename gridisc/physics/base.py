@@ -102,6 +102,7 @@ class Operator:
     """
     name = ""
     slot = ""
+    second_slot: str | None = None      # a second place in the step (apply_second runs there)
     Params = None
     fields: tuple[str | FieldSpec, ...] = ()
     requires: tuple[str, ...] = ()
@@ -121,8 +122,9 @@ class Operator:
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
         if cls.name:
-            if cls.slot not in SLOTS:
-                raise ConfigError(unknown_slot(f"operator {cls.name}", cls.slot))
+            for slot in (cls.slot, cls.second_slot or cls.slot):
+                if slot not in SLOTS:
+                    raise ConfigError(unknown_slot(f"operator {cls.name}", slot))
             if cls.name in REGISTRY and REGISTRY[cls.name] is not cls:
                 raise TypeError(f"two operators are named {cls.name!r}")
             REGISTRY[cls.name] = cls
@@ -160,6 +162,11 @@ class Operator:
         return ()
 
     def apply(self, state, dt: float) -> None:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def apply_second(self, state, dt: float) -> None:  # pragma: no cover - interface
+        """(``second_slot``) The operator's second part of the step, in its second slot; dt
+        is the whole step's (each part takes its share)."""
         raise NotImplementedError
 
     def line_args(self) -> dict[str, Any] | None:

@@ -7,14 +7,27 @@ deviation vy' = vy + S x (``vphi`` on the sheet, on the y faces):
     dvx/dt = 2 Omega vy',    dvy'/dt = -(2 - q) Omega vx,
 
 the Coriolis force, the tidal force 2 q Omega^2 x and the advection of vy0 by vx together (the
-radial transport then advects vy', not vy). Discrete: over dt, the exact rotation of the pair
-(or its Crank-Nicolson form, ``hill.method``), written as three shears whose partner velocity
-is averaged to the shearing field's own faces (:func:`gridisc.physics._hill_kernels.rotate_hill`):
+radial transport then advects vy', not vy). Discrete: the exact rotation of the pair (or its
+Crank-Nicolson form, ``hill.method``), written as three shears whose partner velocity is
+averaged to the shearing field's own faces (:func:`gridisc.physics._hill_kernels.rotate_hill`):
 a uniform epicycle turns at kappa = sqrt(2 (2 - q)) Omega with its invariant
-(2 - q) vx^2 + 2 vy'^2 kept to round-off, and no Fourier mode grows or decays. It runs first
-among the sources, on the ghost rows the boundary pass has just filled, and sets no time step
-(the map is stable for any dt; kappa dt >= pi is refused). It leaves the ghost rows as
-they were (the boundary pass after it refills them). Sheet geometry only.
+(2 - q) vx^2 + 2 vy'^2 kept to round-off, and no Fourier mode grows or decays.
+
+In the step it is split in two (Strang): the rotation over dt/2 first among the sources (slot
+``hill``, on the ghost rows the boundary pass has just filled), the velocity kicks (gravity,
+pressure, viscosity), the rotation over dt/2 again (slot ``hill_close``), and then the
+compression work and the transport, which move Sigma and e with the final velocities. With
+the whole rotation first (H K D, as before 2026-12-24), the linear axisymmetric sheet's
+balanced (geostrophic) mode and its waves exchanged amplitude at a rate of first order in dt:
+the balanced mode grew, and the wave decayed, where self-gravity beats pressure (0.047 and
+0.023 per Omega^-1 at dt = 0.125 for k H = 0.78 at Q = 1.5), the other way round elsewhere;
+H/2 K H/2 D keeps both neutral to round-off in the linear model (the half-rotations on either
+side of the kick make the velocity update time-symmetric). docs/sheet.md ("Hill's terms in
+the step") gives the model and the measured density waves.
+
+It sets no time step (the map is stable for any dt; a half step with kappa dt / 2 >= pi is refused). Each half
+leaves the ghost rows as they were (the boundary pass after it refills them). Sheet geometry
+only.
 """
 from __future__ import annotations
 
@@ -38,6 +51,7 @@ class Params:
 class Hill(Operator):
     name = "hill"
     slot = "hill"
+    second_slot = "hill_close"
     Params = Params
     fields = ("vr", "vphi")
     reads = ("vr", "vphi")
@@ -56,9 +70,19 @@ class Hill(Operator):
                     for _ in range(2)]
 
     def apply(self, state, dt):
+        """The first half, the rotation over dt / 2 (before the velocity kicks)."""
+        self._half(state, dt)
+
+    def apply_second(self, state, dt):
+        """The second half, the rotation over dt / 2 (after the velocity kicks, before the
+        compression work and the transport, which move Sigma and e with the final v)."""
+        self._half(state, dt)
+
+    def _half(self, state, dt):
         g = self.grid
         if dt != self._dt:              # the coefficients of this dt (most steps repeat it)
-            c = self._k.hill_coefficients(g.omega_sheet, g.q_shear, dt, self.params.method)
+            c = self._k.hill_coefficients(g.omega_sheet, g.q_shear, 0.5 * dt,
+                                          self.params.method)
             self._dt, self._ab = dt, (c.alpha, c.beta)
         vx, vy = state["vr"], state["vphi"]
         # the rotation's first two shears also kick the ghost rows next to the active ones
