@@ -288,6 +288,30 @@ def test_solve_matches_numpy(backend, shape, soft):
     assert abs(e - 0.5 * np.sum(sig * ref[0]) * lx * ly / (nx * ny)) < 1e-12 * abs(e)
 
 
+def test_the_shear_phase_at_a_production_size():
+    """512^2 (several PHASE_BLOCKs of modes, products carried across them) at a strain near
+    its largest, Ly / (2 Lx): against the phases in extended precision, within 3e-14 of the
+    spectrum's largest value. The bound: the rounding of the phase itself, up to ~1e-16 of
+    |n dky strain x| ~ 200 rad here (numpy's exp of the double phase is 5e-14 off; the
+    kernel measured 2e-14)."""
+    n, lx = 512, 16.0
+    dx = lx / n
+    x = -0.5 * lx + (np.arange(n) + 0.5) * dx
+    dky, e = 2 * np.pi / lx, 0.49
+    rng = np.random.default_rng(1)
+    spec = rng.normal(size=(n, n // 2 + 1)) + 1j * rng.normal(size=(n, n // 2 + 1))
+    ld = np.longdouble
+    if np.finfo(ld).eps >= np.finfo(float).eps:
+        pytest.skip("no extended precision on this platform")
+    phase = -(ld(dky) * ld(e)) * np.outer(x.astype(ld), np.arange(n // 2 + 1).astype(ld))
+    ref = spec * (np.cos(phase).astype(float) + 1j * np.sin(phase).astype(float))
+    a = spec.copy()
+    S.apply_shear_phase(x, dky, e, -1.0, a)
+    assert np.abs(a - ref).max() < 3e-14 * np.abs(spec).max()
+    S.apply_shear_phase(x, dky, e, 1.0, a)          # and back
+    assert np.abs(a - spec).max() < 3e-14 * np.abs(spec).max()
+
+
 def test_kernels_match_numpy():
     rng = np.random.default_rng(9)
     nx, nyh, dx, dky, e = 10, 7, 0.1, 2.0, 0.83
