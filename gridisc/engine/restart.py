@@ -129,7 +129,9 @@ def load_state(snap: Snapshot, solver) -> None:
 def load_refined(snap: Snapshot, cfg: Config, solver) -> None:
     """``run.regrid`` = k: the snapshot's state prolonged onto the k-times finer grid of this
     run (conserving mass, angular momentum and energy, :mod:`gridisc.mesh.regrid`), with the
-    operators' run state (cooling clock, softening, boundary fluxes) as it was."""
+    operators' run state (cooling clock, softening, boundary fluxes) as it was. The solver's
+    clock is set to the snapshot's time first, so a shearing sheet's ghost rows are filled at
+    the snapshot's shift D(t) when the fields load (and the state check reads them)."""
     from gridisc.mesh.grid import Grid
     from gridisc.mesh.regrid import prolong
     v = snap.config_values()
@@ -140,7 +142,7 @@ def load_refined(snap: Snapshot, cfg: Config, solver) -> None:
                   q_shear=v.get("grid.shear_q", 1.5))
     try:
         fine, fields = prolong(snap.fields, snap.centring, coarse, cfg.run.regrid,
-                               cfg.boundary.inner, cfg.boundary.outer)
+                               cfg.boundary.inner, cfg.boundary.outer, t=snap.time)
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"restart: {snap.path} cannot be refined: {exc}") from None
     g = solver.grid
@@ -148,6 +150,8 @@ def load_refined(snap: Snapshot, cfg: Config, solver) -> None:
             fine.r_f, g.r_f, rtol=1e-13, atol=0):
         raise ConfigError(f"restart: the refined grid of {snap.path} ({fine.nr} x {fine.nphi}) "
                           f"is not this run's ({g.nr} x {g.nphi})")
+    if hasattr(solver, "set_time"):
+        solver.set_time(snap.time)
     solver.load_fields(fields)
     if snap.solver_state and hasattr(solver, "load_solver_state"):
         solver.load_solver_state(snap.solver_state)

@@ -1,5 +1,8 @@
 """Conservative prolongation of a staggered polar state onto a grid refined by an integer factor.
 
+(A shearing sheet, ``grid.geometry=sheet``, is prolonged by :mod:`gridisc.mesh.regrid_sheet`,
+which :func:`prolong` calls: Cartesian, with the shearing-periodic images at the x edges.)
+
 ``restart=SNAP regrid=k`` continues a run on a grid with k times the cells in r and in phi
 (the faces of the coarse grid are faces of the fine one: a log grid of k nr cells between
 the same edges subdivides each coarse cell into k equal steps of ln r). Fine cell (I, J) =
@@ -42,6 +45,7 @@ import numpy as np
 from gridisc.errors import ConfigError
 from gridisc.mesh.boundaries import RadialBoundaries
 from gridisc.mesh.grid import Grid
+from gridisc.mesh.regrid_sheet import prolong_sheet
 
 
 def refined(grid: Grid, k: int) -> Grid:
@@ -83,7 +87,7 @@ def _prolong_cell(q, coarse: Grid, fine: Grid, k: int, linear: bool = True):
     out = np.repeat(np.repeat(q, k, axis=0), kp, axis=1)
     if not linear:
         return out
-    v_f, xbar, x_f = _children(coarse, fine, k)
+    _, xbar, x_f = _children(coarse, fine, k)
     if nr > 2:
         d = np.diff(q, axis=0) / np.diff(xbar)[:, None]
         s_x = np.zeros_like(q)
@@ -113,16 +117,20 @@ def _vr_faces(vr_active, grid: Grid, inner: str, outer: str) -> np.ndarray:
 
 
 def prolong(fields: dict[str, np.ndarray], centrings: dict[str, str], coarse: Grid, k: int,
-            inner: str, outer: str) -> tuple[Grid, dict[str, np.ndarray]]:
+            inner: str, outer: str, t: float = 0.0) -> tuple[Grid, dict[str, np.ndarray]]:
     """The fine grid and the fields of a snapshot (active cells; ``centrings`` as saved)
     prolonged onto it, conserving mass, angular momentum and internal energy (module doc).
-    Only the evolved fields and the cell counters are returned."""
+    Only the evolved fields and the cell counters are returned. ``t`` is the snapshot's time:
+    a shearing sheet's images across x = +-Lx/2 stand at it (:mod:`gridisc.mesh.regrid_sheet`,
+    which prolongs a sheet); a polar grid does not use it."""
     if k < 2:
         raise ConfigError(f"run.regrid={k}: refine by an integer factor >= 2")
     if "fixed" in (inner, outer):
         raise ConfigError("run.regrid: a fixed boundary holds the coarse grid's ghost values; "
                           "regrid a run with reflecting, outflow or open boundaries")
     fine = refined(coarse, k)
+    if coarse.geometry == "sheet":
+        return fine, prolong_sheet(fields, centrings, coarse, fine, k, t)
     out: dict[str, np.ndarray] = {}
     sigma = np.asarray(fields["sigma"], dtype=np.float64)
     out["sigma"] = _prolong_cell(sigma, coarse, fine, k)
