@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridisc import load
+from gridisc import load, load_history
 from gridisc.config.convert import parse_argv
 from gridisc.config.layers import resolve
 from gridisc.errors import ConfigError, GridiscError
@@ -304,17 +304,22 @@ def test_scene_memo_stops_cleanly_and_survives_restart(tmp_path, monkeypatch):
     assert s2["stopped_early"] == "four outputs" and s2["t"] == s["t"]
 
 
-def test_dt_floor_stops_a_collapse(tmp_path, monkeypatch, scratch_ops):
+@pytest.mark.parametrize("every", [1, 3])
+def test_dt_floor_stops_a_collapse(tmp_path, monkeypatch, scratch_ops, every):
     """A scalar time-step term that shrinks every step (a collapse): with run.dt_floor the run
-    stops cleanly with a final snapshot instead of creeping on."""
+    stops cleanly with a final snapshot instead of creeping on, and its history ends with one
+    row at the final time, whether or not the last step was a history step (every=1 wrote
+    that row twice, until 2026-12-24, and a sweep then took the run for incomplete)."""
     Push, Cap = scratch_ops
     Cap.max_dt = lambda self, state, box=[1e-3]: box.__setitem__(0, box[0] * 0.5) or box[0]
-    name = scene(tmp_path, monkeypatch, "ring5",
+    name = scene(tmp_path, monkeypatch, f"ring5_{every}",
                  RING.format(physics=("point_mass", "forces", "test_cap")))
-    s, _ = _run(tmp_path, name, "dt_floor=1e-3", "tmax=1")
+    s, _ = _run(tmp_path, name, "dt_floor=1e-3", "tmax=1", f"io.history_every={every}")
     assert s["status"] == "ok" and "dt_floor" in s["stopped_early"]
     assert s["steps"] == 10            # dt0 = 5e-4 (the first call), 2^-10 < 1e-3 < 2^-9
     assert load(s["outdir"]).step == s["steps"]            # the final snapshot
+    t = np.asarray(load_history(s["outdir"], pandas=False)["t"])
+    assert np.all(np.diff(t) > 0) and t[-1] == s["t"]
 
 
 def test_gravity_reset_only_with_per_step_gravity(tmp_path):

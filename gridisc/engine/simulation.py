@@ -509,9 +509,11 @@ class Simulation:
 
     def _stop_here(self, reason, s: _Step, history) -> None:
         """Stop early: a final snapshot of the reached state (unless the step ended at an
-        output time, which has just written one)."""
+        output time, which has just written one), and its history row (unless the step has
+        just added it, every history.every-th step)."""
         if not s.hit:
-            history.add(self._history_row(s.dt, self._last_limiter))
+            if self.step % history.every != 0:
+                history.add(self._history_row(s.dt, self._last_limiter))
             history.write()
             self.out_index += 1
             self._write_snapshot(checkpoint=True)
