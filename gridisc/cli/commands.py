@@ -20,7 +20,9 @@ COMMANDS = {
                  "gridisc.config.layers"),
     "list": ("[--markdown]", "the problems and their one-line docs; --markdown: the problem "
              "catalogue (docs/problems.md)", "gridisc.scene.loader"),
-    "study": ("entropy key=value ...", "the Rice et al. (2014) Sect. 4 entropy study",
+    "study": ("entropy|sheet key=value ...", ("entropy: the Rice et al. (2014) Sect. 4 "
+              "entropy study; sheet: beta_crit of the shearing sheet against resolution "
+              "(bracketed over beta, two seeds, local pool or dask)"),
               "gridisc.campaign.entropy_study"),
     "bench": ("key=value ...", "step speed: 2D against memory bandwidth, 1D (sizes=1d:N)",
               "gridisc.cli.bench"),
@@ -31,6 +33,11 @@ COMMANDS = {
              "profiles, history; movie=true: a GIF (and MP4 with ffmpeg)",
              "gridisc.analysis.run_plots"),
 }
+
+
+# study name -> its module (a main(argv) and a docstring: `study <name> --help`)
+STUDIES = {"entropy": "gridisc.campaign.entropy_study",
+           "sheet": "gridisc.campaign.sheet_study"}
 
 
 def usage() -> str:
@@ -47,8 +54,13 @@ def usage() -> str:
 
 def command_help(cmd: str) -> str:
     import importlib
+    head = f"python -m gridisc {cmd} {COMMANDS[cmd][0]}"
+    if cmd == "study":           # every study's own page
+        return "\n\n".join([head] + [
+            f"## study {name}\n\n{(importlib.import_module(m).__doc__ or '').strip()}"
+            for name, m in STUDIES.items()])
     mod = importlib.import_module(COMMANDS[cmd][2])
-    return f"python -m gridisc {cmd} {COMMANDS[cmd][0]}\n\n{(mod.__doc__ or '').strip()}"
+    return f"{head}\n\n{(mod.__doc__ or '').strip()}"
 
 
 def dispatch(cmd: str, argv: list[str]) -> int:
@@ -64,10 +76,10 @@ def dispatch(cmd: str, argv: list[str]) -> int:
     if cmd == "study":
         if not argv or "=" in argv[0]:
             raise ConfigError("usage: python -m gridisc study <name> key=value ...; "
-                              "studies: entropy")
+                              f"studies: {', '.join(STUDIES)}")
         name, rest = argv[0], argv[1:]
-        if name == "entropy":
-            from gridisc.campaign.entropy_study import main as study_main
-            return study_main(rest)
-        raise ConfigError(f"unknown study {name!r}; studies: entropy")
+        if name in STUDIES:
+            import importlib
+            return importlib.import_module(STUDIES[name]).main(rest)
+        raise ConfigError(f"unknown study {name!r}; studies: {', '.join(STUDIES)}")
     raise ConfigError(f"unknown command {cmd!r}")

@@ -1,0 +1,105 @@
+"""The figure of ``study sheet``, ``betacrit.png`` (matplotlib, imported here only, lazily).
+
+Top: beta_crit against the resolution in cells per H0 (log x, n beside each value), the
+error bar [beta_lo, beta_hi] of ``table.csv``; each seed's own bracket as a thin bar beside it;
+a resolution without beta_crit as the range searched, dotted, with its status; Gammie's
+(2001) beta_crit ~ 3 for his 2D gamma = 2 as a dashed line. Bottom: the cost per resolution,
+its CPU-hours, labelled with the mean seconds per run.
+"""
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Any
+
+GAMMIE_BETA_CRIT = 3.0        # Gammie (2001), 2D shearing sheet, gamma = 2
+
+
+def _num(v: Any) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def build_betacrit_figure(rows: list[dict], seeds: list[dict], bracket: tuple[float, float],
+                          title: str = ""):
+    """The figure (not saved). ``rows``: table.csv's rows; ``seeds``: one dict per
+    (resolution, seed) with ``n``, ``seed``, ``frag``, ``not_frag`` (None without a bracket)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+    fig, (ax, axc) = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True,
+                                  gridspec_kw={"height_ratios": [2, 1]}, layout="constrained")
+    xs = [_num(r["cells_per_h"]) for r in rows]
+    by_n = {int(r["n"]): x for r, x in zip(rows, xs)}
+    found = [(x, r) for x, r in zip(xs, rows) if r["beta_crit"] != ""]
+    if found:
+        mid = [_num(r["beta_crit"]) for _, r in found]
+        ax.errorbar([x for x, _ in found], mid,
+                    yerr=[[m - _num(r["beta_lo"]) for m, (_, r) in zip(mid, found)],
+                          [_num(r["beta_hi"]) - m for m, (_, r) in zip(mid, found)]],
+                    marker="o", capsize=5, color="C0", ls="-", lw=1.5,
+                    label="beta_crit (bar: every seed's bracket)")
+    seed_ids = sorted({s["seed"] for s in seeds})
+    labelled: set[int] = set()
+    for s in sorted(seeds, key=lambda t: (t["seed"], t["n"])):
+        if s["frag"] is None or s["not_frag"] is None or s["n"] not in by_n:
+            continue
+        k = seed_ids.index(s["seed"])
+        x = by_n[s["n"]] * 1.06 ** (k + 1)        # beside the combined bar, one per seed
+        ax.plot([x, x], [s["frag"], s["not_frag"]], "-", color=f"C{k + 1}", lw=1, alpha=0.8,
+                marker="_", ms=6, label=None if k in labelled else f"seed {s['seed']}")
+        labelled.add(k)
+    searched = False
+    for x, r in zip(xs, rows):
+        if r["beta_crit"] != "":
+            continue
+        ax.plot([x, x], bracket, ":", color="0.4", marker="_", ms=12,
+                label=None if searched else "range searched, no beta_crit")
+        searched = True
+        ax.annotate(str(r["status"])[:60], (x, sum(bracket) / 2), textcoords="offset points",
+                    xytext=(-4, 0), rotation=90, ha="right", va="center", fontsize=7,
+                    color="0.3")
+    ax.axhline(GAMMIE_BETA_CRIT, ls="--", color="0.5", lw=1,
+               label="Gammie (2001), gamma = 2: beta_crit ~ 3")
+    ax.set_ylim(0, 1.25 * max(bracket[1], GAMMIE_BETA_CRIT))   # room for the legend
+    ax.set_ylabel("beta_crit = t_cool Omega")
+    ax.set_title("beta_crit of the self-gravitating shearing sheet" +
+                 (f"\n{title}" if title else ""), fontsize=9)
+    ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
+    cpu = [_num(r["cpu_hours"]) for r in rows]
+    axc.plot(xs, cpu, "s-", color="C0")
+    for x, r, c in zip(xs, rows, cpu):
+        axc.annotate(f"{_num(r['wall_time_per_run_s']):.2g} s/run, {r['runs']} runs", (x, c),
+                     textcoords="offset points", xytext=(4, 4), fontsize=7)
+    positive = [c for c in cpu if c > 0]
+    if positive:
+        axc.set_yscale("log")
+        axc.set_ylim(min(positive) / 3, max(positive) * 5)
+        axc.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    axc.set_ylabel("CPU-hours per resolution")
+    if xs and all(x > 0 for x in xs):
+        ax.set_xscale("log")
+        ticks = sorted(set(xs))
+        n_of = {x: int(r["n"]) for x, r in zip(xs, rows)}
+        axc.set_xticks(ticks, [f"{t:g}\n(n = {n_of[t]})" for t in ticks])
+        axc.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+        axc.set_xlim(min(ticks) / 1.5, max(ticks) * 1.5)
+    axc.set_xlabel("cells per initial scale height H0 (n = cells per side)")
+    return fig
+
+
+def betacrit_figure(rows: list[dict], seeds: list[dict], path: Path,
+                    bracket: tuple[float, float], title: str = "") -> Path:
+    """Draw and write ``betacrit.png`` atomically; returns its path."""
+    import matplotlib.pyplot as plt
+
+    from gridisc.io.files import atomic_write_bytes
+    fig = build_betacrit_figure(rows, seeds, tuple(bracket), title)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    plt.close(fig)
+    atomic_write_bytes(Path(path), buf.getvalue())
+    return Path(path)
