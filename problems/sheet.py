@@ -33,16 +33,22 @@ deviation from the mass-weighted mean of its x row (the sheet's ring), velocitie
 cell centres; alpha_grav the razor-thin sheet's exact <int g_x g_y dz> / (4 pi G), and
 alpha_grav_2h the fragmentation scene's midplane form over 2H.
 
-Results: ``mass_change`` (relative, to round-off); for ``blob`` ``l1_sigma_error`` (the mean
+Results: ``mass_change`` (relative to the mass at t = 0, which the memo keeps through restarts
+and regrids; to round-off); for ``blob`` ``l1_sigma_error`` (the mean
 |Sigma - exact| over amp) and ``max_sigma``. For ``wave=none`` the gravito-turbulence verdict
 of the series sampled ``samples`` times per orbit (and at every snapshot): ``alpha_mean``
 (alpha_reyn + alpha_grav over the settled interval, the second half of the run, as the
 fragmentation scene's; NaN with fewer than 3 samples), ``alpha_reyn_mean``,
 ``alpha_grav_mean``, ``alpha_grav_2h_mean``, ``cells_per_h`` (H = c_s / Omega over dx, the
-fewest over the settled samples), ``fragmented`` and ``t_fragment`` (a simple criterion:
-max Sigma / <Sigma> above ``fragment_contrast`` at every sample from t_fragment to the last
-one, for ``fragment_orbits`` at least or until a collapse stopped the run; the bound-clump
-detector is not wired to the sheet yet); with ``cooling``
+fewest over the settled samples); the fragmentation scene's fragment keys from the
+bound-clump detector and its tracker (``sg`` only: gridisc.analysis.sheet_fragments, its
+looks ``detect_per_orbit`` times per orbit and at every snapshot, the thresholds
+``clump_*`` and ``bound_orbits``): ``fragmented`` (a clump bound for ``bound_orbits``, or a
+collapse with a bound candidate), ``t_fragment``, ``clumps``, ``n_clumps``, ``collapsed``,
+``tracking_resolved``, and ``stop_on_fragment`` ends the run at the confirmation; the
+contrast criterion apart, ``contrast_fragmented`` and ``t_contrast_fragment`` (max Sigma /
+<Sigma> above ``fragment_contrast`` at every sample from then to the last, for
+``fragment_orbits`` at least or until a collapse); with ``cooling``
 ``alpha_gammie`` = 1 / (q^2 gamma (gamma-1) beta) (4 / (9 gamma (gamma-1) beta) at q = 3/2),
 the cooling actually done (``cooling_fraction``, ``beta_eff``, ``alpha_cooling``),
 ``quasi_steady``, ``alpha_over_cooling`` (the fragmentation verdict's functions) and the
@@ -66,7 +72,9 @@ PHYSICS = ("hill", "forces", "artificial_viscosity", "compression_work", "transp
            "orbital_advection")
 OPTIONAL = {"sheet_gravity": "sg=true", "beta_cooling": "cooling=true"}
 SOLVERS = ("zeus",)
-ANALYSIS_ONLY = ("samples", "fragment_contrast", "fragment_orbits")
+ANALYSIS_ONLY = ("samples", "fragment_contrast", "fragment_orbits", "clump_threshold",
+                 "clump_bound_threshold", "clump_contour", "clump_min_cells",
+                 "clump_match_radius", "bound_orbits", "stop_on_fragment", "detect_per_orbit")
 
 _WAVES = ("none", "epicycle", "density", "blob")
 
@@ -100,12 +108,35 @@ class Params:
                           "sets it) with the heating budget and the cooling verdict")
     samples: float = param(4.0, "none: the verdict's diagnostic samples per orbit (and one "
                            "at every snapshot)", lo=0.0, lo_open=True)
-    fragment_contrast: float = param(10.0, "none: fragmented when max Sigma / <Sigma> stays "
-                                     "above this to the end of the run, for fragment_orbits "
-                                     "at least", lo=1.0, lo_open=True)
+    fragment_contrast: float = param(10.0, "none: contrast_fragmented when max Sigma / "
+                                     "<Sigma> stays above this to the end of the run, for "
+                                     "fragment_orbits at least", lo=1.0, lo_open=True)
     fragment_orbits: float = param(1.0, "none: how long the contrast must stay above "
                                    "fragment_contrast (unless the run collapsed)",
                                    unit="orbits", lo=0.0)
+    clump_threshold: float = param(10.0, "sg: fragment candidates are local maxima of Sigma "
+                                   "above this times the median of their x row", lo=1.0,
+                                   lo_open=True)
+    clump_bound_threshold: float = param(5.0, "sg: weaker local maxima, above this times the "
+                                         "row median, are kept when bound; at most "
+                                         "clump_threshold", lo=1.0, lo_open=True)
+    clump_contour: float = param(0.5, "sg: a candidate's region grows down to this fraction "
+                                 "of its peak Sigma (or its row median, if higher)", lo=0.0,
+                                 lo_open=True, hi=1.0, hi_open=True)
+    clump_min_cells: int = param(4, "sg: a bound region of fewer cells is unresolved, not a "
+                                 "fragment", lo=1)
+    clump_match_radius: float = param(2.0, "sg: the tracker takes a clump at the next look as "
+                                      "the same within this many Hill radii (or region "
+                                      "sizes, if larger) of its place carried by the shear",
+                                      lo=0.0, lo_open=True)
+    bound_orbits: float = param(1.0, "sg: a candidate must stay bound this long to be a "
+                                "fragment", unit="orbits", lo=0.0)
+    stop_on_fragment: bool = param(False, "sg: end the run once a fragment is confirmed")
+    detect_per_orbit: float = param(40.0, "sg: the fragment detector's looks per orbit (and "
+                                    "one at every snapshot; at least samples): the tracker "
+                                    "predicts the shear's motion only, and a bound clump's "
+                                    "own drift between looks must stay within its reach",
+                                    lo=0.0)
 
 
 def DEFAULTS(params):
@@ -131,6 +162,9 @@ def DEFAULTS(params):
 def validate(config):
     p = config.get("sheet")
     g = config.grid
+    if p.clump_bound_threshold > p.clump_threshold:
+        raise ConfigError(f"sheet.clump_bound_threshold={p.clump_bound_threshold:g} must not "
+                          f"exceed clump_threshold={p.clump_threshold:g}")
     if g.geometry != "sheet":
         raise ConfigError("problem sheet needs grid.geometry=sheet")
     if abs(g.shear_q - p.q_shear) > 0 or abs(g.ly - p.L) > 0 or \
@@ -268,6 +302,8 @@ def _record(sol, params, memo):
     series = memo.setdefault("series", [])
     if series and series[-1][0] >= sol.t:
         return
+    memo["sample_k"] = math.floor(sol.t * params.samples * sol.config.grid.omega_sheet /
+                                  (2.0 * math.pi) + 1e-9)
     cfg, gamma, q = sol.config, sol.gamma, params.q_shear
     nx, ny = sol.sigma.shape
     area = (params.L / nx) * (params.L / ny)
@@ -306,19 +342,54 @@ def _floor_fraction(sol, e):
     return float(np.sum(sol.sigma[at]) / np.sum(sol.sigma))
 
 
+def _mass(sol) -> float:
+    nx, ny = sol.sigma.shape
+    return float(np.sum(sol.sigma)) * (sol.config.grid.rmax - sol.config.grid.rmin) / nx * \
+        sol.config.grid.ly / ny
+
+
 def on_output(sol, params, memo):
+    # the box's mass at its first output (t = 0), carried by the memo through restarts and
+    # regrids: after a regrid the fine grid's own initial state is a fresh draw of the noise
+    memo.setdefault("mass0", _mass(sol))
     if params.wave == "none":
         _record(sol, params, memo)
+        _look(sol, params, memo)
     return {}
+
+
+def _looks_per_orbit(params, sg: bool) -> float:
+    """The analysis times per orbit: the detector's looks with self-gravity, else the
+    samples'."""
+    return max(params.samples, params.detect_per_orbit) if sg else params.samples
 
 
 def analysis_interval(config):
     p = config.get("sheet")
-    return 2.0 * math.pi / config.grid.omega_sheet / p.samples if p.wave == "none" else 0.0
+    if p.wave != "none":
+        return 0.0
+    return 2.0 * math.pi / config.grid.omega_sheet / _looks_per_orbit(
+        p, "sheet_gravity" in config.physics)
 
 
 def on_analysis(sol, params, memo):
-    _record(sol, params, memo)
+    # a sample at the first look of each sample interval (every look when they are the same)
+    if math.floor(sol.t * params.samples * sol.config.grid.omega_sheet / (2.0 * math.pi)
+                  + 1e-9) > memo.get("sample_k", -1):
+        _record(sol, params, memo)
+    _look(sol, params, memo)
+
+
+def _look(sol, params, memo):
+    """The bound-clump detector and its tracker (gridisc.analysis.sheet_fragments), with
+    self-gravity only (without it nothing is bound)."""
+    cfg = sol.config
+    if "sheet_gravity" not in cfg.physics:
+        return
+    from gridisc.analysis import sheet_fragments
+    dt_out = float(cfg.io.dt_out) if cfg.io.dt_out > 0 else math.inf
+    dt_look = min(dt_out, 2.0 * math.pi / cfg.grid.omega_sheet / _looks_per_orbit(params, True))
+    sheet_fragments.look(sol, params, memo, _field(cfg.grid, cfg.sheet_gravity), dt_look)
 
 
 def _fragment_time(t, contrast, threshold, persist, collapsed):
@@ -339,9 +410,15 @@ def _turbulence_verdict(sol, params, memo):
     series = np.array(memo.get("series", []), dtype=float).reshape(-1, len(_SERIES))
     col = {k: series[:, i] for i, k in enumerate(_SERIES)}
     collapsed = "dt_floor" in str(memo.get("stop", ""))
-    t_frag = _fragment_time(col["t"], col["sigma_contrast"], params.fragment_contrast,
-                            2.0 * math.pi * params.fragment_orbits, collapsed)
-    fragmented = t_frag is not None
+    t_contrast = _fragment_time(col["t"], col["sigma_contrast"], params.fragment_contrast,
+                                2.0 * math.pi * params.fragment_orbits, collapsed)
+    if "sheet_gravity" in sol.config.physics:
+        from gridisc.analysis.sheet_fragments import verdict as fragment_verdict
+        frag = fragment_verdict(sol, params, memo, _looks_per_orbit(params, True))
+    else:                       # no self-gravity: nothing is bound, the detector never looked
+        frag = {"fragmented": False, "t_fragment": None, "t_fragment_orbits": None,
+                "clumps": [], "n_clumps": 0, "collapsed": collapsed, "tracking_resolved": None}
+    fragmented, t_frag = frag["fragmented"], frag["t_fragment"]
     t_end = sol.t if t_frag is None else min(sol.t, t_frag)
     t_regrid = _verdict.last_regrid(memo)
     t_settle = max(0.5 * sol.t, t_regrid if t_regrid is not None else -np.inf)
@@ -353,9 +430,8 @@ def _turbulence_verdict(sol, params, memo):
 
     def mean(k):
         return float(np.mean(col[k][sel])) if sel.sum() >= 3 else float("nan")
-    out = {"fragmented": fragmented, "t_fragment": t_frag,
-           "t_fragment_orbits": None if t_frag is None else t_frag / (2.0 * math.pi),
-           "collapsed": collapsed, "n_settled_outputs": int(sel.sum()),
+    out = {**frag, "t_regrid": t_regrid, "contrast_fragmented": t_contrast is not None,
+           "t_contrast_fragment": t_contrast, "n_settled_outputs": int(sel.sum()),
            "alpha_reyn_mean": mean("alpha_reyn"), "alpha_grav_mean": mean("alpha_grav"),
            "alpha_grav_2h_mean": mean("alpha_grav_2h"),
            "cells_per_h": float(np.min(n_h)) if len(n_h) else None,
@@ -381,10 +457,13 @@ def _turbulence_verdict(sol, params, memo):
 
 
 def analyse(sol, params, memo):
-    ini = sol.initial
-    out = {"mass_change": float(np.sum(sol.sigma) / np.sum(ini.sigma) - 1.0)}
+    m0 = memo.get("mass0")
+    if m0 is None:                  # a snapshot of a run before mass0 was kept
+        ini = sol.initial
+        m0 = float(np.sum(ini.sigma)) * _mass(sol) / float(np.sum(sol.sigma))
+    out = {"mass_change": _mass(sol) / m0 - 1.0}
     if params.wave == "blob":
-        nx, ny = sol.sigma.shape
+        ny = sol.sigma.shape[1]
         dy = params.L / ny
         y = (np.arange(ny) + 0.5) * dy
         exact = _blob(sol.r[:, None], y[None, :], sol.t, params, params.q_shear)

@@ -213,6 +213,10 @@ def test_a_regridded_sheet_runs_on_with_its_own_verdict(turbulent, tmp_path):
     n_fine = sum(1 for row in memo["series"] if row[0] > t0)
     assert 1 <= r["n_settled_outputs"] <= n_fine
     assert r["cells_per_h"] > 1.7 * coarse["results"]["cells_per_h"]
+    assert r["t_regrid"] == t0
+    # the mass against the run's own t = 0 mass (the memo's), not the fine grid's fresh draw
+    # of the noise (which was 3.2e-3 off): the round-off of the runs' sums, 1e-12
+    assert abs(r["mass_change"]) < 1e-12
 
 
 def test_a_blob_regridded_at_a_fractional_shift_keeps_its_mass(tmp_path):

@@ -8,6 +8,9 @@ cooling budget, the stresses as alpha, and the verdict.
   (the deviations from each x row's mean);
 - a short cooled self-gravitating run: the history's columns, the budget closing on e_int,
   the history's alpha_grav the same as the verdict's sample of the same state, the results;
+- the bound-clump detector's verdict (gridisc/analysis/sheet_fragments.py): beta = 1
+  fragments, beta = 10 does not, stop_on_fragment ends the run at the confirmation; the
+  contrast criterion kept beside it;
 - (slow) a sheet at beta = 10, gamma = 2 settles into gravito-turbulence with Gammie's alpha
   and heating balancing cooling.
 """
@@ -160,6 +163,7 @@ def test_the_cooled_sheet_verdict_keys(cooled):
     assert np.isfinite(res["alpha_mean"])
     assert res["heating"] > res["cooling_done"] and res["quasi_steady"] is False
     assert res["fragmented"] is False and res["t_fragment"] is None
+    assert res["n_clumps"] == 0 and res["contrast_fragmented"] is False
     # H = c_s / Omega over dx = L / n = 0.5 H0, at the settled samples
     assert 0 < res["cells_per_h"] < 2 / 0.5 * 1.1
     for k in ("heating", "cooling_done", "e_int_change"):
@@ -179,9 +183,10 @@ def test_the_verdict_survives_a_restart(cooled, tmp_path):
     assert again == res
 
 
-def test_the_fragment_criterion():
-    """fragmented: the contrast above the threshold at every sample from t_fragment to the
-    last, for at least ``persist`` (or until a collapse)."""
+def test_the_contrast_criterion():
+    """contrast_fragmented (kept beside the detector's verdict): the contrast above the
+    threshold at every sample from t_contrast_fragment to the last, for at least ``persist``
+    (or until a collapse)."""
     from gridisc.scene import loader
     frag = loader.get("sheet").module._fragment_time
     t = np.arange(6.0)
@@ -192,22 +197,57 @@ def test_the_fragment_criterion():
     assert frag(t, np.full(6, 20.0), 10.0, 1.0, False) == 0.0
 
 
+_SG_SHEET = ["problem=sheet", "n=64", "L=16", "Q=1", "orbits=3", "cooling=true", "sg=true",
+             "noise=0.01", "seed=1"]
+
+
 @pytest.mark.parametrize("beta,fragments", [(1.0, True), (10.0, False)])
 def test_fast_cooling_fragments_the_sheet(tmp_path, beta, fragments):
-    """Far on either side of Gammie's beta_crit ~ 3 (64^2, L = 16 H0, 3 orbits, a second
-    each): beta = 1 collapses into clumps within an orbit (the contrast reached 82, above 10
-    from t = 1 orbit on), beta = 10 only heats (its switch-on peak, 10.7, passes within an
-    orbit)."""
+    """Far on either side of Gammie's beta_crit ~ 3 (64^2, L = 16 H0, 3 orbits, 40 looks of
+    the bound-clump detector per orbit, 2-3 s each): beta = 1 collapses into dozens of bound
+    clumps within its first orbit, and some stay bound for the orbit that confirms them
+    (t_fragment, when the first confirmed one became bound, 1.1 orbits); beta = 10 only
+    heats, and its bound candidates are transient (the longest stayed bound 0.45 orbits,
+    0.53 and 0.57 with seeds 2 and 3): not fragmented."""
     out = tmp_path / f"b{beta:g}"
-    assert main(["problem=sheet", "n=64", "L=16", "Q=1", "orbits=3", "cooling=true",
-                 f"beta={beta}", "sg=true", "noise=0.01", "seed=1", f"outdir={out}"]) == 0
+    assert main([*_SG_SHEET, f"beta={beta}", f"outdir={out}"]) == 0
     res = json.loads((out / "summary.json").read_text())["results"]
     assert res["fragmented"] is fragments, res
+    assert res["n_clumps"] == len(res["clumps"])
+    # the detector saw bound candidates, and its looks were close enough to follow them:
+    # their own drift between looks stayed within the tracker's reach (0.64 and 0.23 of it)
+    assert res["bound_candidate_looks"] > 10 and res["tracking_resolved"] is True
     if fragments:
-        assert res["sigma_contrast_max"] > 30 and 0 < res["t_fragment_orbits"] < 2
+        assert res["n_clumps"] >= 1 and 0 < res["t_fragment_orbits"] < 2
+        for c in res["clumps"]:
+            assert c["bound"] and c["energy_ratio"] < 1 and c["confirmed"]
+            assert c["t_confirmed"] - c["t_first_bound"] >= 2 * math.pi * (1 - 1e-12)
+            assert -8 <= c["x"] < 8 and 0 <= c["y"] < 16
         assert res["quasi_steady"] is False
+        assert res["contrast_fragmented"] is True and res["sigma_contrast_max"] > 30
     else:
-        assert res["t_fragment"] is None
+        assert res["t_fragment"] is None and res["clumps"] == []
+        assert res["contrast_fragmented"] is False
+
+
+def test_stop_on_fragment_ends_the_run(tmp_path):
+    """The same beta = 1 sheet with stop_on_fragment=true ends at the look that confirms its
+    first fragment, about 2 of its 3 orbits, with that fragment in the verdict."""
+    out = tmp_path / "stop"
+    assert main([*_SG_SHEET, "beta=1", "stop_on_fragment=true", f"outdir={out}"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    res = summary["results"]
+    assert "stop_on_fragment" in summary["stopped_early"]
+    t_end = gridisc.load(out).time
+    assert res["fragmented"] is True and res["n_clumps"] >= 1
+    assert min(c["t_confirmed"] for c in res["clumps"]) == pytest.approx(t_end, abs=1e-9)
+    assert t_end < 0.8 * 3 * 2 * math.pi
+
+
+def test_the_detector_thresholds_are_checked(capsys):
+    assert main(["problem=sheet", "clump_threshold=4", "outdir=unused"]) == 2
+    err = capsys.readouterr().err
+    assert "clump_bound_threshold" in err and len(err.strip().splitlines()) == 1
 
 
 def test_cooling_is_switched_on_by_the_scene(capsys):

@@ -350,11 +350,9 @@ class FragmentTracker:
         pairs = []
         for k in live:
             tr = self.tracks[k]
-            dt = t - tr["t_last"]
-            phi = tr["phi"] + (math.sqrt(gm / tr["r"] ** 3) - omega_frame) * dt
-            x, y = tr["r"] * math.cos(phi), tr["r"] * math.sin(phi)
+            at = self._predicted(tr, t - tr["t_last"], gm, omega_frame)
             for n, c in enumerate(new):
-                d = math.hypot(c["r"] * math.cos(c["phi"]) - x, c["r"] * math.sin(c["phi"]) - y)
+                d = self._offset(at, c)
                 reach = self.params.match_radius * max(tr["hill_radius"], c["hill_radius"],
                                                        _size(tr), _size(c))
                 if d <= reach:
@@ -387,12 +385,29 @@ class FragmentTracker:
         if c["bound"]:
             if tr["t_first_bound"] is None:
                 tr["t_first_bound"] = t
-            orbit = 2.0 * math.pi / math.sqrt(gm / c["r"] ** 3)
+            orbit = self._orbit(c, gm)
             if (not tr["confirmed"] and
                     t - tr["t_first_bound"] >= self.params.bound_orbits * orbit * (1 - 1e-12)):
                 tr["confirmed"], tr["t_confirmed"] = True, t
         elif not tr["confirmed"]:
             tr["t_first_bound"] = None
+
+    # the geometry, apart for a tracker on another grid (the shearing sheet's,
+    # gridisc.analysis.sheet_fragments.SheetTracker)
+    def _predicted(self, tr: dict, dt: float, gm: float, omega_frame: float):
+        """Where the track's clump should be dt later: (x, y), advanced on its Keplerian orbit
+        phi += (Omega_K(r) - omega_frame) dt."""
+        phi = tr["phi"] + (math.sqrt(gm / tr["r"] ** 3) - omega_frame) * dt
+        return tr["r"] * math.cos(phi), tr["r"] * math.sin(phi)
+
+    def _offset(self, at, c: dict) -> float:
+        """The distance of clump ``c`` from the predicted place ``at``."""
+        x, y = at
+        return math.hypot(c["r"] * math.cos(c["phi"]) - x, c["r"] * math.sin(c["phi"]) - y)
+
+    def _orbit(self, c: dict, gm: float) -> float:
+        """The local orbit 2 pi / Omega_K(r) at the clump (the unit of bound_orbits)."""
+        return 2.0 * math.pi / math.sqrt(gm / c["r"] ** 3)
 
     def confirmed(self) -> list[dict]:
         """The confirmed fragments (their last clump's values, id, t_first_bound,

@@ -40,8 +40,9 @@ class Run:
                             "time step falls below this fraction of its initial value, as in a "
                             "collapse; 0: never", lo=0.0, hi=1.0, hi_open=True)
     regrid: int = param(1, "on a restart: continue on a grid refined by this integer factor "
-                        "in r and phi (a conservative prolongation of the snapshot's state; "
-                        "needs restart= and a new outdir=); 1: the snapshot's grid", lo=1)
+                        "in r and phi (x and y on a sheet; a conservative prolongation of the "
+                        "snapshot's state; needs restart= and a new outdir=); 1: the "
+                        "snapshot's grid", lo=1)
     seed: int = param(0, "seed of the run's random generator (initial noise; recorded in "
                       "every output, so a run is reproducible)", lo=0)
 
