@@ -76,7 +76,7 @@ def _print_results(summary: dict) -> None:
     print(f"outputs in {summary['outdir']}")
 
 
-def compile_notice(stream=None):
+def compile_notice(stream=None, quiet: bool = False):
     """A context in which numba's first real compilation (a cold cache: the first run, or
     the first after a code change) prints one line; loading from the cache prints nothing.
 
@@ -88,7 +88,7 @@ def compile_notice(stream=None):
         said = False
 
         def on_start(self, ev):
-            if not self.said:
+            if not self.said and not quiet:
                 self.said = True
                 out = stream or sys.stderr
                 out.write("compiling kernels (first run only; later runs load them from "
@@ -219,16 +219,20 @@ def _run(argv: list[str]) -> int:
     """``run`` (the default command): one simulation, with a progress line and a summary."""
     from gridisc.config.convert import parse_argv
     from gridisc.config.layers import resolve
+    from gridisc.engine.comm import world
     from gridisc.engine.simulation import Simulation
-    cfg = resolve(parse_argv(argv))
-    with compile_notice():
+    comm = world()              # on many MPI ranks: every rank runs this, the root reports
+    cfg = comm.agree(lambda: resolve(parse_argv(argv)))
+    with compile_notice(quiet=not comm.root):
         sim = Simulation(cfg)
-        prog = Progress(cfg.io.progress_s)
+        prog = Progress(cfg.io.progress_s) if comm.root else None
         try:
             summary = sim.run(progress=prog)
         finally:
-            prog.close()
-    _print_results(summary)
+            if prog is not None:
+                prog.close()
+    if comm.root:
+        _print_results(summary)
     return 0
 
 
@@ -263,14 +267,38 @@ def _failures():
     )
 
 
-def _failed(exc: BaseException) -> int | None:
-    """The exit status of an error a user can cause, after printing its one line; None for
-    anything else (a bug, which keeps its traceback)."""
+def _failed(exc: BaseException, say: bool = True) -> int | None:
+    """The exit status of an error a user can cause, after printing its one line (if
+    ``say``); None for anything else (a bug, which keeps its traceback)."""
     for classes, status, message in _failures():
         if isinstance(exc, classes):
-            print(message(exc), file=sys.stderr)
+            if say:
+                print(message(exc), file=sys.stderr)
             return status
     return None
+
+
+def _failed_on_ranks(exc: BaseException) -> int:
+    """An error on a run launched on many MPI ranks. One every rank raised (marked
+    ``all_ranks`` by :meth:`gridisc.engine.mpi.MPIComm.agree` and the run's ending) is said
+    once, by the root, and every rank exits with its status; any other (one rank's) is said in
+    one line by its rank, which then aborts every rank (no rank waits for it forever)."""
+    from gridisc.engine.comm import world
+    comm = world()
+    status = _failed(exc, say=False)
+    everywhere = getattr(exc, "all_ranks", False)
+    if everywhere and status is not None:
+        _failed(exc, say=comm.root)
+        return status
+    text = f"{type(exc).__name__}: {exc}" if status is None else f"{exc}"
+    text = text.splitlines()[0] if text else type(exc).__name__
+    if not everywhere:
+        print(f"error: MPI rank {comm.rank} of {comm.size}: {text}; stopping every rank",
+              file=sys.stderr, flush=True)
+    elif comm.root:
+        print(f"error: {text} (on every MPI rank); stopping", file=sys.stderr, flush=True)
+    comm.abort(status or 1)
+    return status or 1
 
 
 def _split_command(argv: list[str]) -> tuple[str, list[str]]:
@@ -310,6 +338,15 @@ def _main(argv: list[str] | None = None) -> int:
         print(f"error: unknown command {cmd!r}; commands: {', '.join(COMMANDS)} "
               f"(python -m gridisc --help)", file=sys.stderr)
         return 2
+    from gridisc.engine.comm import launched_size
+    if launched_size() > 1 and cmd == "run":
+        from gridisc.engine.comm import world
+        if not world().root:        # one voice: the root's
+            logging.getLogger().setLevel(logging.ERROR)
+        try:
+            return HANDLERS[cmd](argv)
+        except BaseException as exc:        # noqa: BLE001 -- every error ends all ranks
+            return _failed_on_ranks(exc)
     try:
         return HANDLERS[cmd](argv)
     except BaseException as exc:        # a user's error ends in one line; a bug re-raises

@@ -223,10 +223,15 @@ class Integrator:
         # on the shearing sheet each source is followed by a boundary pass: the face at
         # x = -Lx/2 is evolved and its image at +Lx/2 is a ghost, which the next source reads
         each = getattr(bc, "time_dependent", False)
+        # a run decomposed over MPI ranks (gridisc.engine.mpi): the ghost rings between two
+        # sources are a neighbour's active rings, which the next source must see updated
+        halo = getattr(bc, "exchange", None)
         for op in self.sources:
             run(op.name, lambda op=op: op.apply(state, dt))
             if each:
                 run("boundaries", boundaries)
+            elif halo is not None and op is not self.sources[-1]:
+                run("halo", lambda: halo(ev))
         if not each:
             run("boundaries", boundaries)
         sweeps = self.transport if step % 2 == 0 else self.transport[::-1]

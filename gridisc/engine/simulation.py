@@ -44,6 +44,7 @@ from gridisc.errors import OutputError, PhysicalStateError
 from gridisc.io.history import History
 from gridisc.io.snapshot import write_snapshot
 from gridisc.io.files import atomic_write_text
+from gridisc.engine.comm import world
 from gridisc.engine.ending import Ending, raise_unless_ok, write_summary
 from gridisc.engine.outdir import prepare_outdir
 from gridisc.engine.outputs import Cadence, OutputFields, OutputTimes, check_output_plan
@@ -91,8 +92,11 @@ class Simulation:
         # of the run, for its summary; collected until run() ends
         self.warnings = _Warnings()
         log.addHandler(self.warnings)
+        # the process's communicator: on many MPI ranks every rank builds the same run, and
+        # an error on any rank is raised on all (gridisc.engine.ranks)
+        self.comm = world()
         try:
-            self._build(cfg)
+            self.comm.agree(self._build, cfg)
         except BaseException:
             log.removeHandler(self.warnings)
             raise
@@ -146,6 +150,12 @@ class Simulation:
         return {"time_unit_name": name, "time_unit": float(length)} if name else {}
 
     def _write_config(self) -> None:
+        if self.comm.size > 1:
+            from gridisc.engine.ranks import on_root
+            return on_root(self.comm, self._write_config_files)
+        self._write_config_files()
+
+    def _write_config_files(self) -> None:
         atomic_write_text(self.outdir / "config.json", self.cfg.to_json() + "\n")
         atomic_write_text(self.outdir / "config.toml", self.cfg.to_toml())
 
@@ -156,7 +166,7 @@ class Simulation:
         solver = self.solver
         # the scene's output hook: radial profiles saved beside the fields; it may update the
         # memo (saved with this snapshot) and ask the run to stop
-        profiles = self.problem.on_output(solver.solution(self.t), self.params, self.memo) \
+        profiles = self._scene_hook(self.problem.on_output, solver.solution(self.t)) \
             if self.problem.has_output_hook else {}
         self._write_state(path, checkpoint, profiles)
         self.snapshots.append(str(path))
@@ -170,8 +180,25 @@ class Simulation:
         if hasattr(solver, "snapshot_attrs"):
             meta.update(solver.snapshot_attrs())
         meta["scene_memo"] = json.dumps(self.memo)
-        write_snapshot(path, grid=solver.grid, fields=solver.fields(), time=self.t,
+        fields = solver.fields()            # on many ranks: gathered onto the root
+        if self.comm.size > 1:
+            from gridisc.engine.ranks import on_root
+            on_root(self.comm, lambda: write_snapshot(
+                path, grid=solver.grid, fields=fields, time=self.t, step=self.step, meta=meta,
+                solver_state=sstate, profiles=profiles))
+            return
+        write_snapshot(path, grid=solver.grid, fields=fields, time=self.t,
                        step=self.step, meta=meta, solver_state=sstate, profiles=profiles)
+
+    def _scene_hook(self, hook, solution):
+        """A scene hook (on_output, on_analysis) on the solution; on many ranks it runs on
+        the root (the only rank with the gathered solution) and its memo goes to all."""
+        if self.comm.size == 1:
+            return hook(solution, self.params, self.memo)
+        from gridisc.engine.ranks import on_root
+        out = on_root(self.comm, hook, solution, self.params, self.memo, default={})
+        self.memo = self.comm.bcast(self.memo)
+        return out
 
     def _write_checkpoint(self) -> Path:
         """The reached state in ``checkpoints/checkpoint.h5``, outside the run's outputs: the
@@ -230,7 +257,7 @@ class Simulation:
         if self.warnings not in log.handlers:       # a second run() of this simulation
             log.addHandler(self.warnings)
         try:
-            self.outdir, lock = prepare_outdir(self.cfg, self.restart, self.out_index)
+            self.outdir, lock = self._prepare_outdir()
             try:
                 return self._run_locked(progress)
             finally:
@@ -238,12 +265,27 @@ class Simulation:
         finally:
             log.removeHandler(self.warnings)
 
+    def _prepare_outdir(self):
+        """The run directory and its lock (on many ranks: the root's, its path sent to all)."""
+        comm = self.comm
+        if comm.size == 1:
+            return prepare_outdir(self.cfg, self.restart, self.out_index)
+        from gridisc.engine.ranks import NoLock, on_root
+        out, lock = on_root(comm, prepare_outdir, self.cfg, self.restart, self.out_index,
+                            default=(None, NoLock()))
+        return Path(comm.bcast(str(out) if comm.root else None)), lock
+
     def _run_locked(self, progress) -> dict[str, Any]:
         """The run, in its prepared and locked directory."""
         self.snapshots: list[str] = []
         self._last_dt, self._last_limiter = 0.0, ""
-        history = History(self.outdir / "history.csv", self.cfg.io.history_every,
-                          getattr(self.solver, "history_columns", None))
+        columns = getattr(self.solver, "history_columns", None)
+        if self.comm.size > 1:
+            from gridisc.engine.ranks import RankHistory
+            history = RankHistory(self.outdir / "history.csv", self.cfg.io.history_every,
+                                  columns, self.comm)
+        else:
+            history = History(self.outdir / "history.csv", self.cfg.io.history_every, columns)
         step_start = self.step
         # from here to the written summary a signal stops the run cleanly, not half-way, and
         # a second signal does not abort the checkpoint or the summary
@@ -252,9 +294,18 @@ class Simulation:
             checkpoint = self._checkpoint_if_stopped(end, history)
             summary = self._summary(end, step_start, checkpoint)
             last_good = self._last_good(checkpoint)
-            summary_error = write_summary(self.outdir, end, summary, history, last_good)
+            if self.comm.size > 1:
+                from gridisc.engine.ranks import write_summary_ranks
+                summary_error = write_summary_ranks(self.comm, self.outdir, end, summary,
+                                                    history, last_good)
+            else:
+                summary_error = write_summary(self.outdir, end, summary, history, last_good)
         self.summary = summary
-        raise_unless_ok(end, last_good, summary_error)
+        try:
+            raise_unless_ok(end, last_good, summary_error)
+        except BaseException as exc:
+            exc.all_ranks = True            # the same ending on every rank
+            raise
         return summary
 
     def _start_and_step(self, history, progress, stop: SignalStop) -> Ending:
@@ -267,8 +318,9 @@ class Simulation:
             self._first_outputs(history)
             end.warmup_s = self._warmup()
             end.t0 = time.perf_counter()
-            if stop.signal:
-                raise StopRequested(f"stopped by {stop.signal}")
+            signal = self._signal(stop)
+            if signal:
+                raise StopRequested(f"stopped by {signal}")
             end.io_s = self._loop(history, progress, stop, end.t0)
         except PhysicalStateError as exc:
             end.status, end.error = "failed", str(exc)
@@ -332,6 +384,8 @@ class Simulation:
             "gridisc_version": code_version(), "seed": cfg.run.seed,
             "outdir": str(self.outdir), "snapshots": self.snapshots,
             "restarted_from": str(self.restart.path) if self.restart is not None else None,
+            # how it was computed, as the threads: the outputs are the same on any count
+            "ranks": self.comm.size,
         }
         if self.stopped_early:
             summary["stopped_early"] = self.stopped_early
@@ -343,7 +397,13 @@ class Simulation:
         """An ``ok`` run's results (the scene's analysis and the solver's own); a run that
         did not end ``ok`` has none, but its last good snapshot."""
         if end.status == "ok":
-            results = self.problem.analyse(self.solver.solution(self.t), self.params, self.memo)
+            solution = self.solver.solution(self.t)       # on many ranks: the root's
+            if self.comm.size > 1:
+                from gridisc.engine.ranks import on_root
+                results = on_root(self.comm, self.problem.analyse, solution, self.params,
+                                  self.memo, default={})
+            else:
+                results = self.problem.analyse(solution, self.params, self.memo)
             results.update(self.solver.extra_results())
             return {"results": results}
         return {"results": {}, "last_good_snapshot": self._last_good(checkpoint)}
@@ -365,8 +425,9 @@ class Simulation:
             now = time.perf_counter()
             self._write_due_outputs(s, c, history, now)
             c.dt_max, c.limiter = s.dt_next, s.lim_next
-            if stop.signal:
-                raise StopRequested(f"stopped by {stop.signal}")
+            signal = self._signal(stop)
+            if signal:
+                raise StopRequested(f"stopped by {signal}")
             self._analyse_if_due(s, c)
             reason = self._stop_reason(c)
             if reason is not None:
@@ -374,6 +435,13 @@ class Simulation:
                 break
             self._report_progress(progress, s, c, now)
         return c.io_s
+
+    def _signal(self, stop) -> str | None:
+        """The signal that stops the run, if one came (on many ranks: to any rank)."""
+        if self.comm.size == 1:
+            return stop.signal
+        from gridisc.engine.ranks import stop_signal
+        return stop_signal(self.comm, stop)
 
     def _start_cadence(self, t0: float) -> Cadence:
         """The loop's clocks at its start: the first time step (the run's dt0 if it is new),
@@ -474,7 +542,8 @@ class Simulation:
     def _write_due_outputs(self, s: _Step, c: Cadence, history, now: float) -> None:
         """At an output time, the history and the next snapshot; every run.checkpoint_every
         minutes of wall clock, a checkpoint."""
-        if not (s.hit or (c.ckpt_s > 0 and now - c.last_ckpt >= c.ckpt_s)):
+        # the wall clock is the root's: every rank checkpoints at the same step
+        if not (s.hit or (c.ckpt_s > 0 and self.comm.bcast(now - c.last_ckpt >= c.ckpt_s))):
             return
         ti = time.perf_counter()
         history.write()
@@ -492,7 +561,7 @@ class Simulation:
         if self.t < c.next_an:
             return
         if not s.hit:             # at an output, on_output has just looked at it
-            self.problem.on_analysis(self.solver.solution(self.t), self.params, self.memo)
+            self._scene_hook(self.problem.on_analysis, self.solver.solution(self.t))
         c.next_an = (math.floor(self.t / c.t_an) + 1) * c.t_an
 
     def _stop_reason(self, c: Cadence) -> str | None:

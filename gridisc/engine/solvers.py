@@ -36,6 +36,13 @@ def solver_class(name: str) -> type:
 
 def make_solver(cfg, problem):
     """Build the run's solver (the memory estimate is checked before anything is allocated)."""
+    from gridisc.engine.comm import world
     from gridisc.engine.memory import check_memory
     check_memory(cfg)
+    comm = world()
+    if comm.size > 1:             # launched on many MPI ranks (docs/parallel.md)
+        # by name, as the table's classes: this module imports no solver at load time
+        decomposed = importlib.import_module("gridisc.engine.decomposed")
+        decomposed.check_decomposable(cfg, problem, comm.size)
+        return decomposed.DecomposedZeusSolver(cfg, problem)
     return solver_class(cfg.run.solver)(cfg, problem)

@@ -39,22 +39,26 @@ class ZeusSolver:
         self.grid = grid = Grid.from_config(cfg.grid)
         self.eos = eos = IdealGas(cfg.eos.gamma)
         params = cfg.get(problem.name)
-        self.comm = SerialComm()
+        self.comm = self._communicator(cfg)
         self.clock = Clock()
         fft = LazyFFT(cfg.run.threads)
         scene_ctx = SceneContext(cfg, fft=fft)
         init = initial_fields(problem, grid, params, eos, cfg, scene_ctx)
+        # the grid the state and the operators live on: the whole grid on one process, a
+        # rank's rings (gridisc.engine.decomposed) on many; the initial fields cut to it
+        self.lgrid = lgrid = self._local_grid(grid)
+        init = self._local_fields(init)
         _set_threads(cfg.run.threads)
         # built in step order; azimuthal operators are not built at all on a 1D grid
         classes = [REGISTRY[n] for n in sort_by_slot(cfg.physics)]
-        classes = [c for c in classes if not (c.needs_2d and grid.is_1d)]
+        classes = [c for c in classes if not (c.needs_2d and lgrid.is_1d)]
         op_params = {c.name: cfg.get(c.name) if c.Params else None for c in classes}
         specs = field_registry(classes, op_params)
         azimuthal = any(c.slot == "azimuthal_transport" for c in classes)
         wanted = set(init).union(*(field_names(c, op_params[c.name]) for c in classes))
         names = [k for k in specs if k in wanted          # core fields first, in their order
                  and (azimuthal or not specs[k].needs_2d)]
-        self.state = state = State(grid, names, specs)
+        self.state = state = State(lgrid, names, specs)
         for k, a in init.items():
             state[k][...] = a
         initial = {}
@@ -63,7 +67,7 @@ class ZeusSolver:
             a.setflags(write=False)
             initial[k] = a
         self.gm = scene_ctx.gm
-        ctx = BuildContext(grid=grid, eos=eos, sections={k: cfg.get(k) for k in CORE_SECTIONS},
+        ctx = BuildContext(grid=lgrid, eos=eos, sections={k: cfg.get(k) for k in CORE_SECTIONS},
                            physics=tuple(c.name for c in classes), gm=scene_ctx.gm,
                            smoothing=scene_ctx.smoothing, rng=scene_ctx.rng, comm=self.comm,
                            azimuthal=azimuthal, cfl=cfg.run.cfl, threads=cfg.run.threads,
@@ -72,21 +76,38 @@ class ZeusSolver:
         self.operators = [cls(ctx.for_operator(cfg.get(cls.name) if cls.Params else None))
                           for cls in classes]
         ev = state.evolved
-        self.boundaries = RadialBoundaries(grid, cfg.boundary.inner, cfg.boundary.outer,
-                                           {k: specs[k].radial_centring for k in ev},
-                                           {k: specs[k].parity for k in ev}, clock=self.clock)
+        self.boundaries = self._exchange(RadialBoundaries(
+            lgrid, cfg.boundary.inner, cfg.boundary.outer,
+            {k: specs[k].radial_centring for k in ev}, {k: specs[k].parity for k in ev},
+            clock=self.clock))
         self.boundaries.hold(ev)
         self.boundaries.apply(ev)
         self.integrator = Integrator(self.operators, self.boundaries, state, self.comm)
         self._evolved = ev          # the same arrays for the whole run (as the integrator's)
-        self.timestep = Timestep(grid, eos, cfg.run.cfl, self.operators, self.comm)
+        self.timestep = self._timestep_class(lgrid, eos, cfg.run.cfl, self.operators,
+                                             self.comm)
         self.physics = tuple(op.name for op in self.operators)
         self.history_quantities = self._history_quantities(problem, params)
         self.history_columns = self._history_columns(problem)
-        self._rows = np.zeros((4, grid.n))
+        self._rows = np.zeros((4, lgrid.n))
         from gridisc.kernels.diagnostics import row_integrals   # loaded with the solver
         self._row_integrals = row_integrals
         self.initial = self.solution(0.0)
+
+    # -- what a decomposed run replaces (gridisc.engine.decomposed) ---------------------------
+    _timestep_class = Timestep
+
+    def _communicator(self, cfg):
+        return SerialComm()
+
+    def _local_grid(self, grid):
+        return grid
+
+    def _local_fields(self, init: dict) -> dict:
+        return init
+
+    def _exchange(self, boundaries):
+        return boundaries
 
     def _history_quantities(self, problem, params) -> dict:
         """key -> f() of the operators' and the scene's declared history quantities. A key is
@@ -95,7 +116,7 @@ class ZeusSolver:
         out = {}
         # the columns every history has (diagnostics) and the run's own (Simulation)
         seen = {"step", "t", "dt", "limiter", "mass", "e_int", "e_kin", "angular_momentum"}
-        g, s, eos = self.grid, self.state, self.eos
+        g, s, eos = self.lgrid, self.state, self.eos
 
         def claim(names, who):
             for name in names:
@@ -152,7 +173,7 @@ class ZeusSolver:
     def check_initial(self) -> None:
         """Every evolved field finite, sigma > 0 and e >= 0 on the active cells, before the
         first output; the error names the field, the cell and its value."""
-        check_fields(self.state, self.grid)
+        check_fields(self.state, self.lgrid)
         self.check(0.0, 0)
 
     def copy_state(self, into: dict | None = None) -> dict:
@@ -235,18 +256,18 @@ class ZeusSolver:
         ev = self.state.evolved
         for k, a in fields.items():
             if k in ev:
-                self.state[k][self.grid.active] = a
+                self.state[k][self.lgrid.active] = a
         self.boundaries.apply(ev)
 
-    def _vr_centred(self) -> np.ndarray:
-        g, vr = self.grid, self.state["vr"]
-        return 0.5 * (vr[g.i0:g.i1] + vr[g.i0 + 1:g.i1 + 1])
-
     def solution(self, t: float) -> Solution:
-        g, s = self.grid, self.state
+        return self._solution_of(t, self.lgrid, self.state)
+
+    def _solution_of(self, t: float, g, s) -> Solution:
+        """The Solution of the state ``s`` on the grid ``g`` (a decomposed run: the whole
+        state, gathered)."""
         a = g.active
         vr = s["vr"]
-        vr_c = self._vr_centred()
+        vr_c = 0.5 * (vr[g.i0:g.i1] + vr[g.i0 + 1:g.i1 + 1])
         vphi_c = None
         if "vphi" in s:
             v = s.active("vphi")
@@ -256,11 +277,11 @@ class ZeusSolver:
                         gamma=self.eos.gamma, geometry=g.geometry,
                         vr_faces=vr[g.i0:g.i1].copy(), initial=getattr(self, "initial", None),
                         gm=self.gm, config=self.cfg, attrs=self.snapshot_attrs(),
-                        cell_fields=self._cell_fields())
+                        cell_fields=self._cell_fields(g, s))
 
-    def _cell_fields(self) -> dict[str, np.ndarray]:
+    def _cell_fields(self, g, s) -> dict[str, np.ndarray]:
         """The operators' saved cell-centred fields on the active cells, read-only views."""
-        s, a, out = self.state, self.grid.active, {}
+        a, out = g.active, {}
         for k in s.saved:
             if k not in FIELDS and s.specs[k].centring == "cell":
                 v = s[k][a]
@@ -269,14 +290,15 @@ class ZeusSolver:
         return out
 
     def diagnostics(self) -> dict[str, float]:
-        g, s = self.grid, self.state
+        g, s = self.lgrid, self.state
         for op in self.operators:
             op.before_history(s)
         has_vphi = "vphi" in s
         vphi = s["vphi"] if has_vphi else s["sigma"]
         self._row_integrals(s["sigma"], s["e"], s["vr"], vphi, has_vphi, g.vol_c, g.dphi,
                             g.h_c, g.omega_frame, g.i0, g.i1, self._rows)
-        tot = [self.comm.sum(float(x)) for x in self._rows[:, g.i0:g.i1].sum(axis=1)]
+        # per-ring partials in ring order (on many ranks gathered first), summed as one
+        tot = [float(x) for x in self.comm.gather_rows(self._rows[:, g.i0:g.i1], 1).sum(axis=1)]
         out = {"mass": tot[0], "e_int": tot[1], "e_kin": tot[2]}
         if has_vphi:
             out["angular_momentum"] = tot[3]

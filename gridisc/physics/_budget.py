@@ -29,7 +29,8 @@ class EnergyBudget:
         self.op, self.field = op, field
         self.on = op.ctx.azimuthal and op.params.budget      # the field exists in 2D only
         self._dummy = np.zeros((0, 0))
-        self._vol = g.vol_c[g.active] * g.dphi
+        # the rings' volumes of the whole grid (gathered in ring order on many ranks)
+        self._vol = op.ctx.comm.gather_rows(g.vol_c[g.active] * g.dphi)
 
     def kernel_args(self, state) -> tuple:
         """(budget, acc) for a kernel that does acc += e_new - e_old itself: the field when
@@ -42,6 +43,7 @@ class EnergyBudget:
         if not self.on:
             return {}
         comm, field, vol = self.op.ctx.comm, self.field, self._vol
-        # ring sums, then weighted by the ring's cell volume: no whole-grid temporary
+        # ring sums (gathered in ring order), then weighted by the ring's cell volume: no
+        # whole-grid temporary
         return {field: lambda grid, state, eos, params:
-                comm.sum(float(vol @ state[field][grid.active].sum(axis=1)))}
+                float(vol @ comm.gather_rows(state[field][grid.active].sum(axis=1)))}

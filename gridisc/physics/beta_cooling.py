@@ -201,9 +201,10 @@ class BetaCooling(Operator):
         it kept from being cooled (e_cooled + e_floor: the nominal beta cooling)."""
         a = self.grid.active
         vol = self.grid.vol_c[a, None] * self.grid.dphi
+        rows = self.ctx.comm.gather_rows     # on many ranks: the whole grid, in ring order
         out = {"e_cooled": lambda grid, state, eos, params:
-               self.ctx.comm.sum(float(np.sum(state["e_cooled"][a] * vol)))}
+               float(np.sum(rows(state["e_cooled"][a] * vol)))}
         if has_floor(self.params):
             out["e_floor"] = lambda grid, state, eos, params: \
-                self.ctx.comm.sum(float(np.sum(state["e_floor"][a] * vol)))
+                float(np.sum(rows(state["e_floor"][a] * vol)))
         return out

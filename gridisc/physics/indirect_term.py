@@ -46,9 +46,13 @@ class IndirectTerm(Operator):
     def apply(self, state, dt):
         g = self.grid
         self._sums(state["sigma"], self.wx, self.wy, g.i0, g.i1, self.rows_x, self.rows_y)
+        rx, ry = self.rows_x[g.i0:g.i1], self.rows_y[g.i0:g.i1]
         comm = self.ctx.comm
-        ax = comm.sum(float(np.sum(self.rows_x[g.i0:g.i1])))
-        ay = comm.sum(float(np.sum(self.rows_y[g.i0:g.i1])))
+        if comm.size > 1:       # the rings' partials of every rank, summed in ring order
+            both = comm.gather_rows(np.stack((rx, ry)), axis=1)
+            rx, ry = both[0], both[1]
+        ax = float(np.sum(rx))
+        ay = float(np.sum(ry))
         self.last = (ax, ay)
         r, p = self.row_r[0], self.row_phi[0]
         np.multiply(self.cos_c, ax, out=r)

@@ -105,12 +105,18 @@ class TransportR(Operator):
         if self.sheet:
             self._close_shearing_flux(state)
         fm_in, fm_out, fl_in, fl_out = self.edge_fluxes()
+        # each edge's flux is the one rank's that holds the edge (the first: the inner edge,
+        # the last: the outer; one process holds both); read them through self.out
         acc, comm = self._acc, self.ctx.comm
-        acc[0] -= comm.sum(float(np.sum(fm_in))) * g.dphi
-        acc[1] += comm.sum(float(np.sum(fm_out))) * g.dphi
+        if comm.first:
+            acc[0] -= float(np.sum(fm_in)) * g.dphi
+        if comm.last:
+            acc[1] += float(np.sum(fm_out)) * g.dphi
         if self.has_vphi:
-            acc[2] -= comm.sum(float(np.sum(fl_in))) * g.dphi
-            acc[3] += comm.sum(float(np.sum(fl_out))) * g.dphi
+            if comm.first:
+                acc[2] -= float(np.sum(fl_in)) * g.dphi
+            if comm.last:
+                acc[3] += float(np.sum(fl_out)) * g.dphi
 
     def _close_shearing_flux(self, state) -> None:
         """The sheet's mass flux through face i1 made the remap of the one through face i0
@@ -133,8 +139,11 @@ class TransportR(Operator):
 
     @property
     def out(self) -> dict[str, float]:
-        """The accumulated boundary fluxes by name (a copy)."""
-        return dict(zip(OUT, self._acc.tolist()))
+        """The accumulated boundary fluxes by name (a copy; on many ranks, the inner edge's
+        from the first rank and the outer's from the last)."""
+        acc = self._acc.tolist()
+        inner, outer = self.ctx.comm.edge_values(acc[0::2], acc[1::2])
+        return dict(zip(OUT, (inner[0], outer[0], inner[1], outer[1])))
 
     def line_args(self):
         """The transport stage of the 1D fast path: it adds the boundary fluxes to the same
@@ -163,6 +172,8 @@ class TransportR(Operator):
 
     def history(self):
         names = OUT if self.has_vphi else OUT[:2]
+        if self.ctx.comm.size > 1:
+            return {k: (lambda grid, state, eos, params, k=k: float(self.out[k])) for k in names}
         return {k: (lambda grid, state, eos, params, i=i: float(self._acc[i]))
                 for i, k in enumerate(names)}
 

@@ -1,0 +1,217 @@
+"""The ZEUS/FARGO solver on many MPI ranks: each rank steps its block of rings
+(:mod:`gridisc.engine.mpi`) with the serial operators and kernels, and everything global is
+gathered in ring order, so that the run's bits do not depend on the number of ranks.
+
+What differs from :class:`~gridisc.engine.zeus.ZeusSolver`:
+
+- the grid, state and operators are a rank's (``lgrid``; ``grid`` stays the whole grid, for
+  the outputs and the restarts); the initial state is computed on the whole grid (the same
+  seeded noise) and cut;
+- a boundary pass is :class:`~gridisc.engine.mpi.HaloBoundaries`;
+- the time step (:class:`DecomposedTimestep`) gathers every ring's rate and takes the first
+  largest, as the serial argmax does; an unphysical cell raises the same error on every
+  rank (the message made by the rank that holds the cell);
+- snapshots, the scene's analysis and the initial check see the whole state, gathered onto
+  the root (rank 0); other ranks get None from :meth:`solution`.
+
+Not decomposed yet (refused on more than one rank with a ConfigError naming the piece): the
+self-gravity (the slab transpose of issue 26, item 3), the shearing sheet (its periodic
+radial boundary pairs the first and the last rank), the reference solvers, and a scene's own
+history quantities (they are written for the whole grid).
+"""
+from __future__ import annotations
+
+import math
+import types
+
+import numpy as np
+
+from gridisc.engine.comm import world
+from gridisc.engine.integrator import LIMITERS, Timestep, _bad_message
+from gridisc.engine.mpi import HaloBoundaries, local_grid
+from gridisc.engine.zeus import ZeusSolver
+from gridisc.errors import ConfigError, PhysicalStateError
+from gridisc.mesh.state import State
+
+
+def check_decomposable(cfg, problem, size: int) -> None:
+    """A ConfigError naming what is not decomposed yet, for a run on ``size`` > 1 ranks."""
+    where = f"on {size} MPI ranks"
+    if cfg.run.solver != "zeus":
+        raise ConfigError(f"run.solver={cfg.run.solver} runs on one process only, not {where}: "
+                          f"launch it without mpiexec")
+    if "self_gravity" in cfg.physics or "sheet_gravity" in cfg.physics:
+        raise ConfigError(f"self-gravity {where} needs the slab transpose of issue 26 (item 3: "
+                          f"the phi-transforms redistributed to all radii of a slice of modes), "
+                          f"which is not built yet: run self-gravity on one process")
+    if cfg.grid.geometry == "sheet":
+        raise ConfigError(f"the shearing sheet {where}: its shearing-periodic radial boundary "
+                          f"(the first rank's ghosts from the last rank) is not built yet: run "
+                          f"it on one process")
+    if problem.history:
+        raise ConfigError(f"problem {problem.name} {where}: its history quantities "
+                          f"({', '.join(map(str, problem.history))}) are computed on the whole "
+                          f"grid, and are not decomposed yet: run it on one process")
+    if cfg.run.regrid > 1:
+        raise ConfigError(f"run.regrid={cfg.run.regrid} {where}: the prolongation is not "
+                          f"decomposed yet: regrid on one process, then continue on many")
+
+
+class DecomposedTimestep(Timestep):
+    """:class:`~gridisc.engine.integrator.Timestep` over ranks: each rank's rings' rates, then
+    the gathered rings of the whole grid, reduced as the serial code does."""
+
+    def __init__(self, grid, eos, cfl, operators, comm):
+        super().__init__(grid, eos, cfl, operators, comm)
+        self.line = False
+        n = grid.n
+        if not (self.two_d or self.row_ops):        # the squared rates: see rate_rows
+            from gridisc.kernels.rate_rows import compute_rate_radial_sq_rows
+            self._sq_rows = compute_rate_radial_sq_rows
+            self.rate_row = np.zeros(n)
+            self.which_row = np.zeros(n, dtype=np.int64)
+            self.bad_row = np.full(n, -1, dtype=np.int64)
+
+    def _local_rows(self, state) -> np.ndarray:
+        g = self.grid
+        if self.two_d:
+            vbar = self.azimuthal[0].shift_velocity(state)
+            self._rate_2d(state["sigma"], state["e"], state["vr"], state["vphi"], vbar,
+                          g.dr_c, g.h_c, g.dphi, self.eos.gamma, self.q2, True, self.use_av,
+                          g.i0, g.i1, self.rate_row, self.which_row, self.bad_row)
+        elif self.row_ops:
+            self._rate_radial_rows(
+                state["sigma"], state["e"], state["vr"], g.dr_c, self.eos.gamma, self.q2,
+                self.use_adv, self.use_av, g.i0, g.i1, self.rate_row, self.which_row,
+                self.bad_row)
+        else:
+            self._sq_rows(state["sigma"], state["e"], state["vr"], g.dr_c, self.eos.gamma,
+                          self.q2, self.use_adv, self.use_av, g.i0, g.i1, self.rate_row,
+                          self.which_row, self.bad_row)
+        rows = [self.rate_row, self.which_row, self.bad_row]
+        for op in self.row_ops:
+            row = self.op_rows[op.name]
+            row[...] = 0.0
+            op.inv_dt2_rows(state, row)
+            rows.append(row)
+        a = slice(g.i0, g.i1)
+        return np.stack([np.asarray(r[a], dtype=np.float64) for r in rows])
+
+    def __call__(self, state, t: float, step: int) -> tuple[float, str]:
+        rows = self.comm.gather_rows(self._local_rows(state), axis=1)
+        rate_g = rows[0]
+        which_g = rows[1].astype(np.int64)
+        bad_g = rows[2].astype(np.int64)
+        bad = np.flatnonzero(bad_g >= 0)
+        if bad.size:
+            i = int(bad[0])
+            raise PhysicalStateError(self._message(state, i, int(bad_g[i]), t, step))
+        if self.row_ops:
+            tot = np.multiply(rate_g, rate_g)
+            for m in range(len(self.row_ops)):
+                tot += rows[3 + m]
+            k = int(np.argmax(tot))
+            rate = math.sqrt(float(tot[k]))
+            which, best = LIMITERS[int(which_g[k])], rate_g[k] ** 2
+            for m, op in enumerate(self.row_ops):
+                if rows[3 + m][k] > best:
+                    which, best = op.name, rows[3 + m][k]
+        else:
+            k = int(np.argmax(rate_g))
+            rate = float(rate_g[k]) if self.two_d else math.sqrt(float(rate_g[k]))
+            which = LIMITERS[int(which_g[k])]
+        if rate <= 0.0 and not self.scalar_ops:
+            raise PhysicalStateError(f"step {step}, t={t:.6g}: zero signal speed everywhere; "
+                                     f"cannot set a time step")
+        dt = self.cfl / rate if rate > 0.0 else math.inf
+        for op in self.scalar_ops:
+            dt_op = self.comm.min(float(op.max_dt(state)))
+            if dt_op < dt:
+                dt, which = dt_op, op.name
+        if not math.isfinite(dt):
+            raise PhysicalStateError(f"step {step}, t={t:.6g}: no term limits the time step")
+        return dt, which
+
+    def _message(self, state, i: int, j: int, t: float, step: int) -> str:
+        """The serial message for the bad cell (global active ring i), made by its rank."""
+        comm, g = self.comm, self.grid
+        owner = next(k for k, (s, e) in enumerate(comm.blocks) if s <= i < e)
+        msg = None
+        if comm.rank == owner:
+            s, _ = comm.blocks[owner]
+            local = g.i0 + comm.skip + (i - s)
+            where = types.SimpleNamespace(i0=local - i, r_c=g.r_c)  # ir = i, r = r_c[local]
+            msg = _bad_message(state, where, local, j, t, step)
+        return comm.bcast(msg, root=owner)
+
+
+class DecomposedZeusSolver(ZeusSolver):
+    """:class:`ZeusSolver` on a rank's block of rings (the module docstring)."""
+    _timestep_class = DecomposedTimestep
+
+    def _communicator(self, cfg):
+        return world()
+
+    def _local_grid(self, grid):
+        comm = self.comm
+        s, e = comm.decompose(grid.nr)
+        self._block = (s, e)
+        return local_grid(grid, grid.i0 + s - comm.skip, grid.i0 + e)
+
+    def _local_fields(self, init: dict) -> dict:
+        lg = self.lgrid
+        rows = slice(lg.offset, lg.offset + lg.n)
+        return {k: np.ascontiguousarray(a[rows]) for k, a in init.items()}
+
+    def _exchange(self, boundaries):
+        return HaloBoundaries(boundaries, self.comm, self.lgrid)
+
+    # -- the whole state, on the root ----------------------------------------------------------
+    def _gathered(self, names) -> State | None:
+        """The fields ``names`` on the whole grid, on the root (None elsewhere): the active
+        rings gathered, and the outer boundary face of ``vr`` (the last rank's)."""
+        comm, lg, s = self.comm, self.lgrid, self.state
+        out = State(self.grid, [], s.specs) if comm.root else None
+        for k in names:
+            whole = comm.gather_rows_root(s[k][lg.active])
+            if out is not None:
+                a = np.zeros((self.grid.n, self.grid.nphi))
+                a[self.grid.active] = whole
+                out[k] = a
+        if "vr" in names:
+            _, edge = comm.edge_values(None, s["vr"][lg.i1].copy() if comm.last else None)
+            if out is not None:
+                out["vr"][self.grid.i1] = edge
+        return out
+
+    def fields(self):
+        """The saved fields of the whole grid on the root; elsewhere zero-stride stand-ins of
+        the same shape (their ``nbytes`` is the field's: the output plan checks them)."""
+        out = {}
+        shape = (self.grid.nr, self.grid.nphi)
+        for k, (a, centring, attrs) in super().fields().items():
+            whole = self.comm.gather_rows_root(a)
+            out[k] = (whole if whole is not None else np.broadcast_to(0.0, shape),
+                      centring, attrs)
+        return out
+
+    def solution(self, t: float):
+        """The whole state's :class:`Solution` on the root, None on the other ranks."""
+        s = self._gathered(list(self.state))
+        if s is None:
+            return None
+        return self._solution_of(t, self.grid, s)
+
+    def load_fields(self, fields) -> None:
+        s, e = self._block
+        lg, ev = self.lgrid, self.state.evolved
+        for k, a in fields.items():
+            if k in ev:
+                self.state[k][lg.active] = np.asarray(a)[s - self.comm.skip:e]
+        self.boundaries.apply(ev)
+
+    def check_initial(self) -> None:
+        from gridisc.engine.initial import check_fields
+        whole = self._gathered(list(self.state.evolved))
+        self.comm.agree(lambda: whole is not None and check_fields(whole, self.grid))
+        self.check(0.0, 0)

@@ -1,0 +1,271 @@
+"""A radial domain decomposition over MPI ranks (mpi4py): the communicator, the split of the
+rings, a rank's local grid and its ghost-ring exchange.
+
+Imported only when an MPI launcher started more than one process
+(:func:`gridisc.engine.comm.world`); the serial path never imports mpi4py.
+
+The split (global active rings ``0 .. nr - 1``): rank k owns the contiguous block
+``[s_k, e_k)``, the blocks as even as they go (the first ``nr mod N`` ranks one ring more).
+Every rank but the first also evolves one ring below its block, ``s_k - 1`` (a *redundant*
+ring, also its lower neighbour's): with it the rank's local grid has, at its lower edge, the
+layout of the serial grid at the inner boundary (``ng`` ghost rings, then an active ring whose
+inner face the kernels do not evolve), so the inner face of the rank's first owned ring,
+``s_k``, is the local face ``i0 + 1``, evolved by the unchanged kernels from the same values
+as in the serial run. At the upper edge the layout is the serial one at the outer boundary.
+No kernel changes, and every owned cell and face is computed by the same arithmetic as in the
+serial run, so the bits are the same on any number of ranks.
+
+The ghost exchange (in each boundary pass, and after each source operator but the last, as
+the serial run's neighbouring rings are fresh there): rank k sends its last ``ng + 1`` owned rings up
+(they fill rank k+1's ghost rings and its redundant ring, faces and cells alike: ``vr[i]``
+sits at the inner face of ring i, so face and cell arrays have the same rows) and its first
+``ng`` owned rings down (rank k-1's upper ghosts), with non-blocking Isend/Irecv, one message
+per neighbour holding every field. The physical boundary conditions apply on the first rank
+(inner) and the last (outer) only.
+"""
+from __future__ import annotations
+
+import copy
+import time
+
+import numpy as np
+
+from gridisc.errors import ConfigError, GridiscError
+
+#: the fewest rings a rank may own: its last ng + 1 = 3 fill its upper neighbour's lower
+#: ghosts and redundant ring, and none of them may be a ring the inner boundary writes
+MIN_ROWS = 4
+
+
+def split_rows(nr: int, size: int) -> list[tuple[int, int]]:
+    """The owned blocks [s, e) of the global active rings, rank by rank."""
+    base, extra = divmod(nr, size)
+    out, s = [], 0
+    for k in range(size):
+        e = s + base + (1 if k < extra else 0)
+        out.append((s, e))
+        s = e
+    return out
+
+
+class MPIComm:
+    """The :class:`~gridisc.engine.comm.SerialComm` interface over ``MPI.COMM_WORLD``, plus
+    the decomposition (:meth:`decompose`). Times its communication (``seconds``, by kind:
+    ``halo``, ``reduce``) for ``bench``."""
+
+    def __init__(self, comm=None):
+        from mpi4py import MPI
+        self.MPI = MPI
+        self.comm = MPI.COMM_WORLD if comm is None else comm
+        self.rank, self.size = self.comm.Get_rank(), self.comm.Get_size()
+        self.root = self.rank == 0
+        self.first = self.rank == 0
+        self.last = self.rank == self.size - 1
+        self.skip = 0 if self.first else 1      # the redundant ring below the owned block
+        self.blocks: list[tuple[int, int]] | None = None
+        self.seconds = {"halo": 0.0, "reduce": 0.0}
+
+    # -- the decomposition -------------------------------------------------------------------
+    def decompose(self, nr: int) -> tuple[int, int]:
+        """Split ``nr`` rings over the ranks; returns this rank's owned block [s, e)."""
+        if nr < MIN_ROWS * self.size:
+            raise ConfigError(f"grid.nr={nr} on {self.size} MPI ranks leaves fewer than "
+                              f"{MIN_ROWS} rings per rank: use at most {nr // MIN_ROWS} ranks "
+                              f"or raise grid.nr")
+        self.nr = nr
+        self.blocks = split_rows(nr, self.size)
+        return self.blocks[self.rank]
+
+    # -- reductions --------------------------------------------------------------------------
+    def _allreduce(self, x, op):
+        t = time.perf_counter()
+        out = self.comm.allreduce(x, op=op)
+        self.seconds["reduce"] += time.perf_counter() - t
+        return out
+
+    def sum(self, x: float) -> float:
+        """An MPI sum: its rounding depends on the rank count (see the module docstring of
+        :mod:`gridisc.engine.comm`)."""
+        return self._allreduce(x, self.MPI.SUM)
+
+    def max(self, x: float) -> float:
+        return self._allreduce(x, self.MPI.MAX)
+
+    def min(self, x: float) -> float:
+        return self._allreduce(x, self.MPI.MIN)
+
+    def any(self, flag: bool) -> bool:
+        return bool(self._allreduce(bool(flag), self.MPI.LOR))
+
+    def _rows_layout(self, y):
+        per = int(np.prod(y.shape[1:], dtype=np.int64))
+        counts = np.array([(e - s) * per for s, e in self.blocks], dtype=np.int64)
+        displs = np.array([s * per for s, _ in self.blocks], dtype=np.int64)
+        return counts, displs
+
+    def _own(self, x, axis):
+        y = np.moveaxis(np.asarray(x), axis, 0)[self.skip:]
+        return np.ascontiguousarray(y)
+
+    def gather_rows(self, x, axis: int = 0):
+        """``x`` with this rank's local active rings along ``axis`` (its redundant ring
+        first, on all ranks but the first) -> the owned rings of every rank, in global ring
+        order, C-contiguous with the axes of ``x``, on every rank."""
+        from mpi4py.util.dtlib import from_numpy_dtype
+        t = time.perf_counter()
+        y = self._own(x, axis)
+        out = np.empty((self.nr,) + y.shape[1:], dtype=y.dtype)
+        counts, displs = self._rows_layout(y)
+        self.comm.Allgatherv(y, [out, counts, displs, from_numpy_dtype(y.dtype)])
+        self.seconds["reduce"] += time.perf_counter() - t
+        return np.ascontiguousarray(np.moveaxis(out, 0, axis))
+
+    def gather_rows_root(self, x):
+        """Like :meth:`gather_rows` along axis 0, but only onto the root (None elsewhere):
+        the fields of a snapshot."""
+        from mpi4py.util.dtlib import from_numpy_dtype
+        y = self._own(x, 0)
+        out = np.empty((self.nr,) + y.shape[1:], dtype=y.dtype) if self.root else None
+        counts, displs = self._rows_layout(y)
+        recv = [out, counts, displs, from_numpy_dtype(y.dtype)] if self.root else None
+        self.comm.Gatherv(y, recv, root=0)
+        return out
+
+    def edge_values(self, inner, outer):
+        """``inner`` as the first rank holds it and ``outer`` as the last one does, on every
+        rank."""
+        return self.comm.bcast(inner, root=0), self.comm.bcast(outer, root=self.size - 1)
+
+    def bcast(self, obj, root: int = 0):
+        return self.comm.bcast(obj, root=root)
+
+    def barrier(self) -> None:
+        self.comm.Barrier()
+
+    def agree(self, fn, *args, **kw):
+        """``fn(*args, **kw)`` on every rank; if it raised on any, every rank raises the
+        error of the lowest such rank (its class and message), so that all stop alike."""
+        try:
+            result, mine = fn(*args, **kw), None
+        except Exception as exc:        # noqa: BLE001 -- re-raised on every rank below
+            result, mine = None, exc
+        errors = self.comm.allgather(None if mine is None else (type(mine), str(mine)))
+        first = next((e for e in errors if e is not None), None)
+        if first is None:
+            return result
+        if mine is not None and (type(mine), str(mine)) == first:
+            mine.all_ranks = True          # every rank raises it (gridisc.cli.main)
+            raise mine
+        cls, msg = first
+        try:
+            err = cls(msg)
+        except Exception:               # noqa: BLE001 -- a class not built from a message
+            err = GridiscError(msg)
+        err.all_ranks = True
+        raise err
+
+    def abort(self, code: int = 1) -> None:
+        self.comm.Abort(code)
+
+
+def local_grid(grid, a0: int, a1: int):
+    """The grid of the active rings [a0, a1) (global array indices) with ``ng`` ghost rings on
+    each side: the global grid's arrays sliced, so every length, area and volume is the
+    serial one bit for bit. ``rmin``, ``rmax`` stay the global edges (the damping zones are
+    placed from them); ``nr``, ``n``, ``i0``, ``i1`` are local."""
+    ng = grid.ng
+    lo, hi = a0 - ng, a1 + ng
+    if lo < 0 or hi > grid.n:
+        raise ValueError(f"local grid [{a0}, {a1}) needs ghost rings outside the grid")
+    lg = copy.copy(grid)
+    cells, faces = slice(lo, hi), slice(lo, hi + 1)
+    for name in ("r_c", "dr_c", "dr_f", "vol_c", "vol_f"):
+        setattr(lg, name, getattr(grid, name)[cells].copy())
+    for name in ("r_f", "area_f"):
+        setattr(lg, name, getattr(grid, name)[faces].copy())
+    lg.h_c = lg.r_c if grid.h_c is grid.r_c else grid.h_c[cells].copy()
+    lg.h_f = lg.r_f if grid.h_f is grid.r_f else grid.h_f[faces].copy()
+    lg.nr = a1 - a0
+    lg.n = hi - lo
+    lg.i0, lg.i1 = ng, ng + lg.nr
+    lg.active = slice(lg.i0, lg.i1)
+    lg.face0 = grid.face0 - grid.i0 + lg.i0
+    lg.offset = lo            # global array index of local row 0
+    lg.global_grid = grid
+    return lg
+
+
+class HaloBoundaries:
+    """One boundary pass on a rank: the physical conditions of :class:`RadialBoundaries` on
+    the sides the rank holds (inner on the first, outer on the last), then the ghost rings
+    exchanged with the neighbours (module docstring)."""
+    time_dependent = False
+
+    def __init__(self, bc, comm: MPIComm, lgrid):
+        self.bc, self.comm, self.grid = bc, comm, lgrid
+        ng, i0, i1, n = lgrid.ng, lgrid.i0, lgrid.i1, lgrid.n
+        self.below = None if comm.first else comm.rank - 1
+        self.above = None if comm.last else comm.rank + 1
+        self.recv_lo = slice(0, i0 + 1)              # ghosts and the redundant ring
+        self.recv_hi = slice(i1, n)
+        self.send_up = slice(i1 - ng - 1, i1)         # the last ng + 1 owned rings
+        self.send_down = slice(i0 + 1, i0 + 1 + ng)   # the first ng owned rings
+        self._buffers: dict[int, tuple] = {}
+
+    @property
+    def inner(self):
+        return self.bc.inner
+
+    @property
+    def outer(self):
+        return self.bc.outer
+
+    def hold(self, fields) -> None:
+        self.bc.hold(fields)
+
+    def _buf(self, k: int, nphi: int):
+        if k not in self._buffers:
+            ng = self.grid.ng
+            self._buffers[k] = tuple(np.empty((k, rows, nphi)) for rows in
+                                     (ng + 1, ng, ng + 1, ng))   # send up, down, recv lo, hi
+        return self._buffers[k]
+
+    def apply(self, fields: dict[str, np.ndarray]) -> None:
+        bc, comm = self.bc, self.comm
+        if comm.first:
+            for name, a in fields.items():
+                bc._side(name, a, "inner", bc.inner)
+        if comm.last:
+            for name, a in fields.items():
+                bc._side(name, a, "outer", bc.outer)
+        self.exchange(fields)
+
+    def exchange(self, fields: dict[str, np.ndarray]) -> None:
+        """The ghost rings (and the redundant ring) from the neighbours, no physical side:
+        also between two source operators (:class:`gridisc.engine.integrator.Integrator`),
+        where the serial run's rings there are fresh but a rank's ghosts would not be."""
+        comm = self.comm
+        t = time.perf_counter()
+        arrays = list(fields.values())
+        up, down, lo, hi = self._buf(len(arrays), self.grid.nphi)
+        c, reqs = comm.comm, []
+        if self.below is not None:
+            reqs.append(c.Irecv(lo, source=self.below, tag=1))
+        if self.above is not None:
+            reqs.append(c.Irecv(hi, source=self.above, tag=2))
+        if self.above is not None:
+            for k, a in enumerate(arrays):
+                up[k] = a[self.send_up]
+            reqs.append(c.Isend(up, dest=self.above, tag=1))
+        if self.below is not None:
+            for k, a in enumerate(arrays):
+                down[k] = a[self.send_down]
+            reqs.append(c.Isend(down, dest=self.below, tag=2))
+        self.comm.MPI.Request.Waitall(reqs)
+        if self.below is not None:
+            for k, a in enumerate(arrays):
+                a[self.recv_lo] = lo[k]
+        if self.above is not None:
+            for k, a in enumerate(arrays):
+                a[self.recv_hi] = hi[k]
+        comm.seconds["halo"] += time.perf_counter() - t
