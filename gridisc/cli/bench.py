@@ -126,10 +126,18 @@ class _SceneTimer:
         from gridisc.scene import loader as problems
         from gridisc.config.convert import parse_argv
         from gridisc.config.layers import resolve
+        from gridisc.engine.comm import world
         from gridisc.engine.zeus import ZeusSolver
         cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
                                   f"threads={threads}", "outdir=unused"]))
-        self.solver = ZeusSolver(cfg, problems.get(cfg.problem))
+        problem = problems.get(cfg.problem)
+        self.comm = world()
+        if self.comm.size > 1:     # under mpiexec -n N: the decomposed step (docs/parallel.md)
+            from gridisc.engine.decomposed import DecomposedZeusSolver, check_decomposable
+            check_decomposable(cfg, problem, self.comm.size)
+            self.solver = DecomposedZeusSolver(cfg, problem)
+        else:
+            self.solver = ZeusSolver(cfg, problem)
         self.history_every = cfg.io.history_every
         self.nr, self.nphi, self.threads, self.scene = nr, nphi, threads, scene
         self.timers: dict[str, float] = {}
@@ -177,6 +185,9 @@ class _SceneTimer:
         self.k += 1
 
     def reset_timers(self) -> None:
+        seconds = getattr(self.comm, "seconds", {})
+        for k in seconds:
+            seconds[k] = 0.0
         self.timers.clear()
         self.byte_count.clear()
         self.step_times.clear()
@@ -198,7 +209,13 @@ class _SceneTimer:
                 # not in the step times above: its median, and its share of a run's time
                 "history_every": self.history_every,
                 "history_row_seconds": float(np.median(self.history_times))
-                if self.history_times else None}
+                if self.history_times else None,
+                # MPI ranks (rank 0's clock: the ranks meet at every time step), and the
+                # share of the step in the ghost exchange (waits for the neighbour included)
+                # and in the gathers and reductions
+                "ranks": self.comm.size,
+                "comm_shares": {k: v / total for k, v in
+                                getattr(self.comm, "seconds", {}).items()}}
 
 
 CHUNK = 5      # steps of one scene in a row, before the next scene's turn
@@ -242,6 +259,17 @@ def main(argv: list[str]) -> int:
         from gridisc.cli.startup_bench import main as startup_main
         return startup_main(argv[1:])
     opts = _parse(argv)
+    from gridisc.engine.comm import world
+    comm = world()
+    if comm.size > 1:
+        if opts["line"]:
+            raise ConfigError("bench: the 1D sizes (1d:NR) run on one process: launch them "
+                              "without mpiexec")
+        if not comm.root:                     # rank 0 reports
+            import sys
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 -- for the process's life
+        opts["outdir"] = comm.bcast(opts["outdir"] or
+                                    f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
     out = Path(opts["outdir"] or f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -282,6 +310,9 @@ def main(argv: list[str]) -> int:
               f"{e['median_seconds_per_step'] * 1e3:7.2f} "
               f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg} {hist}  "
               f"{shares}")
+        if e["ranks"] > 1:
+            print(f"{'':>20} on {e['ranks']} MPI ranks; communication: " + ", ".join(
+                f"{k} {v:.1%}" for k, v in e["comm_shares"].items()) + " of the step")
     for e in entries:          # what self-gravity adds to the same disc, size and threads
         if e["scene"].startswith("disc-sg"):
             base = [b for b in entries if b["scene"] == "disc" and
@@ -315,6 +346,7 @@ def main(argv: list[str]) -> int:
     result = {"gridisc_version": code_version(), "machine": {"cpus": os.cpu_count()},
               "stream_triad_bytes_per_s": {str(k): v for k, v in stream.items()},
               "entries": entries, "line_entries": line}
-    (out / "bench.json").write_text(json.dumps(result, indent=1) + "\n")
+    if comm.root:
+        (out / "bench.json").write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {out / 'bench.json'}")
     return 0
