@@ -246,10 +246,15 @@ class Integrator:
         # alone are already those of the pass before (the passes of the sources all stand at
         # the step's start), so every ghost after the sources is as a full pass leaves it
         each = getattr(bc, "time_dependent", False)
+        # a run decomposed over MPI ranks (gridisc.engine.mpi): the ghost rings between two
+        # sources are a neighbour's active rings, which the next source must see updated
+        halo = getattr(bc, "exchange", None)
         for op in self.sources:
             run(op.name, lambda op=op: op.apply(state, dt))
             if each and self._wrote[op.name]:
                 run("boundaries", lambda op=op: bc.apply(self._wrote[op.name]))
+            elif halo is not None and op is not self.sources[-1]:
+                run("halo", lambda: halo(ev))
         if not each:
             run("boundaries", boundaries)
         sweeps = self.transport if step % 2 == 0 else self.transport[::-1]
