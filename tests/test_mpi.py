@@ -231,15 +231,6 @@ def test_restart_crosses_rank_counts(serial_runs, tmp_path):
 # -- what is refused, and how a run ends -----------------------------------------------------
 
 @needs_mpi
-def test_self_gravity_on_ranks_is_refused_in_one_line(tmp_path):
-    p = _run(["problem=disc", "sg=true", "grid.nr=32", "grid.nphi=32",
-              f"outdir={tmp_path / 'sg'}"], 2, tmp_path, check=False)
-    assert p.returncode == 2, p.stderr
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "slab transpose of issue 26" in lines[0], p.stderr
-
-
-@needs_mpi
 def test_too_few_rings_per_rank_is_refused(tmp_path):
     p = _run(["problem=shock", "grid.nr=8", f"outdir={tmp_path / 'x'}"], 3, tmp_path,
              check=False)

@@ -14,10 +14,14 @@ What differs from :class:`~gridisc.engine.zeus.ZeusSolver`:
 - snapshots, the scene's analysis and the initial check see the whole state, gathered onto
   the root (rank 0); other ranks get None from :meth:`solution`.
 
+- the self-gravity runs through the slab transpose (:mod:`gridisc.gravity.slab`), its FFT
+  plans made on the root first (:class:`~gridisc.gravity.slab.RankFFTProvider`);
+- a scene's own history quantities (written for the whole grid) are computed on the root
+  from the whole state, gathered with its ghost rings once per history row, and broadcast.
+
 Not decomposed yet (refused on more than one rank with a ConfigError naming the piece): the
-self-gravity (the slab transpose of issue 26, item 3), the shearing sheet (its periodic
-radial boundary pairs the first and the last rank), the reference solvers, and a scene's own
-history quantities (they are written for the whole grid).
+shearing sheet (its periodic radial boundary pairs the first and the last rank, and its
+self-gravity), the reference solvers and ``run.regrid``.
 """
 from __future__ import annotations
 
@@ -40,18 +44,13 @@ def check_decomposable(cfg, problem, size: int) -> None:
     if cfg.run.solver != "zeus":
         raise ConfigError(f"run.solver={cfg.run.solver} runs on one process only, not {where}: "
                           f"launch it without mpiexec")
-    if "self_gravity" in cfg.physics or "sheet_gravity" in cfg.physics:
-        raise ConfigError(f"self-gravity {where} needs the slab transpose of issue 26 (item 3: "
-                          f"the phi-transforms redistributed to all radii of a slice of modes), "
-                          f"which is not built yet: run self-gravity on one process")
+    if "sheet_gravity" in cfg.physics:
+        raise ConfigError(f"the shearing sheet's self-gravity {where}: its periodic radial "
+                          f"transform is not decomposed yet: run it on one process")
     if cfg.grid.geometry == "sheet":
         raise ConfigError(f"the shearing sheet {where}: its shearing-periodic radial boundary "
                           f"(the first rank's ghosts from the last rank) is not built yet: run "
                           f"it on one process")
-    if problem.history:
-        raise ConfigError(f"problem {problem.name} {where}: its history quantities "
-                          f"({', '.join(map(str, problem.history))}) are computed on the whole "
-                          f"grid, and are not decomposed yet: run it on one process")
     if cfg.run.regrid > 1:
         raise ConfigError(f"run.regrid={cfg.run.regrid} {where}: the prolongation is not "
                           f"decomposed yet: regrid on one process, then continue on many")
@@ -152,6 +151,10 @@ class DecomposedZeusSolver(ZeusSolver):
     def _communicator(self, cfg):
         return world()
 
+    def _fft_provider(self, cfg):
+        from gridisc.gravity.slab import RankLazyFFT
+        return RankLazyFFT(cfg.run.threads, self.comm)
+
     def _local_grid(self, grid):
         comm = self.comm
         s, e = comm.decompose(grid.nr)
@@ -165,6 +168,47 @@ class DecomposedZeusSolver(ZeusSolver):
 
     def _exchange(self, boundaries):
         return HaloBoundaries(boundaries, self.comm, self.lgrid)
+
+    # -- the scene's history quantities, on the whole state --------------------------------
+    def _history_quantities(self, problem, params) -> dict:
+        out = super()._history_quantities(problem, params)
+        for key, fn in problem.history.items():
+            out[key] = (lambda fn=fn: self._on_whole_state(fn, params))
+        return out
+
+    def diagnostics(self) -> dict[str, float]:
+        self._whole = False              # gathered at most once per history row
+        try:
+            return super().diagnostics()
+        finally:
+            self._whole = False
+
+    def _on_whole_state(self, fn, params):
+        """``fn(grid, state, eos, params)`` of a scene's history, on the root with the whole
+        ghost-inclusive state (as the serial run computes it), its value on every rank."""
+        if getattr(self, "_whole", False) is False:    # None on the ranks but the root
+            self._whole = self._whole_state()
+        whole = self._whole
+        value = self.comm.agree(lambda: fn(self.grid, whole, self.eos, params)
+                                if whole is not None else None)
+        return self.comm.bcast(value)
+
+    def _whole_state(self) -> State | None:
+        """Every field of the state on the whole grid, ghost rings included (the first
+        rank's inner ones, the last rank's outer ones and the outer face of ``vr``), on the
+        root; None elsewhere."""
+        comm, lg, s, g = self.comm, self.lgrid, self.state, self.grid
+        out = State(self.grid, [], s.specs) if comm.root else None
+        for k in s:
+            a = s[k]
+            active = comm.gather_rows_root(a[lg.active])
+            inner, outer = comm.edge_values(a[:lg.i0].copy() if comm.first else None,
+                                            a[lg.i1:].copy() if comm.last else None)
+            if out is not None:
+                w = np.zeros((g.n,) + a.shape[1:], dtype=a.dtype)
+                w[:g.i0], w[g.i0:g.i1], w[g.i1:] = inner, active, outer
+                out[k] = w
+        return out
 
     # -- the whole state, on the root ----------------------------------------------------------
     def _gathered(self, names) -> State | None:

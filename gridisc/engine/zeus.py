@@ -41,7 +41,7 @@ class ZeusSolver:
         params = cfg.get(problem.name)
         self.comm = self._communicator(cfg)
         self.clock = Clock()
-        fft = LazyFFT(cfg.run.threads)
+        fft = self._fft_provider(cfg)
         scene_ctx = SceneContext(cfg, fft=fft)
         init = initial_fields(problem, grid, params, eos, cfg, scene_ctx)
         # the grid the state and the operators live on: the whole grid on one process, a
@@ -102,6 +102,9 @@ class ZeusSolver:
 
     def _local_grid(self, grid):
         return grid
+
+    def _fft_provider(self, cfg):
+        return LazyFFT(cfg.run.threads)
 
     def _local_fields(self, init: dict) -> dict:
         return init

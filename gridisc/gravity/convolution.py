@@ -100,6 +100,9 @@ class PaddedConvolution:
         self.m = self.ncols // 2 + 1
         self.block = max(1, min(int(block), self.m))
         self._col_blocks = self._split_columns()
+        # the column blocks this process transforms: all of them, but a slice of them on an
+        # MPI rank (gridisc.gravity.slab), which then gets those columns of every row
+        self._cols_run = self._col_blocks
         self.shape = (2 * self.rows, self.ncols)
         self.size = 2 * self.rows * self.ncols
         self.out_rows = tuple(int(n) for n in
@@ -303,7 +306,7 @@ class PaddedConvolution:
                 fill(r0, r1, buf)
                 r2c()
         self._run(rows, len(self._r2c))
-        self._run(self._blocks, len(self._col_blocks))
+        self._run(self._blocks, len(self._cols_run))
 
     def forward_array(self, x: np.ndarray) -> None:
         """:meth:`forward` of a whole (rows, ncols) array (tests, diagnostics)."""
@@ -342,7 +345,7 @@ class PaddedConvolution:
         (s0, a0, b0, c0_), (s1, a1, b1, c1_) = self._maps
         h0, h1 = self._outs
         gather, products, scatter = self._gather, self._products, self._scatter
-        for c0, width in self._col_blocks[w::self.n_workers]:
+        for c0, width in self._cols_run[w::self.n_workers]:
             ta, tb, fa, ia, ib = plans[width]
             gather(self.head, c0, ta)
             fa()

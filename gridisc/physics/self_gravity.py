@@ -56,7 +56,12 @@ class SelfGravity(Operator):
         if not ctx.azimuthal and ctx.params.mode == "full":
             raise ConfigError("self_gravity.mode=full needs a 2D scene (an azimuthal "
                               "transport): set self_gravity.mode=axisymmetric")
-        self.field = SelfGravityField(ctx.grid, ctx.params, ctx.fft)
+        if ctx.comm.size > 1:       # a rank's rings: the slab transpose (docs/parallel.md)
+            from gridisc.gravity.slab import SlabField
+            self.field = SlabField(ctx.grid.global_grid, ctx.params, ctx.fft, ctx.comm,
+                                   ctx.grid)
+        else:
+            self.field = SelfGravityField(ctx.grid, ctx.params, ctx.fft)
         if self.field.planning_time > 0.5:      # a user waiting on a silent start wants to know
             where = getattr(self.field.fft, "wisdom_path", None)
             log.info("self_gravity: planning the %dx%d FFTs took %.1f s%s", 2 * ctx.grid.nr,
@@ -87,8 +92,8 @@ class SelfGravity(Operator):
         sig, e = state["sigma"][g.active], state["e"][g.active]
         m = sig * self._area
         cs = np.sqrt(gam * (gam - 1.0) * e / sig)
-        comm = self.ctx.comm
-        return comm.sum(float(np.sum(m * cs / self._vk))) / comm.sum(float(np.sum(m)))
+        rows = self.ctx.comm.gather_rows      # on many ranks, the whole field in ring order
+        return float(np.sum(rows(m * cs / self._vk))) / float(np.sum(rows(m)))
 
     def apply(self, state, dt):
         every = self.params.adapt_every
@@ -105,7 +110,7 @@ class SelfGravity(Operator):
                            torques=self._torques)
         if self._torques is not None:
             g = self.grid
-            self.torque = self.ctx.comm.sum(float(np.sum(self._torques[g.i0:g.i1])))
+            self.torque = float(np.sum(self.ctx.comm.gather_rows(self._torques[g.i0:g.i1])))
             self.j_sg += dt * self.torque
 
     def outputs_due(self, due):
@@ -160,7 +165,7 @@ class SelfGravity(Operator):
         approximately), so that J + j_out_inner + j_out_outer - j_sg stays constant to
         round-off. Both are 0 where g_phi is (axisymmetric mode, a 1D grid)."""
         return {"e_grav": lambda grid, state, eos, params:
-                self.ctx.comm.sum(self.field.energy(state["sigma"])),
+                self.field.energy(state["sigma"]),       # the whole disc's, on any rank
                 "torque_sg": lambda grid, state, eos, params: self.torque,
                 "j_sg": lambda grid, state, eos, params: self.j_sg}
 

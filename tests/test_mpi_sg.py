@@ -1,0 +1,134 @@
+"""Self-gravity on many MPI ranks (docs/parallel.md, issue 26 item 3): the slab transpose
+gives the serial field bit for bit on 2, 3 and 4 ranks, and the self-gravitating scenes
+(``disc`` with ``sg=true``, ``fragmentation``) give the serial run's bits on 2 and 3.
+
+Skipped with the reason where mpi4py or an mpiexec is missing (``pip install -e ".[mpi]"``).
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+from test_mpi import TIMEOUT, _env, _have_mpi, _mpiexec, _run, _same_outputs, needs_mpi
+
+# The field on the ranks against the serial field of the same Sigma, computed in each rank's
+# own process with the same provider (so with the same FFTW plans): exact equality, as the
+# slab runs every number through the same transforms and kernels. Two calls in a row, so a
+# transpose that left stale spectra behind would show. Rank 0 prints one line per rank.
+FIELD_CHECK = textwrap.dedent("""
+    import sys
+    import numpy as np
+    from gridisc.engine.mpi import MPIComm, local_grid
+    from gridisc.mesh.grid import Grid
+    from gridisc.gravity.field import Params, SelfGravityField
+    from gridisc.gravity.slab import RankFFTProvider, SlabField
+    nr, nphi, precision, threads = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], int(sys.argv[4])
+    comm = MPIComm()
+    g = Grid(nr, 0.4, 5.0, nphi=nphi, spacing="log")
+    s, e = comm.decompose(nr)
+    lg = local_grid(g, g.i0 + s - comm.skip, g.i0 + e)
+    sigma = 1.0 + 0.3 * np.random.default_rng(3).random((g.n, nphi))
+    p = Params(precision=precision)
+    fft = RankFFTProvider(comm, threads)
+    serial = SelfGravityField(g, p, fft)
+    gr, gphi, tq = np.zeros((g.n, nphi)), np.zeros((g.n, nphi)), np.zeros(g.n)
+    serial.compute(sigma, gr, gphi, torques=tq)
+    slab = SlabField(g, p, fft, comm, lg)
+    rows = slice(lg.offset, lg.offset + lg.n)
+    lsig = sigma[rows].copy()
+    lgr, lgphi, ltq = np.full((lg.n, nphi), 7.0), np.full((lg.n, nphi), 7.0), np.zeros(lg.n)
+    base = np.full((lg.n, nphi), 0.25)
+    acc = np.zeros((lg.n, nphi))
+    for _ in range(2):
+        slab.compute(lsig, lgr, lgphi, acc_r=acc, base_r=base, torques=ltq)
+    a = slice(lg.i0, lg.i1)
+    cr, cphi = serial.compute_centres(sigma)
+    lcr, lcphi = slab.compute_centres(lsig)
+    own = slice(s - comm.skip, e)
+    checks = dict(
+        g_r=np.array_equal(lgr, gr[rows]), g_phi=np.array_equal(lgphi, gphi[rows]),
+        acc=np.array_equal(acc, 0.25 + gr[rows]),
+        torques=np.array_equal(ltq[a], tq[rows][a]),
+        centres=np.array_equal(lcr, cr[own]) and np.array_equal(lcphi, cphi[own]),
+        energy=slab.energy(lsig) == serial.energy(sigma))
+    rel = float(np.abs(lgr - gr[rows]).max() / np.abs(gr).max())
+    bad = " ".join(k for k, v in checks.items() if not v) or "ok"
+    line = f"RANK {comm.rank} {bad} {rel}"
+    lines = comm.comm.gather(line, root=0)       # one writer: the ranks' lines never mix
+    for ln in lines if comm.root else ():
+        print(ln, flush=True)
+""")
+
+
+def _field_check(tmp_path, ranks, nr, nphi, precision="double", threads=1):
+    script = tmp_path / "field_check.py"
+    script.write_text(FIELD_CHECK)
+    p = subprocess.run([_mpiexec(), "-n", str(ranks), sys.executable, str(script), str(nr),
+                        str(nphi), precision, str(threads)], cwd=tmp_path, env=_env(),
+                       capture_output=True, text=True, timeout=TIMEOUT, check=False)
+    assert p.returncode == 0, p.stderr[-2000:]
+    lines = [ln.split() for ln in p.stdout.splitlines() if ln.startswith("RANK")]
+    assert len(lines) == ranks, p.stdout
+    return {int(ln[1]): (ln[2], float(ln[3])) for ln in lines}
+
+
+@needs_mpi
+@pytest.mark.parametrize("ranks", [2, 3, 4])
+def test_slab_field_is_the_serial_field(ranks, tmp_path):
+    """nr = 50: uneven ring blocks that cut the 32-row FFT blocks; nphi = 96: 49 wavenumbers
+    in two column blocks (32 and 17), so with 3 and 4 ranks some ranks hold no wavenumber."""
+    out = _field_check(tmp_path, ranks, 50, 96)
+    assert all(v == ("ok", 0.0) for v in out.values()), out
+
+
+@needs_mpi
+def test_slab_field_single_precision_and_threads(tmp_path):
+    """float32 transposes (complex64 messages) and two FFT workers per rank: still the serial
+    bits (nphi = 160: 81 wavenumbers, three column blocks over two ranks)."""
+    out = _field_check(tmp_path, 2, 40, 160, "single", 2)
+    assert all(v == ("ok", 0.0) for v in out.values()), out
+
+
+SCENES = {
+    # the disc with its own gravity, noise (a full 2D field) and a snapshot every 0.3
+    "disc_sg": ["problem=disc", "sg=true", "grid.nr=32", "grid.nphi=64", "run.tmax=0.6",
+                "io.dt_out=0.3", "noise=0.01"],
+    # the fragmentation scene: adapt_every (a gathered h), the centred field and the scene's
+    # own history quantities (on the gathered state), beta cooling; about 250 steps
+    "fragmentation": ["problem=fragmentation", "res=32", "orbits=0.03", "outputs=3",
+                      "beta=3"],
+}
+
+
+@pytest.fixture(scope="module")
+def serial_runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("serial_sg")
+    out = {}
+    if _have_mpi() is None:
+        for name, args in SCENES.items():
+            _run([*args, f"outdir={base / name}"], 1, base)
+            out[name] = base / name
+    return out
+
+
+@needs_mpi
+@pytest.mark.parametrize("ranks", [2, 3])
+@pytest.mark.parametrize("scene", list(SCENES))
+def test_self_gravity_ranks_give_the_serial_bits(scene, ranks, serial_runs, tmp_path):
+    out = tmp_path / "run"
+    p = _run([*SCENES[scene], f"outdir={out}"], ranks, tmp_path)
+    assert p.stdout.count("outputs in") == 1
+    _same_outputs(serial_runs[scene], out)
+    assert json.loads((out / "summary.json").read_text())["ranks"] == ranks
+
+
+@needs_mpi
+def test_sheet_gravity_on_ranks_is_refused_in_one_line(tmp_path):
+    p = _run(["problem=sheet", "sg=true", f"outdir={tmp_path / 'sheet'}"], 2, tmp_path,
+             check=False)
+    assert p.returncode == 2, p.stderr
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "shearing sheet" in lines[0], p.stderr
