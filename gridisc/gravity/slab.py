@@ -47,14 +47,14 @@ from gridisc.kernels import self_gravity as K
 
 def column_split(blocks, size: int) -> list[tuple[int, int]]:
     """The serial column blocks [(c0, width)] shared out to ``size`` ranks in contiguous runs,
-    balanced by width: rank k takes the blocks whose first wavenumber lies in
+    balanced by width: rank k takes the blocks whose middle wavenumber c0 + width / 2 lies in
     [k m / size, (k + 1) m / size). Returns the block index range [b0, b1) of each rank."""
     m = sum(w for _, w in blocks)
     out, b = [], 0
     for k in range(size):
         hi = (k + 1) * m / size
         b0 = b
-        while b < len(blocks) and (k == size - 1 or blocks[b][0] < hi):
+        while b < len(blocks) and (k == size - 1 or blocks[b][0] + blocks[b][1] / 2 < hi):
             b += 1
         out.append((b0, b))
     return out
