@@ -16,8 +16,9 @@ What differs from :class:`~gridisc.engine.zeus.ZeusSolver`:
 
 - the self-gravity runs through the slab transpose (:mod:`gridisc.gravity.slab`), its FFT
   plans made on the root first (:class:`~gridisc.gravity.slab.RankFFTProvider`);
-- a scene's own history quantities (written for the whole grid) are computed on the root
-  from the whole state, gathered with its ghost rings once per history row, and broadcast.
+- a scene's own history quantities (written for the whole grid) are computed on every rank
+  from the fields of the whole state they read, gathered with their ghost rings once per
+  history row (:class:`WholeState`).
 
 Not decomposed yet (refused on more than one rank with a ConfigError naming the piece): the
 shearing sheet (its periodic radial boundary pairs the first and the last rank, and its
@@ -27,6 +28,7 @@ from __future__ import annotations
 
 import math
 import types
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -144,6 +146,35 @@ class DecomposedTimestep(Timestep):
         return comm.bcast(msg, root=owner)
 
 
+class WholeState(Mapping):
+    """The state of the whole grid as a scene's history function reads it: a field is
+    gathered (onto every rank) when it is first read. Every rank runs the same function on
+    the same gathered numbers, so every rank reads the same fields in the same order and the
+    gathers match."""
+
+    def __init__(self, solver):
+        self._solver, self._fields = solver, {}
+
+    def __getitem__(self, k: str) -> np.ndarray:
+        if k not in self._fields:
+            if k not in self._solver.state:
+                raise KeyError(k)
+            self._fields[k] = self._solver._whole_field(k)
+        return self._fields[k]
+
+    def __contains__(self, k) -> bool:
+        return k in self._solver.state
+
+    def __iter__(self):
+        return iter(self._solver.state)
+
+    def active(self, name: str) -> np.ndarray:
+        return self[name][self._solver.grid.active]
+
+    def __len__(self) -> int:
+        return len(self._solver.state)
+
+
 class DecomposedZeusSolver(ZeusSolver):
     """:class:`ZeusSolver` on a rank's block of rings (the module docstring)."""
     _timestep_class = DecomposedTimestep
@@ -177,38 +208,29 @@ class DecomposedZeusSolver(ZeusSolver):
         return out
 
     def diagnostics(self) -> dict[str, float]:
-        self._whole = False              # gathered at most once per history row
+        self._whole = WholeState(self)       # each field gathered at most once per row
         try:
             return super().diagnostics()
         finally:
-            self._whole = False
+            self._whole = None
 
     def _on_whole_state(self, fn, params):
-        """``fn(grid, state, eos, params)`` of a scene's history, on the root with the whole
-        ghost-inclusive state (as the serial run computes it), its value on every rank."""
-        if getattr(self, "_whole", False) is False:    # None on the ranks but the root
-            self._whole = self._whole_state()
-        whole = self._whole
-        value = self.comm.agree(lambda: fn(self.grid, whole, self.eos, params)
-                                if whole is not None else None)
-        return self.comm.bcast(value)
+        """``fn(grid, state, eos, params)`` of a scene's history on the whole ghost-inclusive
+        state, as the serial run computes it: on every rank, with the fields it reads
+        gathered onto every rank, so that every rank gets the same value without a
+        broadcast."""
+        return fn(self.grid, self._whole, self.eos, params)
 
-    def _whole_state(self) -> State | None:
-        """Every field of the state on the whole grid, ghost rings included (the first
-        rank's inner ones, the last rank's outer ones and the outer face of ``vr``), on the
-        root; None elsewhere."""
-        comm, lg, s, g = self.comm, self.lgrid, self.state, self.grid
-        out = State(self.grid, [], s.specs) if comm.root else None
-        for k in s:
-            a = s[k]
-            active = comm.gather_rows_root(a[lg.active])
-            inner, outer = comm.edge_values(a[:lg.i0].copy() if comm.first else None,
-                                            a[lg.i1:].copy() if comm.last else None)
-            if out is not None:
-                w = np.zeros((g.n,) + a.shape[1:], dtype=a.dtype)
-                w[:g.i0], w[g.i0:g.i1], w[g.i1:] = inner, active, outer
-                out[k] = w
-        return out
+    def _whole_field(self, k: str) -> np.ndarray:
+        """Field ``k`` on the whole grid, ghost rings included (the first rank's inner ones,
+        the last rank's outer ones and the outer face of ``vr``), on every rank."""
+        comm, lg, g = self.comm, self.lgrid, self.grid
+        a = self.state[k]
+        w = np.empty((g.n,) + a.shape[1:], dtype=a.dtype)
+        w[g.i0:g.i1] = comm.gather_rows(a[lg.active])
+        w[:g.i0], w[g.i1:] = comm.edge_values(a[:lg.i0].copy() if comm.first else None,
+                                              a[lg.i1:].copy() if comm.last else None)
+        return w
 
     # -- the whole state, on the root ----------------------------------------------------------
     def _gathered(self, names) -> State | None:
