@@ -11,6 +11,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
 from test_mpi import TIMEOUT, _env, _have_mpi, _mpiexec, _run, _same_outputs, needs_mpi
 
@@ -132,3 +133,37 @@ def test_sheet_gravity_on_ranks_is_refused_in_one_line(tmp_path):
     assert p.returncode == 2, p.stderr
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "shearing sheet" in lines[0], p.stderr
+
+
+# -- serial: the layouts ---------------------------------------------------------------------
+
+def test_column_split_is_contiguous_and_balanced():
+    """Every serial column block goes to one rank, in order, and each boundary between ranks
+    lies within half a block (16 wavenumbers) of its even place k m / N: the column stage is
+    shared out as evenly as whole blocks allow (by the first wavenumber instead of the
+    middle, 2 ranks at nphi = 1024 got 288 and 225)."""
+    from gridisc.gravity.slab import column_split
+    for m, block in ((513, 32), (49, 32), (33, 32), (1025, 32), (17, 4)):
+        blocks = [(c0, min(block, m - c0)) for c0 in range(0, m, block)]
+        for size in (1, 2, 3, 4, 7):
+            split = column_split(blocks, size)
+            assert split[0][0] == 0 and split[-1][1] == len(blocks)
+            assert all(split[k][1] == split[k + 1][0] for k in range(size - 1))
+            widths = [sum(w for _, w in blocks[b0:b1]) for b0, b1 in split]
+            assert sum(widths) == m
+            edges = np.cumsum(widths)[:-1]
+            assert all(abs(c - (k + 1) * m / size) <= block / 2 for k, c in enumerate(edges)), \
+                (m, size, widths)
+
+
+def test_local_layout_is_the_local_grids():
+    """The slab's idea of every rank's rows is what local_grid gives that rank."""
+    from gridisc.engine.mpi import local_grid, split_rows
+    from gridisc.gravity.slab import local_layout
+    from gridisc.mesh.grid import Grid
+    g = Grid(50, 0.4, 5.0, nphi=8, spacing="log")
+    for size in (1, 2, 3, 4):
+        blocks = split_rows(50, size)
+        for k, ((s, e), (off, n)) in enumerate(zip(blocks, local_layout(blocks, g.ng, g.i0))):
+            lg = local_grid(g, g.i0 + s - (0 if k == 0 else 1), g.i0 + e)
+            assert (lg.offset, lg.n) == (off, n)

@@ -226,8 +226,11 @@ class DecomposedZeusSolver(ZeusSolver):
         the last rank's outer ones and the outer face of ``vr``), on every rank."""
         comm, lg, g = self.comm, self.lgrid, self.grid
         a = self.state[k]
-        w = np.empty((g.n,) + a.shape[1:], dtype=a.dtype)
-        w[g.i0:g.i1] = comm.gather_rows(a[lg.active])
+        bufs = self.__dict__.setdefault("_whole_bufs", {})     # kept: no page faults a row
+        if k not in bufs:
+            bufs[k] = np.empty((g.n,) + a.shape[1:], dtype=a.dtype)
+        w = bufs[k]
+        comm.gather_rows_into(a[lg.active], w[g.i0:g.i1])
         w[:g.i0], w[g.i1:] = comm.edge_values(a[:lg.i0].copy() if comm.first else None,
                                               a[lg.i1:].copy() if comm.last else None)
         return w

@@ -120,6 +120,16 @@ class MPIComm:
         self.seconds["reduce"] += time.perf_counter() - t
         return np.ascontiguousarray(np.moveaxis(out, 0, axis))
 
+    def gather_rows_into(self, x, out) -> None:
+        """:meth:`gather_rows` along axis 0 straight into ``out`` (C-contiguous, the whole
+        grid's rings), on every rank: no allocation, no copy after the message."""
+        from mpi4py.util.dtlib import from_numpy_dtype
+        t = time.perf_counter()
+        y = self._own(x, 0)
+        counts, displs = self._rows_layout(y)
+        self.comm.Allgatherv(y, [out, counts, displs, from_numpy_dtype(y.dtype)])
+        self.seconds["reduce"] += time.perf_counter() - t
+
     def gather_rows_root(self, x):
         """Like :meth:`gather_rows` along axis 0, but only onto the root (None elsewhere):
         the fields of a snapshot."""

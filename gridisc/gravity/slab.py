@@ -247,7 +247,7 @@ class SlabField(SelfGravityField):
     # -- the per-step path ---------------------------------------------------------------------
     def _gather_sigma(self, sigma) -> np.ndarray:
         lg, g = self.lgrid, self.grid
-        self._sig_g[g.i0:g.i1] = self.comm.gather_rows(sigma[lg.active])
+        self.comm.gather_rows_into(sigma[lg.active], self._sig_g[g.i0:g.i1])
         return self._sig_g
 
     def compute(self, sigma, gr_out, gphi_out=None, acc_r=None, acc_phi=None,
