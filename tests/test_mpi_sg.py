@@ -13,7 +13,16 @@ import textwrap
 
 import numpy as np
 import pytest
-from test_mpi import TIMEOUT, _env, _have_mpi, _mpiexec, _run, _same_outputs, needs_mpi
+from test_mpi import (
+    TIMEOUT,
+    _env,
+    _have_mpi,
+    _mpiexec,
+    _run,
+    _same_outputs,
+    _snapshot_bytes,
+    needs_mpi,
+)
 
 # The field on the ranks against the serial field of the same Sigma, computed in each rank's
 # own process with the same provider (so with the same FFTW plans): exact equality, as the
@@ -98,8 +107,9 @@ SCENES = {
     "disc_sg": ["problem=disc", "sg=true", "grid.nr=32", "grid.nphi=64", "run.tmax=0.6",
                 "io.dt_out=0.3", "noise=0.01"],
     # the fragmentation scene: adapt_every (a gathered h), the centred field and the scene's
-    # own history quantities (on the gathered state), beta cooling; about 250 steps
-    "fragmentation": ["problem=fragmentation", "res=32", "orbits=0.03", "outputs=3",
+    # own history quantities (on the gathered state), beta cooling; about 250 steps, a
+    # snapshot every 0.01 outer orbit (four)
+    "fragmentation": ["problem=fragmentation", "res=32", "orbits=0.03", "outputs=100",
                       "beta=3"],
 }
 
@@ -124,6 +134,24 @@ def test_self_gravity_ranks_give_the_serial_bits(scene, ranks, serial_runs, tmp_
     assert p.stdout.count("outputs in") == 1
     _same_outputs(serial_runs[scene], out)
     assert json.loads((out / "summary.json").read_text())["ranks"] == ranks
+
+
+@needs_mpi
+def test_self_gravity_restart_crosses_rank_counts(serial_runs, tmp_path):
+    """A serial fragmentation snapshot taken mid-run (the softening h re-measured by then, the
+    torque integral j_sg under way) continued on 3 ranks gives the serial run's later
+    snapshots and history: the operator's run state crosses rank counts."""
+    serial = serial_runs["fragmentation"]
+    out = tmp_path / "on3"
+    _run([*SCENES["fragmentation"], f"restart={serial / 'snapshots' / 'snap_00001.h5'}",
+          f"outdir={out}"], 3, tmp_path)
+    names = sorted(p.name for p in (out / "snapshots").glob("*.h5"))
+    assert names[0] == "snap_00002.h5" and len(names) >= 2, names
+    for name in names:
+        a = _snapshot_bytes(serial / "snapshots" / name)
+        b = _snapshot_bytes(out / "snapshots" / name)
+        assert not [k for k in a if a[k] != b.get(k)], name
+    assert (out / "history.csv").read_text() == (serial / "history.csv").read_text()
 
 
 @needs_mpi
