@@ -24,10 +24,11 @@ wavenumbers [c_k, c_{k+1}) (as even in width as the blocks allow), and one step 
 Every number passes through the same transforms (the same FFTW plan shapes: row blocks of the
 serial grid of blocks, the serial column blocks) and the same kernels as in the serial run,
 so the field on N ranks is the serial field bit for bit, as long as the ranks' FFTW plans are
-the serial process's (planned from the same wisdom file, or planned alike). The transposes
-move complex numbers only: per step, each rank sends and receives about
-``16 nr m (N - 1) / N^2`` bytes in the forward all-to-all and the same (plus the extra
-output rows) back, m = nphi/2 + 1 (complex64 in ``precision=single``: half).
+the serial process's: on ranks every plan is made on the root first and its wisdom handed
+to the others (:class:`RankFFTProvider`). The transposes move complex numbers only: per
+step, each rank sends about ``16 nr m (N - 1) / N^2`` bytes in the forward all-to-all (one
+spectrum) and twice that, plus a few extra output rows, back (two outputs), m = nphi/2 + 1
+(complex64 in ``precision=single``: half); :meth:`SlabField.bytes_per_step`.
 
 The axisymmetric mode (1D transforms of the ring means) gathers Sigma on every rank and runs
 the serial code. The diagnostics (:meth:`energy`, the axisymmetric field) gather Sigma too.
