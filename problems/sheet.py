@@ -19,8 +19,12 @@ solution is the initial field at (x, y + q Omega x t)).
 ``sg=true`` adds the sheet's self-gravity (``sheet_gravity``, G from ``Q``, optional
 ``softening`` with ``eps`` in H0). ``cooling=true`` adds beta cooling (``beta_cooling``,
 t_cool = beta / Omega, ``beta=`` its beta_cooling.beta, default 10) with the heating budget
-(``artificial_viscosity.budget``, ``compression_work.budget``) and ``run.dt_floor`` = 1e-3
-(a collapsing clump ends the run with a final snapshot).
+(``artificial_viscosity.budget``, ``compression_work.budget``), ``run.dt_floor`` = 1e-3
+(a collapsing clump ends the run with a final snapshot) and ``beta_cooling.floor`` = 1e-6 (the
+voids a collapsing clump empties, where the cooled e would fall to round-off). With
+``relax_orbits`` = R > 0 the run starts relaxed: R orbits at ``relax_beta`` (beta_cooling's,
+20), then beta, for ``orbits`` more; the verdict's settled interval is the second half of the
+time after R, and a fragment bound before R is reported (``relax_fragmented``, a note).
 
 History: the box means ``vx_mean`` and ``vy_mean`` (of vy'), ``mode_amp`` (the cos(k x) part
 of Sigma - 1, for ``density``), ``alpha_reyn``, ``sigma_contrast`` (max Sigma / <Sigma>) and
@@ -106,6 +110,10 @@ class Params:
                          lo=0.0, hi=0.5)
     cooling: bool = param(False, "beta cooling (beta_cooling; t_cool = beta / Omega, beta= "
                           "sets it) with the heating budget and the cooling verdict")
+    relax_orbits: float = param(0.0, "cooling: a relaxed start, this many orbits at "
+                                "relax_beta= (beta_cooling.relax_beta, 20) before beta= "
+                                "(sets beta_cooling.relax); the verdict judges the time after "
+                                "it, and orbits= counts from it", unit="orbits", lo=0.0)
     samples: float = param(4.0, "none: the verdict's diagnostic samples per orbit (and one "
                            "at every snapshot)", lo=0.0, lo_open=True)
     fragment_contrast: float = param(10.0, "none: contrast_fragmented when max Sigma / "
@@ -145,7 +153,8 @@ def DEFAULTS(params):
     out = {"grid.geometry": "sheet", "grid.spacing": "uniform", "grid.nr": nx,
             "grid.nphi": ny, "grid.rmin": -0.5 * params.L, "grid.rmax": 0.5 * params.L,
             "grid.ly": params.L, "grid.omega_sheet": 1.0, "grid.shear_q": params.q_shear,
-            "run.tmax": 2.0 * math.pi * params.orbits, "eos.gamma": 2.0,
+            "run.tmax": 2.0 * math.pi * (params.orbits + params.relax_orbits),
+            "eos.gamma": 2.0,
             "boundary.inner": "shearing", "boundary.outer": "shearing"}
     if params.sg:
         out.update({"sheet_gravity.g": _gravity_constant(params),
@@ -154,8 +163,14 @@ def DEFAULTS(params):
     if params.cooling:
         # the heating budget of the history and the verdict; a collapsing clump stops the
         # run with a final snapshot (as in the fragmentation scene)
+        # run with a final snapshot (as in the fragmentation scene); a temperature floor of a
+        # millionth of the initial one, in the voids a collapsing clump empties (there the
+        # cooled e falls to round-off and the transport turned it negative: a beta = 1 run at
+        # 512^2 failed so); the verdict reports any cooling it withheld
         out.update({"artificial_viscosity.budget": True, "compression_work.budget": True,
-                    "run.dt_floor": 1e-3})
+                    "run.dt_floor": 1e-3, "beta_cooling.floor": 1e-6})
+        if params.relax_orbits > 0:
+            out["beta_cooling.relax"] = params.relax_orbits
     return out
 
 
@@ -167,6 +182,12 @@ def validate(config):
                           f"exceed clump_threshold={p.clump_threshold:g}")
     if g.geometry != "sheet":
         raise ConfigError("problem sheet needs grid.geometry=sheet")
+    if p.relax_orbits > 0 and "beta_cooling" not in config.physics:
+        raise ConfigError("sheet.relax_orbits needs cooling=true (the relaxed start is a "
+                          "beta cooling at relax_beta)")
+    if "beta_cooling" in config.physics and abs(config.beta_cooling.relax - p.relax_orbits) > 0:
+        raise ConfigError("problem sheet: set the relaxed start with sheet.relax_orbits, not "
+                          "beta_cooling.relax")
     if abs(g.shear_q - p.q_shear) > 0 or abs(g.ly - p.L) > 0 or \
             abs(g.rmax - g.rmin - p.L) > 1e-12 * p.L:
         raise ConfigError("problem sheet: set the box with sheet.L and sheet.q_shear, not "
@@ -421,7 +442,10 @@ def _turbulence_verdict(sol, params, memo):
     fragmented, t_frag = frag["fragmented"], frag["t_fragment"]
     t_end = sol.t if t_frag is None else min(sol.t, t_frag)
     t_regrid = _verdict.last_regrid(memo)
-    t_settle = max(0.5 * sol.t, t_regrid if t_regrid is not None else -np.inf)
+    # the settled interval: the second half of the run, or of the time after a relaxed start
+    t_relax = 2.0 * math.pi * params.relax_orbits
+    t_settle = max(t_relax + 0.5 * (sol.t - t_relax),
+                   t_regrid if t_regrid is not None else -np.inf)
     sel = (col["t"] >= t_settle) & (col["t"] <= t_end)
     if t_regrid is not None:
         sel &= col["t"] > t_regrid
@@ -430,6 +454,15 @@ def _turbulence_verdict(sol, params, memo):
 
     def mean(k):
         return float(np.mean(col[k][sel])) if sel.sum() >= 3 else float("nan")
+    if t_relax > 0:
+        early = [c for c in frag["clumps"] if (c.get("t_first_bound") or sol.t) < t_relax]
+        frag["relax_fragmented"] = bool(early)
+        if early:
+            frag["relax_note"] = (
+                f"{len(early)} fragment(s) bound during the relaxed start (t < "
+                f"{params.relax_orbits:g} orbits, relax_beta="
+                f"{sol.config.beta_cooling.relax_beta:g}): the run "
+                f"does not test beta; raise relax_beta")
     out = {**frag, "t_regrid": t_regrid, "contrast_fragmented": t_contrast is not None,
            "t_contrast_fragment": t_contrast, "n_settled_outputs": int(sel.sum()),
            "alpha_reyn_mean": mean("alpha_reyn"), "alpha_grav_mean": mean("alpha_grav"),

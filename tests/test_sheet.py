@@ -128,3 +128,37 @@ def test_a_sheet_restarted_continues_bitwise(tmp_path):
     assert a.step == b.step and a.time == b.time
     for k in a.fields:
         assert np.array_equal(a[k], b[k]), k
+
+
+def test_a_relaxed_start_cools_at_relax_beta_then_at_beta(tmp_path):
+    """A uniform sheet at rest only cools (no gradient, no shear stress): e(t) = e0 exp(-t /
+    relax_beta) until the switch at relax_orbits, then exp(-t / beta) from there, step by
+    step exact (each step multiplies e by exp(-dt / beta) of its mid-time). The run's length is
+    relax_orbits + orbits, and the verdict's settled interval is the second half of the time
+    after the switch."""
+    relax, rb, beta, orbits = 0.5, 20.0, 2.0, 1.0
+    out, h = _run(tmp_path, "relax", "n=8", "L=4", f"orbits={orbits}", "cooling=true",
+                  f"relax_orbits={relax}", f"relax_beta={rb}", f"beta={beta}",
+                  "io.history_every=1")
+    t, e = np.asarray(h["t"]), np.asarray(h["e_int"])
+    tx = 2 * math.pi * relax
+    assert t[-1] == pytest.approx(2 * math.pi * (relax + orbits), rel=1e-12)
+    # the step that straddles the switch cools with the rate of its mid-time: rebuild it
+    dt = np.diff(t)
+    mid = t[:-1] + 0.5 * dt
+    expect = e[0] * np.exp(-np.cumsum(dt / np.where(mid < tx, rb, beta)))
+    # 1e-12: the round-off of a few hundred exponentials and box sums
+    assert np.max(np.abs(e[1:] / expect - 1)) < 1e-12
+    assert e[-1] < e[0] * math.exp(-(2 * math.pi * orbits) / beta) * 1.5   # beta did act
+    res = json.loads((out / "summary.json").read_text())["results"]
+    # samples 4 per orbit over 1.5 orbits; the settled ones are those after tx + orbit/2
+    assert res["n_settled_outputs"] == 3
+
+
+def test_a_relaxed_start_needs_cooling(tmp_path):
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.errors import ConfigError
+    with pytest.raises(ConfigError, match="relax_orbits needs cooling=true"):
+        resolve(parse_argv(["problem=sheet", "n=8", "L=4", "relax_orbits=1",
+                            f"outdir={tmp_path / 'x'}"]))

@@ -26,7 +26,9 @@ above; otherwise the row's ``status`` names each seed's outcome and they are emp
 
 Keys (default): ``cells_per_h`` (8,16,32), ``L`` (16), ``seeds`` (1,2), ``beta``
 (bracket(1,8)), ``tol`` (0.5), ``orbits`` (15), ``Q`` (1), ``noise`` (0.01), ``gamma`` (2),
-``q`` (1.41), ``softening`` (none), ``eps`` (0), ``stop_on_fragment`` (auto: true when the
+``q`` (1.41), ``softening`` (none), ``eps`` (0), ``relax_orbits`` (0: none; a relaxed start of
+that many orbits at ``relax_beta``, 20, before each run's beta, which ``orbits`` then
+follows), ``stop_on_fragment`` (auto: true when the
 sheet scene has that key, else not passed), ``engine`` (local or dask), ``workers`` (2),
 ``scheduler``, ``retries`` (0), ``outdir`` (studies/sheet). docs/sheet.md, "The beta_crit
 study", says why each default is what it is.
@@ -57,7 +59,8 @@ PREDICATE = "fragmented"
 DEFAULTS = {
     "cells_per_h": "8,16,32", "L": "16", "seeds": "1,2", "beta": "bracket(1,8)", "tol": "0.5",
     "orbits": "15", "Q": "1", "noise": "0.01", "gamma": "2", "q": "1.41",
-    "softening": "none", "eps": "0", "stop_on_fragment": "auto",
+    "softening": "none", "eps": "0", "relax_orbits": "0", "relax_beta": "20",
+    "stop_on_fragment": "auto",
     "engine": "local", "workers": "2", "scheduler": "", "retries": "0",
     "outdir": "studies/sheet",
 }
@@ -111,8 +114,9 @@ def parse(argv: list[str]) -> dict[str, Any]:
     _number(opts, "orbits")
     for k in ("Q", "gamma"):
         _number(opts, k)
-    for k in ("noise", "eps", "q"):
+    for k in ("noise", "eps", "q", "relax_orbits"):
         _number(opts, k, lambda v: v >= 0, "a number >= 0")
+    _number(opts, "relax_beta")
     stop = opts["stop_on_fragment"].lower()
     if stop not in ("auto", "true", "false"):
         raise ConfigError(f"{W}: stop_on_fragment={opts['stop_on_fragment']!r} must be auto, "
@@ -147,6 +151,9 @@ def common_words(opts) -> list[str]:
     """The words every run shares (the bracket's key, n and the seed are added per run)."""
     raw = opts["raw"]
     words = [*SCENE, *(f"{FORWARD[k]}={raw[k]}" for k in FORWARD)]
+    if float(raw["relax_orbits"]) > 0:      # a relaxed start (none: the words as before)
+        words += [f"relax_orbits={raw['relax_orbits']}",
+                  f"beta_cooling.relax_beta={raw['relax_beta']}"]
     stop = opts["stop_on_fragment"]
     if stop == "auto":
         stop = "true" if scene_has(words, "stop_on_fragment") else ""

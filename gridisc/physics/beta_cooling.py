@@ -30,6 +30,12 @@ Paardekooper, Baruteau & Meru 2011 show this transient (a sharp laminar/turbulen
 seed fragmentation that a disc already in gravito-turbulence would not show, so a user
 measuring beta_crit may want a ramp of a few orbits.
 
+``relax`` (orbits at r0, t_x = 2 pi relax) is a relaxed start: beta = ``relax_beta`` for the
+steps whose mid-time t + dt/2 is before t_x, then ``beta`` (both times r^-beta_slope): a run
+that reaches gravito-turbulence at a slow cooling first and then meets the beta under test,
+instead of the switch-on transient of its initial state (the solver's clock decides, so a
+restart continues exactly).
+
 Bookkeeping: the field ``e_cooled`` (cell, saved, restored on a restart) is the cumulative
 energy per area removed in each cell, and the history column ``e_cooled`` its total over the
 disc, sum e_cooled vol_c dphi.
@@ -74,6 +80,10 @@ class Params:
                        "(the cell's own rotation)", choices=tuple(OMEGAS))
     ramp: float = param(0.0, "switch the cooling on smoothly over this many orbits at r0 "
                         "(sin^2 ramp); 0: on from the start", unit="orbits", lo=0.0)
+    relax: float = param(0.0, "a relaxed start: cool with relax_beta for this many orbits at "
+                         "r0, then with beta (0: beta from the start)", unit="orbits", lo=0.0)
+    relax_beta: float = param(20.0, "the relaxed start's beta (with relax > 0)", lo=0.0,
+                              lo_open=True)
     floor: float = param(0.0, "temperature floor: cooling stops where e/Sigma would fall below "
                          "floor x its initial ring-mean value at that radius (0: none)",
                          lo=0.0, hi=1.0)
@@ -164,6 +174,8 @@ class BetaCooling(Operator):
         gm = ctx.gm if ctx.gm is not None else 0.0
         self.omega_k = np.full(g.n, g.omega_sheet) if sheet else np.sqrt(gm / g.r_c ** 3)
         self.inv_beta = 1.0 / (p.beta * g.r_c ** -p.beta_slope)
+        self.t_relax = 2.0 * math.pi * p.relax
+        self.inv_beta_relax = 1.0 / (p.relax_beta * g.r_c ** -p.beta_slope)
         self.t_ramp = 2.0 * math.pi * p.ramp
         self._kernel = cooling.beta_cool if g.is_1d else cooling.beta_cool_p
         self._vphi = None if "vphi" in ctx.initial else np.zeros((g.n, g.nphi))
@@ -181,7 +193,10 @@ class BetaCooling(Operator):
         f = ramp_factor(t + 0.5 * dt, self.t_ramp)
         vphi = state["vphi"] if self._vphi is None else self._vphi
         held = state["e_floor"] if "e_floor" in state else self._no_floor
-        self._kernel(vphi, state["sigma"], g.r_c, self.omega_k, self.inv_beta, self.spec_floor,
+        inv_beta = self.inv_beta
+        if self.t_relax > 0.0 and self.ctx.clock.t + 0.5 * dt < self.t_relax:
+            inv_beta = self.inv_beta_relax
+        self._kernel(vphi, state["sigma"], g.r_c, self.omega_k, inv_beta, self.spec_floor,
                      g.vol_c, g.dphi, g.omega_frame, self.mode, f, dt, g.i0, g.i1, state["e"],
                      state["e_cooled"], held)
         if self.t_ramp > 0.0 and t < self.t_ramp:
