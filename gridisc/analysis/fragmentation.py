@@ -310,15 +310,7 @@ def verdict(sol, params, memo, t_orbit):
     ``t_orbit``: the outer orbit (code time)."""
     from gridisc.analysis.fragments import FragmentTracker
     tracker = FragmentTracker.from_json(memo.get("tracker", {}), detector_params(params))
-    confirmed = list(tracker.confirmed())
-    stop = str(memo.get("stop", ""))
-    collapsed = "dt_floor" in stop
-    bound_now = [c for c in memo.get("candidates", []) if c.get("bound")]
-    fragmented = bool(confirmed) or (collapsed and bool(bound_now))
-    t_frag = tracker.first_fragment_time
-    if t_frag is None and fragmented:
-        t_frag = sol.t                     # the collapse that stopped the run
-    clumps = confirmed if confirmed else (bound_now if fragmented else [])
+    fragmented, t_frag, clumps, collapsed = fragment_outcome(tracker, memo, sol.t)
     series = np.array(memo.get("series", []), dtype=float).reshape(-1, 5)
     t_end = sol.t
     t_regrid = last_regrid(memo)
@@ -373,6 +365,23 @@ def _tracking_verdict(memo, params, fragmented):
                                 f"{params.max_track_orbits:g}): they could not be followed to "
                                 f"a confirmation; rerun with detect_per_orbit >= {need}")
     return out
+
+
+def fragment_outcome(tracker, memo, t: float):
+    """(fragmented, t_fragment, clumps, collapsed) from a tracker and the run's memo:
+    fragmented on a confirmed fragment, or on a collapse (run.dt_floor) with a bound
+    candidate at the last look; t_fragment the earliest confirmed fragment's t_first_bound,
+    or the collapse's time t; clumps the confirmed fragments, or the bound candidates of the
+    collapse. The global disc's verdict and the sheet's share it."""
+    confirmed = list(tracker.confirmed())
+    collapsed = "dt_floor" in str(memo.get("stop", ""))
+    bound_now = [c for c in memo.get("candidates", []) if c.get("bound")]
+    fragmented = bool(confirmed) or (collapsed and bool(bound_now))
+    t_frag = tracker.first_fragment_time
+    if t_frag is None and fragmented:
+        t_frag = t                          # the collapse that stopped the run
+    clumps = confirmed if confirmed else (bound_now if fragmented else [])
+    return fragmented, t_frag, clumps, collapsed
 
 
 def last_regrid(memo) -> float | None:

@@ -101,10 +101,15 @@ class Clump:
     j_peak: int = -1
 
     def to_dict(self) -> dict:
-        d = dataclasses.asdict(self)
-        return {k: (bool(v) if isinstance(v, (bool, np.bool_)) else
-                    int(v) if isinstance(v, (int, np.integer)) else float(v))
-                for k, v in d.items()}
+        return plain_dict(self)
+
+
+def plain_dict(clump) -> dict:
+    """A clump dataclass as a dict of plain bools, ints and floats (JSON, the memo)."""
+    d = dataclasses.asdict(clump)
+    return {k: (bool(v) if isinstance(v, (bool, np.bool_)) else
+                int(v) if isinstance(v, (int, np.integer)) else float(v))
+            for k, v in d.items()}
 
 
 def _local_maxima(sigma: np.ndarray) -> np.ndarray:

@@ -63,7 +63,7 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from gridisc.analysis.fragments import DetectorParams, FragmentTracker
+from gridisc.analysis.fragments import DetectorParams, FragmentTracker, plain_dict
 from gridisc.errors import ConfigError
 
 _DEFAULTS = DetectorParams()
@@ -91,10 +91,7 @@ class SheetClump:
     j_peak: int = -1
 
     def to_dict(self) -> dict:
-        d = dataclasses.asdict(self)
-        return {k: (bool(v) if isinstance(v, (bool, np.bool_)) else
-                    int(v) if isinstance(v, (int, np.integer)) else float(v))
-                for k, v in d.items()}
+        return plain_dict(self)
 
 
 def hill_radius(g: float, mass: float, omega: float, q: float) -> float:
@@ -382,16 +379,9 @@ def verdict(sol, params, memo, looks_per_orbit: float) -> dict:
     (None: no bound candidate seen; else whether every bound candidate's drift off the shear
     prediction between looks stayed within the tracker's reach, with a note saying how many
     looks per orbit would do when it did not)."""
-    from gridisc.analysis.fragmentation import detector_params
+    from gridisc.analysis.fragmentation import detector_params, fragment_outcome
     tracker = SheetTracker.from_json(memo.get("tracker"), detector_params(params))
-    confirmed = list(tracker.confirmed())
-    collapsed = "dt_floor" in str(memo.get("stop", ""))
-    bound_now = [c for c in memo.get("candidates", []) if c.get("bound")]
-    fragmented = bool(confirmed) or (collapsed and bool(bound_now))
-    t_frag = tracker.first_fragment_time
-    if t_frag is None and fragmented:
-        t_frag = sol.t                      # the collapse that stopped the run
-    clumps = confirmed if confirmed else (bound_now if fragmented else [])
+    fragmented, t_frag, clumps, collapsed = fragment_outcome(tracker, memo, sol.t)
     orbit = 2.0 * math.pi / sol.config.grid.omega_sheet
     out = {"fragmented": fragmented, "t_fragment": t_frag,
            "t_fragment_orbits": None if t_frag is None else t_frag / orbit,
