@@ -28,8 +28,8 @@ from typing import Any
 from gridisc.config.convert import shown
 from gridisc.errors import ConfigError
 from gridisc.campaign.runner import RunResult, run_specs
-from gridisc.campaign.specs import (W, grid, make_spec, problem_of, result_columns, table,
-                                    threads_of, validate, write_csv)
+from gridisc.campaign.specs import (W, cpu_seconds, grid, make_spec, problem_of, result_columns,
+                                    table, validate, write_csv)
 
 MAX_ROUNDS = 64           # a width halves at least every round: 64 rounds span 2**64
 
@@ -157,8 +157,7 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
                     "runs": len(p.evals),
                     "unresolved_runs": "" if unresolved is None else unresolved,
                     "wall_time_per_run_s": sum(el) / len(el) if el else "",
-                    "cpu_hours": sum(r.elapsed_s * threads_of(r.spec.words)
-                                     for r in p.evals.values()
+                    "cpu_hours": sum(cpu_seconds(r) for r in p.evals.values()
                                      if math.isfinite(r.elapsed_s)) / 3600})
         rows.append(row)
     return rows
@@ -172,7 +171,8 @@ def main(opts, log) -> int:
         (out / "runs").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
-    with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
+    with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
+                launch=opts["launch"]) as eng:
         points, assigns, results = run(opts, eng, lambda: eng.slots, log)
     write_csv(out / "table.csv",
               table(assigns, results, result_columns(problem_of(opts), results)))

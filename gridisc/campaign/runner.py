@@ -29,7 +29,8 @@ Interruptions change nothing (docs/sweeps.md, "Interrupted sweeps"):
 Engines (:class:`Engine`): ``local`` (a process pool with ``workers`` processes; 1 runs in this
 process) and ``dask`` (a ``dask.distributed`` client: ``scheduler=ADDRESS``, or
 ``scheduler=FILE.json``, the file a scheduler writes, for an existing cluster; else a
-``LocalCluster`` of ``workers`` single-threaded processes on 127.0.0.1).
+``LocalCluster`` of ``workers`` single-threaded processes on 127.0.0.1). With an Engine's
+``launch`` each run is an MPI job its worker launches (:mod:`gridisc.campaign.launch`).
 A run that raises is recorded as failed with its error and does not stop the campaign;
 ``retries`` reruns it that many times. A worker lost mid-run counts as a failed attempt
 (dask itself moves the task to another worker first).
@@ -188,9 +189,11 @@ def _summary_since(out: Path) -> dict | None:
         return None
 
 
-def execute(words: list[str], outdir: str, version: str) -> dict:
+def execute(words: list[str], outdir: str, version: str, launch=None) -> dict:
     """Run one spec in a worker, holding its directory's lock: the run's directory is written
-    here (continued from its checkpoint if it has one of these words), the result returned."""
+    here (continued from its checkpoint if it has one of these words), the result returned.
+    With ``launch`` (a :class:`gridisc.campaign.launch.Launch`) the run is an MPI job the
+    worker starts under its launcher and waits for, in place of running it itself."""
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     import gridisc
     here = gridisc.code_version()
@@ -209,7 +212,7 @@ def execute(words: list[str], outdir: str, version: str) -> dict:
         except DirectoryInUse as exc:
             return {"status": "failed", "summary": None, "elapsed_s": 0.0, "error": str(exc)}
         try:
-            return _execute_locked(gridisc, words, out, version)
+            return _execute_locked(gridisc, words, out, version, launch, lock)
         finally:
             lock.release()
     finally:
@@ -218,8 +221,15 @@ def execute(words: list[str], outdir: str, version: str) -> dict:
             os._exit(128 + signal.SIGTERM)
 
 
-def _execute_locked(gridisc, words: list[str], out: Path, version: str) -> dict:
+def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=None,
+                    lock=None) -> dict:
     from gridisc.io.files import atomic_write_text
+    run = gridisc.run
+    if launch is not None:
+        import functools
+        from gridisc.campaign.launch import run_launched
+        run = functools.partial(run_launched, out=out, launch=launch, version=version,
+                                lock=lock)
     if _STOPPED.is_set():            # stopped while it waited for the directory's lock
         return {"status": "not run", "summary": None, "elapsed_s": 0.0,
                 "error": "the campaign was stopped before this run started"}
@@ -239,8 +249,8 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str) -> dict:
     restart_words = [w for w in run_words if not w.startswith("config=")]
     try:
         try:
-            summary = (gridisc.run(restart_words + [f"restart={ckpt}"]) if ckpt
-                       else gridisc.run(run_words))
+            summary = (run(restart_words + [f"restart={ckpt}"]) if ckpt
+                       else run(run_words))
         except ConfigError as exc:
             if ckpt is None or _summary_since(out) is not None:
                 raise
@@ -248,7 +258,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str) -> dict:
             log.warning(f"{out.name}: {exc}; it starts afresh")
             _start_afresh(out, words, version)
             before, ckpt = 0.0, None
-            summary = gridisc.run(run_words)
+            summary = run(run_words)
     except KeyboardInterrupt as exc:            # stopped by a signal, with a checkpoint
         if _IN_WORKER:
             _STOPPED.set()      # this worker starts no further run (the campaign is stopping)
@@ -378,8 +388,9 @@ class Engine:
     """
 
     def __init__(self, engine: str = "local", workers: int = 2, scheduler: str = "",
-                 where: str = "runner"):
+                 where: str = "runner", launch=None):
         self.workers = check_engine(engine, workers, scheduler, where)
+        self.launch = launch          # runs as MPI jobs (gridisc.campaign.launch), or None
         self.engine, self.scheduler, self.where = engine, scheduler, where
         self.executor: cf.Executor | None = None
         self._client = self._cluster = None
@@ -444,10 +455,11 @@ class Engine:
         return self.workers
 
     def describe(self) -> str:
+        how = f", {self.launch.describe()}" if self.launch is not None else ""
         if self.engine == "dask":
             where = self.scheduler or "a local cluster"
-            return f"dask ({where}, {self.slots} worker thread(s))"
-        return f"{self.workers} local worker(s)"
+            return f"dask ({where}, {self.slots} worker thread(s)){how}"
+        return f"{self.workers} local worker(s){how}"
 
     def stop_runs(self) -> int:
         """SIGTERM to the local pool's workers (each run in flight stops after its step with
@@ -518,6 +530,7 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
     from gridisc.version import code_version
     engine = executor if isinstance(executor, Engine) else None
     ex = engine.executor if engine else executor
+    launch = engine.launch if engine else None
     version = code_version()
     names = [s.name for s in specs]
     if len(set(names)) != len(names):
@@ -555,6 +568,8 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
             return
         attempts[s.name] += 1
         args = (execute, list(s.words), str(root / s.name), version)
+        if launch is not None:          # else the call of every campaign before MPI sweeps
+            args += (launch,)
         try:
             f = ex.submit(*args)
         except (cf.BrokenExecutor, RuntimeError):

@@ -20,7 +20,7 @@ from gridisc.config.words import parse_bracket, split_list, split_words
 
 W = "sweep"
 OWN = {"outdir": "", "engine": "local", "workers": "2", "scheduler": "", "retries": "0",
-       "tol": "", "predicate": "fragmented", "x": ""}
+       "tol": "", "predicate": "fragmented", "x": "", "ranks": "1", "launcher": ""}
 BRACKET_ONLY = ("tol", "predicate", "x")
 RESERVED = ("run.outdir", "overwrite", "run.overwrite", "restart", "run.restart")
 
@@ -60,6 +60,8 @@ def parse(argv: list[str]) -> dict[str, Any]:
         raise ConfigError("sweep: give outdir=DIR, the sweep's directory (rerun with the same "
                           "one to resume or extend it)")
     workers = check_engine(own["engine"], own["workers"], own["scheduler"], W)
+    from gridisc.campaign.launch import parse_launch
+    launch = parse_launch(own["ranks"], own["launcher"] if "launcher" in given else None, W)
     try:
         retries = int(own["retries"])
     except ValueError:
@@ -87,7 +89,8 @@ def parse(argv: list[str]) -> dict[str, Any]:
     return {"outdir": Path(own["outdir"]).expanduser().resolve(), "engine": own["engine"],
             "workers": workers, "scheduler": own["scheduler"], "retries": retries,
             "swept": swept, "common": common, "bracket": bracket, "tol": tol,
-            "predicate": own["predicate"], "x": own["x"]}
+            "predicate": own["predicate"], "x": own["x"], "launch": launch,
+            "workers_given": "workers" in given}
 
 
 def canonical(words: list[str]) -> tuple[str, ...]:
@@ -128,6 +131,44 @@ def validate(opts, specs: list[RunSpec]) -> None:
                 check_memory(cfg)
         except ConfigError as exc:
             raise ConfigError(f"sweep ({s.name.rsplit('-', 1)[0]}): {exc}") from None
+    if opts.get("launch") is not None:
+        check_launch(opts, specs)
+
+
+def check_launch(opts, specs: list[RunSpec]) -> None:
+    """Runs launched as MPI jobs (``ranks=K``): each run decomposes on K ranks; the launcher
+    works (:func:`gridisc.campaign.launch.check_launcher`); and on this machine (the local
+    engine, or dask's local cluster) ``workers x ranks x run.threads`` fits the cores. Without
+    ``workers=``, the local engine takes as many workers as fit (at least 1)."""
+    from gridisc.campaign.launch import capacity, check_capacity, check_launcher
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.engine.decomposed import check_decomposable
+    from gridisc.engine.mpi import MIN_ROWS
+    from gridisc.scene import loader as problems
+    launch = opts["launch"]
+    for s in specs:
+        cfg = resolve(parse_argv([*s.words, f"outdir={opts['outdir'] / 'runs' / s.name}"]))
+        try:
+            check_decomposable(cfg, problems.get(cfg.problem), launch.ranks)
+            if cfg.grid.nr < MIN_ROWS * launch.ranks:
+                raise ConfigError(f"grid.nr={cfg.grid.nr} on {launch.ranks} MPI ranks leaves "
+                                  f"fewer than {MIN_ROWS} rings per rank: use at most "
+                                  f"{cfg.grid.nr // MIN_ROWS} ranks or raise grid.nr")
+        except ConfigError as exc:
+            raise ConfigError(f"sweep ({s.name.rsplit('-', 1)[0]}, ranks={launch.ranks}): "
+                              f"{exc}") from None
+    here = opts.get("engine", "local") == "local" or not opts.get("scheduler")
+    check_launcher(launch, W, local=here)
+    if not here:                  # a dask cluster's workers: their machines, not this one
+        return
+    threads = max(threads_of(s.words) for s in specs)
+    if opts["engine"] == "local" and not opts.get("workers_given"):
+        top, _ = capacity(launch)
+        if top is not None:
+            opts["workers"] = max(1, top // (launch.ranks * threads))
+    slots = opts["workers"] if opts["engine"] == "dask" else min(opts["workers"], len(specs))
+    check_capacity(launch, slots, threads, W)
 
 
 def check_bracket_key(bracket: tuple[str, float, float], words: list[str]) -> None:
@@ -186,6 +227,13 @@ def threads_of(words) -> int:
     return 1
 
 
+def cpu_seconds(r: RunResult) -> float:
+    """The run's elapsed time times the cores it held: run.threads, times its MPI ranks (as
+    its summary says; 1 without one)."""
+    ranks = (r.summary or {}).get("ranks", 1)
+    return r.elapsed_s * threads_of(r.spec.words) * (ranks if isinstance(ranks, int) else 1)
+
+
 def table(assigns: list[dict[str, str]], results: list[RunResult], cols: list[str]):
     rows = []
     for a, r in zip(assigns, results):
@@ -197,7 +245,7 @@ def table(assigns: list[dict[str, str]], results: list[RunResult], cols: list[st
         s = r.summary or {}
         row.update({"status": r.status, "error": r.error or "", "steps": s.get("steps", ""),
                     "wall_time_s": s.get("wall_time_s", ""), "elapsed_s": r.elapsed_s,
-                    "cpu_hours": r.elapsed_s * threads_of(r.spec.words) / 3600,
+                    "cpu_hours": cpu_seconds(r) / 3600,
                     "run": Path(r.outdir).name})
         rows.append(row)
     return rows

@@ -41,7 +41,8 @@ def main(argv: list[str], log=None) -> int:
     except OSError as exc:
         raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
     try:
-        with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
+        with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
+                    launch=opts["launch"]) as eng:
             results = run_specs(specs, out / "runs", eng, retries=opts["retries"], log=log,
                                 label="sweep")
     except CampaignInterrupted as stopped:
