@@ -98,8 +98,9 @@ def parse_launch(ranks: str, launcher: str | None, where: str) -> Launch | None:
     text = DEFAULT_LAUNCHER if launcher is None else launcher
     try:
         names = {f for _, f, _, _ in string.Formatter().parse(text) if f is not None}
-        words = shlex.split(text.format(ranks=n))
-    except (ValueError, KeyError, IndexError) as exc:
+        if names == {"ranks"}:
+            words = shlex.split(text.format(ranks=n))
+    except ValueError as exc:
         raise ConfigError(f"{where}: launcher={text!r} is not a command template "
                           f"({exc}); write it as e.g. launcher='srun -n {{ranks}}'") from None
     if names != {"ranks"}:

@@ -65,8 +65,13 @@ def write_summary_ranks(comm, outdir: Path, end, summary: dict, history,
 
 def stop_signal(comm, stop) -> str | None:
     """The signal any rank has noted (the lowest rank's), on every rank; one reduction per
-    call on many ranks."""
-    if comm.size == 1 or not comm.any(stop.signal is not None):
-        return stop.signal
-    names = comm.comm.allgather(stop.signal)
+    call on many ranks. ``stop.signal`` is read once: a signal that comes during the
+    reduction waits for the next call on every rank alike (read again after it, the rank that
+    took it would stop alone and leave the others waiting in the next step's collective)."""
+    mine = stop.signal
+    if comm.size == 1:
+        return mine
+    if not comm.any(mine is not None):
+        return None
+    names = comm.comm.allgather(mine)
     return next(n for n in names if n is not None)

@@ -1,0 +1,251 @@
+"""Sweeps of MPI runs (issue 26, item 6; docs/sweeps.md, "MPI runs"): ``sweep ... ranks=K``
+launches each run under ``mpiexec -n K`` and keeps every promise of a sweep: the table of a
+ranks=2 sweep is the ranks=1 table (the decomposed runs give the serial bits), an interrupted
+ranks=2 sweep stops its MPI runs with checkpoints and resumes to the uninterrupted table, a
+failed MPI run is one row with its one-line error, and a bad launcher (or a sweep that does
+not fit the cores) is one line before any run starts.
+
+The launches need mpi4py and an ``mpiexec`` (``pip install -e ".[mpi]"``); without them they
+are skipped with the reason. The input checks that need no launch run everywhere.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gridisc.campaign.launch import Launch, check_capacity, parse_launch
+from gridisc.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+TIMING = {"wall_time_s", "elapsed_s", "cpu_hours"}      # the columns a wall clock sets
+# a tiny noisy disc: its results depend on every step, so equal tables mean equal runs
+TINY = ["problem=disc", "nphi=64", "nr=32", "noise=0.05", "tmax=2", "seed=1,2"]
+# about 2 s a run on 2 ranks here (idle machine): long enough to be stopped mid-run
+LONG = ["problem=disc", "nphi=128", "nr=64,80", "noise=0.05", "tmax=300"]
+TIMEOUT = 180           # every sweep here ends well within this; a hang is the failure
+
+
+def _why_no_mpi() -> str | None:
+    try:
+        import mpi4py  # noqa: F401
+    except ImportError:
+        return "mpi4py is not installed (pip install -e '.[mpi]')"
+    if shutil.which(Launch(2).prefix()[0]) is None:
+        return "no mpiexec (pip install -e '.[mpi]' brings MPICH's)"
+    return None
+
+
+needs_mpi = pytest.mark.skipif(_why_no_mpi() is not None, reason=str(_why_no_mpi()))
+
+
+def _env() -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PMI_", "PMIX_", "OMPI_"))}
+    env["PYTHONPATH"] = str(ROOT)
+    env["OMP_WAIT_POLICY"] = "PASSIVE"
+    return env
+
+
+def _sweep(*words, check=True):
+    p = subprocess.run([sys.executable, "-m", "gridisc", "sweep", *words], env=_env(),
+                       capture_output=True, text=True, timeout=TIMEOUT, check=False)
+    if check:
+        assert p.returncode == 0, p.stderr[-3000:]
+    return p
+
+
+def _rows(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _values(rows) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in TIMING} for r in rows]
+
+
+def _descendants(pid: int) -> set[int]:
+    parent: dict[int, int] = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                parent[int(d.name)] = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                pass
+    out, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, pp in parent.items() if pp in frontier} - out
+        out |= frontier
+    return out
+
+
+def _alive(pids) -> set[int]:
+    live = set()
+    for p in pids:
+        try:
+            if Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
+                live.add(p)
+        except OSError:
+            pass
+    return live
+
+
+# ---------------------------------------------------------------------------------------------
+# the words, without a launch
+
+def test_ranks_one_launches_nothing_and_a_launcher_needs_ranks():
+    assert parse_launch("1", None, "sweep") is None         # today's sweep, unchanged
+    with pytest.raises(ConfigError, match="launcher= goes with ranks=K > 1"):
+        parse_launch("1", "srun -n {ranks}", "sweep")
+    for bad in ("0", "two", "-2"):
+        with pytest.raises(ConfigError, match="must be an integer >= 1"):
+            parse_launch(bad, None, "sweep")
+
+
+@pytest.mark.parametrize("launcher, says", [
+    ("mpiexec -n 2", "must name the rank count as {ranks}"),
+    ("mpiexec -n {ranks} -x {host}", "must name the rank count as {ranks}"),
+    ("mpiexec -n {ranks", "is not a command template"),
+    ("'mpiexec -n {ranks}", "is not a command template"),     # an unclosed quote
+])
+def test_a_launcher_template_is_checked(launcher, says):
+    with pytest.raises(ConfigError, match=says.replace("{", r"\{").replace("}", r"\}")):
+        parse_launch("2", launcher, "sweep")
+
+
+def test_workers_times_ranks_must_fit_the_cores(monkeypatch):
+    monkeypatch.setattr("gridisc.campaign.launch.cores_here", lambda: 4)
+    check_capacity(Launch(2), 2, 1, "sweep")                 # 2 x 2 x 1 = 4 cores: fits
+    with pytest.raises(ConfigError, match=r"needs 6 cores .* lower workers= to 2"):
+        check_capacity(Launch(2), 3, 1, "sweep")
+    with pytest.raises(ConfigError, match=r"lower ranks= to at most 2"):
+        check_capacity(Launch(4), 1, 2, "sweep")             # 4 ranks x 2 threads > 4 cores
+    # srun inside a job: the allocation's tasks count, not this node's cores
+    slurm = {"SLURM_JOB_ID": "7", "SLURM_NTASKS": "64"}
+    check_capacity(Launch(16, "srun -n {ranks}"), 4, 1, "sweep", environ=slurm)
+    with pytest.raises(ConfigError, match="the 64 tasks of Slurm job 7"):
+        check_capacity(Launch(16, "srun -n {ranks}"), 5, 1, "sweep", environ=slurm)
+    # srun outside a job allocates each run its own: no count applies
+    check_capacity(Launch(16, "srun -n {ranks}"), 50, 1, "sweep", environ={})
+
+
+# ---------------------------------------------------------------------------------------------
+# launched sweeps
+
+@needs_mpi
+def test_a_ranks_2_sweep_gives_the_ranks_1_table(tmp_path):
+    _sweep(*TINY, "workers=1", f"outdir={tmp_path / 'one'}")
+    p = _sweep(*TINY, "ranks=2", f"outdir={tmp_path / 'two'}")
+    assert "each run under `" in p.stdout and "-n 2`" in p.stdout, p.stdout
+    one, two = _rows(tmp_path / "one" / "table.csv"), _rows(tmp_path / "two" / "table.csv")
+    assert _values(two) == _values(one)
+    assert all(r["status"] == "ok" for r in two)
+    for r in two:
+        run = tmp_path / "two" / "runs" / r["run"]
+        assert json.loads((run / "summary.json").read_text())["ranks"] == 2
+        # the CPU time counts both ranks' cores (same float formula: exact)
+        assert float(r["cpu_hours"]) == float(r["elapsed_s"]) * 2 / 3600
+    # a rerun reuses every run, whichever rank count made it
+    again = _sweep(*TINY, "workers=1", f"outdir={tmp_path / 'two'}")
+    assert "2 reused" in again.stdout, again.stdout
+
+
+@needs_mpi
+def test_an_interrupted_ranks_2_sweep_stops_its_mpi_runs_and_resumes(tmp_path):
+    ref = tmp_path / "ref"
+    _sweep(*LONG, "workers=1", f"outdir={ref}")
+    out = tmp_path / "s"
+    p = subprocess.Popen([sys.executable, "-m", "gridisc", "sweep", *LONG, "ranks=2",
+                          f"outdir={out}"], env=_env(), stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not list(out.glob("runs/*/launch.log")):
+        assert p.poll() is None and time.time() < deadline, p.communicate()
+        time.sleep(0.05)
+    time.sleep(1.5)                   # inside the first MPI run (2 s, after 0.5 s of start-up)
+    below = _descendants(p.pid)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=TIMEOUT)
+    assert p.returncode == 130 and "Traceback" not in err, err
+    assert "stopped by SIGTERM" in err and "rerun the same command" in err, err
+    deadline = time.time() + 30
+    while _alive(below) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not _alive(below), "an MPI run outlived its sweep"
+    rows = _rows(out / "table.csv")
+    stopped = [r for r in rows if r["status"] == "interrupted"]
+    assert stopped, rows
+    ckpts = {r["run"]: out / "runs" / r["run"] / "checkpoints" / "checkpoint.h5"
+             for r in stopped}
+    assert all(c.is_file() for c in ckpts.values()), "every stopped MPI run checkpointed"
+    r = _sweep(*LONG, "ranks=2", f"outdir={out}")
+    assert _values(_rows(out / "table.csv")) == _values(_rows(ref / "table.csv"))
+    for name, c in ckpts.items():
+        s = json.loads((out / "runs" / name / "summary.json").read_text())
+        assert s["restarted_from"] == str(c) and s["ranks"] == 2   # continued, not redone
+    assert r.returncode == 0
+
+
+@needs_mpi
+def test_a_failed_mpi_run_is_one_row_with_its_error(tmp_path):
+    p = _sweep(*TINY, "run.max_steps=3", "ranks=2", f"outdir={tmp_path}", check=False)
+    assert p.returncode == 1, p.stderr
+    rows = _rows(tmp_path / "table.csv")
+    assert [r["status"] for r in rows] == ["failed", "failed"]
+    for r in rows:
+        assert r["error"].startswith("run.max_steps=3 reached"), r["error"]
+        assert "\n" not in r["error"]
+
+
+@needs_mpi
+@pytest.mark.parametrize("words, says", [
+    (["launcher=no-such-launcher -n {ranks}"], "no-such-launcher is not a command here"),
+    (["launcher=mpiexec -n {ranks} --no-such-flag"], "failed to start 2 ranks of python -c"),
+    (["launcher=nice -n {ranks}"], "started 1 MPI job.s. of 1 rank.s., not one job of 2"),
+    (["workers=2", "ranks=2", "nr=32,40"], "needs 4 cores at once"),
+    (["ranks=9"], "fewer than 4 rings per rank"),
+    (["sg=true"], "self-gravity on 2 MPI ranks"),
+])
+def test_a_bad_launch_is_one_line_before_any_run(tmp_path, words, says):
+    import re
+    if "needs 4 cores" in says and (os.cpu_count() or 1) >= 4:
+        pytest.skip("this machine has 4 cores or more: workers=2 x ranks=2 fits")
+    base = [w for w in TINY if not any(w.split("=")[0] == v.split("=")[0] for v in words)]
+    extra = [] if any(w.startswith("ranks=") for w in words) else ["ranks=2"]
+    p = _sweep(*base, *words, *extra, f"outdir={tmp_path}", check=False)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: sweep"), \
+        p.stderr
+    assert re.search(says, lines[0]), lines[0]
+    assert not list(tmp_path.glob("runs/*/launch.log")), "no run started"
+
+
+# ---------------------------------------------------------------------------------------------
+# the ranks' agreement on a stop (gridisc.engine.ranks.stop_signal), found by the test above
+
+def test_a_signal_during_the_stop_reduction_waits_for_the_next_step_on_every_rank():
+    """A signal that reaches a rank while its ranks reduce "has any rank a signal?" must not
+    make that rank stop alone: the reduction said no on every rank, so every rank goes on
+    (and stops together after the next step). Read again after the reduction, the rank that
+    took the signal stopped while the others stepped on into a collective it never joined
+    (a hang of a SIGTERMed ranks=2 sweep, seen here)."""
+    import types
+    from gridisc.engine.ranks import stop_signal
+    stop = types.SimpleNamespace(signal=None)
+
+    class Comm:                     # a rank of 2 whose signal arrives inside the reduction
+        size = 2
+
+        def any(self, flag):
+            stop.signal = "SIGTERM"
+            return bool(flag)       # the other rank had none either
+
+    assert stop_signal(Comm(), stop) is None
+    assert stop.signal == "SIGTERM"          # kept, for the next step's reduction
