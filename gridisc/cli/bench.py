@@ -258,6 +258,9 @@ def main(argv: list[str]) -> int:
     if argv[:1] == ["startup"]:           # start-up times: gridisc/cli/startup_bench.py
         from gridisc.cli.startup_bench import main as startup_main
         return startup_main(argv[1:])
+    if argv[:1] == ["mpi"]:               # MPI message costs: gridisc/cli/mpi_bench.py
+        from gridisc.cli.mpi_bench import main as mpi_main
+        return mpi_main(argv[1:])
     opts = _parse(argv)
     from gridisc.engine.comm import world
     comm = world()
