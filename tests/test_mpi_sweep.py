@@ -249,3 +249,52 @@ def test_a_signal_during_the_stop_reduction_waits_for_the_next_step_on_every_ran
 
     assert stop_signal(Comm(), stop) is None
     assert stop.signal == "SIGTERM"          # kept, for the next step's reduction
+
+
+# ---------------------------------------------------------------------------------------------
+# bench mpi and the scaling model (docs/parallel.md, "Scaling to many ranks")
+
+@needs_mpi
+def test_bench_mpi_measures_on_two_ranks(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "gridisc", "bench", "mpi", "repeat=3",
+                        f"outdir={tmp_path}"], env=_env(), capture_output=True, text=True,
+                       timeout=TIMEOUT, check=False)
+    assert p.returncode == 0, p.stderr
+    assert "MPI message costs on 2 ranks" in p.stdout
+    r = json.loads((tmp_path / "mpi_bench.json").read_text())
+    assert r["ranks"] == 2 and len(r["p2p"]) >= 8 and len(r["alltoallv"]) >= 5
+    # every time is a positive duration, and a 16 MB message takes longer than an 8 B one
+    assert all(e["best_s"] > 0 and e["median_s"] >= e["best_s"] for e in r["p2p"])
+    assert r["p2p"][-1]["best_s"] > r["p2p"][0]["best_s"]
+    assert r["latency_s"] > 0 and r["bandwidth_Bps"] > 0
+
+
+def test_bench_mpi_bad_input_is_one_line():
+    p = subprocess.run([sys.executable, "-m", "gridisc", "bench", "mpi", "repeat=1"],
+                       env=_env(), capture_output=True, text=True, timeout=60, check=False)
+    assert p.returncode == 2 and p.stderr.strip().count("\n") == 0, p.stderr
+    assert "repeat=1 must be an integer >= 3" in p.stderr
+
+
+def test_the_scaling_model_terms_and_the_documented_table():
+    from gridisc.cli.mpi_model import COMPLEX, NET, crossover, predict
+    shm, rate, copy = {"alpha": 1.84e-6, "beta": 9.0e9}, 23e6, 23.3e9
+    rows = {n: predict(n, 2048, 3072, rate, shm, copy) for n in (1, 16, 64, 256)}
+    # the halo does not depend on N; the compute is the cells over N (plus the redundant ring)
+    assert rows[16]["halo_s"] == rows[256]["halo_s"] > 0
+    assert rows[64]["compute_s"] * 64 * rate == 2048 * 3072 * (1 + 1 / 32)
+    # the transpose volume: 3 arrays of r x m complex, less the rank's own share
+    assert rows[64]["transpose_bytes"] == 3 * 32 * 1537 * COMPLEX * 63 / 64
+    # at the crossover the latency term equals the bandwidth term across nodes (N >> p)
+    n = crossover(2048, 3072)
+    lat = 2 * n * NET["alpha"]
+    bw = NET["per_node"] * 3 * 2048 * 1537 * COMPLEX / (n * NET["beta"])
+    assert abs(lat / bw - 1) < 1e-12                  # rounding only
+    # docs/parallel.md's table is this model's (step ms to its 2 or 3 printed digits)
+    text = (ROOT / "docs" / "parallel.md").read_text()
+    table = text[text.index("### Predicted step time"):text.index("**Where the transpose")]
+    for line in table.splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if cells[0] in ("16", "64", "256"):
+            want = rows[int(cells[0])]["step_s"] * 1e3
+            assert abs(float(cells[7]) - want) / want < 0.01, (cells, want)
