@@ -166,10 +166,10 @@ def test_an_interrupted_ranks_2_sweep_stops_its_mpi_runs_and_resumes(tmp_path):
                           f"outdir={out}"], env=_env(), stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
-    while not list(out.glob("runs/*/launch.log")):
+    while not list(out.glob("runs/*/snapshots/snap_00000.h5")):    # the first run started
         assert p.poll() is None and time.time() < deadline, p.communicate()
         time.sleep(0.05)
-    time.sleep(1.5)                   # inside the first MPI run (2 s, after 0.5 s of start-up)
+    time.sleep(1.0)                   # inside its 2 s of steps (after its warm-up, ~0.3 s)
     below = _descendants(p.pid)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=TIMEOUT)
@@ -180,7 +180,9 @@ def test_an_interrupted_ranks_2_sweep_stops_its_mpi_runs_and_resumes(tmp_path):
         time.sleep(0.1)
     assert not _alive(below), "an MPI run outlived its sweep"
     rows = _rows(out / "table.csv")
-    stopped = [r for r in rows if r["status"] == "interrupted"]
+    # a run stopped at step 0 (still in its warm-up on a loaded machine) has its initial
+    # snapshot as its last good state and no checkpoint; one stopped later has one
+    stopped = [r for r in rows if r["status"] == "interrupted" and int(r["steps"] or 0) > 0]
     assert stopped, rows
     ckpts = {r["run"]: out / "runs" / r["run"] / "checkpoints" / "checkpoint.h5"
              for r in stopped}
