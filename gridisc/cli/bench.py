@@ -18,6 +18,7 @@ in the step times.
     python -m gridisc bench sizes=512x1024 threads=1,2 steps=30 outdir=runs/bench
     python -m gridisc bench scenes=disc,disc-sg sizes=512x1024   # the price of self-gravity
     python -m gridisc bench sizes=1d:10000,512x1024 threads=1     # 1D runs beside the 2D step
+    mpiexec -n 2 python -m gridisc bench mpi                      # MPI message costs (mpi_bench)
 
 A size ``1d:NR`` times whole 1D runs of ``problem=shock`` instead (:mod:`gridisc.cli.line_bench`:
 cell updates/s and the fixed per-step cost, for each solver of ``solvers1d=``, default
