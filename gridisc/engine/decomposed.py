@@ -14,15 +14,21 @@ What differs from :class:`~gridisc.engine.zeus.ZeusSolver`:
 - snapshots, the scene's analysis and the initial check see the whole state, gathered onto
   the root (rank 0); other ranks get None from :meth:`solution`.
 
+- the self-gravity runs through the slab transpose (:mod:`gridisc.gravity.slab`), its FFT
+  plans made on the root first (:class:`~gridisc.gravity.slab.RankFFTProvider`);
+- a scene's own history quantities (written for the whole grid) are computed on every rank
+  from the fields of the whole state they read, gathered with their ghost rings once per
+  history row (:class:`WholeState`).
+
 Not decomposed yet (refused on more than one rank with a ConfigError naming the piece): the
-self-gravity (the slab transpose of issue 26, item 3), the shearing sheet (its periodic
-radial boundary pairs the first and the last rank), the reference solvers, and a scene's own
-history quantities (they are written for the whole grid).
+shearing sheet (its periodic radial boundary pairs the first and the last rank, and its
+self-gravity), the reference solvers and ``run.regrid``.
 """
 from __future__ import annotations
 
 import math
 import types
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -40,18 +46,13 @@ def check_decomposable(cfg, problem, size: int) -> None:
     if cfg.run.solver != "zeus":
         raise ConfigError(f"run.solver={cfg.run.solver} runs on one process only, not {where}: "
                           f"launch it without mpiexec")
-    if "self_gravity" in cfg.physics or "sheet_gravity" in cfg.physics:
-        raise ConfigError(f"self-gravity {where} needs the slab transpose of issue 26 (item 3: "
-                          f"the phi-transforms redistributed to all radii of a slice of modes), "
-                          f"which is not built yet: run self-gravity on one process")
+    if "sheet_gravity" in cfg.physics:
+        raise ConfigError(f"the shearing sheet's self-gravity {where}: its periodic radial "
+                          f"transform is not decomposed yet: run it on one process")
     if cfg.grid.geometry == "sheet":
         raise ConfigError(f"the shearing sheet {where}: its shearing-periodic radial boundary "
                           f"(the first rank's ghosts from the last rank) is not built yet: run "
                           f"it on one process")
-    if problem.history:
-        raise ConfigError(f"problem {problem.name} {where}: its history quantities "
-                          f"({', '.join(map(str, problem.history))}) are computed on the whole "
-                          f"grid, and are not decomposed yet: run it on one process")
     if cfg.run.regrid > 1:
         raise ConfigError(f"run.regrid={cfg.run.regrid} {where}: the prolongation is not "
                           f"decomposed yet: regrid on one process, then continue on many")
@@ -145,12 +146,45 @@ class DecomposedTimestep(Timestep):
         return comm.bcast(msg, root=owner)
 
 
+class WholeState(Mapping):
+    """The state of the whole grid as a scene's history function reads it: a field is
+    gathered (onto every rank) when it is first read. Every rank runs the same function on
+    the same gathered numbers, so every rank reads the same fields in the same order and the
+    gathers match."""
+
+    def __init__(self, solver):
+        self._solver, self._fields = solver, {}
+
+    def __getitem__(self, k: str) -> np.ndarray:
+        if k not in self._fields:
+            if k not in self._solver.state:
+                raise KeyError(k)
+            self._fields[k] = self._solver._whole_field(k)
+        return self._fields[k]
+
+    def __contains__(self, k) -> bool:
+        return k in self._solver.state
+
+    def __iter__(self):
+        return iter(self._solver.state)
+
+    def active(self, name: str) -> np.ndarray:
+        return self[name][self._solver.grid.active]
+
+    def __len__(self) -> int:
+        return len(self._solver.state)
+
+
 class DecomposedZeusSolver(ZeusSolver):
     """:class:`ZeusSolver` on a rank's block of rings (the module docstring)."""
     _timestep_class = DecomposedTimestep
 
     def _communicator(self, cfg):
         return world()
+
+    def _fft_provider(self, cfg):
+        from gridisc.gravity.slab import RankLazyFFT
+        return RankLazyFFT(cfg.run.threads, self.comm)
 
     def _local_grid(self, grid):
         comm = self.comm
@@ -165,6 +199,41 @@ class DecomposedZeusSolver(ZeusSolver):
 
     def _exchange(self, boundaries):
         return HaloBoundaries(boundaries, self.comm, self.lgrid)
+
+    # -- the scene's history quantities, on the whole state --------------------------------
+    def _history_quantities(self, problem, params) -> dict:
+        out = super()._history_quantities(problem, params)
+        for key, fn in problem.history.items():
+            out[key] = (lambda fn=fn: self._on_whole_state(fn, params))
+        return out
+
+    def diagnostics(self) -> dict[str, float]:
+        self._whole = WholeState(self)       # each field gathered at most once per row
+        try:
+            return super().diagnostics()
+        finally:
+            self._whole = None
+
+    def _on_whole_state(self, fn, params):
+        """``fn(grid, state, eos, params)`` of a scene's history on the whole ghost-inclusive
+        state, as the serial run computes it: on every rank, with the fields it reads
+        gathered onto every rank, so that every rank gets the same value without a
+        broadcast."""
+        return fn(self.grid, self._whole, self.eos, params)
+
+    def _whole_field(self, k: str) -> np.ndarray:
+        """Field ``k`` on the whole grid, ghost rings included (the first rank's inner ones,
+        the last rank's outer ones and the outer face of ``vr``), on every rank."""
+        comm, lg, g = self.comm, self.lgrid, self.grid
+        a = self.state[k]
+        bufs = self.__dict__.setdefault("_whole_bufs", {})     # kept: no page faults a row
+        if k not in bufs:
+            bufs[k] = np.empty((g.n,) + a.shape[1:], dtype=a.dtype)
+        w = bufs[k]
+        comm.gather_rows_into(a[lg.active], w[g.i0:g.i1])
+        w[:g.i0], w[g.i1:] = comm.edge_values(a[:lg.i0].copy() if comm.first else None,
+                                              a[lg.i1:].copy() if comm.last else None)
+        return w
 
     # -- the whole state, on the root ----------------------------------------------------------
     def _gathered(self, names) -> State | None:
