@@ -292,6 +292,7 @@ HISTORY_UNITS = {
     "e_av_heat": ("Sigma0 c_s0^2 H0^2", "artificial-viscosity heating since t = 0"),
     "e_pdv": ("Sigma0 c_s0^2 H0^2", "compression work since t = 0"),
     "e_cooled": ("Sigma0 c_s0^2 H0^2", "energy removed by cooling since t = 0"),
+    "e_floor": ("Sigma0 c_s0^2 H0^2", "cooling the temperature floor withheld since t = 0"),
     "vx_mean": ("c_s0", "box mean of vx"),
                  "vy_mean": ("c_s0", "box mean of the deviation vy'"),
                  "mode_amp": ("Sigma0", "the cos(k x) amplitude of Sigma - 1"),
