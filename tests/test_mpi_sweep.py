@@ -45,6 +45,11 @@ def _why_no_mpi() -> str | None:
 
 
 needs_mpi = pytest.mark.skipif(_why_no_mpi() is not None, reason=str(_why_no_mpi()))
+# a sweep refuses ranks=2 where this process may use fewer than 2 cores (taskset -c 1): the
+# sweeps of ranks=2 below are then skipped, with the reason (their refusal is tested apart)
+_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+needs_two_cores = pytest.mark.skipif(
+    (_CORES or 1) < 2, reason=f"a ranks=2 sweep needs 2 cores; this process may use {_CORES}")
 
 
 def _env() -> dict:
@@ -140,6 +145,7 @@ def test_workers_times_ranks_must_fit_the_cores(monkeypatch):
 # launched sweeps
 
 @needs_mpi
+@needs_two_cores
 def test_a_ranks_2_sweep_gives_the_ranks_1_table(tmp_path):
     _sweep(*TINY, "workers=1", f"outdir={tmp_path / 'one'}")
     p = _sweep(*TINY, "ranks=2", f"outdir={tmp_path / 'two'}")
@@ -158,6 +164,7 @@ def test_a_ranks_2_sweep_gives_the_ranks_1_table(tmp_path):
 
 
 @needs_mpi
+@needs_two_cores
 def test_an_interrupted_ranks_2_sweep_stops_its_mpi_runs_and_resumes(tmp_path):
     ref = tmp_path / "ref"
     _sweep(*LONG, "workers=1", f"outdir={ref}")
@@ -196,6 +203,7 @@ def test_an_interrupted_ranks_2_sweep_stops_its_mpi_runs_and_resumes(tmp_path):
 
 
 @needs_mpi
+@needs_two_cores
 def test_a_failed_mpi_run_is_one_row_with_its_error(tmp_path):
     p = _sweep(*TINY, "run.max_steps=3", "ranks=2", f"outdir={tmp_path}", check=False)
     assert p.returncode == 1, p.stderr
@@ -207,6 +215,7 @@ def test_a_failed_mpi_run_is_one_row_with_its_error(tmp_path):
 
 
 @needs_mpi
+@needs_two_cores
 @pytest.mark.parametrize("words, says", [
     (["launcher=no-such-launcher -n {ranks}"], "no-such-launcher is not a command here"),
     (["launcher=mpiexec -n {ranks} --no-such-flag"], "failed to start 2 ranks of python -c"),
