@@ -121,17 +121,7 @@ class DecomposedTimestep(Timestep):
             k = int(np.argmax(rate_g))
             rate = float(rate_g[k]) if self.two_d else math.sqrt(float(rate_g[k]))
             which = LIMITERS[int(which_g[k])]
-        if rate <= 0.0 and not self.scalar_ops:
-            raise PhysicalStateError(f"step {step}, t={t:.6g}: zero signal speed everywhere; "
-                                     f"cannot set a time step")
-        dt = self.cfl / rate if rate > 0.0 else math.inf
-        for op in self.scalar_ops:
-            dt_op = self.comm.min(float(op.max_dt(state)))
-            if dt_op < dt:
-                dt, which = dt_op, op.name
-        if not math.isfinite(dt):
-            raise PhysicalStateError(f"step {step}, t={t:.6g}: no term limits the time step")
-        return dt, which
+        return self._finish(rate, which, state, t, step)
 
     def _message(self, state, i: int, j: int, t: float, step: int) -> str:
         """The serial message for the bad cell (global active ring i), made by its rank."""

@@ -135,7 +135,11 @@ class Timestep:
                 i, j = divmod(bad, g.nphi)
                 raise PhysicalStateError(_bad_message(state, g, i, j, t, step))
             which = LIMITERS[w]
-        rate = self.comm.max(rate)
+        return self._finish(self.comm.max(rate), which, state, t, step)
+
+    def _finish(self, rate: float, which: str, state, t: float, step: int) -> tuple[float, str]:
+        """dt = C / rate (the global rate), capped by every scalar max_dt (a global minimum),
+        and the name of the term that bound it; a one-line error when nothing limits it."""
         if rate <= 0.0 and not self.scalar_ops:
             raise PhysicalStateError(f"step {step}, t={t:.6g}: zero signal speed everywhere; "
                                      f"cannot set a time step")
