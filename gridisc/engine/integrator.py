@@ -257,8 +257,9 @@ class Integrator:
             run(op.name, lambda op=op: op.apply(state, dt))
             if each and self._wrote[op.name]:
                 run("boundaries", lambda op=op: bc.apply(self._wrote[op.name]))
-            elif halo is not None and op is not self.sources[-1]:
-                run("halo", lambda: halo(ev))
+            elif halo is not None and op is not self.sources[-1] and self._wrote[op.name]:
+                # only the evolved fields it wrote: the others' ghosts are still fresh
+                run("halo", lambda op=op: halo(self._wrote[op.name]))
         if not each:
             run("boundaries", boundaries)
         sweeps = self.transport if step % 2 == 0 else self.transport[::-1]
