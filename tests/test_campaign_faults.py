@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from gridisc.io.lock import DirectoryInUse, DirLock
+from procs import alive, descendants
 
 ROOT = Path(__file__).resolve().parents[1]
 # a 2D disc with noise: a few seconds a run, results that depend on every step
@@ -39,40 +40,11 @@ def _gd(*words, **kw):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, **kw)
 
 
-def _descendants(pid: int) -> set[int]:
-    """Every live process below pid (from /proc)."""
-    parent: dict[int, int] = {}
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                stat = (d / "stat").read_text()
-                parent[int(d.name)] = int(stat.rsplit(")", 1)[1].split()[1])
-            except (OSError, ValueError, IndexError):
-                pass
-    out, frontier = set(), {pid}
-    while frontier:
-        frontier = {p for p, pp in parent.items() if pp in frontier} - out
-        out |= frontier
-    return out
-
-
-def _alive(pids) -> set[int]:
-    live = set()
-    for p in pids:
-        try:
-            stat = Path(f"/proc/{p}/stat").read_text()
-        except OSError:
-            continue
-        if stat.rsplit(")", 1)[1].split()[0] != "Z":          # a zombie has exited
-            live.add(p)
-    return live
-
-
 def _wait_gone(pids, timeout=60.0) -> set[int]:
     deadline = time.time() + timeout
-    while _alive(pids) and time.time() < deadline:
+    while alive(pids) and time.time() < deadline:
         time.sleep(0.1)
-    return _alive(pids)
+    return alive(pids)
 
 
 def _table(path: Path) -> list[dict]:
@@ -153,7 +125,7 @@ def test_a_killed_sweep_leaves_no_worker_and_resumes_from_checkpoints(tmp_path, 
     out = tmp_path / "k"
     p = _gd(*SWEEP, f"outdir={out}")
     _stepping(out, 2, p)
-    below = _descendants(p.pid)
+    below = descendants(p.pid)
     assert below, "the pool's workers"
     p.kill()
     p.communicate()
@@ -174,7 +146,7 @@ def test_a_signalled_sweep_stops_its_runs_and_says_so(tmp_path, reference, sig):
     out = tmp_path / "s"
     p = _gd(*SWEEP, f"outdir={out}")
     _stepping(out, 2, p)
-    below = _descendants(p.pid)
+    below = descendants(p.pid)
     p.send_signal(getattr(signal, sig))
     _, err = p.communicate(timeout=120)
     err = err.decode()
@@ -214,7 +186,7 @@ def test_a_sweep_killed_at_random_moments_ends_as_the_uninterrupted_one(tmp_path
     for k in range(6):
         p = _gd(*SWEEP, f"outdir={out}")
         time.sleep(rng.uniform(0.5, 6.0))
-        below = _descendants(p.pid)
+        below = descendants(p.pid)
         left |= below
         if p.poll() is None:
             p.send_signal(rng.choice([signal.SIGKILL, signal.SIGTERM, signal.SIGHUP]))

@@ -24,6 +24,7 @@ import pytest
 
 from gridisc.campaign.launch import Launch, check_capacity, parse_launch
 from gridisc.errors import ConfigError
+from procs import alive, descendants
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMING = {"wall_time_s", "elapsed_s", "cpu_hours"}      # the columns a wall clock sets
@@ -74,32 +75,6 @@ def _rows(path: Path) -> list[dict]:
 
 def _values(rows) -> list[dict]:
     return [{k: v for k, v in r.items() if k not in TIMING} for r in rows]
-
-
-def _descendants(pid: int) -> set[int]:
-    parent: dict[int, int] = {}
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                parent[int(d.name)] = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, ValueError, IndexError):
-                pass
-    out, frontier = set(), {pid}
-    while frontier:
-        frontier = {p for p, pp in parent.items() if pp in frontier} - out
-        out |= frontier
-    return out
-
-
-def _alive(pids) -> set[int]:
-    live = set()
-    for p in pids:
-        try:
-            if Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
-                live.add(p)
-        except OSError:
-            pass
-    return live
 
 
 # ---------------------------------------------------------------------------------------------
@@ -177,15 +152,15 @@ def test_an_interrupted_ranks_2_sweep_stops_its_mpi_runs_and_resumes(tmp_path):
         assert p.poll() is None and time.time() < deadline, p.communicate()
         time.sleep(0.05)
     time.sleep(1.0)                   # inside its 2 s of steps (after its warm-up, ~0.3 s)
-    below = _descendants(p.pid)
+    below = descendants(p.pid)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=TIMEOUT)
     assert p.returncode == 130 and "Traceback" not in err, err
     assert "stopped by SIGTERM" in err and "rerun the same command" in err, err
     deadline = time.time() + 30
-    while _alive(below) and time.time() < deadline:
+    while alive(below) and time.time() < deadline:
         time.sleep(0.1)
-    assert not _alive(below), "an MPI run outlived its sweep"
+    assert not alive(below), "an MPI run outlived its sweep"
     rows = _rows(out / "table.csv")
     # a run stopped at step 0 (still in its warm-up on a loaded machine) has its initial
     # snapshot as its last good state and no checkpoint; one stopped later has one

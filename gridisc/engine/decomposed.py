@@ -75,16 +75,8 @@ class DecomposedTimestep(Timestep):
 
     def _local_rows(self, state) -> np.ndarray:
         g = self.grid
-        if self.two_d:
-            vbar = self.azimuthal[0].shift_velocity(state)
-            self._rate_2d(state["sigma"], state["e"], state["vr"], state["vphi"], vbar,
-                          g.dr_c, g.h_c, g.dphi, self.eos.gamma, self.q2, True, self.use_av,
-                          g.i0, g.i1, self.rate_row, self.which_row, self.bad_row)
-        elif self.row_ops:
-            self._rate_radial_rows(
-                state["sigma"], state["e"], state["vr"], g.dr_c, self.eos.gamma, self.q2,
-                self.use_adv, self.use_av, g.i0, g.i1, self.rate_row, self.which_row,
-                self.bad_row)
+        if self.two_d or self.row_ops:
+            self._fill_rate_rows(state)
         else:
             self._sq_rows(state["sigma"], state["e"], state["vr"], g.dr_c, self.eos.gamma,
                           self.q2, self.use_adv, self.use_av, g.i0, g.i1, self.rate_row,

@@ -83,6 +83,18 @@ class Timestep:
             self._rate_line = compute_rate_line
 
     def _hydro_rows(self, state, t, step) -> None:
+        """Each ring's hydro rate into rate_row (its term in which_row), and an unphysical
+        cell refused in one line."""
+        self._fill_rate_rows(state)
+        g = self.grid
+        a = slice(g.i0, g.i1)
+        if self.bad_row[a].max() >= 0:
+            i = int(np.argmax(self.bad_row[a] >= 0)) + g.i0
+            raise PhysicalStateError(_bad_message(state, g, i, int(self.bad_row[i]), t, step))
+
+    def _fill_rate_rows(self, state) -> None:
+        """The fused rate kernel of the 2D grid or of the radial rings into rate_row,
+        which_row and bad_row (the first bad cell of each ring's, or -1)."""
         g = self.grid
         if self.two_d:
             vbar = self.azimuthal[0].shift_velocity(state)
@@ -94,10 +106,6 @@ class Timestep:
                 state["sigma"], state["e"], state["vr"], g.dr_c, self.eos.gamma, self.q2,
                 self.use_adv, self.use_av, g.i0, g.i1, self.rate_row, self.which_row,
                 self.bad_row)
-        a = slice(g.i0, g.i1)
-        if self.bad_row[a].max() >= 0:
-            i = int(np.argmax(self.bad_row[a] >= 0)) + g.i0
-            raise PhysicalStateError(_bad_message(state, g, i, int(self.bad_row[i]), t, step))
 
     def __call__(self, state, t: float, step: int) -> tuple[float, str]:
         g = self.grid

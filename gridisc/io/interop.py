@@ -72,6 +72,28 @@ def cell_centred(snapshot) -> dict[str, np.ndarray]:
     return out
 
 
+def _data_vars(snap, data, dims_of, centred: bool, defaults=None) -> dict:
+    """xarray data variables (dims, array, attrs) of ``data``: the fields' attributes (the
+    core fields' FIELD_ATTRS under the writer's own; ``defaults`` replace the core attrs
+    where the writer kept the polar ones, as the sheet's units do), their centring, and their
+    dims from ``dims_of`` (centring -> dims), the cell dims when ``centred``."""
+    from gridisc.io.snapshot import FIELD_ATTRS
+    out = {}
+    for name, a in data.items():
+        attrs = {**FIELD_ATTRS.get(name, {}), **snap.field_attrs.get(name, {})}
+        if defaults and name in defaults and \
+                attrs.get("units") == FIELD_ATTRS.get(name, {}).get("units"):
+            attrs.update(defaults[name])          # the polar default, not the writer's
+        attrs["centring"] = snap.centring[name]
+        dims = dims_of[snap.centring[name]]
+        if centred:
+            dims = dims_of["cell"]
+            if snap.centring[name] != "cell":
+                attrs["centring"] = f"cell (moved from {snap.centring[name]})"
+        out[name] = (dims, a, attrs)
+    return out
+
+
 def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
     """A snapshot (a Snapshot or a path) as an ``xarray.Dataset``.
 
@@ -88,7 +110,7 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
         import xarray as xr
     except ImportError:
         raise GridiscError("to_xarray needs xarray: pip install xarray") from None
-    from gridisc.io.snapshot import CENTRINGS, FIELD_ATTRS, _COORD_ATTRS
+    from gridisc.io.snapshot import CENTRINGS, _COORD_ATTRS
     snap = _snapshot(snapshot)
     g = snap.grid
     if g.get("geometry") == "sheet":
@@ -100,16 +122,7 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
     cvars = {k: (k, v, {"units": _COORD_ATTRS[k][0], "long_name": _COORD_ATTRS[k][1]})
              for k, v in coords.items()}
     data = cell_centred(snap) if centred else snap.fields
-    dvars = {}
-    for name, a in data.items():
-        attrs = {**FIELD_ATTRS.get(name, {}), **snap.field_attrs.get(name, {})}
-        attrs["centring"] = snap.centring[name]
-        dims = CENTRINGS[snap.centring[name]]
-        if centred:
-            dims = ("r", "phi")
-            if snap.centring[name] != "cell":
-                attrs["centring"] = f"cell (moved from {snap.centring[name]})"
-        dvars[name] = (dims, a, attrs)
+    dvars = _data_vars(snap, data, CENTRINGS, centred)
     ds = xr.Dataset(dvars, coords=cvars, attrs=dict(snap.attrs))
     r2, p2 = np.meshgrid(g["r_centres"], g["phi_centres"], indexing="ij")
     ds = ds.assign_coords(
@@ -191,26 +204,13 @@ def sheet_cell_centred(snapshot) -> dict[str, np.ndarray]:
 
 def _sheet_dataset(xr, snap, centred: bool):
     """:func:`to_xarray` of a shearing-sheet snapshot (module docstring)."""
-    from gridisc.io.snapshot import FIELD_ATTRS
     frame = sheet_frame(snap)
     g = snap.grid
     names = ("x", "y", "x_edge", "y_edge") + (() if centred else ("x_face", "y_face"))
     coords = {k: (k, np.asarray(g[_SHEET_COORDS[k][0]]),
                   {"units": "H0", "long_name": _SHEET_COORDS[k][1]}) for k in names}
     data = sheet_cell_centred(snap) if centred else snap.fields
-    dvars = {}
-    for name, a in data.items():
-        attrs = {**FIELD_ATTRS.get(name, {}), **snap.field_attrs.get(name, {})}
-        polar = FIELD_ATTRS.get(name, {})
-        if name in SHEET_FIELD_ATTRS and attrs.get("units") == polar.get("units"):
-            attrs.update(SHEET_FIELD_ATTRS[name])      # the polar default, not the writer's
-        attrs["centring"] = snap.centring[name]
-        dims = _SHEET_DIMS[snap.centring[name]]
-        if centred:
-            dims = ("x", "y")
-            if snap.centring[name] != "cell":
-                attrs["centring"] = f"cell (moved from {snap.centring[name]})"
-        dvars[name] = (dims, a, attrs)
+    dvars = _data_vars(snap, data, _SHEET_DIMS, centred, SHEET_FIELD_ATTRS)
     attrs = {**snap.attrs, **frame, "units_system": SHEET_UNITS_SYSTEM,
              "frame": ("rotating at omega_sheet; x radial from the box centre, y azimuthal; "
                        "background flow vy0 = -shear x; vphi holds vy' = vy - vy0; "
