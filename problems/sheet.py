@@ -104,7 +104,11 @@ class Params:
     softening: str = param("none", "sg: thickness softening of the razor-thin kernel: none, "
                            "rational or exponential", choices=("none", "rational",
                                                                 "exponential"))
-    eps: float = param(0.0, "sg: softening length", unit="H0", lo=0.0)
+    eps: float = param(0.0, "sg: softening length, in H0 (or, with follow_h, in the current "
+                       "H)", unit="H0", lo=0.0)
+    follow_h: bool = param(False, "sg: the softening length eps follows the sheet's scale "
+                           "height H(t) = sqrt(gamma (gamma-1) <e> / <Sigma>) / Omega "
+                           "(sheet_gravity.follow_h; needs a softening)")
     noise: float = param(0.0, "none: relative amplitude of the random Sigma and e "
                          "perturbations (uniform in [-noise, noise], seeded by run.seed)",
                          lo=0.0, hi=0.5)
@@ -159,7 +163,8 @@ def DEFAULTS(params):
     if params.sg:
         out.update({"sheet_gravity.g": _gravity_constant(params),
                     "sheet_gravity.softening": params.softening,
-                    "sheet_gravity.eps": params.eps})
+                    "sheet_gravity.eps": params.eps,
+                    "sheet_gravity.follow_h": params.follow_h})
     if params.cooling:
         # the heating budget of the history and the verdict; a collapsing clump stops the
         # run with a final snapshot (as in the fragmentation scene)
@@ -182,6 +187,11 @@ def validate(config):
                           f"exceed clump_threshold={p.clump_threshold:g}")
     if g.geometry != "sheet":
         raise ConfigError("problem sheet needs grid.geometry=sheet")
+    if p.follow_h and not p.sg:
+        raise ConfigError("sheet.follow_h needs sg=true (it is the self-gravity's softening)")
+    if p.follow_h and p.softening == "none":
+        raise ConfigError("sheet.follow_h needs a softening (sheet.softening=rational or "
+                          "exponential, with sheet.eps > 0 in units of H)")
     if p.relax_orbits > 0 and "beta_cooling" not in config.physics:
         raise ConfigError("sheet.relax_orbits needs cooling=true (the relaxed start is a "
                           "beta cooling at relax_beta)")
@@ -318,6 +328,20 @@ def _field(grid_section, sg_params):
                         g=sg_params.g, softening=sg_params.softening, eps=sg_params.eps)
 
 
+def _sol_field(sol):
+    """The field of the snapshot's step: with ``sheet_gravity.follow_h``, the softening length
+    the run used then (the snapshot's ``sheet_gravity_eps_now``)."""
+    cfg = sol.config
+    field = _field(cfg.grid, cfg.sheet_gravity)
+    if cfg.sheet_gravity.follow_h:
+        eps = (sol.attrs or {}).get("sheet_gravity_eps_now")
+        if eps is None:
+            raise ConfigError("sheet: a snapshot of a follow_h run without its "
+                              "sheet_gravity_eps_now attribute")
+        field.set_eps(float(eps))
+    return field
+
+
 def _record(sol, params, memo):
     """One sample of the series (and of the cooling rows that the fragmentation verdict's
     cooling_verdict reads), once per time (a snapshot and an analysis time may coincide)."""
@@ -335,7 +359,7 @@ def _record(sol, params, memo):
     a_grav = a_grav_2h = 0.0
     if "sheet_gravity" in cfg.physics:
         from gridisc.physics.sheet_gravity import alpha_grav
-        a_grav, a_grav_2h = alpha_grav(_field(cfg.grid, cfg.sheet_gravity), sol.sigma, e,
+        a_grav, a_grav_2h = alpha_grav(_sol_field(sol), sol.sigma, e,
                                        sol.t, gamma, q, cfg.grid.omega_sheet)
     cs = math.sqrt(gamma * (gamma - 1.0) * e_mean / s_mean)
     cells_per_h = cs / cfg.grid.omega_sheet / (params.L / nx)
@@ -411,7 +435,7 @@ def _look(sol, params, memo):
     from gridisc.analysis import sheet_fragments
     dt_out = float(cfg.io.dt_out) if cfg.io.dt_out > 0 else math.inf
     dt_look = min(dt_out, 2.0 * math.pi / cfg.grid.omega_sheet / _looks_per_orbit(params, True))
-    sheet_fragments.look(sol, params, memo, _field(cfg.grid, cfg.sheet_gravity), dt_look)
+    sheet_fragments.look(sol, params, memo, _sol_field(sol), dt_look)
 
 
 def _fragment_time(t, contrast, threshold, persist, collapsed):

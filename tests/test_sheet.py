@@ -6,7 +6,10 @@
   shape (against the exact advected field);
 - an axisymmetric standing density wave oscillates at the discrete dispersion relation, without
   and with self-gravity, and grows where Q < 1;
-- a noisy sheet restarted from a snapshot continues bit for bit (the ghosts depend on time).
+- a noisy sheet restarted from a snapshot continues bit for bit (the ghosts depend on time);
+- a softening that follows H (sheet.follow_h): the length in use is eps H of the state each
+  measured step starts from, a restart continues with it bit for bit, and a snapshot carries
+  it for the diagnostics' field.
 """
 import json
 import math
@@ -162,3 +165,57 @@ def test_a_relaxed_start_needs_cooling(tmp_path):
     with pytest.raises(ConfigError, match="relax_orbits needs cooling=true"):
         resolve(parse_argv(["problem=sheet", "n=8", "L=4", "relax_orbits=1",
                             f"outdir={tmp_path / 'x'}"]))
+
+
+_FOLLOW = ["sg=true", "cooling=true", "beta=2", "noise=0.01", "Q=1", "n=32", "L=8",
+           "sheet.softening=rational", "sheet.eps=0.5", "sheet.follow_h=true", "seed=3"]
+
+
+def test_a_softening_that_follows_h_is_eps_h_of_each_measured_step(tmp_path):
+    """With adapt_every = 1 and a history row every step, the length of row k is eps H of the
+    state of row k - 1 (the state the step starts from), H = sqrt(gamma (gamma-1) <e> /
+    <Sigma>) / Omega = sqrt(gamma (gamma-1) e_int / mass) (the box's cell area cancels);
+    with adapt_every = 4 it is held for 4 steps. The sheet cools (beta = 2), so H falls."""
+    gam = 2.0
+    out, h = _run(tmp_path, "every1", *_FOLLOW, "orbits=0.3", "io.history_every=1",
+                  "sheet_gravity.adapt_every=1")
+    eps = np.asarray(h["sg_eps"])
+    hh = np.sqrt(gam * (gam - 1) * np.asarray(h["e_int"]) / np.asarray(h["mass"]))
+    # 1e-13: the box sums and the area product in e_int / mass, against the operator's
+    # sum(e) / sum(Sigma)
+    assert np.max(np.abs(eps[1:] / (0.5 * hh[:-1]) - 1)) < 1e-13
+    assert eps[-1] < 0.97 * eps[1]                     # it did follow a cooling sheet
+    _, h4 = _run(tmp_path, "every4", *_FOLLOW, "orbits=0.3", "io.history_every=1",
+                 "sheet_gravity.adapt_every=4")
+    e4 = np.asarray(h4["sg_eps"])
+    hh4 = np.sqrt(gam * (gam - 1) * np.asarray(h4["e_int"]) / np.asarray(h4["mass"]))
+    for k in range(1, len(e4)):          # row k follows step k - 1; measured on steps 0, 4, ..
+        m = 4 * ((k - 1) // 4)           # the row before the measured step's start
+        assert e4[k] == pytest.approx(0.5 * hh4[m], rel=1e-13), k
+
+
+def test_a_softening_that_follows_h_restarts_bitwise_and_is_in_the_snapshot(tmp_path):
+    words = [*_FOLLOW, "orbits=0.4", "io.dt_out=0.5", "sheet_gravity.adapt_every=3"]
+    full, h = _run(tmp_path, "full", *words)
+    snap = sorted((full / "snapshots").glob("snap_*.h5"))[1]
+    assert main([f"restart={snap}", f"outdir={tmp_path / 'cont'}"]) == 0
+    a, b = gridisc.load(full), gridisc.load(tmp_path / "cont")
+    assert a.step == b.step and a.time == b.time
+    for k in a.fields:
+        assert np.array_equal(a[k], b[k]), k
+    hb = gridisc.load_history(tmp_path / "cont", pandas=False)
+    assert hb["sg_eps"][-1] == h["sg_eps"][-1]
+    # the snapshot carries the length the step used, for the detector's field
+    assert a.attrs["sheet_gravity_eps_now"] == h["sg_eps"][-1]
+    assert a.attrs["sheet_gravity_follow_h"]
+
+
+@pytest.mark.parametrize("words, match", [
+    (["sg=true", "sheet.follow_h=true"], "follow_h needs a softening"),
+    (["sheet.follow_h=true"], "follow_h needs sg=true")])
+def test_a_softening_that_follows_h_needs_one_to_follow(tmp_path, words, match):
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.errors import ConfigError
+    with pytest.raises(ConfigError, match=match):
+        resolve(parse_argv(["problem=sheet", "n=8", "L=4", *words, f"outdir={tmp_path / 'x'}"]))

@@ -149,6 +149,8 @@ def test_same_command_reuses_every_run(tiny):
     (["orbits=-1"], "orbits='-1' must be a number > 0"),
     (["workers=0"], "workers='0' must be an integer >= 1"),
     (["stop_on_fragment=maybe"], "must be auto, true or false"),
+    (["follow_h=yes"], "follow_h='yes' must be true or false"),
+    (["follow_h=true"], "follow_h=true needs a softening"),
     (["cells_per_hh=8"], "did you mean cells_per_h?"),
 ])
 def test_bad_input_is_one_line(tmp_path, capsys, words, says):

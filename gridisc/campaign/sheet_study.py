@@ -26,7 +26,8 @@ above; otherwise the row's ``status`` names each seed's outcome and they are emp
 
 Keys (default): ``cells_per_h`` (8,16,32), ``L`` (16), ``seeds`` (1,2), ``beta``
 (bracket(1,8)), ``tol`` (0.5), ``orbits`` (15), ``Q`` (1), ``noise`` (0.01), ``gamma`` (2),
-``q`` (1.41), ``softening`` (none), ``eps`` (0), ``relax_orbits`` (0: none; a relaxed start of
+``q`` (1.41), ``softening`` (none), ``eps`` (0), ``follow_h`` (false: eps in H0; true: eps
+in the sheet's current H, ``sheet.follow_h``), ``relax_orbits`` (0: none; a relaxed start of
 that many orbits at ``relax_beta``, 20, before each run's beta, which ``orbits`` then
 follows), ``stop_on_fragment`` (auto: true when the
 sheet scene has that key, else not passed), ``engine`` (local or dask), ``workers`` (2),
@@ -59,7 +60,8 @@ PREDICATE = "fragmented"
 DEFAULTS = {
     "cells_per_h": "8,16,32", "L": "16", "seeds": "1,2", "beta": "bracket(1,8)", "tol": "0.5",
     "orbits": "15", "Q": "1", "noise": "0.01", "gamma": "2", "q": "1.41",
-    "softening": "none", "eps": "0", "relax_orbits": "0", "relax_beta": "20",
+    "softening": "none", "eps": "0", "follow_h": "false", "relax_orbits": "0",
+    "relax_beta": "20",
     "stop_on_fragment": "auto",
     "engine": "local", "workers": "2", "scheduler": "", "retries": "0",
     "outdir": "studies/sheet",
@@ -117,6 +119,12 @@ def parse(argv: list[str]) -> dict[str, Any]:
     for k in ("noise", "eps", "q", "relax_orbits"):
         _number(opts, k, lambda v: v >= 0, "a number >= 0")
     _number(opts, "relax_beta")
+    if opts["follow_h"].lower() not in ("true", "false"):
+        raise ConfigError(f"{W}: follow_h={opts['follow_h']!r} must be true or false")
+    if opts["follow_h"].lower() == "true" and (opts["softening"] == "none" or
+                                               not float(opts["eps"]) > 0):
+        raise ConfigError(f"{W}: follow_h=true needs a softening (softening=rational or "
+                          f"exponential) and eps > 0, in units of H")
     stop = opts["stop_on_fragment"].lower()
     if stop not in ("auto", "true", "false"):
         raise ConfigError(f"{W}: stop_on_fragment={opts['stop_on_fragment']!r} must be auto, "
@@ -151,6 +159,8 @@ def common_words(opts) -> list[str]:
     """The words every run shares (the bracket's key, n and the seed are added per run)."""
     raw = opts["raw"]
     words = [*SCENE, *(f"{FORWARD[k]}={raw[k]}" for k in FORWARD)]
+    if raw["follow_h"].lower() == "true":   # (false: the words as before)
+        words.append("sheet.follow_h=true")
     if float(raw["relax_orbits"]) > 0:      # a relaxed start (none: the words as before)
         words += [f"relax_orbits={raw['relax_orbits']}",
                   f"beta_cooling.relax_beta={raw['relax_beta']}"]
@@ -267,7 +277,9 @@ def summary_text(opts, rows, files, wall_s, n_runs, n_reused, sweep_cmd) -> str:
     lines = [f"# beta_crit of the shearing sheet (study sheet, gridisc {code_version()})", "",
              (f"Scene: problem=sheet sg=true cooling=true wave=none L={raw['L']} Q={raw['Q']} "
               f"noise={raw['noise']} gamma={raw['gamma']} q={raw['q']} "
-              f"softening={raw['softening']} eps={raw['eps']} orbits={raw['orbits']}; "
+              f"softening={raw['softening']} eps={raw['eps']}"
+              f"{' follow_h=true (eps in H(t))' if raw['follow_h'].lower() == 'true' else ''} "
+              f"orbits={raw['orbits']}; "
               f"beta in [{lo:g}, {hi:g}] to tol={opts['tol']:g}, seeds "
               f"{','.join(map(str, opts['seeds']))} (one bracket each; beta_crit = the mean of "
               f"their midpoints, the error bar [beta_lo, beta_hi] holds every seed's "

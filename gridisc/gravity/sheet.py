@@ -250,6 +250,16 @@ class SheetGravity:
         self.ghost = np.zeros(ny)          # Phi's image row at x_c[0] - dx
         self._ghost_spec = self.plan.row.spec.reshape(1, -1)
 
+    def set_eps(self, eps: float) -> None:
+        """A new softening length (the Green's function is applied afresh every solve, so
+        the next solve uses it)."""
+        if self.softening == "none":
+            raise ConfigError("sheet gravity: a softening length needs a softening "
+                              "(rational or exponential)")
+        if not (eps > 0.0 and math.isfinite(eps)):
+            raise ConfigError(f"sheet gravity: softening length {eps} must be finite and > 0")
+        self.eps = float(eps)
+
     def strain(self, t: float) -> float:
         """S t reduced modulo Ly/Lx into [-Ly/(2 Lx), Ly/(2 Lx)] (a whole shear period of the
         box leaves the field and every result unchanged; the reduction keeps the phases

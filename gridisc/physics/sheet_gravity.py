@@ -4,7 +4,7 @@ accumulators every step.
 The field is :class:`gridisc.gravity.sheet.SheetGravity`: Phi_k = -2 pi G Sigma_k F(|k| eps)
 / |k| in shearing coordinates at the step's time (``ctx.clock``: the wave numbers k_x of the
 sheared frame), the k = 0 mode removed, F = 1, 1/(1 + |k| eps) or exp(-|k| eps)
-(``softening``), and the face accelerations g_x = -(Phi_i - Phi_{i-1})/dx on the x faces and
+(``softening``; with ``follow_h`` the length eps follows the sheet's scale height, below), and the face accelerations g_x = -(Phi_i - Phi_{i-1})/dx on the x faces and
 g_y = -(Phi_j - Phi_{j-1})/dy on the y faces, written into ``gr`` and ``gphi`` (the sheet has
 no static gravity: the operator takes over the accumulators' reset,
 :meth:`SheetSelfGravity.take_gravity_reset`). The transforms go through the
@@ -31,7 +31,24 @@ History (before every row, of the state's own Sigma at the state's time, as a sn
   D = S Lx t, shifted exactly by the row's y spectrum), and g_y,c[j] = (g_y[j] + g_y[j+1]) / 2
   (j periodic). For a single mode the two differ by 2 |K| H: they agree at |K| H = 1/2.
 
+- ``sg_eps``: the softening length in use (H0; ``eps`` itself unless ``follow_h``).
+
 <Sigma c_s^2> = gamma (gamma - 1) <e>, <.> the mean over the box's cells (uniform grid).
+
+**A softening that follows H** (``follow_h``): the kernel's thickness correction stands for
+the vertical extent of a disc of scale height H = c_s / Omega, and H shrinks as the sheet
+cools; a length fixed in H0 then over-softens a cooled sheet (at eps = H0 a beta = 8 sheet
+cooled to Q = 0.2 without collapsing) while no softening lets collapse run to the grid
+scale. With ``follow_h`` the length is eps H(t), H of the box means as the scene's
+``cells_per_h`` and ``q_toomre`` take it,
+
+    H = sqrt(gamma (gamma - 1) <e> / <Sigma>) / Omega,
+
+re-measured at the start of every ``adapt_every``-th step (step 0 included) from the state the
+step starts from, and held between (H changes on the cooling time, beta / Omega, hundreds of
+steps). The length in use and the step count are run state (restarts continue with them), a
+snapshot carries it (``sheet_gravity_eps_now``), and the scene's diagnostics and fragment
+detector read the field with that length (the same kernel as the step's).
 """
 from __future__ import annotations
 
@@ -53,7 +70,12 @@ class Params:
     softening: str = param("none", "the thickness softening of the razor-thin kernel: none, "
                            "rational (1/(1 + |k| eps)) or exponential (exp(-|k| eps))",
                            choices=("none", "rational", "exponential"))
-    eps: float = param(0.0, "the softening length (0 with none)", unit="H0", lo=0.0)
+    eps: float = param(0.0, "the softening length (0 with none), in H0, or with follow_h in "
+                       "the current H", unit="H0", lo=0.0)
+    follow_h: bool = param(False, "the softening length follows the sheet's scale height: "
+                           "eps H(t), H = sqrt(gamma (gamma-1) <e> / <Sigma>) / Omega over "
+                           "the box, re-measured every adapt_every steps (needs a softening)")
+    adapt_every: int = param(10, "follow_h: steps between measurements of H", lo=1)
 
 
 class SheetSelfGravity(Operator):
@@ -76,6 +98,22 @@ class SheetSelfGravity(Operator):
         self.field = SheetGravity(g.nr, g.nphi, g.lx, g.ly, g.shear, g=p.g,
                                   softening=p.softening, eps=p.eps, fft=ctx.fft)
         self._row = {"alpha_grav": 0.0, "alpha_grav_2h": 0.0}     # before_history's values
+        if p.follow_h and p.softening == "none":
+            raise ConfigError("sheet_gravity.follow_h needs a softening (rational or "
+                              "exponential) and eps > 0: without one there is no length to "
+                              "follow H")
+        self.steps = 0          # run state with follow_h: steps since t = 0, the length in use
+
+    def scale_height(self, state) -> float:
+        """H = sqrt(gamma (gamma - 1) <e> / <Sigma>) / Omega over the box's active cells."""
+        g = self.grid
+        a = g.active
+        gam = self.ctx.eos.gamma
+        e_sum, s_sum = float(np.sum(state["e"][a])), float(np.sum(state["sigma"][a]))
+        if not (e_sum > 0.0 and s_sum > 0.0):
+            raise ConfigError(f"sheet_gravity.follow_h: the box's <e> = {e_sum} and <Sigma> = "
+                              f"{s_sum} give no scale height")
+        return math.sqrt(gam * (gam - 1.0) * e_sum / s_sum) / g.omega_sheet
 
     def take_gravity_reset(self, static):
         """The sheet has no static gravity: the field is written straight into the
@@ -88,8 +126,12 @@ class SheetSelfGravity(Operator):
         return ("gr", "gphi")
 
     def apply(self, state, dt):
-        g = self.grid
+        g, p = self.grid, self.params
         a = g.active
+        if p.follow_h:
+            if self.steps % p.adapt_every == 0:
+                self.field.set_eps(p.eps * self.scale_height(state))
+            self.steps += 1
         gr, gphi = state["gr"], state["gphi"]
         self.field.compute(state["sigma"][a], self.ctx.clock.t, gr[a], gphi[a])
         for acc in (gr, gphi):
@@ -109,16 +151,33 @@ class SheetSelfGravity(Operator):
                                           "<int g_x g_y dz> / (4 pi G) / (q_shear <Sigma "
                                           "c_s^2>)")),
                      "alpha_grav_2h": ("1", ("gravitational alpha with the field constant "
-                                             "over 2H (the fragmentation scene's form)"))}
+                                             "over 2H (the fragmentation scene's form)")),
+                     "sg_eps": ("H0", "the softening length in use (eps, or eps H(t) with "
+                                "follow_h)")}
 
     def history(self):
-        return {k: (lambda grid, state, eos, params, k=k: self._row[k])
-                for k in ("alpha_grav", "alpha_grav_2h")}
+        out = {k: (lambda grid, state, eos, params, k=k: self._row[k])
+               for k in ("alpha_grav", "alpha_grav_2h")}
+        out["sg_eps"] = lambda grid, state, eos, params: self.field.eps
+        return out
 
     def snapshot_attrs(self):
         p = self.params
         return {"sheet_gravity_g": p.g, "sheet_gravity_softening": p.softening,
-                "sheet_gravity_eps": p.eps}
+                "sheet_gravity_eps": p.eps, "sheet_gravity_follow_h": bool(p.follow_h),
+                "sheet_gravity_eps_now": self.field.eps}
+
+    def run_state(self):
+        if not self.params.follow_h:
+            return {}
+        return {"steps": float(self.steps), "eps_now": self.field.eps}
+
+    def load_run_state(self, values):
+        if not self.params.follow_h:
+            return
+        self.steps = int(values.get("steps", self.steps))
+        if "eps_now" in values:
+            self.field.set_eps(float(values["eps_now"]))
 
 
 # -- diagnostics of the field (also used by the sheet scene on a snapshot) --------------------
