@@ -122,15 +122,22 @@ def test_a_density_wave_follows_the_dispersion_relation(tmp_path, sg, Q, n):
         assert w == pytest.approx(math.sqrt(abs(_continuum_w2(k, g, sg))), rel=0.01)
 
 
-def test_a_sheet_restarted_continues_bitwise(tmp_path):
-    words = ["noise=0.05", "n=32", "L=8", "orbits=0.3", "io.dt_out=0.5", "seed=4"]
-    full, _ = _run(tmp_path, "full", *words)
+def _restarted_continues_bitwise(tmp_path, *words):
+    """A run, and the same continued from its second snapshot: the same final fields, bit
+    for bit; returns the full run's final snapshot and history."""
+    full, h = _run(tmp_path, "full", *words)
     snap = sorted((full / "snapshots").glob("snap_*.h5"))[1]
     assert main([f"restart={snap}", f"outdir={tmp_path / 'cont'}"]) == 0
     a, b = gridisc.load(full), gridisc.load(tmp_path / "cont")
     assert a.step == b.step and a.time == b.time
     for k in a.fields:
         assert np.array_equal(a[k], b[k]), k
+    return a, h
+
+
+def test_a_sheet_restarted_continues_bitwise(tmp_path):
+    _restarted_continues_bitwise(tmp_path, "noise=0.05", "n=32", "L=8", "orbits=0.3",
+                                 "io.dt_out=0.5", "seed=4")
 
 
 def test_a_relaxed_start_cools_at_relax_beta_then_at_beta(tmp_path):
@@ -195,14 +202,8 @@ def test_a_softening_that_follows_h_is_eps_h_of_each_measured_step(tmp_path):
 
 
 def test_a_softening_that_follows_h_restarts_bitwise_and_is_in_the_snapshot(tmp_path):
-    words = [*_FOLLOW, "orbits=0.4", "io.dt_out=0.5", "sheet_gravity.adapt_every=3"]
-    full, h = _run(tmp_path, "full", *words)
-    snap = sorted((full / "snapshots").glob("snap_*.h5"))[1]
-    assert main([f"restart={snap}", f"outdir={tmp_path / 'cont'}"]) == 0
-    a, b = gridisc.load(full), gridisc.load(tmp_path / "cont")
-    assert a.step == b.step and a.time == b.time
-    for k in a.fields:
-        assert np.array_equal(a[k], b[k]), k
+    a, h = _restarted_continues_bitwise(tmp_path, *_FOLLOW, "orbits=0.4", "io.dt_out=0.5",
+                                        "sheet_gravity.adapt_every=3")
     hb = gridisc.load_history(tmp_path / "cont", pandas=False)
     assert hb["sg_eps"][-1] == h["sg_eps"][-1]
     # the snapshot carries the length the step used, for the detector's field

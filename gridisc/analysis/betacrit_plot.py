@@ -64,7 +64,10 @@ def build_betacrit_figure(rows: list[dict], seeds: list[dict], bracket: tuple[fl
                     color="0.3")
     ax.axhline(GAMMIE_BETA_CRIT, ls="--", color="0.5", lw=1,
                label="Gammie (2001), gamma = 2: beta_crit ~ 3")
-    ax.set_ylim(0, 1.25 * max(bracket[1], GAMMIE_BETA_CRIT))   # room for the legend
+    # room for the legend; the whole range searched only where a resolution has no beta_crit
+    top = bracket[1] if searched or not found else \
+        max(max(_num(r["beta_hi"]) for _, r in found), max(s["not_frag"] or 0 for s in seeds))
+    ax.set_ylim(0, 1.6 * max(top, GAMMIE_BETA_CRIT))
     ax.set_ylabel("beta_crit = t_cool Omega")
     ax.set_title("beta_crit of the self-gravitating shearing sheet" +
                  (f"\n{title}" if title else ""), fontsize=9)

@@ -316,8 +316,11 @@ def write_outputs(opts, sw, points, assigns, results, wall_s) -> list[dict[str, 
     write_csv(out / "runs.csv", table(assigns, results, result_columns(problem_of(sw), results)),
               who=W)
     raw = opts["raw"]
+    gravity = "razor-thin gravity" if raw["softening"] == "none" else \
+        (f"{raw['softening']} softening, eps = {raw['eps']} " +
+         ("H(t)" if raw["follow_h"].lower() == "true" else "H0"))
     title = (f"sheet L = {raw['L']} H0, Q = {raw['Q']}, gamma = {raw['gamma']}, q = {raw['q']}, "
-             f"{raw['orbits']} orbits, seeds {','.join(map(str, opts['seeds']))}")
+             f"{gravity}, {raw['orbits']} orbits, seeds {','.join(map(str, opts['seeds']))}")
     fig = betacrit_figure(rows, [dict(seed_verdict(p), n=int(p.assign["n"])) for p in points],
                           out / "betacrit.png", opts["bracket"][1:], title)
     files = [out / f for f in ("table.csv", "betacrit.png", "boundary.csv", "runs.csv",

@@ -58,7 +58,7 @@ import math
 import numpy as np
 
 from gridisc.config.params import param
-from gridisc.errors import ConfigError
+from gridisc.errors import ConfigError, PhysicalStateError
 from gridisc.physics.base import Operator
 
 
@@ -111,8 +111,8 @@ class SheetSelfGravity(Operator):
         gam = self.ctx.eos.gamma
         e_sum, s_sum = float(np.sum(state["e"][a])), float(np.sum(state["sigma"][a]))
         if not (e_sum > 0.0 and s_sum > 0.0):
-            raise ConfigError(f"sheet_gravity.follow_h: the box's <e> = {e_sum} and <Sigma> = "
-                              f"{s_sum} give no scale height")
+            raise PhysicalStateError(f"sheet_gravity.follow_h: the box's sums of e = {e_sum} "
+                                     f"and Sigma = {s_sum} give no scale height")
         return math.sqrt(gam * (gam - 1.0) * e_sum / s_sum) / g.omega_sheet
 
     def take_gravity_reset(self, static):
