@@ -234,3 +234,20 @@ def weighted_power(spec, w):
             row += w[k, m] * (z.real * z.real + z.imag * z.imag)
         total += row
     return total
+
+
+@jit
+def disc_h_terms(sigma, e, i0, area, vk, c, w_out, m_out):
+    """The terms of the disc's mass-weighted aspect ratio on the active rings [i0, i0 + nr)
+    (nr = w_out.shape[0]): m = sigma area, w = m sqrt(c e / sigma) / v_K, c = gamma (gamma - 1),
+    per cell, each with the operations and the order of the NumPy expressions
+    ``m = sigma * area``, ``np.sqrt(c * e / sigma)``, ``m * cs / v_K`` (so the same bits), in
+    one pass and no temporaries (``SelfGravity.disc_h``)."""
+    nr, nphi = w_out.shape
+    for i in range(nr):
+        a, v = area[i], vk[i]
+        for j in range(nphi):
+            s = sigma[i0 + i, j]
+            m = s * a
+            w_out[i, j] = m * math.sqrt(c * e[i0 + i, j] / s) / v
+            m_out[i, j] = m
