@@ -233,8 +233,6 @@ def test_a_cold_disc_keeps_its_softening(tmp_path):
 
 def test_detector_thresholds_are_scene_keys(tmp_path):
     """Every detector threshold can be set on the command line, and reaches the detector."""
-    from gridisc.scene.loader import get
-    mod = get("fragmentation").module
     cfg = _cfg(tmp_path, "res=16", "clump_threshold=20", "clump_contour=0.1",
                "clump_min_cells=9", "clump_match_radius=3", "bound_orbits=2",
                "clump_bound_threshold=5")

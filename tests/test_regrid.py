@@ -1,7 +1,6 @@
 """restart=SNAP regrid=k: a run continued on a grid refined k times in r and phi, by a
 conservative prolongation (gridisc.mesh.regrid)."""
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
