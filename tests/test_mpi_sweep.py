@@ -285,3 +285,30 @@ def test_the_scaling_model_terms_and_the_documented_table():
         if cells[0] in ("16", "64", "256"):
             want = rows[int(cells[0])]["step_s"] * 1e3
             assert abs(float(cells[7]) - want) / want < 0.01, (cells, want)
+
+
+@needs_mpi
+def test_bench_on_two_ranks_counts_each_scenes_own_communication(tmp_path):
+    """``bench`` under mpiexec: each scene's communication shares are its own steps' (the
+    communicator is shared by the scenes of a group: the disc, without self-gravity, has no
+    transpose time though the fragmentation scene beside it has), its history rows apart, and
+    the messages' own cost (the least time any rank spent in each call) is part of each."""
+    p = subprocess.run([*Launch(2).prefix(), sys.executable, "-m", "gridisc", "bench",
+                        "scenes=disc,fragmentation", "sizes=32x64", "steps=10", "warmup=2",
+                        f"outdir={tmp_path}"], env=_env(), capture_output=True, text=True,
+                       timeout=TIMEOUT, check=False)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "messages)" in p.stdout
+    entries = {e["scene"]: e for e in json.loads((tmp_path / "bench.json").read_text())
+               ["entries"]}
+    disc, frag = entries["disc"], entries["fragmentation"]
+    assert disc["comm_shares"].get("transpose", 0.0) == 0.0
+    assert frag["comm_shares"]["transpose"] > 0.0
+    for e in (disc, frag):
+        shares, msgs = e["comm_shares"], e["comm_message_shares"]
+        assert msgs is not None and set(msgs) <= set(shares)
+        # rank 0's own time in its calls holds the least time of any rank in each
+        assert all(0.0 < msgs[k] <= shares[k] * (1 + 1e-12) for k in msgs), (msgs, shares)
+        assert shares["halo"] > 0.0 and shares["reduce"] > 0.0
+    # the fragmentation scene's history rows gather the whole state (apart from its steps)
+    assert frag["history_comm_seconds"]["reduce"] > 0.0

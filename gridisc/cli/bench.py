@@ -160,6 +160,31 @@ class _SceneTimer:
         self.output_traffic = {op.name: fields * have(op.writes_on_outputs) for op in ops}
         self.traffic["timestep"] = 4 * fields
         self._due = False
+        # on MPI ranks: this scene's own communication (the communicator is the process's,
+        # shared by the scenes of a group), in its steps and apart in its history rows, and
+        # its timed calls, in order (the same on every rank: MPIComm.spent)
+        self.comm_seconds: dict[str, float] = {}
+        self.history_comm_seconds: dict[str, float] = {}
+        self.calls: list = []
+        self._recording = False
+
+    def _comm_mark(self):
+        seconds = getattr(self.comm, "seconds", None)
+        if seconds is None:
+            return None
+        calls = self.comm.calls
+        return dict(seconds), (len(calls) if calls is not None else 0)
+
+    def _comm_since(self, mark, into: dict, keep_calls: bool) -> None:
+        if mark is None:
+            return
+        before, n = mark
+        for k, v in self.comm.seconds.items():
+            into[k] = into.get(k, 0.0) + v - before.get(k, 0.0)
+        if self.comm.calls is not None:
+            if keep_calls and self._recording:
+                self.calls.extend(self.comm.calls[n:])
+            del self.comm.calls[n:]
 
     def _timed(self, name, fn):
         t = time.perf_counter()
@@ -175,29 +200,55 @@ class _SceneTimer:
         # as in a run: output-only fields are written on the steps a history row follows
         self._due = (self.k + 1) % self.history_every == 0
         self.solver.outputs_due(self._due)
+        mark = self._comm_mark()
         t = time.perf_counter()
         self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
         self.solver.integrator.advance(box[0], self.k, timed=self._timed)
         self.step_times.append(time.perf_counter() - t)
+        self._comm_since(mark, self.comm_seconds, keep_calls=True)
         if self._due:          # the history row a run records after this step, timed apart
+            mark = self._comm_mark()
             t = time.perf_counter()
             self.solver.diagnostics()
             self.history_times.append(time.perf_counter() - t)
+            self._comm_since(mark, self.history_comm_seconds, keep_calls=False)
         self.k += 1
 
     def reset_timers(self) -> None:
-        seconds = getattr(self.comm, "seconds", {})
-        for k in seconds:
-            seconds[k] = 0.0
+        """Zero the timers after the warm-up; on MPI ranks, start recording the calls."""
+        self.comm_seconds.clear()
+        self.history_comm_seconds.clear()
+        self.calls.clear()
+        if getattr(self.comm, "size", 1) > 1:
+            if self.comm.calls is None:
+                self.comm.calls = []
+            self._recording = True
         self.timers.clear()
         self.byte_count.clear()
         self.step_times.clear()
         self.history_times.clear()
 
+    def _messages(self) -> dict[str, float] | None:
+        """Per kind, the sum over this scene's timed calls of the least time a rank spent in
+        each (the last rank to arrive does not wait: its time is the messages' own cost, a
+        lower bound on it with more than two ranks); None if the ranks' call lists do not
+        line up. Collective: every rank calls it."""
+        if getattr(self.comm, "size", 1) < 2:
+            return None
+        lists = self.comm.comm.allgather(self.calls)
+        if len({len(c) for c in lists}) != 1 or \
+                any([k for k, _ in c] != [k for k, _ in lists[0]] for c in lists):
+            return None
+        out: dict[str, float] = {}
+        for i, (kind, _) in enumerate(lists[0]):
+            out[kind] = out.get(kind, 0.0) + min(c[i][1] for c in lists)
+        return out
+
     def entry(self) -> dict:
         total = sum(self.step_times)
         steps = len(self.step_times)
         cells = self.nr * self.nphi
+        messages = self._messages()
         return {"nr": self.nr, "nphi": self.nphi, "threads": self.threads, "steps": steps,
                 "seconds_per_step": total / steps,
                 "median_seconds_per_step": float(np.median(self.step_times)),
@@ -212,11 +263,16 @@ class _SceneTimer:
                 "history_row_seconds": float(np.median(self.history_times))
                 if self.history_times else None,
                 # MPI ranks (rank 0's clock: the ranks meet at every time step), and the
-                # share of the step in the ghost exchange (waits for the neighbour included)
-                # and in the gathers and reductions
+                # share of the step in the ghost exchange, the gathers and reductions and the
+                # self-gravity transpose, waits for the other ranks included (this scene's
+                # steps only: not its history rows, nor the other scenes of the group), and
+                # of it what the messages themselves cost (the rest is waiting)
                 "ranks": self.comm.size,
-                "comm_shares": {k: v / total for k, v in
-                                getattr(self.comm, "seconds", {}).items()}}
+                "comm_shares": {k: v / total for k, v in self.comm_seconds.items()},
+                "comm_message_shares": None if messages is None else
+                {k: v / total for k, v in messages.items()},
+                "history_comm_seconds": {k: v / max(len(self.history_times), 1) for k, v in
+                                         self.history_comm_seconds.items()}}
 
 
 CHUNK = 5      # steps of one scene in a row, before the next scene's turn
@@ -315,8 +371,11 @@ def main(argv: list[str]) -> int:
               f"{e['bytes_per_s'] / 1e9:6.1f} {e['bandwidth_fraction']:8.0%} {sg} {hist}  "
               f"{shares}")
         if e["ranks"] > 1:
+            msg = e["comm_message_shares"] or {}
             print(f"{'':>20} on {e['ranks']} MPI ranks; communication: " + ", ".join(
-                f"{k} {v:.1%}" for k, v in e["comm_shares"].items()) + " of the step")
+                f"{k} {v:.1%}" + (f" ({msg[k]:.1%} messages)" if k in msg else "")
+                for k, v in e["comm_shares"].items()) + " of the step (the rest of each: "
+                "waiting for the other ranks)")
     for e in entries:          # what self-gravity adds to the same disc, size and threads
         if e["scene"].startswith("disc-sg"):
             base = [b for b in entries if b["scene"] == "disc" and

@@ -64,6 +64,19 @@ class MPIComm:
         self.skip = 0 if self.first else 1      # the redundant ring below the owned block
         self.blocks: list[tuple[int, int]] | None = None
         self.seconds = {"halo": 0.0, "reduce": 0.0}
+        self.calls: list | None = None   # (kind, seconds) of every timed call, when recording
+
+    def spent(self, kind: str, t0: float) -> None:
+        """Count the time since ``t0`` (``time.perf_counter``) in a call of ``kind`` (halo,
+        reduce, transpose): into ``seconds``, and, while :attr:`calls` is a list (``bench``
+        records), as one call. Every rank makes the same timed calls in the same order, so
+        the call lists of the ranks line up: for each call, the least time any rank spent in it
+        is that of the rank that came last, which did not wait, and the rest of the others'
+        time is waiting for it (``bench``'s "messages" and "waits")."""
+        dt = time.perf_counter() - t0
+        self.seconds[kind] = self.seconds.get(kind, 0.0) + dt
+        if self.calls is not None:
+            self.calls.append((kind, dt))
 
     # -- the decomposition -------------------------------------------------------------------
     def decompose(self, nr: int) -> tuple[int, int]:
@@ -80,7 +93,7 @@ class MPIComm:
     def _allreduce(self, x, op):
         t = time.perf_counter()
         out = self.comm.allreduce(x, op=op)
-        self.seconds["reduce"] += time.perf_counter() - t
+        self.spent("reduce", t)
         return out
 
     def sum(self, x: float) -> float:
@@ -117,7 +130,7 @@ class MPIComm:
         out = np.empty((self.nr,) + y.shape[1:], dtype=y.dtype)
         counts, displs = self._rows_layout(y)
         self.comm.Allgatherv(y, [out, counts, displs, from_numpy_dtype(y.dtype)])
-        self.seconds["reduce"] += time.perf_counter() - t
+        self.spent("reduce", t)
         return np.ascontiguousarray(np.moveaxis(out, 0, axis))
 
     def gather_rows_into(self, x, out) -> None:
@@ -128,7 +141,7 @@ class MPIComm:
         y = self._own(x, 0)
         counts, displs = self._rows_layout(y)
         self.comm.Allgatherv(y, [out, counts, displs, from_numpy_dtype(y.dtype)])
-        self.seconds["reduce"] += time.perf_counter() - t
+        self.spent("reduce", t)
 
     def gather_rows_root(self, x):
         """Like :meth:`gather_rows` along axis 0, but only onto the root (None elsewhere):
@@ -278,4 +291,4 @@ class HaloBoundaries:
         if self.above is not None:
             for k, a in enumerate(arrays):
                 a[self.recv_hi] = hi[k]
-        comm.seconds["halo"] += time.perf_counter() - t
+        comm.spent("halo", t)

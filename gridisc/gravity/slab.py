@@ -172,8 +172,7 @@ class SlabField(SelfGravityField):
         for p, (a, b) in enumerate(self.rows):
             if rc[p]:
                 head[a:b, c0:c1] = rbuf[rd[p]:rd[p] + rc[p]].reshape(b - a, c1 - c0)
-        self.comm.seconds["transpose"] = self.comm.seconds.get("transpose", 0.0) + \
-            time.perf_counter() - t0
+        self.comm.spent("transpose", t0)
 
     def _transpose_inverse(self, need) -> None:
         """The output rows each rank stores, at this rank's wavenumbers, out; this rank's
@@ -198,8 +197,7 @@ class SlabField(SelfGravityField):
                 for h, (a, b) in zip(heads, need[me]):
                     h[a:b, qa:qb] = rbuf[d:d + (b - a) * wq].reshape(b - a, wq)
                     d += (b - a) * wq
-        self.comm.seconds["transpose"] = self.comm.seconds.get("transpose", 0.0) + \
-            time.perf_counter() - t0
+        self.comm.spent("transpose", t0)
 
     # -- the three stages ----------------------------------------------------------------------
     def _forward(self, sigma) -> None:
