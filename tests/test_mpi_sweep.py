@@ -307,8 +307,9 @@ def test_bench_on_two_ranks_counts_each_scenes_own_communication(tmp_path):
     for e in (disc, frag):
         shares, msgs = e["comm_shares"], e["comm_message_shares"]
         assert msgs is not None and set(msgs) <= set(shares)
-        # rank 0's own time in its calls holds the least time of any rank in each
-        assert all(0.0 < msgs[k] <= shares[k] * (1 + 1e-12) for k in msgs), (msgs, shares)
+        # rank 0's share sums its own time in each call, the messages' part the least time
+        # of any rank in each, in the same order: never more
+        assert all(0.0 < msgs[k] <= shares[k] for k in msgs), (msgs, shares)
         assert shares["halo"] > 0.0 and shares["reduce"] > 0.0
     # the fragmentation scene's history rows gather the whole state (apart from its steps)
     assert frag["history_comm_seconds"]["reduce"] > 0.0

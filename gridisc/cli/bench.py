@@ -176,15 +176,22 @@ class _SceneTimer:
         return dict(seconds), (len(calls) if calls is not None else 0)
 
     def _comm_since(self, mark, into: dict, keep_calls: bool) -> None:
+        """The communication since ``mark`` into ``into``, by kind: the recorded calls' own
+        times summed (so a kind's share and its messages' part add the same numbers), or,
+        before the recording starts, the difference of the communicator's totals."""
         if mark is None:
             return
         before, n = mark
-        for k, v in self.comm.seconds.items():
-            into[k] = into.get(k, 0.0) + v - before.get(k, 0.0)
-        if self.comm.calls is not None:
-            if keep_calls and self._recording:
-                self.calls.extend(self.comm.calls[n:])
-            del self.comm.calls[n:]
+        calls = self.comm.calls
+        if calls is None:
+            for k, v in self.comm.seconds.items():
+                into[k] = into.get(k, 0.0) + v - before.get(k, 0.0)
+            return
+        for kind, dt in calls[n:]:
+            into[kind] = into.get(kind, 0.0) + dt
+        if keep_calls and self._recording:
+            self.calls.extend(calls[n:])
+        calls.clear()           # nothing else reads them: none left over between steps
 
     def _timed(self, name, fn):
         t = time.perf_counter()
@@ -232,10 +239,13 @@ class _SceneTimer:
         """Per kind, the sum over this scene's timed calls of the least time a rank spent in
         each (the last rank to arrive does not wait: its time is the messages' own cost, a
         lower bound on it with more than two ranks); None if the ranks' call lists do not
-        line up. Collective: every rank calls it."""
+        line up, and on every rank but the root (which reports). Collective: every rank
+        calls it."""
         if getattr(self.comm, "size", 1) < 2:
             return None
-        lists = self.comm.comm.allgather(self.calls)
+        lists = self.comm.comm.gather(self.calls, root=0)
+        if lists is None:
+            return None
         if len({len(c) for c in lists}) != 1 or \
                 any([k for k, _ in c] != [k for k, _ in lists[0]] for c in lists):
             return None
@@ -374,8 +384,8 @@ def main(argv: list[str]) -> int:
             msg = e["comm_message_shares"] or {}
             print(f"{'':>20} on {e['ranks']} MPI ranks; communication: " + ", ".join(
                 f"{k} {v:.1%}" + (f" ({msg[k]:.1%} messages)" if k in msg else "")
-                for k, v in e["comm_shares"].items()) + " of the step (the rest of each: "
-                "waiting for the other ranks)")
+                for k, v in e["comm_shares"].items() if v > 0) +
+                " of the step (the rest of each: waiting for the other ranks)")
     for e in entries:          # what self-gravity adds to the same disc, size and threads
         if e["scene"].startswith("disc-sg"):
             base = [b for b in entries if b["scene"] == "disc" and
