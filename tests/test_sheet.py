@@ -181,8 +181,9 @@ _FOLLOW = ["sg=true", "cooling=true", "beta=2", "noise=0.01", "Q=1", "n=32", "L=
 def test_a_softening_that_follows_h_is_eps_h_of_each_measured_step(tmp_path):
     """With adapt_every = 1 and a history row every step, the length of row k is eps H of the
     state of row k - 1 (the state the step starts from), H = sqrt(gamma (gamma-1) <e> /
-    <Sigma>) / Omega = sqrt(gamma (gamma-1) e_int / mass) (the box's cell area cancels);
-    with adapt_every = 4 it is held for 4 steps. The sheet cools (beta = 2), so H falls."""
+    <Sigma>) / Omega = sqrt(gamma (gamma-1) e_int / mass) (the box's cell area cancels), and
+    row 0's that of its own state (the length step 0 uses); with adapt_every = 4 it is held
+    for 4 steps. The sheet cools (beta = 2), so H falls."""
     gam = 2.0
     out, h = _run(tmp_path, "every1", *_FOLLOW, "orbits=0.3", "io.history_every=1",
                   "sheet_gravity.adapt_every=1")
@@ -191,6 +192,7 @@ def test_a_softening_that_follows_h_is_eps_h_of_each_measured_step(tmp_path):
     # 1e-13: the box sums and the area product in e_int / mass, against the operator's
     # sum(e) / sum(Sigma)
     assert np.max(np.abs(eps[1:] / (0.5 * hh[:-1]) - 1)) < 1e-13
+    assert eps[0] == eps[1]                            # t = 0 and step 0: the same state
     assert eps[-1] < 0.97 * eps[1]                     # it did follow a cooling sheet
     _, h4 = _run(tmp_path, "every4", *_FOLLOW, "orbits=0.3", "io.history_every=1",
                  "sheet_gravity.adapt_every=4")

@@ -4,8 +4,8 @@ accumulators every step.
 The field is :class:`gridisc.gravity.sheet.SheetGravity`: Phi_k = -2 pi G Sigma_k F(|k| eps)
 / |k| in shearing coordinates at the step's time (``ctx.clock``: the wave numbers k_x of the
 sheared frame), the k = 0 mode removed, F = 1, 1/(1 + |k| eps) or exp(-|k| eps)
-(``softening``; with ``follow_h`` the length eps follows the sheet's scale height, below), and the face accelerations g_x = -(Phi_i - Phi_{i-1})/dx on the x faces and
-g_y = -(Phi_j - Phi_{j-1})/dy on the y faces, written into ``gr`` and ``gphi`` (the sheet has
+(``softening``; with ``follow_h`` the length eps follows the sheet's scale height, below),
+and the face accelerations g_x = -(Phi_i - Phi_{i-1})/dx on the x faces and g_y = -(Phi_j - Phi_{j-1})/dy on the y faces, written into ``gr`` and ``gphi`` (the sheet has
 no static gravity: the operator takes over the accumulators' reset,
 :meth:`SheetSelfGravity.take_gravity_reset`). The transforms go through the
 run's FFT provider (pyfftw, or numpy/scipy). Sheet geometry only; no time-step term of its
@@ -45,7 +45,8 @@ scale. With ``follow_h`` the length is eps H(t), H of the box means as the scene
     H = sqrt(gamma (gamma - 1) <e> / <Sigma>) / Omega,
 
 re-measured at the start of every ``adapt_every``-th step (step 0 included) from the state the
-step starts from, and held between (H changes on the cooling time, beta / Omega, hundreds of
+step starts from (and for the outputs at t = 0, before any step, from the initial state: the
+length step 0 will use), and held between (H changes on the cooling time, beta / Omega, hundreds of
 steps). The length in use and the step count are run state (restarts continue with them), a
 snapshot carries it (``sheet_gravity_eps_now``), and the scene's diagnostics and fragment
 detector read the field with that length (the same kernel as the step's).
@@ -138,9 +139,18 @@ class SheetSelfGravity(Operator):
             acc[:g.i0] = 0.0
             acc[g.i1:] = 0.0
 
+    def _initial_eps(self, state) -> None:
+        """Before any step (the outputs at t = 0): the length step 0 will measure."""
+        if self.params.follow_h and self.steps == 0:
+            self.field.set_eps(self.params.eps * self.scale_height(state))
+
+    def refresh_outputs(self, state, stepped):
+        self._initial_eps(state)
+
     def before_history(self, state):
         """alpha_grav and alpha_grav_2h of the state's own Sigma at the state's time (the
         clock after a step is its end), for the history row that follows."""
+        self._initial_eps(state)
         g = self.grid
         a = g.active
         self._row.update(zip(("alpha_grav", "alpha_grav_2h"), alpha_grav(
