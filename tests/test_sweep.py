@@ -297,3 +297,26 @@ def test_sweep_checks_threads_against_a_one_cpu_affinity_before_any_run(tmp_path
     assert r.stderr.strip().splitlines() == [r.stderr.strip()] and "Traceback" not in r.stderr
     assert "sweep (q0): run.threads=2 exceeds the 1 threads numba can use here" in r.stderr
     assert not d.exists() and r.stdout == ""
+
+
+def test_a_run_of_another_code_version_is_said_before_it_is_replaced(tmp_path, capsys):
+    """A finished run on disk made by another code version is not reused (its numbers may
+    differ); the sweep says so, with the version, before its runs start."""
+    import json
+    out = tmp_path / "s"
+    words = ["sweep", "problem=shock", "q=0.5,1.41", "nr=50", "tmax=0.05", "workers=1",
+             f"outdir={out}"]
+    assert main(words) == 0
+    stamps = sorted(out.glob(f"runs/*/{STAMP}"))
+    assert len(stamps) == 2
+    st = json.loads(stamps[0].read_text())
+    st["gridisc_version"] = "0.0.1+older"
+    stamps[0].write_text(json.dumps(st))
+    capsys.readouterr()
+    assert main(words) == 0
+    said = capsys.readouterr()
+    text = said.out + said.err
+    assert "2 runs, 1 reused" in text
+    assert "1 of them finished on disk with another code version (0.0.1+older" in text
+    # the rerun replaced it with this version's
+    assert json.loads(stamps[0].read_text())["gridisc_version"] != "0.0.1+older"

@@ -328,6 +328,21 @@ def reusable(run_dir: Path, words, version: str,
     return summary, float(stamp.get("elapsed_s", math.nan))
 
 
+def _other_versions(root: Path, todo, version: str) -> dict[str, int]:
+    """Of the runs about to run, those whose directory holds a finished run of the same
+    words made by another code version: {that version: how many} (a rerun replaces them)."""
+    out: dict[str, int] = {}
+    for s in todo:
+        try:
+            stamp = json.loads((root / s.name / STAMP).read_text())
+        except (OSError, ValueError):
+            continue
+        v = stamp.get("gridisc_version")
+        if stamp.get("words") == list(s.words) and v and v != version:
+            out[str(v)] = out.get(str(v), 0) + 1
+    return out
+
+
 def _stamp_index(root: Path) -> dict[tuple[str, ...], Path]:
     """Every stamped run directory under root, by its words (to reuse a run made under
     another name, e.g. when a key that was fixed becomes swept)."""
@@ -556,6 +571,11 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
     desc = describe or (engine.describe() if engine else type(ex).__name__)
     log(f"{label}: {total} runs, {total - len(todo)} reused (already on disk), {len(todo)} to "
         f"run on {desc}")
+    other = _other_versions(root, todo, version)
+    if other:
+        log(f"{label}: {sum(other.values())} of them finished on disk with another code "
+            f"version ({', '.join(sorted(other))}; this is {version}): they run again, and "
+            f"their outputs are replaced (another outdir= keeps them)")
     t0 = time.perf_counter()
     done, new_done = total - len(todo), 0
     attempts = {s.name: 0 for s in todo}
