@@ -184,26 +184,50 @@ SCENES = {
 }
 
 
-@pytest.fixture(scope="module")
-def serial_runs(tmp_path_factory):
-    base = tmp_path_factory.mktemp("serial")
+def _serial_outputs(scenes: dict, base: Path) -> dict:
+    """Each scene run on one process into base/<name> (none without MPI: the tests that
+    compare with them are skipped then)."""
     out = {}
     if _have_mpi() is None:
-        for name, args in SCENES.items():
+        for name, args in scenes.items():
             _run([*args, f"outdir={base / name}"], 1, base)
             out[name] = base / name
     return out
+
+
+def _ranks_give_the_serial_bits(args, ranks: int, serial: Path, tmp: Path) -> None:
+    """The run of ``args`` on ``ranks`` ranks: the serial run's outputs, the root reporting
+    once, and the rank count in its summary."""
+    out = tmp / "run"
+    p = _run([*args, f"outdir={out}"], ranks, tmp)
+    assert p.stdout.count("outputs in") == 1          # the root reports, once
+    _same_outputs(serial, out)
+    assert json.loads((out / "summary.json").read_text())["ranks"] == ranks
+
+
+def _continues_as_serial(run: Path, serial: Path, first: int) -> list[str]:
+    """A continued run's snapshots from snap_<first> on, and its history, are the serial
+    run's bits; returns the snapshots' names."""
+    names = sorted(p.name for p in (run / "snapshots").glob("*.h5"))
+    assert names[0] == f"snap_{first:05d}.h5", names
+    for name in names:
+        a = _snapshot_bytes(serial / "snapshots" / name)
+        b = _snapshot_bytes(run / "snapshots" / name)
+        assert not [k for k in a if a[k] != b.get(k)], name
+    assert (run / "history.csv").read_text() == (serial / "history.csv").read_text()
+    return names
+
+
+@pytest.fixture(scope="module")
+def serial_runs(tmp_path_factory):
+    return _serial_outputs(SCENES, tmp_path_factory.mktemp("serial"))
 
 
 @needs_mpi
 @pytest.mark.parametrize("ranks", [2, 3])
 @pytest.mark.parametrize("scene", list(SCENES))
 def test_ranks_give_the_serial_bits(scene, ranks, serial_runs, tmp_path):
-    out = tmp_path / "run"
-    p = _run([*SCENES[scene], f"outdir={out}"], ranks, tmp_path)
-    assert p.stdout.count("outputs in") == 1          # the root reports, once
-    _same_outputs(serial_runs[scene], out)
-    assert json.loads((out / "summary.json").read_text())["ranks"] == ranks
+    _ranks_give_the_serial_bits(SCENES[scene], ranks, serial_runs[scene], tmp_path)
 
 
 @needs_mpi
@@ -219,13 +243,7 @@ def test_restart_crosses_rank_counts(serial_runs, tmp_path):
     _run([*args, f"restart={on3 / 'snapshots' / 'snap_00002.h5'}", f"outdir={back}"], 1,
          tmp_path)
     for run, first in ((on3, 2), (back, 3)):
-        names = sorted(p.name for p in (run / "snapshots").glob("*.h5"))
-        assert names[0] == f"snap_{first:05d}.h5", names
-        for name in names:
-            a = _snapshot_bytes(serial / "snapshots" / name)
-            b = _snapshot_bytes(run / "snapshots" / name)
-            assert not [k for k in a if a[k] != b.get(k)], name
-        assert (run / "history.csv").read_text() == (serial / "history.csv").read_text()
+        _continues_as_serial(run, serial, first)
 
 
 # -- what is refused, and how a run ends -----------------------------------------------------

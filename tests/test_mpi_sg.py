@@ -6,7 +6,6 @@ Skipped with the reason where mpi4py or an mpiexec is missing (``pip install -e 
 """
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 import textwrap
@@ -15,12 +14,12 @@ import numpy as np
 import pytest
 from test_mpi import (
     TIMEOUT,
+    _continues_as_serial,
     _env,
-    _have_mpi,
     _mpiexec,
+    _ranks_give_the_serial_bits,
     _run,
-    _same_outputs,
-    _snapshot_bytes,
+    _serial_outputs,
     needs_mpi,
 )
 
@@ -116,24 +115,14 @@ SCENES = {
 
 @pytest.fixture(scope="module")
 def serial_runs(tmp_path_factory):
-    base = tmp_path_factory.mktemp("serial_sg")
-    out = {}
-    if _have_mpi() is None:
-        for name, args in SCENES.items():
-            _run([*args, f"outdir={base / name}"], 1, base)
-            out[name] = base / name
-    return out
+    return _serial_outputs(SCENES, tmp_path_factory.mktemp("serial_sg"))
 
 
 @needs_mpi
 @pytest.mark.parametrize("ranks", [2, 3])
 @pytest.mark.parametrize("scene", list(SCENES))
 def test_self_gravity_ranks_give_the_serial_bits(scene, ranks, serial_runs, tmp_path):
-    out = tmp_path / "run"
-    p = _run([*SCENES[scene], f"outdir={out}"], ranks, tmp_path)
-    assert p.stdout.count("outputs in") == 1
-    _same_outputs(serial_runs[scene], out)
-    assert json.loads((out / "summary.json").read_text())["ranks"] == ranks
+    _ranks_give_the_serial_bits(SCENES[scene], ranks, serial_runs[scene], tmp_path)
 
 
 @needs_mpi
@@ -145,13 +134,7 @@ def test_self_gravity_restart_crosses_rank_counts(serial_runs, tmp_path):
     out = tmp_path / "on3"
     _run([*SCENES["fragmentation"], f"restart={serial / 'snapshots' / 'snap_00001.h5'}",
           f"outdir={out}"], 3, tmp_path)
-    names = sorted(p.name for p in (out / "snapshots").glob("*.h5"))
-    assert names[0] == "snap_00002.h5" and len(names) >= 2, names
-    for name in names:
-        a = _snapshot_bytes(serial / "snapshots" / name)
-        b = _snapshot_bytes(out / "snapshots" / name)
-        assert not [k for k in a if a[k] != b.get(k)], name
-    assert (out / "history.csv").read_text() == (serial / "history.csv").read_text()
+    assert len(_continues_as_serial(out, serial, 2)) >= 2
 
 
 @needs_mpi
