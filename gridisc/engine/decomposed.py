@@ -65,6 +65,7 @@ class DecomposedTimestep(Timestep):
     def __init__(self, grid, eos, cfl, operators, comm):
         super().__init__(grid, eos, cfl, operators, comm)
         self.line = False
+        self._local = self._gathered = None     # the rows sent and gathered (first step)
         n = grid.n
         if not (self.two_d or self.row_ops):        # the squared rates: see rate_rows
             from gridisc.kernels.rate_rows import compute_rate_radial_sq_rows
@@ -88,10 +89,17 @@ class DecomposedTimestep(Timestep):
             op.inv_dt2_rows(state, row)
             rows.append(row)
         a = slice(g.i0, g.i1)
-        return np.stack([np.asarray(r[a], dtype=np.float64) for r in rows])
+        if self._gathered is None:      # kept for the run: no allocation in the step
+            k = len(rows)
+            self._local = np.empty((g.i1 - g.i0, k))
+            self._gathered = np.empty((self.comm.nr, k))
+        for m, r in enumerate(rows):    # ring-major, as gather_rows_into sends rings
+            self._local[:, m] = r[a]
+        return self._local
 
     def __call__(self, state, t: float, step: int) -> tuple[float, str]:
-        rows = self.comm.gather_rows(self._local_rows(state), axis=1)
+        self.comm.gather_rows_into(self._local_rows(state), self._gathered)
+        rows = self._gathered.T         # one row per quantity, over the whole grid's rings
         rate_g = rows[0]
         which_g = rows[1].astype(np.int64)
         bad_g = rows[2].astype(np.int64)
