@@ -65,31 +65,41 @@ FIELD_CHECK = textwrap.dedent("""
         energy=slab.energy(lsig) == serial.energy(sigma))
     rel = float(np.abs(lgr - gr[rows]).max() / np.abs(gr).max())
     bad = " ".join(k for k, v in checks.items() if not v) or "ok"
-    line = f"RANK {comm.rank} {bad} {rel}"
+    how = "shared" if slab.heads is not None else "messages"
+    line = f"RANK {comm.rank} {bad} {rel} {how}"
     lines = comm.comm.gather(line, root=0)       # one writer: the ranks' lines never mix
     for ln in lines if comm.root else ():
         print(ln, flush=True)
 """)
 
 
-def _field_check(tmp_path, ranks, nr, nphi, precision="double", threads=1):
+def _field_check(tmp_path, ranks, nr, nphi, precision="double", threads=1,
+                 transpose="auto"):
+    """{rank: (failed checks or "ok", max relative difference of g_r)}; asserts that the
+    transpose ran as asked (auto: the shared window, as every rank here is on one node)."""
     script = tmp_path / "field_check.py"
     script.write_text(FIELD_CHECK)
+    env = {**_env(), "GRIDISC_TRANSPOSE": transpose}
     p = subprocess.run([_mpiexec(), "-n", str(ranks), sys.executable, str(script), str(nr),
-                        str(nphi), precision, str(threads)], cwd=tmp_path, env=_env(),
+                        str(nphi), precision, str(threads)], cwd=tmp_path, env=env,
                        capture_output=True, text=True, timeout=TIMEOUT, check=False)
     assert p.returncode == 0, p.stderr[-2000:]
     lines = [ln.split() for ln in p.stdout.splitlines() if ln.startswith("RANK")]
     assert len(lines) == ranks, p.stdout
+    want = "messages" if transpose == "messages" else "shared"
+    assert {ln[4] for ln in lines} == {want}, p.stdout
     return {int(ln[1]): (ln[2], float(ln[3])) for ln in lines}
 
 
 @needs_mpi
+@pytest.mark.parametrize("transpose", ["auto", "messages"])
 @pytest.mark.parametrize("ranks", [2, 3, 4])
-def test_slab_field_is_the_serial_field(ranks, tmp_path):
-    """nr = 50: uneven ring blocks that cut the 32-row FFT blocks; nphi = 96: 49 wavenumbers
-    in two column blocks (32 and 17), so with 3 and 4 ranks some ranks hold no wavenumber."""
-    out = _field_check(tmp_path, ranks, 50, 96)
+def test_slab_field_is_the_serial_field(ranks, transpose, tmp_path):
+    """nr = 50: uneven ring blocks that cut the 32-row FFT blocks (r2c blocks of two ranks'
+    rings, c2r blocks that two ranks need rows of); nphi = 96: 49 wavenumbers in two column
+    blocks (32 and 17), so with 3 and 4 ranks some ranks hold no wavenumber. Both transposes:
+    the node's shared window (auto, on this one machine) and the all-to-all messages."""
+    out = _field_check(tmp_path, ranks, 50, 96, transpose=transpose)
     assert all(v == ("ok", 0.0) for v in out.values()), out
 
 
@@ -97,8 +107,9 @@ def test_slab_field_is_the_serial_field(ranks, tmp_path):
 def test_slab_field_single_precision_and_threads(tmp_path):
     """float32 transposes (complex64 messages) and two FFT workers per rank: still the serial
     bits (nphi = 160: 81 wavenumbers, three column blocks over two ranks)."""
-    out = _field_check(tmp_path, 2, 40, 160, "single", 2)
-    assert all(v == ("ok", 0.0) for v in out.values()), out
+    for transpose in ("auto", "messages"):
+        out = _field_check(tmp_path, 2, 40, 160, "single", 2, transpose)
+        assert all(v == ("ok", 0.0) for v in out.values()), (transpose, out)
 
 
 SCENES = {

@@ -69,14 +69,16 @@ class PaddedConvolution:
 
     def __init__(self, provider, rows: int, ncols: int,
                  effort: str | None = None, block: int = 32, out_rows=None,
-                 row_block: int = 32, dtype=np.float64):
+                 row_block: int = 32, dtype=np.float64, heads=None):
         from gridisc.kernels.fft_blocks import block_products, gather_block, scatter_map
         self._gather, self._products, self._scatter = gather_block, block_products, \
             scatter_map
         self._set_sizes(rows, ncols, dtype, block, out_rows, row_block)
         self.backend = provider.backend
         self._workers = provider.threads
-        self._allocate_heads(provider.zeros_aligned)
+        # heads: zeroed arrays (shape, dtype) for the three spectra; on MPI ranks of one node
+        # the slab transpose puts them in a shared-memory window (gridisc.gravity.slab)
+        self._allocate_heads(provider.zeros_aligned if heads is None else heads)
         self._clear_kernels()
         self._set_identity_maps()
         self._row_blocks = {n: self._split_rows(n) for n in {self.rows, *self.out_rows}}
@@ -120,9 +122,17 @@ class PaddedConvolution:
         """[r0, r1) of each block of R rows of n."""
         return [(r0, min(r0 + self.row_block, n)) for r0 in range(0, n, self.row_block)]
 
+    @staticmethod
+    def head_shapes(rows: int, ncols: int, out_rows=None) -> list[tuple[int, int]]:
+        """The shapes of the heads :meth:`_allocate_heads` asks for, in its order."""
+        m = ncols // 2 + 1
+        out = (rows, rows) if out_rows is None else tuple(int(n) for n in out_rows)
+        return [(rows, m), (out[0], m)] + ([(out[1], m)] if out[1] > rows else [])
+
     def _allocate_heads(self, zeros) -> None:
         """The spectra the blocks pass on: ``head`` (the input's row spectra, then output 1
-        when it fits), ``head0`` (output 0) and ``head1``."""
+        when it fits), ``head0`` (output 0) and ``head1`` (the shapes of
+        :meth:`head_shapes`, asked of ``zeros`` in that order)."""
         cdt = self.cdtype
         self.head = zeros((self.rows, self.m), cdt)
         self.head0 = zeros((self.out_rows[0], self.m), cdt)

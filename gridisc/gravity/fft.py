@@ -256,11 +256,13 @@ class FFTProvider:
 
     def padded_convolution(self, rows: int, ncols: int, effort: str | None = None,
                            block: int = 32, out_rows=None,
-                           row_block: int = 32, dtype=np.float64) -> PaddedConvolution:
+                           row_block: int = 32, dtype=np.float64,
+                           heads=None) -> PaddedConvolution:
         """Two fixed-kernel convolutions of (rows, ncols) real data zero-padded to 2 rows
-        (see the class). ``effort``: this plan's FFTW planner flag (default: the provider's)."""
+        (see the class). ``effort``: this plan's FFTW planner flag (default: the provider's).
+        ``heads``: the allocator of its spectra (default: SIMD-aligned zeros)."""
         plan = PaddedConvolution(self, rows, ncols, self._effort(effort), block, out_rows,
-                                 row_block, dtype)
+                                 row_block, dtype, heads)
         self._planned(plan)
         return plan
 

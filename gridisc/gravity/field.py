@@ -280,7 +280,8 @@ class SelfGravityField:
         if self.full:       # one forward transform for both components (see the docstring)
             self._pr = self.fft.padded_convolution(nr, nphi, "FFTW_" + params.planning.upper(),
                                                    out_rows=(nr + 1, nr),
-                                                   dtype=_DTYPES[params.precision])
+                                                   dtype=_DTYPES[params.precision],
+                                                   **self._convolution_options())
             self._face_maps = face_maps(self.w_r_out, grid.r_c, grid.r_f, i0, i1, nphi)
             self._centre_maps = centre_maps(self.w_r_out, nphi)
             for which, mp in enumerate(self._face_maps):
@@ -294,6 +295,11 @@ class SelfGravityField:
         self.planning_time = self.fft.planning_time - t0
         self._zero_row = np.zeros((1, nphi))      # the field in the ghost rows
         self._torque_w = grid.r_c * grid.vol_c * grid.dphi    # ring_torques' weights
+
+    def _convolution_options(self) -> dict:
+        """Extra arguments of the provider's ``padded_convolution`` (on MPI ranks: the
+        communicator, :class:`gridisc.gravity.slab.SlabField`)."""
+        return {}
 
     def set_h(self, h: float) -> None:
         """(Re)build the kernel tables and their transforms for the aspect ratio h (at

@@ -30,20 +30,119 @@ step, each rank sends about ``16 nr m (N - 1) / N^2`` bytes in the forward all-t
 spectrum) and twice that, plus a few extra output rows, back (two outputs), m = nphi/2 + 1
 (complex64 in ``precision=single``: half); :meth:`SlabField.bytes_per_step`.
 
+**On one node** (every rank in one shared-memory domain, ``MPI_COMM_TYPE_SHARED``; the
+default ``GRIDISC_TRANSPOSE=auto``) the three spectra the stages pass on (the convolution's
+heads) live in one MPI-3 shared-memory window instead (:class:`NodeHeads`): each rank's r2c
+writes its rows of every wavenumber into the window, its column blocks read all rows of its
+wavenumbers from it and write the outputs there, and its c2r reads its rows back, so each
+transpose is a barrier, not a message. The FFTW plans are the serial ones, executed in place
+on the window; a row block that holds rows of two ranks runs on a private copy at the same
+offset (``update_arrays``: the same plan, so the same bits), an r2c block copying its own rows
+into the window afterwards, a c2r block (it destroys its input) copying the rows the rank
+needs out of the window first; the rank that owns a c2r block's first row runs it in place.
+Four barriers order a field: before the r2c (the previous field's c2r are done on every rank),
+after it, after the column blocks, and after the c2r copies (before any in-place c2r destroys
+rows another rank copies). ``GRIDISC_TRANSPOSE=messages`` forces the all-to-alls (the path of
+ranks on several nodes); ``shared`` refuses to run without the window.
+
 The axisymmetric mode (1D transforms of the ring means) gathers Sigma on every rank and runs
 the serial code. The diagnostics (:meth:`energy`, the axisymmetric field) gather Sigma too.
 """
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
 
 from gridisc.errors import ConfigError, GridiscError
+from gridisc.gravity.convolution import PaddedConvolution
 from gridisc.gravity.fft import FFTProvider
 from gridisc.gravity.field import SelfGravityField, _acc_args
 from gridisc.gravity.lazy import LazyFFT
 from gridisc.kernels import self_gravity as K
+
+
+#: how the slab transpose moves the spectra: auto (a shared-memory window when every rank is
+#: on one node, else all-to-all messages), shared (the window, or refuse) or messages
+TRANSPOSE_ENV = "GRIDISC_TRANSPOSE"
+TRANSPOSES = ("auto", "shared", "messages")
+
+
+def transpose_mode() -> str:
+    """The transpose asked for in the environment (``GRIDISC_TRANSPOSE``, default auto)."""
+    mode = os.environ.get(TRANSPOSE_ENV, "").strip().lower() or "auto"
+    if mode not in TRANSPOSES:
+        raise ConfigError(f"{TRANSPOSE_ENV}={mode!r} is not one of {', '.join(TRANSPOSES)}")
+    return mode
+
+
+class NodeHeads:
+    """Zeroed arrays carved, in the order asked, out of one MPI-3 shared-memory window of all
+    the ranks (one node): the convolution's heads (module docstring). Each piece starts on a
+    64-byte boundary of the window, whose base is 64-byte aligned in every process (checked
+    by :func:`node_heads`), so every row block sits at the alignment it has in a serial
+    run's heads and the serial FFTW plans run on it."""
+    ALIGN = 64
+
+    def __init__(self, comm, node, shapes, dtype):
+        self.node = node
+        self.dtype = np.dtype(dtype)
+        a = self.ALIGN
+        sizes = [-(-int(np.prod(sh)) * self.dtype.itemsize // a) * a for sh in shapes]
+        self.nbytes = sum(sizes)
+        self.win = comm.MPI.Win.Allocate_shared(self.nbytes + a if node.Get_rank() == 0 else 0,
+                                                1, comm=node)
+        buf, _ = self.win.Shared_query(0)
+        self.raw = np.frombuffer(buf, np.uint8)
+        self.offset = (-self.raw.ctypes.data) % a      # rank 0's: every rank must agree
+        self._pos = 0
+
+    def aligned_with(self, offset: int) -> bool:
+        return (self.raw.ctypes.data + offset) % self.ALIGN == 0
+
+    def __call__(self, shape, dtype) -> np.ndarray:
+        dt = np.dtype(dtype)
+        if dt != self.dtype:
+            raise ValueError(f"NodeHeads holds {self.dtype}, asked for {dt}")
+        n = int(np.prod(shape)) * dt.itemsize
+        lo = self.offset + self._pos
+        if self._pos + n > self.nbytes:
+            raise ValueError("NodeHeads: more asked than the window holds")
+        out = self.raw[lo:lo + n].view(dt).reshape(shape)
+        out[...] = 0
+        self._pos += -(-n // self.ALIGN) * self.ALIGN
+        return out
+
+    def barrier(self) -> None:
+        self.node.Barrier()
+
+
+def node_heads(comm, shapes, dtype) -> NodeHeads | None:
+    """A :class:`NodeHeads` window for the heads ``shapes`` (collective), or None where the
+    ranks span several nodes or ``GRIDISC_TRANSPOSE=messages`` (``shared`` refuses then)."""
+    mode = transpose_mode()
+    if mode == "messages":
+        return None
+    MPI = comm.MPI
+    node = comm.comm.Split_type(MPI.COMM_TYPE_SHARED)
+    if node.Get_size() != comm.size:          # the same answer on every rank: no node holds all
+        node.Free()
+        if mode == "shared":
+            raise ConfigError(f"{TRANSPOSE_ENV}=shared: the {comm.size} MPI ranks are not all on "
+                              "one node (use auto or messages)")
+        return None
+    heads = NodeHeads(comm, node, shapes, dtype)
+    off = comm.comm.bcast(heads.offset, root=0)
+    if not comm.comm.allreduce(heads.aligned_with(off), op=MPI.LAND):
+        heads.win.Free()
+        node.Free()
+        if mode == "shared":
+            raise ConfigError(f"{TRANSPOSE_ENV}=shared: the shared window is not aligned "
+                              "alike in every rank")
+        return None
+    heads.offset = off
+    return heads
 
 
 def column_split(blocks, size: int) -> list[tuple[int, int]]:
@@ -78,8 +177,8 @@ class SlabField(SelfGravityField):
     :meth:`compute_centres` take and fill the arrays of the rank's local grid ``lgrid``."""
 
     def __init__(self, grid, params, fft, comm, lgrid):
+        self.comm, self.lgrid = comm, lgrid     # before the convolution is made (its heads)
         super().__init__(grid, params, fft)
-        self.comm, self.lgrid = comm, lgrid
         self.off, self.n_loc = lgrid.offset, lgrid.n
         self.own = comm.blocks[comm.rank]
         self._sig_g = np.zeros((grid.n, grid.nphi))       # gathered Sigma (diagnostics)
@@ -90,6 +189,9 @@ class SlabField(SelfGravityField):
                 raise ConfigError("self-gravity on MPI ranks needs pyfftw (the slab transpose "
                                   "runs the serial FFTW plans): pip install pyfftw")
             self._setup()
+
+    def _convolution_options(self) -> dict:
+        return {"shared": self.comm}
 
     # -- the layout of the two transposes ------------------------------------------------------
     def _setup(self) -> None:
@@ -123,6 +225,58 @@ class SlabField(SelfGravityField):
         self._fwd = self._forward_counts()
         self._inv = {"faces": self._inverse_counts(self.faces),
                      "centres": self._inverse_counts(self.centres)}
+        self.heads = getattr(conv, "node_heads", None)
+        if self.heads is not None:
+            self._setup_shared()
+
+    def _setup_shared(self) -> None:
+        """The heads are in the node's window (module docstring): the row blocks this rank
+        runs on private copies, and the rows it copies between them and the window."""
+        import pyfftw
+        conv, me = self._pr, self.comm.rank
+        s, e = self.own
+        a = NodeHeads.ALIGN
+
+        def private(h):
+            out = pyfftw.empty_aligned(h.shape, h.dtype, n=a)
+            out[...] = 0
+            return out
+        priv = {id(conv.head): private(conv.head)}
+        for h in conv._outs:
+            if id(h) not in priv:
+                priv[id(h)] = private(h)
+        self._priv_head = priv[id(conv.head)]
+        self._priv_outs = tuple(priv[id(h)] for h in conv._outs)
+        # r2c blocks that hold another rank's rings: into the private head, own rows copied
+        self._r2c_copy = []
+        for b in self._r2c_mine:
+            r0, r1, buf, r2c = conv._r2c[b]
+            if r0 < s or r1 > e:
+                r2c.__self__.update_arrays(buf, self._priv_head[r0:r1])
+                self._r2c_copy.append((max(r0, s), min(r1, e)))
+        # c2r blocks: in place on the window by the rank that owns their first row, from a
+        # private copy of the rows it needs by every other rank
+        owner = np.zeros(self.nr + 1, np.int64)
+        for k, (ks, ke) in enumerate(self.rows):
+            owner[ks:ke] = k
+        owner[self.nr] = self.comm.size - 1
+        mine = []
+        for which, blocks in enumerate(conv._c2r):
+            for f0, f1, buf, c2r in blocks:
+                if owner[f0] != me:
+                    c2r.__self__.update_arrays(self._priv_outs[which][f0:f1], buf)
+                    mine.append((which, f0, f1))
+        self._c2r_copy = {}
+        for key, need in (("faces", self.faces), ("centres", self.centres)):
+            rows = need[me]
+            self._c2r_copy[key] = [(which, max(f0, rows[which][0]), min(f1, rows[which][1]))
+                                   for which, f0, f1 in mine
+                                   if f0 < rows[which][1] and f1 > rows[which][0]]
+
+    def _barrier(self) -> None:
+        t0 = time.perf_counter()
+        self.heads.barrier()
+        self.comm.spent("transpose", t0)
 
     def _buffers(self, send, recv):
         cdt = self._pr.cdtype
@@ -217,15 +371,33 @@ class SlabField(SelfGravityField):
                 buf[z - r0:] = 0.0
                 fill(sigma, w, i0, a, buf[a - r0:z - r0])
                 r2c()
-        conv._run(rows, len(self._r2c_mine))
-        self._transpose_forward()
+        if self.heads is None:
+            conv._run(rows, len(self._r2c_mine))
+            self._transpose_forward()
+        else:
+            self._barrier()              # every rank's c2r of the previous field done
+            conv._run(rows, len(self._r2c_mine))
+            t0 = time.perf_counter()
+            for a, z in self._r2c_copy:
+                conv.head[a:z] = self._priv_head[a:z]
+            self.comm.spent("transpose", t0)
+            self._barrier()              # every rank's rows in the window
         conv._run(conv._blocks, len(conv._cols_run))
 
     def _inverse(self, need, outputs) -> None:
         """Stages 4-5: the inverse transpose, then ``consume(f0, f1, rows)`` of the output
         rows [f0, f1) this rank stores, for ``outputs`` = ((which, consume), ...)."""
         conv = self._pr
-        self._transpose_inverse(need)
+        if self.heads is None:
+            self._transpose_inverse(need)
+        else:
+            self._barrier()              # every rank's wavenumbers in the window
+            t0 = time.perf_counter()
+            outs, priv = conv._outs, self._priv_outs
+            for which, a, z in self._c2r_copy["faces" if need is self.faces else "centres"]:
+                priv[which][a:z] = outs[which][a:z]
+            self.comm.spent("transpose", t0)
+            self._barrier()              # copied before any in-place c2r destroys those rows
         nw = conv.n_workers
         me = need[self.comm.rank]
         mine = {which: [b for b, (f0, f1, _, _) in enumerate(conv._c2r[which])
@@ -361,8 +533,22 @@ class RankFFTProvider(FFTProvider):
     def padded_real_fft(self, *args, **kw):
         return self._same(super().padded_real_fft, *args, **kw)
 
-    def padded_convolution(self, *args, **kw):
-        return self._same(super().padded_convolution, *args, **kw)
+    def padded_convolution(self, rows, ncols, effort=None, block=32, out_rows=None,
+                           row_block=32, dtype=np.float64, shared=None):
+        """The serial convolution (plans made on the root first); with ``shared`` (the
+        communicator of a :class:`SlabField`) its heads in the node's shared window where
+        every rank is on one node (:func:`node_heads`; collective)."""
+        heads = None
+        if shared is not None and self.backend == "pyfftw":
+            cdt = np.result_type(np.dtype(dtype), np.complex64)
+            heads = node_heads(self.comm, PaddedConvolution.head_shapes(rows, ncols, out_rows),
+                               cdt)
+        plan = self._same(super().padded_convolution, rows, ncols, effort, block, out_rows,
+                          row_block, dtype, heads)
+        plan.node_heads = heads
+        if heads is not None:
+            heads.barrier()      # every rank planned (and zeroed the heads) before any runs
+        return plan
 
 
 class RankLazyFFT(LazyFFT):
