@@ -154,6 +154,48 @@ def test_kernels_from_the_sum_of_an_even_and_an_odd_table(shape, wisdom):
         b.set_kernels_from_sum(np.zeros((rows, ncols // 2 + 1), complex))
 
 
+@needs_pyfftw
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("shape", [(10, 24), (7, 9)])
+def test_kernels_from_the_table_in_the_blocks(shape, threads, wisdom):
+    """set_kernels_from_table (the table's transform in the convolution's row and column
+    blocks) keeps the half spectra set_kernels_from_sum keeps from a 2D transform of the
+    same table, to round-off; the step's plans still transform the step's arrays after it
+    (a convolution equals that of a plan given the kernels from the sum); and a process
+    running only some column blocks (an MPI rank) gets those blocks' kernels bit for bit,
+    and nothing in the others. 3-row and 2-column blocks: partial blocks of both kinds."""
+    rows, ncols = shape
+    rng = np.random.default_rng(5)
+    t = rng.normal(size=(2 * rows, ncols))
+    mirror = (-np.arange(ncols)) % ncols
+    table = 0.5 * (t + t[:, mirror]) + 0.5 * (t - t[:, mirror]) * rng.normal()
+    prov = FFTProvider(backend="pyfftw", threads=threads, wisdom=wisdom)
+    kw = dict(block=2, row_block=3)
+    a = prov.padded_convolution(rows, ncols, **kw)
+    a.set_kernels_from_sum(np.fft.rfftn(table), 0.25)
+    b = prov.padded_convolution(rows, ncols, **kw)
+    b.set_kernels_from_table(table, 0.25)
+    top = max(np.abs(k).max() for k in a._kt)
+    for ka, kb in zip(a._kt, b._kt):
+        assert np.abs(ka - kb).max() < ROUNDOFF * top
+    assert b._parity == (1.0, -1.0)
+    x = rng.normal(size=(rows, ncols))
+    a.forward_array(x)
+    b.forward_array(x)
+    for which in (0, 1):
+        ya, yb = a.inverse(which), b.inverse(which)
+        assert np.abs(ya - yb).max() < ROUNDOFF * np.abs(ya).max()
+    c = prov.padded_convolution(rows, ncols, **kw)
+    c._cols_run = c._col_blocks[1:3]
+    c.set_kernels_from_table(table, 0.25)
+    lo, hi = c._cols_run[0][0], c._cols_run[-1][0] + c._cols_run[-1][1]
+    for kb, kc in zip(b._kt, c._kt):
+        assert np.array_equal(kb[lo:hi], kc[lo:hi])
+        assert not kc[:lo].any() and not kc[hi:].any()
+    with pytest.raises(ValueError, match="expected"):
+        b.set_kernels_from_table(np.zeros((rows, ncols)))
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_plan_starts_zeroed_and_keeps_its_arrays(backend, wisdom):
     """A plan hands back zeroed arrays (FFTW's planning scribbles on them) and transforms in

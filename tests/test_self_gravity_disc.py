@@ -127,12 +127,17 @@ def test_softening_follows_a_cooling_disc(run, tmp_path):
     assert all(b <= a for a, b in zip(h, h[1:]))       # monotone while cooling
     op = next(o for o in sim.solver.operators if o.name == "self_gravity")
     assert op.field.h == pytest.approx(op.disc_h(sim.solver.state), rel=2e-2)
-    # the one-pass kernel gives the bits of the NumPy expressions it replaced
+    # the one-pass ring sums against the NumPy expressions of the whole field: equal to the
+    # rounding of two sums over 16 x 64 cells in another order (1e-13 is about 500 ulps)
     st, g, gam = sim.solver.state, op.grid, op.eos.gamma
     sig, e = st["sigma"][g.active], st["e"][g.active]
     m = sig * op._area
     cs = np.sqrt(gam * (gam - 1.0) * e / sig)
-    assert op.disc_h(st) == float(np.sum(m * cs / op._vk)) / float(np.sum(m))
+    want = float(np.sum(m * cs / op._vk)) / float(np.sum(m))
+    assert op.disc_h(st) == pytest.approx(want, rel=1e-13)
+    # and exactly the sums of the rings' partials in ring order
+    rings = (m * cs / op._vk).sum(axis=1), m.sum(axis=1)
+    assert abs(op.disc_h(st) / (float(np.sum(rings[0])) / float(np.sum(rings[1]))) - 1) < 1e-15
     # restart from the middle: the same final state, bit for bit
     part, _ = run(f"restart={snaps[len(snaps) // 2]}", name="cont")
     a, b = gridisc.load(s["outdir"]), gridisc.load(tmp_path / "cont")

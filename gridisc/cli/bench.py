@@ -221,6 +221,15 @@ class _SceneTimer:
             self._comm_since(mark, self.history_comm_seconds, keep_calls=False)
         self.k += 1
 
+    def warm_up(self) -> None:
+        """The operators' ``warm_up(state)`` hooks (what a step runs only now and then, such
+        as self_gravity's measured h every adapt_every steps: its kernel's cache load is not
+        a step's cost), after the warm-up steps; they change nothing."""
+        for op in self.solver.operators:
+            hook = getattr(op, "warm_up", None)
+            if hook is not None:
+                hook(self.solver.state)
+
     def reset_timers(self) -> None:
         """Zero the timers after the warm-up; on MPI ranks, start recording the calls."""
         self.comm_seconds.clear()
@@ -303,6 +312,7 @@ def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
         for _ in range(warmup):
             st.step()
         st.solver.diagnostics()     # its kernels' cache loads and its lazy kernel transform
+        st.warm_up()
         st.reset_timers()
     done = 0
     while done < steps:

@@ -76,6 +76,8 @@ class PaddedConvolution:
         self._set_sizes(rows, ncols, dtype, block, out_rows, row_block)
         self.backend = provider.backend
         self._workers = provider.threads
+        self._zeros = provider.zeros_aligned
+        self._table_spec = None          # set_kernels_from_table's row spectra (kept)
         # heads: zeroed arrays (shape, dtype) for the three spectra; on MPI ranks of one node
         # the slab transpose puts them in a shared-memory window (gridisc.gravity.slab)
         self._allocate_heads(provider.zeros_aligned if heads is None else heads)
@@ -258,12 +260,71 @@ class PaddedConvolution:
             K0(k, c) = (Z(k, c) + conj Z(-k, c)) / 2,   K1(k, c) = (Z(k, c) - conj Z(-k, c)) / 2:
 
         one transform of the sum instead of one per table (parities (+1, -1), exact by
-        construction). ``z`` is only read."""
+        construction). ``z`` is only read. Only the wavenumbers of the column blocks this
+        process runs are split (all of them; on an MPI rank its own: the others' columns
+        of the kernels are never read there)."""
         from gridisc.kernels.fft_blocks import split_sum_spectrum
         if z.shape != (2 * self.rows, self.m):
             raise ValueError(f"kernel spectrum of shape {z.shape}, expected "
                              f"{(2 * self.rows, self.m)}")
-        split_sum_spectrum(z, float(scale), self._kt[0], self._kt[1])
+        run = self._cols_run
+        c0, c1 = (run[0][0], run[-1][0] + run[-1][1]) if run else (0, 0)
+        split_sum_spectrum(z, float(scale), self._kt[0], self._kt[1], c0, c1)
+        self._parity = (self.dtype.type(1.0), self.dtype.type(-1.0))
+        self._checked = [1, -1]
+
+    @property
+    def table_transform(self) -> bool:
+        """Whether :meth:`set_kernels_from_table` runs here (pyfftw, float64)."""
+        return self.backend == "pyfftw" and self.dtype == np.float64
+
+    def set_kernels_from_table(self, table: np.ndarray, scale: float = 1.0) -> None:
+        """:meth:`set_kernels_from_sum` of the spectrum of the real table ``table`` (2 rows,
+        ncols) of the two kernels' sum (``table`` is only read), transformed in the
+        convolution's own blocks instead of by a 2D transform of the whole table: the r2c
+        plans of the row blocks on each half of its rows (executed on other arrays of the
+        same layout), then for each column block this process runs, the gather of its
+        columns of all 2 rows, the forward c2c of the column plans along them, and the split
+        of the block into the kernels (``gridisc.kernels.fft_blocks.split_table_block``, the
+        operations of ``split_sum_spectrum``). The bits depend on the blocks only, so an MPI
+        rank running its own column blocks gets the serial kernels there; at 512 x 1024,
+        1 thread: 3.9 ms for the 2D transform and the split, against this. Needs
+        :attr:`table_transform`."""
+        from gridisc.kernels.fft_blocks import gather_table_block, split_table_block
+        if not self.table_transform:
+            raise ValueError("set_kernels_from_table needs pyfftw and float64")
+        rows = self.rows
+        if table.shape != (2 * rows, self.ncols):
+            raise ValueError(f"kernel table of shape {table.shape}, expected "
+                             f"{(2 * rows, self.ncols)}")
+        if self._table_spec is None:
+            self._table_spec = tuple(self._zeros((rows, self.m), self.cdtype) for _ in range(2))
+        z_lo, z_hi = self._table_spec
+        nw = self.n_workers
+
+        def row_blocks(w):
+            for r0, r1, buf, r2c in self._r2c[w::nw]:
+                plan = r2c.__self__
+                out = plan.output_array          # the step's output: put back below
+                try:
+                    for half, z in ((0, z_lo), (rows, z_hi)):
+                        buf[...] = table[half + r0:half + r1]
+                        plan.update_arrays(buf, z[r0:r1])
+                        r2c()
+                finally:
+                    plan.update_arrays(buf, out)
+        self._run(row_blocks, len(self._r2c))
+        kt0, kt1 = self._kt
+        h = 0.5 * float(scale)
+
+        def column_blocks(w):
+            plans = self._workers_blocks[w]
+            for c0, width in self._cols_run[w::nw]:
+                ta, _, fa, _, _ = plans[width]
+                gather_table_block(z_lo, z_hi, c0, ta)
+                fa()
+                split_table_block(ta, c0, h, kt0, kt1)
+        self._run(column_blocks, len(self._cols_run))
         self._parity = (self.dtype.type(1.0), self.dtype.type(-1.0))
         self._checked = [1, -1]
 

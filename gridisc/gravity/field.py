@@ -343,8 +343,11 @@ class SelfGravityField:
             K.fill_kernel_sum(u, phi, eps2, lam2, chi2, np.exp(-u), kp.real, kpot)
             kp.real[0, 0] = kpot[0, 0] = 0.0
             self._kpot = kpot
-            kp.forward()
-            self._pr.set_kernels_from_sum(kp.spec, 1.0 / kp.real.size)
+            if self._pr.table_transform:     # in the convolution's blocks (its columns only)
+                self._pr.set_kernels_from_table(kp.real, 1.0 / kp.real.size)
+            else:                            # float32 steps: the kernels from a float64 2D FFT
+                kp.forward()
+                self._pr.set_kernels_from_sum(kp.spec, 1.0 / kp.real.size)
         else:
             if self._tables is None:
                 self._tables = (np.empty(shape), np.empty(shape))

@@ -237,17 +237,24 @@ def weighted_power(spec, w):
 
 
 @jit
-def disc_h_terms(sigma, e, i0, area, vk, c, w_out, m_out):
-    """The terms of the disc's mass-weighted aspect ratio on the active rings [i0, i0 + nr)
-    (nr = w_out.shape[0]): m = sigma area, w = m sqrt(c e / sigma) / v_K, c = gamma (gamma - 1),
-    per cell, each with the operations and the order of the NumPy expressions
-    ``m = sigma * area``, ``np.sqrt(c * e / sigma)``, ``m * cs / v_K`` (so the same bits), in
-    one pass and no temporaries (``SelfGravity.disc_h``)."""
-    nr, nphi = w_out.shape
+def disc_h_rings(sigma, e, i0, area, vk, c, out):
+    """Per active ring i of [i0, i0 + nr) (nr = out.shape[0]), the two sums of the disc's
+    mass-weighted aspect ratio over its cells, in azimuthal order:
+
+        out[i, 0] = sum_j m_ij sqrt(c e_ij / sigma_ij) / v_K,i,   out[i, 1] = sum_j m_ij,
+
+    m_ij = sigma_ij area_i, c = gamma (gamma - 1) (``SelfGravity.disc_h``: the rings' partials
+    are summed in ring order, the same on any number of ranks). One pass, no temporaries."""
+    nr = out.shape[0]
+    nphi = sigma.shape[1]
     for i in range(nr):
         a, v = area[i], vk[i]
+        sw = 0.0
+        sm = 0.0
         for j in range(nphi):
             s = sigma[i0 + i, j]
             m = s * a
-            w_out[i, j] = m * math.sqrt(c * e[i0 + i, j] / s) / v
-            m_out[i, j] = m
+            sw += m * math.sqrt(c * e[i0 + i, j] / s) / v
+            sm += m
+        out[i, 0] = sw
+        out[i, 1] = sm

@@ -33,6 +33,41 @@ def gather_block(head, c0, t):
 
 
 @jit
+def gather_table_block(z_lo, z_hi, c0, t):
+    """t[b, k] = z_lo[k, c0 + b] for k < rows and z_hi[k - rows, c0 + b] for rows <= k < 2
+    rows: one block of the columns of a whole (unpadded) table's row spectra, held as its two
+    halves of rows (each (rows, m)), laid out as gather_block lays out a padded one."""
+    rows = z_lo.shape[0]
+    nb = t.shape[0]
+    for b in range(nb):
+        c = c0 + b
+        for k in range(rows):
+            t[b, k] = z_lo[k, c]
+        for k in range(rows):
+            t[b, rows + k] = z_hi[k, c]
+
+
+@jit
+def split_table_block(t, c0, h, kt0, kt1):
+    """split_sum_spectrum of one block's column spectra t (B, 2 rows) (t[b] the padded-axis
+    transform of wavenumber c0 + b): for 0 <= k <= rows, with -k modulo 2 rows,
+
+        kt0[c0 + b, k] = h (t[b, k] + conj t[b, -k]),   kt1[c0 + b, k] = h (t[b, k] - conj t[b, -k]),
+
+    h = scale / 2, the operations of split_sum_spectrum in its order (the same bits)."""
+    nb, length = t.shape
+    half = kt0.shape[1]
+    for b in range(nb):
+        c = c0 + b
+        for k in range(half):
+            kk = length - k if k > 0 else 0
+            a = t[b, k]
+            bb = t[b, kk].conjugate()
+            kt0[c, k] = h * (a + bb)
+            kt1[c, k] = h * (a - bb)
+
+
+@jit
 def block_products(kt0, p0, kt1, p1, c0, ta, tb):
     """The two spectral products of one block: tb = ta K0, then ta = ta K1, with the kernels
     stored on half the padded axis: kt (m, rows + 1) holds K(k, c) for k <= rows, and
@@ -80,22 +115,24 @@ def scatter_map(t, c0, src, wa, wb, col, out):
 
 
 @jitp
-def split_sum_spectrum(z, scale, kt0, kt1):
+def split_sum_spectrum(z, scale, kt0, kt1, c0, c1):
     """The half-axis kernel spectra of two tables from the padded spectrum z (2 rows, m) of
     their sum, table 0 even and table 1 odd in the periodic axis (see
-    :meth:`gridisc.gravity.convolution.PaddedConvolution.set_kernels_from_sum`): for 0 <= k <= rows,
+    :meth:`gridisc.gravity.convolution.PaddedConvolution.set_kernels_from_sum`), at the
+    wavenumbers c0 <= c < c1 (all of them: 0, m; an MPI rank: those of its column blocks):
+    for 0 <= k <= rows,
 
         kt0[c, k] = scale (z[k, c] + conj z[-k, c]) / 2,
         kt1[c, k] = scale (z[k, c] - conj z[-k, c]) / 2,     -k modulo 2 rows.
 
     In tiles of 8 k (rows of z in parallel), so the transposed writes are 128 bytes long."""
-    length, m = z.shape
+    length = z.shape[0]
     half = kt0.shape[1]
     h = 0.5 * scale
     for t in prange((half + 7) // 8):
         k0 = 8 * t
         k1 = min(k0 + 8, half)
-        for c in range(m):
+        for c in range(c0, c1):
             for k in range(k0, k1):
                 kk = length - k if k > 0 else 0
                 a = z[k, c]

@@ -84,22 +84,30 @@ class SelfGravity(Operator):
                 raise ConfigError("self_gravity.adapt_every needs point_mass (h = c_s / v_K)")
             g = ctx.grid
             self._vk = np.sqrt(ctx.gm / g.r_c[g.active])[:, None]
-            self._h_terms = None        # disc_h's per-cell terms, allocated at first use
+            self._h_rings = None        # disc_h's per-ring sums, allocated at first use
             self._area = (g.vol_c[g.active] * g.dphi)[:, None]
 
     def disc_h(self, state) -> float:
         """The mass-weighted aspect ratio sum(m c_s/v_K) / sum(m), adiabatic c_s, m = sigma
-        times the cell's area: the per-cell terms in one kernel pass (the bits of the NumPy
-        expressions, 3.5 -> 0.9 ms at 512 x 1024), then NumPy's sums of the whole field."""
-        from gridisc.kernels.self_gravity import disc_h_terms
+        times the cell's area: each ring's two sums in one kernel pass (azimuthal order), then
+        NumPy's sums of the rings' partials in ring order, gathered from the ranks in one
+        message (so the same bits on any number of ranks; 0.6 -> 0.3 ms at 512 x 1024, no
+        whole-field arrays)."""
+        from gridisc.kernels.self_gravity import disc_h_rings
         g, gam = self.grid, self.eos.gamma
-        if self._h_terms is None:
-            self._h_terms = (np.empty((g.nr, g.nphi)), np.empty((g.nr, g.nphi)))
-        w, m = self._h_terms
-        disc_h_terms(state["sigma"], state["e"], g.i0, self._area[:, 0], self._vk[:, 0],
-                     gam * (gam - 1.0), w, m)
-        rows = self.ctx.comm.gather_rows      # on many ranks, the whole field in ring order
-        return float(np.sum(rows(w))) / float(np.sum(rows(m)))
+        if self._h_rings is None:
+            self._h_rings = np.empty((g.nr, 2))
+        rows = self._h_rings
+        disc_h_rings(state["sigma"], state["e"], g.i0, self._area[:, 0], self._vk[:, 0],
+                     gam * (gam - 1.0), rows)
+        both = self.ctx.comm.gather_rows(rows)     # on many ranks: every ring, in ring order
+        return float(np.sum(both[:, 0])) / float(np.sum(both[:, 1]))
+
+    def warm_up(self, state) -> None:
+        """``bench``'s hook: the measured h of adapt_every (its kernel loaded from numba's
+        cache, its rows allocated) before the timed steps. Changes nothing."""
+        if self.params.adapt_every > 0:
+            self.disc_h(state)
 
     def apply(self, state, dt):
         every = self.params.adapt_every
