@@ -66,6 +66,8 @@ class DecomposedTimestep(Timestep):
         super().__init__(grid, eos, cfl, operators, comm)
         self.line = False
         self._local = self._gathered = None     # the rows sent and gathered (first step)
+        self._scalar_rows = None                # the scalar max_dt rows (first step)
+        self._scalar_min: list[float] = []      # their global minima, this step
         n = grid.n
         if not (self.two_d or self.row_ops):        # the squared rates: see rate_rows
             from gridisc.kernels.rate_rows import compute_rate_radial_sq_rows
@@ -88,6 +90,14 @@ class DecomposedTimestep(Timestep):
             row[...] = 0.0
             op.inv_dt2_rows(state, row)
             rows.append(row)
+        # each scalar max_dt in a row of its own (this rank's value on its first ring, +inf
+        # on the others): its minimum over the gathered rings is the global one, without a
+        # reduction of its own (a minimum is exact in any order)
+        if self._scalar_rows is None:
+            self._scalar_rows = [np.full(g.n, math.inf) for _ in self.scalar_ops]
+        for row, op in zip(self._scalar_rows, self.scalar_ops):
+            row[g.i0] = float(op.max_dt(state))
+            rows.append(row)
         a = slice(g.i0, g.i1)
         if self._gathered is None:      # kept for the run: no allocation in the step
             k = len(rows)
@@ -100,6 +110,8 @@ class DecomposedTimestep(Timestep):
     def __call__(self, state, t: float, step: int) -> tuple[float, str]:
         self.comm.gather_rows_into(self._local_rows(state), self._gathered)
         rows = self._gathered.T         # one row per quantity, over the whole grid's rings
+        first = 3 + len(self.row_ops)
+        self._scalar_min = [float(np.min(rows[first + m])) for m in range(len(self.scalar_ops))]
         rate_g = rows[0]
         which_g = rows[1].astype(np.int64)
         bad_g = rows[2].astype(np.int64)
@@ -122,6 +134,9 @@ class DecomposedTimestep(Timestep):
             rate = float(rate_g[k]) if self.two_d else math.sqrt(float(rate_g[k]))
             which = LIMITERS[int(which_g[k])]
         return self._finish(rate, which, state, t, step)
+
+    def _scalar_dt(self, m: int, op, state) -> float:
+        return self._scalar_min[m]          # gathered with the rates (_local_rows)
 
     def _message(self, state, i: int, j: int, t: float, step: int) -> str:
         """The serial message for the bad cell (global active ring i), made by its rank."""

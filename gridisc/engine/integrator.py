@@ -152,13 +152,18 @@ class Timestep:
             raise PhysicalStateError(f"step {step}, t={t:.6g}: zero signal speed everywhere; "
                                      f"cannot set a time step")
         dt = self.cfl / rate if rate > 0.0 else math.inf
-        for op in self.scalar_ops:
-            dt_op = self.comm.min(float(op.max_dt(state)))
+        for m, op in enumerate(self.scalar_ops):
+            dt_op = self._scalar_dt(m, op, state)
             if dt_op < dt:
                 dt, which = dt_op, op.name
         if not math.isfinite(dt):
             raise PhysicalStateError(f"step {step}, t={t:.6g}: no term limits the time step")
         return dt, which
+
+
+    def _scalar_dt(self, m: int, op, state) -> float:
+        """The whole grid's ``op.max_dt`` (scalar op number m): a global minimum."""
+        return self.comm.min(float(op.max_dt(state)))
 
 
 def _bad_message(state, g, i, j, t, step) -> str:

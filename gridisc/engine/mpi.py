@@ -63,6 +63,7 @@ class MPIComm:
         self.last = self.rank == self.size - 1
         self.skip = 0 if self.first else 1      # the redundant ring below the owned block
         self.blocks: list[tuple[int, int]] | None = None
+        self._layouts: dict = {}      # _rows_layout's, by row shape and dtype
         self.seconds = {"halo": 0.0, "reduce": 0.0}
         self.calls: list | None = None   # (kind, seconds) of every timed call, when recording
 
@@ -87,6 +88,7 @@ class MPIComm:
                               f"or raise grid.nr")
         self.nr = nr
         self.blocks = split_rows(nr, self.size)
+        self._layouts.clear()
         return self.blocks[self.rank]
 
     # -- reductions --------------------------------------------------------------------------
@@ -111,12 +113,23 @@ class MPIComm:
         return bool(self._allreduce(bool(flag), self.MPI.LOR))
 
     def _rows_layout(self, y):
-        per = int(np.prod(y.shape[1:], dtype=np.int64))
-        counts = np.array([(e - s) * per for s, e in self.blocks], dtype=np.int64)
-        displs = np.array([s * per for s, _ in self.blocks], dtype=np.int64)
-        return counts, displs
+        """(counts, displs, MPI datatype) of an Allgatherv of rows shaped like ``y``'s, made
+        once per row shape and dtype: a step's gathers then run no NumPy set-up code (with
+        the caches cold after a stretch of work, that code cost more than the message: about
+        70 against 20 us a call, measured on 2 ranks here)."""
+        key = (y.shape[1:], y.dtype.str)
+        lay = self._layouts.get(key)
+        if lay is None:
+            from mpi4py.util.dtlib import from_numpy_dtype
+            per = int(np.prod(y.shape[1:], dtype=np.int64))
+            counts = np.array([(e - s) * per for s, e in self.blocks], dtype=np.int64)
+            displs = np.array([s * per for s, _ in self.blocks], dtype=np.int64)
+            lay = self._layouts[key] = (counts, displs, from_numpy_dtype(y.dtype))
+        return lay
 
     def _own(self, x, axis):
+        if axis == 0 and isinstance(x, np.ndarray) and x.flags.c_contiguous:
+            return x[self.skip:]           # rows of a C-contiguous array: contiguous
         y = np.moveaxis(np.asarray(x), axis, 0)[self.skip:]
         return np.ascontiguousarray(y)
 
@@ -124,33 +137,30 @@ class MPIComm:
         """``x`` with this rank's local active rings along ``axis`` (its redundant ring
         first, on all ranks but the first) -> the owned rings of every rank, in global ring
         order, C-contiguous with the axes of ``x``, on every rank."""
-        from mpi4py.util.dtlib import from_numpy_dtype
         t = time.perf_counter()
         y = self._own(x, axis)
         out = np.empty((self.nr,) + y.shape[1:], dtype=y.dtype)
-        counts, displs = self._rows_layout(y)
-        self.comm.Allgatherv(y, [out, counts, displs, from_numpy_dtype(y.dtype)])
+        counts, displs, mtype = self._rows_layout(y)
+        self.comm.Allgatherv(y, (out, (counts, displs), mtype))
         self.spent("reduce", t)
-        return np.ascontiguousarray(np.moveaxis(out, 0, axis))
+        return out if axis == 0 else np.ascontiguousarray(np.moveaxis(out, 0, axis))
 
     def gather_rows_into(self, x, out) -> None:
         """:meth:`gather_rows` along axis 0 straight into ``out`` (C-contiguous, the whole
         grid's rings), on every rank: no allocation, no copy after the message."""
-        from mpi4py.util.dtlib import from_numpy_dtype
         t = time.perf_counter()
         y = self._own(x, 0)
-        counts, displs = self._rows_layout(y)
-        self.comm.Allgatherv(y, [out, counts, displs, from_numpy_dtype(y.dtype)])
+        counts, displs, mtype = self._rows_layout(y)
+        self.comm.Allgatherv(y, (out, (counts, displs), mtype))
         self.spent("reduce", t)
 
     def gather_rows_root(self, x):
         """Like :meth:`gather_rows` along axis 0, but only onto the root (None elsewhere):
         the fields of a snapshot."""
-        from mpi4py.util.dtlib import from_numpy_dtype
         y = self._own(x, 0)
         out = np.empty((self.nr,) + y.shape[1:], dtype=y.dtype) if self.root else None
-        counts, displs = self._rows_layout(y)
-        recv = [out, counts, displs, from_numpy_dtype(y.dtype)] if self.root else None
+        counts, displs, mtype = self._rows_layout(y)
+        recv = (out, (counts, displs), mtype) if self.root else None
         self.comm.Gatherv(y, recv, root=0)
         return out
 
@@ -233,7 +243,7 @@ class HaloBoundaries:
         self.recv_hi = slice(i1, n)
         self.send_up = slice(i1 - ng - 1, i1)         # the last ng + 1 owned rings
         self.send_down = slice(i0 + 1, i0 + 1 + ng)   # the first ng owned rings
-        self._buffers: dict[int, tuple] = {}
+        self._types_cache: dict = {}
 
     @property
     def inner(self):
@@ -246,12 +256,32 @@ class HaloBoundaries:
     def hold(self, fields) -> None:
         self.bc.hold(fields)
 
-    def _buf(self, k: int, nphi: int):
-        if k not in self._buffers:
-            ng = self.grid.ng
-            self._buffers[k] = tuple(np.empty((k, rows, nphi)) for rows in
-                                     (ng + 1, ng, ng + 1, ng))   # send up, down, recv lo, hi
-        return self._buffers[k]
+    def _types(self, arrays):
+        """The four messages of an exchange of ``arrays`` as MPI datatypes over their own
+        memory (absolute addresses: one block of rows per array, sent from and received into
+        the fields themselves, with ``MPI.BOTTOM``): send up, send down, receive below,
+        receive above. Made once per set of arrays (the run's fields are the same arrays for
+        the whole run) and kept with references to them, so an address cannot be reused."""
+        key = tuple(id(a) for a in arrays)
+        got = self._types_cache.get(key)
+        if got is not None and all(x is y for x, y in zip(got[0], arrays)):
+            return got[1]
+        MPI = self.comm.MPI
+        for a in arrays:
+            if a.dtype != np.float64 or not a.flags.c_contiguous:
+                raise GridiscError("the ghost exchange needs C-contiguous float64 fields")
+        types = []
+        for rows in (self.send_up, self.send_down, self.recv_lo, self.recv_hi):
+            lengths = [(rows.stop - rows.start) * a.shape[1] for a in arrays]
+            where = [MPI.Get_address(a[rows.start:]) for a in arrays]
+            t = MPI.DOUBLE.Create_hindexed(lengths, where)
+            t.Commit()
+            types.append(t)
+        if got is not None:
+            for t in got[1]:
+                t.Free()
+        self._types_cache[key] = (list(arrays), types)
+        return types
 
     def apply(self, fields: dict[str, np.ndarray]) -> None:
         bc, comm = self.bc, self.comm
@@ -266,29 +296,21 @@ class HaloBoundaries:
     def exchange(self, fields: dict[str, np.ndarray]) -> None:
         """The ghost rings (and the redundant ring) from the neighbours, no physical side:
         also between two source operators (:class:`gridisc.engine.integrator.Integrator`),
-        where the serial run's rings there are fresh but a rank's ghosts would not be."""
+        where the serial run's rings there are fresh but a rank's ghosts would not be.
+        Non-blocking, one message each way per neighbour holding every field's rings, sent
+        from and received into the fields themselves (:meth:`_types`: no packing in Python;
+        with the caches cold after a stretch of work, the 32 row copies of an 8-field
+        exchange cost more than its messages)."""
         comm = self.comm
         t = time.perf_counter()
-        arrays = list(fields.values())
-        up, down, lo, hi = self._buf(len(arrays), self.grid.nphi)
-        c, reqs = comm.comm, []
+        up, down, lo, hi = self._types(list(fields.values()))
+        c, bottom, reqs = comm.comm, comm.MPI.BOTTOM, []
         if self.below is not None:
-            reqs.append(c.Irecv(lo, source=self.below, tag=1))
+            reqs.append(c.Irecv((bottom, 1, lo), source=self.below, tag=1))
         if self.above is not None:
-            reqs.append(c.Irecv(hi, source=self.above, tag=2))
-        if self.above is not None:
-            for k, a in enumerate(arrays):
-                up[k] = a[self.send_up]
-            reqs.append(c.Isend(up, dest=self.above, tag=1))
+            reqs.append(c.Irecv((bottom, 1, hi), source=self.above, tag=2))
+            reqs.append(c.Isend((bottom, 1, up), dest=self.above, tag=1))
         if self.below is not None:
-            for k, a in enumerate(arrays):
-                down[k] = a[self.send_down]
-            reqs.append(c.Isend(down, dest=self.below, tag=2))
-        self.comm.MPI.Request.Waitall(reqs)
-        if self.below is not None:
-            for k, a in enumerate(arrays):
-                a[self.recv_lo] = lo[k]
-        if self.above is not None:
-            for k, a in enumerate(arrays):
-                a[self.recv_hi] = hi[k]
+            reqs.append(c.Isend((bottom, 1, down), dest=self.below, tag=2))
+        comm.MPI.Request.Waitall(reqs)
         comm.spent("halo", t)
