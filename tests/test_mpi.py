@@ -181,6 +181,11 @@ SCENES = {
                  "transport=transport_phi", "boundary.inner=open", "boundary.outer=outflow"],
     # 1D: the generic step on many ranks against the serial fused fast path
     "shock": ["problem=shock", "grid.nr=48", "run.tmax=0.4", "io.dt_out=0.2"],
+    # the shearing sheet: its x ghosts remapped from the other edge rank's rows (at shifts
+    # of a fraction of a cell), the flux through x = +Lx/2 from the first rank's through
+    # -Lx/2, Hill's terms, orbital advection in y, beta cooling and the scene's verdict
+    "sheet": ["problem=sheet", "n=24", "L=4", "orbits=0.2", "noise=0.05", "cooling=true",
+              "beta=5", "dt_out=0.4"],
 }
 
 
@@ -244,6 +249,18 @@ def test_restart_crosses_rank_counts(serial_runs, tmp_path):
          tmp_path)
     for run, first in ((on3, 2), (back, 3)):
         _continues_as_serial(run, serial, first)
+
+
+@needs_mpi
+def test_sheet_restart_crosses_rank_counts(serial_runs, tmp_path):
+    """A serial sheet snapshot taken mid-run continued on 2 ranks gives the serial run's
+    later snapshots and history (its shearing ghosts rebuilt on the ranks at the snapshot's
+    time)."""
+    serial = serial_runs["sheet"]
+    out = tmp_path / "on2"
+    _run([*SCENES["sheet"], f"restart={serial / 'snapshots' / 'snap_00001.h5'}",
+          f"outdir={out}"], 2, tmp_path)
+    assert len(_continues_as_serial(out, serial, 2)) >= 2
 
 
 # -- what is refused, and how a run ends -----------------------------------------------------

@@ -60,6 +60,12 @@ class SerialComm:
     def barrier(self) -> None:
         pass
 
+    def from_first(self, x):
+        """``x`` as the first rank holds it, on the last rank (None on the others): the
+        shearing sheet's x = -Lx/2 and +Lx/2 faces are the first's and the last's. One
+        process: ``x`` itself."""
+        return x
+
 
 _WORLD = None
 

@@ -20,9 +20,12 @@ What differs from :class:`~gridisc.engine.zeus.ZeusSolver`:
   from the fields of the whole state they read, gathered with their ghost rings once per
   history row (:class:`WholeState`).
 
+The shearing sheet runs decomposed in x: its shearing-periodic ghosts pair the first rank
+with the last (:class:`~gridisc.engine.mpi.HaloBoundaries`), and so does the flux through
+its x faces (``transport_r``, :meth:`~gridisc.engine.mpi.MPIComm.from_first`).
+
 Not decomposed yet (refused on more than one rank with a ConfigError naming the piece): the
-shearing sheet (its periodic radial boundary pairs the first and the last rank, and its
-self-gravity), the reference solvers and ``run.regrid``.
+sheet's self-gravity, the reference solvers and ``run.regrid``.
 """
 from __future__ import annotations
 
@@ -49,10 +52,6 @@ def check_decomposable(cfg, problem, size: int) -> None:
     if "sheet_gravity" in cfg.physics:
         raise ConfigError(f"the shearing sheet's self-gravity {where}: its periodic radial "
                           f"transform is not decomposed yet: run it on one process")
-    if cfg.grid.geometry == "sheet":
-        raise ConfigError(f"the shearing sheet {where}: its shearing-periodic radial boundary "
-                          f"(the first rank's ghosts from the last rank) is not built yet: run "
-                          f"it on one process")
     if cfg.run.regrid > 1:
         raise ConfigError(f"run.regrid={cfg.run.regrid} {where}: the prolongation is not "
                           f"decomposed yet: regrid on one process, then continue on many")

@@ -21,7 +21,9 @@ the serial run's neighbouring rings are fresh there): rank k sends its last ``ng
 sits at the inner face of ring i, so face and cell arrays have the same rows) and its first
 ``ng`` owned rings down (rank k-1's upper ghosts), with non-blocking Isend/Irecv, one message
 per neighbour holding every field. The physical boundary conditions apply on the first rank
-(inner) and the last (outer) only.
+(inner) and the last (outer) only. On the shearing sheet (both sides ``shearing``) the first
+and the last rank also exchange their ng edge rows in every pass and remap them into their
+ghosts (:meth:`HaloBoundaries.exchange`).
 """
 from __future__ import annotations
 
@@ -64,6 +66,7 @@ class MPIComm:
         self.skip = 0 if self.first else 1      # the redundant ring below the owned block
         self.blocks: list[tuple[int, int]] | None = None
         self._layouts: dict = {}      # _rows_layout's, by row shape and dtype
+        self._edge_bufs: dict = {}    # from_first's, by shape and dtype
         self.seconds = {"halo": 0.0, "reduce": 0.0}
         self.calls: list | None = None   # (kind, seconds) of every timed call, when recording
 
@@ -175,6 +178,23 @@ class MPIComm:
     def barrier(self) -> None:
         self.comm.Barrier()
 
+    def from_first(self, x):
+        """``x`` (a C-contiguous array, of the same shape and dtype on the first and the last
+        rank: the last's is the template of what it receives) from the first rank, on the
+        last rank (into a buffer kept per shape); None on the others (counted as halo)."""
+        t = time.perf_counter()
+        out = None
+        if self.first:
+            self.comm.Send(x, dest=self.size - 1, tag=5)
+        elif self.last:
+            key = (x.shape, x.dtype.str)
+            out = self._edge_bufs.get(key)
+            if out is None:
+                out = self._edge_bufs[key] = np.empty_like(x)
+            self.comm.Recv(out, source=0, tag=5)
+        self.spent("halo", t)
+        return out
+
     def agree(self, fn, *args, **kw):
         """``fn(*args, **kw)`` on every rank; if it raised on any, every rank raises the
         error of the lowest such rank (its class and message), so that all stop alike."""
@@ -218,6 +238,8 @@ def local_grid(grid, a0: int, a1: int):
         setattr(lg, name, getattr(grid, name)[faces].copy())
     lg.h_c = lg.r_c if grid.h_c is grid.r_c else grid.h_c[cells].copy()
     lg.h_f = lg.r_f if grid.h_f is grid.r_f else grid.h_f[faces].copy()
+    if hasattr(grid, "vy0_c"):      # the sheet's background shear flow, at centres and faces
+        lg.vy0_c, lg.vy0_f = grid.vy0_c[cells].copy(), grid.vy0_f[faces].copy()
     lg.nr = a1 - a0
     lg.n = hi - lo
     lg.i0, lg.i1 = ng, ng + lg.nr
@@ -239,6 +261,17 @@ class HaloBoundaries:
         ng, i0, i1, n = lgrid.ng, lgrid.i0, lgrid.i1, lgrid.n
         self.below = None if comm.first else comm.rank - 1
         self.above = None if comm.last else comm.rank + 1
+        # the shearing sheet: the first rank's lower ghosts are the last rank's last ng active
+        # rows remapped, and the last's upper ghosts the first's first ng (module docstring)
+        self.time_dependent = bc.time_dependent
+        self.shearing = bc.time_dependent
+        if self.shearing:
+            if i1 - i0 < ng:
+                raise ConfigError(f"the shearing sheet on {comm.size} MPI ranks: each edge "
+                                  f"rank needs at least {ng} active rows")
+            self.pair = comm.size - 1 if comm.first else (0 if comm.last else None)
+            self.send_pair = slice(i0, i0 + ng) if comm.first else slice(i1 - ng, i1)
+            self._pair_bufs: dict[int, np.ndarray] = {}
         self.recv_lo = slice(0, i0 + 1)              # ghosts and the redundant ring
         self.recv_hi = slice(i1, n)
         self.send_up = slice(i1 - ng - 1, i1)         # the last ng + 1 owned rings
@@ -285,6 +318,9 @@ class HaloBoundaries:
 
     def apply(self, fields: dict[str, np.ndarray]) -> None:
         bc, comm = self.bc, self.comm
+        if self.shearing:
+            self.exchange(fields, pair=True)
+            return
         if comm.first:
             for name, a in fields.items():
                 bc._side(name, a, "inner", bc.inner)
@@ -293,17 +329,21 @@ class HaloBoundaries:
                 bc._side(name, a, "outer", bc.outer)
         self.exchange(fields)
 
-    def exchange(self, fields: dict[str, np.ndarray]) -> None:
+    def exchange(self, fields: dict[str, np.ndarray], pair: bool = False) -> None:
         """The ghost rings (and the redundant ring) from the neighbours, no physical side:
         also between two source operators (:class:`gridisc.engine.integrator.Integrator`),
         where the serial run's rings there are fresh but a rank's ghosts would not be.
         Non-blocking, one message each way per neighbour holding every field's rings, sent
         from and received into the fields themselves (:meth:`_types`: no packing in Python;
         with the caches cold after a stretch of work, the 32 row copies of an 8-field
-        exchange cost more than its messages)."""
+        exchange cost more than its messages). With ``pair`` (the shearing sheet's pass),
+        also the shearing-periodic x ghosts of the first and the last rank: each sends the
+        other its ng edge rows, received into a buffer and remapped into the ghosts as the
+        serial pass does (:func:`gridisc.mesh.shearing.shift_row`)."""
         comm = self.comm
         t = time.perf_counter()
-        up, down, lo, hi = self._types(list(fields.values()))
+        arrays = list(fields.values())
+        up, down, lo, hi = self._types(arrays)
         c, bottom, reqs = comm.comm, comm.MPI.BOTTOM, []
         if self.below is not None:
             reqs.append(c.Irecv((bottom, 1, lo), source=self.below, tag=1))
@@ -312,5 +352,35 @@ class HaloBoundaries:
             reqs.append(c.Isend((bottom, 1, up), dest=self.above, tag=1))
         if self.below is not None:
             reqs.append(c.Isend((bottom, 1, down), dest=self.below, tag=2))
+        got = None
+        if pair and self.pair is not None:
+            k, ng, nphi = len(arrays), self.grid.ng, self.grid.nphi
+            got = self._pair_bufs.get(k)
+            if got is None:
+                got = self._pair_bufs[k] = np.empty((k, ng, nphi))
+                self._pair_bufs[-k] = np.empty((k, ng, nphi))
+            send = self._pair_bufs[-k]
+            for m, a in enumerate(arrays):
+                send[m] = a[self.send_pair]
+            tag = 3 if comm.first else 4           # first -> last: 4; last -> first: 3
+            reqs.append(c.Irecv(got, source=self.pair, tag=tag))
+            reqs.append(c.Isend(send, dest=self.pair, tag=7 - tag))
         comm.MPI.Request.Waitall(reqs)
+        if got is not None:
+            self._remap(arrays, got)
         comm.spent("halo", t)
+
+    def _remap(self, arrays, got) -> None:
+        """The shearing-periodic ghosts from the other edge rank's rows ``got`` (k, ng, nphi),
+        at the clock's time: on the first rank a[i0 - ng + m] = shift(got[m], +s), on the
+        last a[i1 + m] = shift(got[m], -s) (the serial fill_shearing_ghosts' rows)."""
+        from gridisc.mesh.shearing import boundary_shift, shift_row
+        g, comm = self.grid, self.comm
+        s = boundary_shift(g.shear, g.lx, g.ly, self.bc.clock.t_shift) / g.dphi
+        ng = g.ng
+        for a, rows in zip(arrays, got):
+            for m in range(ng):
+                if comm.first:
+                    shift_row(rows[m], s, 0.0, a[g.i0 - ng + m])
+                if comm.last:
+                    shift_row(rows[m], -s, 0.0, a[g.i1 + m])

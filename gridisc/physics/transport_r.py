@@ -124,6 +124,10 @@ class TransportR(Operator):
         F_m(i1) replaced by the remapped flux."""
         g = self.grid
         fm_in, fm_out = self.edge_fluxes()[:2]
+        # on MPI ranks face i0 is the first rank's and face i1 the last's
+        fm_in = self.ctx.comm.from_first(fm_in)
+        if not self.ctx.comm.last:
+            return
         d = self._boundary_shift(g.shear, g.lx, g.ly, self.ctx.clock.t_shift)
         f_image, row = self._f_image, self._row
         self._shift_row(fm_in, -d / g.dphi, 0.0, f_image)     # F(i1)(y) = F(i0)(y + D)
