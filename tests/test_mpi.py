@@ -14,6 +14,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -261,6 +262,39 @@ def test_sheet_restart_crosses_rank_counts(serial_runs, tmp_path):
     _run([*SCENES["sheet"], f"restart={serial / 'snapshots' / 'snap_00001.h5'}",
           f"outdir={out}"], 2, tmp_path)
     assert len(_continues_as_serial(out, serial, 2)) >= 2
+
+
+# Each rank's scalar time-step limit made different (the point mass's is the same constant on
+# every rank in a real run): the step must be the least of them on every rank, whichever rank
+# holds it (so the value of a rank that has a redundant ring counts too).
+SCALAR_DT = textwrap.dedent("""
+    from gridisc.cli.bench import _SceneTimer
+    st = _SceneTimer(32, 32, 1, "disc")
+    comm = st.solver.comm
+    pm = next(op for op in st.solver.operators if op.name == "point_mass")
+    worst = comm.size - 1 if int(__import__("sys").argv[1]) else 0
+    pm._max_dt = 1e-6 * (2.0 if comm.rank == worst else 5.0 + comm.rank)
+    dt, which = st.solver.max_dt(0.0, 0)
+    lines = comm.comm.gather(f"RANK {comm.rank} {dt!r} {which}", root=0)
+    for ln in lines if comm.root else ():
+        print(ln, flush=True)
+""")
+
+
+@needs_mpi
+@pytest.mark.parametrize("worst", [0, 1])
+def test_scalar_time_step_limit_is_the_least_over_ranks(worst, tmp_path):
+    """The scalar max_dt terms ride in the rates' gather: the least of the ranks' values on
+    every rank, held by the first rank or by the last (3 ranks)."""
+    script = tmp_path / "scalar_dt.py"
+    script.write_text(SCALAR_DT)
+    p = subprocess.run([_mpiexec(), "-n", "3", sys.executable, str(script), str(worst)],
+                       cwd=tmp_path, env=_env(), capture_output=True, text=True,
+                       timeout=TIMEOUT, check=False)
+    assert p.returncode == 0, p.stderr[-2000:]
+    lines = [ln.split() for ln in p.stdout.splitlines() if ln.startswith("RANK")]
+    assert len(lines) == 3, p.stdout
+    assert all(float(ln[2]) == 2e-6 and ln[3] == "point_mass" for ln in lines), p.stdout
 
 
 # -- what is refused, and how a run ends -----------------------------------------------------

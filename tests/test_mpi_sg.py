@@ -63,6 +63,15 @@ FIELD_CHECK = textwrap.dedent("""
         torques=np.array_equal(ltq[a], tq[rows][a]),
         centres=np.array_equal(lcr, cr[own]) and np.array_equal(lcphi, cphi[own]),
         energy=slab.energy(lsig) == serial.energy(sigma))
+    # a kernel rebuild between fields (adapt_every), then g_r alone, on another Sigma
+    sigma2 = sigma[:, ::-1].copy()
+    for f in (serial, slab):
+        f.set_h(0.07)
+    gr2 = np.zeros((g.n, nphi))
+    serial.compute(sigma2, gr2)
+    lgr2 = np.full((lg.n, nphi), 7.0)
+    slab.compute(sigma2[rows].copy(), lgr2)
+    checks["rebuilt"] = np.array_equal(lgr2, gr2[rows])
     rel = float(np.abs(lgr - gr[rows]).max() / np.abs(gr).max())
     bad = " ".join(k for k, v in checks.items() if not v) or "ok"
     how = "shared" if slab.heads is not None else "messages"
@@ -101,6 +110,29 @@ def test_slab_field_is_the_serial_field(ranks, transpose, tmp_path):
     the node's shared window (auto, on this one machine) and the all-to-all messages."""
     out = _field_check(tmp_path, ranks, 50, 96, transpose=transpose)
     assert all(v == ("ok", 0.0) for v in out.values()), out
+
+
+@needs_mpi
+def test_slab_field_through_the_window_when_asked(tmp_path):
+    """GRIDISC_TRANSPOSE=shared on one node: the window, the serial bits (nr = 64: ring
+    blocks that fall on the 32-row FFT blocks)."""
+    out = _field_check(tmp_path, 2, 64, 64, transpose="shared")
+    assert all(v == ("ok", 0.0) for v in out.values()), out
+
+
+def test_transpose_mode_from_the_environment(monkeypatch):
+    """GRIDISC_TRANSPOSE: auto by default, the three words in any case, anything else
+    refused in one line naming them."""
+    from gridisc.errors import ConfigError
+    from gridisc.gravity.slab import TRANSPOSE_ENV, transpose_mode
+    monkeypatch.delenv(TRANSPOSE_ENV, raising=False)
+    assert transpose_mode() == "auto"
+    for word in ("shared", "Messages", " auto "):
+        monkeypatch.setenv(TRANSPOSE_ENV, word)
+        assert transpose_mode() == word.strip().lower()
+    monkeypatch.setenv(TRANSPOSE_ENV, "window")
+    with pytest.raises(ConfigError, match="auto, shared, messages"):
+        transpose_mode()
 
 
 @needs_mpi
@@ -146,6 +178,18 @@ def test_self_gravity_restart_crosses_rank_counts(serial_runs, tmp_path):
     _run([*SCENES["fragmentation"], f"restart={serial / 'snapshots' / 'snap_00001.h5'}",
           f"outdir={out}"], 3, tmp_path)
     assert len(_continues_as_serial(out, serial, 2)) >= 2
+
+
+@needs_mpi
+def test_a_bad_transpose_word_is_refused_in_one_line(tmp_path, monkeypatch):
+    """GRIDISC_TRANSPOSE=bogus on 2 ranks: one error line and the configuration status, no
+    hang (rank 0 reads the word and every rank raises it)."""
+    monkeypatch.setenv("GRIDISC_TRANSPOSE", "bogus")
+    p = _run(["problem=disc", "sg=true", "grid.nr=32", "grid.nphi=64", "run.tmax=0.1",
+              f"outdir={tmp_path / 'd'}"], 2, tmp_path, check=False)
+    assert p.returncode == 2, p.stderr
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "GRIDISC_TRANSPOSE='bogus'" in lines[0], p.stderr
 
 
 @needs_mpi

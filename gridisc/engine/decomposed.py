@@ -89,13 +89,14 @@ class DecomposedTimestep(Timestep):
             row[...] = 0.0
             op.inv_dt2_rows(state, row)
             rows.append(row)
-        # each scalar max_dt in a row of its own (this rank's value on its first ring, +inf
-        # on the others): its minimum over the gathered rings is the global one, without a
-        # reduction of its own (a minimum is exact in any order)
+        # each scalar max_dt in a row of its own (this rank's value on its first owned ring,
+        # +inf on the others; not on the redundant ring, which the gather leaves out): its
+        # minimum over the gathered rings is the global one, without a reduction of its own
+        # (a minimum is exact in any order)
         if self._scalar_rows is None:
             self._scalar_rows = [np.full(g.n, math.inf) for _ in self.scalar_ops]
         for row, op in zip(self._scalar_rows, self.scalar_ops):
-            row[g.i0] = float(op.max_dt(state))
+            row[g.i0 + self.comm.skip] = float(op.max_dt(state))
             rows.append(row)
         a = slice(g.i0, g.i1)
         if self._gathered is None:      # kept for the run: no allocation in the step

@@ -160,7 +160,6 @@ class Timestep:
             raise PhysicalStateError(f"step {step}, t={t:.6g}: no term limits the time step")
         return dt, which
 
-
     def _scalar_dt(self, m: int, op, state) -> float:
         """The whole grid's ``op.max_dt`` (scalar op number m): a global minimum."""
         return self.comm.min(float(op.max_dt(state)))

@@ -264,7 +264,7 @@ class HaloBoundaries:
         # the shearing sheet: the first rank's lower ghosts are the last rank's last ng active
         # rows remapped, and the last's upper ghosts the first's first ng (module docstring)
         self.time_dependent = bc.time_dependent
-        self.shearing = bc.time_dependent
+        self.shearing = bc.inner == bc.outer == "shearing"
         if self.shearing:
             if i1 - i0 < ng:
                 raise ConfigError(f"the shearing sheet on {comm.size} MPI ranks: each edge "

@@ -95,6 +95,9 @@ class NodeHeads:
                                                 1, comm=node)
         buf, _ = self.win.Shared_query(0)
         self.raw = np.frombuffer(buf, np.uint8)
+        # a passive epoch for the run, so that Win_sync orders each rank's loads and stores
+        # against the barriers (MPI's unified memory model); on x86 it costs nothing
+        self.win.Lock_all(comm.MPI.MODE_NOCHECK)
         self.offset = (-self.raw.ctypes.data) % a      # rank 0's: every rank must agree
         self._pos = 0
 
@@ -115,13 +118,33 @@ class NodeHeads:
         return out
 
     def barrier(self) -> None:
+        """Every rank's writes to the window before it visible to every rank after it."""
+        self.win.Sync()
         self.node.Barrier()
+        self.win.Sync()
+
+    def free(self) -> None:
+        """End the epoch and free the window and its communicator (collective)."""
+        self.win.Unlock_all()
+        self.win.Free()
+        self.node.Free()
 
 
 def node_heads(comm, shapes, dtype) -> NodeHeads | None:
     """A :class:`NodeHeads` window for the heads ``shapes`` (collective), or None where the
     ranks span several nodes or ``GRIDISC_TRANSPOSE=messages`` (``shared`` refuses then)."""
-    mode = transpose_mode()
+    def read():                 # rank 0's word: the environment may differ between nodes
+        mode, err = None, None
+        if comm.root:
+            try:
+                mode = transpose_mode()
+            except ConfigError as exc:
+                err = str(exc)
+        mode, err = comm.comm.bcast((mode, err), root=0)
+        if err:
+            raise ConfigError(err)
+        return mode
+    mode = comm.agree(read)
     if mode == "messages":
         return None
     MPI = comm.MPI
@@ -135,8 +158,7 @@ def node_heads(comm, shapes, dtype) -> NodeHeads | None:
     heads = NodeHeads(comm, node, shapes, dtype)
     off = comm.comm.bcast(heads.offset, root=0)
     if not comm.comm.allreduce(heads.aligned_with(off), op=MPI.LAND):
-        heads.win.Free()
-        node.Free()
+        heads.free()
         if mode == "shared":
             raise ConfigError(f"{TRANSPOSE_ENV}=shared: the shared window is not aligned "
                               "alike in every rank")
@@ -231,47 +253,44 @@ class SlabField(SelfGravityField):
 
     def _setup_shared(self) -> None:
         """The heads are in the node's window (module docstring): the row blocks this rank
-        runs on private copies, and the rows it copies between them and the window."""
+        runs on private arrays (each its own, 64-byte aligned: the serial plan pointed at
+        it), and the rows it copies between them and the window."""
         import pyfftw
         conv, me = self._pr, self.comm.rank
         s, e = self.own
-        a = NodeHeads.ALIGN
 
-        def private(h):
-            out = pyfftw.empty_aligned(h.shape, h.dtype, n=a)
+        def private(rows):
+            out = pyfftw.empty_aligned((rows, conv.m), conv.cdtype, n=NodeHeads.ALIGN)
             out[...] = 0
             return out
-        priv = {id(conv.head): private(conv.head)}
-        for h in conv._outs:
-            if id(h) not in priv:
-                priv[id(h)] = private(h)
-        self._priv_head = priv[id(conv.head)]
-        self._priv_outs = tuple(priv[id(h)] for h in conv._outs)
-        # r2c blocks that hold another rank's rings: into the private head, own rows copied
-        self._r2c_copy = []
+        # r2c blocks that hold another rank's rings: into a private array, own rows copied
+        self._r2c_copy = []                 # (block's private array, r0, a, z)
         for b in self._r2c_mine:
             r0, r1, buf, r2c = conv._r2c[b]
             if r0 < s or r1 > e:
-                r2c.__self__.update_arrays(buf, self._priv_head[r0:r1])
-                self._r2c_copy.append((max(r0, s), min(r1, e)))
+                pb = private(r1 - r0)
+                r2c.__self__.update_arrays(buf, pb)
+                self._r2c_copy.append((pb, r0, max(r0, s), min(r1, e)))
         # c2r blocks: in place on the window by the rank that owns their first row, from a
-        # private copy of the rows it needs by every other rank
+        # private copy of the rows it needs by every other rank that needs some
         owner = np.zeros(self.nr + 1, np.int64)
         for k, (ks, ke) in enumerate(self.rows):
             owner[ks:ke] = k
         owner[self.nr] = self.comm.size - 1
-        mine = []
+        needs = (("faces", self.faces[me]), ("centres", self.centres[me]))
+        self._c2r_copy = {key: [] for key, _ in needs}   # (which, private, f0, a, z)
         for which, blocks in enumerate(conv._c2r):
             for f0, f1, buf, c2r in blocks:
-                if owner[f0] != me:
-                    c2r.__self__.update_arrays(self._priv_outs[which][f0:f1], buf)
-                    mine.append((which, f0, f1))
-        self._c2r_copy = {}
-        for key, need in (("faces", self.faces), ("centres", self.centres)):
-            rows = need[me]
-            self._c2r_copy[key] = [(which, max(f0, rows[which][0]), min(f1, rows[which][1]))
-                                   for which, f0, f1 in mine
-                                   if f0 < rows[which][1] and f1 > rows[which][0]]
+                if owner[f0] == me:
+                    continue
+                rows = [(key, max(f0, nd[which][0]), min(f1, nd[which][1])) for key, nd in needs]
+                rows = [(key, lo, hi) for key, lo, hi in rows if lo < hi]
+                if not rows:
+                    continue
+                pb = private(f1 - f0)
+                c2r.__self__.update_arrays(pb, buf)
+                for key, lo, hi in rows:
+                    self._c2r_copy[key].append((which, pb, f0, lo, hi))
 
     def _barrier(self) -> None:
         t0 = time.perf_counter()
@@ -378,8 +397,8 @@ class SlabField(SelfGravityField):
             self._barrier()              # every rank's c2r of the previous field done
             conv._run(rows, len(self._r2c_mine))
             t0 = time.perf_counter()
-            for a, z in self._r2c_copy:
-                conv.head[a:z] = self._priv_head[a:z]
+            for pb, r0, a, z in self._r2c_copy:
+                conv.head[a:z] = pb[a - r0:z - r0]
             self.comm.spent("transpose", t0)
             self._barrier()              # every rank's rows in the window
         conv._run(conv._blocks, len(conv._cols_run))
@@ -393,9 +412,10 @@ class SlabField(SelfGravityField):
         else:
             self._barrier()              # every rank's wavenumbers in the window
             t0 = time.perf_counter()
-            outs, priv = conv._outs, self._priv_outs
-            for which, a, z in self._c2r_copy["faces" if need is self.faces else "centres"]:
-                priv[which][a:z] = outs[which][a:z]
+            outs = conv._outs
+            for which, pb, f0, a, z in self._c2r_copy["faces" if need is self.faces
+                                                       else "centres"]:
+                pb[a - f0:z - f0] = outs[which][a:z]
             self.comm.spent("transpose", t0)
             self._barrier()              # copied before any in-place c2r destroys those rows
         nw = conv.n_workers
@@ -543,8 +563,10 @@ class RankFFTProvider(FFTProvider):
             cdt = np.result_type(np.dtype(dtype), np.complex64)
             heads = node_heads(self.comm, PaddedConvolution.head_shapes(rows, ncols, out_rows),
                                cdt)
-        plan = self._same(super().padded_convolution, rows, ncols, effort, block, out_rows,
-                          row_block, dtype, heads)
+        # agreed: a rank whose planning failed stops every rank with its error (not a rank
+        # waiting at the barrier below for one that left)
+        plan = self.comm.agree(self._same, super().padded_convolution, rows, ncols, effort,
+                               block, out_rows, row_block, dtype, heads)
         plan.node_heads = heads
         if heads is not None:
             heads.barrier()      # every rank planned (and zeroed the heads) before any runs
