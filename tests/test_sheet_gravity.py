@@ -273,7 +273,9 @@ def test_bad_settings_are_one_line_errors():
 # -- (d) numba against NumPy -------------------------------------------------------------
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("shape,soft", [((16, 12), "none"), ((10, 9), "rational"),
-                                        ((12, 16), "exponential")])
+                                        ((12, 16), "exponential"),
+                                        # larger boxes, nx != ny, odd and even mode counts
+                                        ((40, 96), "rational"), ((70, 66), "none")])
 def test_solve_matches_numpy(backend, shape, soft):
     nx, ny = shape
     lx, ly, shear, t = 1.3, 2.1, 1.5, 3.7
