@@ -88,6 +88,19 @@ def test_existing_outdir_refused(capsys, existing_run):
                  "overwrite=true"]) == 0
 
 
+def test_a_refused_command_leaves_the_run_lock_file_alone(capsys, existing_run):
+    """The lock of an existing run's directory is taken to look at it, but its holder line is
+    only written by a run that goes on: a refused command leaves the file's bytes (those of a
+    run that ended earlier, in another second, would differ in its time)."""
+    out, _ = existing_run
+    lock = out / ".gridisc.lock"
+    assert lock.read_text().startswith("process ")       # the run announced itself
+    lock.write_text("process 1 on elsewhere since 2000-01-01 00:00:00\n")
+    e = err(capsys, ["problem=linear", "nr=50", "tmax=0.05", f"outdir={out}"])
+    assert "already holds a run" in e
+    assert lock.read_text() == "process 1 on elsewhere since 2000-01-01 00:00:00\n"
+
+
 def test_unwritable_outdir(capsys, tmp_path):
     f = tmp_path / "a_file"
     f.write_text("x")

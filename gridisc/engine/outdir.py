@@ -34,7 +34,9 @@ def prepare_outdir(cfg: Config, restart: Snapshot | None,
     if out.exists() and not out.is_dir():
         raise ConfigError(f"outdir {out} exists and is not a directory")
     try:
-        lock = DirLock(out).__enter__()
+        # announced below, once the directory is taken: a refused command leaves an existing
+        # run's lock file as it was (its holder line kept)
+        lock = DirLock(out, announce=False).__enter__()
     except OSError as exc:
         raise ConfigError(f"outdir {out} cannot be written: {exc.strerror or exc}") from None
     try:
@@ -47,6 +49,7 @@ def prepare_outdir(cfg: Config, restart: Snapshot | None,
         check_writable(out)
         if (cfg.run.overwrite and not continuing) or failed_before_start(out):
             clear_outputs(out)
+        lock.announce()
     except BaseException:
         lock.release()
         raise

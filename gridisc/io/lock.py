@@ -26,7 +26,7 @@ log = logging.getLogger("gridisc")
 
 RUN_LOCK = ".gridisc.lock"
 CAMPAIGN_LOCK = ".campaign.lock"
-_HELD: dict[str, list] = {}          # resolved lock path -> [fd, depth] (this process's locks)
+_HELD: dict[str, list] = {}   # resolved lock path -> [fd, depth, announced] (this process's)
 _WARNED: set[str] = set()
 
 
@@ -48,9 +48,12 @@ class DirLock:
     :class:`DirectoryInUse` names the holder."""
 
     def __init__(self, directory: Path | str, name: str = RUN_LOCK, what: str = "outdir",
-                 wait_s: float = 0.0):
+                 wait_s: float = 0.0, announce: bool = True):
         self.path = Path(directory) / name
         self.what, self.wait_s = what, wait_s
+        # announce=False: take the lock without writing this process into the file until
+        # :meth:`announce` (a command that then refuses the directory leaves it as it was)
+        self._announce = announce
         self._key: str | None = None
 
     def __enter__(self) -> "DirLock":
@@ -85,12 +88,23 @@ class DirLock:
                     log.warning(f"warning: {self.path.parent}: the file system does not lock "
                                 f"files; nothing stops two processes writing it at once")
                 break
+        _HELD[key] = [fd, 1, False]
+        self._key = key
+        if self._announce:
+            self.announce()
+        return self
+
+    def announce(self) -> None:
+        """Write this process (pid, host, start time) into the held lock file, for the
+        message another process gets; once per lock (a re-entrant hold's outer holder has)."""
+        held = _HELD.get(self._key) if self._key is not None else None
+        if held is None or held[2]:
+            return
+        fd = held[0]
         os.ftruncate(fd, 0)
         os.write(fd, f"process {os.getpid()} on {socket.gethostname()} since "
                      f"{time.strftime('%Y-%m-%d %H:%M:%S')}\n".encode())
-        _HELD[key] = [fd, 1]
-        self._key = key
-        return self
+        held[2] = True
 
     def __exit__(self, *exc) -> bool:
         self.release()
