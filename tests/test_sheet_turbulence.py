@@ -67,6 +67,26 @@ def test_the_stress_of_a_shearing_wave(t):
     assert a_2h == pytest.approx(mid * 2 * h / (4 * math.pi * g) / (1.5 * pe), rel=1e-12)
 
 
+@pytest.mark.parametrize("soft", ["none", "rational", "exponential"])
+def test_the_stress_is_the_shear_work_on_the_field_energy(soft):
+    """A shearing wave carried by the shear alone (K_x(t) = K_x0 + S t k_y) changes its field
+    energy at the rate the stress says: dW/dt = S T_grav Lx Ly. This holds for the razor-thin
+    field and, with the softened kernel's own stress (w = (F - u F') / F^2), for a softened
+    one too (the softened Phi's razor-thin formula misses 1 + 2u of it: 0.8 here, rational).
+    dW/dt by a centred difference of SheetGravity.energy over +-1e-4: tolerance 1e-6, its
+    error ~(K_x' dt)^2 and round-off."""
+    nx, ny, lx, ly, g, eps = 32, 48, 8.0, 12.0, 0.3, 0.6
+    f = SheetGravity(nx, ny, lx, ly, 1.5, g=g, softening=soft,
+                     eps=0.0 if soft == "none" else eps)
+    amp, ky, t, dt = 0.02, 2 * math.pi * 2 / ly, 1.37, 1e-4
+    sigma, kx = _wave(f, amp, 2 * math.pi * 1 / lx, ky, t)
+    thin = razor_thin_stress(f, f.potential(sigma, t), t)
+    w = [f.energy(_wave(f, amp, 2 * math.pi * 1 / lx, ky, t + s)[0], t + s) for s in (dt, -dt)]
+    rate = (w[0] - w[1]) / (2 * dt)
+    assert thin > 0
+    assert thin == pytest.approx(rate / (f.shear * lx * ly), rel=1e-6)
+
+
 def _solver(words):
     from gridisc.config.convert import parse_argv
     from gridisc.config.layers import resolve

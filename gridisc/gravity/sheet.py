@@ -307,12 +307,17 @@ class SheetGravity:
 
 
 @jit
-def razor_thin_sum(spec, dkx, dky, dx, strain, ny):
-    """sum over the modes of K_x k_y |spec|^2 / |K| (both signs of K: twice the half
-    spectrum's 0 < n < ny/2), spec[m, n] the x and y transform of Phi in the sheared frame,
-    K_x = 2 pi m_s / Lx + strain k_y wrapped into [-pi/dx, pi/dx) as in
+def razor_thin_sum(spec, dkx, dky, dx, strain, ny, soft=0, eps=0.0):
+    """sum over the modes of K_x k_y |spec|^2 w(|K| eps) / |K| (both signs of K: twice the
+    half spectrum's 0 < n < ny/2), spec[m, n] the x and y transform of Phi in the sheared
+    frame, K_x = 2 pi m_s / Lx + strain k_y wrapped into [-pi/dx, pi/dx) as in
     :func:`gridisc.gravity.sheet.apply_sheet_green`, k_y = n dky. The n = 0 column has k_y = 0
-    and the y-Nyquist column of an even ny is zero in Phi: both are skipped."""
+    and the y-Nyquist column of an even ny is zero in Phi: both are skipped.
+
+    w is 1 without a softening (``soft`` 0) and otherwise the factor that makes the sum the
+    stress of the softened kernel's own force (see ``gridisc.physics.sheet_gravity``):
+    w(u) = (F(u) - u F'(u)) / F(u)^2, so 1 + 2u for the rational F = 1/(1 + u) (``soft`` 1)
+    and (1 + u) e^u for the exponential F = e^-u (``soft`` 2)."""
     nx, nyh = spec.shape
     span = 2.0 * math.pi / dx
     half = 0.5 * span
@@ -327,5 +332,11 @@ def razor_thin_sum(spec, dkx, dky, dx, strain, ny):
             kx = kx0 + strain * ky
             kx -= span * math.floor((kx + half) / span)
             c = spec[m, n]
-            total += kx * ky * (c.real * c.real + c.imag * c.imag) / math.sqrt(kx * kx + ky * ky)
+            k = math.sqrt(kx * kx + ky * ky)
+            w = 1.0
+            if soft == 1:
+                w = 1.0 + 2.0 * k * eps
+            elif soft == 2:
+                w = (1.0 + k * eps) * math.exp(k * eps)
+            total += kx * ky * (c.real * c.real + c.imag * c.imag) * w / k
     return 2.0 * total

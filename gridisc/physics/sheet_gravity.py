@@ -21,8 +21,20 @@ History (before every row, of the state's own Sigma at the state's time, as a sn
 
       T_grav = sum_K K_x k_y |c_K|^2 / (4 pi G |K|)      (every mode, both signs of K)
 
-  (:func:`razor_thin_stress`; with a softening, of the softened Phi), over
-  q_shear <Sigma c_s^2> (:func:`sheet_alpha`).
+  (:func:`razor_thin_stress`), over q_shear <Sigma c_s^2> (:func:`sheet_alpha`). With a
+  softening, the stress of the softened kernel's own force instead: the field's vertical
+  integral does not exist for a softened sheet, and the stress whose divergence is the
+  force -Sigma grad Phi of the pair potential U_K = -2 pi G F(|K| eps) / |K| (its virial:
+  T_xy = sum_K |Sigma_K|^2 K_x k_y (-dU_K/d|K|) / (2 |K|)) is, with Phi_K = U_K Sigma_K,
+
+      T_grav = sum_K K_x k_y |c_K|^2 w(|K| eps) / (4 pi G |K|),   w = (F - u F') / F^2,
+
+  w = 1 + 2u (rational), (1 + u) e^u (exponential), u = |K| eps; w = 1 without softening.
+  It is the rate at which the shear does work on the field's energy: a pattern carried by
+  the shear alone changes its energy W by dW/dt = S T_grav Lx Ly (tested). The softened
+  Phi's razor-thin formula (w = 1, before 2026-12-24) counted a factor 1 / (1 + 2u) of the
+  rational kernel's stress: 0.65-0.68 of Gammie's alpha at beta = 4 while heating balanced
+  cooling within 5 %.
 - ``alpha_grav_2h``: the fragmentation scene's form (gridisc.analysis.disc_diagnostics) on
   the sheet, the midplane field taken constant over 2H: T = <g_x g_y> 2H / (4 pi G),
   H = c_s / Omega with c_s^2 = <Sigma c_s^2> / <Sigma>, with the field at the cell centres
@@ -234,7 +246,8 @@ def razor_thin_stress(field, pot, t: float) -> float:
     p.forward_y()
     apply_shear_phase(field.x_c, field.dky, e, -1.0, p.spec)
     p.forward_x()
-    total = razor_thin_sum(p.spec, field.dkx, field.dky, field.dx, e, field.ny)
+    total = razor_thin_sum(p.spec, field.dkx, field.dky, field.dx, e, field.ny,
+                           field._soft, field.eps)
     return total / (float(field.nx * field.ny) ** 2 * 4.0 * math.pi * field.g)
 
 
