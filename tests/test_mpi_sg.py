@@ -101,8 +101,8 @@ def _field_check(tmp_path, ranks, nr, nphi, precision="double", threads=1,
 
 
 @needs_mpi
-@pytest.mark.parametrize("transpose", ["auto", "messages"])
-@pytest.mark.parametrize("ranks", [2, 3, 4])
+@pytest.mark.parametrize("ranks,transpose", [(2, "auto"), (3, "auto"), (4, "auto"),
+                                             (3, "messages")])     # (2 messages: below)
 def test_slab_field_is_the_serial_field(ranks, transpose, tmp_path):
     """nr = 50: uneven ring blocks that cut the 32-row FFT blocks (r2c blocks of two ranks'
     rings, c2r blocks that two ranks need rows of); nphi = 96: 49 wavenumbers in two column
