@@ -254,7 +254,6 @@ class HaloBoundaries:
     """One boundary pass on a rank: the physical conditions of :class:`RadialBoundaries` on
     the sides the rank holds (inner on the first, outer on the last), then the ghost rings
     exchanged with the neighbours (module docstring)."""
-    time_dependent = False
 
     def __init__(self, bc, comm: MPIComm, lgrid):
         self.bc, self.comm, self.grid = bc, comm, lgrid
@@ -271,7 +270,7 @@ class HaloBoundaries:
                                   f"rank needs at least {ng} active rows")
             self.pair = comm.size - 1 if comm.first else (0 if comm.last else None)
             self.send_pair = slice(i0, i0 + ng) if comm.first else slice(i1 - ng, i1)
-            self._pair_bufs: dict[int, np.ndarray] = {}
+            self._pair_bufs: dict[int, np.ndarray] = {}    # received rows, by field count
         self.recv_lo = slice(0, i0 + 1)              # ghosts and the redundant ring
         self.recv_hi = slice(i1, n)
         self.send_up = slice(i1 - ng - 1, i1)         # the last ng + 1 owned rings
@@ -293,7 +292,8 @@ class HaloBoundaries:
         """The four messages of an exchange of ``arrays`` as MPI datatypes over their own
         memory (absolute addresses: one block of rows per array, sent from and received into
         the fields themselves, with ``MPI.BOTTOM``): send up, send down, receive below,
-        receive above. Made once per set of arrays (the run's fields are the same arrays for
+        receive above, and on the shearing sheet's edge ranks the rows sent to the other
+        edge rank. Made once per set of arrays (the run's fields are the same arrays for
         the whole run) and kept with references to them, so an address cannot be reused."""
         key = tuple(id(a) for a in arrays)
         got = self._types_cache.get(key)
@@ -304,7 +304,10 @@ class HaloBoundaries:
             if a.dtype != np.float64 or not a.flags.c_contiguous:
                 raise GridiscError("the ghost exchange needs C-contiguous float64 fields")
         types = []
-        for rows in (self.send_up, self.send_down, self.recv_lo, self.recv_hi):
+        layouts = [self.send_up, self.send_down, self.recv_lo, self.recv_hi]
+        if self.shearing and self.pair is not None:
+            layouts.append(self.send_pair)
+        for rows in layouts:
             lengths = [(rows.stop - rows.start) * a.shape[1] for a in arrays]
             where = [MPI.Get_address(a[rows.start:]) for a in arrays]
             t = MPI.DOUBLE.Create_hindexed(lengths, where)
@@ -343,7 +346,7 @@ class HaloBoundaries:
         comm = self.comm
         t = time.perf_counter()
         arrays = list(fields.values())
-        up, down, lo, hi = self._types(arrays)
+        up, down, lo, hi, *edge = self._types(arrays)
         c, bottom, reqs = comm.comm, comm.MPI.BOTTOM, []
         if self.below is not None:
             reqs.append(c.Irecv((bottom, 1, lo), source=self.below, tag=1))
@@ -354,17 +357,13 @@ class HaloBoundaries:
             reqs.append(c.Isend((bottom, 1, down), dest=self.below, tag=2))
         got = None
         if pair and self.pair is not None:
-            k, ng, nphi = len(arrays), self.grid.ng, self.grid.nphi
+            k = len(arrays)
             got = self._pair_bufs.get(k)
             if got is None:
-                got = self._pair_bufs[k] = np.empty((k, ng, nphi))
-                self._pair_bufs[-k] = np.empty((k, ng, nphi))
-            send = self._pair_bufs[-k]
-            for m, a in enumerate(arrays):
-                send[m] = a[self.send_pair]
+                got = self._pair_bufs[k] = np.empty((k, self.grid.ng, self.grid.nphi))
             tag = 3 if comm.first else 4           # first -> last: 4; last -> first: 3
             reqs.append(c.Irecv(got, source=self.pair, tag=tag))
-            reqs.append(c.Isend(send, dest=self.pair, tag=7 - tag))
+            reqs.append(c.Isend((bottom, 1, edge[0]), dest=self.pair, tag=7 - tag))
         comm.MPI.Request.Waitall(reqs)
         if got is not None:
             self._remap(arrays, got)

@@ -287,8 +287,9 @@ class PaddedConvolution:
         columns of all 2 rows, the forward c2c of the column plans along them, and the split
         of the block into the kernels (``gridisc.kernels.fft_blocks.split_table_block``, the
         operations of ``split_sum_spectrum``). The bits depend on the blocks only, so an MPI
-        rank running its own column blocks gets the serial kernels there; at 512 x 1024,
-        1 thread: 3.9 ms for the 2D transform and the split, against this. Needs
+        rank running its own column blocks gets the serial kernels there. At 512 x 1024, 1
+        thread: the row blocks 2.0 and the column blocks 2.6 ms, against 3.2 ms for a 2D
+        plan of the whole table and 1.6 ms for ``split_sum_spectrum``. Needs
         :attr:`table_transform`."""
         from gridisc.kernels.fft_blocks import gather_table_block, split_table_block
         if not self.table_transform:
