@@ -9,7 +9,8 @@
 - a noisy sheet restarted from a snapshot continues bit for bit (the ghosts depend on time);
 - a softening that follows H (sheet.follow_h): the length in use is eps H of the state each
   measured step starts from, a restart continues with it bit for bit, and a snapshot carries
-  it for the diagnostics' field.
+  it for the diagnostics' field;
+- a self-gravitating, cooled sheet gives the same bits on one and on two threads.
 """
 import json
 import math
@@ -222,3 +223,25 @@ def test_a_softening_that_follows_h_needs_one_to_follow(tmp_path, words, match):
     from gridisc.errors import ConfigError
     with pytest.raises(ConfigError, match=match):
         resolve(parse_argv(["problem=sheet", "n=8", "L=4", *words, f"outdir={tmp_path / 'x'}"]))
+
+
+def test_a_self_gravitating_sheet_has_the_same_bits_on_two_threads(tmp_path):
+    """run.threads changes how the step is computed, never its numbers: the sheet's transforms
+    run on one FFT thread (FFTW's threaded plans gave other bits, 1e-17 of the velocities, on
+    the code before 2026-12-24) and its kernels' threads split rows."""
+    words = ["problem=sheet", "sg=true", "cooling=true", "wave=none", "noise=0.01", "seed=3",
+             "n=32", "L=8", "orbits=0.3", "io.history_every=5", "io.dt_out=0.9"]
+    runs = []
+    for th in (1, 2):
+        out = tmp_path / f"t{th}"
+        assert main([*words, f"threads={th}", f"outdir={out}"]) == 0
+        runs.append(out)
+    h1, h2 = (gridisc.load_history(o, pandas=False) for o in runs)
+    assert len(h1["t"]) > 5
+    for k in h1:           # the history holds no wall-clock column
+        np.testing.assert_array_equal(np.asarray(h1[k]), np.asarray(h2[k]), err_msg=k)
+    s1, s2 = gridisc.load(runs[0]), gridisc.load(runs[1])
+    assert s1.step == s2.step and s1.time == s2.time and math.isfinite(s1.time)
+    assert {"sigma", "e", "vr", "vphi"} <= set(s1.fields)
+    for k in s1.fields:
+        np.testing.assert_array_equal(s1[k], s2[k], err_msg=k)

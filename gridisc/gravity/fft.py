@@ -61,7 +61,9 @@ def _import_pyfftw():
 class RealFFT:
     """A real <-> complex transform of one fixed shape over all axes (see the module docstring)."""
 
-    def __init__(self, provider: "FFTProvider", shape: tuple[int, ...], effort: str | None = None):
+    def __init__(self, provider: "FFTProvider", shape: tuple[int, ...], effort: str | None = None,
+                 threads: int | None = None):
+        th = provider.threads if threads is None else int(threads)
         self.shape = tuple(int(s) for s in shape)
         self.spec_shape = self.shape[:-1] + (self.shape[-1] // 2 + 1,)
         self.size = int(np.prod(self.shape))
@@ -69,15 +71,15 @@ class RealFFT:
         self.backend = provider.backend
         self.real = provider.zeros_aligned(self.shape, np.float64)
         self.spec = provider.zeros_aligned(self.spec_shape, np.complex128)
-        self._workers = provider.threads
+        self._workers = th
         t0 = time.perf_counter()
         if self.backend == "pyfftw":
             fftw = provider._pyfftw.FFTW
             flags = (effort or provider.effort,)
             self._fwd = fftw(self.real, self.spec, axes=self.axes, direction="FFTW_FORWARD",
-                             flags=flags, threads=provider.threads)
+                             flags=flags, threads=th)
             self._inv = fftw(self.spec, self.real, axes=self.axes, direction="FFTW_BACKWARD",
-                             flags=flags + ("FFTW_DESTROY_INPUT",), threads=provider.threads)
+                             flags=flags + ("FFTW_DESTROY_INPUT",), threads=th)
             # planning with MEASURE scribbles on the arrays: hand them back zeroed
             self.real[...] = 0.0
             self.spec[...] = 0.0
@@ -97,13 +99,16 @@ class RealFFT:
                                            norm="forward", workers=self._workers)
 
 
-def staged_plans(provider: "FFTProvider", real, rows_spec, spec, effort: str | None = None):
+def staged_plans(provider: "FFTProvider", real, rows_spec, spec, effort: str | None = None,
+                 threads: int | None = None):
     """The four FFTW stages of a 2D real transform done in two passes, as ``execute``
     callables, planned in this order: r2c of ``real`` along axis 1 into ``rows_spec`` (the
     first rows of ``spec``, or all of it), in-place c2c of ``spec`` along axis 0 forward and
     backward, and c2r of ``rows_spec`` along axis 1 into ``real`` (destroying its input).
-    The arrays are zeroed after planning (MEASURE scribbles on them)."""
-    fftw, th = provider._pyfftw.FFTW, provider.threads
+    The arrays are zeroed after planning (MEASURE scribbles on them). ``threads``: FFTW's
+    (default the provider's; FFTW's threaded plans give other bits than its serial ones)."""
+    fftw = provider._pyfftw.FFTW
+    th = provider.threads if threads is None else int(threads)
     flags = (effort or provider.effort,)
     plans = (fftw(real, rows_spec, axes=(1,), direction="FFTW_FORWARD", flags=flags,
                   threads=th).execute,
@@ -225,12 +230,13 @@ class FFTProvider:
         return a
 
     # -- plans --------------------------------------------------------------------------------
-    def real_fft(self, shape, effort: str | None = None) -> RealFFT:
+    def real_fft(self, shape, effort: str | None = None, threads: int | None = None) -> RealFFT:
         """A plan for real arrays of ``shape`` (1D or 2D), transformed over all axes.
-        ``effort``: this plan's FFTW planner flag (default: the provider's)."""
+        ``effort``: this plan's FFTW planner flag (default: the provider's); ``threads``: its
+        FFTW threads or scipy workers (default: the provider's)."""
         if isinstance(shape, int):
             shape = (shape,)
-        plan = RealFFT(self, shape, self._effort(effort))
+        plan = RealFFT(self, shape, self._effort(effort), threads)
         self._planned(plan)
         return plan
 

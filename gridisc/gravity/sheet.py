@@ -71,7 +71,9 @@ class SheetFFT:
     ``forward_x`` (in-place c2c along x), ``inverse_x`` and ``inverse_y`` (c2r into ``real``,
     may destroy ``spec``), all unnormalised like the provider's plans; ``row`` is a 1D plan of
     length ny (one row's r2c/c2r). The arrays are the plan's own (aligned), so a call
-    allocates nothing with pyfftw; scipy allocates one temporary per call. Built here from the
+    allocates nothing with pyfftw; scipy allocates one temporary per call. The plans are
+    serial (one FFTW thread, one scipy worker) at any ``run.threads``, so that the field has
+    the same bits on any number of threads. Built here from the
     provider's pyfftw module and planning bookkeeping (``_pyfftw``, ``_planned``), as its own
     PaddedRealFFT is; the pyfftw stages are :func:`gridisc.gravity.fft.staged_plans`, the
     padded transform's own."""
@@ -83,18 +85,21 @@ class SheetFFT:
         self.backend = provider.backend
         self.real = provider.zeros_aligned(self.shape, np.float64)
         self.spec = provider.zeros_aligned(self.spec_shape, np.complex128)
-        self._workers = provider.threads
+        # one thread whatever the run's: FFTW's threaded plans (and so a run with
+        # run.threads=2) gave other bits than its serial ones, 1e-17 of the kicks
+        self._workers = 1
         t0 = time.perf_counter()
         if self.backend == "pyfftw":
             from gridisc.gravity.fft import staged_plans
             (self.forward_y, self.forward_x, self.inverse_x,
-             self.inverse_y) = staged_plans(provider, self.real, self.spec, self.spec, effort)
+             self.inverse_y) = staged_plans(provider, self.real, self.spec, self.spec, effort,
+                                            threads=1)
         else:
             import scipy.fft
             self._sfft = scipy.fft
         self.planning_time = time.perf_counter() - t0
         provider._planned(self)          # the provider's planning total and FFTW wisdom
-        self.row = provider.real_fft((int(ny),), effort)
+        self.row = provider.real_fft((int(ny),), effort, threads=1)
 
     # scipy path (the pyfftw path binds the four stages to FFTW.execute in __init__)
     def forward_y(self) -> None:
