@@ -342,7 +342,9 @@ def guarded_run(words, tmp, seen: Seen, before_guard=None):
                                   f"class")
         if not on_outputs <= writes:
             raise UndeclaredField(f"operator {op.name}: writes_on_outputs not in writes")
-        if cls.gravity:       # static_gravity adds to the accumulators it is given
+        # static_gravity adds to the accumulators it is given (the sheet's gravity, a potential
+        # that forces differences, has none)
+        if cls.gravity and "gr" in st:
             acc = {k: np.zeros_like(st[k]) for k in ("gr", "gphi") if k in st}
             op.static_gravity(acc["gr"], acc.get("gphi"))
             wrote = {k for k, a in acc.items() if np.any(a != 0.0)}

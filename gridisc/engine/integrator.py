@@ -211,8 +211,9 @@ class Integrator:
         # (static_gravity, e.g. the point mass) is summed once; if any gravity operator works
         # every step, the accumulators are reset to that static part at the start of each step
         self.gravity_static: dict[str, np.ndarray] = {}
+        # (the sheet's gravity is a potential that forces differences, with no accumulators)
         gravity = [op for op in operators if type(op).gravity]     # the declaration
-        if gravity:
+        if gravity and "gr" in state:
             gr = state["gr"]
             gphi = state.get("gphi")
             gr[...] = 0.0

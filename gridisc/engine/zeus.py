@@ -75,6 +75,8 @@ class ZeusSolver:
         self.ctx = ctx
         self.operators = [cls(ctx.for_operator(cfg.get(cls.name) if cls.Params else None))
                           for cls in classes]
+        for op in self.operators:
+            op.link(self.operators)
         ev = state.evolved
         self.boundaries = self._exchange(RadialBoundaries(
             lgrid, cfg.boundary.inner, cfg.boundary.outer,

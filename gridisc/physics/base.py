@@ -161,6 +161,11 @@ class Operator:
         leaves the reset to the integrator. ``static`` stays owned by the integrator."""
         return ()
 
+    def link(self, operators) -> None:
+        """Called once every operator of the scene is built (``operators``, in step order):
+        an operator that works with another keeps what it needs of it here (the sheet's
+        forces take its self-gravity's potential). The default links nothing."""
+
     def apply(self, state, dt: float) -> None:  # pragma: no cover - interface
         raise NotImplementedError
 

@@ -13,6 +13,13 @@ and the gravity accumulated in ``gr`` by the potential operators. Azimuthal part
 face over r dphi, plus ``gphi``. In a frame rotating at ``grid.omega_frame`` the Coriolis
 force comes from transporting the inertial angular momentum (``transport_r``). In planar
 geometry there is no curvature term. Time-step limit: none of its own.
+
+On the shearing sheet the kicks are :func:`gridisc.kernels.sheet_forces.sheet_forces` (the
+same pressure terms with the unit metric, both directions in one pass over the rows), and the
+self-gravity comes as the potential of ``sheet_gravity`` (its :meth:`potential`, linked once
+the scene's operators are built, :meth:`Forces.link`): the face accelerations are its centred
+differences, formed in the kick instead of being written into ``gr``, ``gphi`` and read back
+(0.3-0.5 ms of a 512^2 step), the same numbers bit for bit.
 """
 from __future__ import annotations
 
@@ -68,6 +75,14 @@ class Forces(Operator):
         self.inv_dr_f = 1.0 / grid.dr_f
         self._dummy = np.zeros((1, 1))
         self.two_d = self.ctx.azimuthal
+        # the 2D sheet's own kernel (a sheet one cell wide, without an azimuthal transport,
+        # has no y kick and no self-gravity: the radial kernel below)
+        self.sheet = grid.geometry == "sheet" and self.two_d
+        self._potential = None          # the sheet's: its self-gravity's (link)
+        if self.sheet:
+            from gridisc.kernels.sheet_forces import sheet_forces, sheet_forces_p
+            self._sheet = sheet_forces_p if ctx.threads > 1 else sheet_forces
+            return
         # the kernels of this scene (imported here, or on the first step in 1D, where the
         # fast path usually replaces them)
         if self.two_d:
@@ -76,6 +91,22 @@ class Forces(Operator):
             self._radial, self._azimuthal = apply_forces_radial_p, apply_forces_azimuthal
         else:
             self._radial = LazyKernel("radial", "apply_forces_radial")
+
+    def link(self, operators):
+        """On the 2D sheet, its gravity's potential (:meth:`gridisc.physics.sheet_gravity.
+        SheetSelfGravity.potential`): the only gravity the sheet has."""
+        if not self.sheet:
+            return
+        gravity = [op for op in operators if type(op).gravity]
+        for op in gravity:
+            if getattr(op, "potential", None) is None:
+                raise ConfigError(f"forces on the sheet: the gravity of {op.name} is not a "
+                                  f"potential the sheet's kick can difference (only "
+                                  f"sheet_gravity is)")
+        if len(gravity) > 1:
+            raise ConfigError(f"forces on the sheet: one gravity at most (got "
+                              f"{', '.join(op.name for op in gravity)})")
+        self._potential = gravity[0].potential if gravity else None
 
     def line_args(self):
         """The forces stage of the 1D fast path (not in a 2D scene, nor on a grid whose face
@@ -87,6 +118,13 @@ class Forces(Operator):
 
     def apply(self, state, dt):
         g = self.grid
+        if self.sheet:
+            pot, ghost, inv_dx, inv_dy = (self._potential() if self._potential is not None
+                                          else (self._dummy, self._dummy[0], 0.0, 0.0))
+            self._sheet(state["sigma"], state["e"], pot, ghost, self._potential is not None,
+                        self.inv_dr_f, g.h_c, inv_dx, g.dphi, inv_dy, self.eos.gamma - 1.0, dt,
+                        g.i0, g.i1, state["vr"], state["vphi"])
+            return
         vphi = state["vphi"] if self.curvature else self._dummy
         gr = state["gr"] if self.use_gravity else self._dummy
         gm1 = self.eos.gamma - 1.0

@@ -1,13 +1,16 @@
-"""sheet_gravity: the shearing sheet's own razor-thin self-gravity, added to the face gravity
-accumulators every step.
+"""sheet_gravity: the shearing sheet's own razor-thin self-gravity, solved every step for the
+potential that the sheet's force kick differences.
 
 The field is :class:`gridisc.gravity.sheet.SheetGravity`: Phi_k = -2 pi G Sigma_k F(|k| eps)
 / |k| in shearing coordinates at the step's time (``ctx.clock``: the wave numbers k_x of the
 sheared frame), the k = 0 mode removed, F = 1, 1/(1 + |k| eps) or exp(-|k| eps)
 (``softening``; with ``follow_h`` the length eps follows the sheet's scale height, below),
-and the face accelerations g_x = -(Phi_i - Phi_{i-1})/dx on the x faces and g_y = -(Phi_j - Phi_{j-1})/dy on the y faces, written into ``gr`` and ``gphi`` (the sheet has
-no static gravity: the operator takes over the accumulators' reset,
-:meth:`SheetSelfGravity.take_gravity_reset`). The transforms go through the
+and the face accelerations g_x = -(Phi_i - Phi_{i-1})/dx on the x faces and g_y = -(Phi_j -
+Phi_{j-1})/dy on the y faces. The operator solves for Phi (at the cell centres, and its
+shearing image row below row 0) and hands it to ``forces`` (:meth:`SheetSelfGravity.potential`),
+whose kick forms the two differences itself: the accelerations are never stored, which saves
+writing two face fields and reading them back (until 2026-12-24 they went through the
+accumulators ``gr``, ``gphi``; the same numbers bit for bit). The transforms go through the
 run's FFT provider (pyfftw, or numpy/scipy). Sheet geometry only; no time-step term of its
 own (the sound and advection terms and a resolved Jeans length set it).
 
@@ -96,11 +99,11 @@ class SheetSelfGravity(Operator):
     slot = "self_gravity"
     Params = Params
     gravity = True
-    fields = ("sigma", "e", "gr", "gphi")
-    # gr, gphi: the accumulators it writes (take_gravity_reset); e: the history's
-    # <Sigma c_s^2> (before_history)
+    fields = ("sigma", "e")
+    # e: the history's <Sigma c_s^2> (before_history); the field goes to forces as a
+    # potential (potential), not through the accumulators gr, gphi
     reads = ("sigma", "e")
-    writes = ("gr", "gphi")
+    writes = ()
 
     def __init__(self, ctx):
         super().__init__(ctx)
@@ -128,28 +131,26 @@ class SheetSelfGravity(Operator):
                                      f"and Sigma = {s_sum} give no scale height")
         return math.sqrt(gam * (gam - 1.0) * e_sum / s_sum) / g.omega_sheet
 
-    def take_gravity_reset(self, static):
-        """The sheet has no static gravity: the field is written straight into the
-        accumulators, their ghost rows set to zero, which saves the integrator's reset and an
-        add pass (0.5 ms of a 512^2 step). (sheet_gravity is the sheet's only gravity and the
-        first gravity source of the step, so it is always offered the reset.)"""
-        if any(np.any(static[k]) for k in ("gr", "gphi")):
-            raise ConfigError("sheet_gravity: another gravity with a static field on the "
-                              "sheet is not supported")
-        return ("gr", "gphi")
-
     def apply(self, state, dt):
+        """Phi of this step's Sigma at the step's time, for the kick that follows
+        (:meth:`potential`)."""
         g, p = self.grid, self.params
-        a = g.active
         if p.follow_h:
             if self.steps % p.adapt_every == 0:
                 self.field.set_eps(p.eps * self.scale_height(state))
             self.steps += 1
-        gr, gphi = state["gr"], state["gphi"]
-        self.field.compute(state["sigma"][a], self.ctx.clock.t, gr[a], gphi[a])
-        for acc in (gr, gphi):
-            acc[:g.i0] = 0.0
-            acc[g.i1:] = 0.0
+        self.field.solve(state["sigma"][g.active], self.ctx.clock.t)
+
+    def potential(self):
+        """(Phi, its image row, 1/dx, 1/dy) for the sheet's kick
+        (:func:`gridisc.kernels.sheet_forces.sheet_forces`): Phi at the centres of the active
+        rows, (nx, ny), and the shearing image of its last row below row 0, as
+        :meth:`gridisc.gravity.sheet.SheetGravity.compute` differences them. The solver's
+        own arrays, valid from :meth:`apply` to the next solve (nothing runs a solve between
+        this operator and ``forces`` in the step; the history and the fragment detector solve
+        between steps)."""
+        f = self.field
+        return f.plan.real, f.ghost, 1.0 / f.dx, 1.0 / f.dy
 
     def _initial_eps(self, state) -> None:
         """Before any step (the outputs at t = 0): the length step 0 will measure."""
