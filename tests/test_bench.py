@@ -41,19 +41,29 @@ def test_bench_scenes_self_gravity(tmp_path, capsys):
     assert "self-gravity (disc-sg) adds" in out
 
 
-def test_bench_scenes_sheet(tmp_path):
+def test_bench_scenes_sheet(tmp_path, capsys):
     """The shearing sheet's step, with its self-gravity and the gravito-turbulent step: the
-    size is nx x ny; the sheet's gravity takes over the accumulators' reset (no
-    gravity_reset pass)."""
-    assert main(["bench", "scenes=sheet,sheet-sg,sheet-turb", "sizes=16x16", "threads=1",
-                 "steps=2", "warmup=1", f"outdir={tmp_path}"]) == 0
+    size is nx x ny; the sheet's gravity has no accumulators (no gravity_reset pass); with
+    the disc beside them, issue 25's mark: the step against the disc's plus the sheet's
+    transforms, timed inside its steps (not in the history rows)."""
+    assert main(["bench", "scenes=disc,sheet,sheet-sg,sheet-turb", "sizes=16x16",
+                 "threads=1", "steps=2", "warmup=1", f"outdir={tmp_path}"]) == 0
     data = json.loads((tmp_path / "bench.json").read_text())
-    plain, sg, turb = data["entries"]
-    assert [e["scene"] for e in data["entries"]] == ["sheet", "sheet-sg", "sheet-turb"]
+    disc, plain, sg, turb = data["entries"]
+    assert [e["scene"] for e in data["entries"]] == ["disc", "sheet", "sheet-sg", "sheet-turb"]
     assert all((e["nr"], e["nphi"]) == (16, 16) for e in data["entries"])
     assert "hill" in plain["physics"] and "sheet_gravity" not in plain["physics"]
     assert 0 < sg["shares"]["sheet_gravity"] < 1 and "gravity_reset" not in sg["shares"]
     assert {"sheet_gravity", "beta_cooling"} <= set(turb["physics"])
+    assert plain["sheet_transform_seconds"] is None and "sheet_mark_ratio" not in plain
+    for e in (sg, turb):
+        # the transforms are part of the sheet_gravity operator's time in the steps
+        tr = e["sheet_transform_seconds"]
+        assert 0 < tr < e["shares"]["sheet_gravity"] * e["seconds_per_step"]
+        assert e["sheet_mark_ratio"] == pytest.approx(
+            e["seconds_per_step"] / (disc["seconds_per_step"] + tr))
+    out = capsys.readouterr().out
+    assert "sheet-sg at 16x16, 1 thread(s):" in out and "(the target is at most 1)" in out
 
 
 def test_bench_unknown_scene(capsys):

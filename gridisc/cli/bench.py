@@ -36,7 +36,12 @@ viscosity with its energy budget, compression work, orbital advection), and
 ``fragmentation-single`` the same with ``self_gravity.precision=single``. ``sheet`` is the
 shearing sheet's step (``problem=sheet noise=0.01``; the size's NRxNPHI is nx x ny),
 ``sheet-sg`` with its self-gravity and ``sheet-turb`` the gravito-turbulent step (``sg=true
-cooling=true``: beta cooling and the heating budget too).
+cooling=true``: beta cooling and the heating budget too). With ``disc`` in the same run, a
+self-gravitating sheet's line compares its step with issue 25's mark, the disc's step plus
+the sheet's five transform stages as they took inside its steps (bench.json
+``sheet_transform_seconds``, ``sheet_mark_ratio``; the target is a ratio of at most 1):
+
+    python -m gridisc bench scenes=disc,sheet,sheet-sg,sheet-turb sizes=512x512 threads=1
 """
 from __future__ import annotations
 
@@ -167,6 +172,12 @@ class _SceneTimer:
         self.history_comm_seconds: dict[str, float] = {}
         self.calls: list = []
         self._recording = False
+        # the shearing sheet's self-gravity: the time its transforms take inside the steps
+        # (issue 25's mark is the disc's step plus these; the history rows' solves are not
+        # counted)
+        self.transform_seconds = 0.0
+        self._in_step = False
+        self.transforms_timed = self._time_sheet_transforms()
 
     def _comm_mark(self):
         seconds = getattr(self.comm, "seconds", None)
@@ -193,6 +204,31 @@ class _SceneTimer:
             self.calls.extend(calls[n:])
         calls.clear()           # nothing else reads them: none left over between steps
 
+    def _time_sheet_transforms(self) -> bool:
+        """Wrap the sheet's five transform stages (r2c along y, c2c along x both ways, c2r
+        along y, and the image row's c2r) so that their time inside the steps adds up in
+        ``transform_seconds``; False without a sheet_gravity."""
+        op = next((o for o in self.solver.operators if o.name == "sheet_gravity"), None)
+        if op is None:
+            return False
+        plan = op.field.plan
+
+        def wrap(obj, name):
+            fn = getattr(obj, name)
+
+            def timed():
+                if not self._in_step:
+                    fn()
+                    return
+                t = time.perf_counter()
+                fn()
+                self.transform_seconds += time.perf_counter() - t
+            setattr(obj, name, timed)
+        for name in ("forward_y", "forward_x", "inverse_x", "inverse_y"):
+            wrap(plan, name)
+        wrap(plan.row, "inverse")
+        return True
+
     def _timed(self, name, fn):
         t = time.perf_counter()
         fn()
@@ -210,7 +246,11 @@ class _SceneTimer:
         mark = self._comm_mark()
         t = time.perf_counter()
         self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
-        self.solver.integrator.advance(box[0], self.k, timed=self._timed)
+        self._in_step = True
+        try:
+            self.solver.integrator.advance(box[0], self.k, timed=self._timed)
+        finally:
+            self._in_step = False
         self.step_times.append(time.perf_counter() - t)
         self._comm_since(mark, self.comm_seconds, keep_calls=True)
         if self._due:          # the history row a run records after this step, timed apart
@@ -243,6 +283,7 @@ class _SceneTimer:
         self.byte_count.clear()
         self.step_times.clear()
         self.history_times.clear()
+        self.transform_seconds = 0.0
 
     def _messages(self) -> dict[str, float] | None:
         """Per kind, the sum over this scene's timed calls of the least time a rank spent in
@@ -291,7 +332,11 @@ class _SceneTimer:
                 "comm_message_shares": None if messages is None else
                 {k: v / total for k, v in messages.items()},
                 "history_comm_seconds": {k: v / max(len(self.history_times), 1) for k, v in
-                                         self.history_comm_seconds.items()}}
+                                         self.history_comm_seconds.items()},
+                # the sheet's self-gravity transforms inside the steps, per step (None
+                # without a sheet_gravity)
+                "sheet_transform_seconds": self.transform_seconds / steps
+                if self.transforms_timed else None}
 
 
 CHUNK = 5      # steps of one scene in a row, before the next scene's turn
@@ -405,6 +450,18 @@ def main(argv: list[str]) -> int:
                 print(f"self-gravity ({e['scene']}) adds {e['sg_added_fraction']:.0%} to the "
                       f"disc step at "
                       f"{e['nr']}x{e['nphi']}, {e['threads']} thread(s)")
+    for e in entries:          # issue 25's mark: the disc's step plus the sheet's transforms
+        if e.get("sheet_transform_seconds") is not None:
+            base = [b for b in entries if b["scene"] == "disc" and
+                    (b["nr"], b["nphi"], b["threads"]) == (e["nr"], e["nphi"], e["threads"])]
+            if base:
+                d, tr = base[0]["seconds_per_step"], e["sheet_transform_seconds"]
+                e["sheet_mark_ratio"] = e["seconds_per_step"] / (d + tr)
+                print(f"{e['scene']} at {e['nr']}x{e['nphi']}, {e['threads']} thread(s): "
+                      f"{e['seconds_per_step'] * 1e3:.2f} ms a step against the disc's "
+                      f"{d * 1e3:.2f} + its transforms {tr * 1e3:.2f} (in its steps) = "
+                      f"{(d + tr) * 1e3:.2f} ms: {e['sheet_mark_ratio']:.2f} x (the target "
+                      f"is at most 1)")
     for t, bw in stream.items():
         print(f"STREAM-like triad, {t} thread(s): {bw / 1e9:.1f} GB/s")
         # the step's cost in triad elements (24 bytes each) per cell update: a rate that
