@@ -62,23 +62,30 @@ def apply_forces_azimuthal(sigma, e, gphi, r_c, dphi, gm1, gravity, dt, i0, i1, 
 
 
 @jit
+def _vnr_cell(q2, dt, ip, sg, dw, j, i, ei, qv, budget, acc):
+    """Cell j of ring i in :func:`_vnr_ring`'s first loop (dw = vphi_j+1 - vphi_j)."""
+    q = q2 * sg * dw * dw
+    q = q if dw < 0.0 else 0.0
+    qv[j] = q
+    old = ei[j]
+    ei[j] = old - dt * q * dw * ip
+    if budget:
+        acc[i, j] += ei[j] - old
+
+
+@jit
 def _vnr_ring(sigma, q2, r_c, dphi, dt, i, vphi, e, qv, budget, acc):
-    """Ring i of :func:`apply_vnr_azimuthal`, with Q in the row qv."""
+    """Ring i of :func:`apply_vnr_azimuthal`, with Q in the row qv. Without a branch, as
+    :func:`gridisc.kernels.radial._vnr_row`: Q formed in every cell and selected, every cell
+    heated by dt Q dw ip (+-0 where Q = 0: the same bits as the branch, which a noisy ring
+    mispredicted; 295 -> 214 us for 512 rings of 512 with the budget), the periodic seam's
+    cell apart so that the loop vectorises."""
     nphi = sigma.shape[1]
     ip = 1.0 / (r_c[i] * dphi)
     sg, vp, ei = sigma[i], vphi[i], e[i]
-    for j in range(nphi):
-        jp = j + 1 if j + 1 < nphi else 0
-        dw = vp[jp] - vp[j]
-        if dw < 0.0:
-            q = q2 * sg[j] * dw * dw
-            qv[j] = q
-            old = ei[j]
-            ei[j] = old - dt * q * dw * ip
-            if budget:
-                acc[i, j] += ei[j] - old
-        else:
-            qv[j] = 0.0
+    for j in range(nphi - 1):
+        _vnr_cell(q2, dt, ip, sg[j], vp[j + 1] - vp[j], j, i, ei, qv, budget, acc)
+    _vnr_cell(q2, dt, ip, sg[nphi - 1], vp[0] - vp[nphi - 1], nphi - 1, i, ei, qv, budget, acc)
     for j in range(nphi):
         jm = j - 1 if j > 0 else nphi - 1
         vp[j] -= dt * (qv[j] - qv[jm]) * ip / (0.5 * (sg[jm] + sg[j]))
