@@ -187,6 +187,11 @@ SCENES = {
     # -Lx/2, Hill's terms, orbital advection in y, beta cooling and the scene's verdict
     "sheet": ["problem=sheet", "n=24", "L=4", "orbits=0.2", "noise=0.05", "cooling=true",
               "beta=5", "dt_out=0.4"],
+    # its self-gravity: the box's Sigma gathered and the whole field solved on every rank,
+    # with a softening that follows H (the box's sums, gathered) and the bound-clump detector
+    "sheet_sg": ["problem=sheet", "n=24", "L=4", "orbits=0.3", "noise=0.05", "cooling=true",
+                 "beta=5", "dt_out=0.4", "sg=true", "sheet.softening=rational",
+                 "sheet.eps=0.5", "sheet.follow_h=true", "seed=2"],
 }
 
 
@@ -253,13 +258,15 @@ def test_restart_crosses_rank_counts(serial_runs, tmp_path):
 
 
 @needs_mpi
-def test_sheet_restart_crosses_rank_counts(serial_runs, tmp_path):
+@pytest.mark.parametrize("scene", ["sheet", "sheet_sg"])
+def test_sheet_restart_crosses_rank_counts(scene, serial_runs, tmp_path):
     """A serial sheet snapshot taken mid-run continued on 2 ranks gives the serial run's
     later snapshots and history (its shearing ghosts rebuilt on the ranks at the snapshot's
-    time)."""
-    serial = serial_runs["sheet"]
+    time; with self-gravity, the softening length in use and its step count from the
+    snapshot's run state)."""
+    serial = serial_runs[scene]
     out = tmp_path / "on2"
-    _run([*SCENES["sheet"], f"restart={serial / 'snapshots' / 'snap_00001.h5'}",
+    _run([*SCENES[scene], f"restart={serial / 'snapshots' / 'snap_00001.h5'}",
           f"outdir={out}"], 2, tmp_path)
     assert len(_continues_as_serial(out, serial, 2)) >= 2
 

@@ -192,15 +192,6 @@ def test_a_bad_transpose_word_is_refused_in_one_line(tmp_path, monkeypatch):
     assert len(lines) == 1 and "GRIDISC_TRANSPOSE='bogus'" in lines[0], p.stderr
 
 
-@needs_mpi
-def test_sheet_gravity_on_ranks_is_refused_in_one_line(tmp_path):
-    p = _run(["problem=sheet", "sg=true", f"outdir={tmp_path / 'sheet'}"], 2, tmp_path,
-             check=False)
-    assert p.returncode == 2, p.stderr
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "shearing sheet" in lines[0], p.stderr
-
-
 # -- serial: the layouts ---------------------------------------------------------------------
 
 def test_column_split_is_contiguous_and_balanced():

@@ -197,8 +197,9 @@ def test_a_failed_mpi_run_is_one_row_with_its_error(tmp_path):
     (["launcher=nice -n {ranks}"], "started 1 MPI job.s. of 1 rank.s., not one job of 2"),
     (["workers=2", "ranks=2", "nr=32,40"], "needs 4 cores at once"),
     (["ranks=9"], "fewer than 4 rings per rank"),
-    # (self-gravity runs on ranks since the slab transpose: a still refused switch instead)
-    (["problem=sheet", "sg=true"], "shearing sheet's self-gravity on 2 MPI ranks"),
+    # (self-gravity runs on ranks since the slab transpose, and the sheet's since 2026-12-24:
+    # a still refused switch instead)
+    (["run.solver=hllc"], "run.solver=hllc runs on one process only, not on 2 MPI ranks"),
 ])
 def test_a_bad_launch_is_one_line_before_any_run(tmp_path, words, says):
     import re

@@ -22,10 +22,12 @@ What differs from :class:`~gridisc.engine.zeus.ZeusSolver`:
 
 The shearing sheet runs decomposed in x: its shearing-periodic ghosts pair the first rank
 with the last (:class:`~gridisc.engine.mpi.HaloBoundaries`), and so does the flux through
-its x faces (``transport_r``, :meth:`~gridisc.engine.mpi.MPIComm.from_first`).
+its x faces (``transport_r``, :meth:`~gridisc.engine.mpi.MPIComm.from_first`). Its
+self-gravity gathers the box's Sigma and solves the whole field on every rank
+(:mod:`gridisc.physics.sheet_gravity`, "On MPI ranks"): the serial bits, not divided.
 
 Not decomposed yet (refused on more than one rank with a ConfigError naming the piece): the
-sheet's self-gravity, the reference solvers and ``run.regrid``.
+reference solvers and ``run.regrid``.
 """
 from __future__ import annotations
 
@@ -49,9 +51,6 @@ def check_decomposable(cfg, problem, size: int) -> None:
     if cfg.run.solver != "zeus":
         raise ConfigError(f"run.solver={cfg.run.solver} runs on one process only, not {where}: "
                           f"launch it without mpiexec")
-    if "sheet_gravity" in cfg.physics:
-        raise ConfigError(f"the shearing sheet's self-gravity {where}: its periodic radial "
-                          f"transform is not decomposed yet: run it on one process")
     if cfg.run.regrid > 1:
         raise ConfigError(f"run.regrid={cfg.run.regrid} {where}: the prolongation is not "
                           f"decomposed yet: regrid on one process, then continue on many")

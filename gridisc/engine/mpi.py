@@ -167,6 +167,22 @@ class MPIComm:
         self.comm.Gatherv(y, recv, root=0)
         return out
 
+    def gather_rows_root_into(self, x, out) -> None:
+        """:meth:`gather_rows_root` into ``out`` (C-contiguous, the whole grid's rings) on the
+        root; ``out`` is not used elsewhere (None is fine). No allocation."""
+        t = time.perf_counter()
+        y = self._own(x, 0)
+        counts, displs, mtype = self._rows_layout(y)
+        self.comm.Gatherv(y, (out, (counts, displs), mtype) if self.root else None, root=0)
+        self.spent("reduce", t)
+
+    def bcast_array(self, a, root: int = 0) -> None:
+        """The root's ``a`` (a C-contiguous array of one shape and dtype on every rank) into
+        ``a`` on every rank."""
+        t = time.perf_counter()
+        self.comm.Bcast(a, root=root)
+        self.spent("reduce", t)
+
     def edge_values(self, inner, outer):
         """``inner`` as the first rank holds it and ``outer`` as the last one does, on every
         rank."""

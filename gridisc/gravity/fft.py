@@ -253,6 +253,13 @@ class FFTProvider:
         if self.backend == "pyfftw" and self.wisdom_path is not None:
             self._save_wisdom()
 
+    def plan_alike(self, make, *args, **kw):
+        """``make(*args, **kw)``, a plan object built from this provider's plans (the shearing
+        sheet's :class:`gridisc.gravity.sheet.SheetFFT`): here just that; on MPI ranks
+        (:class:`gridisc.gravity.slab.RankFFTProvider`) planned on the root first, so that
+        every rank runs the root's algorithms."""
+        return make(*args, **kw)
+
     def padded_real_fft(self, rows: int, ncols: int, effort: str | None = None) -> PaddedRealFFT:
         """A plan for (rows, ncols) real data zero-padded to (2 rows, ncols) (see the class).
         ``effort``: this plan's FFTW planner flag (default: the provider's)."""

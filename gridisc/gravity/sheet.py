@@ -99,7 +99,10 @@ class SheetFFT:
             self._sfft = scipy.fft
         self.planning_time = time.perf_counter() - t0
         provider._planned(self)          # the provider's planning total and FFTW wisdom
-        self.row = provider.real_fft((int(ny),), effort, threads=1)
+        # the base class's method: on MPI ranks the whole SheetFFT is planned on the root
+        # first (FFTProvider.plan_alike), its row plan with it
+        from gridisc.gravity.fft import FFTProvider
+        self.row = FFTProvider.real_fft(provider, (int(ny),), effort, threads=1)
 
     # scipy path (the pyfftw path binds the four stages to FFTW.execute in __init__)
     def forward_y(self) -> None:
@@ -251,7 +254,7 @@ class SheetGravity:
         self.dkx, self.dky = 2 * math.pi / self.lx, 2 * math.pi / self.ly
         self._soft = SOFTENINGS.index(softening)
         self._coef = -2.0 * math.pi * self.g / (nx * ny)
-        self.plan = SheetFFT(fft, nx, ny, effort)
+        self.plan = fft.plan_alike(SheetFFT, fft, nx, ny, effort)
         self.ghost = np.zeros(ny)          # Phi's image row at x_c[0] - dx
         self._ghost_spec = self.plan.row.spec.reshape(1, -1)
 

@@ -553,6 +553,9 @@ class RankFFTProvider(FFTProvider):
     def padded_real_fft(self, *args, **kw):
         return self._same(super().padded_real_fft, *args, **kw)
 
+    def plan_alike(self, make, *args, **kw):
+        return self._same(make, *args, **kw)
+
     def padded_convolution(self, rows, ncols, effort=None, block=32, out_rows=None,
                            row_block=32, dtype=np.float64, shared=None):
         """The serial convolution (plans made on the root first); with ``shared`` (the

@@ -50,6 +50,16 @@ History (before every row, of the state's own Sigma at the state's time, as a sn
 
 <Sigma c_s^2> = gamma (gamma - 1) <e>, <.> the mean over the box's cells (uniform grid).
 
+**On MPI ranks** (``mpiexec``: each rank a block of x rows, gridisc.engine.decomposed): the
+box's Sigma is gathered onto the root, which solves the whole box's field with the serial
+transforms, and Phi and its image row are broadcast; each rank's kick then reads its own
+rows of Phi (and the row below them: the neighbour's last, or on the first rank the image
+row). H (``follow_h``) and the history's alphas are the root's, of the gathered box (Sigma
+and e), sent to every rank. The numbers are the serial run's bit for bit; the field is not
+divided among the ranks, so its solve bounds what more ranks gain (docs/parallel.md). (Every
+rank solving the gathered box itself was slower on 2 ranks: the two solves shared the
+memory bandwidth.)
+
 **A softening that follows H** (``follow_h``): the kernel's thickness correction stands for
 the vertical extent of a disc of scale height H = c_s / Omega, and H shrinks as the sheet
 cools; a length fixed in H0 then over-softens a cooled sheet (at eps = H0 a beta = 8 sheet
@@ -111,8 +121,20 @@ class SheetSelfGravity(Operator):
         if g.geometry != "sheet":
             raise ConfigError("sheet_gravity needs grid.geometry=sheet")
         from gridisc.gravity.sheet import SheetGravity
-        self.field = SheetGravity(g.nr, g.nphi, g.lx, g.ly, g.shear, g=p.g,
+        whole = getattr(g, "global_grid", g)       # on MPI ranks: the whole box's grid
+        self.field = SheetGravity(whole.nr, whole.nphi, g.lx, g.ly, g.shear, g=p.g,
                                   softening=p.softening, eps=p.eps, fft=ctx.fft)
+        # on MPI ranks (a block of x rows each): the box's Sigma (and e, for H and the
+        # history) gathered onto every rank, and the serial field solved on each (module
+        # docstring, "On MPI ranks")
+        self._ranks = getattr(ctx.comm, "size", 1) > 1
+        if self._ranks:
+            root, shape = ctx.comm.root, (whole.nr, whole.nphi)
+            self._row0 = g.offset + g.i0 - whole.i0     # the box row of local active row 0
+            self._box_fields = {k: np.empty(shape) if root else None for k in ("sigma", "e")}
+            # Phi and its image row: the root's solver arrays, sent to the others' copies
+            self._pot = self.field.plan.real if root else np.empty(shape)
+            self._ghost = self.field.ghost if root else np.empty(whole.nphi)
         self._row = {"alpha_grav": 0.0, "alpha_grav_2h": 0.0}     # before_history's values
         if p.follow_h and p.softening == "none":
             raise ConfigError("sheet_gravity.follow_h needs a softening (rational or "
@@ -120,16 +142,39 @@ class SheetSelfGravity(Operator):
                               "follow H")
         self.steps = 0          # run state with follow_h: steps since t = 0, the length in use
 
+    def _box(self, state, k: str) -> np.ndarray | None:
+        """Field ``k`` on the box's active cells: the state's own, or on MPI ranks the whole
+        box's, gathered onto the root (None on the other ranks; collective: every rank calls
+        it alike)."""
+        a = state[k][self.grid.active]
+        if not self._ranks:
+            return a
+        out = self._box_fields[k]
+        self.ctx.comm.gather_rows_root_into(a, out)
+        return out
+
+    def _from_root(self, fn):
+        """fn() (of the gathered box) on the root, its value on every rank; an error there is
+        raised on every rank. On one process, fn()."""
+        if not self._ranks:
+            return fn()
+        from gridisc.engine.ranks import on_root
+        comm = self.ctx.comm
+        return comm.bcast(on_root(comm, fn))
+
     def scale_height(self, state) -> float:
         """H = sqrt(gamma (gamma - 1) <e> / <Sigma>) / Omega over the box's active cells."""
         g = self.grid
-        a = g.active
         gam = self.ctx.eos.gamma
-        e_sum, s_sum = float(np.sum(state["e"][a])), float(np.sum(state["sigma"][a]))
-        if not (e_sum > 0.0 and s_sum > 0.0):
-            raise PhysicalStateError(f"sheet_gravity.follow_h: the box's sums of e = {e_sum} "
-                                     f"and Sigma = {s_sum} give no scale height")
-        return math.sqrt(gam * (gam - 1.0) * e_sum / s_sum) / g.omega_sheet
+        e, sigma = self._box(state, "e"), self._box(state, "sigma")
+
+        def height():
+            e_sum, s_sum = float(np.sum(e)), float(np.sum(sigma))
+            if not (e_sum > 0.0 and s_sum > 0.0):
+                raise PhysicalStateError(f"sheet_gravity.follow_h: the box's sums of e = "
+                                         f"{e_sum} and Sigma = {s_sum} give no scale height")
+            return math.sqrt(gam * (gam - 1.0) * e_sum / s_sum) / g.omega_sheet
+        return self._from_root(height)
 
     def apply(self, state, dt):
         """Phi of this step's Sigma at the step's time, for the kick that follows
@@ -139,7 +184,14 @@ class SheetSelfGravity(Operator):
             if self.steps % p.adapt_every == 0:
                 self.field.set_eps(p.eps * self.scale_height(state))
             self.steps += 1
-        self.field.solve(state["sigma"][g.active], self.ctx.clock.t)
+        sigma, t = self._box(state, "sigma"), self.ctx.clock.t
+        if not self._ranks:
+            self.field.solve(sigma, t)
+            return
+        comm = self.ctx.comm
+        comm.agree(lambda: self.field.solve(sigma, t) if comm.root else None)
+        comm.bcast_array(self._pot)
+        comm.bcast_array(self._ghost)
 
     def potential(self):
         """(Phi, its image row, 1/dx, 1/dy) for the sheet's kick
@@ -150,7 +202,11 @@ class SheetSelfGravity(Operator):
         this operator and ``forces`` in the step; the history and the fragment detector solve
         between steps)."""
         f = self.field
-        return f.plan.real, f.ghost, 1.0 / f.dx, 1.0 / f.dy
+        if not self._ranks:
+            return f.plan.real, f.ghost, 1.0 / f.dx, 1.0 / f.dy
+        r0, pot = self._row0, self._pot         # this rank's rows of the box's Phi
+        below = self._ghost if r0 == 0 else pot[r0 - 1]
+        return pot[r0:r0 + self.grid.nr], below, 1.0 / f.dx, 1.0 / f.dy
 
     def _initial_eps(self, state) -> None:
         """Before any step (the outputs at t = 0): the length step 0 will measure."""
@@ -165,10 +221,10 @@ class SheetSelfGravity(Operator):
         clock after a step is its end), for the history row that follows."""
         self._initial_eps(state)
         g = self.grid
-        a = g.active
-        self._row.update(zip(("alpha_grav", "alpha_grav_2h"), alpha_grav(
-            self.field, state["sigma"][a], state["e"][a], self.ctx.clock.t, self.ctx.eos.gamma,
-            g.q_shear, g.omega_sheet)))
+        sigma, e, t = self._box(state, "sigma"), self._box(state, "e"), self.ctx.clock.t
+        self._row.update(zip(("alpha_grav", "alpha_grav_2h"), self._from_root(
+            lambda: alpha_grav(self.field, sigma, e, t, self.ctx.eos.gamma, g.q_shear,
+                               g.omega_sheet))))
 
     history_units = {"alpha_grav": ("1", ("gravitational alpha of the razor-thin sheet: "
                                           "<int g_x g_y dz> / (4 pi G) / (q_shear <Sigma "
