@@ -179,7 +179,7 @@ class SheetSelfGravity(Operator):
     def apply(self, state, dt):
         """Phi of this step's Sigma at the step's time, for the kick that follows
         (:meth:`potential`)."""
-        g, p = self.grid, self.params
+        p = self.params
         if p.follow_h:
             if self.steps % p.adapt_every == 0:
                 self.field.set_eps(p.eps * self.scale_height(state))
