@@ -287,7 +287,9 @@ class SelfGravityField:
             for which, mp in enumerate(self._face_maps):
                 self._pr.set_output_map(which, *mp)
         else:
-            self._pr = self.fft.real_fft((2 * nr,))
+            # one FFTW thread at any run.threads: a threaded plan may take other algorithms,
+            # and so other bits (as the sheet's did)
+            self._pr = self.fft.real_fft((2 * nr,), threads=1)
         self._khat_r = None
         self._kplan = None          # the kernel tables' transform (full mode)
         self._tables = None         # K_phi and K_pot tables (reused by set_h)
@@ -324,8 +326,9 @@ class SelfGravityField:
         if self.full and self._kplan is None:
             # the kernel tables' transform: one plan of the (2 nr, nphi) table, made at the
             # first build (planned like the step's, so free from the wisdom after the first
-            # run); the kernel sum is filled straight into its input array
-            self._kplan = self.fft.real_fft(shape, "FFTW_" + p.planning.upper())
+            # run); the kernel sum is filled straight into its input array. One FFTW thread
+            # at any run.threads (a threaded 2D r2c gave other bits: 1.6e-13 at 256 x 128)
+            self._kplan = self.fft.real_fft(shape, "FFTW_" + p.planning.upper(), threads=1)
         cell = [np.empty((1, 1)) for _ in range(3)]          # the kernels at (0, 0)
         K.fill_kernel_tables(u[:1], phi[:1], eps2, lam2, chi2, *cell)
         self.self_cell = (float(cell[0][0, 0]), float(cell[2][0, 0]))  # what is compensated
