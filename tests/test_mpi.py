@@ -187,8 +187,9 @@ SCENES = {
     # -Lx/2, Hill's terms, orbital advection in y, beta cooling and the scene's verdict
     "sheet": ["problem=sheet", "n=24", "L=4", "orbits=0.2", "noise=0.05", "cooling=true",
               "beta=5", "dt_out=0.4"],
-    # its self-gravity: the box's Sigma gathered and the whole field solved on every rank,
-    # with a softening that follows H (the box's sums, gathered) and the bound-clump detector
+    # its self-gravity: the box's Sigma gathered onto the root, which solves the whole field
+    # and broadcasts Phi, with a softening that follows H (the root's, of the gathered box)
+    # and the bound-clump detector
     "sheet_sg": ["problem=sheet", "n=24", "L=4", "orbits=0.3", "noise=0.05", "cooling=true",
                  "beta=5", "dt_out=0.4", "sg=true", "sheet.softening=rational",
                  "sheet.eps=0.5", "sheet.follow_h=true", "seed=2"],

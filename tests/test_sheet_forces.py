@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from gridisc.errors import ConfigError
-from gridisc.gravity.fft import FFTProvider
 from gridisc.gravity.sheet import SheetGravity
 from gridisc.kernels.sheet_forces import sheet_forces, sheet_forces_p
 from gridisc.mesh.eos import IdealGas
@@ -84,12 +83,12 @@ def test_the_kick_of_a_run_is_the_solvers_face_accelerations():
     forces.apply(state, dt)
     gx = np.empty((g.nr, g.nphi))
     gy = np.empty((g.nr, g.nphi))
-    SheetGravity(g.nr, g.nphi, g.lx, g.ly, g.shear, fft=FFTProvider(backend="scipy")).compute(
+    # the run's own FFT provider: the same plans (from its wisdom), so the same field
+    SheetGravity(g.nr, g.nphi, g.lx, g.ly, g.shear, fft=ctx.fft).compute(
         sigma[g.active], 0.7, gx, gy)
-    # uniform e: the pressure term is -0.0, so v = 0 + dt (-0.0 + g) = dt g exactly; the
-    # provider's backend may differ from the test's (pyfftw or scipy): round-off of the field
-    np.testing.assert_allclose(state["vr"][g.active], dt * gx, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(state["vphi"][g.active], dt * gy, rtol=0, atol=1e-15)
+    # uniform e: the pressure term is -0.0, so v = 0 + dt (-0.0 + g) = dt g exactly
+    np.testing.assert_array_equal(state["vr"][g.active], dt * gx)
+    np.testing.assert_array_equal(state["vphi"][g.active], dt * gy)
     assert np.abs(gx).max() > 1e-3 and np.abs(gy).max() > 1e-3     # a real field
 
 
@@ -102,3 +101,15 @@ def test_forces_on_the_sheet_take_only_a_potential():
         name, gravity = "point_mass", True
     with pytest.raises(ConfigError, match="not a potential"):
         forces.link([_Static(), forces])
+
+
+@pytest.mark.parametrize("physics, says", [
+    (("forces", "point_mass", "orbital_advection"), "only gravity forces takes is sheet_gravity"),
+    (("forces", "sheet_gravity"), "needs an azimuthal transport")])
+def test_what_the_sheets_kick_cannot_take_is_refused_before_the_build(physics, says):
+    """Checked when the config is resolved (one line, before any rank builds anything)."""
+    import types
+    sections = {"grid": types.SimpleNamespace(geometry="sheet")}
+    with pytest.raises(ConfigError, match=says):
+        Forces.check_physics(physics, sections, "sheet")
+    Forces.check_physics(("forces", "sheet_gravity", "orbital_advection"), sections, "sheet")

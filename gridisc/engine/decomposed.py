@@ -23,8 +23,9 @@ What differs from :class:`~gridisc.engine.zeus.ZeusSolver`:
 The shearing sheet runs decomposed in x: its shearing-periodic ghosts pair the first rank
 with the last (:class:`~gridisc.engine.mpi.HaloBoundaries`), and so does the flux through
 its x faces (``transport_r``, :meth:`~gridisc.engine.mpi.MPIComm.from_first`). Its
-self-gravity gathers the box's Sigma and solves the whole field on every rank
-(:mod:`gridisc.physics.sheet_gravity`, "On MPI ranks"): the serial bits, not divided.
+self-gravity gathers the box's Sigma onto the root, which solves the whole field and
+broadcasts Phi (:mod:`gridisc.physics.sheet_gravity`, "On MPI ranks"): the serial bits, not
+divided.
 
 Not decomposed yet (refused on more than one rank with a ConfigError naming the piece): the
 reference solvers and ``run.regrid``.

@@ -77,9 +77,10 @@ def _vnr_cell(q2, dt, ip, sg, dw, j, i, ei, qv, budget, acc):
 def _vnr_ring(sigma, q2, r_c, dphi, dt, i, vphi, e, qv, budget, acc):
     """Ring i of :func:`apply_vnr_azimuthal`, with Q in the row qv. Without a branch, as
     :func:`gridisc.kernels.radial._vnr_row`: Q formed in every cell and selected, every cell
-    heated by dt Q dw ip (+-0 where Q = 0: the same bits as the branch, which a noisy ring
-    mispredicted; 295 -> 214 us for 512 rings of 512 with the budget), the periodic seam's
-    cell apart so that the loop vectorises."""
+    heated by dt Q dw ip (+-0 where Q = 0: the same bits as the branch, with the same
+    -0 and NaN/inf caveats; the branch was mispredicted on a noisy ring: 295 -> 214 us for
+    512 rings of 512 with the budget), the periodic seam's cell apart so that the loop
+    vectorises."""
     nphi = sigma.shape[1]
     ip = 1.0 / (r_c[i] * dphi)
     sg, vp, ei = sigma[i], vphi[i], e[i]

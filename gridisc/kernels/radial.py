@@ -584,10 +584,13 @@ def _vnr_row(sigma, q2, dr_c, dt, i, vr, e, q, budget, acc):
     """Row i of the first loop of :func:`_apply_vnr_radial` (Q into the row q, heating into
     e), with the same expressions and without its branch: Q is formed in every cell and
     selected (0 where dv >= 0), and every cell is heated by dt Q dv / dr_c, which is +-0 where
-    Q = 0, so e and acc keep their bits there (e - (+-0) = e; acc never holds -0). The same
-    numbers as the branch, 35 % faster on a noisy or a waving row (the branch was
-    mispredicted: 245 -> 159 us for 512 rows of 512 with the budget, 161 -> 107 without);
-    a NaN dv now reaches e, which the time step's check refuses."""
+    Q = 0, so e and acc keep their bits there: e - (+-0) = e for every e but -0 (with dv = -0
+    it becomes +0; no operator is known to leave e at -0: its updates are differences,
+    which round to +0, and positive factors of e), and acc never holds
+    -0 (it starts at +0 and takes increments >= +0). The same numbers as the branch, 35 %
+    faster on a noisy or a waving row (the branch was mispredicted: 245 -> 159 us for 512
+    rows of 512 with the budget, 161 -> 107 without). A NaN or infinite dv now makes e NaN
+    (0 x inf), which the time step's check refuses, as it refuses the velocity."""
     for j in range(sigma.shape[1]):
         dv = vr[i + 1, j] - vr[i, j]
         qq = q2 * sigma[i, j] * dv * dv

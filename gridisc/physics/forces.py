@@ -59,6 +59,20 @@ class Forces(Operator):
             raise ConfigError(f"problem {scene}: forces in cylindrical geometry needs a gravity "
                               f"operator (point_mass): without one the curvature term has "
                               f"nothing to balance it")
+        if sections["grid"].geometry == "sheet":
+            # the sheet's kick takes its gravity as sheet_gravity's potential (link), and
+            # only in the 2D step (with an azimuthal transport)
+            ops = [REGISTRY[n] for n in physics if n in REGISTRY]
+            other = [c.name for c in ops if c.gravity and c.name != "sheet_gravity"]
+            if other:
+                raise ConfigError(f"problem {scene}: on the sheet the only gravity forces "
+                                  f"takes is sheet_gravity's potential, not "
+                                  f"{', '.join(other)}")
+            if "sheet_gravity" in physics and \
+                    not any(c.slot == "azimuthal_transport" for c in ops):
+                raise ConfigError(f"problem {scene}: sheet_gravity on the sheet needs an "
+                                  f"azimuthal transport (orbital_advection or transport_phi): "
+                                  f"without one the step has no y kick")
 
     def __init__(self, ctx):
         super().__init__(ctx)

@@ -125,8 +125,8 @@ class SheetSelfGravity(Operator):
         self.field = SheetGravity(whole.nr, whole.nphi, g.lx, g.ly, g.shear, g=p.g,
                                   softening=p.softening, eps=p.eps, fft=ctx.fft)
         # on MPI ranks (a block of x rows each): the box's Sigma (and e, for H and the
-        # history) gathered onto every rank, and the serial field solved on each (module
-        # docstring, "On MPI ranks")
+        # history) gathered onto the root, which solves the serial field and sends Phi to
+        # every rank (module docstring, "On MPI ranks")
         self._ranks = getattr(ctx.comm, "size", 1) > 1
         if self._ranks:
             root, shape = ctx.comm.root, (whole.nr, whole.nphi)
@@ -197,10 +197,11 @@ class SheetSelfGravity(Operator):
         """(Phi, its image row, 1/dx, 1/dy) for the sheet's kick
         (:func:`gridisc.kernels.sheet_forces.sheet_forces`): Phi at the centres of the active
         rows, (nx, ny), and the shearing image of its last row below row 0, as
-        :meth:`gridisc.gravity.sheet.SheetGravity.compute` differences them. The solver's
-        own arrays, valid from :meth:`apply` to the next solve (nothing runs a solve between
-        this operator and ``forces`` in the step; the history and the fragment detector solve
-        between steps)."""
+        :meth:`gridisc.gravity.sheet.SheetGravity.compute` differences them (on MPI ranks,
+        this rank's rows and the row below them). The solver's own arrays, valid from
+        :meth:`apply` to the field's next solve: nothing solves between this operator and
+        ``forces`` in the step, and the history's alphas (:meth:`before_history`) solve
+        between steps (the scene's fragment detector has a field of its own)."""
         f = self.field
         if not self._ranks:
             return f.plan.real, f.ghost, 1.0 / f.dx, 1.0 / f.dy
