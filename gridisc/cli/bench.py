@@ -209,7 +209,7 @@ class _SceneTimer:
         along y, and the image row's c2r) so that their time inside the steps adds up in
         ``transform_seconds``; False without a sheet_gravity."""
         op = next((o for o in self.solver.operators if o.name == "sheet_gravity"), None)
-        if op is None:
+        if op is None or op.field.plan is None:      # (on MPI ranks, rank 0 transforms)
             return False
         plan = op.field.plan
 

@@ -253,11 +253,12 @@ class FFTProvider:
         if self.backend == "pyfftw" and self.wisdom_path is not None:
             self._save_wisdom()
 
-    def plan_alike(self, make, *args, **kw):
+    def plan_alike(self, make, *args, root_only: bool = False, **kw):
         """``make(*args, **kw)``, a plan object built from this provider's plans (the shearing
         sheet's :class:`gridisc.gravity.sheet.SheetFFT`): here just that; on MPI ranks
         (:class:`gridisc.gravity.slab.RankFFTProvider`) planned on the root first, so that
-        every rank runs the root's algorithms."""
+        every rank runs the root's algorithms, and with ``root_only`` made on the root only
+        (None on the other ranks, which take part in the planning's collective)."""
         return make(*args, **kw)
 
     def padded_real_fft(self, rows: int, ncols: int, effort: str | None = None) -> PaddedRealFFT:

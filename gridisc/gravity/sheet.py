@@ -225,12 +225,13 @@ class SheetGravity:
     background flow is vy0 = -S x); ``g``: the gravitational constant; ``softening``: one of
     :data:`SOFTENINGS`, ``eps`` its length (> 0 unless ``none``); ``fft``: an
     :class:`~gridisc.gravity.fft.FFTProvider` (a default one if None). Built once;
-    :meth:`compute` allocates nothing with pyfftw.
+    :meth:`compute` allocates nothing with pyfftw. ``root_only`` (MPI ranks): the plans and
+    their arrays on rank 0 only (``plan`` is None elsewhere, where nothing may be solved).
     """
 
     def __init__(self, nx: int, ny: int, lx: float, ly: float, shear: float, *,
                  g: float = 1.0, softening: str = "none", eps: float = 0.0, fft=None,
-                 effort: str | None = None):
+                 effort: str | None = None, root_only: bool = False):
         if softening not in SOFTENINGS:
             raise ConfigError(f"sheet gravity softening={softening!r} is not one of "
                               f"{', '.join(SOFTENINGS)}")
@@ -254,9 +255,11 @@ class SheetGravity:
         self.dkx, self.dky = 2 * math.pi / self.lx, 2 * math.pi / self.ly
         self._soft = SOFTENINGS.index(softening)
         self._coef = -2.0 * math.pi * self.g / (nx * ny)
-        self.plan = fft.plan_alike(SheetFFT, fft, nx, ny, effort)
+        # (root_only on MPI ranks: the plans and their arrays on rank 0 only, the others
+        # just taking part in the planning's collective; they must not solve)
+        self.plan = fft.plan_alike(SheetFFT, fft, nx, ny, effort, root_only=root_only)
         self.ghost = np.zeros(ny)          # Phi's image row at x_c[0] - dx
-        self._ghost_spec = self.plan.row.spec.reshape(1, -1)
+        self._ghost_spec = None if self.plan is None else self.plan.row.spec.reshape(1, -1)
 
     def set_eps(self, eps: float) -> None:
         """A new softening length (the Green's function is applied afresh every solve, so

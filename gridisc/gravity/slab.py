@@ -553,7 +553,11 @@ class RankFFTProvider(FFTProvider):
     def padded_real_fft(self, *args, **kw):
         return self._same(super().padded_real_fft, *args, **kw)
 
-    def plan_alike(self, make, *args, **kw):
+    def plan_alike(self, make, *args, root_only: bool = False, **kw):
+        if root_only and not self.comm.root:
+            if self.backend == "pyfftw" and self.comm.bcast(None) is None:
+                raise GridiscError("FFT planning failed on MPI rank 0")
+            return None
         return self._same(make, *args, **kw)
 
     def padded_convolution(self, rows, ncols, effort=None, block=32, out_rows=None,

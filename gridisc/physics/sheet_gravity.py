@@ -122,12 +122,15 @@ class SheetSelfGravity(Operator):
             raise ConfigError("sheet_gravity needs grid.geometry=sheet")
         from gridisc.gravity.sheet import SheetGravity
         whole = getattr(g, "global_grid", g)       # on MPI ranks: the whole box's grid
+        ranks = getattr(ctx.comm, "size", 1) > 1
+        # on MPI ranks the plans (and their whole-box arrays) on rank 0 only, which solves
         self.field = SheetGravity(whole.nr, whole.nphi, g.lx, g.ly, g.shear, g=p.g,
-                                  softening=p.softening, eps=p.eps, fft=ctx.fft)
+                                  softening=p.softening, eps=p.eps, fft=ctx.fft,
+                                  root_only=ranks)
         # on MPI ranks (a block of x rows each): the box's Sigma (and e, for H and the
         # history) gathered onto the root, which solves the serial field and sends Phi to
         # every rank (module docstring, "On MPI ranks")
-        self._ranks = getattr(ctx.comm, "size", 1) > 1
+        self._ranks = ranks
         if self._ranks:
             root, shape = ctx.comm.root, (whole.nr, whole.nphi)
             self._row0 = g.offset + g.i0 - whole.i0     # the box row of local active row 0
