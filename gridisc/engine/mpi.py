@@ -162,9 +162,7 @@ class MPIComm:
         the fields of a snapshot."""
         y = self._own(x, 0)
         out = np.empty((self.nr,) + y.shape[1:], dtype=y.dtype) if self.root else None
-        counts, displs, mtype = self._rows_layout(y)
-        recv = (out, (counts, displs), mtype) if self.root else None
-        self.comm.Gatherv(y, recv, root=0)
+        self.gather_rows_root_into(x, out)
         return out
 
     def gather_rows_root_into(self, x, out) -> None:

@@ -44,6 +44,7 @@ import numpy as np
 
 from gridisc.errors import ConfigError
 from gridisc.kernels._compile import jit
+from gridisc.kernels.line import vanleer_select as _slope    # van Leer, branch-free
 
 
 def boundary_shift(shear: float, lx: float, ly: float, t: float) -> float:
@@ -53,15 +54,6 @@ def boundary_shift(shear: float, lx: float, ly: float, t: float) -> float:
         raise ConfigError(f"shearing boundaries need Lx > 0 and Ly > 0 (got {lx}, {ly})")
     d = math.fmod(shear * lx * t, ly)
     return d + ly if d < 0.0 else d
-
-
-@jit
-def _slope(dl, dr):
-    """:func:`gridisc.kernels.radial.vanleer` without a branch (both sides formed, then one
-    selected: the same numbers; a noisy row mispredicted the branch)."""
-    p = dl * dr
-    r = 2.0 * p / (dl + dr)
-    return r if p > 0.0 else 0.0
 
 
 @jit

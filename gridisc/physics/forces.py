@@ -111,15 +111,14 @@ class Forces(Operator):
         SheetSelfGravity.potential`): the only gravity the sheet has."""
         if not self.sheet:
             return
+        # (check_physics has refused any other gravity; this guards a build outside a run,
+        # and one slot holds one self-gravity, so there is at most one)
         gravity = [op for op in operators if type(op).gravity]
         for op in gravity:
             if getattr(op, "potential", None) is None:
                 raise ConfigError(f"forces on the sheet: the gravity of {op.name} is not a "
                                   f"potential the sheet's kick can difference (only "
                                   f"sheet_gravity is)")
-        if len(gravity) > 1:
-            raise ConfigError(f"forces on the sheet: one gravity at most (got "
-                              f"{', '.join(op.name for op in gravity)})")
         self._potential = gravity[0].potential if gravity else None
 
     def line_args(self):
