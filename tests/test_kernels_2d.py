@@ -207,6 +207,67 @@ def test_rate_2d(grid, state):
     assert np.all(bad[g.active] == -1)
 
 
+def _rate_2d_branchy(sigma, e, vr, vphi, vbar, dr_c, r_c, dphi, gamma, q2, use_adv, use_av,
+                     i0, i1, rate, which, bad):
+    """compute_rate_2d as it was: the check-and-argmax loop of ring_rate on every ring."""
+    from gridisc.kernels.radial import ring_rate
+    for i in range(i0, i1):
+        tot, wh, b = ring_rate.py_func(sigma, e, vr, vphi, vbar[i], i, 1.0 / dr_c[i],
+                                       1.0 / (r_c[i] * dphi), gamma, q2, use_adv, use_av,
+                                       0.0, 0)
+        rate[i], which[i], bad[i] = np.sqrt(tot), wh, b
+
+
+def _rate_2d_cases(grid, state):
+    """States that take each path of ring_rate_2d: noisy, with unphysical cells (skipped:
+    the fallback), with NaN and infinite rates, uniform (every cell ties), and with a fast
+    ring."""
+    g, a = grid, slice(grid.i0, grid.i1)
+    yield "noisy", state
+    st = {k: state[k].copy() for k in state}
+    st["sigma"][g.i0 + 1, 3] = -1.0
+    st["e"][g.i0 + 4, g.nphi - 1] = -1e-3
+    st["vr"][g.i0 + 5, 0] = np.nan
+    st["vphi"][g.i0 + 6, g.nphi - 1] = np.nan        # a NaN w1 of the cell before it
+    yield "unphysical", st
+    st = {k: state[k].copy() for k in state}
+    st["sigma"][g.i0 + 2, 5] = st["e"][g.i0 + 2, 5] = np.inf     # a NaN rate, not refused
+    st["e"][g.i0 + 3, 7] = np.inf                                # an infinite rate
+    yield "nan-and-inf", st
+    st = {k: state[k].copy() for k in state}
+    for k in ("vr", "vphi"):
+        st[k][...] = 0.0
+    st["sigma"][a], st["e"][a] = 1.0, 0.5
+    yield "uniform", st
+    st = {k: state[k].copy() for k in state}
+    st["vphi"][g.i0 + 2] += 30.0         # a ring limited by advection
+    yield "fast", st
+
+
+def test_rate_2d_vectorised_is_the_branchy_loop(grid, state):
+    """The vectorised ring pass (ring_rate_2d) gives ring_rate's rows bit for bit: rate,
+    dominant term (of the first cell with the maximum) and first bad cell, for each term
+    switched on or off."""
+    g = grid
+    vbar = np.linspace(-0.1, 0.1, g.n)
+    seen = set()
+    for name, st in _rate_2d_cases(g, state):
+        for use_adv in (True, False):
+            for use_av in (True, False):
+                out = [(np.zeros(g.n), np.zeros(g.n, np.int64), np.full(g.n, -1, np.int64))
+                       for _ in range(2)]
+                args = (st["sigma"], st["e"], st["vr"], st["vphi"], vbar, g.dr_c, g.r_c,
+                        g.dphi, 1.4, 2.0, use_adv, use_av, g.i0, g.i1)
+                A.compute_rate_2d(*args, *out[0])
+                _rate_2d_branchy(*args, *out[1])
+                for x, y in zip(*out):
+                    assert np.array_equal(x.view(np.int64), y.view(np.int64)), name
+                seen.update(out[0][1][g.active].tolist())
+                if name == "unphysical":
+                    assert (out[0][2][g.active] >= 0).sum() == 4
+    assert seen == {0, 1, 2}       # every dominant term occurred somewhere
+
+
 def test_row_integrals(grid, state):
     """The history's volume integrals against NumPy."""
     from gridisc.kernels.diagnostics import row_integrals

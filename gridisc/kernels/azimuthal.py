@@ -13,11 +13,15 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import prange
 
 from gridisc.kernels._compile import chunk, huge_page_zeros, jit, jitp
-from gridisc.kernels.radial import ring_rate
+from gridisc.kernels.radial import ring_rate_2d
 from gridisc.kernels.radial import vanleer as _vl
+
+
+RATE_CHUNKS = 32     # scratch rows of compute_rate_2d (one allocation each per call)
 
 
 @jitp
@@ -32,15 +36,22 @@ def compute_rate_2d(sigma, e, vr, vphi, vbar, dr_c, r_c, dphi, gamma, q2, use_ad
     orbital advection) and the viscous terms only where the cell compresses. Writes, per ring,
     ``rate_row`` (sqrt of the maximum), ``which_row`` (0 sound, 1 advection, 2 artificial
     viscosity, for the dominant term in that ring's limiting cell) and ``bad_row`` (first j with
-    sigma <= 0, e < 0 or NaN, else -1): :func:`gridisc.kernels.radial.ring_rate` over each
-    ring, with the cell rate of :func:`gridisc.kernels.radial.cell_rate_2d`.
+    sigma <= 0, e < 0 or NaN, else -1): :func:`gridisc.kernels.radial.ring_rate_2d` over each
+    ring (the numbers of :func:`gridisc.kernels.radial.ring_rate`, vectorised), with the cell
+    rate of :func:`gridisc.kernels.radial.cell_rate_2d`. The rings are split into
+    :data:`RATE_CHUNKS` contiguous chunks, each with its own scratch row, shared out among the
+    threads; rings are independent, so any number of threads gives the same rows.
     """
-    for i in prange(i0, i1):
-        tot, wh, bad = ring_rate(sigma, e, vr, vphi, vbar[i], i, 1.0 / dr_c[i],
-                                 1.0 / (r_c[i] * dphi), gamma, q2, use_adv, use_av, 0.0, 0)
-        rate_row[i] = math.sqrt(tot)
-        which_row[i] = wh
-        bad_row[i] = bad
+    nch = max(1, min(RATE_CHUNKS, i1 - i0))
+    for c in prange(nch):
+        a, b = chunk(c, nch, i0, i1)
+        t = np.empty(sigma.shape[1])        # the chunk's scratch row
+        for i in range(a, b):
+            tot, wh, bad = ring_rate_2d(sigma, e, vr, vphi, vbar[i], i, 1.0 / dr_c[i],
+                                        1.0 / (r_c[i] * dphi), gamma, q2, use_adv, use_av, t)
+            rate_row[i] = math.sqrt(tot)
+            which_row[i] = wh
+            bad_row[i] = bad
 
 
 @jitp

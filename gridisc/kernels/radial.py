@@ -127,6 +127,70 @@ def ring_rate(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av, bes
     return best, wh, bad
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _ring_rates_2d(sigma, e, vr, vphi, vb, i, ir, ip, g2, gamma, q2, use_adv, use_av, t):
+    """t[j] = the 1/dt^2 of cell (i, j) by :func:`cell_rate_2d` (w = vphi - vb), for every
+    cell of ring i, and the number of cells that :func:`ring_rate` would skip or whose rate
+    is NaN (sigma <= 0, e < 0, a NaN velocity, or a NaN sum). No branch: the loop
+    vectorises, the periodic seam's cell apart."""
+    nphi = sigma.shape[1]
+    s_, e_, a_, b_, p_ = sigma[i], e[i], vr[i], vr[i + 1], vphi[i]
+    nbad = 0
+    for j in range(nphi - 1):
+        s, ee, v0, v1 = s_[j], e_[j], a_[j], b_[j]
+        w0 = p_[j] - vb
+        tot = cell_rate_2d(s, ee, v0, v1, w0, p_[j + 1] - vb, ir, ip, g2, gamma, q2,
+                           use_adv, use_av)[0]
+        t[j] = tot
+        nbad += ((not (s > 0.0)) | (not (ee >= 0.0)) | (v0 != v0) | (v1 != v1) | (w0 != w0)
+                 | (tot != tot))
+    j = nphi - 1
+    s, ee, v0, v1 = s_[j], e_[j], a_[j], b_[j]
+    w0 = p_[j] - vb
+    tot = cell_rate_2d(s, ee, v0, v1, w0, p_[0] - vb, ir, ip, g2, gamma, q2, use_adv,
+                       use_av)[0]
+    t[j] = tot
+    nbad += ((not (s > 0.0)) | (not (ee >= 0.0)) | (v0 != v0) | (v1 != v1) | (w0 != w0)
+             | (tot != tot))
+    return nbad
+
+
+@njit(cache=True, error_model="numpy", fastmath={"nnan"}, inline="always")
+def _row_max(t, m):
+    """max(m, max_j t[j]) for a row t with no NaN (the caller's guarantee: ``nnan`` lets the
+    reduction vectorise; with a NaN the result is undefined)."""
+    for j in range(t.shape[0]):
+        m = max(m, t[j])
+    return m
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def ring_rate_2d(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av, t):
+    """:func:`ring_rate` of the 2D rate over ring i from best = 0 (the same three results, bit
+    for bit), in vectorised passes: every cell's rate into the scratch row ``t``
+    (:func:`_ring_rates_2d`), their maximum (:func:`_row_max`), and the dominant term of
+    the first cell that has it. A ring with a cell that :func:`ring_rate` skips (or with a
+    NaN rate) is done by :func:`ring_rate` itself. 1016 -> 456 us at 512^2 (hot, one thread;
+    the branchy loop does not vectorise)."""
+    nphi = sigma.shape[1]
+    g2 = ir * ir + ip * ip
+    if _ring_rates_2d(sigma, e, vr, vphi, vb, i, ir, ip, g2, gamma, q2, use_adv, use_av, t):
+        return ring_rate(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av,
+                         0.0, 0)
+    best = _row_max(t, 0.0)
+    wh = 0
+    if best > 0.0:
+        j = 0
+        while t[j] != best:
+            j += 1
+        jp = j + 1 if j + 1 < nphi else 0
+        tot, r_cs, r_adv, r_av = cell_rate_2d(sigma[i, j], e[i, j], vr[i, j], vr[i + 1, j],
+                                              vphi[i, j] - vb, vphi[i, jp] - vb, ir, ip, g2,
+                                              gamma, q2, use_adv, use_av)
+        wh = dominant_term(r_cs, r_adv, r_av)
+    return best, wh, -1
+
+
 @jit
 def compute_rate_radial(sigma, e, vr, dr_c, gamma, q2, use_adv, use_av, i0, i1):
     """Largest inverse time step over the active cells, and the physical-state check.
