@@ -184,6 +184,16 @@ def test_ring_means(grid, state):
     rolled = np.zeros(g.n)
     A.ring_means(np.roll(state["vphi"], 5, axis=1), g.i0, g.i1, rolled)
     np.testing.assert_array_equal(out, rolled)      # order-independent, bit for bit
+    # a NaN makes its own ring's mean NaN and leaves the others' bits; a zero ring's is 0
+    v = state["vphi"].copy()
+    v[g.i0 + 2, 3] = np.nan
+    v[g.i0 + 4] = -0.0
+    marked = np.zeros(g.n)
+    A.ring_means(v, g.i0, g.i1, marked)
+    assert np.isnan(marked[g.i0 + 2]) and marked[g.i0 + 4] == 0.0
+    keep = np.ones(g.n, bool)
+    keep[[g.i0 + 2, g.i0 + 4]] = False
+    np.testing.assert_array_equal(marked[keep], out[keep])
 
 
 def test_rate_2d(grid, state):
