@@ -230,8 +230,8 @@ def _rate_2d_branchy(sigma, e, vr, vphi, vbar, dr_c, r_c, dphi, gamma, q2, use_a
 
 def _rate_2d_cases(grid, state):
     """States that take each path of ring_rate_2d: noisy, with unphysical cells (skipped:
-    the fallback), with NaN and infinite rates, uniform (every cell ties), and with a fast
-    ring."""
+    the fallback), with NaN and infinite rates, uniform (every cell ties), with a fast
+    ring, and with cold rings at rest (every rate 0 or -0)."""
     g, a = grid, slice(grid.i0, grid.i1)
     yield "noisy", state
     st = {k: state[k].copy() for k in state}
@@ -252,6 +252,12 @@ def _rate_2d_cases(grid, state):
     st = {k: state[k].copy() for k in state}
     st["vphi"][g.i0 + 2] += 30.0         # a ring limited by advection
     yield "fast", st
+    st = {k: state[k].copy() for k in state}
+    st["e"][g.i0 + 1] = 0.0              # a cold ring at rest: no positive rate at all
+    st["e"][g.i0 + 3] = -0.0
+    for k in ("vr", "vphi"):
+        st[k][g.i0 + 1:g.i0 + 5] = 0.0
+    yield "cold", st
 
 
 def test_rate_2d_vectorised_is_the_branchy_loop(grid, state):

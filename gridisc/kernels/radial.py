@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from gridisc.kernels._compile import chunk, huge_page_zeros, jit, jitp, serial_and_parallel
@@ -155,40 +156,46 @@ def _ring_rates_2d(sigma, e, vr, vphi, vb, i, ir, ip, g2, gamma, q2, use_adv, us
     return nbad
 
 
-@njit(cache=True, error_model="numpy", fastmath={"nnan"}, inline="always")
-def _row_max(t, m):
-    """max(m, max_j t[j]) for a row t with no NaN (the caller's guarantee: ``nnan`` lets the
-    reduction vectorise; with a NaN the result is undefined)."""
-    for j in range(t.shape[0]):
-        m = max(m, t[j])
+@njit(cache=True, error_model="numpy", inline="always")
+def _max_bits(u):
+    """max(0, max_j u[j]) for the int64 bit patterns u of a row of doubles: for positive
+    doubles the order of the bits is the order of the values, and a negative double (or -0)
+    has negative bits, so this is the bits of the largest positive value, or 0 when none is
+    positive. A NaN would count as larger than inf: the caller has none. An integer maximum
+    vectorises; numba's floating-point max does not, with or without ``fastmath``
+    (145 -> 27 us for 512 rows of 512)."""
+    m = np.int64(0)
+    for j in range(u.shape[0]):
+        m = max(m, u[j])
     return m
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def ring_rate_2d(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av, t):
     """:func:`ring_rate` of the 2D rate over ring i from best = 0 (the same three results, bit
-    for bit), in vectorised passes: every cell's rate into the scratch row ``t``
-    (:func:`_ring_rates_2d`), their maximum (:func:`_row_max`), and the dominant term of
-    the first cell that has it. A ring with a cell that :func:`ring_rate` skips (or with a
-    NaN rate) is done by :func:`ring_rate` itself. 1016 -> 456 us at 512^2 (hot, one thread;
-    the branchy loop does not vectorise)."""
+    for bit), in passes that vectorise: every cell's rate into the scratch row ``t``
+    (:func:`_ring_rates_2d`), their largest positive value as an integer maximum of the bits
+    (:func:`_max_bits`), then the first cell with those bits, whose rate and dominant term are
+    the ring's (a cell that ties it later does not displace it, as in :func:`ring_rate`). A
+    ring with a cell that :func:`ring_rate` skips (or with a NaN rate) is done by
+    :func:`ring_rate` itself."""
     nphi = sigma.shape[1]
     g2 = ir * ir + ip * ip
     if _ring_rates_2d(sigma, e, vr, vphi, vb, i, ir, ip, g2, gamma, q2, use_adv, use_av, t):
         return ring_rate(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av,
                          0.0, 0)
-    best = _row_max(t, 0.0)
-    wh = 0
-    if best > 0.0:
-        j = 0
-        while t[j] != best:
-            j += 1
-        jp = j + 1 if j + 1 < nphi else 0
-        tot, r_cs, r_adv, r_av = cell_rate_2d(sigma[i, j], e[i, j], vr[i, j], vr[i + 1, j],
-                                              vphi[i, j] - vb, vphi[i, jp] - vb, ir, ip, g2,
-                                              gamma, q2, use_adv, use_av)
-        wh = dominant_term(r_cs, r_adv, r_av)
-    return best, wh, -1
+    tb = t.view(np.int64)
+    mb = _max_bits(tb)
+    if mb == 0:                 # no positive rate: ring_rate's best stays 0, its term 0
+        return 0.0, 0, -1
+    j = 0
+    while tb[j] != mb:
+        j += 1
+    jp = j + 1 if j + 1 < nphi else 0
+    tot, r_cs, r_adv, r_av = cell_rate_2d(sigma[i, j], e[i, j], vr[i, j], vr[i + 1, j],
+                                          vphi[i, j] - vb, vphi[i, jp] - vb, ir, ip, g2,
+                                          gamma, q2, use_adv, use_av)
+    return t[j], dominant_term(r_cs, r_adv, r_av), -1
 
 
 @jit
