@@ -136,6 +136,20 @@ def test_rate_line_is_the_radial_kernel(g, use_adv, use_av):
         seen.add(both(t)[1])
     if use_adv and use_av:
         assert seen == {0, 1, 2}      # every limiter was the answer once
+    # the maximum's other paths: a NaN rate in a cell that passes the check (sigma = e = inf,
+    # skipped by both), an infinite rate, and a cold state at rest (no positive rate)
+    t = {f: v.copy() for f, v in s.items()}
+    t["sigma"][g.i0 + 3] = t["e"][g.i0 + 3] = np.inf
+    assert np.isfinite(both(t)[0])
+    t["e"][g.i0 + 1] = np.inf
+    assert both(t)[0] == np.inf
+    t = {f: v.copy() for f, v in s.items()}
+    t["e"][g.i0 + 1] = np.inf           # infinite, and no NaN: the bits' maximum
+    assert both(t)[0] == np.inf
+    t = {f: v.copy() for f, v in s.items()}
+    t["e"][...] = 0.0
+    t["vr"][...] = 0.0
+    assert both(t)[:2] == (0.0, 0)
     # unphysical cells: the first of two is named, as by the generic kernel
     for key, value in (("sigma", -1.0), ("sigma", 0.0), ("e", -1e-300), ("vr", np.nan),
                        ("sigma", np.nan)):

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from gridisc.kernels._compile import jit
@@ -322,7 +323,8 @@ def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0,
     (rate, limiter, bad), on the (n, 1) fields: 1/dt^2 of each cell (the formula of
     :func:`gridisc.kernels.radial.cell_rate`, ir = ``inv_dr_c`` = 1.0 / dr_c) into ``tot`` in
     a loop without branches, a count of the unphysical cells (sigma <= 0, e < 0, a NaN face
-    velocity) beside it, then the largest term and the first cell that has it (the cell whose
+    velocity) beside it, then the largest term (an integer maximum of the rates' bits, which
+    vectorises, unless a rate is NaN) and the first cell that has it (the cell whose
     dominant term the original reports). A bad cell returns (-1, 0, its index).
     """
     sigma, e, vr = column(sigma2)[i0:], column(e2)[i0:], column(vr2)[i0:]
@@ -330,6 +332,7 @@ def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0,
     gg = gamma * (gamma - 1.0)
     nc = i1 - i0
     nbad = 0
+    nnan = 0
     for k in range(nc):
         s = sigma[k]
         ee = e[k]
@@ -347,6 +350,7 @@ def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0,
             t = t2 if dv < 0.0 else t
         good = (s > 0.0) and (ee >= 0.0) and v0 == v0 and v1 == v1
         nbad += 0 if good else 1
+        nnan += 0 if t == t else 1
         t_[k] = t
     if nbad > 0:
         for k in range(nc):
@@ -354,15 +358,32 @@ def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0,
             if not (s > 0.0) or not (ee >= 0.0) or v0 != v0 or v1 != v1:
                 return -1.0, 0, i0 + k
     best = 0.0
-    for k in range(nc):
-        best = t_[k] if t_[k] > best else best
-    which = 0
-    if best > 0.0:
+    first = -1
+    if nnan == 0:
+        # the largest positive rate as the integer maximum of the bits (for positive doubles
+        # the order of the bits is the order of the values; a negative one, or -0, has
+        # negative bits): a reduction that vectorises, as numba's float max does not
+        tb = tot.view(np.int64)
+        mb = np.int64(0)
+        for k in range(i0, i1):
+            mb = max(mb, tb[k])
+        if mb > 0:
+            first = i0
+            while tb[first] != mb:
+                first += 1
+            first -= i0
+            best = t_[first]
+    else:       # a NaN rate (an infinite state): skipped, as the float max skips it
         for k in range(nc):
-            if t_[k] == best:
-                which = _dominant(sigma[k], e[k], vr[k], vr[k + 1], inv_dr[k], gg, q2,
-                                  use_adv, use_av)
-                break
+            best = t_[k] if t_[k] > best else best
+        if best > 0.0:
+            first = 0
+            while t_[first] != best:
+                first += 1
+    which = 0
+    if first >= 0:
+        k = first
+        which = _dominant(sigma[k], e[k], vr[k], vr[k + 1], inv_dr[k], gg, q2, use_adv, use_av)
     return math.sqrt(best), which, -1
 
 
