@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from numba import njit, prange
 
+from gridisc.kernels import _compile  # noqa: F401  (numba's cache directory, first)
+
 # nogil: the block loop runs on several Python threads (gridisc.gravity.convolution.PaddedConvolution)
 jit = njit(cache=True, error_model="numpy", nogil=True)
 jitp = njit(cache=True, error_model="numpy", nogil=True, parallel=True)

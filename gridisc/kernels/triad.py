@@ -2,6 +2,8 @@
 ``bench`` reports each step against (24 bytes an element, STREAM's count)."""
 from numba import njit, prange
 
+from gridisc.kernels import _compile  # noqa: F401  (numba's cache directory, first)
+
 
 @njit(cache=True, parallel=True)
 def triad(a, b, c, s):

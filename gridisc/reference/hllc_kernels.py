@@ -24,6 +24,8 @@ import math
 
 from numba import njit
 
+from gridisc.kernels import _compile  # noqa: F401  (numba's cache directory, first)
+
 OUTFLOW, REFLECTING, OPEN, FIXED = 0, 1, 2, 3
 MINMOD, VANLEER, MC = 0, 1, 2
 NVAR = 4
