@@ -184,16 +184,51 @@ def test_ring_means(grid, state):
     rolled = np.zeros(g.n)
     A.ring_means(np.roll(state["vphi"], 5, axis=1), g.i0, g.i1, rolled)
     np.testing.assert_array_equal(out, rolled)      # order-independent, bit for bit
-    # a NaN makes its own ring's mean NaN and leaves the others' bits; a zero ring's is 0
+    # rings of one sign, of tiny and of huge values: as NumPy's mean
+    v = state["vphi"].copy()
+    v[g.i0 + 1] = -np.abs(v[g.i0 + 1])
+    v[g.i0 + 3] = np.abs(v[g.i0 + 3]) * 1e-200
+    v[g.i0 + 5] = np.abs(v[g.i0 + 5]) * 1e300
+    signed = np.zeros(g.n)
+    A.ring_means(v, g.i0, g.i1, signed)
+    for k, scale in ((1, 1.0), (3, 1e-200), (5, 1e300)):
+        # the fixed-point rounding of each term, as above, relative to the ring's max |v|
+        np.testing.assert_allclose(signed[g.i0 + k], v[g.i0 + k].mean(), rtol=0,
+                                   atol=1e-15 * scale)
+    assert signed[g.i0 + 1] < 0
+    # a NaN or an infinity makes its own ring's mean NaN (the time step then refuses the
+    # state) and leaves the others' bits; a zero ring's is 0
     v = state["vphi"].copy()
     v[g.i0 + 2, 3] = np.nan
     v[g.i0 + 4] = -0.0
+    v[g.i0 + 6, 1] = -np.inf
     marked = np.zeros(g.n)
     A.ring_means(v, g.i0, g.i1, marked)
     assert np.isnan(marked[g.i0 + 2]) and marked[g.i0 + 4] == 0.0
+    assert np.isnan(marked[g.i0 + 6])
     keep = np.ones(g.n, bool)
-    keep[[g.i0 + 2, g.i0 + 4]] = False
+    keep[[g.i0 + 2, g.i0 + 4, g.i0 + 6]] = False
     np.testing.assert_array_equal(marked[keep], out[keep])
+
+
+def test_bits_value_is_the_double_of_its_bits():
+    from numba import njit
+
+    @njit
+    def values(a, out):
+        u = a.view(np.int64)
+        for k in range(a.shape[0]):
+            out[k] = A.bits_value(u[k])
+    rng = np.random.default_rng(8)
+    a = np.concatenate([np.abs(rng.standard_normal(200)) * 10.0 ** rng.integers(-300, 300, 200),
+                        [0.0, 5e-324, 3 * 5e-324, 2.2250738585072009e-308, 2.2250738585072014e-308,
+                         1.7976931348623157e308, 1.0, np.inf]])
+    out = np.zeros_like(a)
+    values(a, out)
+    np.testing.assert_array_equal(out.view(np.int64), a.view(np.int64))     # exact
+    nan = np.array([np.nan])
+    values(nan, out[:1])
+    assert np.isnan(out[0])
 
 
 def test_rate_2d(grid, state):
@@ -253,6 +288,21 @@ def _rate_2d_cases(grid, state):
     st["vphi"][g.i0 + 2] += 30.0         # a ring limited by advection
     yield "fast", st
     st = {k: state[k].copy() for k in state}
+    # exact ties of two cells limited by different terms (sound at ja, advection at jb, an
+    # expanding face, so no viscosity; every term a power of two, with dr = r dphi = 1 and
+    # gamma = 2 below), in both orders (rings 1 and 3), and a ring (5) whose largest rate is
+    # the seam's cell: its w1 is vphi[i, 0], so it compresses (viscous) where cell 0 expands
+    a = slice(g.i0 + 1, g.i0 + 6)
+    for k in ("vr", "vphi"):
+        st[k][a] = 0.0
+    st["vr"][g.i0 + 6] = 0.0             # the outer faces of ring 5
+    st["e"][a], st["sigma"][a] = 0.0, 1.0
+    for i, (ja, jb) in ((g.i0 + 1, (1, 5)), (g.i0 + 3, (5, 1))):
+        st["e"][i, ja] = 1.0             # c_s^2 (1/dr^2 + 1/(r dphi)^2) = 2 * 1 * 2 = 4
+        st["vr"][i, jb] = -2.0           # (2 / dr)^2 = 4, the cell expanding
+    st["vphi"][g.i0 + 5, 0] = -3.0
+    yield "ties-and-seam", st
+    st = {k: state[k].copy() for k in state}
     st["e"][g.i0 + 1] = 0.0              # a cold ring at rest: no positive rate at all
     st["e"][g.i0 + 3] = -0.0
     for k in ("vr", "vphi"):
@@ -260,28 +310,51 @@ def _rate_2d_cases(grid, state):
     yield "cold", st
 
 
-def test_rate_2d_vectorised_is_the_branchy_loop(grid, state):
+@pytest.mark.parametrize("threads", [1, 2])
+def test_rate_2d_vectorised_is_the_branchy_loop(grid, state, threads):
     """The vectorised ring pass (ring_rate_2d) gives ring_rate's rows bit for bit: rate,
     dominant term (of the first cell with the maximum) and first bad cell, for each term
-    switched on or off."""
+    switched on or off, on one thread and on two."""
+    import numba
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        pytest.skip("one numba thread here")
     g = grid
     vbar = np.linspace(-0.1, 0.1, g.n)
-    seen = set()
-    for name, st in _rate_2d_cases(g, state):
-        for use_adv in (True, False):
-            for use_av in (True, False):
-                out = [(np.zeros(g.n), np.zeros(g.n, np.int64), np.full(g.n, -1, np.int64))
-                       for _ in range(2)]
-                args = (st["sigma"], st["e"], st["vr"], st["vphi"], vbar, g.dr_c, g.r_c,
-                        g.dphi, 1.4, 2.0, use_adv, use_av, g.i0, g.i1)
-                A.compute_rate_2d(*args, *out[0])
-                _rate_2d_branchy(*args, *out[1])
-                for x, y in zip(*out):
-                    assert np.array_equal(x.view(np.int64), y.view(np.int64)), name
-                seen.update(out[0][1][g.active].tolist())
-                if name == "unphysical":
-                    assert (out[0][2][g.active] >= 0).sum() == 4
+    seen, ties = set(), {}
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        for name, st in _rate_2d_cases(g, state):
+            unit = name == "ties-and-seam"       # dr = r dphi = 1, gamma = 2
+            dr_c = np.ones(g.n) if unit else g.dr_c.copy()
+            r_c = np.full(g.n, 1.0 / g.dphi) if unit else g.r_c
+            if name == "noisy":
+                dr_c[g.i0 + 7] = np.nan          # a positive NaN: every rate of a ring NaN
+            for use_adv in (True, False):
+                for use_av in (True, False):
+                    out = [(np.zeros(g.n), np.zeros(g.n, np.int64),
+                            np.full(g.n, -1, np.int64)) for _ in range(2)]
+                    args = (st["sigma"], st["e"], st["vr"], st["vphi"], vbar * (not unit),
+                            dr_c, r_c, g.dphi, 2.0 if unit else 1.4, 2.0,
+                            use_adv, use_av, g.i0, g.i1)
+                    A.compute_rate_2d(*args, *out[0])
+                    _rate_2d_branchy(*args, *out[1])
+                    for x, y in zip(*out):
+                        assert np.array_equal(x.view(np.int64), y.view(np.int64)), name
+                    seen.update(out[0][1][g.active].tolist())
+                    if name == "unphysical":
+                        assert (out[0][2][g.active] >= 0).sum() == 4
+                    if unit and use_adv:
+                        ties[use_av] = out[0][1][g.i0 + 1:g.i0 + 6:2].tolist()
+                    if name == "noisy":
+                        assert out[0][0][g.i0 + 7] == 0.0     # all NaN: skipped, as before
+    finally:
+        numba.set_num_threads(before)
     assert seen == {0, 1, 2}       # every dominant term occurred somewhere
+    # the first of the tied cells names the term (sound, then advection); the seam's cell,
+    # through its wrapped neighbour, by its viscosity (without it, cell 0 ties it by
+    # advection)
+    assert ties[True] == [0, 1, 2] and ties[False] == [0, 1, 1]
 
 
 def test_row_integrals(grid, state):

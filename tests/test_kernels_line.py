@@ -150,6 +150,15 @@ def test_rate_line_is_the_radial_kernel(g, use_adv, use_av):
     t["e"][...] = 0.0
     t["vr"][...] = 0.0
     assert both(t)[:2] == (0.0, 0)
+    # a positive NaN rate (from a NaN dr: the ones arithmetic makes here have the sign bit
+    # set, and the bits' maximum would drop them anyway): skipped, by the float loop
+    dr = g.dr_c.copy()
+    dr[g.i0 + 2] = np.nan
+    want = K.compute_rate_radial(s["sigma"], s["e"], s["vr"], dr, gamma, q2, use_adv, use_av,
+                                 g.i0, g.i1)
+    got = L.compute_rate_line(s["sigma"], s["e"], s["vr"], 1.0 / dr, gamma, q2, use_adv,
+                              use_av, g.i0, g.i1, tot)
+    assert got[1:] == want[1:] and same(got[0], want[0]) and np.isfinite(got[0])
     # unphysical cells: the first of two is named, as by the generic kernel
     for key, value in (("sigma", -1.0), ("sigma", 0.0), ("e", -1e-300), ("vr", np.nan),
                        ("sigma", np.nan)):

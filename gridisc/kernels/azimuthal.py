@@ -21,7 +21,7 @@ from gridisc.kernels.radial import ring_rate_2d
 from gridisc.kernels.radial import vanleer as _vl
 
 
-RATE_CHUNKS = 32     # scratch rows of compute_rate_2d (one allocation each per call)
+RATE_CHUNKS = 32     # chunks of compute_rate_2d's rings, each with its scratch row
 
 
 @jitp
@@ -39,8 +39,10 @@ def compute_rate_2d(sigma, e, vr, vphi, vbar, dr_c, r_c, dphi, gamma, q2, use_ad
     sigma <= 0, e < 0 or NaN, else -1): :func:`gridisc.kernels.radial.ring_rate_2d` over each
     ring (the numbers of :func:`gridisc.kernels.radial.ring_rate`, vectorised), with the cell
     rate of :func:`gridisc.kernels.radial.cell_rate_2d`. The rings are split into
-    :data:`RATE_CHUNKS` contiguous chunks, each with its own scratch row, shared out among the
-    threads; rings are independent, so any number of threads gives the same rows.
+    :data:`RATE_CHUNKS` contiguous chunks, shared out among the threads, each with a scratch
+    row (numba hoists its allocation out of the loop: one per thread; every ring writes the
+    whole row before it reads it); rings are independent, so any number of threads gives the
+    same rows.
     """
     nch = max(1, min(RATE_CHUNKS, i1 - i0))
     for c in prange(nch):
@@ -353,25 +355,40 @@ def _abs_max_bits(row):
     return m
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def bits_value(b):
+    """The double whose IEEE-754 bits are the int64 b >= 0 (a non-negative double, inf or a
+    NaN), by exact arithmetic: the mantissa as an integer (< 2^53, exact as a double) times a
+    power of two (``ldexp``, exact for a normal or a subnormal result). No array view of the
+    bits is needed: numba's alias analysis does not know that a view aliases its base."""
+    e = b >> 52
+    f = b & np.int64(0xFFFFFFFFFFFFF)
+    if e == 2047:
+        return math.inf if f == 0 else math.nan
+    if e == 0:
+        return math.ldexp(float(f), -1074)
+    return math.ldexp(float(f | np.int64(0x10000000000000)), int(e) - 1075)
+
+
 @jitp
 def ring_means(v, i0, i1, out):
     """Per-ring mean of v, summed exactly in fixed point so that it does not depend on the
     order of the cells (a ring rotated by k cells has bit-for-bit the same mean).
 
     Each value is rounded to a multiple of 2^-b, with b chosen per ring from max |v| so that
-    the int64 sum cannot overflow; the mean is accurate to ~1e-16 of max |v|. max |v| comes
-    from :func:`_abs_max_bits` (310 -> 92 us at 512 x 1024 on one thread, the same means bit
-    for bit); a ring with a NaN has a NaN mean (the float max before 2026-12-24 skipped it and
-    gave an arbitrary number).
+    the int64 sum cannot overflow; the mean is accurate to ~1e-16 of max |v| (for max |v|
+    below about 1e-290, where 2^b overflows, the mean comes out 0: off by less than 1e-290,
+    as before 2026-12-24). max |v| comes
+    from :func:`_abs_max_bits` and :func:`bits_value` (310 -> about 90 us at 512 x 1024 on
+    one thread, the same means bit for bit). A ring with a NaN or an infinite value has a NaN
+    mean (before 2026-12-24 the float max skipped a NaN and gave an arbitrary number, and an
+    infinity gave an arbitrary one too), which the time step refuses as an unphysical state.
     """
     nphi = v.shape[1]
-    bits = np.zeros(max(i1 - i0, 1), np.int64)     # max |v| per ring, read back as a float
-    m_of = bits.view(np.float64)
     for i in prange(i0, i1):
-        bits[i - i0] = _abs_max_bits(v[i])
-        m = m_of[i - i0]
-        if m == 0.0 or m != m:
-            out[i] = m * 0.0
+        m = bits_value(_abs_max_bits(v[i]))
+        if m == 0.0 or not (m < math.inf):
+            out[i] = m * 0.0 if m == 0.0 else math.nan
             continue
         b = 61 - int(math.ceil(math.log2(m * nphi)))
         scale = 2.0 ** b
