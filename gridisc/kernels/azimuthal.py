@@ -208,13 +208,18 @@ def azimuthal_scratch(nphi, chunks):
 
 @jit
 def _store_shifted(src, k, dst):
-    """dst[(j + k) mod nphi] = src[j] (rows)."""
+    """dst[(j + k) mod nphi] = src[j] (rows), as two plain copies between views,
+    dst[k:] = src[:nphi - k] and dst[:k] = src[nphi - k:]: with the offset inside the
+    index (dst[j + k]) numba cannot tell that the index is never negative, checks it every
+    element, and the loop does not vectorise (190 against 64 us for 512 rows of 512)."""
     nphi = src.shape[0]
     k = k % nphi
-    for j in range(nphi - k):
-        dst[j + k] = src[j]
-    for j in range(nphi - k, nphi):
-        dst[j + k - nphi] = src[j]
+    a, b = dst[k:], src[:nphi - k]
+    for j in range(a.shape[0]):
+        a[j] = b[j]
+    c, d = dst[:k], src[nphi - k:]
+    for j in range(c.shape[0]):
+        c[j] = d[j]
 
 
 @jit

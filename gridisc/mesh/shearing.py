@@ -63,9 +63,10 @@ def shift_row(src, s, add, dst):
     ny values; s may be any real number (negative, or larger than ny).
 
     Two loops: the face fluxes F_0 .. F_ny into a scratch row (F_ny = F_0, the periodic
-    face), a loop without a branch that vectorises, then the cyclic store in two runs (5.1 ->
-    4.0 us for the six rows of a noisy 512-wide field; the same numbers as the one loop
-    before 2026-12-24)."""
+    face), a loop without a branch that vectorises, then the cyclic store in two runs over
+    views (5.1 -> 4.0 us for the six rows of a noisy 512-wide field with the runs indexed
+    dst[c + n], the same numbers as the one loop before 2026-12-24; with views, later that
+    day on a slower machine, 9.7 -> 7.6 us, the same numbers again)."""
     ny = src.shape[0]
     fl = math.floor(s)
     f = s - fl
@@ -87,11 +88,16 @@ def shift_row(src, s, add, dst):
         am = src[c - 1] if c > 0 else last
         flux[c + 1] = f * (a + _slope(a - am, src[c + 1] - a) * w)
     flux[ny] = flux[0]
+    # the cyclic store, cell c to dst[(c + n) mod ny], as two runs over views: with the
+    # offset inside an index (dst[c + n]) numba checks every element for a negative index
+    # and the loop does not vectorise (as in gridisc.kernels.azimuthal._store_shifted)
     m = ny - n
+    d, a, f0, f1 = dst[n:], src[:m], flux[:m], flux[1:m + 1]
     for c in range(m):
-        dst[c + n] = (src[c] - flux[c + 1]) + flux[c] + add
-    for c in range(m, ny):
-        dst[c + n - ny] = (src[c] - flux[c + 1]) + flux[c] + add
+        d[c] = (a[c] - f1[c]) + f0[c] + add
+    d, a, f0, f1 = dst[:n], src[m:], flux[m:ny], flux[m + 1:]
+    for c in range(n):
+        d[c] = (a[c] - f1[c]) + f0[c] + add
 
 
 @jit
