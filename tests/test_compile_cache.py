@@ -2,7 +2,7 @@
 
 numba keys a cached function by its own file only, so a kernel that calls a jitted helper
 from another file would keep the helper's old code after that file changed. The cache lives
-in a directory named by a hash of every module with numba code instead."""
+in a directory named by a hash of every module that imports numba instead."""
 import os
 import time
 
@@ -16,9 +16,10 @@ def _tree(root):
     (root / "kernels").mkdir(parents=True)
     (root / "kernels" / "a.py").write_text("from numba import njit\n@njit\ndef f(x):\n"
                                            "    return x + 1\n")
-    (root / "kernels" / "b.py").write_text("from x import f\n@jit\ndef g(y):\n"
-                                           "    return f(y)\n")
-    (root / "cli.py").write_text("def main():\n    return 0\n")
+    (root / "kernels" / "b.py").write_text("from gridisc.kernels._compile import jit\n"
+                                           "@jit\ndef g(y):\n    return y\n")
+    (root / "cli.py").write_text('"""Mentions numba and jit in a docstring only."""\n'
+                                 "def main():\n    return 0\n")
     return root
 
 
@@ -26,14 +27,22 @@ def test_the_stamp_follows_the_numba_sources_only(tmp_path):
     root = _tree(tmp_path / "pkg")
     s0 = C.kernel_source_stamp(root)
     assert len(s0) == 16 and s0 == C.kernel_source_stamp(root)     # deterministic
-    (root / "cli.py").write_text("def main():\n    return 1\n")       # no numba code
-    assert C.kernel_source_stamp(root) == s0
+    (root / "cli.py").write_text('"""numba, jit."""\ndef main():\n    return 1\n')
+    assert C.kernel_source_stamp(root) == s0                         # no numba code
     (root / "kernels" / "a.py").write_text("from numba import njit\n@njit\ndef f(x):\n"
                                            "    return x + 2\n")     # a helper's change
     s1 = C.kernel_source_stamp(root)
     assert s1 != s0
+    (root / "kernels" / "b.py").write_text("from gridisc.kernels._compile import jit\n"
+                                           "@jit\ndef g(y):\n    return -y\n")
+    s2 = C.kernel_source_stamp(root)                                  # via _compile's jit
+    assert s2 != s1
     (root / "kernels" / "a.py").rename(root / "kernels" / "c.py")     # the same text moved
-    assert C.kernel_source_stamp(root) != s1
+    assert C.kernel_source_stamp(root) != s2
+
+
+def _stamp(k):
+    return f"{k:016x}"
 
 
 def test_the_cache_directory_is_made_and_old_ones_pruned(tmp_path):
@@ -41,19 +50,25 @@ def test_the_cache_directory_is_made_and_old_ones_pruned(tmp_path):
     base.mkdir()
     now = time.time()
     for k in range(6):                      # six older stamps, the newest last
-        d = base / f"gridisc-old{k}"
+        d = base / f"gridisc-{_stamp(k)}"
         d.mkdir()
         os.utime(d, (now - 100 + k, now - 100 + k))
-    (base / "other").mkdir()                # not ours: left alone
+    # not ours, though their names start alike: numba's folder for a user's scripts in a
+    # directory called gridisc-scripts, and a name that is not 16 hex digits
+    for name in ("gridisc-scripts_701f0a", "gridisc-old1", "other"):
+        (base / name).mkdir()
+        os.utime(base / name, (now - 1000, now - 1000))
     path = C.stamped_cache_dir(base, "feedfacecafebeef", keep=4)
     assert path == str(base / "gridisc-feedfacecafebeef") and os.path.isdir(path)
     left = sorted(p.name for p in base.iterdir())
-    # this one and the three most recently used of the others
-    assert left == ["gridisc-feedfacecafebeef", "gridisc-old3", "gridisc-old4", "gridisc-old5",
-                    "other"]
+    # this one and the three most recently used of the other stamps; the rest untouched
+    assert left == sorted(["gridisc-feedfacecafebeef", f"gridisc-{_stamp(3)}",
+                           f"gridisc-{_stamp(4)}", f"gridisc-{_stamp(5)}",
+                           "gridisc-scripts_701f0a", "gridisc-old1", "other"])
     # again with the same stamp: nothing new, nothing more removed
     assert C.stamped_cache_dir(base, "feedfacecafebeef", keep=4) == path
-    assert len(list(base.iterdir())) == 5
+    assert len(list(base.iterdir())) == 7
+    assert not [p for p in base.glob("gridisc-feedfacecafebeef/*")]   # no probe left
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes through a read-only mode")
@@ -73,12 +88,29 @@ def test_a_base_that_is_a_file_gives_none(tmp_path):
     assert C.stamped_cache_dir(f, "0123456789abcdef") is None
 
 
+def test_the_default_base(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    assert C._default_base() == str(tmp_path / "mine")
+    # a child of a gridisc process inherits the stamped directory: its parent is the base
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine" / "gridisc-0123456789abcdef"))
+    assert C._default_base() == str(tmp_path / "mine")
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert C._default_base() == str(tmp_path / "xdg" / "gridisc" / "numba")
+    # no absolute home (HOME unset, no passwd entry: expanduser leaves "~"): no base, so
+    # numba's own default stays, rather than a directory named "~" wherever the run is
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setattr(os.path, "expanduser", lambda p: p)
+    assert C._default_base() is None
+    assert C.stamped_cache_dir(None, "0123456789abcdef") is None
+
+
 def test_the_kernels_compile_into_the_stamped_directory():
     import numba
     from gridisc.kernels.azimuthal import ring_means
     if C._CACHE_DIR is None:
         pytest.skip("no writable cache base here: numba's default is in use")
-    assert numba.config.CACHE_DIR == C._CACHE_DIR
+    assert numba.config.CACHE_DIR == C._CACHE_DIR == os.environ["NUMBA_CACHE_DIR"]
     assert os.path.basename(C._CACHE_DIR) == f"gridisc-{C.kernel_source_stamp()}"
     out = np.zeros(3)
     ring_means(np.ones((3, 4)), 0, 3, out)          # compiled or loaded from there

@@ -9,17 +9,22 @@ itself imports nothing heavy; its names are loaded from here on first use).
 file only: a kernel that calls (or inlines) a jitted helper from another file keeps the
 helper's old code after the helper's file changes (an edit, or a ``git pull`` into an editable
 install), with no warning. So the cache goes to a directory named by a hash of the sources
-of every gridisc module that holds numba code (:func:`kernel_source_stamp`):
+of every gridisc module that imports numba (:func:`kernel_source_stamp`):
 ``<base>/gridisc-<stamp>``, ``<base>`` being ``NUMBA_CACHE_DIR`` if set, else
 ``$XDG_CACHE_HOME/gridisc/numba`` (``~/.cache/gridisc/numba``). Any change to those sources
 gives a new directory, so every kernel is compiled afresh once; the four most recently used
-directories are kept, older ones removed. If the base cannot be written, numba's default
-(``__pycache__`` beside the sources, with the hazard above) is left in place. Every module
-that compiles with ``cache=True`` imports this one before its first kernel.
+directories are kept, older ones removed. The directory is also put in ``NUMBA_CACHE_DIR``
+(numba re-reads its settings from the environment, and child processes inherit it). If
+the base cannot be written, numba's default (``__pycache__`` beside the sources, with the
+hazard above) is left in place. Every module that compiles with ``cache=True`` imports this
+one before its first kernel.
 """
+import gc
 import hashlib
 import os
+import re
 import shutil
+import tempfile
 import types
 from pathlib import Path
 
@@ -28,45 +33,75 @@ from numba import config as _numba_config
 from numba import njit
 
 KEEP_CACHES = 4         # stamped cache directories kept in the base
+_STAMPED = re.compile(r"gridisc-[0-9a-f]{16}")      # the names of ours, and only ours
+# a file whose code numba may compile into a kernel imports numba or this module
+_USES_NUMBA = re.compile(rb"^\s*(from numba\b|import numba\b|from gridisc\.kernels(\._compile)? "
+                         rb"import .*\b_compile\b|from gridisc\.kernels\._compile import)",
+                         re.MULTILINE)
 
 
 def kernel_source_stamp(root: str | os.PathLike | None = None) -> str:
     """A hash (16 hex digits) of the path and text of every ``.py`` file under ``root`` (the
-    gridisc package by default) whose text mentions ``jit`` or ``numba``: the files whose
-    code numba compiles into the kernels (about 6 ms for gridisc)."""
-    root = Path(root) if root is not None else Path(__file__).resolve().parents[1]
+    gridisc package by default) that imports numba or this module on a line of its own: the
+    files whose code numba compiles into the kernels (a mention in a docstring does not
+    count). A few ms; the garbage collector is paused meanwhile (a full pass over numba's
+    objects cost more than the hashing)."""
+    root = os.fspath(root) if root is not None else str(Path(__file__).resolve().parents[1])
     h = hashlib.sha256()
-    for p in sorted(root.rglob("*.py")):
-        b = p.read_bytes()
-        if b"jit" in b or b"numba" in b:
-            h.update(p.relative_to(root).as_posix().encode())
-            h.update(b"\0")
-            h.update(b)
-            h.update(b"\0")
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        files = []
+        for d, dirs, names in os.walk(root):
+            dirs[:] = [x for x in dirs if x != "__pycache__"]
+            files.extend(os.path.join(d, n) for n in names if n.endswith(".py"))
+        for f in sorted(files):
+            with open(f, "rb") as fh:
+                b = fh.read()
+            if (b"numba" in b or b"_compile" in b) and _USES_NUMBA.search(b):
+                h.update(os.path.relpath(f, root).replace(os.sep, "/").encode())
+                h.update(b"\0")
+                h.update(b)
+                h.update(b"\0")
+    finally:
+        if paused:
+            gc.enable()
     return h.hexdigest()[:16]
+
+
+def _default_base() -> str | None:
+    """``NUMBA_CACHE_DIR`` (the parent, when it is already a stamped directory: a process
+    started by one that set it), else ``$XDG_CACHE_HOME/gridisc/numba`` or
+    ``~/.cache/gridisc/numba``; None without an absolute home to put it in."""
+    env = os.environ.get("NUMBA_CACHE_DIR")
+    if env:
+        return os.path.dirname(env) if _STAMPED.fullmatch(os.path.basename(env)) else env
+    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(home, "gridisc", "numba") if os.path.isabs(home) else None
 
 
 def stamped_cache_dir(base: str | os.PathLike | None = None, stamp: str | None = None,
                       keep: int = KEEP_CACHES) -> str | None:
     """Create (or touch) ``<base>/gridisc-<stamp>`` and return it, after removing the base's
-    other ``gridisc-*`` directories beyond the ``keep`` most recently used; None if the base
-    cannot be written. ``base`` None: ``NUMBA_CACHE_DIR``, else the user cache directory."""
+    other stamped directories (``gridisc-`` and 16 hex digits, nothing else) beyond the
+    ``keep`` most recently used; None if the base cannot be written. ``base`` None:
+    :func:`_default_base`."""
     if base is None:
-        base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
-            os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
-            "gridisc", "numba")
+        base = _default_base()
+        if base is None:
+            return None
     stamp = stamp or kernel_source_stamp()
     path = Path(base) / f"gridisc-{stamp}"
     try:
         path.mkdir(parents=True, exist_ok=True)
         os.utime(path)                      # most recently used
-        probe = path / f".probe-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
+        with tempfile.TemporaryFile(dir=path):      # writable (a unique name per process)
+            pass
     except OSError:
         return None
     try:
-        others = sorted((d for d in Path(base).glob("gridisc-*") if d.is_dir() and d != path),
+        others = sorted((d for d in Path(base).iterdir()
+                         if _STAMPED.fullmatch(d.name) and d.is_dir() and d != path),
                         key=lambda d: d.stat().st_mtime, reverse=True)
     except OSError:
         others = []
@@ -77,6 +112,9 @@ def stamped_cache_dir(base: str | os.PathLike | None = None, stamp: str | None =
 
 _CACHE_DIR = stamped_cache_dir()
 if _CACHE_DIR is not None:
+    # in numba's config and in the environment: numba re-reads its settings from the
+    # environment when a NUMBA_* variable changes, and child processes inherit it
+    os.environ["NUMBA_CACHE_DIR"] = _CACHE_DIR
     _numba_config.CACHE_DIR = _CACHE_DIR
 
 jit = njit(cache=True, error_model="numpy")

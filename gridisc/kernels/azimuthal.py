@@ -215,10 +215,10 @@ def _store_shifted(src, k, dst):
     nphi = src.shape[0]
     k = k % nphi
     a, b = dst[k:], src[:nphi - k]
-    for j in range(a.shape[0]):
+    for j in range(nphi - k):
         a[j] = b[j]
     c, d = dst[:k], src[nphi - k:]
-    for j in range(c.shape[0]):
+    for j in range(k):
         c[j] = d[j]
 
 
