@@ -31,7 +31,7 @@ def _ghosted(a, grid, t):
     full = np.zeros((grid.n, a.shape[1]))
     full[grid.active] = a
     s = boundary_shift(grid.shear, grid.lx, grid.ly, t) / grid.dphi
-    fill_shearing_ghosts(s, 0.0, grid.i0, grid.i1, grid.ng, full)
+    fill_shearing_ghosts(s, 0.0, grid.i0, grid.i1, grid.ng, full, np.empty(grid.nphi + 1))
     return full
 
 

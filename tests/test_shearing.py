@@ -117,8 +117,8 @@ def test_ghosts_of_a_shearing_periodic_field():
         a[:ng] = a[-ng:] = v[:ng] = v[-ng:] = -99.0
         i0, i1 = ng, ng + nx
         S.check_ghost_layout(a.shape[0], i0, i1, ng)
-        S.fill_shearing_ghosts(d / dy, 0.0, i0, i1, ng, a)
-        S.fill_shearing_ghosts(d / dy, shear * lx, i0, i1, ng, v)
+        S.fill_shearing_ghosts(d / dy, 0.0, i0, i1, ng, a, np.empty(a.shape[1] + 1))
+        S.fill_shearing_ghosts(d / dy, shear * lx, i0, i1, ng, v, np.empty(v.shape[1] + 1))
         # exact for whole cells; else the remap's second-order error at 32 cells per
         # wavelength, (pi/32)^2 ~ 1e-2 of the amplitude at most
         tol = 1e-13 if exact else 1e-2

@@ -40,7 +40,7 @@ def fill(g, state, t):
     """The shearing-periodic ghost rows of every field at time t (vphi holds vy', dv = 0)."""
     s = boundary_shift(g.shear, g.lx, g.ly, t) / g.dphi
     for a in state.values():
-        fill_shearing_ghosts(s, 0.0, g.i0, g.i1, g.ng, a)
+        fill_shearing_ghosts(s, 0.0, g.i0, g.i1, g.ng, a, np.empty(g.nphi + 1))
 
 
 def random_state(g, seed, t=0.0, v=0.3):

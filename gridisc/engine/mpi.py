@@ -285,6 +285,7 @@ class HaloBoundaries:
             self.pair = comm.size - 1 if comm.first else (0 if comm.last else None)
             self.send_pair = slice(i0, i0 + ng) if comm.first else slice(i1 - ng, i1)
             self._pair_bufs: dict[int, np.ndarray] = {}    # received rows, by field count
+            self._flux = np.empty(lgrid.nphi + 1)          # the remap's scratch row
         self.recv_lo = slice(0, i0 + 1)              # ghosts and the redundant ring
         self.recv_hi = slice(i1, n)
         self.send_up = slice(i1 - ng - 1, i1)         # the last ng + 1 owned rings
@@ -387,13 +388,13 @@ class HaloBoundaries:
         """The shearing-periodic ghosts from the other edge rank's rows ``got`` (k, ng, nphi),
         at the clock's time: on the first rank a[i0 - ng + m] = shift(got[m], +s), on the
         last a[i1 + m] = shift(got[m], -s) (the serial fill_shearing_ghosts' rows)."""
-        from gridisc.mesh.shearing import boundary_shift, shift_row
+        from gridisc.mesh.shearing import boundary_shift, shift_row_into
         g, comm = self.grid, self.comm
         s = boundary_shift(g.shear, g.lx, g.ly, self.bc.clock.t_shift) / g.dphi
         ng = g.ng
         for a, rows in zip(arrays, got):
             for m in range(ng):
                 if comm.first:
-                    shift_row(rows[m], s, 0.0, a[g.i0 - ng + m])
+                    shift_row_into(rows[m], s, 0.0, a[g.i0 - ng + m], self._flux)
                 if comm.last:
-                    shift_row(rows[m], -s, 0.0, a[g.i1 + m])
+                    shift_row_into(rows[m], -s, 0.0, a[g.i1 + m], self._flux)

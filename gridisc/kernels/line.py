@@ -317,6 +317,21 @@ def transport_line(r_c, r_f, inv_dr_c, inv_dr_f, area_f, vol_c, vol_f, xl, xr, y
 
 
 # -- the time step ---------------------------------------------------------------------------
+@inline
+def max_bits(u):
+    """max(0, max_j u[j]) for the int64 bit patterns u of a row of doubles: for positive
+    doubles the order of the bits is the order of the values, and a negative double (or -0)
+    has negative bits, so this is the bits of the largest positive value, or 0 when none is
+    positive. A NaN would count as larger than inf: the caller has none. An integer maximum
+    vectorises; numba's floating-point max does not, with or without ``fastmath``
+    (145 -> 27 us for 512 rows of 512). Shared by the 1D and the 2D time step
+    (:func:`gridisc.kernels.radial.ring_rate_2d`)."""
+    m = np.int64(0)
+    for j in range(u.shape[0]):
+        m = max(m, u[j])
+    return m
+
+
 @jit
 def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0, i1, tot):
     """:func:`gridisc.kernels.radial.compute_rate_radial` at nphi = 1, with the same
@@ -364,9 +379,7 @@ def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0,
         # the order of the bits is the order of the values; a negative one, or -0, has
         # negative bits): a reduction that vectorises, as numba's float max does not
         tb = tot.view(np.int64)
-        mb = np.int64(0)
-        for k in range(i0, i1):
-            mb = max(mb, tb[k])
+        mb = max_bits(tb[i0:i1])
         if mb > 0:
             first = i0
             while tb[first] != mb:

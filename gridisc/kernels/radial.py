@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from gridisc.kernels._compile import chunk, huge_page_zeros, jit, jitp, serial_and_parallel
+from gridisc.kernels.line import max_bits
 
 
 @jit
@@ -129,6 +130,16 @@ def ring_rate(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av, bes
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _cell_rate_counted(s, ee, v0, v1, w0, w1, ir, ip, g2, gamma, q2, use_adv, use_av):
+    """(the 1/dt^2 of :func:`cell_rate_2d`, 1 if :func:`ring_rate` would skip the cell or the
+    rate is NaN else 0), without a branch."""
+    tot = cell_rate_2d(s, ee, v0, v1, w0, w1, ir, ip, g2, gamma, q2, use_adv, use_av)[0]
+    bad = ((not (s > 0.0)) | (not (ee >= 0.0)) | (v0 != v0) | (v1 != v1) | (w0 != w0)
+           | (tot != tot))
+    return tot, bad
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _ring_rates_2d(sigma, e, vr, vphi, vb, i, ir, ip, g2, gamma, q2, use_adv, use_av, t):
     """t[j] = the 1/dt^2 of cell (i, j) by :func:`cell_rate_2d` (w = vphi - vb), for every
     cell of ring i, and the number of cells that :func:`ring_rate` would skip or whose rate
@@ -138,36 +149,13 @@ def _ring_rates_2d(sigma, e, vr, vphi, vb, i, ir, ip, g2, gamma, q2, use_adv, us
     s_, e_, a_, b_, p_ = sigma[i], e[i], vr[i], vr[i + 1], vphi[i]
     nbad = 0
     for j in range(nphi - 1):
-        s, ee, v0, v1 = s_[j], e_[j], a_[j], b_[j]
-        w0 = p_[j] - vb
-        tot = cell_rate_2d(s, ee, v0, v1, w0, p_[j + 1] - vb, ir, ip, g2, gamma, q2,
-                           use_adv, use_av)[0]
-        t[j] = tot
-        nbad += ((not (s > 0.0)) | (not (ee >= 0.0)) | (v0 != v0) | (v1 != v1) | (w0 != w0)
-                 | (tot != tot))
+        t[j], bad = _cell_rate_counted(s_[j], e_[j], a_[j], b_[j], p_[j] - vb, p_[j + 1] - vb,
+                                       ir, ip, g2, gamma, q2, use_adv, use_av)
+        nbad += bad
     j = nphi - 1
-    s, ee, v0, v1 = s_[j], e_[j], a_[j], b_[j]
-    w0 = p_[j] - vb
-    tot = cell_rate_2d(s, ee, v0, v1, w0, p_[0] - vb, ir, ip, g2, gamma, q2, use_adv,
-                       use_av)[0]
-    t[j] = tot
-    nbad += ((not (s > 0.0)) | (not (ee >= 0.0)) | (v0 != v0) | (v1 != v1) | (w0 != w0)
-             | (tot != tot))
-    return nbad
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _max_bits(u):
-    """max(0, max_j u[j]) for the int64 bit patterns u of a row of doubles: for positive
-    doubles the order of the bits is the order of the values, and a negative double (or -0)
-    has negative bits, so this is the bits of the largest positive value, or 0 when none is
-    positive. A NaN would count as larger than inf: the caller has none. An integer maximum
-    vectorises; numba's floating-point max does not, with or without ``fastmath``
-    (145 -> 27 us for 512 rows of 512)."""
-    m = np.int64(0)
-    for j in range(u.shape[0]):
-        m = max(m, u[j])
-    return m
+    t[j], bad = _cell_rate_counted(s_[j], e_[j], a_[j], b_[j], p_[j] - vb, p_[0] - vb, ir, ip,
+                                   g2, gamma, q2, use_adv, use_av)
+    return nbad + bad
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -175,7 +163,8 @@ def ring_rate_2d(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av, 
     """:func:`ring_rate` of the 2D rate over ring i from best = 0 (the same three results, bit
     for bit), in passes that vectorise: every cell's rate into the scratch row ``t``
     (:func:`_ring_rates_2d`), their largest positive value as an integer maximum of the bits
-    (:func:`_max_bits`), then the first cell with those bits, whose rate and dominant term are
+    (:func:`gridisc.kernels.line.max_bits`), then the first cell with those bits, whose rate
+    and dominant term are
     the ring's (a cell that ties it later does not displace it, as in :func:`ring_rate`). A
     ring with a cell that :func:`ring_rate` skips (or with a NaN rate) is done by
     :func:`ring_rate` itself."""
@@ -185,7 +174,7 @@ def ring_rate_2d(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av, 
         return ring_rate(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av,
                          0.0, 0)
     tb = t.view(np.int64)
-    mb = _max_bits(tb)
+    mb = max_bits(tb)
     if mb == 0:                 # no positive rate: ring_rate's best stays 0, its term 0
         return 0.0, 0, -1
     j = 0

@@ -44,6 +44,8 @@ class RadialBoundaries:
                               "boundary.outer to shearing")
         #: the ghost rows depend on the time (the solver rebuilds them when it changes)
         self.time_dependent = all(shearing)
+        # the shearing remap's scratch row (gridisc.mesh.shearing.shift_row_into)
+        self._flux = np.empty(grid.nphi + 1) if self.time_dependent else None
         if self.time_dependent:
             from gridisc.mesh.shearing import check_ghost_layout
             check_ghost_layout(grid.n, grid.i0, grid.i1, grid.ng)
@@ -107,7 +109,7 @@ class RadialBoundaries:
         g = self.grid
         s = boundary_shift(g.shear, g.lx, g.ly, self.clock.t_shift) / g.dphi
         for a in fields.values():
-            fill_shearing_ghosts(s, 0.0, g.i0, g.i1, g.ng, a)
+            fill_shearing_ghosts(s, 0.0, g.i0, g.i1, g.ng, a, self._flux)
 
     def _side(self, name: str, a: np.ndarray, side: str, kind: str) -> None:
         ng, i0, i1 = self.grid.ng, self.grid.i0, self.grid.i1

@@ -86,7 +86,7 @@ def with_images(a, grid: Grid, t: float) -> np.ndarray:
     ext = np.empty((nx + 2, ny))
     ext[1:-1] = a
     s = boundary_shift(grid.shear, grid.lx, grid.ly, t) / grid.dphi
-    fill_shearing_ghosts(s, 0.0, 1, nx + 1, 1, ext)
+    fill_shearing_ghosts(s, 0.0, 1, nx + 1, 1, ext, np.empty(ny + 1))
     return ext
 
 

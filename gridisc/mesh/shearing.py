@@ -22,7 +22,7 @@ at x_f[i] and row i + nx at x_f[i] + Lx, so for vx the face i1 (x = +Lx/2) is a 
 image of face i0. The azimuth is periodic with no ghost cells (as in
 :mod:`gridisc.mesh.grid`), so a y-face field (vy) shifts exactly like a cell-centred one.
 
-The remap (:func:`shift_row`): the shift s (cells) splits into an integer part n = floor(s)
+The remap (:func:`shift_row_into`): the shift s (cells) splits into an integer part n = floor(s)
 and a fraction f = s - n in [0, 1); the fraction is the van Leer upwind transport of the
 azimuthal (FARGO) kernels, :mod:`gridisc.kernels.azimuthal`, at Courant number f on a periodic
 row, and the integer part a cyclic store:
@@ -58,9 +58,17 @@ def boundary_shift(shear: float, lx: float, ly: float, t: float) -> float:
 
 @jit
 def shift_row(src, s, add, dst):
+    """:func:`shift_row_into` with a scratch row of its own (one allocation a call: for the
+    callers outside a step's loop)."""
+    shift_row_into(src, s, add, dst, np.empty(src.shape[0] + 1))
+
+
+@jit
+def shift_row_into(src, s, add, dst, flux):
     """dst(y) = src(y - s dy) + add on a periodic row (see the module docstring for the
     formula): the content moves by s cells towards +y. ``src`` and ``dst`` are distinct rows of
-    ny values; s may be any real number (negative, or larger than ny).
+    ny values; s may be any real number (negative, or larger than ny). ``flux``: a scratch
+    row of at least ny + 1 values (the step's callers keep one, so nothing is allocated).
 
     Two loops: the face fluxes F_0 .. F_ny into a scratch row (F_ny = F_0, the periodic
     face), a loop without a branch that vectorises, then the cyclic store in two runs over
@@ -78,7 +86,6 @@ def shift_row(src, s, add, dst):
         dst[0] = src[0] + add
         return
     w = 0.5 * (1.0 - f)
-    flux = np.empty(ny + 1)
     # flux through face c + 1, from cell c; face 0 (and its periodic copy, face ny) from
     # cell ny - 1
     last = src[ny - 1]
@@ -101,17 +108,18 @@ def shift_row(src, s, add, dst):
 
 
 @jit
-def fill_shearing_ghosts(s, dv, i0, i1, ng, a):
+def fill_shearing_ghosts(s, dv, i0, i1, ng, a, flux):
     """The shearing-periodic x ghosts of one field ``a`` (rows i0 - ng .. i1 + ng - 1 at least):
 
         a[i0 - ng + k] = shift_row(a[i1 - ng + k], +s) + dv
         a[i1 + k]      = shift_row(a[i0 + k],      -s) - dv        (0 <= k < ng)
 
     s = D / dy (cells, :func:`boundary_shift`), dv = S Lx for the total vy and 0 otherwise.
-    Needs nx = i1 - i0 >= ng (the source rows are active rows)."""
+    Needs nx = i1 - i0 >= ng (the source rows are active rows). ``flux``: the scratch row of
+    :func:`shift_row_into` (ny + 1 values)."""
     for k in range(ng):
-        shift_row(a[i1 - ng + k], s, dv, a[i0 - ng + k])
-        shift_row(a[i0 + k], -s, -dv, a[i1 + k])
+        shift_row_into(a[i1 - ng + k], s, dv, a[i0 - ng + k], flux)
+        shift_row_into(a[i0 + k], -s, -dv, a[i1 + k], flux)
 
 
 def check_ghost_layout(n_rows: int, i0: int, i1: int, ng: int) -> None:

@@ -91,10 +91,11 @@ class TransportR(Operator):
             raise ValueError(f"transport_r: evolving face i0 needs 3 ghost rows, the grid has "
                              f"{grid.ng}")
         if self.sheet:      # the remapped mass flux through x = +Lx/2, and a row of scratch
-            from gridisc.mesh.shearing import boundary_shift, shift_row
-            self._boundary_shift, self._shift_row = boundary_shift, shift_row
+            from gridisc.mesh.shearing import boundary_shift, shift_row_into
+            self._boundary_shift, self._shift_row = boundary_shift, shift_row_into
             self._f_image = np.zeros(grid.nphi)
             self._row = np.zeros(grid.nphi)
+            self._flux = np.zeros(grid.nphi + 1)        # the remap's scratch row
 
     def apply(self, state, dt):
         g = self.grid
@@ -130,7 +131,7 @@ class TransportR(Operator):
             return
         d = self._boundary_shift(g.shear, g.lx, g.ly, self.ctx.clock.t_shift)
         f_image, row = self._f_image, self._row
-        self._shift_row(fm_in, -d / g.dphi, 0.0, f_image)     # F(i1)(y) = F(i0)(y + D)
+        self._shift_row(fm_in, -d / g.dphi, 0.0, f_image, self._flux)  # F(i1)(y) = F(i0)(y + D)
         i = g.i1 - 1
         sig, e = state["sigma"][i], state["e"][i]
         np.subtract(fm_out, f_image, out=row)
