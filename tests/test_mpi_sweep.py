@@ -30,8 +30,10 @@ ROOT = Path(__file__).resolve().parents[1]
 TIMING = {"wall_time_s", "elapsed_s", "cpu_hours"}      # the columns a wall clock sets
 # a tiny noisy disc: its results depend on every step, so equal tables mean equal runs
 TINY = ["problem=disc", "nphi=64", "nr=32", "noise=0.05", "tmax=2", "seed=1,2"]
-# about 2 s a run on 2 ranks here (idle machine): long enough to be stopped mid-run
-LONG = ["problem=disc", "nphi=128", "nr=64,80", "noise=0.05", "tmax=300"]
+# about 2.5 s of steps a run on 2 ranks here (idle machine, 2026-12-24: tmax=300 had become
+# 1.2 s as the step got faster, and a run could end before the signal): long enough to be
+# stopped mid-run
+LONG = ["problem=disc", "nphi=128", "nr=64,80", "noise=0.05", "tmax=600"]
 TIMEOUT = 180           # every sweep here ends well within this; a hang is the failure
 
 
@@ -151,7 +153,7 @@ def test_an_interrupted_ranks_2_sweep_stops_its_mpi_runs_and_resumes(tmp_path):
     while not list(out.glob("runs/*/snapshots/snap_00000.h5")):    # the first run started
         assert p.poll() is None and time.time() < deadline, p.communicate()
         time.sleep(0.05)
-    time.sleep(1.0)                   # inside its 2 s of steps (after its warm-up, ~0.3 s)
+    time.sleep(1.0)                   # inside its ~2.5 s of steps (after its warm-up, ~0.3 s)
     below = descendants(p.pid)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=TIMEOUT)
