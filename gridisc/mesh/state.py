@@ -5,12 +5,37 @@ core fields as :class:`~gridisc.mesh.fields.FieldSpec` (centring, parity under a
 reflection, doc, unit (code units: G = M_star = r0 = 1, t0 = 1/Omega(r0)), whether the
 boundaries apply and whether snapshots save them); an
 operator that creates a field declares its own spec, and :func:`field_registry` joins them.
+
+Each field's data start on a cache line (64 bytes, the width of an AVX-512 vector), the k-th
+field of a State :data:`FIELD_STAGGER` bytes past the k-th multiple of it from a page boundary
+(:func:`field_array`). numpy's own allocations began 16 bytes apart modulo the 4 kB page
+(offsets 3120, 3136, 3152, 3168 for Sigma, e, vr, vphi at 512^2), so that every vector load
+of the kernels' rows straddled two cache lines; aligned, the 2D step at 512^2 is 5-7 % shorter
+(disc 2.76-3.02 -> 2.57-2.81 ms, sheet-sg 4.82-4.88 -> 4.55-4.57 ms, the same bits;
+docs/bench.md). The stagger keeps the fields that a kernel sweeps together at the same index
+out of the same cache sets (PERFORMANCE.md, "cache-set aliasing").
 """
 from __future__ import annotations
 
 import numpy as np
 
 from gridisc.mesh.fields import FIELDS, FieldSpec
+
+
+#: bytes between the page offsets of consecutive fields (9 cache lines: coprime with the 64
+#: lines of a page, so the first 64 fields of a State start at distinct page offsets)
+FIELD_STAGGER = 9 * 64
+PAGE = 4096
+
+
+def field_array(shape, k: int = 0) -> np.ndarray:
+    """A zeroed float64 C-contiguous array of ``shape`` whose data start (k FIELD_STAGGER) mod
+    PAGE bytes past a page boundary (a view into a buffer two pages longer than the data)."""
+    n = int(np.prod(shape))
+    pad = (PAGE + PAGE) // 8
+    buf = np.zeros(n + pad)
+    start = ((-buf.ctypes.data) % PAGE + (k * FIELD_STAGGER) % PAGE) // 8
+    return buf[start:start + n].reshape(shape)
 
 
 class State(dict):
@@ -23,7 +48,7 @@ class State(dict):
         for name in names:
             if name not in self.specs:
                 raise KeyError(f"unknown field {name!r}")
-            self[name] = np.zeros((grid.n, grid.nphi))
+            self[name] = field_array((grid.n, grid.nphi), len(self))
 
     @property
     def evolved(self) -> dict[str, np.ndarray]:
