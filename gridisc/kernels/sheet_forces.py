@@ -23,9 +23,12 @@ them back (docs/sheet.md, "Speed").
 Tried and not kept (2026-12-24): the first half of Hill's rotation in the same row loop (its
 three shears pipelined as in :func:`gridisc.physics._hill_kernels.rotate_hill`, each row
 kicked once no later shear reads it; bit for bit the two passes). It read vx and vy once
-instead of twice, but the loop is bound by its arithmetic (the kicks' two divisions a cell):
-alone 0.78-0.87 ms against 0.26 + 0.45 ms for the rotation and the kicks, and in the step
-no faster (1.06 ms against 0.37 + 0.68).
+instead of twice, but no faster: alone 0.78-0.87 ms against 0.26 + 0.45 ms for the rotation
+and the kicks, and in the step 1.06 ms against 0.37 + 0.68. Re-timed on 2026-12-24 evening
+(hot, 512^2, fields on cache lines): fused 393-397 us against 385-396 for the two apart.
+It is not the divisions (the kicks without them took 213 against 223 us): each loop is
+bound by its own loads, the partner and neighbour values it reads from L1, so sharing the
+pass over memory saves nothing.
 """
 from __future__ import annotations
 
