@@ -245,18 +245,3 @@ def test_a_self_gravitating_sheet_has_the_same_bits_on_two_threads(tmp_path):
     assert {"sigma", "e", "vr", "vphi"} <= set(s1.fields)
     for k in s1.fields:
         np.testing.assert_array_equal(s1[k], s2[k], err_msg=k)
-
-
-def test_patient_planning_runs_the_same_sheet_to_round_off(tmp_path):
-    """sheet_gravity.planning=patient (FFTW_PATIENT plans) is a wall-clock setting: its
-    algorithms may differ from the measured plans' in the last bits, never in the run."""
-    words = ["sg=true", "wave=none", "noise=0.01", "seed=3", "n=32", "L=8", "orbits=0.2",
-             "io.history_every=5"]
-    _, hm = _run(tmp_path, "measure", *words)
-    out, hp = _run(tmp_path, "patient", *words, "sheet_gravity.planning=patient")
-    assert len(hm["t"]) == len(hp["t"]) > 3
-    # 1e-12: a handful of steps of transforms whose roundings differ at 1e-16
-    for k in ("mass", "e_int", "alpha_grav"):
-        assert np.allclose(hp[k], hm[k], rtol=1e-12, atol=1e-300), k
-    cfg = json.loads((out / "config.json").read_text())["config"]
-    assert cfg["sheet_gravity"]["planning"]["value"] == "patient"      # the run records it

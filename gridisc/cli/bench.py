@@ -35,10 +35,8 @@ the direct sum to ~3e-7 of the field instead of ~1e-14);
 viscosity with its energy budget, compression work, orbital advection), and
 ``fragmentation-single`` the same with ``self_gravity.precision=single``. ``sheet`` is the
 shearing sheet's step (``problem=sheet noise=0.01``; the size's NRxNPHI is nx x ny),
-``sheet-sg`` with its self-gravity (``sheet-sg-patient``: its transforms planned with
-FFTW_PATIENT, ``sheet_gravity.planning=patient``, about 5 s cold at 512x512) and
-``sheet-turb`` the gravito-turbulent step (``sg=true cooling=true``: beta cooling and the
-heating budget too). With ``disc`` in the same run, a
+``sheet-sg`` with its self-gravity and ``sheet-turb`` the gravito-turbulent step (``sg=true
+cooling=true``: beta cooling and the heating budget too). With ``disc`` in the same run, a
 self-gravitating sheet's line compares its step with issue 25's mark, the disc's step plus
 the sheet's five transform stages as they took inside its steps (bench.json
 ``sheet_transform_seconds``, ``sheet_mark_ratio``; the target is a ratio of at most 1):
@@ -69,9 +67,7 @@ SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"],
           # gravito-turbulent step (self-gravity, beta cooling, the heating budget)
           "sheet": ["problem=sheet", "noise=0.01"],
           "sheet-sg": ["problem=sheet", "noise=0.01", "sg=true"],
-          "sheet-turb": ["problem=sheet", "noise=0.01", "sg=true", "cooling=true"],
-          "sheet-sg-patient": ["problem=sheet", "noise=0.01", "sg=true",
-                               "sheet_gravity.planning=patient"]}
+          "sheet-turb": ["problem=sheet", "noise=0.01", "sg=true", "cooling=true"]}
 
 
 def stream_triad(threads: int, n: int = 1 << 24, repeat: int = 5) -> float:

@@ -75,19 +75,10 @@ length step 0 will use), and held between (H changes on the cooling time, beta /
 steps). The length in use and the step count are run state (restarts continue with them), a
 snapshot carries it (``sheet_gravity_eps_now``), and the scene's diagnostics and fragment
 detector read the field with that length (the same kernel as the step's).
-
-**Planning** (``planning``): the field's transforms are planned with FFTW_MEASURE (0.4 s cold
-at 512^2) or FFTW_PATIENT (about 5 s cold at 512^2; either is saved in the FFT wisdom, so a
-later run of the size plans at once). Patient plans ran the four transform stages in 720-726
-against 804-806 us at 512^2 (hot), and sheet-sg's step in 3.94-4.00 against 4.03-4.07 ms (one
-process alternating the two; docs/sheet.md, "Planning"). Their algorithms can differ, so
-the field's last bits can too (5e-16 of its largest value at 512^2); the history and the
-fragment detector solve with the same plans.
 """
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
 
 import numpy as np
@@ -95,8 +86,6 @@ import numpy as np
 from gridisc.config.params import param
 from gridisc.errors import ConfigError, PhysicalStateError
 from gridisc.physics.base import Operator
-
-log = logging.getLogger(__name__)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,10 +102,6 @@ class Params:
                            "eps H(t), H = sqrt(gamma (gamma-1) <e> / <Sigma>) / Omega over "
                            "the box, re-measured every adapt_every steps (needs a softening)")
     adapt_every: int = param(10, "follow_h: steps between measurements of H", lo=1)
-    planning: str = param("measure", "FFTW planner effort of the field's transforms: measure "
-                          "(0.4 s cold at 512^2) or patient (about 5 s cold at 512^2, then "
-                          "free from the saved wisdom; the transforms measured 6-10 % "
-                          "faster, the sheet-sg step 1-2 %)", choices=("measure", "patient"))
 
 
 class SheetSelfGravity(Operator):
@@ -141,14 +126,7 @@ class SheetSelfGravity(Operator):
         # on MPI ranks the plans (and their whole-box arrays) on rank 0 only, which solves
         self.field = SheetGravity(whole.nr, whole.nphi, g.lx, g.ly, g.shear, g=p.g,
                                   softening=p.softening, eps=p.eps, fft=ctx.fft,
-                                  effort="FFTW_" + p.planning.upper(), root_only=ranks)
-        plan = self.field.plan
-        if plan is not None and plan.planning_time > 0.5:     # a silent start, explained
-            where = getattr(ctx.fft, "wisdom_path", None)
-            log.info("sheet_gravity: planning the %dx%d FFTs took %.1f s%s", whole.nr,
-                     whole.nphi, plan.planning_time,
-                     f" (saved in {where}: the next run of this size plans at once)"
-                     if where else "")
+                                  root_only=ranks)
         # on MPI ranks (a block of x rows each): the box's Sigma (and e, for H and the
         # history) gathered onto the root, which solves the serial field and sends Phi to
         # every rank (module docstring, "On MPI ranks")
