@@ -1,5 +1,5 @@
 """The State's memory layout: every field on a cache line, consecutive fields at distinct
-page offsets (gridisc/mesh/state.py), and the same numbers as with numpy's own arrays."""
+page offsets (gridisc/mesh/state.py), and the same numbers as with fields off a line."""
 import numpy as np
 
 from gridisc.config.convert import parse_argv
@@ -18,7 +18,7 @@ def test_field_array_is_zeroed_contiguous_and_on_its_staggered_line():
     assert len({(k * S.FIELD_STAGGER) % S.PAGE for k in range(64)}) == 64
 
 
-def test_a_scene_state_is_aligned_and_steps_as_with_numpy_arrays(tmp_path, monkeypatch):
+def test_a_scene_state_is_aligned_and_steps_as_with_fields_off_a_line(tmp_path, monkeypatch):
     from gridisc.engine.simulation import Simulation
 
     def run(tag):
@@ -33,8 +33,16 @@ def test_a_scene_state_is_aligned_and_steps_as_with_numpy_arrays(tmp_path, monke
     offsets = {a.ctypes.data % S.PAGE for a in aligned.values()}
     assert all(a.ctypes.data % 64 == 0 for a in aligned.values())
     assert len(offsets) == len(aligned)              # no two fields at one page offset
-    monkeypatch.setattr(S, "field_array", lambda shape, k=0: np.zeros(shape))
+
+    def off_a_line(shape, k=0):          # 8 bytes past a line: every row straddles two
+        n = int(np.prod(shape))
+        buf = np.zeros(n + 16)
+        start = ((-buf.ctypes.data) % 64) // 8 + 1
+        return buf[start:start + n].reshape(shape)
+
+    monkeypatch.setattr(S, "field_array", off_a_line)
     plain = run("plain")
+    assert all(a.ctypes.data % 64 == 8 for a in plain.values())
     assert sorted(plain) == sorted(aligned)
     for k in aligned:                                 # alignment is a layout, not a number
         np.testing.assert_array_equal(aligned[k], plain[k])

@@ -7,13 +7,15 @@ boundaries apply and whether snapshots save them); an
 operator that creates a field declares its own spec, and :func:`field_registry` joins them.
 
 Each field's data start on a cache line (64 bytes, the width of an AVX-512 vector), the k-th
-field of a State :data:`FIELD_STAGGER` bytes past the k-th multiple of it from a page boundary
-(:func:`field_array`). numpy's own allocations began 16 bytes apart modulo the 4 kB page
-(offsets 3120, 3136, 3152, 3168 for Sigma, e, vr, vphi at 512^2), so that every vector load
-of the kernels' rows straddled two cache lines; aligned, the 2D step at 512^2 is 5-7 % shorter
-(disc 2.76-3.02 -> 2.57-2.81 ms, sheet-sg 4.82-4.88 -> 4.55-4.57 ms, the same bits;
-docs/bench.md). The stagger keeps the fields that a kernel sweeps together at the same index
-out of the same cache sets (PERFORMANCE.md, "cache-set aliasing").
+field of a State (k :data:`FIELD_STAGGER`) mod 4096 bytes past a page boundary
+(:func:`field_array`); so does every row when nphi is a multiple of 8. numpy's own
+allocations began 16 bytes apart modulo the 4 kB page (offsets 3120, 3136, 3152, 3168 for
+Sigma, e, vr, vphi at 512^2), so that every vector load of the kernels' rows straddled two
+cache lines. Aligned, with the same bits, the 2D step at 512^2 is 3-7 % shorter: 5-7 % in
+one process alternating the two (disc 2.76-3.02 -> 2.57-2.81 ms, sheet-sg 4.82-4.88 ->
+4.55-4.57 ms), 2-3 % for the disc and 4-7 % for sheet-sg in the bench (docs/bench.md). The
+stagger keeps the fields that a kernel sweeps together at the same index from starting in
+the same cache sets; it timed 1 % faster than page-aligned fields, within the noise.
 """
 from __future__ import annotations
 
@@ -29,8 +31,9 @@ PAGE = 4096
 
 
 def field_array(shape, k: int = 0) -> np.ndarray:
-    """A zeroed float64 C-contiguous array of ``shape`` whose data start (k FIELD_STAGGER) mod
-    PAGE bytes past a page boundary (a view into a buffer two pages longer than the data)."""
+    """A zeroed float64 C-contiguous array of ``shape`` whose data (if not empty) start
+    (k FIELD_STAGGER) mod PAGE bytes past a page boundary (a view into a buffer two pages
+    longer than the data)."""
     n = int(np.prod(shape))
     pad = (PAGE + PAGE) // 8
     buf = np.zeros(n + pad)
