@@ -160,8 +160,8 @@ class MPIComm:
     def gather_rows_root(self, x):
         """Like :meth:`gather_rows` along axis 0, but only onto the root (None elsewhere):
         the fields of a snapshot."""
-        y = self._own(x, 0)
-        out = np.empty((self.nr,) + y.shape[1:], dtype=y.dtype) if self.root else None
+        a = np.asarray(x)           # only its row shape and dtype: no copy of its rows here
+        out = np.empty((self.nr,) + a.shape[1:], dtype=a.dtype) if self.root else None
         self.gather_rows_root_into(x, out)
         return out
 

@@ -393,7 +393,7 @@ def ring_means(v, i0, i1, out):
     for i in prange(i0, i1):
         m = bits_value(_abs_max_bits(v[i]))
         if m == 0.0 or not (m < math.inf):
-            out[i] = m * 0.0 if m == 0.0 else math.nan
+            out[i] = 0.0 if m == 0.0 else math.nan
             continue
         b = 61 - int(math.ceil(math.log2(m * nphi)))
         scale = 2.0 ** b
