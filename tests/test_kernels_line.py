@@ -211,3 +211,21 @@ def test_boundaries_line_is_radial_boundaries(inner, outer):
     bc.apply(a)
     L.apply_boundaries_fields(*(col(b[k]) for k in names), codes, held, g.ng, g.i0, g.i1)
     assert all(same(a[k], b[k]) for k in names)
+
+
+@pytest.mark.parametrize("n", [1, 31, 32, 33, 64, 100, 512])
+def test_first_bits_is_the_first_occurrence(n):
+    """first_bits (the blocked search of the time step's maximum) returns the first index of
+    the value, as numpy's argmax of the equality does: at every position of a length that is,
+    or is not, a multiple of its block (the tail's elements too), and with the value tied at
+    a later position of the same block and of a later block."""
+    rng = np.random.default_rng(n)
+    for pos in sorted({0, n // 2, n - 1, min(n - 1, L.FIRST_BLOCK), max(0, n - 2)}):
+        u = rng.integers(-2**40, 2**40, n)
+        m = int(u.max()) + 1
+        u[pos] = m
+        for tie in (pos, pos + 1, pos + L.FIRST_BLOCK):
+            v = u.copy()
+            if tie < n:
+                v[tie] = m
+            assert L.first_bits(v, np.int64(m)) == int(np.argmax(v == m)) == pos

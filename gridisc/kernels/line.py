@@ -332,6 +332,30 @@ def max_bits(u):
     return m
 
 
+FIRST_BLOCK = 32      # elements per test of first_bits
+
+
+@inline
+def first_bits(u, m):
+    """The first j with u[j] == m (m must occur in u: the caller's :func:`max_bits`).
+    Blocks of FIRST_BLOCK elements are passed over by one test of the whole block (an OR of
+    its comparisons, which vectorises), then the block that holds m is searched element by
+    element: a scalar search from j = 0 cost about nphi / 2 steps a ring when the largest rate
+    sits anywhere along it, as on a noisy sheet (512 rings of 512: 39 -> 25 us)."""
+    n = u.shape[0]
+    j = 0
+    while j + FIRST_BLOCK <= n:
+        hit = False
+        for k in range(FIRST_BLOCK):
+            hit |= u[j + k] == m
+        if hit:
+            break
+        j += FIRST_BLOCK
+    while u[j] != m:
+        j += 1
+    return j
+
+
 @jit
 def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0, i1, tot):
     """:func:`gridisc.kernels.radial.compute_rate_radial` at nphi = 1, with the same
@@ -381,10 +405,7 @@ def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0,
         tb = tot.view(np.int64)
         mb = max_bits(tb[i0:i1])
         if mb > 0:
-            first = i0
-            while tb[first] != mb:
-                first += 1
-            first -= i0
+            first = first_bits(tb[i0:i1], mb)
             best = t_[first]
     else:       # a NaN rate (an infinite state): skipped, as the float max skips it
         for k in range(nc):

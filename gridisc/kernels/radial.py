@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from gridisc.kernels._compile import chunk, huge_page_zeros, jit, jitp, serial_and_parallel
-from gridisc.kernels.line import max_bits
+from gridisc.kernels.line import first_bits, max_bits
 
 
 @jit
@@ -177,9 +177,7 @@ def ring_rate_2d(sigma, e, vr, vphi, vb, i, ir, ip, gamma, q2, use_adv, use_av, 
     mb = max_bits(tb)
     if mb == 0:                 # no positive rate: ring_rate's best stays 0, its term 0
         return 0.0, 0, -1
-    j = 0
-    while tb[j] != mb:
-        j += 1
+    j = first_bits(tb, mb)
     jp = j + 1 if j + 1 < nphi else 0
     tot, r_cs, r_adv, r_av = cell_rate_2d(sigma[i, j], e[i, j], vr[i, j], vr[i + 1, j],
                                           vphi[i, j] - vb, vphi[i, jp] - vb, ir, ip, g2,
