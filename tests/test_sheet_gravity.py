@@ -314,6 +314,30 @@ def test_the_shear_phase_at_a_production_size():
     assert np.abs(a - spec).max() < 3e-14 * np.abs(spec).max()
 
 
+@pytest.mark.parametrize("nx", [7, 48, 512])
+def test_shear_phase_mirror_rows_are_their_own_phases(nx):
+    """apply_shear_phase gives a row whose centre mirrors another's (x[nx-1-i] == -x[i],
+    as the solver's centres are built) the conjugates of that row's phases: the same bits as
+    the row's own phases, each row done alone (a one-row call has no mirror), for both signs,
+    an odd nx (its middle row at x = 0) and a strain of either sign; and the solver's centres
+    are symmetric bit for bit at a dx that is not a power of two."""
+    lx = 3.3
+    f = S.SheetGravity(nx, 8, lx, 2.0, 1.5)
+    x = f.x_c
+    assert np.array_equal(x[::-1], -x)
+    assert np.allclose(x, -0.5 * lx + (np.arange(nx) + 0.5) * (lx / nx), rtol=0, atol=1e-15)
+    rng = np.random.default_rng(nx)
+    spec = rng.normal(size=(nx, 37)) + 1j * rng.normal(size=(nx, 37))
+    for e in (0.49, -0.3):
+        for sign in (-1.0, 1.0):
+            a = spec.copy()
+            S.apply_shear_phase(x, 1.7, e, sign, a)
+            b = spec.copy()
+            for i in range(nx):
+                S.apply_shear_phase(x[i:i + 1], 1.7, e, sign, b[i:i + 1])
+            assert np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
 def test_kernels_match_numpy():
     rng = np.random.default_rng(9)
     nx, nyh, dx, dky, e = 10, 7, 0.1, 2.0, 0.83

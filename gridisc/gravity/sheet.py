@@ -1,7 +1,8 @@
 """Self-gravity of the razor-thin shearing sheet by FFT, in shearing coordinates.
 
 Conventions (docs/sheet.md): x radial, y azimuthal; arrays ``[i_x, j_y]``, y contiguous, the
-active block only (nx, ny); cell centres x_c[i] = -Lx/2 + (i + 1/2) dx, y_c[j] = (j + 1/2) dy;
+active block only (nx, ny); cell centres x_c[i] = -Lx/2 + (i + 1/2) dx (formed as
+(i + 1/2 - nx/2) dx, symmetric about 0 bit for bit), y_c[j] = (j + 1/2) dy;
 the background flow is vy0 = -S x, S = q_shear Omega, so a field advected by it is
 shearing-periodic, f(x + Lx, y, t) = f(x, y + S Lx t, t).
 
@@ -125,6 +126,24 @@ PHASE_BLOCK = 64      # modes per block of apply_shear_phase
 
 
 @jit
+def _row_phases(w, er, t):
+    """t[n] = exp(i w n), n < len(t), by the blocks of :func:`apply_shear_phase` (``er``: a
+    scratch row of PHASE_BLOCK)."""
+    step = complex(math.cos(w), math.sin(w))
+    z = 1.0 + 0.0j
+    for r in range(PHASE_BLOCK):
+        er[r] = z
+        z *= step
+    jump = complex(math.cos(w * PHASE_BLOCK), math.sin(w * PHASE_BLOCK))
+    anchor = 1.0 + 0.0j
+    for n0 in range(0, t.shape[0], PHASE_BLOCK):
+        seg = t[n0:n0 + PHASE_BLOCK]
+        for r in range(seg.shape[0]):
+            seg[r] = anchor * er[r]
+        anchor *= jump
+
+
+@jit
 def apply_shear_phase(x, dky, strain, sign, spec):
     """spec[i, n] *= exp(sign i n dky strain x[i]) for every row i and y mode n (k_y = n dky):
     sign = -1 takes the y spectra of a shearing-periodic field to the frame where it is
@@ -133,27 +152,37 @@ def apply_shear_phase(x, dky, strain, sign, spec):
     Per row, with w = sign dky strain x[i] and B = PHASE_BLOCK: the block's phases
     e_r = exp(i w r), r < B, by repeated products of exp(i w), and the block anchors
     E_b = exp(i w B b) by repeated products of exp(i w B) (two cos/sin pairs per row); then
-    spec[i, B b + r] *= E_b e_r, independent products that vectorise. At most B - 1 + ny/(2B)
-    products per phase (5e-15 at 512^2) against the rounding of the phase itself, ~1e-16 of
-    up to ~ny rad: at 512^2 with a strain of 0.49 the result is within 2.0e-14 of the
-    extended-precision product (numpy's own exp(i n w) is 5.0e-14 off), and a pass took 97
-    us (0.38 ms with an exact anchor every 16 modes, the version before 2026-12-24)."""
-    nyh = spec.shape[1]
+    the row's phases E_b e_r (independent products that vectorise) multiply it. At most
+    B - 1 + ny/(2B) products per phase (5e-15 at 512^2) against the rounding of the phase
+    itself, ~1e-16 of up to ~ny rad: at 512^2 with a strain of 0.49 the result is within
+    2.0e-14 of the extended-precision product (numpy's own exp(i n w) is 5.0e-14 off).
+
+    Rows in mirror pairs: where x[nx-1-i] == -x[i] exactly (the solver's centres are
+    symmetric by construction), row nx-1-i gets the complex conjugates of row i's phases,
+    which are its own phases bit for bit (its w is -w exactly; libm's cosine is even and its
+    sine odd; each product of conjugates is the conjugate of the product), so half the rows
+    build no phases: a pass took 94 -> 70 us at 512^2 (97 us, and 0.38 ms with an exact anchor
+    every 16 modes before 2026-12-24). Any other row builds its own."""
+    nx, nyh = spec.shape
     er = np.empty(PHASE_BLOCK, np.complex128)
-    for i in range(spec.shape[0]):
-        w = sign * dky * strain * x[i]
-        step = complex(math.cos(w), math.sin(w))
-        z = 1.0 + 0.0j
-        for r in range(PHASE_BLOCK):
-            er[r] = z
-            z *= step
-        jump = complex(math.cos(w * PHASE_BLOCK), math.sin(w * PHASE_BLOCK))
-        anchor = 1.0 + 0.0j
-        for n0 in range(0, nyh, PHASE_BLOCK):
-            row = spec[i, n0:n0 + PHASE_BLOCK]
-            for r in range(row.shape[0]):
-                row[r] *= anchor * er[r]
-            anchor *= jump
+    t = np.empty(nyh, np.complex128)
+    c = sign * dky * strain
+    for i in range((nx + 1) // 2):
+        j = nx - 1 - i
+        _row_phases(c * x[i], er, t)
+        row = spec[i]
+        for n in range(nyh):
+            row[n] *= t[n]
+        if j == i:
+            continue
+        row = spec[j]
+        if x[j] == -x[i]:
+            for n in range(nyh):
+                row[n] *= t[n].conjugate()
+        else:
+            _row_phases(c * x[j], er, t)
+            for n in range(nyh):
+                row[n] *= t[n]
 
 
 @jit
@@ -250,7 +279,9 @@ class SheetGravity:
         self.nx, self.ny, self.lx, self.ly = int(nx), int(ny), float(lx), float(ly)
         self.shear, self.g, self.softening, self.eps = float(shear), float(g), softening, eps
         self.dx, self.dy = self.lx / nx, self.ly / ny
-        self.x_c = -0.5 * self.lx + (np.arange(nx) + 0.5) * self.dx
+        # the centres symmetric about x = 0 bit for bit, (i + 1/2 - nx/2) dx (exact half
+        # integers times dx), so that apply_shear_phase pairs every row with its mirror
+        self.x_c = (np.arange(nx) + 0.5 - 0.5 * nx) * self.dx
         self._x_ghost = np.array([self.x_c[-1] - self.lx])
         self.dkx, self.dky = 2 * math.pi / self.lx, 2 * math.pi / self.ly
         self._soft = SOFTENINGS.index(softening)
