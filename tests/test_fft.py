@@ -223,6 +223,24 @@ def test_wisdom_is_saved_and_loaded(wisdom):
     assert not FFTProvider(backend="pyfftw", wisdom=wisdom).wisdom_loaded
 
 
+@needs_pyfftw
+def test_wisdom_saved_says_whether_the_file_was_written(wisdom, tmp_path):
+    """wisdom_saved is True once the plans' wisdom is written and False when the write fails
+    (a cache path under a regular file: mkdir fails even as root), and the planning log's note
+    says so instead of claiming the file."""
+    from gridisc.physics.self_gravity import _wisdom_note
+    ok = FFTProvider(backend="pyfftw", wisdom=wisdom)
+    ok.real_fft((26, 20))
+    assert ok.wisdom_saved is True and "saved in" in _wisdom_note(ok)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    bad = FFTProvider(backend="pyfftw", wisdom=blocker / "sub" / "w.json")
+    bad.real_fft((28, 20))
+    assert bad.wisdom_saved is False
+    assert "could not be saved" in _wisdom_note(bad) and "plans at once" not in _wisdom_note(bad)
+    assert _wisdom_note(FFTProvider(backend="pyfftw", wisdom=False)) == ""
+
+
 def test_scipy_backend_writes_no_wisdom(wisdom):
     """The fallback has no planner: it neither reads nor writes the wisdom file."""
     p = FFTProvider(backend="scipy", wisdom=wisdom)

@@ -202,6 +202,9 @@ class FFTProvider:
         self.planning_time = 0.0
         self._pyfftw = None
         self._saved = None
+        # whether the last plans' wisdom reached the file: True once written, False when the
+        # write failed (a planning log must not claim it was saved), None before any
+        self.wisdom_saved = None
         if backend in ("auto", "pyfftw"):
             try:
                 self._pyfftw = _import_pyfftw()
@@ -306,7 +309,9 @@ class FFTProvider:
             with os.fdopen(fd, "w") as f:
                 json.dump(data, f)
             os.replace(tmp, path)
+            self.wisdom_saved = True
         except OSError as exc:     # a read-only cache must not stop a run
+            self.wisdom_saved = False
             log.warning("could not save FFTW wisdom to %s: %s", path, exc)
 
     def describe(self) -> dict:

@@ -18,6 +18,20 @@ from gridisc.physics.base import Operator
 log = logging.getLogger(__name__)
 
 
+
+def _wisdom_note(fft) -> str:
+    """Where the planning's FFTW wisdom went, for the planning log: the file when it was
+    written, a warning when writing it failed (the next run plans again), nothing without a
+    wisdom file."""
+    where = getattr(fft, "wisdom_path", None)
+    if not where:
+        return ""
+    if getattr(fft, "wisdom_saved", None) is False:
+        return (f" (its wisdom could not be saved in {where}: the next run of this size "
+                f"plans again)")
+    return f" (saved in {where}: the next run of this size plans at once)"
+
+
 class SelfGravity(Operator):
     """Adds the disc's FFT self-gravity to the face gravity accumulators every step."""
     name = "self_gravity"
@@ -63,11 +77,8 @@ class SelfGravity(Operator):
         else:
             self.field = SelfGravityField(ctx.grid, ctx.params, ctx.fft)
         if self.field.planning_time > 0.5:      # a user waiting on a silent start wants to know
-            where = getattr(self.field.fft, "wisdom_path", None)
             log.info("self_gravity: planning the %dx%d FFTs took %.1f s%s", 2 * ctx.grid.nr,
-                     ctx.grid.nphi, self.field.planning_time,
-                     f" (saved in {where}: the next run of this size plans at once)"
-                     if where else "")
+                     ctx.grid.nphi, self.field.planning_time, _wisdom_note(self.field.fft))
         self.add_phi = ctx.azimuthal and self.field.full
         # full mode writes its output-only fields on output steps only (outputs_due)
         self.writes_on_outputs = ("g_sg_r", "g_sg_phi") if self.field.full else ()
