@@ -215,17 +215,18 @@ def test_boundaries_line_is_radial_boundaries(inner, outer):
 
 @pytest.mark.parametrize("n", [1, 31, 32, 33, 64, 100, 512])
 def test_first_bits_is_the_first_occurrence(n):
-    """first_bits (the blocked search of the time step's maximum) returns the first index of
-    the value, as numpy's argmax of the equality does: at every position of a length that is,
-    or is not, a multiple of its block (the tail's elements too), and with the value tied at
-    a later position of the same block and of a later block."""
+    """first_bits (the vectorised search of the time step's maximum) returns the first index
+    of the value, as numpy's argmax of the equality does: at the ends, the middle and next to
+    them, with the value tied one and 32 places later, at lengths around a vector's multiple;
+    and len(u) when the value does not occur."""
     rng = np.random.default_rng(n)
-    for pos in sorted({0, n // 2, n - 1, min(n - 1, L.FIRST_BLOCK), max(0, n - 2)}):
+    for pos in sorted({0, min(1, n - 1), n // 2, n - 1, min(n - 1, 32), max(0, n - 2)}):
         u = rng.integers(-2**40, 2**40, n)
         m = int(u.max()) + 1
         u[pos] = m
-        for tie in (pos, pos + 1, pos + L.FIRST_BLOCK):
+        for tie in (pos, pos + 1, pos + 32):
             v = u.copy()
             if tie < n:
                 v[tie] = m
             assert L.first_bits(v, np.int64(m)) == int(np.argmax(v == m)) == pos
+        assert L.first_bits(u, np.int64(m + 1)) == n

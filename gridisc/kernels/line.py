@@ -332,27 +332,22 @@ def max_bits(u):
     return m
 
 
-FIRST_BLOCK = 32      # elements per test of first_bits
-
-
 @inline
 def first_bits(u, m):
-    """The first j with u[j] == m (m must occur in u: the caller's :func:`max_bits`).
-    Blocks of FIRST_BLOCK elements are passed over by one test of the whole block (an OR of
-    its comparisons, which vectorises), then the block that holds m is searched element by
-    element: a scalar search from j = 0 cost about nphi / 2 steps a ring when the largest rate
-    sits anywhere along it, as on a noisy sheet (512 rings of 512: 39 -> 25 us)."""
+    """The first j with u[j] == m (len(u) if there is none; the callers pass the maximum of
+    :func:`max_bits`, which occurs): the least of j where u[j] == m, else len(u), over the
+    whole row, an integer minimum of selected indices that vectorises. The scalar search from
+    j = 0 stopped at the cell, but cost about nphi / 2 steps a ring when the largest rate sits
+    anywhere along it, as on a noisy sheet (512 rings of 512, the maximum at random: the
+    search 45 -> 9 us beside the maximum's 21 us; blocks of 32 passed over by one test each
+    took 25 us). A row whose first element is the maximum, as on a smooth axisymmetric
+    ring where every rate ties, returns at once (the search would cost it the 9 us)."""
     n = u.shape[0]
-    j = 0
-    while j + FIRST_BLOCK <= n:
-        hit = False
-        for k in range(FIRST_BLOCK):
-            hit |= u[j + k] == m
-        if hit:
-            break
-        j += FIRST_BLOCK
-    while u[j] != m:
-        j += 1
+    if n > 0 and u[0] == m:
+        return 0
+    j = n
+    for k in range(n):
+        j = min(j, k if u[k] == m else n)
     return j
 
 
