@@ -57,12 +57,15 @@ contrast criterion apart, ``contrast_fragmented`` and ``t_contrast_fragment`` (m
 the cooling actually done (``cooling_fraction``, ``beta_eff``, ``alpha_cooling``),
 ``quasi_steady``, ``alpha_over_cooling`` (the fragmentation verdict's functions) and the
 settled interval's budget: ``heating`` (artificial viscosity + compression work),
-``cooling_done``, ``e_int_change`` and ``heating_over_cooling``.
+``cooling_done``, ``e_int_change`` and ``heating_over_cooling``. An unseeded gravito-
+turbulence run (``noise=0`` with ``sg`` or ``cooling``: an exact equilibrium) warns at the
+start and carries ``seed_note``.
 """
 from __future__ import annotations
 
 import dataclasses
 import functools
+import logging
 import math
 
 import numpy as np
@@ -71,6 +74,12 @@ from gridisc.analysis import fragmentation as _verdict
 from gridisc.errors import ConfigError
 from gridisc.physics.sheet_gravity import sheet_alpha as _alpha
 from gridisc.scene import param
+
+_log = logging.getLogger(__name__)
+
+_UNSEEDED_NOTE = ("noise=0: the uniform sheet is an exact equilibrium with no perturbation to "
+                  "grow, so the run tests no beta (it neither fragments nor turns turbulent); "
+                  "seed it with noise > 0 (the study uses 0.01)")
 
 PHYSICS = ("hill", "forces", "artificial_viscosity", "compression_work", "transport_r",
            "orbital_advection")
@@ -248,7 +257,15 @@ def initial_state(grid, params, eos, ctx):
         u = ctx.rng.uniform(-1.0, 1.0, size=shape)
         sigma = sigma * (1.0 + params.noise * u)
         p = p * (1.0 + params.noise * u)
+    elif _unseeded(params, ctx.config.physics):
+        _log.warning("sheet: %s", _UNSEEDED_NOTE)
     return {"sigma": sigma, "p": p, "vr": vx, "vphi": np.zeros(shape)}
+
+
+def _unseeded(params, physics) -> bool:
+    """A gravito-turbulence set-up (wave=none, with self-gravity or cooling) without noise."""
+    return (params.wave == "none" and params.noise == 0.0
+            and ("sheet_gravity" in physics or "beta_cooling" in physics))
 
 
 def _reynolds_stress(sigma, vx, vy):
@@ -488,6 +505,8 @@ def _turbulence_verdict(sol, params, memo):
                 f"{params.relax_orbits:g} orbits, relax_beta="
                 f"{sol.config.beta_cooling.relax_beta:g}): the run "
                 f"does not test beta; raise relax_beta")
+    if _unseeded(params, sol.config.physics):
+        frag["seed_note"] = _UNSEEDED_NOTE
     out = {**frag, "t_regrid": t_regrid, "contrast_fragmented": t_contrast is not None,
            "t_contrast_fragment": t_contrast, "n_settled_outputs": int(sel.sum()),
            "alpha_reyn_mean": mean("alpha_reyn"), "alpha_grav_mean": mean("alpha_grav"),
