@@ -145,6 +145,7 @@ def test_same_command_reuses_every_run(tiny):
     (["cells_per_h=2.5", "L=3"], "must be an integer >= 4"),
     (["cells_per_h=8,8"], "lists a resolution twice"),
     (["seeds=1,1"], "must be distinct integers >= 0"),
+    (["noise=0"], "no beta fragments it"),
     (["tol=0"], "tol='0' must be a number > 0"),
     (["orbits=-1"], "orbits='-1' must be a number > 0"),
     (["workers=0"], "workers='0' must be an integer >= 1"),

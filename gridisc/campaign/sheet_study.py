@@ -116,7 +116,11 @@ def parse(argv: list[str]) -> dict[str, Any]:
     _number(opts, "orbits")
     for k in ("Q", "gamma"):
         _number(opts, k)
-    for k in ("noise", "eps", "q", "relax_orbits"):
+    # an unseeded sheet is an exact equilibrium: no beta would fragment it, and the bracket
+    # would report a beta_crit below its range as if measured
+    _number(opts, "noise", lambda v: v > 0, "a number > 0 (the sheet's seed: with none, no "
+            "beta fragments it)")
+    for k in ("eps", "q", "relax_orbits"):
         _number(opts, k, lambda v: v >= 0, "a number >= 0")
     _number(opts, "relax_beta")
     if opts["follow_h"].lower() not in ("true", "false"):
