@@ -75,7 +75,9 @@ from gridisc.errors import ConfigError
 from gridisc.physics.sheet_gravity import sheet_alpha as _alpha
 from gridisc.scene import param
 
-_log = logging.getLogger(__name__)
+# under "gridisc", whose warnings the run's summary collects (this module is loaded under
+# another name, outside the package)
+_log = logging.getLogger("gridisc.problem.sheet")
 
 _UNSEEDED_NOTE = ("noise=0: the uniform sheet is an exact equilibrium with no perturbation to "
                   "grow, so the run tests no beta (it neither fragments nor turns turbulent); "

@@ -247,16 +247,17 @@ def test_a_self_gravitating_sheet_has_the_same_bits_on_two_threads(tmp_path):
         np.testing.assert_array_equal(s1[k], s2[k], err_msg=k)
 
 
-def test_an_unseeded_turbulence_run_says_it_tests_nothing(tmp_path, caplog):
+def test_an_unseeded_turbulence_run_says_it_tests_nothing(tmp_path):
     """wave=none with self-gravity and cooling but noise=0 is an exact equilibrium that never
-    fragments: the run warns at the start and its results carry seed_note; a seeded run
-    carries none."""
-    import logging
+    fragments: the run's summary lists the warning it logged at the start, and its results
+    carry seed_note; a seeded run has neither."""
     words = ["sg=true", "cooling=true", "beta=5", "n=16", "L=8", "orbits=0.1"]
-    with caplog.at_level(logging.WARNING):
-        out, _ = _run(tmp_path, "bare", *words)
-    assert any("noise=0" in r.getMessage() for r in caplog.records)
-    res = json.loads((out / "summary.json").read_text())["results"]
-    assert "tests no beta" in res["seed_note"] and res["fragmented"] is False
+    out, _ = _run(tmp_path, "bare", *words)
+    summary = json.loads((out / "summary.json").read_text())
+    assert any("noise=0" in w for w in summary["warnings"]), summary["warnings"]
+    assert "tests no beta" in summary["results"]["seed_note"]
+    assert summary["results"]["fragmented"] is False
     out, _ = _run(tmp_path, "seeded", *words, "noise=0.01")
-    assert "seed_note" not in json.loads((out / "summary.json").read_text())["results"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert "seed_note" not in summary["results"]
+    assert not any("noise=0" in w for w in summary["warnings"])

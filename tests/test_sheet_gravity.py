@@ -319,8 +319,11 @@ def test_shear_phase_mirror_rows_are_their_own_phases(nx):
     """apply_shear_phase gives a row whose centre mirrors another's (x[nx-1-i] == -x[i],
     as the solver's centres are built) the conjugates of that row's phases: the same bits as
     the row's own phases, each row done alone (a one-row call has no mirror), for both signs,
-    an odd nx (its middle row at x = 0) and a strain of either sign; and the solver's centres
-    are symmetric bit for bit at a dx that is not a power of two."""
+    an odd nx (its middle row at x = 0), a strain of either sign and a zero strain, with
+    exactly zero entries of both signs in the spectrum (whose signs a phase of imaginary
+    part -0 instead of +0 would change: mode 0's phase is 1 at any strain, every phase at a
+    zero strain), and centres of which one pair is not a mirror (that row builds its own);
+    and the solver's centres are symmetric bit for bit at a dx that is not a power of two."""
     lx = 3.3
     f = S.SheetGravity(nx, 8, lx, 2.0, 1.5)
     x = f.x_c
@@ -328,14 +331,20 @@ def test_shear_phase_mirror_rows_are_their_own_phases(nx):
     assert np.allclose(x, -0.5 * lx + (np.arange(nx) + 0.5) * (lx / nx), rtol=0, atol=1e-15)
     rng = np.random.default_rng(nx)
     spec = rng.normal(size=(nx, 37)) + 1j * rng.normal(size=(nx, 37))
-    for e in (0.49, -0.3):
-        for sign in (-1.0, 1.0):
-            a = spec.copy()
-            S.apply_shear_phase(x, 1.7, e, sign, a)
-            b = spec.copy()
-            for i in range(nx):
-                S.apply_shear_phase(x[i:i + 1], 1.7, e, sign, b[i:i + 1])
-            assert np.array_equal(a.view(np.int64), b.view(np.int64))
+    zeros = np.array([complex(-0.0, -1.0), complex(-0.0, 1.0), complex(1.0, -0.0),
+                      complex(-1.0, -0.0), complex(-0.0, -0.0), complex(0.0, 0.0)])
+    spec[:, :6] = zeros                      # every row, mode 0 among them
+    off = x.copy()
+    off[0] = np.nextafter(off[0], 0.0)       # rows 0 and nx-1 no longer mirror each other
+    for xs in (x, off):
+        for e in (0.49, -0.3, 0.0):
+            for sign in (-1.0, 1.0):
+                a = spec.copy()
+                S.apply_shear_phase(xs, 1.7, e, sign, a)
+                b = spec.copy()
+                for i in range(nx):
+                    S.apply_shear_phase(xs[i:i + 1], 1.7, e, sign, b[i:i + 1])
+                assert np.array_equal(a.view(np.int64), b.view(np.int64)), (e, sign)
 
 
 def test_kernels_match_numpy():

@@ -162,7 +162,10 @@ def apply_shear_phase(x, dky, strain, sign, spec):
     which are its own phases bit for bit (its w is -w exactly; libm's cosine is even and its
     sine odd; each product of conjugates is the conjugate of the product), so half the rows
     build no phases: a pass took 94 -> 70 us at 512^2 (97 us, and 0.38 ms with an exact anchor
-    every 16 modes before 2026-12-24). Any other row builds its own."""
+    every 16 modes before 2026-12-24). The conjugate's imaginary part is formed as 0 - im, so
+    that an exactly zero one stays +0, as the row's own products make it (the phase 1 of mode
+    0, and every phase at a zero strain), and the sign of an exactly zero spectrum entry is
+    the one-row result's too. Any other row builds its own."""
     nx, nyh = spec.shape
     er = np.empty(PHASE_BLOCK, np.complex128)
     t = np.empty(nyh, np.complex128)
@@ -178,7 +181,7 @@ def apply_shear_phase(x, dky, strain, sign, spec):
         row = spec[j]
         if x[j] == -x[i]:
             for n in range(nyh):
-                row[n] *= t[n].conjugate()
+                row[n] *= complex(t[n].real, 0.0 - t[n].imag)
         else:
             _row_phases(c * x[j], er, t)
             for n in range(nyh):

@@ -112,8 +112,9 @@ def _kick_vx_row(vy, a, i, vx):
     The partners at j + 1 are carried to the next j in variables (a first-order recurrence,
     which LLVM vectorises with one permute per vector) instead of loaded again at an offset of
     one element: that load straddles two cache lines, and the loop was bound by its loads
-    (rotate_hill at 512^2, hot: 0.44 -> 0.38 ns a cell in L1, 114 -> 103 us; the same sums in
-    the same order, bit for bit)."""
+    (rotate_hill at 512^2, hot: 0.44 -> 0.37 ns a cell in L1, 114 -> 98 us; the same sums in
+    the same order, bit for bit for numbers: a NaN's sign bit may differ, as LLVM orders the
+    operands of the vector sums)."""
     ny = vx.shape[1]
     u, w, v = vy[i - 1], vy[i], vx[i]
     pu, pw = u[0], w[0]
