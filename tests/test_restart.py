@@ -185,6 +185,29 @@ def test_restart_without_history_warns_once(run, caplog):
     assert kept == said
 
 
+def test_restart_under_another_code_version_warns(run, caplog):
+    """A snapshot whose gridisc_version is not this code's continues, and one warning says
+    which versions (the continuation is exact only under the code that wrote it); the same
+    version says nothing of it."""
+    import logging
+    import h5py
+    from gridisc.version import code_version
+    full, _ = run("problem=shock", "nr=50", "tmax=0.1", "dt_out=0.05", name="v")
+    snap = full["snapshots"][1]
+    with caplog.at_level(logging.WARNING, logger="gridisc"):
+        run(f"restart={snap}", "overwrite=true", name="v")
+    assert not [r for r in caplog.records if "written by gridisc" in r.getMessage()]
+    caplog.clear()
+    snap = full["snapshots"][1]
+    with h5py.File(snap, "r+") as f:
+        f.attrs["gridisc_version"] = "0.0.1+gdeadbeef0000"
+    with caplog.at_level(logging.WARNING, logger="gridisc"):
+        cont, _ = run(f"restart={snap}", "overwrite=true", name="v")
+    said = [r.getMessage() for r in caplog.records if "written by gridisc" in r.getMessage()]
+    assert len(said) == 1 and "0.0.1+gdeadbeef0000" in said[0] and code_version() in said[0]
+    assert cont["status"] == "ok"
+
+
 @pytest.mark.parametrize("change,msg", [
     ("problem=riemann", "run.problem cannot change when continuing a run (the snapshot has "
                         "'shock')"),

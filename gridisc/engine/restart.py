@@ -46,6 +46,7 @@ def open_restart(path: str, cfg: Config, problem, solver) -> Snapshot:
     ``solver``; every failure is a :class:`ConfigError` and changes nothing on disk."""
     snap = load(path)
     check_same_setup(snap, cfg, solver)
+    check_code_version(snap)
     source = source_run_dir(snap)
     if source is not None and (source / "config.json").exists():
         check_same_run(snap, source / "config.json", problem)
@@ -57,6 +58,18 @@ def open_restart(path: str, cfg: Config, problem, solver) -> Snapshot:
         load_state(snap, solver)
     check_before_tmax(snap, cfg)
     return snap
+
+
+def check_code_version(snap: Snapshot) -> None:
+    """A snapshot written by another code version is continued, with a warning: a restart
+    continues a run exactly only under the code that wrote it (a kernel's rounding, or a
+    fix, may move the continued run's last bits or more)."""
+    from gridisc.version import code_version
+    theirs, mine = str(snap.attrs.get("gridisc_version", "")), code_version()
+    if theirs and theirs != mine:
+        log.warning("restart: %s was written by gridisc %s and continues under %s: the "
+                    "continued run need not match one run through by either version",
+                    snap.path, theirs, mine)
 
 
 def check_same_setup(snap: Snapshot, cfg: Config, solver) -> None:
