@@ -160,27 +160,37 @@ def test_analysis_only_parameters_may_change_on_restart(run):
         assert res[k] == old[k], k
 
 
+def _two_restarts(run, caplog, name, marker, change):
+    """A short shock run restarted from its second snapshot twice, before and after
+    ``change(full, snap)``: the warnings of each restart that contain ``marker``, the second
+    restart's result, the run and the snapshot."""
+    import logging
+    full, _ = run("problem=shock", "nr=50", "tmax=0.1", "dt_out=0.05", name=name)
+    snap = full["snapshots"][1]
+    said = []
+    for before in (lambda: None, lambda: change(full, snap)):
+        before()
+        caplog.clear()
+        with caplog.at_level(logging.WARNING, logger="gridisc"):
+            cont, _ = run(f"restart={snap}", "overwrite=true", name=name)
+        said.append([r.getMessage() for r in caplog.records if marker in r.getMessage()])
+    return said[0], said[1], cont, full, snap
+
+
 def test_restart_without_history_warns_once(run, caplog):
     """A run directory whose history.csv is gone continues with a history that starts at the
     restart: one warning says so, naming the file and the step (issue 23); a directory with
     its history says nothing of the kind."""
-    import logging
+    import json
     from pathlib import Path
-    full, _ = run("problem=shock", "nr=50", "tmax=0.1", "dt_out=0.05", name="h")
-    snap = full["snapshots"][1]
-    with caplog.at_level(logging.WARNING, logger="gridisc"):
-        run(f"restart={snap}", "overwrite=true", name="h")
-    assert not [r for r in caplog.records if "history" in r.getMessage()]
-    caplog.clear()
-    (Path(full["outdir"]) / "history.csv").unlink()
-    with caplog.at_level(logging.WARNING, logger="gridisc"):
-        cont, _ = run(f"restart={snap}", "overwrite=true", name="h")
-    said = [r.getMessage() for r in caplog.records if "history" in r.getMessage()]
+    first, said, cont, full, snap = _two_restarts(
+        run, caplog, "h", "history",
+        lambda full, snap: (Path(full["outdir"]) / "history.csv").unlink())
+    assert not first
     assert len(said) == 1 and "history.csv is missing" in said[0], said
     assert f"step {gridisc.load(snap).step}" in said[0] and "\n" not in said[0]
     assert cont["status"] == "ok"
     # and the summary keeps it: a run's warnings are part of its record
-    import json
     kept = json.loads((Path(full["outdir"]) / "summary.json").read_text())["warnings"]
     assert kept == said
 
@@ -189,21 +199,15 @@ def test_restart_under_another_code_version_warns(run, caplog):
     """A snapshot whose gridisc_version is not this code's continues, and one warning says
     which versions (the continuation is exact only under the code that wrote it); the same
     version says nothing of it."""
-    import logging
     import h5py
     from gridisc.version import code_version
-    full, _ = run("problem=shock", "nr=50", "tmax=0.1", "dt_out=0.05", name="v")
-    snap = full["snapshots"][1]
-    with caplog.at_level(logging.WARNING, logger="gridisc"):
-        run(f"restart={snap}", "overwrite=true", name="v")
-    assert not [r for r in caplog.records if "written by gridisc" in r.getMessage()]
-    caplog.clear()
-    snap = full["snapshots"][1]
-    with h5py.File(snap, "r+") as f:
-        f.attrs["gridisc_version"] = "0.0.1+gdeadbeef0000"
-    with caplog.at_level(logging.WARNING, logger="gridisc"):
-        cont, _ = run(f"restart={snap}", "overwrite=true", name="v")
-    said = [r.getMessage() for r in caplog.records if "written by gridisc" in r.getMessage()]
+
+    def other_version(full, snap):
+        with h5py.File(snap, "r+") as f:
+            f.attrs["gridisc_version"] = "0.0.1+gdeadbeef0000"
+    first, said, cont, _, _ = _two_restarts(run, caplog, "v", "written by gridisc",
+                                            other_version)
+    assert not first
     assert len(said) == 1 and "0.0.1+gdeadbeef0000" in said[0] and code_version() in said[0]
     assert cont["status"] == "ok"
 
