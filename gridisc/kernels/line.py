@@ -397,10 +397,10 @@ def compute_rate_line(sigma2, e2, vr2, inv_dr_c, gamma, q2, use_adv, use_av, i0,
         # the largest positive rate as the integer maximum of the bits (for positive doubles
         # the order of the bits is the order of the values; a negative one, or -0, has
         # negative bits): a reduction that vectorises, as numba's float max does not
-        tb = tot.view(np.int64)
-        mb = max_bits(tb[i0:i1])
+        tb = t_[:nc].view(np.int64)     # the active cells' rates, cell k = i0 + k
+        mb = max_bits(tb)
         if mb > 0:
-            first = first_bits(tb[i0:i1], mb)
+            first = first_bits(tb, mb)
             best = t_[first]
     else:       # a NaN rate (an infinite state): skipped, as the float max skips it
         for k in range(nc):

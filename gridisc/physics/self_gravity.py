@@ -18,7 +18,6 @@ from gridisc.physics.base import Operator
 log = logging.getLogger(__name__)
 
 
-
 def _wisdom_note(fft) -> str:
     """Where the planning's FFTW wisdom went, for the planning log: the file when it was
     written, a warning when writing it failed (the next run plans again), nothing without a
