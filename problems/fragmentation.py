@@ -28,7 +28,9 @@ lists every default that is not MB12's.
 Initial state: vr = 0, vphi from the *discrete* radial balance of the ZEUS source step (star
 + the disc's own FFT field of the initial axisymmetric Sigma, pressure, curvature;
 :func:`gridisc.scene.equilibrium.balanced_vphi`), then Sigma and e multiplied by 1 + noise U(-1, 1)
-(``noise`` = 0.01, the run's seeded generator, ``seed=``). A disc whose pressure would exceed
+(``noise`` = 0.01, the run's seeded generator, ``seed=``; with ``noise=0`` the disc is an
+axisymmetric equilibrium whose only seed is round-off: the run warns at the start and its
+results carry ``seed_note``). A disc whose pressure would exceed
 its gravity somewhere (c_s >= v_K, or no real vphi) is refused in one line.
 
 Boundaries: ``open`` at both edges (zero gradient; nothing flows in, the disc may accrete onto
@@ -303,6 +305,9 @@ def initial_state(grid, params, eos, ctx):
                           f"{grid.r_c[grid.i0 + i]:.3g} (pressure exceeds gravity): lower "
                           f"q_out or m_disc")
     check_seed(ctx.config.self_gravity, params.noise)
+    if params.noise == 0.0:
+        logging.getLogger("gridisc.problem.fragmentation").warning(
+            "fragmentation: %s", _diagnostics.UNSEEDED_NOTE)
     sigma2, e2 = noisy_rings(sigma, e, grid.nphi, params.noise, ctx.rng)
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
 

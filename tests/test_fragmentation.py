@@ -551,3 +551,17 @@ def test_the_centred_field_only_where_a_scene_asks_for_it(tmp_path):
     assert "g_sg_r_c" not in disc.solver.state and "g_sg_phi_c" not in disc.solver.state
     with pytest.raises(ConfigError, match="centred_field"):
         _cfg(tmp_path, "res=16", "self_gravity.centred_field=false")
+
+
+def test_an_unseeded_disc_says_round_off_is_its_seed(run):
+    """noise=0 leaves the axisymmetric equilibrium with round-off as its only seed: the run
+    warns at the start (listed in the summary) and its results carry seed_note; the default
+    noise has neither."""
+    words = ("problem=fragmentation", "res=16", "orbits=0.002", "outputs=1000")
+    s, _ = run(*words, "noise=0", name="bare")
+    assert s["status"] == "ok"
+    assert any("noise=0" in w and "round-off" in w for w in s["warnings"]), s["warnings"]
+    assert "round-off" in s["results"]["seed_note"]
+    s, _ = run(*words, name="seeded")
+    assert "seed_note" not in s["results"]
+    assert not any("noise=0" in w for w in s["warnings"])

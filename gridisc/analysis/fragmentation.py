@@ -10,6 +10,11 @@ import math
 
 import numpy as np
 
+# noise=0: the results' seed_note (and the scene's warning at the start)
+UNSEEDED_NOTE = ("noise=0: the disc is an axisymmetric equilibrium whose only seed is "
+                 "round-off, so whether and when it fragments is set by the round-off's "
+                 "growth, not by beta alone; seed it with noise > 0 (the default is 0.01)")
+
 
 @functools.lru_cache(maxsize=2)
 def _sg_field(grid_section, sg_params):
@@ -335,6 +340,8 @@ def verdict(sol, params, memo, t_orbit):
            "alpha_gammie": gammie_alpha(sol.gamma, beta),
            **cool, "alpha_over_cooling": float(ratio), "t_regrid": t_regrid}
     out.update(_transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented, t_orbit))
+    if params.noise == 0.0:
+        out["seed_note"] = UNSEEDED_NOTE
     if cooling.beta_slope != 0.0:
         out["alpha_gammie_note"] = "beta varies with r: alpha_gammie uses beta at r0"
     out.update(_resolution_verdict(memo, params, fragmented, t_regrid))
