@@ -66,6 +66,37 @@ def test_bench_scenes_sheet(tmp_path, capsys):
     assert "sheet-sg at 16x16, 1 thread(s):" in out and "(the target is at most 1)" in out
 
 
+def test_bench_sheet_transform_floor(tmp_path, capsys):
+    """sheet-fft: the sheet's step plus its field's five transforms alone, placed where
+    sheet_gravity solves (after the first half of Hill's rotation). They touch no state, so
+    its steps are the sheet's bit for bit; with sheet and sheet-sg beside it, the bench
+    prices sheet-sg against it and the rest of its step against the sheet's."""
+    from gridisc.cli.bench import _SceneTimer
+    floor, plain = _SceneTimer(16, 16, 1, "sheet-fft"), _SceneTimer(16, 16, 1, "sheet")
+    calls = []
+    real = floor._floor
+    floor._floor = lambda: (calls.append(list(floor.timers)), real())
+    for st in (floor, plain):
+        for _ in range(3):
+            st.step()
+    assert len(calls) == 3 and calls[0][-1] == "hill"       # once a step, after Hill's half
+    for k in ("sigma", "e", "vr", "vphi"):
+        np.testing.assert_array_equal(floor.solver.state[k], plain.solver.state[k], err_msg=k)
+    assert main(["bench", "scenes=sheet,sheet-fft,sheet-sg", "sizes=16x16", "threads=1",
+                 "steps=2", "warmup=1", f"outdir={tmp_path}"]) == 0
+    plain, floor, sg = json.loads((tmp_path / "bench.json").read_text())["entries"]
+    own = floor["shares"]["sheet_transforms"] * floor["seconds_per_step"]
+    # the stages alone are inside the floor's call (which also copies Sigma into the plan)
+    assert 0 < floor["sheet_transform_seconds"] < own
+    assert "sheet_gravity" not in floor["physics"] and "sheet_mark_ratio" not in floor
+    assert sg["over_transform_floor"] == pytest.approx(
+        sg["seconds_per_step"] / floor["seconds_per_step"])
+    assert floor["rest_slowed_seconds"] == pytest.approx(
+        floor["seconds_per_step"] - own - plain["seconds_per_step"])
+    out = capsys.readouterr().out
+    assert "(sheet-fft)" in out and "sheet-fft at 16x16, 1 thread(s): the transforms" in out
+
+
 def test_bench_unknown_scene(capsys):
     assert main(["bench", "scenes=disc,blob"]) == 2
     assert "scenes=blob is not one of disc, disc-sg, disc-sg-patient" in capsys.readouterr().err

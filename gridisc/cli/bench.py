@@ -42,6 +42,14 @@ the sheet's five transform stages as they took inside its steps (bench.json
 ``sheet_transform_seconds``, ``sheet_mark_ratio``; the target is a ratio of at most 1):
 
     python -m gridisc bench scenes=disc,sheet,sheet-sg,sheet-turb sizes=512x512 threads=1
+
+``sheet-fft`` is the method's floor in a sheet step: the ``sheet`` step plus the copy of Sigma
+and the five transforms, where sheet_gravity would solve, with no field (the steps are the
+sheet's bit for bit). With ``sheet-sg`` beside it, a line gives sheet-sg against it
+(``over_transform_floor``), and with ``sheet`` too the rest of its step against the sheet's
+(``rest_slowed_seconds``: the other kernels' time lost to the transforms' cache traffic):
+
+    python -m gridisc bench scenes=disc,sheet,sheet-fft,sheet-sg sizes=512x512 threads=1
 """
 from __future__ import annotations
 
@@ -67,7 +75,10 @@ SCENES = {"disc": ["problem=disc"], "disc-sg": ["problem=disc", "sg=true"],
           # gravito-turbulent step (self-gravity, beta cooling, the heating budget)
           "sheet": ["problem=sheet", "noise=0.01"],
           "sheet-sg": ["problem=sheet", "noise=0.01", "sg=true"],
-          "sheet-turb": ["problem=sheet", "noise=0.01", "sg=true", "cooling=true"]}
+          "sheet-turb": ["problem=sheet", "noise=0.01", "sg=true", "cooling=true"],
+          # the sheet's step without self-gravity, plus the five transforms of its field
+          # alone (no field: the method's floor inside a sheet step, _SceneTimer)
+          "sheet-fft": ["problem=sheet", "noise=0.01"]}
 
 
 def stream_triad(threads: int, n: int = 1 << 24, repeat: int = 5) -> float:
@@ -178,6 +189,8 @@ class _SceneTimer:
         self.transform_seconds = 0.0
         self._in_step = False
         self.transforms_timed = self._time_sheet_transforms()
+        self._floor = self._floor_transforms() if scene == "sheet-fft" else None
+        self._floor_due = False
 
     def _comm_mark(self):
         seconds = getattr(self.comm, "seconds", None)
@@ -229,12 +242,43 @@ class _SceneTimer:
         wrap(plan.row, "inverse")
         return True
 
+    def _floor_transforms(self):
+        """``sheet-fft``: the sheet's own transforms of the step's Sigma, without the field
+        (no shear phases, Green's function or kick), as one call: the copy of the active
+        Sigma into the plan, r2c along y, c2c along x forward and back, the image row's c2r
+        and the c2r along y (the result is discarded). Made with the run's FFT provider as
+        sheet_gravity's SheetFFT is (the same plans, from the same wisdom). Its time is the
+        method's floor in a sheet step: with sheet-sg in the same run, what the field adds
+        beyond it is the phases, the Green's function, the image row's phase and the kick's
+        two differences of Phi."""
+        from gridisc.gravity.sheet import SheetFFT
+        g = self.solver.grid
+        plan = SheetFFT(self.solver.ctx.fft, g.nr, g.nphi)
+        sigma = self.solver.state["sigma"]
+        active = g.active
+
+        def transforms():
+            plan.real[...] = sigma[active]
+            t = time.perf_counter()         # the stages alone, as sheet-sg's are timed
+            plan.forward_y()
+            plan.forward_x()
+            plan.inverse_x()
+            plan.row.inverse()
+            plan.inverse_y()
+            self.transform_seconds += time.perf_counter() - t
+        return transforms
+
     def _timed(self, name, fn):
         t = time.perf_counter()
         fn()
         self.timers[name] = self.timers.get(name, 0.0) + time.perf_counter() - t
         self.byte_count[name] = self.byte_count.get(name, 0.0) + self.traffic.get(name, 0.0) \
             + (self.output_traffic.get(name, 0.0) if self._due else 0.0)
+        if name == "hill" and self._floor_due:
+            # sheet-fft: the transforms where sheet_gravity solves, after the first half of
+            # Hill's rotation
+            self._floor_due = False
+            self._timed("sheet_transforms", self._floor)
 
     def step(self) -> None:
         import numba
@@ -245,6 +289,7 @@ class _SceneTimer:
         self.solver.outputs_due(self._due)
         mark = self._comm_mark()
         t = time.perf_counter()
+        self._floor_due = self._floor is not None
         self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
         self._in_step = True
         try:
@@ -336,10 +381,17 @@ class _SceneTimer:
                 # the sheet's self-gravity transforms inside the steps, per step (None
                 # without a sheet_gravity)
                 "sheet_transform_seconds": self.transform_seconds / steps
-                if self.transforms_timed else None}
+                if self.transforms_timed or self._floor is not None else None}
 
 
 CHUNK = 5      # steps of one scene in a row, before the next scene's turn
+
+
+def _beside(entries: list[dict], scene: str, e: dict) -> dict | None:
+    """The entry of ``scene`` at ``e``'s size and thread count, or None."""
+    key = (e["nr"], e["nphi"], e["threads"])
+    return next((b for b in entries if b["scene"] == scene and
+                 (b["nr"], b["nphi"], b["threads"]) == key), None)
 
 
 def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
@@ -443,25 +495,43 @@ def main(argv: list[str]) -> int:
                 " of the step (the rest of each: waiting for the other ranks)")
     for e in entries:          # what self-gravity adds to the same disc, size and threads
         if e["scene"].startswith("disc-sg"):
-            base = [b for b in entries if b["scene"] == "disc" and
-                    (b["nr"], b["nphi"], b["threads"]) == (e["nr"], e["nphi"], e["threads"])]
+            base = _beside(entries, "disc", e)
             if base:
-                e["sg_added_fraction"] = e["seconds_per_step"] / base[0]["seconds_per_step"] - 1
+                e["sg_added_fraction"] = e["seconds_per_step"] / base["seconds_per_step"] - 1
                 print(f"self-gravity ({e['scene']}) adds {e['sg_added_fraction']:.0%} to the "
                       f"disc step at "
                       f"{e['nr']}x{e['nphi']}, {e['threads']} thread(s)")
     for e in entries:          # issue 25's mark: the disc's step plus the sheet's transforms
-        if e.get("sheet_transform_seconds") is not None:
-            base = [b for b in entries if b["scene"] == "disc" and
-                    (b["nr"], b["nphi"], b["threads"]) == (e["nr"], e["nphi"], e["threads"])]
+        if e.get("sheet_transform_seconds") is not None and e["scene"] != "sheet-fft":
+            base = _beside(entries, "disc", e)
             if base:
-                d, tr = base[0]["seconds_per_step"], e["sheet_transform_seconds"]
+                d, tr = base["seconds_per_step"], e["sheet_transform_seconds"]
                 e["sheet_mark_ratio"] = e["seconds_per_step"] / (d + tr)
                 print(f"{e['scene']} at {e['nr']}x{e['nphi']}, {e['threads']} thread(s): "
                       f"{e['seconds_per_step'] * 1e3:.2f} ms a step against the disc's "
                       f"{d * 1e3:.2f} + its transforms {tr * 1e3:.2f} (in its steps) = "
                       f"{(d + tr) * 1e3:.2f} ms: {e['sheet_mark_ratio']:.2f} x (the target "
                       f"is at most 1)")
+    for e in entries:          # sheet-sg against its transforms' floor (sheet-fft)
+        floor = _beside(entries, "sheet-fft", e) if e["scene"] == "sheet-sg" else None
+        if floor:
+            e["over_transform_floor"] = e["seconds_per_step"] / floor["seconds_per_step"]
+            print(f"{e['scene']} at {e['nr']}x{e['nphi']}, {e['threads']} thread(s): "
+                  f"{e['seconds_per_step'] * 1e3:.2f} ms a step against the sheet step with its "
+                  f"transforms alone (sheet-fft) {floor['seconds_per_step'] * 1e3:.2f} ms: "
+                  f"{e['over_transform_floor']:.2f} x (the field beyond its transforms: "
+                  f"phases, Green's function, the kick's differences)")
+    for e in entries:          # the floor's other kernels against the sheet's own step
+        sheet = _beside(entries, "sheet", e) if e["scene"] == "sheet-fft" else None
+        if sheet:
+            own = e["shares"]["sheet_transforms"] * e["seconds_per_step"]
+            e["rest_slowed_seconds"] = e["seconds_per_step"] - own - sheet["seconds_per_step"]
+            print(f"sheet-fft at {e['nr']}x{e['nphi']}, {e['threads']} thread(s): the transforms "
+                  f"{e['sheet_transform_seconds'] * 1e3:.2f} ms (with the copy of Sigma "
+                  f"{own * 1e3:.2f}), and the rest of the step "
+                  f"{e['rest_slowed_seconds'] * 1e3:+.2f} ms against the sheet's "
+                  f"{sheet['seconds_per_step'] * 1e3:.2f} (what the transforms' cache traffic "
+                  f"costs the other kernels)")
     for t, bw in stream.items():
         print(f"STREAM-like triad, {t} thread(s): {bw / 1e9:.1f} GB/s")
         # the step's cost in triad elements (24 bytes each) per cell update: a rate that
