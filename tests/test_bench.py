@@ -97,6 +97,18 @@ def test_bench_sheet_transform_floor(tmp_path, capsys):
     assert "(sheet-fft)" in out and "sheet-fft at 16x16, 1 thread(s): the transforms" in out
 
 
+def test_bench_sheet_transform_floor_refuses_ranks(monkeypatch):
+    """On MPI ranks the sheet's field is gathered and solved on rank 0, which the floor does
+    not model: sheet-fft refuses them in one line (the other scenes do not)."""
+    import types
+    import gridisc.engine.comm
+    from gridisc.cli.bench import _SceneTimer
+    from gridisc.errors import ConfigError
+    monkeypatch.setattr(gridisc.engine.comm, "world", lambda: types.SimpleNamespace(size=2))
+    with pytest.raises(ConfigError, match="sheet-fft runs on one process"):
+        _SceneTimer(16, 16, 1, "sheet-fft")
+
+
 def test_bench_unknown_scene(capsys):
     assert main(["bench", "scenes=disc,blob"]) == 2
     assert "scenes=blob is not one of disc, disc-sg, disc-sg-patient" in capsys.readouterr().err

@@ -45,9 +45,10 @@ the sheet's five transform stages as they took inside its steps (bench.json
 
 ``sheet-fft`` is the method's floor in a sheet step: the ``sheet`` step plus the copy of Sigma
 and the five transforms, where sheet_gravity would solve, with no field (the steps are the
-sheet's bit for bit). With ``sheet-sg`` beside it, a line gives sheet-sg against it
-(``over_transform_floor``), and with ``sheet`` too the rest of its step against the sheet's
-(``rest_slowed_seconds``: the other kernels' time lost to the transforms' cache traffic):
+sheet's bit for bit; one process only). With ``sheet-sg`` beside it, a line gives sheet-sg
+against it (``over_transform_floor``), and with ``sheet`` beside it, the rest of its step
+against the sheet's (``rest_slowed_seconds``: the other kernels' time lost to the
+transforms' cache traffic):
 
     python -m gridisc bench scenes=disc,sheet,sheet-fft,sheet-sg sizes=512x512 threads=1
 """
@@ -149,6 +150,10 @@ class _SceneTimer:
                                   f"threads={threads}", "outdir=unused"]))
         problem = problems.get(cfg.problem)
         self.comm = world()
+        if self.comm.size > 1 and scene == "sheet-fft":
+            raise ConfigError("bench: scenes=sheet-fft runs on one process (on MPI ranks the "
+                              "sheet's field is gathered and solved on rank 0, a floor this "
+                              "scene does not model): launch it without mpiexec")
         if self.comm.size > 1:     # under mpiexec -n N: the decomposed step (docs/parallel.md)
             from gridisc.engine.decomposed import DecomposedZeusSolver, check_decomposable
             check_decomposable(cfg, problem, self.comm.size)
@@ -175,6 +180,7 @@ class _SceneTimer:
                                            - have(op.writes_in_history)) for op in ops}
         self.output_traffic = {op.name: fields * have(op.writes_on_outputs) for op in ops}
         self.traffic["timestep"] = 4 * fields
+        self.traffic["sheet_transforms"] = fields      # sheet-fft: Sigma read, as sheet_gravity
         self._due = False
         # on MPI ranks: this scene's own communication (the communicator is the process's,
         # shared by the scenes of a group), in its steps and apart in its history rows, and
@@ -275,8 +281,8 @@ class _SceneTimer:
         self.byte_count[name] = self.byte_count.get(name, 0.0) + self.traffic.get(name, 0.0) \
             + (self.output_traffic.get(name, 0.0) if self._due else 0.0)
         if name == "hill" and self._floor_due:
-            # sheet-fft: the transforms where sheet_gravity solves, after the first half of
-            # Hill's rotation
+            # sheet-fft: the transforms after the first half of Hill's rotation (before its
+            # boundary pass, which sheet_gravity follows: Sigma is the same either way)
             self._floor_due = False
             self._timed("sheet_transforms", self._floor)
 
@@ -379,7 +385,7 @@ class _SceneTimer:
                 "history_comm_seconds": {k: v / max(len(self.history_times), 1) for k, v in
                                          self.history_comm_seconds.items()},
                 # the sheet's self-gravity transforms inside the steps, per step (None
-                # without a sheet_gravity)
+                # without a sheet_gravity or the sheet-fft floor)
                 "sheet_transform_seconds": self.transform_seconds / steps
                 if self.transforms_timed or self._floor is not None else None}
 
@@ -524,7 +530,7 @@ def main(argv: list[str]) -> int:
     for e in entries:          # the floor's other kernels against the sheet's own step
         sheet = _beside(entries, "sheet", e) if e["scene"] == "sheet-fft" else None
         if sheet:
-            own = e["shares"]["sheet_transforms"] * e["seconds_per_step"]
+            own = e["shares"].get("sheet_transforms", 0.0) * e["seconds_per_step"]
             e["rest_slowed_seconds"] = e["seconds_per_step"] - own - sheet["seconds_per_step"]
             print(f"sheet-fft at {e['nr']}x{e['nphi']}, {e['threads']} thread(s): the transforms "
                   f"{e['sheet_transform_seconds'] * 1e3:.2f} ms (with the copy of Sigma "
