@@ -373,3 +373,32 @@ def test_kernels_match_numpy():
     S.sheet_face_accelerations(pot, ghost, 3.0, 5.0, gx, gy)
     assert np.array_equal(gx, -(pot - np.vstack([ghost[None], pot[:-1]])) * 3.0)
     assert np.array_equal(gy, -(pot - np.roll(pot, 1, axis=1)) * 5.0)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_solve_reads_sigma_in_place_with_the_same_bits(backend):
+    """The r2c reads an aligned C-contiguous Sigma where it lies (no copy into the plan's
+    input), any other array through that input, and the result is the same bit for bit (one
+    plan, FFTW's new-array execute); Phi is written in place into the spectrum's buffer."""
+    nx, ny = 16, 12
+    sol = _solver(nx, ny, 8.0, 6.0, 1.5, backend)
+    p = sol.plan
+    rng = np.random.default_rng(3)
+    aligned = FFTProvider(backend=backend, wisdom=False).zeros_aligned((nx, ny))
+    aligned[...] = 1.0 + 0.1 * rng.standard_normal((nx, ny))
+    ref = sol.potential(aligned, 0.3)
+    if backend == "pyfftw":
+        assert p._bound is aligned                  # read in place, not copied
+        assert not np.array_equal(p.inp, aligned)
+    wide = np.zeros((nx, ny + 1))
+    wide[:, :ny] = aligned                          # not contiguous: read through inp
+    other = sol.potential(wide[:, :ny], 0.3)
+    if backend == "pyfftw":
+        assert p._bound is p.inp and np.array_equal(p.inp, aligned)
+    np.testing.assert_array_equal(other, ref)
+    np.testing.assert_array_equal(sol.potential(aligned, 0.3), ref)     # bound again
+    aligned *= 2.0            # exact, and so is the field's answer: read from aligned itself
+    np.testing.assert_array_equal(sol.potential(aligned, 0.3), 2.0 * ref)
+    assert np.shares_memory(p.real, p.spec) and p.real.shape == (nx, ny)
+    np.testing.assert_allclose(ref, numpy_sheet(aligned / 2.0, 8.0, 6.0, 1.5, 0.3)[0],
+                               rtol=0, atol=ROUNDOFF * np.abs(ref).max())

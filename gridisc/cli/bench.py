@@ -43,8 +43,8 @@ the sheet's five transform stages as they took inside its steps (bench.json
 
     python -m gridisc bench scenes=disc,sheet,sheet-sg,sheet-turb sizes=512x512 threads=1
 
-``sheet-fft`` is the method's floor in a sheet step: the ``sheet`` step plus the copy of Sigma
-and the five transforms, where sheet_gravity would solve, with no field (the steps are the
+``sheet-fft`` is the method's floor in a sheet step: the ``sheet`` step plus the five
+transforms of its Sigma, where sheet_gravity would solve, with no field (the steps are the
 sheet's bit for bit; one process only). With ``sheet-sg`` beside it, a line gives sheet-sg
 against it (``over_transform_floor``), and with ``sheet`` beside it, the rest of its step
 against the sheet's (``rest_slowed_seconds``: the other kernels' time lost to the
@@ -235,28 +235,28 @@ class _SceneTimer:
         def wrap(obj, name):
             fn = getattr(obj, name)
 
-            def timed():
+            def timed(*args):
                 if not self._in_step:
-                    fn()
+                    fn(*args)
                     return
                 t = time.perf_counter()
-                fn()
+                fn(*args)
                 self.transform_seconds += time.perf_counter() - t
             setattr(obj, name, timed)
-        for name in ("forward_y", "forward_x", "inverse_x", "inverse_y"):
+        for name in ("forward_y_from", "forward_x", "inverse_x", "inverse_y"):
             wrap(plan, name)
         wrap(plan.row, "inverse")
         return True
 
     def _floor_transforms(self):
         """``sheet-fft``: the sheet's own transforms of the step's Sigma, without the field
-        (no shear phases, Green's function or kick), as one call: the copy of the active
-        Sigma into the plan, r2c along y, c2c along x forward and back, the image row's c2r
-        and the c2r along y (the result is discarded). Made with the run's FFT provider as
-        sheet_gravity's SheetFFT is (the same plans, from the same wisdom). Its time is the
-        method's floor in a sheet step: with sheet-sg in the same run, what the field adds
-        beyond it is the phases, the Green's function, the image row's phase and the kick's
-        two differences of Phi."""
+        (no shear phases, Green's function or kick), as one call: r2c along y (reading the
+        state's Sigma in place, as the solve does), c2c along x forward and back, the image
+        row's c2r and the c2r along y (the result is discarded). Made with the run's FFT
+        provider as sheet_gravity's SheetFFT is (the same plans, from the same wisdom). Its
+        time is the method's floor in a sheet step: with sheet-sg in the same run, what the
+        field adds beyond it is the phases, the Green's function, the image row's phase and
+        the kick's two differences of Phi."""
         from gridisc.gravity.sheet import SheetFFT
         g = self.solver.grid
         plan = SheetFFT(self.solver.ctx.fft, g.nr, g.nphi)
@@ -264,14 +264,11 @@ class _SceneTimer:
         active = g.active
 
         def transforms():
-            plan.real[...] = sigma[active]
-            t = time.perf_counter()         # the stages alone, as sheet-sg's are timed
-            plan.forward_y()
+            plan.forward_y_from(sigma[active])
             plan.forward_x()
             plan.inverse_x()
             plan.row.inverse()
             plan.inverse_y()
-            self.transform_seconds += time.perf_counter() - t
         return transforms
 
     def _timed(self, name, fn):
@@ -284,7 +281,9 @@ class _SceneTimer:
             # sheet-fft: the transforms after the first half of Hill's rotation (before its
             # boundary pass, which sheet_gravity follows: Sigma is the same either way)
             self._floor_due = False
+            t0 = time.perf_counter()
             self._timed("sheet_transforms", self._floor)
+            self.transform_seconds += time.perf_counter() - t0
 
     def step(self) -> None:
         import numba
@@ -533,8 +532,7 @@ def main(argv: list[str]) -> int:
             own = e["shares"].get("sheet_transforms", 0.0) * e["seconds_per_step"]
             e["rest_slowed_seconds"] = e["seconds_per_step"] - own - sheet["seconds_per_step"]
             print(f"sheet-fft at {e['nr']}x{e['nphi']}, {e['threads']} thread(s): the transforms "
-                  f"{e['sheet_transform_seconds'] * 1e3:.2f} ms (with the copy of Sigma "
-                  f"{own * 1e3:.2f}), and the rest of the step "
+                  f"{own * 1e3:.2f} ms, and the rest of the step "
                   f"{e['rest_slowed_seconds'] * 1e3:+.2f} ms against the sheet's "
                   f"{sheet['seconds_per_step'] * 1e3:.2f} (what the transforms' cache traffic "
                   f"costs the other kernels)")

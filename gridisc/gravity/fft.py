@@ -100,27 +100,31 @@ class RealFFT:
 
 
 def staged_plans(provider: "FFTProvider", real, rows_spec, spec, effort: str | None = None,
-                 threads: int | None = None):
+                 threads: int | None = None, real_out=None, objects: bool = False):
     """The four FFTW stages of a 2D real transform done in two passes, as ``execute``
     callables, planned in this order: r2c of ``real`` along axis 1 into ``rows_spec`` (the
     first rows of ``spec``, or all of it), in-place c2c of ``spec`` along axis 0 forward and
-    backward, and c2r of ``rows_spec`` along axis 1 into ``real`` (destroying its input).
-    The arrays are zeroed after planning (MEASURE scribbles on them). ``threads``: FFTW's
-    (default the provider's; FFTW's threaded plans give other bits than its serial ones)."""
+    backward, and c2r of ``rows_spec`` along axis 1 into ``real_out`` (default ``real``;
+    destroying its input; ``real_out`` may be a view into ``spec``'s own memory, an in-place
+    c2r). The arrays are zeroed after planning (MEASURE scribbles on them). ``threads``:
+    FFTW's (default the provider's; FFTW's threaded plans give other bits than its serial
+    ones). ``objects``: the four ``pyfftw.FFTW`` plans instead of their ``execute``."""
     fftw = provider._pyfftw.FFTW
     th = provider.threads if threads is None else int(threads)
     flags = (effort or provider.effort,)
+    out = real if real_out is None else real_out
     plans = (fftw(real, rows_spec, axes=(1,), direction="FFTW_FORWARD", flags=flags,
-                  threads=th).execute,
+                  threads=th),
              fftw(spec, spec, axes=(0,), direction="FFTW_FORWARD", flags=flags,
-                  threads=th).execute,
+                  threads=th),
              fftw(spec, spec, axes=(0,), direction="FFTW_BACKWARD", flags=flags,
-                  threads=th).execute,
-             fftw(rows_spec, real, axes=(1,), direction="FFTW_BACKWARD",
-                  flags=flags + ("FFTW_DESTROY_INPUT",), threads=th).execute)
+                  threads=th),
+             fftw(rows_spec, out, axes=(1,), direction="FFTW_BACKWARD",
+                  flags=flags + ("FFTW_DESTROY_INPUT",), threads=th))
     real[...] = 0.0
+    out[...] = 0.0
     spec[...] = 0.0
-    return plans
+    return plans if objects else tuple(p.execute for p in plans)
 
 
 class PaddedRealFFT:

@@ -51,7 +51,8 @@ the exact image of the last row (the spectral shift by D = S Lx t); with a remap
 is off by the remap's error.
 
 Transforms: :class:`SheetFFT`, staged plans from the FFT provider's backend (pyfftw or scipy),
-r2c along y row by row and an in-place c2c along x, with the phase kernel between the stages.
+r2c along y row by row (reading Sigma where it lies) and an in-place c2c along x, with the
+phase kernel between the stages, and the c2r writing Phi into the spectrum's own buffer.
 """
 from __future__ import annotations
 
@@ -68,33 +69,51 @@ SOFTENINGS = ("none", "rational", "exponential")    # F = 1, 1/(1 + |K| eps), ex
 
 class SheetFFT:
     """Staged real transforms of (nx, ny) data through an :class:`~gridisc.gravity.fft.
-    FFTProvider`'s backend: ``forward_y`` (spec <- r2c of ``real`` along y, row by row),
+    FFTProvider`'s backend: ``forward_y_from(a)`` (spec <- r2c of ``a`` along y, row by row),
     ``forward_x`` (in-place c2c along x), ``inverse_x`` and ``inverse_y`` (c2r into ``real``,
-    may destroy ``spec``), all unnormalised like the provider's plans; ``row`` is a 1D plan of
-    length ny (one row's r2c/c2r). The arrays are the plan's own (aligned), so a call
-    allocates nothing with pyfftw; scipy allocates one temporary per call. The plans are
-    serial (one FFTW thread, one scipy worker) at any ``run.threads``, so that the field has
-    the same bits on any number of threads. Built here from the
-    provider's pyfftw module and planning bookkeeping (``_pyfftw``, ``_planned``), as its own
-    PaddedRealFFT is; the pyfftw stages are :func:`gridisc.gravity.fft.staged_plans`, the
-    padded transform's own."""
+    destroying ``spec``), all unnormalised like the provider's plans; ``row`` is a 1D plan of
+    length ny (one row's r2c/c2r).
+
+    Memory: one aligned buffer ``buf`` of (nx, 2 (ny/2 + 1)) doubles holds the spectrum
+    (``spec``, its complex view) and, after ``inverse_y``, the real result (``real``, the
+    view ``buf[:, :ny]``: an in-place c2r, each row padded by 2 doubles). The r2c reads its
+    input where it lies: an (nx, ny) C-contiguous float64 array aligned as the plan's own
+    input (``inp``) is transformed in place, FFTW's new-array execute of the same plan
+    (pyfftw ``update_arrays``, done only when the array changes), so the solver's Sigma is
+    never copied; any other array is copied into ``inp`` first. The same plan either way,
+    so the same bits. Before 2026-12-24 the solve copied Sigma into a real array of its own
+    and the c2r wrote a second 2 MB array at 512^2: 4 MB of the step's cache for the field
+    instead of 2, and a copy; the other kernels of the sheet's step paid for the traffic
+    (docs/sheet.md, "Speed").
+
+    With pyfftw a call allocates nothing; scipy allocates one temporary per call. The plans
+    are serial (one FFTW thread, one scipy worker) at any ``run.threads``, so that the field
+    has the same bits on any number of threads. Built here from the provider's pyfftw module
+    and planning bookkeeping (``_pyfftw``, ``_planned``), as its own PaddedRealFFT is; the
+    pyfftw stages are :func:`gridisc.gravity.fft.staged_plans`, the padded transform's own."""
 
     def __init__(self, provider, nx: int, ny: int, effort: str | None = None):
         self.shape = (int(nx), int(ny))
-        self.spec_shape = (int(nx), int(ny) // 2 + 1)
+        nyh = int(ny) // 2 + 1
+        self.spec_shape = (int(nx), nyh)
         self.size = int(nx) * int(ny)
         self.backend = provider.backend
-        self.real = provider.zeros_aligned(self.shape, np.float64)
-        self.spec = provider.zeros_aligned(self.spec_shape, np.complex128)
+        self.buf = provider.zeros_aligned((int(nx), 2 * nyh), np.float64)
+        self.spec = self.buf.view(np.complex128)
+        self.real = self.buf[:, :int(ny)]
+        self.inp = provider.zeros_aligned(self.shape, np.float64)
         # one thread whatever the run's: FFTW's threaded plans (and so a run with
         # run.threads=2) gave other bits than its serial ones, 1e-17 of the kicks
         self._workers = 1
         t0 = time.perf_counter()
         if self.backend == "pyfftw":
             from gridisc.gravity.fft import staged_plans
-            (self.forward_y, self.forward_x, self.inverse_x,
-             self.inverse_y) = staged_plans(provider, self.real, self.spec, self.spec, effort,
-                                            threads=1)
+            (self._r2c, fx, ix, iy) = staged_plans(provider, self.inp, self.spec, self.spec,
+                                                   effort, threads=1, real_out=self.real,
+                                                   objects=True)
+            self.forward_x, self.inverse_x, self.inverse_y = fx.execute, ix.execute, iy.execute
+            self._bound = self.inp          # the r2c's input now
+            self._align = self._r2c.input_alignment
         else:
             import scipy.fft
             self._sfft = scipy.fft
@@ -105,10 +124,27 @@ class SheetFFT:
         from gridisc.gravity.fft import FFTProvider
         self.row = FFTProvider.real_fft(provider, (int(ny),), effort, threads=1)
 
-    # scipy path (the pyfftw path binds the four stages to FFTW.execute in __init__)
-    def forward_y(self) -> None:
-        self.spec[...] = self._sfft.rfft(self.real, axis=1, workers=self._workers)
+    def _readable(self, a) -> bool:
+        """Whether the r2c can read ``a`` where it lies (the plan's shape, C order, float64,
+        its input's alignment)."""
+        return (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.shape == self.shape
+                and a.flags.c_contiguous and a.ctypes.data % self._align == 0)
 
+    def forward_y_from(self, a) -> None:
+        """spec <- the r2c of ``a`` (nx, ny) along y: read in place when it can be (the class
+        docstring), else through ``inp``."""
+        if self.backend != "pyfftw":
+            self.spec[...] = self._sfft.rfft(a, axis=1, workers=self._workers)
+            return
+        if not self._readable(a):
+            self.inp[...] = a
+            a = self.inp
+        if a.ctypes.data != self._bound.ctypes.data:
+            self._r2c.update_arrays(a, self.spec)
+        self._bound = a                 # (a reference: its memory stays while it is bound)
+        self._r2c.execute()
+
+    # scipy path (the pyfftw path binds the three stages to FFTW.execute in __init__)
     def forward_x(self) -> None:
         self.spec[...] = self._sfft.fft(self.spec, axis=0, workers=self._workers)
 
@@ -312,11 +348,12 @@ class SheetGravity:
         return math.remainder(self.shear * t, self.ly / self.lx)
 
     def solve(self, sigma, t: float) -> np.ndarray:
-        """Phi at the cell centres into ``self.plan.real`` (returned; overwritten by the next
-        call), and its image row below row 0 into ``self.ghost``. ``sigma``: (nx, ny)."""
+        """Phi at the cell centres into ``self.plan.real`` (returned: a view into the
+        solver's buffer, rows padded, overwritten by the next call), and its image row below
+        row 0 into ``self.ghost``. ``sigma``: (nx, ny), read in place when it can be
+        (:class:`SheetFFT`)."""
         p, e = self.plan, self.strain(t)
-        p.real[...] = sigma
-        p.forward_y()
+        p.forward_y_from(sigma)
         apply_shear_phase(self.x_c, self.dky, e, -1.0, p.spec)
         p.forward_x()
         apply_sheet_green(self.dkx, self.dky, self.dx, e, self._coef, self._soft, self.eps,

@@ -135,8 +135,10 @@ class SheetSelfGravity(Operator):
             root, shape = ctx.comm.root, (whole.nr, whole.nphi)
             self._row0 = g.offset + g.i0 - whole.i0     # the box row of local active row 0
             self._box_fields = {k: np.empty(shape) if root else None for k in ("sigma", "e")}
-            # Phi and its image row: the root's solver arrays, sent to the others' copies
-            self._pot = self.field.plan.real if root else np.empty(shape)
+            # Phi (its rows padded by two doubles: the solver's buffer) and its image row:
+            # the root's solver arrays, sent to the others' copies
+            self._pot = self.field.plan.buf if root else \
+                np.empty((whole.nr, 2 * (whole.nphi // 2 + 1)))
             self._ghost = self.field.ghost if root else np.empty(whole.nphi)
         self._row = {"alpha_grav": 0.0, "alpha_grav_2h": 0.0}     # before_history's values
         if p.follow_h and p.softening == "none":
@@ -199,7 +201,9 @@ class SheetSelfGravity(Operator):
     def potential(self):
         """(Phi, its image row, 1/dx, 1/dy) for the sheet's kick
         (:func:`gridisc.kernels.sheet_forces.sheet_forces`): Phi at the centres of the active
-        rows, (nx, ny), and the shearing image of its last row below row 0, as
+        rows, (nx, ny + pad): the solver's buffer, each row's first ny values Phi (the kick
+        reads no others; the buffer is C-contiguous, its rows vectorise), and the shearing
+        image of its last row below row 0, as
         :meth:`gridisc.gravity.sheet.SheetGravity.compute` differences them (on MPI ranks,
         this rank's rows and the row below them). The solver's own arrays, valid from
         :meth:`apply` to the field's next solve: nothing solves between this operator and
@@ -207,7 +211,7 @@ class SheetSelfGravity(Operator):
         between steps (the scene's fragment detector has a field of its own)."""
         f = self.field
         if not self._ranks:
-            return f.plan.real, f.ghost, 1.0 / f.dx, 1.0 / f.dy
+            return f.plan.buf, f.ghost, 1.0 / f.dx, 1.0 / f.dy
         r0, pot = self._row0, self._pot         # this rank's rows of the box's Phi
         below = self._ghost if r0 == 0 else pot[r0 - 1]
         return pot[r0:r0 + self.grid.nr], below, 1.0 / f.dx, 1.0 / f.dy
@@ -303,8 +307,7 @@ def razor_thin_stress(field, pot, t: float) -> float:
     from gridisc.gravity.sheet import razor_thin_sum     # numba: loaded with a run
     from gridisc.gravity.sheet import apply_shear_phase
     p, e = field.plan, field.strain(t)
-    p.real[...] = pot
-    p.forward_y()
+    p.forward_y_from(pot)
     apply_shear_phase(field.x_c, field.dky, e, -1.0, p.spec)
     p.forward_x()
     total = razor_thin_sum(p.spec, field.dkx, field.dky, field.dx, e, field.ny,
