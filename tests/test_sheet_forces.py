@@ -63,6 +63,22 @@ def test_kicks_match_numpy(kernel, gravity):
     np.testing.assert_array_equal(vy, ref_y)
 
 
+@pytest.mark.parametrize("kernel", [sheet_forces, sheet_forces_p])
+def test_the_kick_reads_only_the_first_ny_values_of_padded_rows(kernel):
+    """The solver hands the kick its buffer, each row of Phi padded by two doubles: NaNs in
+    the padding leave the kicks those of the unpadded potential, bit for bit."""
+    g = _sheet()
+    sigma, e, vx, vy, pot, ghost = _random(g, 5)
+    gm1, dt = 0.4, 0.013
+    ref_x, ref_y = numpy_kicks(g, sigma, e, pot, ghost, gm1, dt, vx, vy)
+    padded = np.full((pot.shape[0], pot.shape[1] + 2), np.nan)
+    padded[:, :pot.shape[1]] = pot
+    kernel(sigma, e, padded, ghost, True, 1.0 / g.dr_f, g.h_c, 1.0 / (g.lx / g.nr), g.dphi,
+           1.0 / (g.ly / g.nphi), gm1, dt, g.i0, g.i1, vx, vy)
+    np.testing.assert_array_equal(vx, ref_x)
+    np.testing.assert_array_equal(vy, ref_y)
+
+
 def test_the_kick_of_a_run_is_the_solvers_face_accelerations():
     """forces on a self-gravitating sheet, with uniform pressure and zero velocities, kicks by
     exactly dt g of SheetGravity.compute (the face accelerations it differences itself)."""

@@ -373,6 +373,12 @@ def test_kernels_match_numpy():
     S.sheet_face_accelerations(pot, ghost, 3.0, 5.0, gx, gy)
     assert np.array_equal(gx, -(pot - np.vstack([ghost[None], pot[:-1]])) * 3.0)
     assert np.array_equal(gy, -(pot - np.roll(pot, 1, axis=1)) * 5.0)
+    # rows padded (the solver's buffer): the padding is not read
+    padded = np.full((nx, 11), np.nan)
+    padded[:, :9] = pot
+    gx2, gy2 = np.empty_like(pot), np.empty_like(pot)
+    S.sheet_face_accelerations(padded, ghost, 3.0, 5.0, gx2, gy2)
+    assert np.array_equal(gx2, gx) and np.array_equal(gy2, gy)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

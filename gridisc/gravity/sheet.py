@@ -128,7 +128,7 @@ class SheetFFT:
         """Whether the r2c can read ``a`` where it lies (the plan's shape, C order, float64,
         its input's alignment)."""
         return (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.shape == self.shape
-                and a.flags.c_contiguous and a.ctypes.data % self._align == 0)
+                and a.strides == self.inp.strides and a.ctypes.data % self._align == 0)
 
     def forward_y_from(self, a) -> None:
         """spec <- the r2c of ``a`` (nx, ny) along y: read in place when it can be (the class
@@ -274,8 +274,9 @@ def apply_sheet_green(dkx, dky, dx, strain, coef, soft, eps, zero_nyquist, spec)
 def sheet_face_accelerations(pot, ghost, inv_dx, inv_dy, gx, gy):
     """gx[i, j] = -(pot[i, j] - pot[i-1, j]) inv_dx (x faces; pot[-1] = ``ghost``, the
     shearing image row) and gy[i, j] = -(pot[i, j] - pot[i, j-1]) inv_dy (y faces, j
-    periodic), for the (nx, ny) active block."""
-    nx, ny = pot.shape
+    periodic), for the (nx, ny) active block, (nx, ny) the shape of ``gy``: ``pot``'s rows
+    may be longer (the solver's padded buffer), their first ny values are read."""
+    nx, ny = gy.shape
     for i in range(nx):
         for j in range(ny):
             below = pot[i - 1, j] if i > 0 else ghost[j]
@@ -373,7 +374,9 @@ class SheetGravity:
         into ``gx_out``, ``gy_out`` (views into ghost-inclusive arrays are fine), and Phi at
         the centres into ``pot_out`` when given."""
         pot = self.solve(sigma, t)
-        sheet_face_accelerations(pot, self.ghost, 1.0 / self.dx, 1.0 / self.dy, gx_out, gy_out)
+        # the buffer itself (C-contiguous, rows padded) rather than the view pot of it
+        sheet_face_accelerations(self.plan.buf, self.ghost, 1.0 / self.dx, 1.0 / self.dy,
+                                 gx_out, gy_out)
         if pot_out is not None:
             pot_out[...] = pot
 
