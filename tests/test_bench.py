@@ -86,8 +86,9 @@ def test_bench_sheet_transform_floor(tmp_path, capsys):
                  "steps=2", "warmup=1", f"outdir={tmp_path}"]) == 0
     plain, floor, sg = json.loads((tmp_path / "bench.json").read_text())["entries"]
     own = floor["shares"]["sheet_transforms"] * floor["seconds_per_step"]
-    # the transforms' time is taken around the timed call, so it holds the call's own time
-    assert 0 < own <= floor["sheet_transform_seconds"] < floor["seconds_per_step"]
+    # the floor's transforms are its timed call of them, per step (rounding of the shares)
+    assert floor["sheet_transform_seconds"] == pytest.approx(own, rel=1e-12)
+    assert 0 < own < floor["seconds_per_step"]
     assert "sheet_gravity" not in floor["physics"] and "sheet_mark_ratio" not in floor
     assert sg["over_transform_floor"] == pytest.approx(
         sg["seconds_per_step"] / floor["seconds_per_step"])

@@ -281,9 +281,7 @@ class _SceneTimer:
             # sheet-fft: the transforms after the first half of Hill's rotation (before its
             # boundary pass, which sheet_gravity follows: Sigma is the same either way)
             self._floor_due = False
-            t0 = time.perf_counter()
             self._timed("sheet_transforms", self._floor)
-            self.transform_seconds += time.perf_counter() - t0
 
     def step(self) -> None:
         import numba
@@ -383,10 +381,12 @@ class _SceneTimer:
                 {k: v / total for k, v in messages.items()},
                 "history_comm_seconds": {k: v / max(len(self.history_times), 1) for k, v in
                                          self.history_comm_seconds.items()},
-                # the sheet's self-gravity transforms inside the steps, per step (None
-                # without a sheet_gravity or the sheet-fft floor)
+                # the sheet's self-gravity transforms inside the steps, per step (sheet-fft:
+                # its timed call of them; None without either)
                 "sheet_transform_seconds": self.transform_seconds / steps
-                if self.transforms_timed or self._floor is not None else None}
+                if self.transforms_timed else
+                self.timers.get("sheet_transforms", 0.0) / steps
+                if self._floor is not None else None}
 
 
 CHUNK = 5      # steps of one scene in a row, before the next scene's turn
@@ -529,7 +529,7 @@ def main(argv: list[str]) -> int:
     for e in entries:          # the floor's other kernels against the sheet's own step
         sheet = _beside(entries, "sheet", e) if e["scene"] == "sheet-fft" else None
         if sheet:
-            own = e["shares"].get("sheet_transforms", 0.0) * e["seconds_per_step"]
+            own = e["sheet_transform_seconds"]
             e["rest_slowed_seconds"] = e["seconds_per_step"] - own - sheet["seconds_per_step"]
             print(f"sheet-fft at {e['nr']}x{e['nphi']}, {e['threads']} thread(s): the transforms "
                   f"{own * 1e3:.2f} ms, and the rest of the step "
