@@ -37,8 +37,51 @@ def test_bench_scenes_self_gravity(tmp_path, capsys):
     assert "self_gravity" in sg["physics"] and "self_gravity" not in plain["physics"]
     assert 0 < sg["shares"]["self_gravity"] < 1 and "self_gravity" not in plain["shares"]
     assert "sg_added_fraction" in sg
+    # what it adds, against one r2c and two c2r of the (2 nr, nphi) padded grid timed beside it
+    fl = sg["transform_floor"]
+    assert (fl["kind"], fl["shape"], fl["inverses"]) == ("padded", [32, 32], 2)
+    assert fl["seconds"] > 0 and "transform_floor" not in plain
+    assert sg["sg_added_seconds"] == pytest.approx(
+        sg["seconds_per_step"] - plain["seconds_per_step"], rel=1e-12)
+    assert sg["sg_over_transform_floor"] == pytest.approx(
+        sg["sg_added_seconds"] / fl["seconds"], rel=1e-12)
     out = capsys.readouterr().out
     assert "self-gravity (disc-sg) adds" in out
+    assert "x one r2c and two c2r of the padded 32x32 grid" in out
+
+
+def test_transform_floor_transforms_the_padded_grid_and_restores_its_input():
+    """The floor's plans are the plain 2D transforms of the zero-padded grid, and each c2r
+    gets the forward spectrum back (a c2r destroys its input): after any evaluation the
+    result is the inverse of that spectrum. Only the timed evaluations are counted."""
+    from gridisc.cli.bench import _TransformFloor
+    from gridisc.gravity.fft import FFTProvider
+    fl = _TransformFloor("padded", FFTProvider(threads=1), 8, 12)
+    data = fl.plan.real.copy()
+    assert fl.shape == (16, 12) and not data[8:].any() and data[:8].all()
+    # tolerance: FFTW against numpy's pocketfft, round-off of a length-16 x 12 transform
+    np.testing.assert_allclose(fl._spec, np.fft.rfft2(data), rtol=0, atol=1e-12)
+    for timed in (False, True, True):
+        fl.step(timed)
+        # the second c2r read the restored spectrum: unnormalised, size times the data
+        np.testing.assert_allclose(fl.plan.real, data * data.size, rtol=0, atol=1e-10)
+    assert len(fl.times) == 2 and fl.inverses == 2 and fl.seconds() > 0
+    sheet = _TransformFloor("sheet", FFTProvider(threads=1), 8, 12)
+    assert sheet.shape == (8, 12) and sheet.inverses == 1 and sheet.plan.real.all()
+
+
+def test_transform_floors_need_their_base_scene_and_one_process():
+    """A floor is timed only where its line can be printed (disc-sg with disc, sheet-sg with
+    sheet), in the double-precision scene only, and never on MPI ranks."""
+    import types
+    from gridisc.cli.bench import _floors, bench_group
+    one = types.SimpleNamespace(size=2)
+    assert _floors([types.SimpleNamespace(scene="disc-sg", comm=one),
+                    types.SimpleNamespace(scene="disc", comm=one)]) == {}
+    (sg,) = bench_group(16, 32, 1, 2, 1, ["disc-sg"])
+    assert "transform_floor" not in sg
+    single, plain = bench_group(16, 32, 1, 2, 1, ["disc-sg-single", "disc"])
+    assert "transform_floor" not in single
 
 
 def test_bench_scenes_sheet(tmp_path, capsys):
@@ -62,8 +105,15 @@ def test_bench_scenes_sheet(tmp_path, capsys):
         assert 0 < tr < e["shares"]["sheet_gravity"] * e["seconds_per_step"]
         assert e["sheet_mark_ratio"] == pytest.approx(
             e["seconds_per_step"] / (disc["seconds_per_step"] + tr))
+    # what its field adds to the sheet's step, against one r2c and one c2r of its grid
+    fl = sg["transform_floor"]
+    assert (fl["kind"], fl["shape"], fl["inverses"]) == ("sheet", [16, 16], 1)
+    assert sg["sg_over_transform_floor"] == pytest.approx(
+        (sg["seconds_per_step"] - plain["seconds_per_step"]) / fl["seconds"], rel=1e-12)
+    assert "transform_floor" not in turb and "sg_added_fraction" not in sg
     out = capsys.readouterr().out
     assert "sheet-sg at 16x16, 1 thread(s):" in out and "(the target is at most 1)" in out
+    assert "sheet-sg's field adds to the sheet step at 16x16" in out
 
 
 def test_bench_sheet_transform_floor(tmp_path, capsys):

@@ -51,6 +51,15 @@ against the sheet's (``rest_slowed_seconds``: the other kernels' time lost to th
 transforms' cache traffic):
 
     python -m gridisc bench scenes=disc,sheet,sheet-fft,sheet-sg sizes=512x512 threads=1
+
+What a self-gravity adds to its step is also priced against plain FFTs timed in the same run
+(:class:`_TransformFloor`, between the scenes' steps in each round): with ``disc`` beside
+``disc-sg``, one r2c and two c2r of the field's zero-padded (2 nr, nphi) grid, the yardstick
+the self-gravity issue's speed is judged by; with ``sheet`` beside ``sheet-sg``, one r2c and
+one c2r of the sheet's (nx, ny) grid (bench.json ``transform_floor``, ``sg_added_seconds``,
+``sg_over_transform_floor``):
+
+    python -m gridisc bench scenes=disc,disc-sg sizes=512x1024 threads=1 steps=40
 """
 from __future__ import annotations
 
@@ -389,6 +398,80 @@ class _SceneTimer:
                 if self._floor is not None else None}
 
 
+class _TransformFloor:
+    """The plain 2D transforms a self-gravity's cost is judged against (docs/bench.md, "What
+    self-gravity adds, against its transforms"), timed in the bench's rounds beside the
+    scenes, so that the machine's load of the minute falls on both alike:
+
+    - ``padded`` (beside ``disc-sg``): one r2c and two c2r of the global field's zero-padded
+      grid, (2 nr, nphi) real (nr the field's rings), with FFTW 2D plans of the whole
+      padded array from the scene's own FFT provider (its threads, effort and wisdom): the
+      density forward and the two accelerations back, which is what the method needs at
+      least, transformed without its own savings (the padding rows skipped, the blocks);
+    - ``sheet`` (beside ``sheet-sg``): one r2c and one c2r of the sheet's (nx, ny) grid (the
+      density forward, the potential back), on one FFTW thread as the sheet's field is.
+
+    One evaluation is those transforms once; before each c2r its input spectrum is put back
+    outside the clock (a c2r destroys its input, and a spectrum transformed again and again
+    would grow without bound). The inputs are random numbers in [0, 1) above the zero
+    padding: an FFT's time does not depend on its data's values. The floor is the transforms
+    at their own speed, with their arrays warm: in each round of :func:`bench_group` one
+    evaluation first, untimed, after the scenes' steps have passed through the caches (the
+    first of a round measured up to 30 % slower at 512 x 1024). So it is the least those
+    transforms cost, and a self-gravity that moves its data between them (cold, inside a
+    step) is not flattered by it."""
+
+    def __init__(self, kind: str, provider, nr: int, nphi: int):
+        self.kind = kind
+        rows, inverses, threads = (2 * nr, 2, None) if kind == "padded" else (nr, 1, 1)
+        self.inverses = inverses
+        self.plan = provider.real_fft((rows, nphi), threads=threads)
+        self.shape = self.plan.shape
+        real = self.plan.real
+        real[...] = 0.0
+        real[:nr] = np.random.default_rng(0).random((nr, nphi))
+        self.plan.forward()
+        self._spec = self.plan.spec.copy()
+        self.times: list[float] = []
+
+    def step(self, timed: bool = True) -> None:
+        p = self.plan
+        t = time.perf_counter()
+        p.forward()
+        total = time.perf_counter() - t
+        for _ in range(self.inverses):
+            np.copyto(p.spec, self._spec)
+            t = time.perf_counter()
+            p.inverse()
+            total += time.perf_counter() - t
+        if timed:
+            self.times.append(total)
+
+    def seconds(self) -> float:
+        """The mean evaluation (as the scenes' steps are priced by their mean)."""
+        return sum(self.times) / len(self.times)
+
+
+def _floors(timers: list) -> dict:
+    """The transform floors the group's lines need: ``padded`` when disc-sg (double, full
+    2D) has a disc beside it, ``sheet`` when sheet-sg has a sheet; none on MPI ranks (there
+    the fields transform over the ranks, which a one-process plan does not model)."""
+    names = {st.scene: st for st in timers}
+    out = {}
+    if getattr(timers[0].comm, "size", 1) > 1:
+        return out
+    if "disc-sg" in names and "disc" in names:
+        op = next(o for o in names["disc-sg"].solver.operators if o.name == "self_gravity")
+        f = op.field
+        if f.full:          # (the scene's mode; an axisymmetric field has 1D transforms)
+            out["padded"] = _TransformFloor("padded", f.fft, f.nr, f.grid.nphi)
+    if "sheet-sg" in names and "sheet" in names:
+        st = names["sheet-sg"]
+        g = st.solver.grid
+        out["sheet"] = _TransformFloor("sheet", st.solver.ctx.fft, g.nr, g.nphi)
+    return out
+
+
 CHUNK = 5      # steps of one scene in a row, before the next scene's turn
 
 
@@ -410,21 +493,36 @@ def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
     solvers exist at once: the memory is their sum (python -m gridisc bench scenes=X for one)."""
     import numba
     timers = [_SceneTimer(nr, nphi, threads, sc) for sc in scenes]
+    floors = _floors(timers)
     for st in timers:
         for _ in range(warmup):
             st.step()
         st.solver.diagnostics()     # its kernels' cache loads and its lazy kernel transform
         st.warm_up()
         st.reset_timers()
+    for fl in floors.values():
+        for _ in range(warmup):
+            fl.step()
+        fl.times.clear()
     done = 0
     while done < steps:
         n = min(chunk, steps - done)
         for st in timers:
             for _ in range(n):
                 st.step()
+        for fl in floors.values():      # warm first (_TransformFloor), then timed
+            fl.step(timed=False)
+            for _ in range(n):
+                fl.step()
         done += n
     numba.set_num_threads(1)
-    return [st.entry() for st in timers]
+    entries = [st.entry() for st in timers]
+    for e in entries:       # each floor on the entry whose line reads it
+        fl = floors.get({"disc-sg": "padded", "sheet-sg": "sheet"}.get(e["scene"]))
+        if fl is not None:
+            e["transform_floor"] = {"kind": fl.kind, "shape": list(fl.shape),
+                                    "inverses": fl.inverses, "seconds": fl.seconds()}
+    return entries
 
 
 def bench_one(nr: int, nphi: int, threads: int, steps: int, warmup: int,
@@ -498,14 +596,31 @@ def main(argv: list[str]) -> int:
                 f"{k} {v:.1%}" + (f" ({msg[k]:.1%} messages)" if k in msg else "")
                 for k, v in e["comm_shares"].items() if v > 0) +
                 " of the step (the rest of each: waiting for the other ranks)")
-    for e in entries:          # what self-gravity adds to the same disc, size and threads
+    for e in entries:          # what self-gravity adds to the same disc (or sheet), size
+        # and threads, and with a transform floor timed beside them, that time against it
+        fl = e.get("transform_floor")
         if e["scene"].startswith("disc-sg"):
             base = _beside(entries, "disc", e)
-            if base:
-                e["sg_added_fraction"] = e["seconds_per_step"] / base["seconds_per_step"] - 1
-                print(f"self-gravity ({e['scene']}) adds {e['sg_added_fraction']:.0%} to the "
-                      f"disc step at "
-                      f"{e['nr']}x{e['nphi']}, {e['threads']} thread(s)")
+        else:
+            base = _beside(entries, "sheet", e) if fl else None
+        if not base:
+            continue
+        where = f"the {base['scene']} step at {e['nr']}x{e['nphi']}, {e['threads']} thread(s)"
+        if base["scene"] == "disc":
+            e["sg_added_fraction"] = e["seconds_per_step"] / base["seconds_per_step"] - 1
+            head = f"self-gravity ({e['scene']}) adds {e['sg_added_fraction']:.0%} to {where}"
+        else:
+            head = f"{e['scene']}'s field adds to {where}"
+        if fl:
+            added = e["seconds_per_step"] - base["seconds_per_step"]
+            e["sg_added_seconds"] = added
+            e["sg_over_transform_floor"] = added / fl["seconds"]
+            what = ("one r2c and two c2r of the padded" if fl["kind"] == "padded" else
+                    "one r2c and one c2r of its")
+            head += (f": {added * 1e3:.2f} ms, {e['sg_over_transform_floor']:.2f} x {what} "
+                     f"{fl['shape'][0]}x{fl['shape'][1]} grid ({fl['seconds'] * 1e3:.2f} ms, "
+                     f"2D plans timed in the same run)")
+        print(head)
     for e in entries:          # issue 25's mark: the disc's step plus the sheet's transforms
         if e.get("sheet_transform_seconds") is not None and e["scene"] != "sheet-fft":
             base = _beside(entries, "disc", e)
