@@ -38,50 +38,138 @@ def test_bench_scenes_self_gravity(tmp_path, capsys):
     assert 0 < sg["shares"]["self_gravity"] < 1 and "self_gravity" not in plain["shares"]
     assert "sg_added_fraction" in sg
     # what it adds, against one r2c and two c2r of the (2 nr, nphi) padded grid timed beside it
-    fl = sg["transform_floor"]
-    assert (fl["kind"], fl["shape"], fl["inverses"]) == ("padded", [32, 32], 2)
-    assert fl["seconds"] > 0 and "transform_floor" not in plain
-    assert sg["sg_added_seconds"] == pytest.approx(
-        sg["seconds_per_step"] - plain["seconds_per_step"], rel=1e-12)
-    assert sg["sg_over_transform_floor"] == pytest.approx(
-        sg["sg_added_seconds"] / fl["seconds"], rel=1e-12)
+    fl = sg["fft_floor"]
+    assert (fl["kind"], fl["shape"], fl["inverses"], fl["threads"], fl["evaluations"]) == \
+        ("padded", [32, 32], 2, 1, 2)
+    assert fl["seconds"] > 0 and "fft_floor" not in plain
+    # (exact: the same floats, through JSON, which keeps them bit for bit)
+    assert sg["sg_added_seconds"] == sg["seconds_per_step"] - plain["seconds_per_step"]
+    assert sg["sg_over_fft_floor"] == sg["sg_added_seconds"] / fl["seconds"]
     out = capsys.readouterr().out
     assert "self-gravity (disc-sg) adds" in out
     assert "x one r2c and two c2r of the padded 32x32 grid" in out
 
 
-def test_transform_floor_transforms_the_padded_grid_and_restores_its_input():
-    """The floor's plans are the plain 2D transforms of the zero-padded grid, and each c2r
-    gets the forward spectrum back (a c2r destroys its input): after any evaluation the
-    result is the inverse of that spectrum. Only the timed evaluations are counted."""
-    from gridisc.cli.bench import _TransformFloor
+class _StubPlan:
+    """A plan whose transforms only advance a fake clock (forward 1, inverse 10) and check
+    that each inverse reads the forward spectrum (a real c2r destroys it: here, poisoned)."""
+
+    def __init__(self, clock, shape):
+        self.clock, self.shape = clock, shape
+        self.real = np.zeros(shape)
+        self.spec = np.zeros((shape[0], shape[1] // 2 + 1), complex)
+        self.inverses_read = []
+
+    def forward(self):
+        self.clock[0] += 1.0
+        self.spec[...] = 1.0 + 2.0j
+
+    def inverse(self):
+        self.clock[0] += 10.0
+        self.inverses_read.append(bool((self.spec == 1.0 + 2.0j).all()))
+        self.spec[...] = np.nan
+
+
+class _StubProvider:
+    backend, threads = "stub", 3
+
+    def __init__(self, clock):
+        self.clock, self.plans = clock, []
+
+    def real_fft(self, shape, threads=None):
+        self.plans.append((shape, threads))
+        return _StubPlan(self.clock, shape)
+
+
+def test_fft_floor_times_its_transforms_only_and_averages_them(monkeypatch):
+    """On a fake clock: an evaluation is one r2c and two c2r (padded) or one of each (sheet)
+    and nothing else (the spectrum's restore, made to cost 100 here, is outside the clock);
+    each c2r reads the restored spectrum; the floor is the mean of the timed evaluations;
+    the padded floor takes the provider's threads, the sheet's one."""
+    from gridisc.cli.bench import _FFTFloor
+    clock = [0.0]
+    real_copyto = np.copyto
+
+    def slow_copyto(dst, src, **kw):
+        clock[0] += 100.0
+        real_copyto(dst, src, **kw)
+    prov = _StubProvider(clock)
+    fl = _FFTFloor("padded", prov, 4, 6, clock=lambda: clock[0])
+    monkeypatch.setattr(np, "copyto", slow_copyto)
+    for timed in (False, True, True):
+        fl.step(timed)
+    assert fl.times == [21.0, 21.0] and fl.seconds() == 21.0
+    assert fl.plan.inverses_read == [True] * 6
+    sheet = _FFTFloor("sheet", prov, 4, 6, clock=lambda: clock[0])
+    sheet.step()
+    assert sheet.times == [11.0] and sheet.plan.inverses_read == [True]
+    assert prov.plans == [((8, 6), None), ((4, 6), 1)]
+    assert (fl.threads, sheet.threads) == (3, 1)
+    assert fl.record() == {"kind": "padded", "shape": [8, 6], "inverses": 2, "threads": 3,
+                           "backend": "stub", "evaluations": 2, "seconds": 21.0}
+
+
+def test_fft_floor_transforms_the_padded_grid_and_restores_its_input():
+    """With real plans: the plain 2D transforms of the zero-padded grid, each c2r getting the
+    forward spectrum back, so that after any evaluation the result is that spectrum's
+    inverse; the padded floor on the provider's threads."""
+    from gridisc.cli.bench import _FFTFloor
     from gridisc.gravity.fft import FFTProvider
-    fl = _TransformFloor("padded", FFTProvider(threads=1), 8, 12)
+    fl = _FFTFloor("padded", FFTProvider(threads=1), 8, 12)
     data = fl.plan.real.copy()
     assert fl.shape == (16, 12) and not data[8:].any() and data[:8].all()
-    # tolerance: FFTW against numpy's pocketfft, round-off of a length-16 x 12 transform
+    # tolerance: FFTW against numpy's pocketfft, round-off of a 16 x 12 transform of numbers
+    # below 1 (spectrum values up to 96, round-off ~1e-14)
     np.testing.assert_allclose(fl._spec, np.fft.rfft2(data), rtol=0, atol=1e-12)
     for timed in (False, True, True):
         fl.step(timed)
-        # the second c2r read the restored spectrum: unnormalised, size times the data
+        # the second c2r read the restored spectrum: unnormalised, size times the data;
+        # tolerance: values up to 192, two transforms' round-off ~1e-13
         np.testing.assert_allclose(fl.plan.real, data * data.size, rtol=0, atol=1e-10)
     assert len(fl.times) == 2 and fl.inverses == 2 and fl.seconds() > 0
-    sheet = _TransformFloor("sheet", FFTProvider(threads=1), 8, 12)
+    sheet = _FFTFloor("sheet", FFTProvider(threads=1), 8, 12)
     assert sheet.shape == (8, 12) and sheet.inverses == 1 and sheet.plan.real.all()
+    two = _FFTFloor("padded", FFTProvider(threads=2), 8, 12)
+    assert two.threads == 2 and two.plan._workers == 2
 
 
-def test_transform_floors_need_their_base_scene_and_one_process():
+def test_fft_floor_steps_after_the_scenes_warm_first_in_each_round(monkeypatch):
+    """The schedule of bench_group with a floor: the warm-up evaluations (not kept), then in
+    each round the scenes' chunks, one untimed evaluation and the round's timed ones."""
+    import gridisc.cli.bench as bench
+    log = []
+    scene_step, floor_step = bench._SceneTimer.step, bench._FFTFloor.step
+
+    def logged_scene(self):
+        log.append(self.scene)
+        scene_step(self)
+
+    def logged_floor(self, timed=True):
+        log.append("timed" if timed else "warm")
+        floor_step(self, timed)
+    monkeypatch.setattr(bench._SceneTimer, "step", logged_scene)
+    monkeypatch.setattr(bench._FFTFloor, "step", logged_floor)
+    disc, sg = bench.bench_group(16, 32, 1, 7, 2, ["disc", "disc-sg"], chunk=5)
+    assert log == (["disc"] * 2 + ["disc-sg"] * 2 + ["timed"] * 2 +
+                   ["disc"] * 5 + ["disc-sg"] * 5 + ["warm"] + ["timed"] * 5 +
+                   ["disc"] * 2 + ["disc-sg"] * 2 + ["warm"] + ["timed"] * 2)
+    assert sg["fft_floor"]["evaluations"] == 7 and "fft_floor" not in disc
+
+
+def test_fft_floors_need_their_base_scene_and_one_process():
     """A floor is timed only where its line can be printed (disc-sg with disc, sheet-sg with
-    sheet), in the double-precision scene only, and never on MPI ranks."""
+    sheet), for the disc-sg scene only (not -single, -patient or fragmentation), and never
+    on MPI ranks."""
     import types
     from gridisc.cli.bench import _floors, bench_group
-    one = types.SimpleNamespace(size=2)
-    assert _floors([types.SimpleNamespace(scene="disc-sg", comm=one),
-                    types.SimpleNamespace(scene="disc", comm=one)]) == {}
+    ranks = types.SimpleNamespace(size=2)
+    assert _floors([types.SimpleNamespace(scene="disc-sg", comm=ranks),
+                    types.SimpleNamespace(scene="disc", comm=ranks)]) == {}
+    assert _floors([]) == {}
     (sg,) = bench_group(16, 32, 1, 2, 1, ["disc-sg"])
-    assert "transform_floor" not in sg
+    assert "fft_floor" not in sg
     single, plain = bench_group(16, 32, 1, 2, 1, ["disc-sg-single", "disc"])
-    assert "transform_floor" not in single
+    assert "fft_floor" not in single
 
 
 def test_bench_scenes_sheet(tmp_path, capsys):
@@ -106,11 +194,12 @@ def test_bench_scenes_sheet(tmp_path, capsys):
         assert e["sheet_mark_ratio"] == pytest.approx(
             e["seconds_per_step"] / (disc["seconds_per_step"] + tr))
     # what its field adds to the sheet's step, against one r2c and one c2r of its grid
-    fl = sg["transform_floor"]
+    fl = sg["fft_floor"]
     assert (fl["kind"], fl["shape"], fl["inverses"]) == ("sheet", [16, 16], 1)
-    assert sg["sg_over_transform_floor"] == pytest.approx(
-        (sg["seconds_per_step"] - plain["seconds_per_step"]) / fl["seconds"], rel=1e-12)
-    assert "transform_floor" not in turb and "sg_added_fraction" not in sg
+    # (exact: the same floats, through JSON, which keeps them bit for bit)
+    assert sg["sg_over_fft_floor"] == \
+        (sg["seconds_per_step"] - plain["seconds_per_step"]) / fl["seconds"]
+    assert "fft_floor" not in turb and "sg_added_fraction" not in sg
     out = capsys.readouterr().out
     assert "sheet-sg at 16x16, 1 thread(s):" in out and "(the target is at most 1)" in out
     assert "sheet-sg's field adds to the sheet step at 16x16" in out
@@ -136,7 +225,8 @@ def test_bench_sheet_transform_floor(tmp_path, capsys):
                  "steps=2", "warmup=1", f"outdir={tmp_path}"]) == 0
     plain, floor, sg = json.loads((tmp_path / "bench.json").read_text())["entries"]
     own = floor["shares"]["sheet_transforms"] * floor["seconds_per_step"]
-    # the floor's transforms are its timed call of them, per step (rounding of the shares)
+    # the floor's transforms are its timed call of them, per step (tolerance: the share is
+    # that time over the total, multiplied back here: two roundings, ~1e-16 relative)
     assert floor["sheet_transform_seconds"] == pytest.approx(own, rel=1e-12)
     assert 0 < own < floor["seconds_per_step"]
     assert "sheet_gravity" not in floor["physics"] and "sheet_mark_ratio" not in floor

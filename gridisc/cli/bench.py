@@ -53,11 +53,11 @@ transforms' cache traffic):
     python -m gridisc bench scenes=disc,sheet,sheet-fft,sheet-sg sizes=512x512 threads=1
 
 What a self-gravity adds to its step is also priced against plain FFTs timed in the same run
-(:class:`_TransformFloor`, between the scenes' steps in each round): with ``disc`` beside
+(:class:`_FFTFloor`, between the scenes' steps in each round): with ``disc`` beside
 ``disc-sg``, one r2c and two c2r of the field's zero-padded (2 nr, nphi) grid, the yardstick
 the self-gravity issue's speed is judged by; with ``sheet`` beside ``sheet-sg``, one r2c and
-one c2r of the sheet's (nx, ny) grid (bench.json ``transform_floor``, ``sg_added_seconds``,
-``sg_over_transform_floor``):
+one c2r of the sheet's (nx, ny) grid (bench.json ``fft_floor``, ``sg_added_seconds``,
+``sg_over_fft_floor``):
 
     python -m gridisc bench scenes=disc,disc-sg sizes=512x1024 threads=1 steps=40
 """
@@ -398,35 +398,40 @@ class _SceneTimer:
                 if self._floor is not None else None}
 
 
-class _TransformFloor:
+class _FFTFloor:
     """The plain 2D transforms a self-gravity's cost is judged against (docs/bench.md, "What
     self-gravity adds, against its transforms"), timed in the bench's rounds beside the
     scenes, so that the machine's load of the minute falls on both alike:
 
     - ``padded`` (beside ``disc-sg``): one r2c and two c2r of the global field's zero-padded
-      grid, (2 nr, nphi) real (nr the field's rings), with FFTW 2D plans of the whole
-      padded array from the scene's own FFT provider (its threads, effort and wisdom): the
-      density forward and the two accelerations back, which is what the method needs at
+      grid, (2 nr, nphi) real (nr the field's rings), with 2D plans of the whole padded array
+      from the scene's own FFT provider (its backend, threads, effort and wisdom: FFTW's
+      plans with pyfftw, scipy.fft's calls otherwise, which allocate per call as the field's
+      do): the density forward and the two accelerations back, what the method needs at
       least, transformed without its own savings (the padding rows skipped, the blocks);
     - ``sheet`` (beside ``sheet-sg``): one r2c and one c2r of the sheet's (nx, ny) grid (the
-      density forward, the potential back), on one FFTW thread as the sheet's field is.
+      density forward, the potential back), on one thread as the sheet's field is.
 
-    One evaluation is those transforms once; before each c2r its input spectrum is put back
-    outside the clock (a c2r destroys its input, and a spectrum transformed again and again
-    would grow without bound). The inputs are random numbers in [0, 1) above the zero
-    padding: an FFT's time does not depend on its data's values. The floor is the transforms
-    at their own speed, with their arrays warm: in each round of :func:`bench_group` one
-    evaluation first, untimed, after the scenes' steps have passed through the caches (the
-    first of a round measured up to 30 % slower at 512 x 1024). So it is the least those
-    transforms cost, and a self-gravity that moves its data between them (cold, inside a
-    step) is not flattered by it."""
+    One evaluation is those transforms once. The data are random numbers in [0, 1) above the
+    zero padding; before each c2r the forward spectrum is put back outside the clock (a c2r
+    destroys its input), so every c2r transforms the same numbers and writes the data times
+    the size, which the next r2c reads (an FFT's time does not depend on the values). The
+    floor is the transforms at their own speed, with their arrays warm: in each round of
+    :func:`bench_group` one evaluation first, untimed, after the scenes' steps have passed
+    through the caches (the first of a round measured up to 30 % slower at 512 x 1024), and
+    the restore leaves each c2r's input in the caches. So it is the least those transforms
+    cost, and a self-gravity that moves its data between them (cold, inside a step) is not
+    flattered by it. ``clock`` is the timer (a test's fake)."""
 
-    def __init__(self, kind: str, provider, nr: int, nphi: int):
+    def __init__(self, kind: str, provider, nr: int, nphi: int, clock=time.perf_counter):
         self.kind = kind
         rows, inverses, threads = (2 * nr, 2, None) if kind == "padded" else (nr, 1, 1)
         self.inverses = inverses
+        self.threads = provider.threads if threads is None else threads
+        self.backend = provider.backend
         self.plan = provider.real_fft((rows, nphi), threads=threads)
         self.shape = self.plan.shape
+        self._clock = clock
         real = self.plan.real
         real[...] = 0.0
         real[:nr] = np.random.default_rng(0).random((nr, nphi))
@@ -435,21 +440,27 @@ class _TransformFloor:
         self.times: list[float] = []
 
     def step(self, timed: bool = True) -> None:
-        p = self.plan
-        t = time.perf_counter()
+        p, clock = self.plan, self._clock
+        t = clock()
         p.forward()
-        total = time.perf_counter() - t
+        total = clock() - t
         for _ in range(self.inverses):
             np.copyto(p.spec, self._spec)
-            t = time.perf_counter()
+            t = clock()
             p.inverse()
-            total += time.perf_counter() - t
+            total += clock() - t
         if timed:
             self.times.append(total)
 
     def seconds(self) -> float:
         """The mean evaluation (as the scenes' steps are priced by their mean)."""
         return sum(self.times) / len(self.times)
+
+    def record(self) -> dict:
+        """What bench.json keeps of it (``fft_floor``)."""
+        return {"kind": self.kind, "shape": list(self.shape), "inverses": self.inverses,
+                "threads": self.threads, "backend": self.backend,
+                "evaluations": len(self.times), "seconds": self.seconds()}
 
 
 def _floors(timers: list) -> dict:
@@ -458,17 +469,17 @@ def _floors(timers: list) -> dict:
     the fields transform over the ranks, which a one-process plan does not model)."""
     names = {st.scene: st for st in timers}
     out = {}
-    if getattr(timers[0].comm, "size", 1) > 1:
+    if not timers or getattr(timers[0].comm, "size", 1) > 1:
         return out
     if "disc-sg" in names and "disc" in names:
         op = next(o for o in names["disc-sg"].solver.operators if o.name == "self_gravity")
         f = op.field
         if f.full:          # (the scene's mode; an axisymmetric field has 1D transforms)
-            out["padded"] = _TransformFloor("padded", f.fft, f.nr, f.grid.nphi)
+            out["padded"] = _FFTFloor("padded", f.fft, f.nr, f.grid.nphi)
     if "sheet-sg" in names and "sheet" in names:
         st = names["sheet-sg"]
         g = st.solver.grid
-        out["sheet"] = _TransformFloor("sheet", st.solver.ctx.fft, g.nr, g.nphi)
+        out["sheet"] = _FFTFloor("sheet", st.solver.ctx.fft, g.nr, g.nphi)
     return out
 
 
@@ -490,7 +501,9 @@ def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
     stepped right after another finds its fields evicted from the cache, which measured about
     10 % slower for every scene; within a chunk it runs as in a real run.) Warm-up steps
     (numba compilation or its cache load, first touches) are not timed. All the scenes'
-    solvers exist at once: the memory is their sum (python -m gridisc bench scenes=X for one)."""
+    solvers exist at once: the memory is their sum (python -m gridisc bench scenes=X for one),
+    and with a transform floor (:class:`_FFTFloor`) its three arrays more: 25 MB at
+    512 x 1024 beside disc-sg."""
     import numba
     timers = [_SceneTimer(nr, nphi, threads, sc) for sc in scenes]
     floors = _floors(timers)
@@ -510,7 +523,7 @@ def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
         for st in timers:
             for _ in range(n):
                 st.step()
-        for fl in floors.values():      # warm first (_TransformFloor), then timed
+        for fl in floors.values():      # warm first (_FFTFloor), then timed
             fl.step(timed=False)
             for _ in range(n):
                 fl.step()
@@ -520,8 +533,7 @@ def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
     for e in entries:       # each floor on the entry whose line reads it
         fl = floors.get({"disc-sg": "padded", "sheet-sg": "sheet"}.get(e["scene"]))
         if fl is not None:
-            e["transform_floor"] = {"kind": fl.kind, "shape": list(fl.shape),
-                                    "inverses": fl.inverses, "seconds": fl.seconds()}
+            e["fft_floor"] = fl.record()
     return entries
 
 
@@ -598,7 +610,7 @@ def main(argv: list[str]) -> int:
                 " of the step (the rest of each: waiting for the other ranks)")
     for e in entries:          # what self-gravity adds to the same disc (or sheet), size
         # and threads, and with a transform floor timed beside them, that time against it
-        fl = e.get("transform_floor")
+        fl = e.get("fft_floor")
         if e["scene"].startswith("disc-sg"):
             base = _beside(entries, "disc", e)
         else:
@@ -614,11 +626,11 @@ def main(argv: list[str]) -> int:
         if fl:
             added = e["seconds_per_step"] - base["seconds_per_step"]
             e["sg_added_seconds"] = added
-            e["sg_over_transform_floor"] = added / fl["seconds"]
+            e["sg_over_fft_floor"] = added / fl["seconds"]
             what = ("one r2c and two c2r of the padded" if fl["kind"] == "padded" else
                     "one r2c and one c2r of its")
-            head += (f": {added * 1e3:.2f} ms, {e['sg_over_transform_floor']:.2f} x {what} "
-                     f"{fl['shape'][0]}x{fl['shape'][1]} grid ({fl['seconds'] * 1e3:.2f} ms, "
+            head += (f": {added * 1e3:.3g} ms, {e['sg_over_fft_floor']:.2f} x {what} "
+                     f"{fl['shape'][0]}x{fl['shape'][1]} grid ({fl['seconds'] * 1e3:.3g} ms, "
                      f"2D plans timed in the same run)")
         print(head)
     for e in entries:          # issue 25's mark: the disc's step plus the sheet's transforms
