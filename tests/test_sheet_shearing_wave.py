@@ -27,7 +27,8 @@ dSigma the mean of the four cells) is conserved by the scheme up to its truncati
 - the orbital advection shifts each row by its own S x dt, so the tilt term comes with the
   shift's exact d/dy where Hill's term has the wide difference A_y dy: D pv = S A_x (d/dy -
   A_y dy) vy', a relative O((ky dy)^2 / 6) rate; with the van Leer fraction of the shift this
-  is the spatial part, measured -1.6 % of pv at 32^2 and -0.3 % at 64^2 (cfl 0.025);
+  is the spatial part, measured -1.6 % of pv at 32^2 and -0.3 % at 64^2 (cfl 0.025; -1.4 %
+  at its least in the tests' runs at cfl 0.1, where the splitting part below offsets it);
 - the Coriolis coupling and the continuity equation are in separate substeps (sources, then
   transport): an error of about first order in dt, measured at the end of the run (32^2)
   +1.2 % at cfl 0.1 and +7.6 % at cfl 0.5 over the spatial part (with Hill's rotation
@@ -209,7 +210,7 @@ def frame(runs):
 
 def test_in_the_sheared_frame_each_row_keeps_its_wave(frame):
     """Row by row, away from the shearing boundary: within 5 % in amplitude and phase
-    (measured 3.0 %: the amplitude drift above, 1.6 %, plus the phase of the 0.007 ky drift
+    (measured 3.0 %: the amplitude drift above, up to 1.4 %, plus the phase of the 0.007 ky drift
     of kx over half a box, 0.022 rad, and the rows' own van Leer fractions, about 0.01 rad)."""
     assert frame.shape[0] == 9
     assert np.max(frame[:, :-1]) < 0.05, np.max(frame[:, :-1])

@@ -282,10 +282,11 @@ def test_cooling_is_switched_on_by_the_scene(capsys):
 def test_a_gravito_turbulent_sheet_reaches_gammies_balance(tmp_path, n, orbits):
     """beta = 10, gamma = 2 (Gammie 2001's 2D gamma), Q = 1 from 1 % noise, L = 32 H0 at 4
     and 8 cells per H0 (the sheet heats to Q ~ 2.3: about 8 and 17 cells per settled H),
-    40 and 30 orbits: about 20 s and 85 s on one core. Over the settled half, four seeds at
-    128^2 gave alpha_mean / alpha_gammie 0.97-1.02 and heating / cooling 0.990-0.999, and
-    one at 256^2 1.02 and 0.992 (docs/sheet.md). The issue's tolerances: alpha within a
-    factor 1.5 of Gammie's, heating and cooling within 10 %."""
+    40 and 30 orbits: about 25 s and 100 s on one core. Over the settled half, four seeds
+    at 128^2 gave alpha_mean / alpha_gammie 0.98-1.04 and heating / cooling 0.983-1.003,
+    and one at 256^2 1.02 and 0.999 (docs/sheet.md, with Hill's rotation split around the
+    kicks; 0.97-1.02 and 0.990-0.999 before). The issue's tolerances: alpha within a factor
+    1.5 of Gammie's, heating and cooling within 10 %."""
     out = tmp_path / "gt"
     assert main(["problem=sheet", f"n={n}", "L=32", "Q=1", f"orbits={orbits}",
                  "cooling=true", "sg=true", "noise=0.01", "seed=1", f"outdir={out}"]) == 0

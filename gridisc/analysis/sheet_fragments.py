@@ -45,8 +45,9 @@ field is shearing-periodic, f(x + Lx, y) = f(x, y + D), D = S Lx t mod Ly.
    mass (P: the periodic, neutralised potential; P_iso: the same kernel in the open plane;
    psi0 = 3.900265 G / L on an unsheared square box, the square lattice's Madelung
    constant): a constant potential, which binds nothing. It is taken out
-   (:func:`self_image_potential`), so E_grav is the isolated clump's to O((a / L)^2) of
-   the image term, a the clump's size.
+   (:func:`self_image_potential`), so E_grav is the isolated clump's to the images' tidal
+   remainder, O((a / L)^3) of it (about 10 (a / L)^3, measured on a Gaussian disc in
+   tests/test_sheet_fragments.py), a the clump's size.
 
    ``energy_ratio`` = (E_kin + E_th) / |E_grav|; bound below 1 with at least ``min_cells``
    cells.
