@@ -6,7 +6,8 @@ temperature T ~ c_s^2 ~ r^-t_slope (t_slope = 1/2), gamma = 5/3, normalised so t
 Q(r_out) = ``q_out`` = 2 with Q = c_s Omega_K / (pi G Sigma): c_s the *adiabatic* sound speed
 (c_s^2 = gamma P / Sigma; the isothermal one is smaller by sqrt(gamma)) and kappa = Omega_K.
 Q ~ r^-3/4 here, so Q_min is at r_out. M_disc is the mass of the continuous profile,
-2 pi Sigma_0 int r^(1-p) dr; the grid holds it to O(du^2).
+2 pi Sigma_0 int r^(1-p) dr; the grid holds it to round-off for p = 1 (Sigma at the ring's
+mid-point times its exact area), to O(du^2) for other p.
 
 Physics: point mass, FFT self-gravity, forces, artificial viscosity, compression work,
 beta cooling (``beta_cooling.beta``, ``.omega``, ``.ramp``), radial transport and orbital
@@ -15,7 +16,7 @@ towards the initial state. Grid: logarithmic (required), ``res`` radial cells an
 ``grid.nphi`` is given, the 2^k or 3 2^k nearest (in log) to 2 pi / du, du = ln(r_out/r_in)/res
 (near-square cells: res = 128 gives 192, 256 -> 384, 512 -> 768); ``grid.nr`` alone keeps
 res's nphi (a warning says so). ``self_gravity.h`` is the
-disc's mass-weighted aspect ratio int (c_s/v_K) Sigma r dr / int Sigma r dr (0.077 with the
+disc's mass-weighted aspect ratio int (c_s/v_K) Sigma r dr / int Sigma r dr (0.081 with the
 defaults; the Plummer softening is eps_h h r), unless given, and it follows the disc as it
 cools: ``self_gravity.adapt_every`` = 20 re-measures it every 20 steps. Cooling is pure beta
 cooling in the alpha band, as in MB12; ``beta_cooling.floor`` = 0.1 with ``floor_rmax`` =

@@ -1,5 +1,6 @@
 """The fragmentation scene: setup, budgets closed by the accounted boundary fluxes, every
-diagnostic written, bad input; slow: beta = 3 fragments, beta = 20 settles (Gammie's alpha)."""
+diagnostic written, bad input; slow: the issue's expectations that beta = 3 fragments and
+beta = 20 settles at Gammie's alpha, strict xfails (docs/fragmentation.md says why)."""
 import json
 import math
 
@@ -26,8 +27,10 @@ def test_setup_matches_meru_bate(tmp_path):
     g, s = sim.solver.grid, sim.solver.state
     a = g.active
     mass = np.sum(s["sigma"][a] * g.vol_c[a, None] * g.dphi)
-    # the continuous profile's mass; the grid's quadrature differs by O(du^2) = 5e-3
-    assert mass == pytest.approx(0.1, rel=5e-3)
+    # the continuous profile's mass, which the grid holds to round-off for p = 1 (Sigma at
+    # the mid-point r_c times the exact ring area); 1e-12: the round-off of the sum over the
+    # cells (measured 1e-16 at res 64)
+    assert mass == pytest.approx(0.1, rel=1e-12)
     q = toomre_q_rings(g.r_c_active, s["sigma"][a], s["e"][a], cfg.eos.gamma, 1.0)
     # Q ~ r^-3/4 decreases outward; Q(r_out) = 2 at the edge, the last centre is inside it
     assert np.all(np.diff(q) < 0)

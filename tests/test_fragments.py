@@ -69,7 +69,7 @@ def test_bound_gaussian_clump_found_with_its_mass():
     bound = [c for c in clumps if c.bound]
     assert len(bound) == 1
     c = bound[0]
-    # 5 %: the contour (the ring mean, ~1 % of the peak, there) leaves out ~1-2 % of the
+    # 5 %: the contour (the ring median, ~1 % of the peak, there) leaves out ~1-2 % of the
     # Gaussian's tail and the region adds the disc under it (~1 %); the rest is quadrature
     assert c.mass == pytest.approx(m, rel=0.05)
     # the centre within a cell (0.009 at r = 1.2): the mass-weighted centre of a symmetric blob

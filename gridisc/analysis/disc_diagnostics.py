@@ -15,7 +15,8 @@ ring. G = 1.
   constant over the thickness 2H, T_grav(r) = <g_r g_phi> 2 H / (4 pi G), H = c_s / Omega_K of
   the ring (FargoCPT uses the same form with a reference H; Gammie 2001's razor-thin form, a
   1/k-weighted sum over Fourier modes, is not this one: the two agree for modes with k H ~ 1).
-  g_r, g_phi: the self-gravity (not the star's) cell-centred from its faces.
+  g_r, g_phi: the self-gravity (not the star's) at the cell centres (the field computed
+  there, ``g_sg_r_c`` and ``g_sg_phi_c``, in the history and the snapshots alike).
 - alpha(r) = (2/3) T(r) / <Sigma c_s^2> with Sigma c_s^2 = gamma (gamma-1) e (Gammie 2001:
   T = -dlnOmega/dlnr alpha Sigma c_s^2 = (3/2) alpha Sigma c_s^2 for Keplerian shear), so the
   heating balance against beta cooling gives alpha = 4 / (9 gamma (gamma-1) beta).

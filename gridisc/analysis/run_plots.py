@@ -226,8 +226,8 @@ def _draw_sheet(ax, snap, norm, unit, cmap="viridis"):
     ax.set_xlabel("x [H₀]", fontsize=8)
     ax.set_ylabel("y [H₀]", fontsize=8)
     ax.tick_params(labelsize=7)
-    ax.set_title(f"t = {snap.time / unit[1]:.3g} {unit[0]}\n(no clump detector on the sheet "
-                 f"yet)", fontsize=8)
+    ax.set_title(f"t = {snap.time / unit[1]:.3g} {unit[0]}\n(the sheet's clumps are in its "
+                 f"summary, not drawn)", fontsize=8)
     return m
 
 
