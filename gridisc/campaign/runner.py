@@ -479,7 +479,9 @@ class Engine:
     def stop_runs(self) -> int:
         """SIGTERM to the local pool's workers (each run in flight stops after its step with
         a checkpoint; an idle worker ignores it); returns how many were sent. Dask's workers
-        are not signalled: its runs in flight finish, and the campaign waits for them."""
+        are not signalled (its tasks run in threads, which take no signals): the campaign
+        cancels its futures instead (``run_specs``' stop), and a run in flight is not
+        checkpointed (docs/sweeps.md, "Interrupted sweeps")."""
         n = 0
         for p in list((getattr(self.executor, "_processes", None) or {}).values()):
             try:

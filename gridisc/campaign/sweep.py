@@ -1,20 +1,21 @@
 """``python -m gridisc sweep``: a campaign of runs over a product of parameter values.
 
     python -m gridisc sweep problem=shock q=0,1.41 nr=100,200 tmax=0.2 outdir=sweeps/q
-    python -m gridisc sweep problem=fragmentation beta=bracket(2,20) tol=0.5 nr=256,512 \\
+    python -m gridisc sweep problem=fragmentation beta=bracket(2,20) tol=0.5 res=256,512 \\
         q=0.5,1.41 outdir=sweeps/bcrit engine=dask
 
 A word ``key=a,b,c`` sweeps that key; ``key=bracket(lo,hi)`` (one key at most, with ``tol=``)
 finds the boundary of a boolean result in it (:mod:`gridisc.campaign.bracket`); every other
 word applies to all runs. The sweep's own keys: ``outdir`` (required: the sweep's directory,
 rerun with the same one to resume or extend), ``engine=local|dask``, ``workers``,
-``scheduler``, ``retries``, and for a bracket ``tol``, ``predicate`` (the boolean result,
+``scheduler``, ``retries``, ``ranks`` and ``launcher`` (MPI runs, docs/sweeps.md), and for a bracket ``tol``, ``predicate`` (the boolean result,
 default ``fragmented``) and ``x`` (the figure's x axis). A scene key with one of these names is
 reached by its section (``section.key=``). Runs go to ``<outdir>/runs/<name>/``;
 ``<outdir>/table.csv`` has one row per run. The runs are run through :mod:`gridisc.campaign.runner`:
 finished runs are reused, so a killed sweep is resumed and an extended one runs only the new
 values. A SIGINT, SIGTERM or SIGHUP stops the sweep: its runs in flight stop with checkpoints,
-the table is written with what is done, and it exits 130; the same command continues it.
+the table is written with what is done (a bracket's tables only when it finishes), and it
+exits 130; the same command continues it.
 """
 from __future__ import annotations
 

@@ -33,8 +33,9 @@ class Run:
     retries: int = param(3, "times a step that produced an unphysical state is retried with "
                          "half the time step before the run fails (counted in the summary)",
                          lo=0, hi=20)
-    checkpoint_every: float = param(0.0, "write a checkpoint snapshot every this many minutes "
-                                    "of wall-clock time (0: only at the output times)",
+    checkpoint_every: float = param(0.0, "write a checkpoint (checkpoints/checkpoint.h5, "
+                                    "outside the outputs) every this many minutes of "
+                                    "wall-clock time (0: none)",
                                     unit="min", lo=0.0)
     dt_floor: float = param(0.0, "stop cleanly (a final snapshot, the scene's verdict) when the "
                             "time step falls below this fraction of its initial value, as in a "
