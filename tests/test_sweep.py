@@ -149,6 +149,57 @@ def test_bracket_command_writes_boundary_and_figure(tmp_path, capsys):
     assert f"({runs} runs, {runs} reused)" in capsys.readouterr().out
 
 
+def test_a_stopped_bracket_writes_what_is_done_and_resumes_to_the_same_boundary(
+        tmp_path, capsys, monkeypatch):
+    """A signal in round 3 (simulated: the round's first run finishes, then the campaign is
+    stopped): the sweep exits 130 with table.csv holding every run so far (the stopped
+    round's other `not run`) and boundary.csv each point's bracket after round 2, status
+    interrupted; the same command then ends with the tables of an uninterrupted sweep,
+    reusing the runs."""
+    import math
+    from gridisc.campaign import bracket
+    from gridisc.campaign.runner import CampaignInterrupted, RunResult
+    argv = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5",
+            "threshold=7.3,11.1", "workers=1"]
+    whole = tmp_path / "whole"
+    assert main([*argv, f"outdir={whole}"]) == 0
+    real, rounds = bracket.run_specs, []
+
+    def stopped_in_round_3(specs, root, executor, **kw):
+        rounds.append(len(specs))
+        if len(rounds) < 3:
+            return real(specs, root, executor, **kw)
+        first = real(specs[:1], root, executor, **kw)
+        raise CampaignInterrupted("sweep stopped by SIGTERM", first + [
+            RunResult(s, "not run", None, "the campaign was stopped", str(root / s.name),
+                      math.nan) for s in specs[1:]])
+    monkeypatch.setattr(bracket, "run_specs", stopped_in_round_3)
+    d = tmp_path / "b"
+    assert main([*argv, f"outdir={d}"]) == 130
+    assert "partial: the sweep was stopped" in capsys.readouterr().out
+    # two points on one slot (k = 1): the ends and the middle, then one value a round each
+    rows = table(d / "table.csv")
+    assert rounds == [6, 2, 2] and len(rows) == 6 + 2 + 2
+    assert [r["status"] for r in rows] == ["ok"] * 9 + ["not run"]
+    b = list(csv.DictReader(open(d / "boundary.csv")))
+    assert [r["status"] for r in b] == ["interrupted"] * 2
+    assert all("rerun the same command" in r["note"] for r in b)
+    # after two bisections of [2, 20]: [6.5, 11] holds 7.3 and [11, 15.5] holds 11.1 (the
+    # test scene fragments below its threshold)
+    assert [(float(r["beta_fragmented"]), float(r["beta_not_fragmented"])) for r in b] == \
+        [(6.5, 11.0), (11.0, 15.5)]
+    monkeypatch.setattr(bracket, "run_specs", real)
+    capsys.readouterr()
+    assert main([*argv, f"outdir={d}"]) == 0
+    assert "reused" in capsys.readouterr().out
+    drop = ("wall_time_per_run_s", "cpu_hours")
+    same = [{k: v for k, v in r.items() if k not in drop}
+            for r in csv.DictReader(open(d / "boundary.csv"))]
+    assert same == [{k: v for k, v in r.items() if k not in drop}
+                    for r in csv.DictReader(open(whole / "boundary.csv"))]
+    assert table(d / "table.csv") == table(whole / "table.csv")
+
+
 def test_bracket_predicate_must_be_a_boolean_result(tmp_path, capsys):
     base = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=5", "workers=1"]
     e = err(capsys, [*base, "predicate=n_clumps", f"outdir={tmp_path / 'a'}"])

@@ -15,7 +15,10 @@ A point stops as ``not bracketed`` when the predicate is the same at both ends,
 ``non-monotonic`` when it flips more than once (the first flip is reported), or ``failed``
 when one of its runs failed (its error is kept). Writes ``boundary.csv`` (one row per point,
 with the cost: mean wall time per run and the total CPU-hours of the point), the sweep's
-``table.csv`` (every run) and ``boundary.png``.
+``table.csv`` (every run) and ``boundary.png``. A sweep stopped by a signal writes both tables
+with what is done: every run so far in ``table.csv`` (those of the stopped round
+``interrupted`` or ``not run``) and each unfinished point's bracket after its last whole round
+in ``boundary.csv``, status ``interrupted``; the same command continues it, reusing the runs.
 """
 from __future__ import annotations
 
@@ -26,8 +29,8 @@ from pathlib import Path
 from typing import Any
 
 from gridisc.config.convert import shown
-from gridisc.errors import ConfigError
-from gridisc.campaign.runner import RunResult, run_specs
+from gridisc.errors import ConfigError, OutputError
+from gridisc.campaign.runner import CampaignInterrupted, RunResult, run_specs
 from gridisc.campaign.specs import (W, cpu_seconds, grid, make_spec, problem_of, result_columns,
                                     table, validate, write_csv)
 
@@ -104,8 +107,24 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
         specs = [make_spec(opts, {**p.assign, key: repr(v)}) for p, v in batch]
         if rnd == 0:
             validate(opts, specs)          # both ends of every point: bad input, no run starts
-        res = run_specs(specs, opts["outdir"] / "runs", executor, retries=opts["retries"],
-                        log=log, label=f"bracket round {rnd + 1}")
+        try:
+            res = run_specs(specs, opts["outdir"] / "runs", executor,
+                            retries=opts["retries"], log=log, label=f"bracket round {rnd + 1}")
+        except CampaignInterrupted as stopped:
+            # the round's finished runs are kept (a resume reuses them anyway), every run
+            # goes in the table, and the brackets stay those of the last whole round: a
+            # partial round could make a point look not bracketed
+            for (p, v), r in zip(batch, stopped.results):
+                if r.ok:
+                    p.evals[v] = r
+                assigns.append({**p.assign, key: repr(v)})
+                results.append(r)
+            for p in active:
+                p.status = "interrupted"
+                p.note = (f"the sweep was stopped in round {rnd + 1}; rerun the same command "
+                          f"to continue")
+            stopped.bracket = (points, assigns, results)
+            raise
         for (p, v), r in zip(batch, res):
             p.evals[v] = r
             p.rounds = rnd + 1
@@ -130,6 +149,13 @@ def unresolved_runs(p: Point) -> int | None:
     return sum(not f for f in flags) if flags else None
 
 
+def _bracketed_so_far(p: Point, predicate: str) -> bool:
+    """An interrupted point whose bracket's two ends are evaluated, with different outcomes
+    (after round 0 always; in round 0 only if both ends finished)."""
+    return p.status == "interrupted" and p.lo in p.evals and p.hi in p.evals and \
+        outcome(p.evals[p.lo], predicate) != outcome(p.evals[p.hi], predicate)
+
+
 def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[str, Any]]:
     """One row of boundary.csv per point; a point whose every run says it was unresolved
     (``results.resolved`` false) says so in its note, which the figure reads too."""
@@ -138,7 +164,8 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
     for p in points:
         row: dict[str, Any] = dict(p.assign)
         ends = {v: outcome(r, predicate) for v, r in p.evals.items()} \
-            if p.status in ("converged", "non-monotonic", "stopped") else {}
+            if p.status in ("converged", "non-monotonic", "stopped") or \
+            _bracketed_so_far(p, predicate) else {}
         t = [v for v in (p.lo, p.hi) if ends.get(v) is True]
         f = [v for v in (p.lo, p.hi) if ends.get(v) is False]
         row[f"{key}_{predicate}"] = t[0] if t else ""
@@ -171,9 +198,23 @@ def main(opts, log) -> int:
         (out / "runs").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
-    with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
-                launch=opts["launch"]) as eng:
-        points, assigns, results = run(opts, eng, lambda: eng.slots, log)
+    try:
+        with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
+                    launch=opts["launch"]) as eng:
+            points, assigns, results = run(opts, eng, lambda: eng.slots, log)
+    except CampaignInterrupted as stopped:
+        done = getattr(stopped, "bracket", None)
+        if done is not None:        # the tables of what is done, then exit as a run (130)
+            points, assigns, results = done
+            try:
+                write_csv(out / "table.csv",
+                          table(assigns, results, result_columns(problem_of(opts), results)))
+                write_csv(out / "boundary.csv", boundary_rows(points, key, opts["predicate"]))
+                log(f"boundary: {out / 'boundary.csv'}; table: {out / 'table.csv'} (partial: "
+                    f"the sweep was stopped)")
+            except OutputError as exc:   # the stop stays the exit status, said first
+                log(f"sweep: the partial tables were not written: {exc}")
+        raise
     write_csv(out / "table.csv",
               table(assigns, results, result_columns(problem_of(opts), results)))
     rows = boundary_rows(points, key, opts["predicate"])

@@ -14,8 +14,8 @@ reached by its section (``section.key=``). Runs go to ``<outdir>/runs/<name>/``;
 ``<outdir>/table.csv`` has one row per run. The runs are run through :mod:`gridisc.campaign.runner`:
 finished runs are reused, so a killed sweep is resumed and an extended one runs only the new
 values. A SIGINT, SIGTERM or SIGHUP stops the sweep: its runs in flight stop with checkpoints,
-the table is written with what is done (a bracket's tables only when it finishes), and it
-exits 130; the same command continues it.
+the table is written with what is done (a bracket's ``boundary.csv`` too, with the brackets
+of its last whole round), and it exits 130; the same command continues it.
 """
 from __future__ import annotations
 
