@@ -225,6 +225,13 @@ def test_a_softening_that_follows_h_needs_one_to_follow(tmp_path, words, match):
         resolve(parse_argv(["problem=sheet", "n=8", "L=4", *words, f"outdir={tmp_path / 'x'}"]))
 
 
+def _numba_threads() -> int:
+    import numba
+    return numba.config.NUMBA_NUM_THREADS
+
+
+@pytest.mark.skipif(_numba_threads() < 2, reason="numba may use one thread here (a one-CPU "
+                    "affinity, e.g. taskset -c 1): threads=2 is refused, nothing to compare")
 def test_a_self_gravitating_sheet_has_the_same_bits_on_two_threads(tmp_path):
     """run.threads changes how the step is computed, never its numbers: the sheet's transforms
     run on one FFT thread (FFTW's threaded plans gave other bits, 1e-17 of the velocities, on
