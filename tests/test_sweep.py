@@ -188,16 +188,85 @@ def test_a_stopped_bracket_writes_what_is_done_and_resumes_to_the_same_boundary(
     # test scene fragments below its threshold)
     assert [(float(r["beta_fragmented"]), float(r["beta_not_fragmented"])) for r in b] == \
         [(6.5, 11.0), (11.0, 15.5)]
+    # the stopped round's finished run counts as the point's (and is reused below)
+    assert [int(r["runs"]) for r in b] == [5, 4]
     monkeypatch.setattr(bracket, "run_specs", real)
     capsys.readouterr()
     assert main([*argv, f"outdir={d}"]) == 0
-    assert "reused" in capsys.readouterr().out
+    assert ", 9 reused)" in capsys.readouterr().out
     drop = ("wall_time_per_run_s", "cpu_hours")
     same = [{k: v for k, v in r.items() if k not in drop}
             for r in csv.DictReader(open(d / "boundary.csv"))]
     assert same == [{k: v for k, v in r.items() if k not in drop}
                     for r in csv.DictReader(open(whole / "boundary.csv"))]
     assert table(d / "table.csv") == table(whole / "table.csv")
+
+
+def test_a_bracket_stopped_between_rounds_starts_no_new_round(tmp_path, capsys, monkeypatch):
+    """A SIGTERM that comes when every run of its round has finished (run_specs returns them
+    all) still stops the sweep before its next round: exit 130, the tables of the two whole
+    rounds, and the same command then ends as an uninterrupted sweep."""
+    import signal
+    from gridisc.campaign import bracket
+    argv = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "threshold=7.3",
+            "workers=1"]
+    whole = tmp_path / "whole"
+    assert main([*argv, f"outdir={whole}"]) == 0
+    real, rounds = bracket.run_specs, []
+
+    def signalled_after_round_2(specs, root, executor, **kw):
+        rounds.append(len(specs))
+        res = real(specs, root, executor, **kw)
+        if len(rounds) == 2:       # between rounds: the handler in place then takes it (called
+            # as the signal would call it, so that a regression fails here, not kills pytest)
+            handler = signal.getsignal(signal.SIGTERM)
+            assert callable(handler), "no SIGTERM handler between the rounds"
+            handler(signal.SIGTERM, None)
+        return res
+    monkeypatch.setattr(bracket, "run_specs", signalled_after_round_2)
+    d = tmp_path / "b"
+    assert main([*argv, f"outdir={d}"]) == 130
+    assert "before round 3" in capsys.readouterr().err
+    assert rounds == [3, 1] and len(table(d / "table.csv")) == 4
+    (b,) = list(csv.DictReader(open(d / "boundary.csv")))
+    assert b["status"] == "interrupted" and "before round 3" in b["note"]
+    assert (float(b["beta_fragmented"]), float(b["beta_not_fragmented"])) == (6.5, 11.0)
+    monkeypatch.setattr(bracket, "run_specs", real)
+    assert main([*argv, f"outdir={d}"]) == 0
+    assert table(d / "table.csv") == table(whole / "table.csv")
+
+
+def test_a_bracket_stopped_in_its_first_round_with_a_bad_predicate_still_exits_130(
+        tmp_path, capsys, monkeypatch):
+    """Stopped in round 1 after both ends finished, with a predicate= the round's check would
+    have refused: the stop is the exit (130), both partial tables are written, and the point
+    has no bracket (its ends are not readable as the predicate)."""
+    import math
+    from gridisc.campaign import bracket
+    from gridisc.campaign.runner import CampaignInterrupted, RunResult
+    real = bracket.run_specs
+
+    def stopped_with_the_ends_done(specs, root, executor, **kw):
+        ends = real([specs[0], specs[-1]], root, executor, **kw)
+        rest = [RunResult(s, "not run", None, "the campaign was stopped", str(root / s.name),
+                          math.nan) for s in specs[1:-1]]
+        raise CampaignInterrupted("sweep stopped by SIGTERM", [ends[0], *rest, ends[1]])
+    monkeypatch.setattr(bracket, "run_specs", stopped_with_the_ends_done)
+    d = tmp_path / "b"
+    words = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "workers=1",
+             "predicate=n_clumps"]
+    assert main([*words, f"outdir={d}"]) == 130
+    assert len(table(d / "table.csv")) == 3
+    (b,) = list(csv.DictReader(open(d / "boundary.csv")))
+    assert b["status"] == "interrupted" and b["beta_n_clumps"] == b["beta"] == ""
+    # a partial table that cannot be written (here a directory in its place) is said, and
+    # the other is still written: the stop stays the exit status
+    e = tmp_path / "e"
+    (e / "boundary.csv").mkdir(parents=True)
+    capsys.readouterr()
+    assert main([*words, f"outdir={e}"]) == 130
+    assert "the partial boundary.csv was not written" in capsys.readouterr().out
+    assert len(table(e / "table.csv")) == 3
 
 
 def test_bracket_predicate_must_be_a_boolean_result(tmp_path, capsys):

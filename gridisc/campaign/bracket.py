@@ -15,10 +15,12 @@ A point stops as ``not bracketed`` when the predicate is the same at both ends,
 ``non-monotonic`` when it flips more than once (the first flip is reported), or ``failed``
 when one of its runs failed (its error is kept). Writes ``boundary.csv`` (one row per point,
 with the cost: mean wall time per run and the total CPU-hours of the point), the sweep's
-``table.csv`` (every run) and ``boundary.png``. A sweep stopped by a signal writes both tables
-with what is done: every run so far in ``table.csv`` (those of the stopped round
+``table.csv`` (every run) and ``boundary.png``. A sweep stopped by a signal (in a round, or
+between two: no round starts after it) writes both tables with what is done and no figure:
+every run so far in ``table.csv`` (the stopped round's as they ended: ``ok``, ``failed``,
 ``interrupted`` or ``not run``) and each unfinished point's bracket after its last whole round
-in ``boundary.csv``, status ``interrupted``; the same command continues it, reusing the runs.
+in ``boundary.csv`` (blank when stopped in the first round, unless both ends had finished with
+different outcomes), status ``interrupted``; the same command continues it, reusing the runs.
 """
 from __future__ import annotations
 
@@ -29,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from gridisc.config.convert import shown
-from gridisc.errors import ConfigError, OutputError
+from gridisc.errors import ConfigError, GridiscError
 from gridisc.campaign.runner import CampaignInterrupted, RunResult, run_specs
 from gridisc.campaign.specs import (W, cpu_seconds, grid, make_spec, problem_of, result_columns,
                                     table, validate, write_csv)
@@ -92,15 +94,43 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
     """The rounds. ``slots``: how many runs execute at once (an int, or a callable asked
     each round, since a cluster's workers may still be arriving). Returns the points, and
     every run's (assignment, result) in order."""
-    key, lo, hi = opts["bracket"]
-    tol, predicate = opts["tol"], opts["predicate"]
-    points = [Point(a, lo, hi) for a in grid(opts)]
+    from gridisc.engine.signals import SignalStop
+    points: list[Point] = []
     assigns: list[dict[str, str]] = []
     results: list[RunResult] = []
+    # a signal between two rounds, or one that came when every run of its round had
+    # finished (run_specs then returns them all), still stops the rounds: no new run starts
+    with SignalStop(what="the sweep", doing="stops before its next round",
+                    propagate=True) as stop:
+        _rounds(opts, executor, slots, log, stop, points, assigns, results)
+    for p in points:
+        if p.status == "running":
+            p.status, p.note = "stopped", f"not within tol after {MAX_ROUNDS} rounds"
+    return points, assigns, results
+
+
+def _interrupted(active: list[Point], why: str) -> None:
+    for p in active:
+        p.status, p.note = "interrupted", f"{why}; rerun the same command to continue"
+
+
+def _rounds(opts, executor, slots, log, stop, points, assigns, results) -> None:
+    key, lo, hi = opts["bracket"]
+    tol, predicate = opts["tol"], opts["predicate"]
+    points.extend(Point(a, lo, hi) for a in grid(opts))
     for rnd in range(MAX_ROUNDS):
         active = [p for p in points if p.status == "running"]
         if not active:
             break
+        if stop.signal:
+            why = f"the sweep was stopped by {stop.signal} before round {rnd + 1}"
+            _interrupted(active, why)
+            exc = CampaignInterrupted(
+                f"bracket {why}: {sum(r.ok for r in results)} of its {len(results)} runs so "
+                f"far done, none in flight; rerun the same command to continue (finished "
+                f"runs are reused)", list(results))
+            exc.bracket = (points, assigns, results)
+            raise exc
         k = max(1, (slots() if callable(slots) else slots) // len(active))
         batch = [(p, v) for p in active for v in values_in(p.lo, p.hi, k, rnd == 0)
                  if v not in p.evals]
@@ -119,10 +149,7 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
                     p.evals[v] = r
                 assigns.append({**p.assign, key: repr(v)})
                 results.append(r)
-            for p in active:
-                p.status = "interrupted"
-                p.note = (f"the sweep was stopped in round {rnd + 1}; rerun the same command "
-                          f"to continue")
+            _interrupted(active, f"the sweep was stopped in round {rnd + 1}")
             stopped.bracket = (points, assigns, results)
             raise
         for (p, v), r in zip(batch, res):
@@ -135,10 +162,6 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
             where = ", ".join(f"{a}={b}" for a, b in p.assign.items()) or "the bracket"
             log(f"  {where}: {key} in [{p.lo:.6g}, {p.hi:.6g}] (width {p.hi - p.lo:.3g}) "
                 f"{p.status}{': ' + p.note if p.note else ''}")
-    for p in points:
-        if p.status == "running":
-            p.status, p.note = "stopped", f"not within tol after {MAX_ROUNDS} rounds"
-    return points, assigns, results
 
 
 def unresolved_runs(p: Point) -> int | None:
@@ -151,9 +174,14 @@ def unresolved_runs(p: Point) -> int | None:
 
 def _bracketed_so_far(p: Point, predicate: str) -> bool:
     """An interrupted point whose bracket's two ends are evaluated, with different outcomes
-    (after round 0 always; in round 0 only if both ends finished)."""
-    return p.status == "interrupted" and p.lo in p.evals and p.hi in p.evals and \
-        outcome(p.evals[p.lo], predicate) != outcome(p.evals[p.hi], predicate)
+    (after the first round always; in the first only if both ends finished); False when the
+    predicate cannot be read from them (a bad predicate= stopped before the round's check)."""
+    if p.status != "interrupted" or p.lo not in p.evals or p.hi not in p.evals:
+        return False
+    try:
+        return outcome(p.evals[p.lo], predicate) != outcome(p.evals[p.hi], predicate)
+    except ConfigError:
+        return False
 
 
 def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[str, Any]]:
@@ -163,7 +191,7 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
     rows = []
     for p in points:
         row: dict[str, Any] = dict(p.assign)
-        ends = {v: outcome(r, predicate) for v, r in p.evals.items()} \
+        ends = {v: outcome(p.evals[v], predicate) for v in (p.lo, p.hi) if v in p.evals} \
             if p.status in ("converged", "non-monotonic", "stopped") or \
             _bracketed_so_far(p, predicate) else {}
         t = [v for v in (p.lo, p.hi) if ends.get(v) is True]
@@ -206,14 +234,15 @@ def main(opts, log) -> int:
         done = getattr(stopped, "bracket", None)
         if done is not None:        # the tables of what is done, then exit as a run (130)
             points, assigns, results = done
-            try:
-                write_csv(out / "table.csv",
-                          table(assigns, results, result_columns(problem_of(opts), results)))
-                write_csv(out / "boundary.csv", boundary_rows(points, key, opts["predicate"]))
-                log(f"boundary: {out / 'boundary.csv'}; table: {out / 'table.csv'} (partial: "
-                    f"the sweep was stopped)")
-            except OutputError as exc:   # the stop stays the exit status, said first
-                log(f"sweep: the partial tables were not written: {exc}")
+            tables = (("table.csv", lambda: table(assigns, results,
+                                                  result_columns(problem_of(opts), results))),
+                      ("boundary.csv", lambda: boundary_rows(points, key, opts["predicate"])))
+            for name, rows in tables:
+                try:
+                    write_csv(out / name, rows())
+                    log(f"{name}: {out / name} (partial: the sweep was stopped)")
+                except GridiscError as exc:   # the stop stays the exit status (130)
+                    log(f"sweep: the partial {name} was not written: {exc}")
         raise
     write_csv(out / "table.csv",
               table(assigns, results, result_columns(problem_of(opts), results)))
