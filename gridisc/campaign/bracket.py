@@ -123,12 +123,13 @@ def _rounds(opts, executor, slots, log, stop, points, assigns, results) -> None:
         if not active:
             break
         if stop.signal:
-            why = f"the sweep was stopped by {stop.signal} before round {rnd + 1}"
-            _interrupted(active, why)
+            _interrupted(active, f"the sweep was stopped by {stop.signal} before round "
+                                 f"{rnd + 1}")
             exc = CampaignInterrupted(
-                f"bracket {why}: {sum(r.ok for r in results)} of its {len(results)} runs so "
-                f"far done, none in flight; rerun the same command to continue (finished "
-                f"runs are reused)", list(results))
+                f"bracket stopped by {stop.signal} before round {rnd + 1}: "
+                f"{sum(r.ok for r in results)} of its {len(results)} runs so far done, none "
+                f"in flight; rerun the same command to continue (finished runs are reused)",
+                list(results))
             exc.bracket = (points, assigns, results)
             raise exc
         k = max(1, (slots() if callable(slots) else slots) // len(active))
