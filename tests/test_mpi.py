@@ -1,6 +1,6 @@
 """One run on many MPI ranks (docs/parallel.md): the radial decomposition gives the serial
 bits, on 2 and 3 ranks (an uneven split), for 2D and 1D scenes; outputs keep the serial layout;
-restarts cross rank counts; what is not decomposed is refused in one line; an error on one
+restarts cross rank counts; too few rings per rank is refused in one line; an error on one
 rank or a SIGTERM to the launcher ends every rank, never a hang.
 
 The launches need mpi4py and an ``mpiexec`` (``pip install -e ".[mpi]"``); without them those

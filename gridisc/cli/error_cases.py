@@ -1,5 +1,6 @@
 """Every class of bad input and what it gets: one list, the source of ``docs/errors.md``
-(``python -m gridisc describe --errors``) and of the test cases (tests/test_errors.py).
+(``python -m gridisc describe --errors``) and of the test cases (tests/test_errors.py, and the
+simple ones in tests/test_cli.py).
 
 A case is a command line (``words``, or ``setup(tmp_path) -> words`` when it needs files made
 first), the exit status, a fragment of the one-line message, and the row of the docs table.
@@ -250,7 +251,7 @@ def markdown() -> str:
     """docs/errors.md: the table of every bad-input class."""
     out = ["# Errors", "",
            "Generated from `gridisc/cli/error_cases.py` by `python -m gridisc describe --errors "
-           "> docs/errors.md`; tests/test_errors.py runs every row.", "",
+           "> docs/errors.md`; tests/test_errors.py and tests/test_cli.py run every row.", "",
            "Each error is one line on stderr starting `error:`, without a traceback. Exit "
            "status 2: bad input, caught before anything is written (existing outputs are "
            "untouched). Exit status 3: a run that stopped on an unphysical state or at "
