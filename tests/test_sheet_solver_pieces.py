@@ -5,8 +5,7 @@ mass conserved to round-off through the shearing boundary by transport_r.
 Grids: ``Grid(geometry="sheet")``. Where the geometry must be exact (x = integers or half
 integers, dx = dy = 1, so a row moved by k cells meets the same numbers), the boxes are chosen
 so; transport_r's momentum flux at face i0 reads three ghost rows, so its tests use a sheet
-grid with ng = 3 (a subclass: the shipped Grid has ng = 2, with which transport_r leaves face
-i0 out and says so).
+grid with ng = 3 (as the shipped sheet Grid has; transport_r refuses a grid with fewer).
 """
 import numpy as np
 import pytest
