@@ -158,8 +158,7 @@ def test_fft_floor_steps_after_the_scenes_warm_first_in_each_round(monkeypatch):
 
 def test_fft_floors_need_their_base_scene_and_one_process():
     """A floor is timed only where its line can be printed (disc-sg with disc, sheet-sg with
-    sheet), for the disc-sg scene only (not -single, -patient or fragmentation), and never
-    on MPI ranks."""
+    sheet), for the disc-sg scene only (here: not -single), and never on MPI ranks."""
     import types
     from gridisc.cli.bench import _floors, bench_group
     ranks = types.SimpleNamespace(size=2)

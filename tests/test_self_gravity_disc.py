@@ -203,8 +203,9 @@ def test_output_fields_are_skipped_only_between_outputs():
 
 def test_run_outputs_are_those_of_keeping_the_field_every_step(run, monkeypatch):
     """A run writes the self-gravity field only on the steps a history row follows; its
-    snapshots and its history, whose stresses read the field (the fragmentation scene, a row
-    every 3 steps), are bitwise those of a run that writes it every step; and each snapshot
+    snapshots and its history (the fragmentation scene, a row every 3 steps; its stresses
+    read the centred field of the row's own Sigma) are bitwise those of a run that writes it
+    every step; and each snapshot
     holds the field of its own Sigma."""
     from gridisc.engine.zeus import ZeusSolver
     words = ["problem=fragmentation", "res=16", "orbits=0.004", "outputs=1000", "beta=5",

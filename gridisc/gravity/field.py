@@ -101,8 +101,9 @@ class Params:
                       "runs on nphi = 1)", choices=MODES)
     planning: str = param("measure", "FFTW planner effort for the full-mode transforms: "
                           "measure (about 1 s cold at 512x1024) or patient (about 40 s cold, "
-                          "then free from the saved wisdom; compute measured 13-17 % faster; "
-                          "that wisdom then serves measure runs of the size too)",
+                          "then free from the saved wisdom; compute was 13-17 % faster before "
+                          "the convolution was blocked, no gain in the bench since; that "
+                          "wisdom then serves measure runs of the size too)",
                           choices=PLANNING)
     precision: str = param("double", "floating point of the full-mode convolution: double "
                            "(the direct sum to ~1e-14) or single (float32 transforms and "
