@@ -95,14 +95,11 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
     each round, since a cluster's workers may still be arriving). Returns the points, and
     every run's (assignment, result) in order."""
     from gridisc.engine.signals import SignalStop
-    points: list[Point] = []
-    assigns: list[dict[str, str]] = []
-    results: list[RunResult] = []
     # a signal between two rounds, or one that came when every run of its round had
     # finished (run_specs then returns them all), still stops the rounds: no new run starts
     with SignalStop(what="the sweep", doing="stops before its next round",
                     propagate=True) as stop:
-        _rounds(opts, executor, slots, log, stop, points, assigns, results)
+        points, assigns, results = _rounds(opts, executor, slots, log, stop)
     for p in points:
         if p.status == "running":
             p.status, p.note = "stopped", f"not within tol after {MAX_ROUNDS} rounds"
@@ -114,10 +111,14 @@ def _interrupted(active: list[Point], why: str) -> None:
         p.status, p.note = "interrupted", f"{why}; rerun the same command to continue"
 
 
-def _rounds(opts, executor, slots, log, stop, points, assigns, results) -> None:
+def _rounds(opts, executor, slots, log, stop) -> tuple[list[Point], list, list]:
+    """The rounds of :func:`run` until every point has ended (or MAX_ROUNDS); a stop raises
+    CampaignInterrupted carrying ``bracket`` = (points, assignments, results) so far."""
     key, lo, hi = opts["bracket"]
     tol, predicate = opts["tol"], opts["predicate"]
-    points.extend(Point(a, lo, hi) for a in grid(opts))
+    points = [Point(a, lo, hi) for a in grid(opts)]
+    assigns: list[dict[str, str]] = []
+    results: list[RunResult] = []
     for rnd in range(MAX_ROUNDS):
         active = [p for p in points if p.status == "running"]
         if not active:
@@ -163,6 +164,12 @@ def _rounds(opts, executor, slots, log, stop, points, assigns, results) -> None:
             where = ", ".join(f"{a}={b}" for a, b in p.assign.items()) or "the bracket"
             log(f"  {where}: {key} in [{p.lo:.6g}, {p.hi:.6g}] (width {p.hi - p.lo:.3g}) "
                 f"{p.status}{': ' + p.note if p.note else ''}")
+    return points, assigns, results
+
+
+def _run_table(opts, assigns, results) -> list[dict[str, Any]]:
+    """table.csv's rows: every run, with the bracketed key as a column."""
+    return table(assigns, results, result_columns(problem_of(opts), results))
 
 
 def unresolved_runs(p: Point) -> int | None:
@@ -235,8 +242,7 @@ def main(opts, log) -> int:
         done = getattr(stopped, "bracket", None)
         if done is not None:        # the tables of what is done, then exit as a run (130)
             points, assigns, results = done
-            tables = (("table.csv", lambda: table(assigns, results,
-                                                  result_columns(problem_of(opts), results))),
+            tables = (("table.csv", lambda: _run_table(opts, assigns, results)),
                       ("boundary.csv", lambda: boundary_rows(points, key, opts["predicate"])))
             for name, rows in tables:
                 try:
@@ -245,8 +251,7 @@ def main(opts, log) -> int:
                 except GridiscError as exc:   # the stop stays the exit status (130)
                     log(f"sweep: the partial {name} was not written: {exc}")
         raise
-    write_csv(out / "table.csv",
-              table(assigns, results, result_columns(problem_of(opts), results)))
+    write_csv(out / "table.csv", _run_table(opts, assigns, results))
     rows = boundary_rows(points, key, opts["predicate"])
     write_csv(out / "boundary.csv", rows)
     from gridisc.analysis.sweep_plot import boundary_figure

@@ -464,9 +464,10 @@ class _FFTFloor:
 
 
 def _floors(timers: list) -> dict:
-    """The transform floors the group's lines need: ``padded`` when disc-sg (double, full
-    2D) has a disc beside it, ``sheet`` when sheet-sg has a sheet; none on MPI ranks (there
-    the fields transform over the ranks, which a one-process plan does not model)."""
+    """The transform floors the group's lines need, by the scene whose line reads each:
+    ``padded`` for disc-sg (double, full 2D) with a disc beside it, ``sheet`` for sheet-sg
+    with a sheet; none on MPI ranks (there the fields transform over the ranks, which a
+    one-process plan does not model)."""
     names = {st.scene: st for st in timers}
     out = {}
     if not timers or getattr(timers[0].comm, "size", 1) > 1:
@@ -475,11 +476,11 @@ def _floors(timers: list) -> dict:
         op = next(o for o in names["disc-sg"].solver.operators if o.name == "self_gravity")
         f = op.field
         if f.full:          # (the scene's mode; an axisymmetric field has 1D transforms)
-            out["padded"] = _FFTFloor("padded", f.fft, f.nr, f.grid.nphi)
+            out["disc-sg"] = _FFTFloor("padded", f.fft, f.nr, f.grid.nphi)
     if "sheet-sg" in names and "sheet" in names:
         st = names["sheet-sg"]
         g = st.solver.grid
-        out["sheet"] = _FFTFloor("sheet", st.solver.ctx.fft, g.nr, g.nphi)
+        out["sheet-sg"] = _FFTFloor("sheet", st.solver.ctx.fft, g.nr, g.nphi)
     return out
 
 
@@ -531,7 +532,7 @@ def bench_group(nr: int, nphi: int, threads: int, steps: int, warmup: int,
     numba.set_num_threads(1)
     entries = [st.entry() for st in timers]
     for e in entries:       # each floor on the entry whose line reads it
-        fl = floors.get({"disc-sg": "padded", "sheet-sg": "sheet"}.get(e["scene"]))
+        fl = floors.get(e["scene"])
         if fl is not None:
             e["fft_floor"] = fl.record()
     return entries
