@@ -176,3 +176,97 @@ def test_dask_gives_the_local_table(tiny, tmp_path):
     def strip(rows):
         return [{k: x for k, x in r.items() if k not in times} for r in rows]
     assert strip(read(tmp_path / "table.csv")) == strip(read(out / "table.csv"))
+
+
+def test_a_stopped_study_writes_its_partial_table_and_resumes_to_the_same_one(
+        tiny, tmp_path, monkeypatch):
+    """A signal in round 2 (simulated: the round's first run finishes, then the campaign is
+    stopped), on a copy of the tiny study's runs (so every run is reused and the test is
+    quick): the study exits 130 with table.csv, boundary.csv, README.md and summary.json
+    marked partial, each unfinished seed `interrupted` with its bracket after round 1 (the
+    ends and the middle of [0.25, 2]); the same command then writes the uninterrupted
+    study's table."""
+    import shutil
+    from gridisc.campaign import bracket
+    from gridisc.campaign.runner import CampaignInterrupted, RunResult
+    whole, _, _, _ = tiny
+    out = tmp_path / "stopped"
+    shutil.copytree(whole / "runs", out / "runs")
+    real, rounds = bracket.run_specs, []
+
+    def stopped_in_round_2(specs, root, executor, **kw):
+        rounds.append(len(specs))
+        if len(rounds) < 2:
+            return real(specs, root, executor, **kw)
+        first = real(specs[:1], root, executor, **kw)
+        raise CampaignInterrupted("study stopped by SIGTERM", first + [
+            RunResult(s, "not run", None, "the campaign was stopped", str(root / s.name),
+                      math.nan) for s in specs[1:]])
+    monkeypatch.setattr(bracket, "run_specs", stopped_in_round_2)
+    rc, stdout, stderr = study(out)
+    assert rc == 130 and len(rounds) == 2
+    assert "partial table and summary" in stderr
+    # the points the whole study ended in round 1 are final here too; the others are
+    # stopped, with their brackets after round 1 (one half of [0.25, 2]: the middle, 1.125,
+    # is one of their ends)
+    full_b, b = read(whole / "boundary.csv"), read(out / "boundary.csv")
+    late = [int(x["rounds"]) > 1 for x in full_b]
+    assert any(late), "the tiny study must need a second round for this test"
+    mid = (0.25 + 2) / 2
+    for x, y, stopped in zip(b, full_b, late):
+        if not stopped:
+            assert x == y
+            continue
+        assert x["status"] == "interrupted" and "rerun the same command" in x["note"]
+        assert mid in (float(x["beta_fragmented"]), float(x["beta_not_fragmented"])), x
+    rows, full = read(out / "table.csv"), read(whole / "table.csv")
+    assert [r["cells_per_h"] for r in rows] == [r["cells_per_h"] for r in full]
+    for r, f in zip(rows, full):
+        mine = [(x["seed"], s) for x, s in zip(b, late) if x["n"] == r["n"]]
+        if not any(s for _, s in mine):
+            assert r == f
+            continue
+        assert r["beta_crit"] == "" and r["status"].startswith("no beta_crit")
+        for seed, stopped in mine:
+            said = [t for t in r["seeds"].split("; ") if t.startswith(f"seed {seed} ")]
+            if stopped:
+                assert f"seed {seed}: interrupted" in r["status"], r["status"]
+                assert len(said) == 1 and said[0].endswith("(interrupted)"), r["seeds"]
+                assert f"{mid:g}" in said[0], said[0]
+    assert "Partial: the study was stopped" in (out / "README.md").read_text()
+    assert "Partial: the study was stopped" in stdout
+    assert json.loads((out / "summary.json").read_text())["stopped"] == \
+        "study stopped by SIGTERM"
+    monkeypatch.setattr(bracket, "run_specs", real)
+    rc2, _, _ = study(out)
+    assert rc2 == tiny[1] and read(out / "table.csv") == read(whole / "table.csv")
+    assert json.loads((out / "summary.json").read_text())["stopped"] is None
+
+
+def test_a_signal_while_the_study_writes_its_files_waits_for_them(tiny, tmp_path,
+                                                                   monkeypatch):
+    """A SIGTERM while the finished study draws its figure (called as the signal would call
+    the handler in place then, so that a regression fails here rather than kill pytest):
+    every file is still written, as the uninterrupted study's, and the command then exits
+    130 saying they are complete."""
+    import shutil
+    import signal
+    from gridisc.analysis import betacrit_plot
+    whole, _, _, _ = tiny
+    out = tmp_path / "late"
+    shutil.copytree(whole / "runs", out / "runs")
+    real = betacrit_plot.betacrit_figure
+
+    def signalled(*a, **kw):
+        handler = signal.getsignal(signal.SIGTERM)
+        assert callable(handler), "no SIGTERM handler while the study writes"
+        handler(signal.SIGTERM, None)
+        return real(*a, **kw)
+    monkeypatch.setattr(betacrit_plot, "betacrit_figure", signalled)
+    rc, _, stderr = study(out)
+    assert rc == 130 and "while it wrote its outputs, which are complete" in stderr
+    for name in ("table.csv", "betacrit.png", "boundary.csv", "runs.csv", "README.md",
+                 "summary.json"):
+        assert (out / name).stat().st_size > 0, name
+    assert read(out / "table.csv") == read(whole / "table.csv")
+    assert json.loads((out / "summary.json").read_text())["stopped"] is None

@@ -440,3 +440,35 @@ def test_a_run_of_another_code_version_is_said_before_it_is_replaced(tmp_path, c
     assert "1 of them finished on disk with another code version (0.0.1+older" in text
     # the rerun replaced it with this version's
     assert json.loads(stamps[0].read_text())["gridisc_version"] != "0.0.1+older"
+
+
+def test_a_signal_while_a_bracket_writes_its_files_waits_for_them(tmp_path, capsys,
+                                                                   monkeypatch):
+    """A SIGTERM while the finished bracket draws boundary.png (the handler in place then,
+    called as the signal would call it): both tables and the figure are written, the tables
+    as without the signal, and the sweep exits 130 saying they are complete."""
+    import signal
+    from gridisc.analysis import sweep_plot
+    argv = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "threshold=7.3",
+            "workers=1"]
+    whole = tmp_path / "whole"
+    assert main([*argv, f"outdir={whole}"]) == 0
+    real = sweep_plot.boundary_figure
+
+    def signalled(*a, **kw):
+        handler = signal.getsignal(signal.SIGTERM)
+        assert callable(handler), "no SIGTERM handler while the sweep writes"
+        handler(signal.SIGTERM, None)
+        return real(*a, **kw)
+    monkeypatch.setattr(sweep_plot, "boundary_figure", signalled)
+    d = tmp_path / "b"
+    capsys.readouterr()
+    assert main([*argv, f"outdir={d}"]) == 130
+    assert "while it wrote its outputs, which are complete" in capsys.readouterr().err
+    assert (d / "boundary.png").stat().st_size > 0
+    assert table(d / "table.csv") == table(whole / "table.csv")
+    drop = ("wall_time_per_run_s", "cpu_hours")
+    assert [{k: v for k, v in r.items() if k not in drop}
+            for r in csv.DictReader(open(d / "boundary.csv"))] == \
+        [{k: v for k, v in r.items() if k not in drop}
+         for r in csv.DictReader(open(whole / "boundary.csv"))]

@@ -180,7 +180,7 @@ def unresolved_runs(p: Point) -> int | None:
     return sum(not f for f in flags) if flags else None
 
 
-def _bracketed_so_far(p: Point, predicate: str) -> bool:
+def bracketed_so_far(p: Point, predicate: str) -> bool:
     """An interrupted point whose bracket's two ends are evaluated, with different outcomes
     (after the first round always; in the first only if both ends finished); False when the
     predicate cannot be read from them (a bad predicate= stopped before the round's check)."""
@@ -201,7 +201,7 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
         row: dict[str, Any] = dict(p.assign)
         ends = {v: outcome(p.evals[v], predicate) for v in (p.lo, p.hi) if v in p.evals} \
             if p.status in ("converged", "non-monotonic", "stopped") or \
-            _bracketed_so_far(p, predicate) else {}
+            bracketed_so_far(p, predicate) else {}
         t = [v for v in (p.lo, p.hi) if ends.get(v) is True]
         f = [v for v in (p.lo, p.hi) if ends.get(v) is False]
         row[f"{key}_{predicate}"] = t[0] if t else ""
@@ -228,6 +228,7 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
 
 def main(opts, log) -> int:
     from gridisc.campaign.runner import Engine
+    from gridisc.engine.signals import writing_outputs
     key = opts["bracket"][0]
     out: Path = opts["outdir"]
     try:
@@ -246,17 +247,19 @@ def main(opts, log) -> int:
                       ("boundary.csv", lambda: boundary_rows(points, key, opts["predicate"])))
             for name, rows in tables:
                 try:
-                    write_csv(out / name, rows())
+                    with writing_outputs("the sweep", stop_after=False):
+                        write_csv(out / name, rows())
                     log(f"{name}: {out / name} (partial: the sweep was stopped)")
                 except GridiscError as exc:   # the stop stays the exit status (130)
                     log(f"sweep: the partial {name} was not written: {exc}")
         raise
-    write_csv(out / "table.csv", _run_table(opts, assigns, results))
-    rows = boundary_rows(points, key, opts["predicate"])
-    write_csv(out / "boundary.csv", rows)
-    from gridisc.analysis.sweep_plot import boundary_figure
-    fig = boundary_figure(rows, key, opts["predicate"], list(opts["swept"]), opts["x"],
-                          out / "boundary.png", bracket=tuple(opts["bracket"][1:]))
+    with writing_outputs("the sweep"):
+        write_csv(out / "table.csv", _run_table(opts, assigns, results))
+        rows = boundary_rows(points, key, opts["predicate"])
+        write_csv(out / "boundary.csv", rows)
+        from gridisc.analysis.sweep_plot import boundary_figure
+        fig = boundary_figure(rows, key, opts["predicate"], list(opts["swept"]), opts["x"],
+                              out / "boundary.png", bracket=tuple(opts["bracket"][1:]))
     log(f"boundary: {out / 'boundary.csv'}; figure: {fig}; table: {out / 'table.csv'} "
         f"({len(results)} runs, {sum(r.reused for r in results)} reused)")
     bad = [r for r in rows if r["status"] != "converged"]

@@ -168,13 +168,16 @@ def main(argv: list[str]) -> int:
     failed = failed_rows(results)
     # a failed run is a row with its error (the columns status, error appear only then); the
     # figures and the report are made from the runs that finished
-    write_csv(opts["outdir"] / "table.csv",
-              [{**r, "status": "ok", "error": ""} for r in rows] + failed if failed else rows)
-    from gridisc.analysis.entropy_report import write_report
-    from gridisc.analysis.plots import entropy_figures
-    figs = entropy_figures(rows, opts["outdir"])
-    wall = time.perf_counter() - t0
-    report = write_report(rows, opts, figs, wall)
+    from gridisc.engine.signals import writing_outputs
+    with writing_outputs("study entropy"):
+        write_csv(opts["outdir"] / "table.csv",
+                  [{**r, "status": "ok", "error": ""} for r in rows] + failed if failed
+                  else rows)
+        from gridisc.analysis.entropy_report import write_report
+        from gridisc.analysis.plots import entropy_figures
+        figs = entropy_figures(rows, opts["outdir"])
+        wall = time.perf_counter() - t0
+        report = write_report(rows, opts, figs, wall)
     print(f"table: {opts['outdir'] / 'table.csv'}")
     # only the figures drawn: one with nothing to show (say a shock work-precision figure
     # without the HLLC reference) is neither written nor listed

@@ -39,8 +39,10 @@ Writes into ``outdir``: ``table.csv`` (one row per resolution), ``betacrit.png``
 (the summary printed at the end) and ``summary.json`` (the resolved keys, the runs'
 configuration, the code version). Runs go to ``<outdir>/runs/<name>/`` through
 :mod:`gridisc.campaign.runner`: the same command again reuses every finished run (the bracket
-rounds choose the same values), so an interrupted study resumes. Progress goes to stderr,
-one line per finished run.
+rounds choose the same values), so an interrupted study resumes. Stopped by a signal, the
+study writes these files from what is done, marked partial (the unfinished seeds
+``interrupted``, with their brackets after the last whole round), and exits 130. Progress
+goes to stderr, one line per finished run.
 """
 from __future__ import annotations
 
@@ -52,7 +54,7 @@ from pathlib import Path
 from typing import Any
 
 from gridisc.campaign.bracket import Point
-from gridisc.errors import ConfigError
+from gridisc.errors import ConfigError, GridiscError
 
 W = "study sheet"
 KEY = "beta"                       # the bracketed scene key (beta_cooling.beta)
@@ -196,11 +198,13 @@ def sweep_command(opts, sw) -> str:
 
 def seed_verdict(p: Point) -> dict[str, Any]:
     """One seed's outcome: the largest beta that fragmented (``frag``), the smallest that did
-    not (``not_frag``), as the bracket left them (None where it has none)."""
-    from gridisc.campaign.bracket import outcome
+    not (``not_frag``), as the bracket left them (None where it has none; a study stopped by
+    a signal gives each unfinished seed's bracket after its last whole round)."""
+    from gridisc.campaign.bracket import bracketed_so_far, outcome
     out: dict[str, Any] = {"seed": int(p.assign["seed"]), "status": p.status, "note": p.note,
                            "frag": None, "not_frag": None, "runs": len(p.evals)}
-    if p.status in ("converged", "non-monotonic", "stopped"):
+    if p.status in ("converged", "non-monotonic", "stopped") or \
+            bracketed_so_far(p, PREDICATE):
         ends = {v: outcome(p.evals[v], PREDICATE) for v in (p.lo, p.hi)}
         out["frag"] = next((v for v, o in ends.items() if o), None)
         out["not_frag"] = next((v for v, o in ends.items() if not o), None)
@@ -274,7 +278,8 @@ def _fmt(v: Any, spec: str = ".4g") -> str:
     return format(v, spec) if isinstance(v, float) else str(v)
 
 
-def summary_text(opts, rows, files, wall_s, n_runs, n_reused, sweep_cmd) -> str:
+def summary_text(opts, rows, files, wall_s, n_runs, n_reused, sweep_cmd,
+                 stopped: str = "") -> str:
     from gridisc.version import code_version
     lo, hi = opts["bracket"][1:]
     raw = opts["raw"]
@@ -291,6 +296,10 @@ def summary_text(opts, rows, files, wall_s, n_runs, n_reused, sweep_cmd) -> str:
              ("| cells/H0 | n | beta_lo | beta_crit | beta_hi | settled cells/H | runs | "
               "s per run | CPU-hours | status |"),
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    if stopped:
+        lines[1:1] = ["", f"**Partial: the study was stopped** ({stopped}). The unfinished "
+                      "seeds are `interrupted`, with their brackets after the last whole round; "
+                      "the same command continues the study, reusing every finished run."]
     for r in rows:
         lines.append(f"| {r['cells_per_h']} | {r['n']} | {_fmt(r['beta_lo'])} | "
                      f"{_fmt(r['beta_crit'])} | {_fmt(r['beta_hi'])} | "
@@ -305,7 +314,12 @@ def summary_text(opts, rows, files, wall_s, n_runs, n_reused, sweep_cmd) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_outputs(opts, sw, points, assigns, results, wall_s) -> list[dict[str, Any]]:
+def write_outputs(opts, sw, points, assigns, results, wall_s,
+                  stopped: str = "") -> list[dict[str, Any]]:
+    """Every file of the study (the module docstring), and the summary on stdout.
+    ``stopped``: the signal's message when the study was stopped, so that the files say they
+    are partial (the unfinished seeds' status ``interrupted``, their brackets those of the
+    last whole round)."""
     from gridisc.analysis.betacrit_plot import betacrit_figure
     from gridisc.campaign.bracket import boundary_rows
     from gridisc.campaign.specs import problem_of, result_columns, table, write_csv
@@ -331,7 +345,7 @@ def write_outputs(opts, sw, points, assigns, results, wall_s) -> list[dict[str, 
                                "README.md", "summary.json")]
     n_reused = sum(r.reused for r in results)
     cmd = sweep_command(opts, sw)
-    text = summary_text(opts, rows, files, wall_s, len(results), n_reused, cmd)
+    text = summary_text(opts, rows, files, wall_s, len(results), n_reused, cmd, stopped)
     atomic_write_text(out / "README.md", text)
     first = results[0].spec.words if results else ()
     run_cfg = json.loads(resolve(parse_argv([*first, f"outdir={results[0].outdir}"])).to_json()) \
@@ -347,7 +361,8 @@ def write_outputs(opts, sw, points, assigns, results, wall_s) -> list[dict[str, 
                             "ends; empty unless every seed converged",
                "equivalent_sweep": cmd, "table": rows,
                "runs": len(results), "reused": n_reused, "wall_time_s": wall_s,
-               "figure": str(fig), "first_run_config": run_cfg}
+               "figure": str(fig), "first_run_config": run_cfg,
+               "stopped": stopped or None}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str) + "\n")
     print(text, end="", flush=True)
     return rows
@@ -355,8 +370,9 @@ def write_outputs(opts, sw, points, assigns, results, wall_s) -> list[dict[str, 
 
 def main(argv: list[str]) -> int:
     from gridisc.campaign import bracket
-    from gridisc.campaign.runner import Engine
+    from gridisc.campaign.runner import CampaignInterrupted, Engine
     from gridisc.campaign.specs import make_spec, validate
+    from gridisc.engine.signals import writing_outputs
     opts = parse(argv)
     sw = sweep_opts(opts)
     lo, hi = opts["bracket"][1:]
@@ -377,9 +393,23 @@ def main(argv: list[str]) -> int:
         print(m, file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
-        points, assigns, results = bracket.run(sw, eng, lambda: eng.slots, log)
-    rows = write_outputs(opts, sw, points, assigns, results, time.perf_counter() - t0)
+    try:
+        with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
+            points, assigns, results = bracket.run(sw, eng, lambda: eng.slots, log)
+    except CampaignInterrupted as stop:
+        done = getattr(stop, "bracket", None)
+        if done is not None:        # what is done, marked partial; then exit as a run (130)
+            try:
+                with writing_outputs(W, stop_after=False):
+                    write_outputs(opts, sw, *done, time.perf_counter() - t0,
+                                  stopped=str(stop))
+                log(f"{W}: the partial table and summary are in {opts['outdir']} (the study "
+                    f"was stopped)")
+            except (GridiscError, OSError) as exc:   # the stop stays the exit status
+                log(f"{W}: the partial table was not written: {exc}")
+        raise
+    with writing_outputs(W):
+        rows = write_outputs(opts, sw, points, assigns, results, time.perf_counter() - t0)
     bad = [r for r in rows if r["status"] != "converged"]
     if bad:
         print(f"{W}: {len(bad)} of {len(rows)} resolution(s) have no beta_crit (the status "

@@ -28,6 +28,7 @@ from gridisc.errors import ConfigError, OutputError
 
 def main(argv: list[str], log=None) -> int:
     from gridisc.campaign.runner import CampaignInterrupted, Engine, run_specs
+    from gridisc.engine.signals import writing_outputs
     log = log or (lambda m: print(m, flush=True))
     opts = parse(argv)
     out = opts["outdir"]
@@ -51,13 +52,15 @@ def main(argv: list[str], log=None) -> int:
         rows = table(assigns, stopped.results,
                      result_columns(problem_of(opts), stopped.results))
         try:
-            write_csv(out / "table.csv", rows)
+            with writing_outputs("the sweep", stop_after=False):
+                write_csv(out / "table.csv", rows)
             log(f"table: {out / 'table.csv'} (partial: the sweep was stopped)")
         except OutputError as exc:       # the stop stays the exit status (130), said first
             log(f"sweep: the partial table was not written: {exc}")
         raise
     rows = table(assigns, results, result_columns(problem_of(opts), results))
-    write_csv(out / "table.csv", rows)
+    with writing_outputs("the sweep"):
+        write_csv(out / "table.csv", rows)
     failed = [r for r in results if not r.ok]
     log(f"table: {out / 'table.csv'} ({len(rows)} runs, {sum(r.reused for r in results)} "
         f"reused, {len(failed)} failed)")

@@ -8,10 +8,11 @@ second signal (a double Ctrl-C, a scheduler's repeated SIGTERM) is noted, said o
 one line, and does not abort them. Only SIGKILL stops a run without its checkpoint."""
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import threading
-from typing import Any
+from typing import Any, Iterator
 
 
 #: set by ``python -m gridisc`` (the process ends with the run): after a stop, further signals
@@ -89,3 +90,18 @@ class SignalStop:
         if self.propagate:
             NOTED = None
         return False
+
+
+@contextlib.contextmanager
+def writing_outputs(what: str, stop_after: bool = True) -> Iterator[SignalStop]:
+    """A campaign's last writes (its tables, figures and summary): a signal while they run is
+    held, as a run's is over its checkpoint, so that no set of files is left half written
+    (each file is written atomically; the set as a whole is what this guards). With
+    ``stop_after`` a held signal then stops the command as a stop does (KeyboardInterrupt:
+    exit 130), saying that the files are complete; without it (the partial tables of a stop
+    already under way) the signal is only held."""
+    with SignalStop(what=what, doing="is writing its outputs") as stop:
+        yield stop
+    if stop_after and stop.signal:
+        raise KeyboardInterrupt(f"{what} was stopped by {stop.signal} while it wrote its "
+                                f"outputs, which are complete")
