@@ -341,9 +341,11 @@ def test_an_error_on_one_rank_stops_every_rank(tmp_path):
 
 
 @needs_mpi
-def test_sigterm_to_the_launcher_checkpoints_every_rank(tmp_path):
-    """MPICH's launcher passes SIGTERM to the ranks; they agree on the step to stop after,
-    write one checkpoint and an ``interrupted`` summary, and exit 130."""
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
+def test_a_signal_to_the_launcher_checkpoints_every_rank(tmp_path, sig):
+    """MPICH's launcher passes SIGTERM (a batch system's limit) and SIGINT (Ctrl-C) to the
+    ranks; they agree on the step to stop after, write one checkpoint and an
+    ``interrupted`` summary, and exit 130."""
     out = tmp_path / "long"
     cmd = [_mpiexec(), "-n", "2", sys.executable, "-m", "gridisc", "problem=disc",
            "grid.nr=32", "grid.nphi=32", "run.tmax=1e6", "io.dt_out=1e5", f"outdir={out}"]
@@ -355,13 +357,13 @@ def test_sigterm_to_the_launcher_checkpoints_every_rank(tmp_path):
             assert p.poll() is None and time.time() < deadline, p.communicate()
             time.sleep(0.2)
         time.sleep(1.0)
-        p.send_signal(signal.SIGTERM)
+        p.send_signal(getattr(signal, sig))
         _, err = p.communicate(timeout=TIMEOUT)
     finally:
         if p.poll() is None:
             p.kill()
     assert p.returncode == 130, err
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "interrupted" and "SIGTERM" in summary["error"]
+    assert summary["status"] == "interrupted" and sig in summary["error"]
     assert (out / "checkpoints" / "checkpoint.h5").exists()
-    assert err.count("interrupted: stopped by SIGTERM") == 1, err
+    assert err.count(f"interrupted: stopped by {sig}") == 1, err
