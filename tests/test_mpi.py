@@ -315,6 +315,36 @@ def test_too_few_rings_per_rank_is_refused(tmp_path):
 
 
 @needs_mpi
+@pytest.mark.parametrize("what", ["regrid", "no pyfftw"])
+def test_what_is_not_decomposed_is_refused_on_ranks_in_one_line(tmp_path, what):
+    """run.regrid (the prolongation is serial) and self-gravity without pyfftw (the slab
+    transpose runs FFTW's plans; pyfftw hidden by a package on PYTHONPATH that fails to
+    import) are refused on 2 ranks before any step, in one line said once, exit 2."""
+    env = _env()
+    if what == "regrid":
+        _run(["problem=disc", "grid.nr=16", "grid.nphi=16", "run.tmax=0.5",
+              f"outdir={tmp_path / 'a'}"], 1, tmp_path)
+        snap = sorted((tmp_path / "a" / "snapshots").glob("snap_*.h5"))[-1]
+        args, says = [f"restart={snap}", "run.regrid=2"], \
+            "error: run.regrid=2 on 2 MPI ranks: the prolongation is not decomposed yet"
+    else:
+        hide = tmp_path / "hide" / "pyfftw"
+        hide.mkdir(parents=True)
+        (hide / "__init__.py").write_text("raise ImportError('pyfftw hidden for a test')\n")
+        env["PYTHONPATH"] = os.pathsep.join([str(hide.parent), env.get("PYTHONPATH", "")])
+        args, says = ["problem=disc", "sg=true", "grid.nr=32", "grid.nphi=32", "run.tmax=1"], \
+            "error: self-gravity on MPI ranks needs pyfftw"
+    out = tmp_path / "b"
+    p = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-m", "gridisc", *args,
+                        f"outdir={out}"], cwd=tmp_path, env=env, capture_output=True,
+                       text=True, timeout=TIMEOUT, check=False)
+    assert p.returncode == 2, p.stderr
+    ours = [ln for ln in p.stderr.splitlines() if ln.startswith("error:")]
+    assert len(ours) == 1 and ours[0].startswith(says), p.stderr
+    assert not (out / "snapshots").exists() or not any((out / "snapshots").iterdir())
+
+
+@needs_mpi
 def test_an_error_on_one_rank_stops_every_rank(tmp_path):
     """A failure on rank 1 only (injected in its step): one line naming the rank, and every
     rank ends (MPI_Abort) instead of waiting for it."""
