@@ -73,8 +73,8 @@ def _run(args: list[str], ranks: int, tmp: Path, check: bool = True, **kw):
 
 def _snapshot_bytes(path: Path) -> dict:
     """Every dataset's bytes and every root attribute of a snapshot, the config without the
-    keys that name where the run is and what it continued (outdir, restart), and the values
-    only (not where each came from)."""
+    keys that name where the run is and what it continued (outdir, restart) or when it
+    checkpoints (checkpoint_every), and the values only (not where each came from)."""
     import h5py
     out = {}
     with h5py.File(path) as f:
@@ -83,7 +83,7 @@ def _snapshot_bytes(path: Path) -> dict:
                 # the values (a restart's provenance says "restart <path>")
                 cfg = {sec: {k: d["value"] for k, d in keys.items()}
                        for sec, keys in json.loads(v)["config"].items()}
-                for key in ("outdir", "restart"):
+                for key in ("outdir", "restart", "checkpoint_every"):   # (a wall-clock key)
                     cfg["run"].pop(key, None)
                 v = json.dumps(cfg, sort_keys=True)
             out[f"@{k}"] = np.asarray(v).tobytes()
@@ -312,6 +312,34 @@ def test_too_few_rings_per_rank_is_refused(tmp_path):
     p = _run(["problem=shock", "grid.nr=8", f"outdir={tmp_path / 'x'}"], 3, tmp_path,
              check=False)
     assert p.returncode == 2 and "rings per rank" in p.stderr, p.stderr
+
+
+@needs_mpi
+def test_wall_clock_checkpoints_on_ranks_follow_the_roots_clock(serial_runs, tmp_path):
+    """run.checkpoint_every on 2 ranks (6e-6 minutes: a checkpoint about every step of the
+    root's clock) with rank 1's clock run a million times slower (so that by its own clock
+    it would never checkpoint, and a rank that decided alone would leave the other waiting
+    in the checkpoint's collective write until the launch timed out): the root's clock
+    decides for both, a checkpoint is written, and the outputs are the serial run's."""
+    out = tmp_path / "ckpt"
+    words = [*SCENES["disc"], "run.checkpoint_every=6e-6", f"outdir={out}"]
+    code = (
+        "import os, sys, time\n"
+        "import gridisc.engine.simulation as sim\n"
+        "if os.environ.get('PMI_RANK') == '1':\n"
+        "    class Slow:\n"
+        "        def __getattr__(self, name):\n"
+        "            return getattr(time, name)\n"
+        "        def perf_counter(self):\n"
+        "            return time.perf_counter() * 1e-6\n"
+        "    sim.time = Slow()\n"
+        "from gridisc.cli.main import main\n"
+        f"sys.exit(main({words!r}))\n")
+    p = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", code], cwd=tmp_path,
+                       env=_env(), capture_output=True, text=True, timeout=TIMEOUT, check=False)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert (out / "checkpoints" / "checkpoint.h5").exists()
+    _same_outputs(serial_runs["disc"], out)
 
 
 @needs_mpi
