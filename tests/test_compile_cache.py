@@ -115,3 +115,35 @@ def test_the_kernels_compile_into_the_stamped_directory():
     out = np.zeros(3)
     ring_means(np.ones((3, 4)), 0, 3, out)          # compiled or loaded from there
     assert ring_means._cache._cache_path.startswith(C._CACHE_DIR)
+
+
+def test_a_second_copy_of_the_sources_loads_the_kernels_the_first_compiled(tmp_path):
+    """Two copies of the package at different paths (a fresh clone, CI's checkout), one
+    cache base: a kernel compiled from the first is loaded by the second (a cache hit, no
+    miss), from <stamped dir>/gridisc/kernels. numba's own locator names the cache by the
+    source's absolute directory, so the second copy compiled every kernel again."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+    src = Path(C.__file__).resolve().parents[1]
+    code = ("import numpy as np, gridisc\n"
+            "from gridisc.kernels.azimuthal import ring_means\n"
+            "ring_means(np.ones((3, 4)), 0, 3, np.zeros(3))\n"
+            "s = ring_means.stats\n"
+            "print(gridisc.__file__, sum(s.cache_hits.values()), sum(s.cache_misses.values()),"
+            " ring_means._cache._cache_path)\n")
+    seen = []
+    for name in ("a", "b"):
+        shutil.copytree(src, tmp_path / name / "gridisc",
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        env = {**os.environ, "PYTHONPATH": str(tmp_path / name),
+               "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+        p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
+                           capture_output=True, text=True, timeout=300, check=True)
+        where, hits, misses, path = p.stdout.split()
+        assert Path(where).parent == tmp_path / name / "gridisc"       # that copy ran
+        seen.append((int(hits), int(misses), path))
+    stamp = f"gridisc-{C.kernel_source_stamp()}"
+    assert seen[0][:2] == (0, 1) and seen[1][:2] == (1, 0), seen
+    assert seen[0][2] == seen[1][2] == str(tmp_path / "cache" / stamp / "gridisc" / "kernels")

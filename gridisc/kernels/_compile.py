@@ -17,7 +17,9 @@ directories are kept, older ones removed. The directory is also put in ``NUMBA_C
 (numba re-reads its settings from the environment, and child processes inherit it). If
 the base cannot be written, numba's default (``__pycache__`` beside the sources, with the
 hazard above) is left in place. Every module that compiles with ``cache=True`` imports this
-one before its first kernel.
+one before its first kernel. Inside that directory a kernel's cache is named by its file's
+place in the package, not by its absolute path (:class:`PackageCacheLocator`), so a fresh
+clone of the same sources loads the kernels compiled from another copy.
 """
 import gc
 import hashlib
@@ -31,6 +33,7 @@ from pathlib import Path
 import numpy as np
 from numba import config as _numba_config
 from numba import njit
+from numba.core import caching as _caching
 
 KEEP_CACHES = 4         # stamped cache directories kept in the base
 _STAMPED = re.compile(r"gridisc-[0-9a-f]{16}")      # the names of ours, and only ours
@@ -110,12 +113,44 @@ def stamped_cache_dir(base: str | os.PathLike | None = None, stamp: str | None =
     return str(path)
 
 
+_PACKAGE = Path(__file__).resolve().parents[1]      # the gridisc package's directory
+
+
+class PackageCacheLocator(_caching.UserProvidedCacheLocator):
+    """numba's locator for a kernel of the gridisc package, in the stamped directory: the
+    kernel's cache goes to ``<stamped dir>/<its directory in the package>`` (say
+    ``gridisc-<stamp>/gridisc/kernels``), where numba's own locator for ``NUMBA_CACHE_DIR``
+    names it by a hash of the source's absolute directory. So a second copy of the same
+    sources (a fresh clone, CI's checkout, a reinstalled wheel) loads the kernels the first
+    compiled instead of compiling them all again. Safe: the stamped directory is named by
+    the package's numba sources (their paths inside the package and their text), and numba
+    still checks each file's own content hash (its source stamp) and the CPU in its index.
+    Files outside the package (``problems/``, a user's scene) keep numba's locators."""
+
+    def __init__(self, py_func, py_file):
+        super().__init__(py_func, py_file)
+        rel = Path(py_file).resolve().parent.relative_to(_PACKAGE.parent)
+        self._cache_path = os.path.join(_numba_config.CACHE_DIR, *rel.parts)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if _CACHE_DIR is None or _numba_config.CACHE_DIR != _CACHE_DIR:
+            return None              # numba's default, or a cache dir changed since import
+        try:
+            Path(py_file).resolve().relative_to(_PACKAGE)
+        except (OSError, ValueError):
+            return None
+        return super().from_function(py_func, py_file)
+
+
 _CACHE_DIR = stamped_cache_dir()
 if _CACHE_DIR is not None:
     # in numba's config and in the environment: numba re-reads its settings from the
     # environment when a NUMBA_* variable changes, and child processes inherit it
     os.environ["NUMBA_CACHE_DIR"] = _CACHE_DIR
     _numba_config.CACHE_DIR = _CACHE_DIR
+    if PackageCacheLocator not in _caching.CacheImpl._locator_classes:
+        _caching.CacheImpl._locator_classes.insert(0, PackageCacheLocator)
 
 jit = njit(cache=True, error_model="numpy")
 jitp = njit(cache=True, error_model="numpy", parallel=True)
