@@ -99,6 +99,54 @@ def test_a_directory_lock_excludes_others_and_dies_with_its_holder(tmp_path):
         lock.release()
 
 
+HOLD_FOR = ("import sys, time; from gridisc.io.lock import DirLock; "
+            "l = DirLock(sys.argv[1]).__enter__(); print('locked', flush=True); "
+            "time.sleep(float(sys.argv[2])); l.release(); time.sleep(600)")
+
+
+def test_a_lock_waits_for_its_holder_up_to_wait_s(tmp_path):
+    """A resumed campaign's wait for a run still held (runner.LOCK_WAIT_S, 2 minutes; here
+    a holder that lets go after 1.5 s): wait_s = 0.3 gives up naming the holder, after at
+    least 0.3 s; wait_s = 30 takes the lock once the holder has let go (after about 1.5 s,
+    not at the deadline), while the holder process still lives."""
+    holder = subprocess.Popen([sys.executable, "-c", HOLD_FOR, str(tmp_path), "1.5"],
+                              env=_env(), stdout=subprocess.PIPE)
+    try:
+        assert holder.stdout.readline().strip() == b"locked"
+        t0 = time.monotonic()
+        with pytest.raises(DirectoryInUse, match=f"process {holder.pid} "):
+            DirLock(tmp_path, wait_s=0.3).__enter__()
+        assert time.monotonic() - t0 >= 0.3
+        with DirLock(tmp_path, wait_s=30.0):
+            waited = time.monotonic() - t0
+            assert holder.poll() is None            # let go, not died
+        # (0.5: the first refusal's 0.3 s and the holder's start; 20: far from the deadline)
+        assert 0.5 < waited < 20.0, waited
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_a_file_system_without_flock_warns_once_and_goes_on(tmp_path, monkeypatch, caplog):
+    """flock failing with ENOLCK (some network mounts): the lock is taken unprotected, with
+    one warning for the directory however often it is taken."""
+    import errno
+    import fcntl
+    import logging
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    d = tmp_path / "nfs"
+    with caplog.at_level(logging.WARNING, logger="gridisc"):
+        for _ in range(3):
+            with DirLock(d):
+                pass
+    said = [r.getMessage() for r in caplog.records if "does not lock files" in r.getMessage()]
+    assert said == [f"warning: {d}: the file system does not lock files; nothing stops two "
+                    f"processes writing it at once"]
+
+
 def test_a_stamped_run_written_twice_is_run_again(tmp_path):
     """A reused run is checked for completeness, not only for its stamp: a history with every
     row twice (two writers, before the lock) makes it run again."""
