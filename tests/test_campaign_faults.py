@@ -210,6 +210,32 @@ def test_a_signalled_sweep_stops_its_runs_and_says_so(tmp_path, reference, sig):
     assert _table(out / "table.csv") == reference
 
 
+def test_a_signalled_dask_sweep_cancels_its_runs_and_resumes(tmp_path, reference):
+    """engine=dask (a LocalCluster of two worker processes): SIGTERM while two runs step
+    cancels them (dask's threads take no signals, so no checkpoint; a numbered snapshot
+    they wrote is continued from), writes the partial table and exits 130; no process of
+    the cluster outlives the sweep, and the same command ends with the local sweep's
+    table."""
+    out = tmp_path / "d"
+    words = [*SWEEP, "engine=dask", f"outdir={out}"]
+    p = _gd(*words)
+    _stepping(out, 2, p)
+    below = descendants(p.pid)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    err = err.decode()
+    assert p.returncode == 130 and "Traceback" not in err, err
+    assert "sweep stopped by SIGTERM" in err and "rerun the same command" in err, err
+    assert not _wait_gone(below, 30), "the cluster outlived its sweep"
+    rows = _table(out / "table.csv")
+    assert len(rows) == len(reference) and any(r["status"] != "ok" for r in rows), rows
+    assert {r["status"] for r in rows} <= {"ok", "interrupted", "not run"}
+    r = _gd(*words)
+    _, err = r.communicate(timeout=300)
+    assert r.returncode == 0, err.decode()
+    assert _table(out / "table.csv") == reference
+
+
 def test_a_second_sweep_on_the_same_outdir_is_refused(tmp_path):
     out = tmp_path / "two"
     p = _gd(*SWEEP, f"outdir={out}")
