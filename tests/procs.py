@@ -1,5 +1,6 @@
 """Process helpers of the tests that kill sweeps and check nothing outlives them (from /proc;
-Linux)."""
+Linux), a campaign stopped in a chosen round (:func:`stopping_in_round`) and a signal while a
+function runs (:func:`signalled_in`)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -32,3 +33,35 @@ def alive(pids) -> set[int]:
         if stat.rsplit(")", 1)[1].split()[0] != "Z":          # a zombie has exited
             live.add(p)
     return live
+
+
+def stopping_in_round(n: int, real, rounds: list, message: str):
+    """A stand-in for the runner's ``run_specs`` that runs rounds before ``n`` with ``real``
+    and in round ``n`` runs the first spec, then raises CampaignInterrupted as a signal
+    would (the others ``not run``); ``rounds`` gets each round's number of specs."""
+    import math
+
+    from gridisc.campaign.runner import CampaignInterrupted, RunResult
+
+    def run_specs(specs, root, executor, **kw):
+        rounds.append(len(specs))
+        if len(rounds) < n:
+            return real(specs, root, executor, **kw)
+        first = real(specs[:1], root, executor, **kw)
+        raise CampaignInterrupted(message, first + [
+            RunResult(s, "not run", None, "the campaign was stopped", str(root / s.name),
+                      math.nan) for s in specs[1:]])
+    return run_specs
+
+
+def signalled_in(fn, what: str):
+    """``fn`` that first calls the SIGTERM handler in place, as the signal would (so that a
+    regression, no handler there, fails the test instead of killing pytest)."""
+    import signal
+
+    def call(*a, **kw):
+        handler = signal.getsignal(signal.SIGTERM)
+        assert callable(handler), f"no SIGTERM handler while {what}"
+        handler(signal.SIGTERM, None)
+        return fn(*a, **kw)
+    return call

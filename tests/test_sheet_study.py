@@ -187,22 +187,15 @@ def test_a_stopped_study_writes_its_partial_table_and_resumes_to_the_same_one(
     ends and the middle of [0.25, 2]); the same command then writes the uninterrupted
     study's table."""
     import shutil
+    from procs import stopping_in_round
+
     from gridisc.campaign import bracket
-    from gridisc.campaign.runner import CampaignInterrupted, RunResult
     whole, _, _, _ = tiny
     out = tmp_path / "stopped"
     shutil.copytree(whole / "runs", out / "runs")
     real, rounds = bracket.run_specs, []
-
-    def stopped_in_round_2(specs, root, executor, **kw):
-        rounds.append(len(specs))
-        if len(rounds) < 2:
-            return real(specs, root, executor, **kw)
-        first = real(specs[:1], root, executor, **kw)
-        raise CampaignInterrupted("study stopped by SIGTERM", first + [
-            RunResult(s, "not run", None, "the campaign was stopped", str(root / s.name),
-                      math.nan) for s in specs[1:]])
-    monkeypatch.setattr(bracket, "run_specs", stopped_in_round_2)
+    monkeypatch.setattr(bracket, "run_specs",
+                        stopping_in_round(2, real, rounds, "study stopped by SIGTERM"))
     rc, stdout, stderr = study(out)
     assert rc == 130 and len(rounds) == 2
     assert "partial table and summary" in stderr
@@ -250,19 +243,15 @@ def test_a_signal_while_the_study_writes_its_files_waits_for_them(tiny, tmp_path
     every file is still written, as the uninterrupted study's, and the command then exits
     130 saying they are complete."""
     import shutil
-    import signal
+
+    from procs import signalled_in
+
     from gridisc.analysis import betacrit_plot
     whole, _, _, _ = tiny
     out = tmp_path / "late"
     shutil.copytree(whole / "runs", out / "runs")
-    real = betacrit_plot.betacrit_figure
-
-    def signalled(*a, **kw):
-        handler = signal.getsignal(signal.SIGTERM)
-        assert callable(handler), "no SIGTERM handler while the study writes"
-        handler(signal.SIGTERM, None)
-        return real(*a, **kw)
-    monkeypatch.setattr(betacrit_plot, "betacrit_figure", signalled)
+    monkeypatch.setattr(betacrit_plot, "betacrit_figure",
+                        signalled_in(betacrit_plot.betacrit_figure, "the study writes"))
     rc, _, stderr = study(out)
     assert rc == 130 and "while it wrote its outputs, which are complete" in stderr
     for name in ("table.csv", "betacrit.png", "boundary.csv", "runs.csv", "README.md",

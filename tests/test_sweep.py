@@ -156,24 +156,16 @@ def test_a_stopped_bracket_writes_what_is_done_and_resumes_to_the_same_boundary(
     round's other `not run`) and boundary.csv each point's bracket after round 2, status
     interrupted; the same command then ends with the tables of an uninterrupted sweep,
     reusing the runs."""
-    import math
+    from procs import stopping_in_round
+
     from gridisc.campaign import bracket
-    from gridisc.campaign.runner import CampaignInterrupted, RunResult
     argv = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5",
             "threshold=7.3,11.1", "workers=1"]
     whole = tmp_path / "whole"
     assert main([*argv, f"outdir={whole}"]) == 0
     real, rounds = bracket.run_specs, []
-
-    def stopped_in_round_3(specs, root, executor, **kw):
-        rounds.append(len(specs))
-        if len(rounds) < 3:
-            return real(specs, root, executor, **kw)
-        first = real(specs[:1], root, executor, **kw)
-        raise CampaignInterrupted("sweep stopped by SIGTERM", first + [
-            RunResult(s, "not run", None, "the campaign was stopped", str(root / s.name),
-                      math.nan) for s in specs[1:]])
-    monkeypatch.setattr(bracket, "run_specs", stopped_in_round_3)
+    monkeypatch.setattr(bracket, "run_specs",
+                        stopping_in_round(3, real, rounds, "sweep stopped by SIGTERM"))
     d = tmp_path / "b"
     assert main([*argv, f"outdir={d}"]) == 130
     assert "partial: the sweep was stopped" in capsys.readouterr().out
@@ -447,20 +439,15 @@ def test_a_signal_while_a_bracket_writes_its_files_waits_for_them(tmp_path, caps
     """A SIGTERM while the finished bracket draws boundary.png (the handler in place then,
     called as the signal would call it): both tables and the figure are written, the tables
     as without the signal, and the sweep exits 130 saying they are complete."""
-    import signal
+    from procs import signalled_in
+
     from gridisc.analysis import sweep_plot
     argv = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "threshold=7.3",
             "workers=1"]
     whole = tmp_path / "whole"
     assert main([*argv, f"outdir={whole}"]) == 0
-    real = sweep_plot.boundary_figure
-
-    def signalled(*a, **kw):
-        handler = signal.getsignal(signal.SIGTERM)
-        assert callable(handler), "no SIGTERM handler while the sweep writes"
-        handler(signal.SIGTERM, None)
-        return real(*a, **kw)
-    monkeypatch.setattr(sweep_plot, "boundary_figure", signalled)
+    monkeypatch.setattr(sweep_plot, "boundary_figure",
+                        signalled_in(sweep_plot.boundary_figure, "the sweep writes"))
     d = tmp_path / "b"
     capsys.readouterr()
     assert main([*argv, f"outdir={d}"]) == 130
