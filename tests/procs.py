@@ -54,14 +54,22 @@ def stopping_in_round(n: int, real, rounds: list, message: str):
     return run_specs
 
 
-def signalled_in(fn, what: str):
-    """``fn`` that first calls the SIGTERM handler in place, as the signal would (so that a
-    regression, no handler there, fails the test instead of killing pytest)."""
+def signalled_in(fn, what: str, after: bool = False, when=lambda *a, **kw: True):
+    """``fn`` that calls the SIGTERM handler in place, as the signal would (so that a
+    regression, no handler there, fails the test instead of killing pytest): before ``fn``
+    runs, or ``after`` it has returned, where ``when(*args)`` holds (after: of its result)."""
     import signal
 
-    def call(*a, **kw):
+    def term():
         handler = signal.getsignal(signal.SIGTERM)
-        assert callable(handler), f"no SIGTERM handler while {what}"
+        assert callable(handler), f"no SIGTERM handler {what}"
         handler(signal.SIGTERM, None)
-        return fn(*a, **kw)
+
+    def call(*a, **kw):
+        if not after and when(*a, **kw):
+            term()
+        out = fn(*a, **kw)
+        if after and when(*a, **kw):
+            term()
+        return out
     return call

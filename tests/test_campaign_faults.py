@@ -105,10 +105,11 @@ HOLD_FOR = ("import sys, time; from gridisc.io.lock import DirLock; "
 
 
 def test_a_lock_waits_for_its_holder_up_to_wait_s(tmp_path):
-    """A resumed campaign's wait for a run still held (runner.LOCK_WAIT_S, 2 minutes; here
-    a holder that lets go after 1.5 s): wait_s = 0.3 gives up naming the holder, after at
-    least 0.3 s; wait_s = 30 takes the lock once the holder has let go (after about 1.5 s,
-    not at the deadline), while the holder process still lives."""
+    """DirLock's wait_s (a resumed campaign's wait for a run still held sets it to
+    runner.LOCK_WAIT_S, 2 minutes; here a holder that lets go after 1.5 s): wait_s = 0.3
+    gives up naming the holder, after at least 0.3 s; wait_s = 30 takes the lock once the
+    holder has let go (after about 1.5 s, not at the deadline), while the holder process
+    still lives."""
     holder = subprocess.Popen([sys.executable, "-c", HOLD_FOR, str(tmp_path), "1.5"],
                               env=_env(), stdout=subprocess.PIPE)
     try:
@@ -120,8 +121,9 @@ def test_a_lock_waits_for_its_holder_up_to_wait_s(tmp_path):
         with DirLock(tmp_path, wait_s=30.0):
             waited = time.monotonic() - t0
             assert holder.poll() is None            # let go, not died
-        # (0.5: the first refusal's 0.3 s and the holder's start; 20: far from the deadline)
-        assert 0.5 < waited < 20.0, waited
+        # the holder lets go 1.5 s after saying "locked", which came before t0: so at least
+        # 1.0 s (0.5 s of slack for a late start of its sleep) and far below the 30 s deadline
+        assert 1.0 < waited < 20.0, waited
     finally:
         holder.kill()
         holder.wait()
@@ -226,6 +228,7 @@ def test_a_signalled_dask_sweep_cancels_its_runs_and_resumes(tmp_path, reference
     err = err.decode()
     assert p.returncode == 130 and "Traceback" not in err, err
     assert "sweep stopped by SIGTERM" in err and "rerun the same command" in err, err
+    # (30 s: a cluster's workers get its close at the sweep's end, and exit within seconds)
     assert not _wait_gone(below, 30), "the cluster outlived its sweep"
     rows = _table(out / "table.csv")
     assert len(rows) == len(reference) and any(r["status"] != "ok" for r in rows), rows

@@ -121,11 +121,14 @@ def test_a_second_copy_of_the_sources_loads_the_kernels_the_first_compiled(tmp_p
     """Two copies of the package at different paths (a fresh clone, CI's checkout), one
     cache base: a kernel compiled from the first is loaded by the second (a cache hit, no
     miss), from <stamped dir>/gridisc/kernels. numba's own locator names the cache by the
-    source's absolute directory, so the second copy compiled every kernel again."""
+    source's absolute directory, so the second copy compiled every kernel again. The second
+    copy's files get new mtimes, as a clone's do (copytree keeps them)."""
     import shutil
     import subprocess
     import sys
     from pathlib import Path
+    if C.PackageCacheLocator is None:
+        pytest.skip("numba < 0.68 stamps a source by its mtime: numba's own locator is used")
     src = Path(C.__file__).resolve().parents[1]
     code = ("import numpy as np, gridisc\n"
             "from gridisc.kernels.azimuthal import ring_means\n"
@@ -137,6 +140,9 @@ def test_a_second_copy_of_the_sources_loads_the_kernels_the_first_compiled(tmp_p
     for name in ("a", "b"):
         shutil.copytree(src, tmp_path / name / "gridisc",
                         ignore=shutil.ignore_patterns("__pycache__"))
+        later = time.time() + 1000.0 * len(seen)
+        for f in (tmp_path / name / "gridisc").rglob("*.py"):
+            os.utime(f, (later, later))
         env = {**os.environ, "PYTHONPATH": str(tmp_path / name),
                "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
         p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,

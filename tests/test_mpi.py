@@ -326,18 +326,22 @@ def test_wall_clock_checkpoints_on_ranks_follow_the_roots_clock(serial_runs, tmp
     code = (
         "import os, sys, time\n"
         "import gridisc.engine.simulation as sim\n"
-        "if os.environ.get('PMI_RANK') == '1':\n"
+        "rank = next((os.environ[k] for k in ('PMI_RANK', 'OMPI_COMM_WORLD_RANK', "
+        "'PMIX_RANK') if k in os.environ), None)\n"
+        "if rank == '1':\n"
         "    class Slow:\n"
         "        def __getattr__(self, name):\n"
         "            return getattr(time, name)\n"
         "        def perf_counter(self):\n"
         "            return time.perf_counter() * 1e-6\n"
         "    sim.time = Slow()\n"
+        "    print('rank 1 slowed', file=sys.stderr, flush=True)\n"
         "from gridisc.cli.main import main\n"
         f"sys.exit(main({words!r}))\n")
     p = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", code], cwd=tmp_path,
                        env=_env(), capture_output=True, text=True, timeout=TIMEOUT, check=False)
     assert p.returncode == 0, p.stderr[-2000:]
+    assert "rank 1 slowed" in p.stderr        # the launcher told the rank its number
     assert (out / "checkpoints" / "checkpoint.h5").exists()
     _same_outputs(serial_runs["disc"], out)
 

@@ -251,9 +251,9 @@ def test_a_signal_while_the_study_writes_its_files_waits_for_them(tiny, tmp_path
     out = tmp_path / "late"
     shutil.copytree(whole / "runs", out / "runs")
     monkeypatch.setattr(betacrit_plot, "betacrit_figure",
-                        signalled_in(betacrit_plot.betacrit_figure, "the study writes"))
+                        signalled_in(betacrit_plot.betacrit_figure, "while the study writes"))
     rc, _, stderr = study(out)
-    assert rc == 130 and "while it wrote its outputs, which are complete" in stderr
+    assert rc == 130 and "after its runs had finished; its outputs are complete" in stderr
     for name in ("table.csv", "betacrit.png", "boundary.csv", "runs.csv", "README.md",
                  "summary.json"):
         assert (out / name).stat().st_size > 0, name

@@ -434,24 +434,33 @@ def test_a_run_of_another_code_version_is_said_before_it_is_replaced(tmp_path, c
     assert json.loads(stamps[0].read_text())["gridisc_version"] != "0.0.1+older"
 
 
-def test_a_signal_while_a_bracket_writes_its_files_waits_for_them(tmp_path, capsys,
-                                                                   monkeypatch):
-    """A SIGTERM while the finished bracket draws boundary.png (the handler in place then,
-    called as the signal would call it): both tables and the figure are written, the tables
-    as without the signal, and the sweep exits 130 saying they are complete."""
+@pytest.mark.parametrize("window", ["after the last round", "while it writes"])
+def test_a_signal_after_a_brackets_runs_waits_for_its_files(tmp_path, capsys, monkeypatch,
+                                                            window):
+    """A SIGTERM when the bracket's last point has just ended (its round's runs all done, so
+    no round is left to stop; it was forgotten and the sweep exited 0), or while the
+    finished bracket draws boundary.png (it killed the sweep, leaving no figure): the handler
+    in place then, called as the signal would call it. Both tables and the figure are
+    written, as without the signal, and the sweep exits 130 saying they are complete."""
     from procs import signalled_in
 
     from gridisc.analysis import sweep_plot
+    from gridisc.campaign import bracket
     argv = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "threshold=7.3",
             "workers=1"]
     whole = tmp_path / "whole"
     assert main([*argv, f"outdir={whole}"]) == 0
-    monkeypatch.setattr(sweep_plot, "boundary_figure",
-                        signalled_in(sweep_plot.boundary_figure, "the sweep writes"))
+    if window == "while it writes":
+        monkeypatch.setattr(sweep_plot, "boundary_figure",
+                            signalled_in(sweep_plot.boundary_figure, "while the sweep writes"))
+    else:
+        monkeypatch.setattr(bracket, "update", signalled_in(
+            bracket.update, "after the last round", after=True,
+            when=lambda p, *a: p.status != "running"))
     d = tmp_path / "b"
     capsys.readouterr()
     assert main([*argv, f"outdir={d}"]) == 130
-    assert "while it wrote its outputs, which are complete" in capsys.readouterr().err
+    assert "after its runs had finished; its outputs are complete" in capsys.readouterr().err
     assert (d / "boundary.png").stat().st_size > 0
     assert table(d / "table.csv") == table(whole / "table.csv")
     drop = ("wall_time_per_run_s", "cpu_hours")
@@ -459,3 +468,22 @@ def test_a_signal_while_a_bracket_writes_its_files_waits_for_them(tmp_path, caps
             for r in csv.DictReader(open(d / "boundary.csv"))] == \
         [{k: v for k, v in r.items() if k not in drop}
          for r in csv.DictReader(open(whole / "boundary.csv"))]
+
+
+def test_a_signal_after_a_sweeps_runs_waits_for_its_table(tmp_path, capsys, monkeypatch):
+    """A product sweep whose SIGTERM comes after its last run finished (run_specs has
+    returned them all; it was forgotten and the sweep exited 0): the table is written, as
+    without the signal, and the sweep exits 130 saying it is complete."""
+    from procs import signalled_in
+
+    from gridisc.campaign import runner
+    argv = ["sweep", "problem=shock", "nr=32", "q=1,2", "tmax=0.05", "workers=1"]
+    whole = tmp_path / "whole"
+    assert main([*argv, f"outdir={whole}"]) == 0
+    monkeypatch.setattr(runner, "run_specs",
+                        signalled_in(runner.run_specs, "after the runs", after=True))
+    d = tmp_path / "b"
+    capsys.readouterr()
+    assert main([*argv, f"outdir={d}"]) == 130
+    assert "after its runs had finished; its outputs are complete" in capsys.readouterr().err
+    assert table(d / "table.csv") == table(whole / "table.csv")

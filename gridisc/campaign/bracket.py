@@ -228,32 +228,32 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
 
 def main(opts, log) -> int:
     from gridisc.campaign.runner import Engine
-    from gridisc.engine.signals import writing_outputs
+    from gridisc.engine.signals import campaign_stop
     key = opts["bracket"][0]
     out: Path = opts["outdir"]
     try:
         (out / "runs").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
-    try:
-        with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
-                    launch=opts["launch"]) as eng:
-            points, assigns, results = run(opts, eng, lambda: eng.slots, log)
-    except CampaignInterrupted as stopped:
-        done = getattr(stopped, "bracket", None)
-        if done is not None:        # the tables of what is done, then exit as a run (130)
-            points, assigns, results = done
-            tables = (("table.csv", lambda: _run_table(opts, assigns, results)),
-                      ("boundary.csv", lambda: boundary_rows(points, key, opts["predicate"])))
-            for name, rows in tables:
-                try:
-                    with writing_outputs("the sweep", stop_after=False):
+    with campaign_stop("the sweep"):   # held from start to end (engine.signals)
+        try:
+            with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
+                        launch=opts["launch"]) as eng:
+                points, assigns, results = run(opts, eng, lambda: eng.slots, log)
+        except CampaignInterrupted as stopped:
+            done = getattr(stopped, "bracket", None)
+            if done is not None:        # the tables of what is done, then exit as a run (130)
+                points, assigns, results = done
+                tables = (("table.csv", lambda: _run_table(opts, assigns, results)),
+                          ("boundary.csv",
+                           lambda: boundary_rows(points, key, opts["predicate"])))
+                for name, rows in tables:
+                    try:
                         write_csv(out / name, rows())
-                    log(f"{name}: {out / name} (partial: the sweep was stopped)")
-                except GridiscError as exc:   # the stop stays the exit status (130)
-                    log(f"sweep: the partial {name} was not written: {exc}")
-        raise
-    with writing_outputs("the sweep"):
+                        log(f"{name}: {out / name} (partial: the sweep was stopped)")
+                    except GridiscError as exc:   # the stop stays the exit status (130)
+                        log(f"sweep: the partial {name} was not written: {exc}")
+            raise
         write_csv(out / "table.csv", _run_table(opts, assigns, results))
         rows = boundary_rows(points, key, opts["predicate"])
         write_csv(out / "boundary.csv", rows)

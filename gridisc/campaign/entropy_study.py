@@ -163,13 +163,13 @@ def main(argv: list[str]) -> int:
                           f"{exc.strerror}") from None
     t0 = time.perf_counter()
     runs = plan(opts)
-    results = run_all(opts, runs, log=lambda m: print(m, flush=True))
-    rows = table_rows(results)
-    failed = failed_rows(results)
-    # a failed run is a row with its error (the columns status, error appear only then); the
-    # figures and the report are made from the runs that finished
-    from gridisc.engine.signals import writing_outputs
-    with writing_outputs("study entropy"):
+    from gridisc.engine.signals import campaign_stop
+    with campaign_stop("study entropy"):      # held from start to end (engine.signals)
+        results = run_all(opts, runs, log=lambda m: print(m, flush=True))
+        rows = table_rows(results)
+        failed = failed_rows(results)
+        # a failed run is a row with its error (the columns status, error appear only then);
+        # the figures and the report are made from the runs that finished
         write_csv(opts["outdir"] / "table.csv",
                   [{**r, "status": "ok", "error": ""} for r in rows] + failed if failed
                   else rows)

@@ -298,7 +298,8 @@ def summary_text(opts, rows, files, wall_s, n_runs, n_reused, sweep_cmd,
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     if stopped:
         lines[1:1] = ["", f"**Partial: the study was stopped** ({stopped}). The unfinished "
-                      "seeds are `interrupted`, with their brackets after the last whole round; "
+                      "seeds are `interrupted`, with their brackets after the last whole "
+                      "round (none if the first was not done); "
                       "the same command continues the study, reusing every finished run."]
     for r in rows:
         lines.append(f"| {r['cells_per_h']} | {r['n']} | {_fmt(r['beta_lo'])} | "
@@ -372,7 +373,7 @@ def main(argv: list[str]) -> int:
     from gridisc.campaign import bracket
     from gridisc.campaign.runner import CampaignInterrupted, Engine
     from gridisc.campaign.specs import make_spec, validate
-    from gridisc.engine.signals import writing_outputs
+    from gridisc.engine.signals import campaign_stop
     opts = parse(argv)
     sw = sweep_opts(opts)
     lo, hi = opts["bracket"][1:]
@@ -393,22 +394,22 @@ def main(argv: list[str]) -> int:
         print(m, file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    try:
-        with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
-            points, assigns, results = bracket.run(sw, eng, lambda: eng.slots, log)
-    except CampaignInterrupted as stop:
-        done = getattr(stop, "bracket", None)
-        if done is not None:        # what is done, marked partial; then exit as a run (130)
-            try:
-                with writing_outputs(W, stop_after=False):
+    with campaign_stop(W):          # held from start to end (engine.signals)
+        try:
+            with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
+                points, assigns, results = bracket.run(sw, eng, lambda: eng.slots, log)
+        except CampaignInterrupted as stop:
+            done = getattr(stop, "bracket", None)
+            if done is not None:    # what is done, marked partial; then exit as a run (130)
+                try:
                     write_outputs(opts, sw, *done, time.perf_counter() - t0,
                                   stopped=str(stop))
-                log(f"{W}: the partial table and summary are in {opts['outdir']} (the study "
-                    f"was stopped)")
-            except (GridiscError, OSError) as exc:   # the stop stays the exit status
-                log(f"{W}: the partial table was not written: {exc}")
-        raise
-    with writing_outputs(W):
+                    log(f"{W}: the partial table and summary are in {opts['outdir']} (the "
+                        f"study was stopped)")
+                except (GridiscError, OSError) as exc:   # the stop stays the exit status
+                    log(f"{W}: the partial set of files was not all written ({exc}); the "
+                        f"same command writes them")
+            raise
         rows = write_outputs(opts, sw, points, assigns, results, time.perf_counter() - t0)
     bad = [r for r in rows if r["status"] != "converged"]
     if bad:

@@ -28,7 +28,7 @@ from gridisc.errors import ConfigError, OutputError
 
 def main(argv: list[str], log=None) -> int:
     from gridisc.campaign.runner import CampaignInterrupted, Engine, run_specs
-    from gridisc.engine.signals import writing_outputs
+    from gridisc.engine.signals import campaign_stop
     log = log or (lambda m: print(m, flush=True))
     opts = parse(argv)
     out = opts["outdir"]
@@ -42,24 +42,23 @@ def main(argv: list[str], log=None) -> int:
         (out / "runs").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
-    try:
-        with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
-                    launch=opts["launch"]) as eng:
-            results = run_specs(specs, out / "runs", eng, retries=opts["retries"], log=log,
-                                label="sweep")
-    except CampaignInterrupted as stopped:
-        # the table of what is done (the rest: interrupted / not run), then exit as a run
-        rows = table(assigns, stopped.results,
-                     result_columns(problem_of(opts), stopped.results))
+    with campaign_stop("the sweep"):   # held from start to end (engine.signals)
         try:
-            with writing_outputs("the sweep", stop_after=False):
+            with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
+                        launch=opts["launch"]) as eng:
+                results = run_specs(specs, out / "runs", eng, retries=opts["retries"],
+                                    log=log, label="sweep")
+        except CampaignInterrupted as stopped:
+            # the table of what is done (the rest: interrupted / not run), then exit as a run
+            rows = table(assigns, stopped.results,
+                         result_columns(problem_of(opts), stopped.results))
+            try:
                 write_csv(out / "table.csv", rows)
-            log(f"table: {out / 'table.csv'} (partial: the sweep was stopped)")
-        except OutputError as exc:       # the stop stays the exit status (130), said first
-            log(f"sweep: the partial table was not written: {exc}")
-        raise
-    rows = table(assigns, results, result_columns(problem_of(opts), results))
-    with writing_outputs("the sweep"):
+                log(f"table: {out / 'table.csv'} (partial: the sweep was stopped)")
+            except OutputError as exc:   # the stop stays the exit status (130), said first
+                log(f"sweep: the partial table was not written: {exc}")
+            raise
+        rows = table(assigns, results, result_columns(problem_of(opts), results))
         write_csv(out / "table.csv", rows)
     failed = [r for r in results if not r.ok]
     log(f"table: {out / 'table.csv'} ({len(rows)} runs, {sum(r.reused for r in results)} "

@@ -93,15 +93,17 @@ class SignalStop:
 
 
 @contextlib.contextmanager
-def writing_outputs(what: str, stop_after: bool = True) -> Iterator[SignalStop]:
-    """A campaign's last writes (its tables, figures and summary): a signal while they run is
-    held, as a run's is over its checkpoint, so that no set of files is left half written
-    (each file is written atomically; the set as a whole is what this guards). With
-    ``stop_after`` a held signal then stops the command as a stop does (KeyboardInterrupt:
-    exit 130), saying that the files are complete; without it (the partial tables of a stop
-    already under way) the signal is only held."""
-    with SignalStop(what=what, doing="is writing its outputs") as stop:
+def campaign_stop(what: str) -> Iterator[SignalStop]:
+    """Around a whole campaign (a sweep's or a study's engine, runs and outputs): SIGINT,
+    SIGTERM and SIGHUP are held from start to end, so that a signal the runs' own stops do
+    not act on cannot kill the command half done or be forgotten: one during the engine's
+    start (the campaign's stop then sees it and starts no run), one after the last run
+    finished, one while the outputs (tables, figures, summary) or the engine's shutdown are
+    written. The outputs are then complete, and the command exits 130 (KeyboardInterrupt)
+    saying so. A stop the campaign acted on (CampaignInterrupted, with its partial tables)
+    passes through as it is; a further signal while those are written is held too."""
+    with SignalStop(what=what, doing="is writing its outputs", propagate=True) as stop:
         yield stop
-    if stop_after and stop.signal:
-        raise KeyboardInterrupt(f"{what} was stopped by {stop.signal} while it wrote its "
-                                f"outputs, which are complete")
+    if stop.signal:
+        raise KeyboardInterrupt(f"{what} was stopped by {stop.signal} after its runs had "
+                                f"finished; its outputs are complete")

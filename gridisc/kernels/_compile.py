@@ -18,8 +18,8 @@ directories are kept, older ones removed. The directory is also put in ``NUMBA_C
 the base cannot be written, numba's default (``__pycache__`` beside the sources, with the
 hazard above) is left in place. Every module that compiles with ``cache=True`` imports this
 one before its first kernel. Inside that directory a kernel's cache is named by its file's
-place in the package, not by its absolute path (:class:`PackageCacheLocator`), so a fresh
-clone of the same sources loads the kernels compiled from another copy.
+place in the package, not by its absolute path (:class:`_PackageCacheLocator`, with numba >=
+0.68), so a fresh clone of the same sources loads the kernels compiled from another copy.
 """
 import gc
 import hashlib
@@ -116,7 +116,14 @@ def stamped_cache_dir(base: str | os.PathLike | None = None, stamp: str | None =
 _PACKAGE = Path(__file__).resolve().parents[1]      # the gridisc package's directory
 
 
-class PackageCacheLocator(_caching.UserProvidedCacheLocator):
+# numba's locator for NUMBA_CACHE_DIR (renamed without its underscore in 0.62), and whether
+# a source's stamp is its content (numba >= 0.68) rather than its mtime and size
+_BASE_LOCATOR = getattr(_caching, "UserProvidedCacheLocator",
+                        getattr(_caching, "_UserProvidedCacheLocator", None))
+_CONTENT_STAMPS = callable(getattr(_caching, "_hash_source_file", None))
+
+
+class _PackageCacheLocator(_BASE_LOCATOR or object):
     """numba's locator for a kernel of the gridisc package, in the stamped directory: the
     kernel's cache goes to ``<stamped dir>/<its directory in the package>`` (say
     ``gridisc-<stamp>/gridisc/kernels``), where numba's own locator for ``NUMBA_CACHE_DIR``
@@ -125,7 +132,11 @@ class PackageCacheLocator(_caching.UserProvidedCacheLocator):
     compiled instead of compiling them all again. Safe: the stamped directory is named by
     the package's numba sources (their paths inside the package and their text), and numba
     still checks each file's own content hash (its source stamp) and the CPU in its index.
-    Files outside the package (``problems/``, a user's scene) keep numba's locators."""
+    Files outside the package (``problems/``, a user's scene) keep numba's locators. Only
+    with numba >= 0.68, whose source stamp is the file's content (a sha256): before, it was
+    the file's mtime and size, which a fresh clone changes anyway, so the copies would only
+    overwrite each other's index (:data:`PackageCacheLocator` is None there, and numba's own
+    locator is used)."""
 
     def __init__(self, py_func, py_file):
         super().__init__(py_func, py_file)
@@ -143,13 +154,17 @@ class PackageCacheLocator(_caching.UserProvidedCacheLocator):
         return super().from_function(py_func, py_file)
 
 
+PackageCacheLocator = _PackageCacheLocator if _BASE_LOCATOR and _CONTENT_STAMPS else None
+
+
 _CACHE_DIR = stamped_cache_dir()
 if _CACHE_DIR is not None:
     # in numba's config and in the environment: numba re-reads its settings from the
     # environment when a NUMBA_* variable changes, and child processes inherit it
     os.environ["NUMBA_CACHE_DIR"] = _CACHE_DIR
     _numba_config.CACHE_DIR = _CACHE_DIR
-    if PackageCacheLocator not in _caching.CacheImpl._locator_classes:
+    if PackageCacheLocator is not None and \
+            PackageCacheLocator not in _caching.CacheImpl._locator_classes:
         _caching.CacheImpl._locator_classes.insert(0, PackageCacheLocator)
 
 jit = njit(cache=True, error_model="numpy")
