@@ -129,6 +129,35 @@ def test_a_lock_waits_for_its_holder_up_to_wait_s(tmp_path):
         holder.wait()
 
 
+@pytest.mark.parametrize("wait_s, held_s, ends", [(30.0, 1.5, "ok"), (0.3, 600.0, "failed")])
+def test_a_sweep_waits_for_a_run_directory_another_process_holds(tmp_path, monkeypatch,
+                                                                 wait_s, held_s, ends):
+    """The runner's use of the lock's wait (runner.LOCK_WAIT_S, 2 minutes; here shortened):
+    a run whose directory another process holds (an orphan of a killed sweep still saving
+    its checkpoint) waits for it; the holder letting go after 1.5 s, the run then goes on
+    (ok); one still held after the wait is that run's failed row, naming the holder."""
+    from gridisc.campaign import runner
+    from gridisc.cli.main import main
+    words = ["sweep", "problem=shock", "nr=32", "q=1", "tmax=0.05", "workers=1",
+             f"outdir={tmp_path}"]
+    assert main(words) == 0
+    (run,) = [d for d in (tmp_path / "runs").iterdir() if d.is_dir()]
+    (run / runner.STAMP).unlink()               # so that the same command runs it again
+    monkeypatch.setattr(runner, "LOCK_WAIT_S", wait_s)
+    holder = subprocess.Popen([sys.executable, "-c", HOLD_FOR, str(run), str(held_s)],
+                              env=_env(), stdout=subprocess.PIPE)
+    try:
+        assert holder.stdout.readline().strip() == b"locked"
+        assert main(words) == (0 if ends == "ok" else 1)
+    finally:
+        holder.kill()
+        holder.wait()
+    (row,) = _table(tmp_path / "table.csv")
+    assert row["status"] == ends
+    if ends == "failed":
+        assert f"is being written by process {holder.pid} " in row["error"], row
+
+
 def test_a_file_system_without_flock_warns_once_and_goes_on(tmp_path, monkeypatch, caplog):
     """flock failing with ENOLCK (some network mounts): the lock is taken unprotected, with
     one warning for the directory however often it is taken."""
