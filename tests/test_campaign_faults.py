@@ -220,17 +220,28 @@ def test_a_killed_sweep_leaves_no_worker_and_resumes_from_checkpoints(tmp_path, 
         assert s["restarted_from"] == str(c)            # continued, not started again
 
 
-@pytest.mark.parametrize("sig", ["SIGTERM", "SIGHUP"])
-def test_a_signalled_sweep_stops_its_runs_and_says_so(tmp_path, reference, sig):
+@pytest.mark.parametrize("sig, then", [("SIGTERM", None), ("SIGHUP", "SIGTERM")])
+def test_a_signalled_sweep_stops_its_runs_and_says_so(tmp_path, reference, sig, then):
+    """A signal stops the sweep after its runs in flight have checkpointed; a second one
+    (``then``, 20 ms later, while they are still saving: their step, checkpoint and exit
+    take far longer) is said on one line and aborts nothing."""
     out = tmp_path / "s"
     p = _gd(*SWEEP, f"outdir={out}")
     _stepping(out, 2, p)
     below = descendants(p.pid)
     p.send_signal(getattr(signal, sig))
+    if then:
+        time.sleep(0.02)
+        p.send_signal(getattr(signal, then))
     _, err = p.communicate(timeout=120)
     err = err.decode()
     assert p.returncode == 130 and "Traceback" not in err, err
     assert f"sweep stopped by {sig}" in err and "rerun the same command" in err, err
+    said = [line for line in err.splitlines() if " again: " in line]
+    assert len(said) == (1 if then else 0), err
+    if then:
+        assert said[0].startswith(f"gridisc: {then} again: the sweep ") and \
+            "kill -9 forces an exit without them" in said[0], said
     assert not _wait_gone(below, 10), "workers outlived their sweep"
     rows = _table(out / "table.csv")
     assert {r["status"] for r in rows} <= {"ok", "interrupted", "not run"}
