@@ -377,6 +377,25 @@ def test_what_is_not_decomposed_is_refused_on_ranks_in_one_line(tmp_path, what):
 
 
 @needs_mpi
+def test_an_unphysical_state_on_ranks_is_the_serial_runs_error(tmp_path):
+    """A run that becomes unphysical (docs/errors.md's row: q = 10 at cfl = 1, no retries)
+    on 2 ranks: the serial run's one error line, said once (by rank 0), its exit status 3,
+    and its failed summary with the same error and last good snapshot."""
+    args = ["problem=shock", "q=10", "cfl=1", "retries=0"]
+    ends = []
+    for ranks in (1, 2):
+        out = tmp_path / f"r{ranks}"
+        p = _run([*args, f"outdir={out}"], ranks, tmp_path, check=False)
+        said = [ln for ln in p.stderr.splitlines() if ln.startswith("error:")]
+        assert p.returncode == 3 and len(said) == 1, p.stderr[-2000:]
+        assert said[0].startswith("error: unphysical state after step "), said
+        s = json.loads((out / "summary.json").read_text())
+        ends.append((said[0], s["status"], s["error"],
+                     Path(s["last_good_snapshot"]).relative_to(out)))
+    assert ends[0] == ends[1] and ends[0][1] == "failed"
+
+
+@needs_mpi
 def test_an_error_on_one_rank_stops_every_rank(tmp_path):
     """A failure on rank 1 only (injected in its step): one line naming the rank, and every
     rank ends (MPI_Abort) instead of waiting for it."""
