@@ -390,7 +390,9 @@ def test_an_unphysical_state_on_ranks_is_the_serial_runs_error(tmp_path):
         assert p.returncode == 3 and len(said) == 1, p.stderr[-2000:]
         assert said[0].startswith("error: unphysical state after step "), said
         s = json.loads((out / "summary.json").read_text())
-        ends.append((said[0], s["status"], s["error"],
+        # (the run's own directory, which each names, as <out>)
+        ends.append((said[0].replace(str(out), "<out>"), s["status"],
+                     s["error"].replace(str(out), "<out>"),
                      Path(s["last_good_snapshot"]).relative_to(out)))
     assert ends[0] == ends[1] and ends[0][1] == "failed"
 
