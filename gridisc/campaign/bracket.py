@@ -31,10 +31,10 @@ from pathlib import Path
 from typing import Any
 
 from gridisc.config.convert import shown
-from gridisc.errors import ConfigError, GridiscError
+from gridisc.errors import ConfigError
 from gridisc.campaign.runner import CampaignInterrupted, RunResult, run_specs
-from gridisc.campaign.specs import (W, cpu_seconds, grid, make_spec, problem_of, result_columns,
-                                    table, validate, write_csv)
+from gridisc.campaign.specs import (W, cpu_seconds, grid, make_spec, run_table, validate,
+                                    write_csv, write_partial)
 
 MAX_ROUNDS = 64           # a width halves at least every round: 64 rounds span 2**64
 
@@ -167,11 +167,6 @@ def _rounds(opts, executor, slots, log, stop) -> tuple[list[Point], list, list]:
     return points, assigns, results
 
 
-def _run_table(opts, assigns, results) -> list[dict[str, Any]]:
-    """table.csv's rows: every run, with the bracketed key as a column."""
-    return table(assigns, results, result_columns(problem_of(opts), results))
-
-
 def unresolved_runs(p: Point) -> int | None:
     """How many of the point's runs say ``results.resolved`` is false (the fragmentation
     scene's resolution check); None when no run of the point reports ``resolved``."""
@@ -244,17 +239,11 @@ def main(opts, log) -> int:
             done = getattr(stopped, "bracket", None)
             if done is not None:        # the tables of what is done, then exit as a run (130)
                 points, assigns, results = done
-                tables = (("table.csv", lambda: _run_table(opts, assigns, results)),
-                          ("boundary.csv",
-                           lambda: boundary_rows(points, key, opts["predicate"])))
-                for name, rows in tables:
-                    try:
-                        write_csv(out / name, rows())
-                        log(f"{name}: {out / name} (partial: the sweep was stopped)")
-                    except GridiscError as exc:   # the stop stays the exit status (130)
-                        log(f"sweep: the partial {name} was not written: {exc}")
+                write_partial([(out / "table.csv", lambda: run_table(opts, assigns, results)),
+                               (out / "boundary.csv",
+                                lambda: boundary_rows(points, key, opts["predicate"]))], log)
             raise
-        write_csv(out / "table.csv", _run_table(opts, assigns, results))
+        write_csv(out / "table.csv", run_table(opts, assigns, results))
         rows = boundary_rows(points, key, opts["predicate"])
         write_csv(out / "boundary.csv", rows)
         from gridisc.analysis.sweep_plot import boundary_figure

@@ -323,7 +323,7 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
     last whole round)."""
     from gridisc.analysis.betacrit_plot import betacrit_figure
     from gridisc.campaign.bracket import boundary_rows
-    from gridisc.campaign.specs import problem_of, result_columns, table, write_csv
+    from gridisc.campaign.specs import run_table, write_csv
     from gridisc.config.convert import parse_argv
     from gridisc.config.layers import resolve
     from gridisc.io.files import atomic_write_text
@@ -332,8 +332,7 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
     rows = table_rows(opts, points)
     write_csv(out / "table.csv", rows, who=W)
     write_csv(out / "boundary.csv", boundary_rows(points, KEY, PREDICATE), who=W)
-    write_csv(out / "runs.csv", table(assigns, results, result_columns(problem_of(sw), results)),
-              who=W)
+    write_csv(out / "runs.csv", run_table(sw, assigns, results), who=W)
     raw = opts["raw"]
     gravity = "razor-thin gravity" if raw["softening"] == "none" else \
         (f"{raw['softening']} softening, eps = {raw['eps']} " +

@@ -251,6 +251,25 @@ def table(assigns: list[dict[str, str]], results: list[RunResult], cols: list[st
     return rows
 
 
+def run_table(opts, assigns: list[dict[str, str]], results: list[RunResult]) -> list[dict]:
+    """table.csv's rows: one per run, its swept values, the scene's scalar results, and the
+    run's status and cost (:func:`table` with the scene's :func:`result_columns`)."""
+    return table(assigns, results, result_columns(problem_of(opts), results))
+
+
+def write_partial(files, log, who: str = "sweep") -> None:
+    """After a stop: each of ``files`` ((path, rows) pairs, ``rows`` a callable) written as a
+    CSV in turn and said on one line; a failed one is said and the next is tried, so that
+    the stop stays the command's exit status (130)."""
+    from gridisc.errors import GridiscError
+    for path, rows in files:
+        try:
+            write_csv(path, rows(), who=who)
+            log(f"{path.name}: {path} (partial: the {who} was stopped)")
+        except GridiscError as exc:
+            log(f"{who}: the partial {path.name} was not written: {exc}")
+
+
 def write_csv(path: Path, rows: list[dict], who: str = "sweep") -> None:
     """``rows`` as a CSV file at ``path`` (every key of every row a column, in order of first
     appearance), written atomically. A failed write (disk full) is one

@@ -8,8 +8,9 @@ A word ``key=a,b,c`` sweeps that key; ``key=bracket(lo,hi)`` (one key at most, w
 finds the boundary of a boolean result in it (:mod:`gridisc.campaign.bracket`); every other
 word applies to all runs. The sweep's own keys: ``outdir`` (required: the sweep's directory,
 rerun with the same one to resume or extend), ``engine=local|dask``, ``workers``,
-``scheduler``, ``retries``, ``ranks`` and ``launcher`` (MPI runs, docs/sweeps.md), and for a bracket ``tol``, ``predicate`` (the boolean result,
-default ``fragmented``) and ``x`` (the figure's x axis). A scene key with one of these names is
+``scheduler``, ``retries``, ``ranks`` and ``launcher`` (MPI runs, docs/sweeps.md), and for a
+bracket ``tol``, ``predicate`` (the boolean result, default ``fragmented``) and ``x`` (the
+figure's x axis). A scene key with one of these names is
 reached by its section (``section.key=``). Runs go to ``<outdir>/runs/<name>/``;
 ``<outdir>/table.csv`` has one row per run. The runs are run through :mod:`gridisc.campaign.runner`:
 finished runs are reused, so a killed sweep is resumed and an extended one runs only the new
@@ -21,9 +22,9 @@ from __future__ import annotations
 
 import sys
 
-from gridisc.campaign.specs import (W, grid, make_spec, parse, problem_of, result_columns,
-                                    table, validate, write_csv)
-from gridisc.errors import ConfigError, OutputError
+from gridisc.campaign.specs import (W, grid, make_spec, parse, run_table, validate, write_csv,
+                                    write_partial)
+from gridisc.errors import ConfigError
 
 
 def main(argv: list[str], log=None) -> int:
@@ -50,15 +51,10 @@ def main(argv: list[str], log=None) -> int:
                                     log=log, label="sweep")
         except CampaignInterrupted as stopped:
             # the table of what is done (the rest: interrupted / not run), then exit as a run
-            rows = table(assigns, stopped.results,
-                         result_columns(problem_of(opts), stopped.results))
-            try:
-                write_csv(out / "table.csv", rows)
-                log(f"table: {out / 'table.csv'} (partial: the sweep was stopped)")
-            except OutputError as exc:   # the stop stays the exit status (130), said first
-                log(f"sweep: the partial table was not written: {exc}")
+            write_partial([(out / "table.csv",
+                            lambda done=stopped.results: run_table(opts, assigns, done))], log)
             raise
-        rows = table(assigns, results, result_columns(problem_of(opts), results))
+        rows = run_table(opts, assigns, results)
         write_csv(out / "table.csv", rows)
     failed = [r for r in results if not r.ok]
     log(f"table: {out / 'table.csv'} ({len(rows)} runs, {sum(r.reused for r in results)} "
