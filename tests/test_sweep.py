@@ -107,16 +107,17 @@ def expected_rounds(width, tol, k):
     return math.ceil(math.log(width / tol) / math.log(k + 1))
 
 
-@pytest.mark.parametrize("thresholds,slots,k", [("7.3", 2, 2), ("7.3,11.1", 2, 1),
+@pytest.mark.parametrize("thresholds,k,slots", [("7.3", 2, 2), ("7.3,11.1", 1, 2),
                                                 ("7.3", 4, 4)])
-def test_bracketing_converges_in_the_expected_rounds(tmp_path, thresholds, slots, k):
-    """bracket(2,20), tol=0.5: with one point and 2 free slots, 2 values per round (k = 2):
-    18 / 3**n <= 0.5 needs n = 4 rounds; two points share the slots (k = 1, bisection):
-    18 / 2**n <= 0.5 needs n = 6; one point on 4 slots: 18 / 5**n <= 0.5 needs n = 3."""
+def test_bracketing_converges_in_the_expected_rounds(tmp_path, thresholds, k, slots):
+    """bracket(2,20), tol=0.5: with per_round=2, 2 values per round: 18 / 3**n <= 0.5 needs
+    n = 4 rounds; with the default (k = 1, bisection) 18 / 2**n <= 0.5 needs n = 6; with
+    per_round=4, 18 / 5**n <= 0.5 needs n = 3."""
     from gridisc.campaign import specs as sweep
     from gridisc.campaign import bracket
     opts = sweep.parse(["problem=threshold", "beta=bracket(2,20)", "tol=0.5",
-                        f"threshold={thresholds}", f"outdir={tmp_path}"])
+                        f"threshold={thresholds}", f"outdir={tmp_path}",
+                        *([f"per_round={k}"] if k != 1 else [])])
     points, assigns, results = bracket.run(opts, InlineExecutor(), slots, log=lambda m: None)
     n = expected_rounds(18, 0.5, k)
     assert n == {1: 6, 2: 4, 4: 3}[k]
@@ -126,6 +127,30 @@ def test_bracketing_converges_in_the_expected_rounds(tmp_path, thresholds, slots
         assert p.lo < thr <= p.hi and p.hi - p.lo <= 0.5
         assert len(p.evals) == (k + 2) + k * (n - 1)        # no value evaluated twice
     assert len(results) == sum(len(p.evals) for p in points)
+
+
+@pytest.mark.parametrize("thresholds", ["7.3", "7.3,11.1"])
+def test_the_workers_never_change_a_bracket(tmp_path, thresholds):
+    """The same sweep on 1, 2 and 4 slots runs the same values and ends with the same
+    brackets: the values a round puts inside a bracket are per_round's, not the workers'
+    (with k = slots // active points, one point on 2 slots ended in [7.1111, 7.3333] and on
+    1 slot in [7.0625, 7.3438]). With more slots than values, one line says so."""
+    from gridisc.campaign import specs as sweep
+    from gridisc.campaign import bracket
+    opts = sweep.parse(["problem=threshold", "beta=bracket(2,20)", "tol=0.5",
+                        f"threshold={thresholds}", f"outdir={tmp_path}"])
+    seen, said = [], {}
+    for slots in (1, 2, 4):
+        lines = []
+        points, assigns, results = bracket.run(opts, InlineExecutor(), slots, log=lines.append)
+        seen.append(([(p.assign, p.lo, p.hi, p.status, sorted(p.evals)) for p in points],
+                     assigns))
+        said[slots] = [m for m in lines if "would keep them busy" in m]
+    assert seen[0] == seen[1] == seen[2]
+    n = len(thresholds.split(","))
+    assert all(p[3] == "converged" for p in seen[0][0])
+    assert [bool(said[s]) for s in (1, 2, 4)] == [False, n < 2, True]
+    assert len(said[4]) == 1 and f"per_round={4 // n}" in said[4][0]
 
 
 def test_bracket_command_writes_boundary_and_figure(tmp_path, capsys):
@@ -343,11 +368,11 @@ def test_help_lists_every_command(capsys):
 
 
 def test_bracket_on_a_local_dask_cluster(tmp_path):
-    """engine=dask without scheduler= starts a LocalCluster of workers=2 processes; its two
-    worker threads are the bracket's slots: one point, k = 2, so 4 rounds (as above)."""
+    """engine=dask without scheduler= starts a LocalCluster of workers=2 processes, which run
+    each round's two values at once: one point, per_round=2, so 4 rounds (as above)."""
     d = tmp_path / "b"
     assert main(["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "engine=dask",
-                 "workers=2", f"outdir={d}"]) == 0
+                 "workers=2", "per_round=2", f"outdir={d}"]) == 0
     (row,) = list(csv.DictReader(open(d / "boundary.csv")))
     assert row["status"] == "converged" and int(row["rounds"]) == 4 and int(row["runs"]) == 10
     assert float(row["beta_fragmented"]) < 7.3 <= float(row["beta_not_fragmented"])

@@ -5,11 +5,15 @@ until it is at most ``tol`` wide, its two ends evaluated with different outcomes
 predicate (default ``results["fragmented"]``): for the fragmentation boundary, the largest
 beta that fragmented and the smallest that did not.
 
-Rounds run in parallel, not as a serial bisection: each round puts k = max(1, slots //
-active points) values inside every active bracket, evenly spaced, so the bracket shrinks by a
-factor k + 1 per round and every free worker is busy. Round 0 also evaluates both ends. A
-bracket of width W therefore converges after ``ceil(log(W / tol) / log(k + 1))`` rounds
-(with k fixed; k grows when other points finish first).
+Each round puts k = ``per_round`` values (default 1: bisection) inside every active
+bracket, evenly spaced, so the bracket shrinks by a factor k + 1 per round; the runs of a
+round (every active point's) execute at once on the engine's workers. Round 0 also
+evaluates both ends. A bracket of width W therefore converges after
+``ceil(log(W / tol) / log(k + 1))`` rounds. k is a key of the sweep, never the number of
+workers: the values run, and so every bracket and its verdict, are the same on any number of
+workers (before 2026-12-25 k was slots // active points, so a sweep on 1 worker and on 2
+could report two different boundaries). Bisection needs the fewest runs for a width; a
+larger k fewer rounds, for workers that would otherwise wait (the sweep says when they do).
 
 A point stops as ``not bracketed`` when the predicate is the same at both ends,
 ``non-monotonic`` when it flips more than once (the first flip is reported), or ``failed``
@@ -91,8 +95,8 @@ def update(p: Point, predicate: str, tol: float) -> None:
 
 
 def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
-    """The rounds. ``slots``: how many runs execute at once (an int, or a callable asked
-    each round, since a cluster's workers may still be arriving). Returns the points, and
+    """The rounds. ``slots``: how many runs execute at once (an int, or a callable), read
+    only to say when workers would wait (the values run are set by ``per_round``). Returns the points, and
     every run's (assignment, result) in order."""
     from gridisc.engine.signals import SignalStop
     # a signal between two rounds, or one that came when every run of its round had
@@ -104,6 +108,16 @@ def run(opts, executor, slots, log=print) -> tuple[list[Point], list, list]:
         if p.status == "running":
             p.status, p.note = "stopped", f"not within tol after {MAX_ROUNDS} rounds"
     return points, assigns, results
+
+
+def _say_idle(points: int, slots: int, k: int, log) -> None:
+    """One line when a round after the first (k values in each of ``points`` brackets) leaves
+    some of the ``slots`` workers waiting: the brackets depend on per_round, not on them."""
+    if slots > points * k:
+        log(f"bracket: a round after the first runs at most {points * k} value(s) "
+            f"(per_round={k} in each of {points} bracket(s)) on {slots} workers; "
+            f"per_round={-(-slots // points)} would keep them busy (the brackets depend on "
+            f"per_round, never on the number of workers)")
 
 
 def _interrupted(active: list[Point], why: str) -> None:
@@ -133,7 +147,9 @@ def _rounds(opts, executor, slots, log, stop) -> tuple[list[Point], list, list]:
                 list(results))
             exc.bracket = (points, assigns, results)
             raise exc
-        k = max(1, (slots() if callable(slots) else slots) // len(active))
+        k = opts.get("per_round", 1)
+        if rnd == 0:
+            _say_idle(len(active), slots() if callable(slots) else slots, k, log)
         batch = [(p, v) for p in active for v in values_in(p.lo, p.hi, k, rnd == 0)
                  if v not in p.evals]
         specs = [make_spec(opts, {**p.assign, key: repr(v)}) for p, v in batch]

@@ -25,7 +25,8 @@ above; otherwise the row's ``status`` names each seed's outcome and they are emp
         tol=0.5 outdir=studies/sheet-tiny
 
 Keys (default): ``cells_per_h`` (8,16,32), ``L`` (16), ``seeds`` (1,2), ``beta``
-(bracket(1,8)), ``tol`` (0.5), ``orbits`` (15), ``Q`` (1), ``noise`` (0.01), ``gamma`` (2),
+(bracket(1,8)), ``tol`` (0.5), ``per_round`` (1: bisection; the values each round puts in
+every seed's bracket, as for ``sweep``), ``orbits`` (15), ``Q`` (1), ``noise`` (0.01), ``gamma`` (2),
 ``q`` (1.41), ``softening`` (none), ``eps`` (0), ``follow_h`` (false: eps in H0; true: eps
 in the sheet's current H, ``sheet.follow_h``), ``relax_orbits`` (0: none; a relaxed start of
 that many orbits at ``relax_beta``, 20, before each run's beta, which ``orbits`` then
@@ -61,7 +62,7 @@ KEY = "beta"                       # the bracketed scene key (beta_cooling.beta)
 PREDICATE = "fragmented"
 DEFAULTS = {
     "cells_per_h": "8,16,32", "L": "16", "seeds": "1,2", "beta": "bracket(1,8)", "tol": "0.5",
-    "orbits": "15", "Q": "1", "noise": "0.01", "gamma": "2", "q": "1.41",
+    "per_round": "1", "orbits": "15", "Q": "1", "noise": "0.01", "gamma": "2", "q": "1.41",
     "softening": "none", "eps": "0", "follow_h": "false", "relax_orbits": "0",
     "relax_beta": "20",
     "stop_on_fragment": "auto",
@@ -115,6 +116,8 @@ def parse(argv: list[str]) -> dict[str, Any]:
         raise ConfigError(f"{W}: beta={opts['beta']}: the bracket needs lo > 0 (t_cool = "
                           f"beta / Omega)")
     tol = _number(opts, "tol")
+    from gridisc.campaign.specs import parse_per_round
+    per_round = parse_per_round(opts["per_round"], W)
     _number(opts, "orbits")
     for k in ("Q", "gamma"):
         _number(opts, k)
@@ -144,7 +147,8 @@ def parse(argv: list[str]) -> dict[str, Any]:
         raise ConfigError(f"{W}: retries={opts['retries']!r} must be an integer >= 0")
     return {"raw": opts, "given": sorted(given & set(DEFAULTS)), "L": L,
             "cells_per_h": cph, "n": ns, "seeds": seeds, "bracket": (KEY, *b), "tol": tol,
-            "stop_on_fragment": stop, "engine": opts["engine"], "workers": workers,
+            "per_round": per_round, "stop_on_fragment": stop, "engine": opts["engine"],
+            "workers": workers,
             "scheduler": opts["scheduler"], "retries": retries,
             "outdir": Path(opts["outdir"]).expanduser().resolve()}
 
@@ -185,7 +189,7 @@ def sweep_opts(opts) -> dict[str, Any]:
             "scheduler": opts["scheduler"], "retries": opts["retries"],
             "swept": {"n": [str(n) for n in opts["n"]], "seed": [str(s) for s in opts["seeds"]]},
             "common": common_words(opts), "bracket": opts["bracket"], "tol": opts["tol"],
-            "predicate": PREDICATE, "x": "n"}
+            "per_round": opts["per_round"], "predicate": PREDICATE, "x": "n"}
 
 
 def sweep_command(opts, sw) -> str:
@@ -193,6 +197,7 @@ def sweep_command(opts, sw) -> str:
     return " ".join(["python -m gridisc sweep", *sw["common"],
                      *(f"{k}={','.join(v)}" for k, v in sw["swept"].items()),
                      f"'{KEY}=bracket({lo:g},{hi:g})'", f"tol={opts['tol']:g}",
+                     *([f"per_round={opts['per_round']}"] if opts["per_round"] != 1 else []),
                      f"outdir={opts['outdir']}"])
 
 

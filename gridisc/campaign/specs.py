@@ -20,8 +20,9 @@ from gridisc.config.words import parse_bracket, split_list, split_words
 
 W = "sweep"
 OWN = {"outdir": "", "engine": "local", "workers": "2", "scheduler": "", "retries": "0",
-       "tol": "", "predicate": "fragmented", "x": "", "ranks": "1", "launcher": ""}
-BRACKET_ONLY = ("tol", "predicate", "x")
+       "tol": "", "predicate": "fragmented", "x": "", "per_round": "1", "ranks": "1",
+       "launcher": ""}
+BRACKET_ONLY = ("tol", "predicate", "x", "per_round")
 RESERVED = ("run.outdir", "overwrite", "run.overwrite", "restart", "run.restart")
 
 
@@ -70,7 +71,7 @@ def parse(argv: list[str]) -> dict[str, Any]:
         raise ConfigError(f"sweep: retries={own['retries']!r} must be an integer >= 0")
     if bracket is not None:
         check_bracket_key(bracket, common + [f"{k}={v[0]}" for k, v in swept.items()])
-    tol = None
+    tol, per_round = None, 1
     if bracket is None:
         extra = sorted(k for k in BRACKET_ONLY if k in given)
         if extra:
@@ -83,14 +84,30 @@ def parse(argv: list[str]) -> dict[str, Any]:
                               "the boundary to)") from None
         if not (tol > 0 and math.isfinite(tol)):
             raise ConfigError(f"sweep: tol={own['tol']} must be a number > 0")
+        per_round = parse_per_round(own["per_round"], W)
         if own["x"] and own["x"] not in swept:
             raise ConfigError(f"sweep: x={own['x']} is not a swept key "
                               f"({', '.join(swept) or 'none'})")
     return {"outdir": Path(own["outdir"]).expanduser().resolve(), "engine": own["engine"],
             "workers": workers, "scheduler": own["scheduler"], "retries": retries,
             "swept": swept, "common": common, "bracket": bracket, "tol": tol,
-            "predicate": own["predicate"], "x": own["x"], "launch": launch,
+            "predicate": own["predicate"], "x": own["x"], "per_round": per_round,
+            "launch": launch,
             "workers_given": "workers" in given}
+
+
+def parse_per_round(v: str, where: str) -> int:
+    """``per_round=K``: how many values each round puts inside every active bracket (an
+    integer >= 1; 1 is bisection). A key of the sweep's answer, not of its speed: the values
+    run, and so the brackets, depend on it and on nothing else (never on the workers)."""
+    try:
+        k = int(v)
+    except ValueError:
+        k = 0
+    if k < 1:
+        raise ConfigError(f"{where}: per_round={v!r} must be an integer >= 1 (the values put "
+                          f"inside each bracket per round; 1 is bisection)")
+    return k
 
 
 def canonical(words: list[str]) -> tuple[str, ...]:

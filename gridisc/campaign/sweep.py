@@ -9,8 +9,9 @@ finds the boundary of a boolean result in it (:mod:`gridisc.campaign.bracket`); 
 word applies to all runs. The sweep's own keys: ``outdir`` (required: the sweep's directory,
 rerun with the same one to resume or extend), ``engine=local|dask``, ``workers``,
 ``scheduler``, ``retries``, ``ranks`` and ``launcher`` (MPI runs, docs/sweeps.md), and for a
-bracket ``tol``, ``predicate`` (the boolean result, default ``fragmented``) and ``x`` (the
-figure's x axis). A scene key with one of these names is
+bracket ``tol``, ``predicate`` (the boolean result, default ``fragmented``), ``x`` (the
+figure's x axis) and ``per_round`` (values per bracket and round, default 1: bisection; the
+brackets depend on it, never on the workers). A scene key with one of these names is
 reached by its section (``section.key=``). Runs go to ``<outdir>/runs/<name>/``;
 ``<outdir>/table.csv`` has one row per run. The runs are run through :mod:`gridisc.campaign.runner`:
 finished runs are reused, so a killed sweep is resumed and an extended one runs only the new
