@@ -1,6 +1,7 @@
 """Checkpoints are outside the science: a wall-clock checkpoint or a signal's changes how a
 run is computed, never its outputs, its history or its verdict (issue 23, item 1)."""
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -60,3 +61,39 @@ def test_a_restart_from_a_checkpoint_continues_the_1d_series(tmp_path):
         for k in a.fields:
             assert np.array_equal(a[k], b[k]), (p.name, k)
     assert _history(cut) == _history(straight)
+
+
+def test_a_stop_at_a_look_keeps_the_look(tmp_path, monkeypatch):
+    """A signal at a step where the scene's analysis is due (not an output step): the
+    checkpoint holds that step's look, and the restart gives the uninterrupted run's results
+    and history. Before 2026-12-25 the checkpoint was written before the look and the
+    restart's next look came after it: the sheet lost one verdict sample and one detector
+    look (alpha_mean 9 % off, a review's find), with status ok."""
+    words = ["problem=sheet", "n=32", "L=16", "Q=1", "sg=true", "cooling=true", "beta=10",
+             "noise=0.01", "orbits=2", "seed=1"]
+    plain = gridisc.run([*words, f"outdir={tmp_path / 'plain'}"])
+    flag = {}
+    step = Simulation._step_with_retries
+
+    def stepping(self, c, every):
+        s = step(self, c, every)
+        sample = math.floor(s.t_end * self.params.samples / (2 * math.pi) + 1e-9)
+        if self.step >= 40 and not s.hit and s.t_end >= c.next_an and not flag and \
+                sample > self.memo.get("sample_k", -1):
+            flag["t"] = s.t_end   # this step's look (and the verdict's sample) is due: stop now
+        return s
+    monkeypatch.setattr(Simulation, "_step_with_retries", stepping)
+    monkeypatch.setattr(Simulation, "_signal", lambda self, stop: "SIGTERM" if flag else None)
+    cut = tmp_path / "cut"
+    try:
+        gridisc.run([*words, f"outdir={cut}"])
+    except (KeyboardInterrupt, gridisc.errors.GridiscError):
+        pass                        # (how the API says a stop; the summary below is the test)
+    monkeypatch.undo()
+    assert json.loads((cut / "summary.json").read_text())["status"] == "interrupted"
+    ckpt = cut / "checkpoints" / "checkpoint.h5"
+    assert gridisc.load(ckpt).time == flag["t"]
+    again = gridisc.run([f"restart={ckpt}", f"outdir={cut}"])
+    assert json.dumps(again["results"], sort_keys=True) == \
+        json.dumps(plain["results"], sort_keys=True)
+    assert _history(cut) == _history(tmp_path / "plain")

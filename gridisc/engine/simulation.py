@@ -423,12 +423,15 @@ class Simulation:
             s = self._step_with_retries(c, history.every)
             self._record_step(s, history)
             now = time.perf_counter()
+            # the scene's look at this step first: a checkpoint written below (the wall
+            # clock's, or a signal's) then holds it, and a restart's next look is the next
+            # one (written before it, the look was lost: 2026-12-25)
+            self._analyse_if_due(s, c)
             self._write_due_outputs(s, c, history, now)
             c.dt_max, c.limiter = s.dt_next, s.lim_next
             signal = self._signal(stop)
             if signal:
                 raise StopRequested(f"stopped by {signal}")
-            self._analyse_if_due(s, c)
             reason = self._stop_reason(c)
             if reason is not None:
                 self._stop_here(reason, s, history)
