@@ -43,8 +43,10 @@ and regrids; to round-off); for ``blob`` ``l1_sigma_error`` (the mean
 of the series sampled ``samples`` times per orbit (and at every snapshot): ``alpha_mean``
 (alpha_reyn + alpha_grav over the settled interval, the second half of the run, as the
 fragmentation scene's; NaN with fewer than 3 samples), ``alpha_reyn_mean``,
-``alpha_grav_mean``, ``alpha_grav_2h_mean``, ``cells_per_h`` (H = c_s / Omega over dx, the
-fewest over the settled samples); the fragmentation scene's fragment keys from the
+``alpha_grav_mean``, ``alpha_grav_2h_mean``, ``cells_per_h`` (H = c_s / Omega over the
+coarser of dx and dy, the fewest over the settled samples, or over every sample when none is
+settled), ``resolved`` (cells_per_h >= ``min_cells_per_h``, with a ``resolution_note`` when
+not, as the fragmentation scene's); the fragmentation scene's fragment keys from the
 bound-clump detector and its tracker (``sg`` only: gridisc.analysis.sheet_fragments, its
 looks ``detect_per_orbit`` times per orbit and at every snapshot, the thresholds
 ``clump_*`` and ``bound_orbits``): ``fragmented`` (a clump bound for ``bound_orbits``, or a
@@ -155,6 +157,10 @@ class Params:
     bound_orbits: float = param(1.0, "sg: a candidate must stay bound this long to be a "
                                 "fragment", unit="orbits", lo=0.0)
     stop_on_fragment: bool = param(False, "sg: end the run once a fragment is confirmed")
+    min_cells_per_h: float = param(4.0, "none: the verdict is marked unresolved (resolved "
+                                   "false, a note) if its cells_per_h, the fewest cells per "
+                                   "H over the settled samples, is below this (as the "
+                                   "fragmentation scene's)", lo=0.0)
     detect_per_orbit: float = param(40.0, "sg: the fragment detector's looks per orbit (and "
                                     "one at every snapshot; at least samples): the tracker "
                                     "predicts the shear's motion only, and a bound clump's "
@@ -381,7 +387,8 @@ def _record(sol, params, memo):
         a_grav, a_grav_2h = alpha_grav(_sol_field(sol), sol.sigma, e,
                                        sol.t, gamma, q, cfg.grid.omega_sheet)
     cs = math.sqrt(gamma * (gamma - 1.0) * e_mean / s_mean)
-    cells_per_h = cs / cfg.grid.omega_sheet / (params.L / nx)
+    # over the coarser spacing (nx and ny may differ; over dx alone before 2026-12-25)
+    cells_per_h = cs / cfg.grid.omega_sheet / (params.L / min(nx, ny))
     cf = sol.cell_fields
 
     def total(name):
@@ -509,6 +516,7 @@ def _turbulence_verdict(sol, params, memo):
                 f"does not test beta; raise relax_beta")
     if _unseeded(params, sol.config.physics):
         frag["seed_note"] = _UNSEEDED_NOTE
+    frag.update(_resolution_verdict(n_h, params, fragmented, bool(sel.any())))
     out = {**frag, "t_regrid": t_regrid, "contrast_fragmented": t_contrast is not None,
            "t_contrast_fragment": t_contrast, "n_settled_outputs": int(sel.sum()),
            "alpha_reyn_mean": mean("alpha_reyn"), "alpha_grav_mean": mean("alpha_grav"),
@@ -533,6 +541,25 @@ def _turbulence_verdict(sol, params, memo):
                     "e_int_change": float(col["e_int"][b] - col["e_int"][a]),
                     "heating_over_cooling": float(heat / done) if done > 0 else float("nan")})
     return out
+
+
+def _resolution_verdict(n_h, params, fragmented, settled: bool) -> dict:
+    """``resolved``: whether the fewest cells per H over the settled samples (over every
+    sample when the settled interval has none, as after an early fragment) reach
+    ``min_cells_per_h`` (None without samples), with a note when not: below it the unstable
+    wavelengths (about 2 pi H and shorter) are damped by the scheme and a clump of a few
+    cells may be a grid artefact."""
+    if not len(n_h):
+        return {"resolved": None}
+    n = float(np.min(n_h))
+    if n >= params.min_cells_per_h:
+        return {"resolved": True}
+    what = ("the clumps may be grid artefacts" if fragmented else
+            "'not fragmented' is not evidence that this sheet is stable")
+    where = "over the settled samples" if settled else "over the run (no settled sample)"
+    return {"resolved": False,
+            "resolution_note": (f"unresolved: H spans only {n:.2g} cells {where} (need >= "
+                                f"{params.min_cells_per_h:g}; raise n or lower L): {what}")}
 
 
 def analyse(sol, params, memo):

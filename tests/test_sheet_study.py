@@ -15,7 +15,7 @@ from gridisc.campaign.sheet_study import combine, scene_has
 from gridisc.cli.main import main
 
 COLUMNS = ["cells_per_h", "n", "L", "beta_lo", "beta_hi", "beta_crit", "seed_spread",
-           "status", "seeds", "rounds", "cells_per_h_settled", "runs", "failed_runs",
+           "status", "caveats", "seeds", "rounds", "cells_per_h_settled", "runs", "failed_runs",
            "wall_time_per_run_s", "wall_time_s", "cpu_time_per_run_s", "cpu_hours"]
 # 16^2 and 32^2 cells, 3 orbits: about 15 runs of a fraction of a second each
 TINY = ["cells_per_h=2,4", "L=8", "orbits=3", "beta=bracket(0.25,2)", "tol=0.5", "workers=1"]
@@ -88,6 +88,19 @@ def test_tiny_study_table_and_figure(tiny):
                 cells.append(float(ok[0][1]["cells_per_h"]))
         if cells:
             assert math.isclose(float(r["cells_per_h_settled"]), sum(cells) / len(cells))
+        # each bracket's caveats are those its end runs report (runs.csv)
+        for p in pts:
+            for end in ("beta_fragmented", "beta_not_fragmented"):
+                if p[end] == "":
+                    continue
+                (x,) = [x for x in mine if x["seed"] == p["seed"] and
+                        float(x["beta"]) == float(p[end])]
+                named = f"beta={float(p[end]):.6g}: "
+                if x["resolved"] == "False":
+                    assert named + "unresolved" in p["caveats"], p
+                if x["fragmented"] == "False" and x["quasi_steady"] == "False" and \
+                        x["collapsed"] == "False":
+                    assert named + "not quasi-steady" in p["caveats"], p
         if r["status"] != "converged":
             assert r["beta_crit"] == r["beta_lo"] == r["beta_hi"] == ""
             assert any(f"seed {p['seed']}: {p['status']}" in r["status"] for p in pts
@@ -224,7 +237,8 @@ def test_a_stopped_study_writes_its_partial_table_and_resumes_to_the_same_one(
             said = [t for t in r["seeds"].split("; ") if t.startswith(f"seed {seed} ")]
             if stopped:
                 assert f"seed {seed}: interrupted" in r["status"], r["status"]
-                assert len(said) == 1 and said[0].endswith("(interrupted)"), r["seeds"]
+                assert len(said) == 1, r["seeds"]
+                assert said[0].split(" [caveats: ")[0].endswith("(interrupted)"), said[0]
                 assert f"{mid:g}" in said[0], said[0]
     assert "Partial: the study was stopped" in (out / "README.md").read_text()
     assert "Partial: the study was stopped" in stdout

@@ -87,6 +87,60 @@ def test_resume_after_kill(tmp_path, capsys):
     assert [r["fragmented"] for r in whole] == ["True"] * 6     # threshold 7.3 > every beta
 
 
+def test_a_run_whose_verdict_cannot_tell_stops_its_point(tmp_path, capsys):
+    """A run whose own verdict says its predicate is no evidence (not fragmented, with bound
+    candidates it could not track) is never read as "not fragmented": its point ends
+    ``inconclusive``, naming the run and the scene's note, with no boundary, and the sweep
+    exits 1. Before 2026-12-25 the bracket read ``fragmented`` alone and converged on it."""
+    d = tmp_path / "u"
+    words = ["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "workers=1",
+             "untracked=15", f"outdir={d}"]
+    assert main(words) == 1
+    (row,) = table(d / "boundary.csv")
+    assert row["status"] == "inconclusive" and row["beta"] == "" and row["width"] == ""
+    assert row["note"] == "the run at 20 cannot tell: synthetic: not followed"
+    assert "1 of 1 point(s) did not converge" in capsys.readouterr().err
+    # the same sweep without it converges (the control: the untracked end was the cause)
+    assert main([w for w in words if w != "untracked=15" and not w.startswith("outdir=")]
+                + [f"outdir={tmp_path / 'c'}"]) == 0
+
+
+def test_the_caveats_of_a_brackets_ends_are_said(tmp_path, capsys):
+    """A converged point whose end runs carry caveats (here: "not fragmented" that was not
+    quasi-steady) keeps its boundary and says them: boundary.csv's ``caveats`` names each
+    end's value, stderr says so, the exit status stays 0; without them the column is
+    empty."""
+    from gridisc.campaign import bracket
+    d = tmp_path / "q"
+    assert main(["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "workers=1",
+                 "unsteady=true", f"outdir={d}"]) == 0
+    (row,) = table(d / "boundary.csv")
+    hi = float(row["beta_not_fragmented"])
+    assert row["status"] == "converged" and float(row["beta_fragmented"]) < 7.3 <= hi
+    assert row["caveats"] == (f"beta={hi:.6g}: not quasi-steady in its settled half "
+                              f"(alpha_mean 0.5 against alpha_cooling 0.05)")
+    assert "carry caveats" in capsys.readouterr().err
+    assert main(["sweep", "problem=threshold", "beta=bracket(2,20)", "tol=0.5", "workers=1",
+                 f"outdir={tmp_path / 'p'}"]) == 0
+    assert table(tmp_path / "p" / "boundary.csv")[0]["caveats"] == ""
+    # the rules, one by one, on results as a run reports them
+    from gridisc.campaign.runner import RunResult, RunSpec
+
+    def said(**res):
+        r = RunResult(RunSpec("r", ()), "ok", {"results": res}, None, "", 0.0)
+        return bracket.judged(r, "fragmented")
+    assert said(fragmented=True, relax_fragmented=True, relax_note="n")[0] == "n"
+    assert said(fragmented=False, tracking_resolved=False)[0].startswith("bound candidates")
+    assert said(fragmented=True, tracking_resolved=False) == (None, [])   # confirmed anyway
+    assert said(fragmented=True, quasi_steady=False) == (None, [])        # never, when it did
+    assert said(fragmented=False, resolved=False, resolution_note="u") == (None, ["u"])
+    assert said(fragmented=False, collapsed=True, quasi_steady=False)[1] == [
+        "it collapsed (run.dt_floor) with no bound candidate, before its end"]
+    assert said(fragmented=True, fragment_in_transient=True, transient_note="t") == \
+        (None, ["t"])
+    assert said(fragmented=False, cooling_limited=True, cooling_note="c") == (None, ["c"])
+
+
 def test_failed_run_is_a_row(tmp_path, capsys):
     d = tmp_path / "s"
     assert main(["sweep", "problem=threshold", "beta=1,2,9", "explode=2", "workers=1",

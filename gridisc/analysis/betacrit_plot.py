@@ -1,7 +1,10 @@
 """The figure of ``study sheet``, ``betacrit.png`` (matplotlib, imported here only, lazily).
 
 Top: beta_crit against the resolution in cells per H0 (log x, n beside each value), the
-error bar [beta_lo, beta_hi] of ``table.csv``; each seed's own bracket as a thin bar beside it;
+error bar [beta_lo, beta_hi] of ``table.csv`` (a red "!" above it when the runs at the
+brackets' ends carry caveats, its ``caveats`` column); each seed's own bracket as a thin bar
+beside it, dotted and named when it is no boundary (``non-monotonic``, ``interrupted``,
+``stopped``, or inverted: fragmented above and not below);
 a resolution without beta_crit as the range searched, dotted, with its status; Gammie's
 (2001) beta_crit ~ 3 for his 2D gamma = 2 as a dashed line. Bottom: the cost per resolution,
 its CPU-hours, labelled with the mean seconds per run.
@@ -42,6 +45,13 @@ def build_betacrit_figure(rows: list[dict], seeds: list[dict], bracket: tuple[fl
                           [_num(r["beta_hi"]) - m for m, (_, r) in zip(mid, found)]],
                     marker="o", capsize=5, color="C0", ls="-", lw=1.5,
                     label="beta_crit (bar: every seed's bracket)")
+        warned = [(x, r) for x, r in found if r.get("caveats")]
+        for x, r in warned:
+            ax.annotate("!", (x, _num(r["beta_hi"])), textcoords="offset points",
+                        xytext=(0, 3), ha="center", fontsize=9, fontweight="bold", color="C3")
+        if warned:
+            ax.plot([], [], ls="", marker="$!$", color="C3",
+                    label="caveats from the brackets' end runs (table.csv)")
     seed_ids = sorted({s["seed"] for s in seeds})
     labelled: set[int] = set()
     for s in sorted(seeds, key=lambda t: (t["seed"], t["n"])):
@@ -49,8 +59,14 @@ def build_betacrit_figure(rows: list[dict], seeds: list[dict], bracket: tuple[fl
             continue
         k = seed_ids.index(s["seed"])
         x = by_n[s["n"]] * 1.06 ** (k + 1)        # beside the combined bar, one per seed
-        ax.plot([x, x], [s["frag"], s["not_frag"]], "-", color=f"C{k + 1}", lw=1, alpha=0.8,
-                marker="_", ms=6, label=None if k in labelled else f"seed {s['seed']}")
+        whole = s["status"] == "converged" and s["frag"] < s["not_frag"]
+        ax.plot([x, x], [s["frag"], s["not_frag"]], "-" if whole else ":", color=f"C{k + 1}",
+                lw=1, alpha=0.8 if whole else 0.6, marker="_", ms=6,
+                label=None if k in labelled else f"seed {s['seed']}")
+        if not whole:       # a bracket that is not a boundary: named, so it is not read as one
+            what = s["status"] if s["status"] != "converged" else "inverted"
+            ax.annotate(what, (x, max(s["frag"], s["not_frag"])), textcoords="offset points",
+                        xytext=(2, 2), fontsize=6, color=f"C{k + 1}", rotation=90)
         labelled.add(k)
     searched = False
     for x, r in zip(xs, rows):

@@ -2,7 +2,10 @@
 
 Top: the boundary value against the x key (by default the resolution ``nr`` when it is swept),
 the bracket as an error bar, one series per combination of the remaining keys (e.g. per q).
-A point without a boundary (``not bracketed``, ``failed``) is drawn as the range it searched,
+Only converged points are joined; a bracket that is not one yet (``non-monotonic``,
+``stopped``) is a faint cross with its status beside it, and a converged point
+whose end runs carry caveats (boundary.csv's ``caveats``) a red "!" above it. A point without a
+boundary (``not bracketed``, ``failed``, ``inconclusive``) is drawn as the range it searched,
 dotted, with its status; when no point has one, the panel says so in words (and what to do).
 A point whose every run was unresolved (``boundary.csv``'s note) has a hollow marker, and the
 title says when that holds for every point. With one point and no x key, the x axis has the one
@@ -74,7 +77,7 @@ def build_boundary_figure(rows: list[dict], key: str, predicate: str, others: li
     n = max(len(groups), 1)
     log_x = bool(xk) and all(_num(r[xk]) > 0 for r in rows)
     ys: list[float] = []
-    searched = False
+    searched = caveated = False
     for s, (label, rs) in enumerate(groups.items()):
         rs = sorted(rs, key=lambda r: _num(r[xk]) if xk else 0.0)
         xs = [_num(r[xk]) if xk else float(i) for i, r in enumerate(rs)]
@@ -86,10 +89,23 @@ def build_boundary_figure(rows: list[dict], key: str, predicate: str, others: li
         mid = [_num(r[key]) for r in rs]
         lo = [min(_num(r[f"{key}_{predicate}"]), _num(r[f"{key}_not_{predicate}"])) for r in rs]
         hi = [max(_num(r[f"{key}_{predicate}"]), _num(r[f"{key}_not_{predicate}"])) for r in rs]
-        if sel:
-            ax.errorbar([xs_s[i] for i in sel], [mid[i] for i in sel],
-                        yerr=[[mid[i] - lo[i] for i in sel], [hi[i] - mid[i] for i in sel]],
+        conv = [i for i in sel if rs[i]["status"] == "converged"]
+        if conv:
+            ax.errorbar([xs_s[i] for i in conv], [mid[i] for i in conv],
+                        yerr=[[mid[i] - lo[i] for i in conv], [hi[i] - mid[i] for i in conv]],
                         marker="o", capsize=4, color=color, label=label, ls="-")
+        for i in sel:
+            if i not in conv:   # a bracket that is no boundary yet: apart, named by its status
+                ax.errorbar([xs_s[i]], [mid[i]], yerr=[[mid[i] - lo[i]], [hi[i] - mid[i]]],
+                            marker="x", capsize=4, color=color, ls="none", alpha=0.6,
+                            **({} if conv else {"label": label}))
+                ax.annotate(rs[i]["status"], (xs_s[i], mid[i]), textcoords="offset points",
+                            xytext=(6, -3), fontsize=7, color=color)
+            elif rs[i].get("caveats"):
+                ax.annotate("!", (xs_s[i], hi[i]), textcoords="offset points", xytext=(0, 3),
+                            ha="center", fontsize=9, fontweight="bold", color="C3")
+                caveated = True
+        if sel:
             ys += [lo[i] for i in sel] + [hi[i] for i in sel]
             for i in sel:
                 if UNRESOLVED in str(rs[i].get("note", "")):
@@ -132,7 +148,10 @@ def build_boundary_figure(rows: list[dict], key: str, predicate: str, others: li
     if hollow:
         ax.plot([], [], "o", ms=9, mfc="w", mec="0.4", ls="",
                 label="every run of the\npoint unresolved")
-    if len(groups) > 1 or hollow or (searched and found):
+    if caveated:
+        ax.plot([], [], ls="", marker="$!$", color="C3",
+                label="caveats from the runs at\nits ends (boundary.csv)")
+    if len(groups) > 1 or hollow or caveated or (searched and found):
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     axc.set_ylabel("CPU-hours per point")
     axc.set_ylim(0, 1.3 * max([_num(r["cpu_hours"]) for r in rows] + [1e-9]))

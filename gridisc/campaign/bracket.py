@@ -16,8 +16,11 @@ could report two different boundaries). Bisection needs the fewest runs for a wi
 larger k fewer rounds, for workers that would otherwise wait (the sweep says when they do).
 
 A point stops as ``not bracketed`` when the predicate is the same at both ends,
-``non-monotonic`` when it flips more than once (the first flip is reported), or ``failed``
-when one of its runs failed (its error is kept). Writes ``boundary.csv`` (one row per point,
+``non-monotonic`` when it flips more than once (the first flip is reported), ``failed``
+when one of its runs failed (its error is kept), or ``inconclusive`` when a run's own
+verdict says its predicate is no evidence (:func:`judged`: a fragment of the relaxed start,
+candidates that could not be tracked). The caveats the runs at a bracket's two ends carry
+(unresolved, not quasi-steady, ...) are listed in its row's ``caveats``. Writes ``boundary.csv`` (one row per point,
 with the cost: mean wall time per run and the total CPU-hours of the point), the sweep's
 ``table.csv`` (every run) and ``boundary.png``. A sweep stopped by a signal (in a round, or
 between two: no round starts after it) writes both tables with what is done and no figure:
@@ -73,12 +76,63 @@ def outcome(r: RunResult, predicate: str) -> bool:
     return v
 
 
+def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
+    """What the run's own verdict says of its predicate, from the scene's results: (why its
+    value says nothing, or None; the caveats it carries). For any predicate, ``resolved``
+    false is a caveat. For ``fragmented`` (the fragmentation scene's and the sheet's keys,
+    docs/fragmentation.md, docs/sheet.md) the value says nothing when a fragment bound in a
+    relaxed start (``relax_fragmented``: the run does not test beta) or when "not fragmented"
+    comes with ``tracking_resolved`` false (bound candidates that could not be followed);
+    caveats are a collapse with no bound candidate, a "not fragmented" that was not
+    ``quasi_steady``, ``cooling_limited``, and a fragment formed in the switch-on transient
+    (``fragment_in_transient``). Before 2026-12-25 only the predicate was read."""
+    res = (r.summary or {}).get("results") or {}
+    caveats = []
+    if res.get("resolved") is False:
+        caveats.append(res.get("resolution_note") or "unresolved (results.resolved is false)")
+    if predicate != "fragmented":
+        return None, caveats
+    frag = res.get(predicate)
+    if res.get("relax_fragmented") is True:
+        return (res.get("relax_note") or "a fragment bound during the relaxed start: the run "
+                "does not test beta"), caveats
+    if frag is False and res.get("tracking_resolved") is False:
+        return (res.get("tracking_note") or "bound candidates could not be followed to a "
+                "confirmation (tracking_resolved is false)"), caveats
+    if frag is False and res.get("collapsed") is True:
+        caveats.append("it collapsed (run.dt_floor) with no bound candidate, before its end")
+    elif frag is False and res.get("quasi_steady") is False:
+        a, c = res.get("alpha_mean"), res.get("alpha_cooling")
+        caveats.append("not quasi-steady in its settled half" + (
+            f" (alpha_mean {a:.3g} against alpha_cooling {c:.3g})"
+            if isinstance(a, float) and isinstance(c, float) and math.isfinite(a) else ""))
+    if res.get("cooling_limited") is True:
+        caveats.append(res.get("cooling_note") or "a floor withheld part of the cooling "
+                       "(cooling_limited)")
+    if frag is True and res.get("fragment_in_transient") is True:
+        caveats.append(res.get("transient_note") or "the fragment formed in the switch-on "
+                       "transient (fragment_in_transient)")
+    return None, caveats
+
+
+def end_caveats(p: Point, key: str, predicate: str) -> list[str]:
+    """The caveats of the runs at the point's two bracket ends (:func:`judged`), each named
+    by its value."""
+    return [f"{key}={v:.6g}: {c}" for v in (p.lo, p.hi) if v in p.evals and p.evals[v].ok
+            for c in judged(p.evals[v], predicate)[1]]
+
+
 def update(p: Point, predicate: str, tol: float) -> None:
     """Narrow the point's bracket from everything evaluated so far."""
     bad = [r for r in p.evals.values() if not r.ok]
     if bad:
         p.status, p.note = "failed", bad[0].error or "a run failed"
         return
+    for v in sorted(p.evals):
+        why = judged(p.evals[v], predicate)[0]
+        if why is not None:          # its predicate is no evidence: the bracket cannot use it
+            p.status, p.note = "inconclusive", f"the run at {v:.6g} cannot tell: {why}"
+            return
     vals = sorted(p.evals)
     outs = [outcome(p.evals[v], predicate) for v in vals]
     flips = [i for i in range(len(vals) - 1) if outs[i] != outs[i + 1]]
@@ -227,7 +281,9 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
                 f"{UNRESOLVED} (results.resolved is false in all {unresolved}): its "
                 f"{predicate} verdicts are not evidence about the physics (raise the "
                 f"resolution)")
-        row.update({"status": p.status, "note": note, "rounds": p.rounds,
+        row.update({"status": p.status, "note": note,
+                    "caveats": "; ".join(end_caveats(p, key, predicate)) if ends else "",
+                    "rounds": p.rounds,
                     "runs": len(p.evals),
                     "unresolved_runs": "" if unresolved is None else unresolved,
                     "wall_time_per_run_s": sum(el) / len(el) if el else "",
@@ -268,6 +324,12 @@ def main(opts, log) -> int:
     log(f"boundary: {out / 'boundary.csv'}; figure: {fig}; table: {out / 'table.csv'} "
         f"({len(results)} runs, {sum(r.reused for r in results)} reused)")
     bad = [r for r in rows if r["status"] != "converged"]
+    warned = [r for r in rows if r["status"] == "converged" and r["caveats"]]
+    if warned:
+        print(f"sweep: {len(warned)} of {len(rows)} converged point(s) carry caveats from "
+              f"the runs at their bracket's ends (the caveats column of boundary.csv): "
+              f"{warned[0]['caveats']}" + (" ..." if len(warned) > 1 else ""),
+              file=sys.stderr)
     if bad:
         print(f"sweep: {len(bad)} of {len(rows)} point(s) did not converge (see the status "
               f"column of boundary.csv)", file=sys.stderr)

@@ -18,7 +18,11 @@ A (resolution, seed) pair is one point of the sweep: each seed has its own brack
   betas run, every seed fragmented at and below beta_lo and none at and above beta_hi).
 
 These are filled only when every seed's bracket converged with fragmentation below and none
-above; otherwise the row's ``status`` names each seed's outcome and they are empty.
+above; otherwise the row's ``status`` names each seed's outcome (``inverted`` for a bracket
+that fragmented above and not below) and they are empty. A seed whose runs cannot tell
+(:func:`gridisc.campaign.bracket.judged`: a fragment of the relaxed start, candidates that
+could not be tracked) is ``inconclusive``; the caveats of the runs at the brackets' ends
+(unresolved, not quasi-steady, ...) are the row's ``caveats``, and the README says them.
 
     python -m gridisc study sheet                                 # 8, 16, 32 cells per H0
     python -m gridisc study sheet cells_per_h=2,4 L=8 orbits=3 'beta=bracket(0.25,2)' \\
@@ -205,38 +209,54 @@ def seed_verdict(p: Point) -> dict[str, Any]:
     """One seed's outcome: the largest beta that fragmented (``frag``), the smallest that did
     not (``not_frag``), as the bracket left them (None where it has none; a study stopped by
     a signal gives each unfinished seed's bracket after its last whole round)."""
-    from gridisc.campaign.bracket import bracketed_so_far, outcome
+    from gridisc.campaign.bracket import bracketed_so_far, end_caveats, outcome
     out: dict[str, Any] = {"seed": int(p.assign["seed"]), "status": p.status, "note": p.note,
-                           "frag": None, "not_frag": None, "runs": len(p.evals)}
+                           "frag": None, "not_frag": None, "runs": len(p.evals),
+                           "caveats": []}
     if p.status in ("converged", "non-monotonic", "stopped") or \
             bracketed_so_far(p, PREDICATE):
         ends = {v: outcome(p.evals[v], PREDICATE) for v in (p.lo, p.hi)}
         out["frag"] = next((v for v, o in ends.items() if o), None)
         out["not_frag"] = next((v for v, o in ends.items() if not o), None)
+        out["caveats"] = end_caveats(p, KEY, PREDICATE)
     return out
 
 
 def verdict_text(v: dict[str, Any]) -> str:
     if v["frag"] is not None and v["not_frag"] is not None:
-        return (f"seed {v['seed']} fragmented at {v['frag']:.6g}, not at "
-                f"{v['not_frag']:.6g} ({v['status']})")
-    return f"seed {v['seed']}: {v['status']}" + (f" ({v['note']})" if v["note"] else "")
+        text = (f"seed {v['seed']} fragmented at {v['frag']:.6g}, not at "
+                f"{v['not_frag']:.6g} ({_seed_status(v)})")
+    else:
+        text = f"seed {v['seed']}: {v['status']}" + (f" ({v['note']})" if v["note"] else "")
+    # (" | " between a seed's caveats: "; " separates the seeds in table.csv's seeds column)
+    return text + (f" [caveats: {' | '.join(v['caveats'])}]" if v.get("caveats") else "")
+
+
+def _seed_status(v: dict[str, Any]) -> str:
+    """A seed's status, ``inverted`` for a converged bracket that fragmented above and not
+    below (no beta_crit of the kind the study measures)."""
+    if v["status"] == "converged" and not v["frag"] < v["not_frag"]:
+        return "inverted: fragmented above the boundary and not below it"
+    return v["status"]
 
 
 def combine(verdicts: list[dict[str, Any]]) -> dict[str, Any]:
     """The seeds of one resolution as one beta_crit (the rule of the module's docstring)."""
-    good = all(v["status"] == "converged" and v["frag"] < v["not_frag"] for v in verdicts)
-    if not good or not verdicts:
-        bad = [v for v in verdicts if v["status"] != "converged"]
-        why = "; ".join(f"seed {v['seed']}: {v['status']}" for v in bad) or \
-            "fragmented above the bracket's boundary and not below it"
+    if not verdicts:
         return {"beta_lo": "", "beta_hi": "", "beta_crit": "", "seed_spread": "",
-                "status": f"no beta_crit ({why})"}
+                "status": "no beta_crit (no seed)", "caveats": ""}
+    bad = [v for v in verdicts if _seed_status(v) != "converged"]
+    if bad:
+        why = "; ".join(f"seed {v['seed']}: {_seed_status(v)}" for v in bad)
+        return {"beta_lo": "", "beta_hi": "", "beta_crit": "", "seed_spread": "",
+                "status": f"no beta_crit ({why})", "caveats": ""}
     mids = [(v["frag"] + v["not_frag"]) / 2 for v in verdicts]
     return {"beta_lo": min(v["frag"] for v in verdicts),
             "beta_hi": max(v["not_frag"] for v in verdicts),
             "beta_crit": sum(mids) / len(mids), "seed_spread": max(mids) - min(mids),
-            "status": "converged"}
+            "status": "converged",
+            "caveats": "; ".join(f"seed {v['seed']} {c}" for v in verdicts
+                                 for c in v.get("caveats", ()))}
 
 
 def settled_cells(p: Point) -> float | None:
@@ -304,14 +324,14 @@ def summary_text(opts, rows, files, wall_s, n_runs, n_reused, sweep_cmd,
     if stopped:
         lines[1:1] = ["", f"**Partial: the study was stopped** ({stopped}). The unfinished "
                       "seeds are `interrupted`, with their brackets after the last whole "
-                      "round (none if the first was not done); "
+                      "round (in the first round only where both ends had finished); "
                       "the same command continues the study, reusing every finished run."]
     for r in rows:
         lines.append(f"| {r['cells_per_h']} | {r['n']} | {_fmt(r['beta_lo'])} | "
                      f"{_fmt(r['beta_crit'])} | {_fmt(r['beta_hi'])} | "
                      f"{_fmt(r['cells_per_h_settled'], '.3g')} | {r['runs']} | "
                      f"{_fmt(r['wall_time_per_run_s'], '.3g')} | {_fmt(r['cpu_hours'], '.3g')} "
-                     f"| {r['status']} |")
+                     f"| {r['status']}{' (caveats below)' if r.get('caveats') else ''} |")
     lines += ["", "Seeds:"] + [f"- {r['cells_per_h']} cells/H0: {r['seeds']}" for r in rows]
     lines += ["", (f"{n_runs} runs ({n_reused} reused), study wall time {wall_s:.0f} s, "
                    f"{sum(r['cpu_hours'] for r in rows):.3g} CPU-hours in its runs."),
