@@ -566,3 +566,35 @@ def test_a_signal_after_a_sweeps_runs_waits_for_its_table(tmp_path, capsys, monk
     assert main([*argv, f"outdir={d}"]) == 130
     assert "after its runs had finished; its outputs are complete" in capsys.readouterr().err
     assert table(d / "table.csv") == table(whole / "table.csv")
+
+
+def test_an_edited_config_file_or_scene_is_not_reused(tmp_path, capsys, monkeypatch):
+    """A run is reused only if what it read is unchanged: the words, the code version, and
+    (since 2026-12-25) the bytes of its config= file and of a scene module outside the
+    shipped ones. Before, an edited file left "3 runs, 3 reused" and the old verdicts."""
+    import shutil
+    scenes = tmp_path / "scenes"
+    scenes.mkdir()
+    shutil.copy(HERE / "problems" / "threshold.py", scenes / "threshold.py")
+    monkeypatch.setenv("GRIDISC_PROBLEMS", str(scenes))
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("threshold = 7.3\n")
+    out = tmp_path / "s"
+    words = ["sweep", "problem=threshold", f"config={cfg}", "beta=1,5,9", "workers=1",
+             f"outdir={out}"]
+    assert main(words) == 0
+    assert [r["fragmented"] for r in table(out / "table.csv")] == ["True", "True", "False"]
+    capsys.readouterr()
+    assert main(words) == 0
+    assert "3 runs, 3 reused" in capsys.readouterr().out      # unchanged: all reused
+    cfg.write_text("threshold = 3\n")
+    assert main(words) == 0
+    said = capsys.readouterr()
+    assert "3 runs, 0 reused" in said.out
+    assert "3 of them finished on disk from a config= file or a scene module that has " \
+           "changed" in said.out + said.err
+    assert [r["fragmented"] for r in table(out / "table.csv")] == ["True", "False", "False"]
+    # the scene's own text: a changed default (here a comment) runs them again too
+    (scenes / "threshold.py").write_text((scenes / "threshold.py").read_text() + "\n# edited\n")
+    assert main(words) == 0
+    assert "3 runs, 0 reused" in capsys.readouterr().out

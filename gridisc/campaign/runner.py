@@ -134,6 +134,51 @@ def worker_init() -> None:
     threading.Thread(target=watch, name="gridisc-parent-watch", daemon=True).start()
 
 
+def inputs_digest(words) -> str:
+    """A hash of what a run reads besides its words and the package's code (which
+    :func:`gridisc.version.code_version` names): the bytes of each ``config=`` file, and the
+    scene's module when it lies outside the shipped scenes (a ``$GRIDISC_PROBLEMS`` or
+    ``./problems`` scene); '' when there is none. A finished run or a checkpoint is reused
+    only with the same digest: before 2026-12-25 an edited config file or scene was not
+    noticed, and a rerun reused the runs of the old one."""
+    import hashlib
+    h, seen = hashlib.sha256(), False
+    for w in words:
+        if w.startswith("config="):
+            path = Path(w.split("=", 1)[1])
+            h.update(b"config\0" + str(path).encode() + b"\0")
+            try:
+                h.update(path.read_bytes())
+            except OSError:
+                h.update(b"\0unreadable")
+            seen = True
+    scene = _scene_file(words)
+    if scene is not None:
+        h.update(b"scene\0" + str(scene).encode() + b"\0")
+        try:
+            h.update(scene.read_bytes())
+        except OSError:
+            h.update(b"\0unreadable")
+        seen = True
+    return h.hexdigest()[:16] if seen else ""
+
+
+def _scene_file(words) -> Path | None:
+    """The module of the scene the words name (``problem=``), if it is not a shipped one."""
+    from gridisc.scene import loader
+    names = [w.split("=", 1)[1] for w in words if w.split("=", 1)[0] == "problem"]
+    if not names:
+        return None
+    path = loader.available().get(names[-1])
+    if path is None:
+        return None
+    try:
+        path.resolve().relative_to(loader.builtin_dir().resolve())
+        return None
+    except ValueError:
+        return path.resolve()
+
+
 def _started(out: Path) -> dict:
     try:
         return json.loads((out / STARTED).read_text())
@@ -159,7 +204,8 @@ def _resumable_checkpoint(out: Path, words, version: str) -> Path | None:
     made by this code version, in a directory whose run was started by these words and this
     version; None for a run to start afresh."""
     st = _started(out)
-    if st.get("words") != list(words) or st.get("gridisc_version") != version:
+    if st.get("words") != list(words) or st.get("gridisc_version") != version or \
+            st.get("inputs", "") != inputs_digest(words):
         return None
     best, best_step = None, 0
     for p in [out / "checkpoints" / "checkpoint.h5",
@@ -177,7 +223,8 @@ def _start_afresh(out: Path, words, version: str) -> None:
     from gridisc.io.files import atomic_write_text
     shutil.rmtree(out / "checkpoints", ignore_errors=True)
     atomic_write_text(out / STARTED, json.dumps({"words": list(words),
-                                                 "gridisc_version": version}) + "\n")
+                                                 "gridisc_version": version,
+                                                 "inputs": inputs_digest(words)}) + "\n")
 
 
 def _summary_since(out: Path) -> dict | None:
@@ -265,6 +312,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
         elapsed = before + time.perf_counter() - t0
         atomic_write_text(out / STARTED, json.dumps({"words": list(words),
                                                      "gridisc_version": version,
+                                                     "inputs": inputs_digest(words),
                                                      "elapsed_s": elapsed}) + "\n")
         return {"status": "interrupted", "summary": _summary_since(out),
                 "error": str(exc) or "interrupted", "elapsed_s": elapsed}
@@ -273,6 +321,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
                 "error": _one_line(exc), "elapsed_s": before + time.perf_counter() - t0}
     elapsed = before + time.perf_counter() - t0
     atomic_write_text(out / STAMP, json.dumps({"words": list(words), "gridisc_version": version,
+                                                "inputs": inputs_digest(words),
                                                 "elapsed_s": elapsed}) + "\n")
     return {"status": "ok", "summary": summary, "error": None, "elapsed_s": elapsed}
 
@@ -318,7 +367,7 @@ def reusable(run_dir: Path, words, version: str,
     except (OSError, ValueError):
         return None
     if stamp.get("words") != list(words) or stamp.get("gridisc_version") != version or \
-            summary.get("status") != "ok":
+            stamp.get("inputs", "") != inputs_digest(words) or summary.get("status") != "ok":
         return None
     why = incomplete(run_dir, summary)
     if why is not None:
@@ -330,7 +379,8 @@ def reusable(run_dir: Path, words, version: str,
 
 def _other_versions(root: Path, todo, version: str) -> dict[str, int]:
     """Of the runs about to run, those whose directory holds a finished run of the same
-    words made by another code version: {that version: how many} (a rerun replaces them)."""
+    words made by another code version: {that version: how many} (a rerun replaces them);
+    those of this version whose config file or scene module changed count as "inputs"."""
     out: dict[str, int] = {}
     for s in todo:
         try:
@@ -340,6 +390,9 @@ def _other_versions(root: Path, todo, version: str) -> dict[str, int]:
         v = stamp.get("gridisc_version")
         if stamp.get("words") == list(s.words) and v and v != version:
             out[str(v)] = out.get(str(v), 0) + 1
+        elif stamp.get("words") == list(s.words) and v == version and \
+                stamp.get("inputs", "") != inputs_digest(s.words):
+            out["inputs"] = out.get("inputs", 0) + 1
     return out
 
 
@@ -574,10 +627,15 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
     log(f"{label}: {total} runs, {total - len(todo)} reused (already on disk), {len(todo)} to "
         f"run on {desc}")
     other = _other_versions(root, todo, version)
+    changed = other.pop("inputs", 0)
     if other:
         log(f"{label}: {sum(other.values())} of them finished on disk with another code "
             f"version ({', '.join(sorted(other))}; this is {version}): they run again, and "
             f"their outputs are replaced (another outdir= keeps them)")
+    if changed:
+        log(f"{label}: {changed} of them finished on disk from a config= file or a scene "
+            f"module that has changed since: they run again, and their outputs are replaced "
+            f"(another outdir= keeps them)")
     t0 = time.perf_counter()
     done, new_done = total - len(todo), 0
     attempts = {s.name: 0 for s in todo}
