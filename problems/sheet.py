@@ -219,6 +219,11 @@ def validate(config):
             abs(g.rmax - g.rmin - p.L) > 1e-12 * p.L:
         raise ConfigError("problem sheet: set the box with sheet.L and sheet.q_shear, not "
                           "grid.ly, grid.rmin, grid.rmax or grid.shear_q")
+    if g.omega_sheet != 1.0:
+        # Q's G, kappa, H0 = c_s0 / Omega and the orbits of run.tmax all take Omega = 1
+        raise ConfigError(f"problem sheet: grid.omega_sheet={g.omega_sheet:g}: the scene's "
+                          f"units are Omega = 1 (Q sets G, orbits set run.tmax, H0 = c_s0 / "
+                          f"Omega); leave grid.omega_sheet at 1")
 
 
 def time_unit(config):

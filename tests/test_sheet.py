@@ -225,6 +225,37 @@ def test_a_softening_that_follows_h_needs_one_to_follow(tmp_path, words, match):
         resolve(parse_argv(["problem=sheet", "n=8", "L=4", *words, f"outdir={tmp_path / 'x'}"]))
 
 
+@pytest.mark.parametrize("words, match", [
+    (["grid.omega_sheet=2"], "the scene's units are Omega = 1"),
+    (["cooling=true", "beta_cooling.cs_irr=0.5"], "x is no radius"),
+    (["cooling=true", "beta_cooling.floor_rmax=1", "beta_cooling.floor=0.1"],
+     "x is no radius")])
+def test_keys_that_do_not_fit_the_sheet_are_refused(tmp_path, words, match):
+    """Keys a run accepted and then answered wrongly: grid.omega_sheet (the scene's G, kappa,
+    H0 and orbits take Omega = 1: Q would be 2 where it said 1), and a floor over the radius
+    (the sheet's r is its signed x: the irradiation floor was NaN for x < 0). One line
+    before the run starts (the cooling's at its build)."""
+    from gridisc.errors import ConfigError
+    with pytest.raises(ConfigError, match=match):
+        gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", *words,
+                     f"outdir={tmp_path / 'x'}"])
+    # a uniform irradiation floor (irr_slope=0) is the sheet's, and runs
+    gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", "cooling=true",
+                 "beta_cooling.cs_irr=0.1", "beta_cooling.irr_slope=0",
+                 f"outdir={tmp_path / 'ok'}"])
+
+
+def test_a_sheet_without_shear_runs_and_has_no_alpha(tmp_path):
+    """q_shear = 0 (lo of its range): a rigidly rotating sheet with self-gravity and cooling
+    runs to its end (it raised ZeroDivisionError in its alpha, with no summary): alpha is
+    NaN, Gammie's balance infinite, and nothing is quasi-steady."""
+    s = gridisc.run(["problem=sheet", "n=16", "L=8", "orbits=0.2", "q_shear=0", "sg=true",
+                     "cooling=true", "noise=0.01", f"outdir={tmp_path}"])
+    r = s["results"]
+    assert s["status"] == "ok" and math.isnan(r["alpha_mean"])
+    assert r["alpha_gammie"] == math.inf and r["quasi_steady"] is False
+
+
 def _numba_threads() -> int:
     import numba
     return numba.config.NUMBA_NUM_THREADS

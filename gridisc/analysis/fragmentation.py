@@ -170,7 +170,10 @@ def gammie_alpha(gamma, beta, q_shear=1.5):
     """Gammie's (2001) thermal balance: the stress T = q alpha Sigma c_s^2 heats at q Omega T
     and beta cooling removes Sigma c_s^2 Omega / (gamma (gamma-1) beta), so alpha =
     1 / (q^2 gamma (gamma-1) beta), 4 / (9 gamma (gamma-1) beta) for the Keplerian q = 3/2
-    (written so, times (9/4) / q^2, which is exactly 1 there)."""
+    (written so, times (9/4) / q^2, which is exactly 1 there). Without shear (q = 0) the
+    stress heats nothing and no alpha balances the cooling: infinite."""
+    if q_shear == 0:
+        return math.inf
     return 4.0 / (9.0 * gamma * (gamma - 1.0) * beta) * (2.25 / q_shear ** 2)
 
 

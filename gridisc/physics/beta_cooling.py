@@ -165,6 +165,13 @@ class BetaCooling(Operator):
             raise ConfigError("beta_cooling on the sheet: t_cool = beta / Omega with the "
                               "sheet's Omega (grid.omega_sheet); keep beta_cooling.omega="
                               "keplerian and beta_slope=0")
+        if sheet and (p.floor_rmax > 0 or p.floor_outer > 0 or
+                      (p.cs_irr > 0 and p.irr_slope != 0.0)):
+            # the sheet's r is its signed x: r^-irr_slope is NaN at x < 0 (no floor there)
+            raise ConfigError("beta_cooling on the sheet: x is no radius, so floor_rmax, "
+                              "floor_outer and an irradiation profile (cs_irr with irr_slope "
+                              "!= 0) do not apply; a uniform floor is floor=, or cs_irr= with "
+                              "beta_cooling.irr_slope=0")
         from gridisc.kernels import cooling     # the kernels load when a run builds it
         self.mode = {"keplerian": cooling.KEPLERIAN, "mean": cooling.MEAN,
                      "local": cooling.LOCAL}[p.omega]

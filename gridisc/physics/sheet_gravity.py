@@ -272,7 +272,10 @@ class SheetSelfGravity(Operator):
 def sheet_alpha(stress: float, e_mean: float, gamma: float, q_shear: float) -> float:
     """alpha = T / (q_shear <Sigma c_s^2>), <Sigma c_s^2> = gamma (gamma - 1) <e>: the
     fragmentation scene's normalisation, alpha = (2/3) T / <Sigma c_s^2> (Gammie 2001: T =
-    q alpha Sigma c_s^2), with the sheet's q_shear in place of the Keplerian 3/2."""
+    q alpha Sigma c_s^2), with the sheet's q_shear in place of the Keplerian 3/2; NaN
+    without shear (q_shear = 0: no alpha is defined; it raised ZeroDivisionError)."""
+    if q_shear == 0.0:
+        return math.nan
     return float(stress / (q_shear * gamma * (gamma - 1.0) * e_mean))
 
 
