@@ -378,8 +378,8 @@ def _record(sol, params, memo):
     series = memo.setdefault("series", [])
     if series and series[-1][0] >= sol.t:
         return
-    memo["sample_k"] = math.floor(sol.t * params.samples * sol.config.grid.omega_sheet /
-                                  (2.0 * math.pi) + 1e-9)
+    memo["sample_k"] = _sample_index(sol.t, params, sol.config)
+    memo["samples"] = params.samples            # the cadence sample_k counts in
     cfg, gamma, q = sol.config, sol.gamma, params.q_shear
     nx, ny = sol.sigma.shape
     area = (params.L / nx) * (params.L / ny)
@@ -451,10 +451,21 @@ def analysis_interval(config):
 
 def on_analysis(sol, params, memo):
     # a sample at the first look of each sample interval (every look when they are the same)
-    if math.floor(sol.t * params.samples * sol.config.grid.omega_sheet / (2.0 * math.pi)
-                  + 1e-9) > memo.get("sample_k", -1):
+    if memo.get("samples", params.samples) != params.samples:
+        # a restart changed the cadence (samples is an analysis key): count the last sample
+        # in the new one, else floor(t * new) stays below the old index and no sample comes
+        series = memo.get("series") or []
+        memo["sample_k"] = _sample_index(series[-1][0], params, sol.config) if series else -1
+        memo["samples"] = params.samples
+    if _sample_index(sol.t, params, sol.config) > memo.get("sample_k", -1):
         _record(sol, params, memo)
     _look(sol, params, memo)
+
+
+def _sample_index(t: float, params, cfg) -> int:
+    """Which sample interval t is in: floor(t samples Omega / 2 pi) (1e-9: a time on a
+    multiple in floating point)."""
+    return math.floor(t * params.samples * cfg.grid.omega_sheet / (2.0 * math.pi) + 1e-9)
 
 
 def _look(sol, params, memo):

@@ -256,6 +256,23 @@ def test_a_sheet_without_shear_runs_and_has_no_alpha(tmp_path):
     assert r["alpha_gammie"] == math.inf and r["quasi_steady"] is False
 
 
+def test_a_restart_with_fewer_samples_keeps_sampling(tmp_path):
+    """samples (an analysis key, free on a restart) lowered on a restart: the run samples on
+    at the new cadence, and its settled half (after the restart) holds the samples of a run
+    made at that cadence throughout, the same states bit for bit. Before 2026-12-25 the
+    memo's index of the old cadence held the new one back: 6 settled samples against 9, and
+    alpha_mean 0.022 against 0.018, with no note."""
+    base = ["problem=sheet", "n=32", "L=16", "Q=1", "sg=true", "cooling=true", "beta=10",
+            "noise=0.01", "seed=1", f"io.dt_out={2 * math.pi!r}", "orbits=4"]
+    gridisc.run([*base, "samples=16", f"outdir={tmp_path / 'a'}"])
+    cut = gridisc.run([f"restart={tmp_path / 'a' / 'snapshots' / 'snap_00002.h5'}",
+                       "samples=4", f"outdir={tmp_path / 'c'}"])["results"]
+    fresh = gridisc.run([*base, "samples=4", f"outdir={tmp_path / 'b'}"])["results"]
+    assert cut["n_settled_outputs"] == fresh["n_settled_outputs"] >= 8
+    for k in ("alpha_mean", "alpha_reyn_mean", "alpha_grav_mean", "cells_per_h"):
+        assert cut[k] == fresh[k], k
+
+
 def _numba_threads() -> int:
     import numba
     return numba.config.NUMBA_NUM_THREADS
