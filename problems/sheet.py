@@ -46,7 +46,9 @@ fragmentation scene's; NaN with fewer than 3 samples), ``alpha_reyn_mean``,
 ``alpha_grav_mean``, ``alpha_grav_2h_mean``, ``cells_per_h`` (H = c_s / Omega over the
 coarser of dx and dy, the fewest over the settled samples, or over every sample when none is
 settled), ``resolved`` (cells_per_h >= ``min_cells_per_h``, with a ``resolution_note`` when
-not, as the fragmentation scene's); the fragmentation scene's fragment keys from the
+not, as the fragmentation scene's), ``box_wavelengths`` (L / (2 pi H) with the sheet's
+mean settled H: how many of its most unstable wavelengths the box holds, with a ``box_note``
+below 1); the fragmentation scene's fragment keys from the
 bound-clump detector and its tracker (``sg`` only: gridisc.analysis.sheet_fragments, its
 looks ``detect_per_orbit`` times per orbit and at every snapshot, the thresholds
 ``clump_*`` and ``bound_orbits``): ``fragmented`` (a clump bound for ``bound_orbits``, or a
@@ -533,6 +535,7 @@ def _turbulence_verdict(sol, params, memo):
     if _unseeded(params, sol.config.physics):
         frag["seed_note"] = _UNSEEDED_NOTE
     frag.update(_resolution_verdict(n_h, params, fragmented, bool(sel.any())))
+    frag.update(_box_verdict(n_h, min(sol.sigma.shape), fragmented))
     out = {**frag, "t_regrid": t_regrid, "contrast_fragmented": t_contrast is not None,
            "t_contrast_fragment": t_contrast, "n_settled_outputs": int(sel.sum()),
            "alpha_reyn_mean": mean("alpha_reyn"), "alpha_grav_mean": mean("alpha_grav"),
@@ -576,6 +579,24 @@ def _resolution_verdict(n_h, params, fragmented, settled: bool) -> dict:
     return {"resolved": False,
             "resolution_note": (f"unresolved: H spans only {n:.2g} cells {where} (need >= "
                                 f"{params.min_cells_per_h:g}; raise n or lower L): {what}")}
+
+
+def _box_verdict(n_h, n_min: int, fragmented) -> dict:
+    """``box_wavelengths``: how many of the settled sheet's most unstable axisymmetric
+    wavelengths, about 2 pi H at Q ~ 1 (lambda = 2 pi Q H Omega / kappa), the box holds, with
+    H the mean over the samples of ``n_h`` (cells per H: the settled ones, as cells_per_h;
+    the box is ``n_min`` of the coarser cells): L / (2 pi <H>). Below 1 the scales that
+    fragment a sheet do not fit in the box, and a note says so (None without samples)."""
+    if not len(n_h):
+        return {"box_wavelengths": None}
+    w = float(n_min / (2.0 * math.pi * float(np.mean(n_h))))
+    out = {"box_wavelengths": w}
+    if w < 1.0:
+        what = ("" if fragmented else ": 'not fragmented' is not evidence that a larger "
+                "sheet is stable")
+        out["box_note"] = (f"the box holds {w:.2g} of the sheet's most unstable wavelength "
+                           f"2 pi H (H its mean over the settled samples){what}; raise L")
+    return out
 
 
 def analyse(sol, params, memo):

@@ -245,9 +245,38 @@ def test_fast_cooling_fragments_the_sheet(tmp_path, beta, fragments):
             assert -8 <= c["x"] < 8 and 0 <= c["y"] < 16
         assert res["quasi_steady"] is False
         assert res["contrast_fragmented"] is True and res["sigma_contrast_max"] > 30
+        # the cooled sheet's H falls to about one cell (4 per H0 at the start): the verdict
+        # says its fragments may be grid artefacts (before 2026-12-25 it said nothing)
+        assert res["cells_per_h"] < res_min(out) and res["resolved"] is False
+        assert "may be grid artefacts" in res["resolution_note"]
     else:
         assert res["t_fragment"] is None and res["clumps"] == []
         assert res["contrast_fragmented"] is False
+        assert (res["resolved"] is True) == (res["cells_per_h"] >= res_min(out))
+    # the box holds the sheet's most unstable wavelength 2 pi <H> (1.43 and 1.30 of them)
+    assert res["box_wavelengths"] > 1 and "box_note" not in res
+
+
+def res_min(out) -> float:
+    """The run's min_cells_per_h, as its resolved configuration gives it."""
+    cfg = json.loads((out / "config.json").read_text())
+    return cfg["config"]["sheet"]["min_cells_per_h"]["value"]
+
+
+def test_a_box_smaller_than_the_unstable_wavelength_says_so(tmp_path):
+    """Q = 0.05 (a strongly self-gravitating sheet, G 20 times Q = 1's) heats to H of about
+    14 H0 in a box of 16 H0: the box holds 0.18 of its most unstable wavelength, and the
+    verdict's "not fragmented" comes with a box_note (which a bracket takes as a caveat)."""
+    out = tmp_path / "q005"
+    assert main(["problem=sheet", "n=32", "L=16", "Q=0.05", "sg=true", "cooling=true",
+                 "noise=0.01", "orbits=1", f"outdir={out}"]) == 0
+    res = json.loads((out / "summary.json").read_text())["results"]
+    assert res["fragmented"] is False and res["box_wavelengths"] < 0.5
+    assert "raise L" in res["box_note"]
+    from gridisc.campaign.bracket import judged
+    from gridisc.campaign.runner import RunResult, RunSpec
+    r = RunResult(RunSpec("r", ()), "ok", {"results": res}, None, "", 0.0)
+    assert res["box_note"] in judged(r, "fragmented")[1]
 
 
 def test_stop_on_fragment_ends_the_run(tmp_path):

@@ -84,7 +84,8 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     relaxed start (``relax_fragmented``: the run does not test beta) or when "not fragmented"
     comes with ``tracking_resolved`` false (bound candidates that could not be followed);
     caveats are a collapse with no bound candidate, a "not fragmented" that was not
-    ``quasi_steady``, ``cooling_limited``, and a fragment formed in the switch-on transient
+    ``quasi_steady`` or whose box held less than one most unstable wavelength
+    (``box_wavelengths`` < 1, the sheet's), ``cooling_limited``, and a fragment formed in the switch-on transient
     (``fragment_in_transient``). Before 2026-12-25 only the predicate was read."""
     res = (r.summary or {}).get("results") or {}
     caveats = []
@@ -106,6 +107,10 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
         caveats.append("not quasi-steady in its settled half" + (
             f" (alpha_mean {a:.3g} against alpha_cooling {c:.3g})"
             if isinstance(a, float) and isinstance(c, float) and math.isfinite(a) else ""))
+    if frag is False and isinstance(res.get("box_wavelengths"), float) and \
+            res["box_wavelengths"] < 1.0:
+        caveats.append(res.get("box_note") or "the box holds less than one most unstable "
+                       "wavelength")
     if res.get("cooling_limited") is True:
         caveats.append(res.get("cooling_note") or "a floor withheld part of the cooling "
                        "(cooling_limited)")
