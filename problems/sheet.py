@@ -206,6 +206,12 @@ def validate(config):
                           f"exceed clump_threshold={p.clump_threshold:g}")
     if g.geometry != "sheet":
         raise ConfigError("problem sheet needs grid.geometry=sheet")
+    if not p.sg and (p.softening != "none" or p.eps > 0):
+        raise ConfigError("sheet.softening and sheet.eps soften the self-gravity: they need "
+                          "sg=true (without it they did nothing)")
+    if p.wave != "none" and p.noise > 0:
+        raise ConfigError(f"sheet.noise seeds the wave=none sheet; wave={p.wave} sets its own "
+                          f"perturbation (amp=): leave noise out (it did nothing)")
     if p.follow_h and not p.sg:
         raise ConfigError("sheet.follow_h needs sg=true (it is the self-gravity's softening)")
     if p.follow_h and p.softening == "none":

@@ -227,6 +227,8 @@ def test_a_softening_that_follows_h_needs_one_to_follow(tmp_path, words, match):
 
 @pytest.mark.parametrize("words, match", [
     (["grid.omega_sheet=2"], "the scene's units are Omega = 1"),
+    (["sheet.softening=rational", "sheet.eps=1"], "they need sg=true"),
+    (["wave=density", "noise=0.01"], "leave noise out"),
     (["cooling=true", "beta_cooling.cs_irr=0.5"], "x is no radius"),
     (["cooling=true", "beta_cooling.floor_rmax=1", "beta_cooling.floor=0.1"],
      "x is no radius")])
