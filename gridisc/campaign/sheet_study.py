@@ -336,7 +336,8 @@ def summary_text(opts, rows, files, wall_s, n_runs, n_reused, sweep_cmd,
     lines += ["", (f"{n_runs} runs ({n_reused} reused), study wall time {wall_s:.0f} s, "
                    f"{sum(r['cpu_hours'] for r in rows):.3g} CPU-hours in its runs."),
               "Files: " + ", ".join(str(f) for f in files),
-              f"The same runs as a sweep: {sweep_cmd}"]
+              f"The same runs as a sweep (in this outdir it reuses them, and its own "
+              f"table.csv replaces this one): {sweep_cmd}"]
     return "\n".join(lines) + "\n"
 
 
