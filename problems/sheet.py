@@ -91,7 +91,8 @@ PHYSICS = ("hill", "forces", "artificial_viscosity", "compression_work", "transp
            "orbital_advection")
 OPTIONAL = {"sheet_gravity": "sg=true", "beta_cooling": "cooling=true"}
 SOLVERS = ("zeus",)
-ANALYSIS_ONLY = ("samples", "fragment_contrast", "fragment_orbits", "clump_threshold",
+ANALYSIS_ONLY = ("samples", "min_cells_per_h", "fragment_contrast", "fragment_orbits",
+                 "clump_threshold",
                  "clump_bound_threshold", "clump_contour", "clump_min_cells",
                  "clump_match_radius", "bound_orbits", "stop_on_fragment", "detect_per_orbit")
 
@@ -212,6 +213,9 @@ def validate(config):
     if p.wave != "none" and p.noise > 0:
         raise ConfigError(f"sheet.noise seeds the wave=none sheet; wave={p.wave} sets its own "
                           f"perturbation (amp=): leave noise out (it did nothing)")
+    if "beta_cooling" in config.physics:       # (before any run or sweep starts)
+        from gridisc.physics.beta_cooling import check_sheet_floor
+        check_sheet_floor(config.beta_cooling)
     if p.follow_h and not p.sg:
         raise ConfigError("sheet.follow_h needs sg=true (it is the self-gravity's softening)")
     if p.follow_h and p.softening == "none":
@@ -525,7 +529,10 @@ def _turbulence_verdict(sol, params, memo):
     if t_regrid is not None:
         sel &= col["t"] > t_regrid
     alpha = col["alpha_reyn"][sel] + col["alpha_grav"][sel]
-    n_h = col["cells_per_h"][sel] if sel.any() else col["cells_per_h"]
+    # no settled sample (a fragment in the first half): every sample of the last grid
+    # (cells per H of a coarser grid before a regrid are not this grid's)
+    last = col["t"] > t_regrid if t_regrid is not None else np.ones(len(col["t"]), bool)
+    n_h = col["cells_per_h"][sel] if sel.any() else col["cells_per_h"][last]
 
     def mean(k):
         return float(np.mean(col[k][sel])) if sel.sum() >= 3 else float("nan")

@@ -97,3 +97,24 @@ def test_a_stop_at_a_look_keeps_the_look(tmp_path, monkeypatch):
     assert json.dumps(again["results"], sort_keys=True) == \
         json.dumps(plain["results"], sort_keys=True)
     assert _history(cut) == _history(tmp_path / "plain")
+
+
+def test_a_signal_at_the_step_the_scene_stops_ends_the_run_as_uninterrupted(tmp_path,
+                                                                           monkeypatch):
+    """A signal in the very step whose look ends the run (stop_on_fragment confirms a
+    fragment and sets the memo's stop): the run ends there, ok, with the uninterrupted run's
+    results. Before 2026-12-25 the signal won: the checkpoint carried the stop, which a
+    restart drops, so the restart ran on past the fragment."""
+    words = ["problem=sheet", "n=64", "L=16", "Q=1", "orbits=3", "cooling=true", "sg=true",
+             "noise=0.01", "seed=1", "beta=1", "stop_on_fragment=true"]
+    plain = gridisc.run([*words, f"outdir={tmp_path / 'plain'}"])
+    assert "stopped_early" in plain
+    monkeypatch.setattr(Simulation, "_signal",
+                        lambda self, stop: "SIGTERM" if "stop" in self.memo else None)
+    try:
+        cut = gridisc.run([*words, f"outdir={tmp_path / 'cut'}"])
+    except KeyboardInterrupt as exc:        # (how a stopped run ends the API call)
+        pytest.fail(f"the signal stopped a run that had reached its end: {exc}")
+    assert cut["status"] == "ok" and cut["stopped_early"] == plain["stopped_early"]
+    assert json.dumps(cut["results"], sort_keys=True) == \
+        json.dumps(plain["results"], sort_keys=True)

@@ -65,6 +65,7 @@ def test_tiny_study_table_and_figure(tiny):
     runs = read(out / "runs.csv")
     seeds = read(out / "boundary.csv")
     assert list(rows[0]) == COLUMNS
+    checked = said = 0          # brackets whose caveats were compared, and caveats found
     assert [(r["cells_per_h"], r["n"]) for r in rows] == [("2", "16"), ("4", "32")]
     assert all(r["status"] == "ok" for r in runs)
     assert rc == (0 if all(r["status"] == "converged" for r in rows) else 1)
@@ -90,6 +91,7 @@ def test_tiny_study_table_and_figure(tiny):
             assert math.isclose(float(r["cells_per_h_settled"]), sum(cells) / len(cells))
         # each bracket's caveats are those its end runs report (runs.csv)
         for p in pts:
+            checked += p["beta_fragmented"] != "" or p["beta_not_fragmented"] != ""
             for end in ("beta_fragmented", "beta_not_fragmented"):
                 if p[end] == "":
                     continue
@@ -98,9 +100,11 @@ def test_tiny_study_table_and_figure(tiny):
                 named = f"beta={float(p[end]):.6g}: "
                 if x["resolved"] == "False":
                     assert named + "unresolved" in p["caveats"], p
+                    said += 1
                 if x["fragmented"] == "False" and x["quasi_steady"] == "False" and \
                         x["collapsed"] == "False":
                     assert named + "not quasi-steady" in p["caveats"], p
+                    said += 1
         if r["status"] != "converged":
             assert r["beta_crit"] == r["beta_lo"] == r["beta_hi"] == ""
             assert any(f"seed {p['seed']}: {p['status']}" in r["status"] for p in pts
@@ -117,6 +121,9 @@ def test_tiny_study_table_and_figure(tiny):
         assert (float(r["beta_lo"]), float(r["beta_hi"])) == (lo, hi)
         assert math.isclose(float(r["beta_crit"]), crit) and lo <= crit <= hi
         assert hi - lo <= 0.5 * (1 + 1e-9) or float(r["seed_spread"]) > 0   # tol, or seeds
+    # the tiny study's 3-orbit runs are neither settled nor resolved: the comparison above
+    # met brackets and caveats (it is no test if it met none)
+    assert checked >= 1 and said >= 1, (checked, said)
     png = (out / "betacrit.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     # the summary printed is the one saved; the JSON has the keys, their sources, the version

@@ -139,6 +139,14 @@ def test_the_caveats_of_a_brackets_ends_are_said(tmp_path, capsys):
     assert said(fragmented=True, fragment_in_transient=True, transient_note="t") == \
         (None, ["t"])
     assert said(fragmented=False, cooling_limited=True, cooling_note="c") == (None, ["c"])
+    # a stopped sweep's bracket so far needs ends that can tell
+    def ran(**res):
+        return RunResult(RunSpec("r", ()), "ok", {"results": res}, None, "", 0.0)
+    p = bracket.Point({}, 2.0, 20.0, status="interrupted",
+                      evals={2.0: ran(fragmented=True), 20.0: ran(fragmented=False)})
+    assert bracket.bracketed_so_far(p, "fragmented")
+    p.evals[20.0] = ran(fragmented=False, tracking_resolved=False)
+    assert not bracket.bracketed_so_far(p, "fragmented")
 
 
 def test_failed_run_is_a_row(tmp_path, capsys):
@@ -594,7 +602,27 @@ def test_an_edited_config_file_or_scene_is_not_reused(tmp_path, capsys, monkeypa
     assert "3 of them finished on disk from a config= file or a scene module that has " \
            "changed" in said.out + said.err
     assert [r["fragmented"] for r in table(out / "table.csv")] == ["True", "False", "False"]
-    # the scene's own text: a changed default (here a comment) runs them again too
-    (scenes / "threshold.py").write_text((scenes / "threshold.py").read_text() + "\n# edited\n")
+    # the scene's own text: its default threshold edited (the runs, on workers=1, execute
+    # in this process, which had loaded the old module) runs them again, with the new code
+    words = ["sweep", "problem=threshold", "beta=1,5,9", "workers=1", f"outdir={out}"]
+    assert main(words) == 0
+    assert [r["fragmented"] for r in table(out / "table.csv")] == ["True", "True", "False"]
+    src = scenes / "threshold.py"
+    text = src.read_text()
+    edited = text.replace('param(7.3, "fragmented when', 'param(3.0, "fragmented when')
+    assert edited != text
+    src.write_text(edited)
+    capsys.readouterr()
     assert main(words) == 0
     assert "3 runs, 0 reused" in capsys.readouterr().out
+    assert [r["fragmented"] for r in table(out / "table.csv")] == ["True", "False", "False"]
+    # however the words name the scene, and only its bytes (not where it lies) count
+    from gridisc.campaign.runner import inputs_digest
+    d = inputs_digest(["problem=threshold"])
+    assert d and inputs_digest(["run.problem=threshold"]) == d
+    named = tmp_path / "named.toml"
+    named.write_text('problem = "threshold"\n')
+    before = inputs_digest([f"config={named}"])
+    src.write_text(edited + "\n# edited again\n")     # the scene a config file names
+    assert inputs_digest([f"config={named}"]) != before
+    assert inputs_digest(["problem=shock"]) == ""            # a shipped scene: the version's

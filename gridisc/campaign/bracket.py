@@ -253,11 +253,15 @@ def unresolved_runs(p: Point) -> int | None:
 def bracketed_so_far(p: Point, predicate: str) -> bool:
     """An interrupted point whose bracket's two ends are evaluated, with different outcomes
     (after the first round always; in the first only if both ends finished); False when the
-    predicate cannot be read from them (a bad predicate= stopped before the round's check)."""
+    predicate cannot be read from them (a bad predicate= stopped before the round's check)
+    or an end's own verdict says it cannot tell (:func:`judged`)."""
     if p.status != "interrupted" or p.lo not in p.evals or p.hi not in p.evals:
         return False
+    ends = (p.evals[p.lo], p.evals[p.hi])
+    if any(not r.ok or judged(r, predicate)[0] is not None for r in ends):
+        return False                # an end that cannot tell bounds nothing
     try:
-        return outcome(p.evals[p.lo], predicate) != outcome(p.evals[p.hi], predicate)
+        return outcome(ends[0], predicate) != outcome(ends[1], predicate)
     except ConfigError:
         return False
 
@@ -287,7 +291,7 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
                 f"{predicate} verdicts are not evidence about the physics (raise the "
                 f"resolution)")
         row.update({"status": p.status, "note": note,
-                    "caveats": "; ".join(end_caveats(p, key, predicate)) if ends else "",
+                    "caveats": " | ".join(end_caveats(p, key, predicate)) if ends else "",
                     "rounds": p.rounds,
                     "runs": len(p.evals),
                     "unresolved_runs": "" if unresolved is None else unresolved,

@@ -136,40 +136,47 @@ def worker_init() -> None:
 
 def inputs_digest(words) -> str:
     """A hash of what a run reads besides its words and the package's code (which
-    :func:`gridisc.version.code_version` names): the bytes of each ``config=`` file, and the
-    scene's module when it lies outside the shipped scenes (a ``$GRIDISC_PROBLEMS`` or
-    ``./problems`` scene); '' when there is none. A finished run or a checkpoint is reused
-    only with the same digest: before 2026-12-25 an edited config file or scene was not
-    noticed, and a rerun reused the runs of the old one."""
+    :func:`gridisc.version.code_version` names): the bytes of each ``config=`` file (its path
+    is in the words), and the bytes of the scene's module when it lies outside the shipped
+    scenes (a ``$GRIDISC_PROBLEMS`` or ``./problems`` scene, however the words name it: a
+    ``problem=`` word, ``run.problem=``, or a config file's key); '' when there is none. A
+    finished run or a checkpoint is reused only with the same digest: before 2026-12-25 an
+    edited config file or scene was not noticed, and a rerun reused the runs of the old
+    one. Only bytes are hashed, so a worker that finds the same files at other paths agrees."""
     import hashlib
     h, seen = hashlib.sha256(), False
     for w in words:
         if w.startswith("config="):
-            path = Path(w.split("=", 1)[1])
-            h.update(b"config\0" + str(path).encode() + b"\0")
-            try:
-                h.update(path.read_bytes())
-            except OSError:
-                h.update(b"\0unreadable")
+            h.update(b"config\0" + _bytes(Path(w.split("=", 1)[1])))
             seen = True
     scene = _scene_file(words)
     if scene is not None:
-        h.update(b"scene\0" + str(scene).encode() + b"\0")
-        try:
-            h.update(scene.read_bytes())
-        except OSError:
-            h.update(b"\0unreadable")
+        h.update(b"scene\0" + _bytes(scene))
         seen = True
     return h.hexdigest()[:16] if seen else ""
 
 
+def _bytes(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError:
+        return b"\0unreadable"
+
+
 def _scene_file(words) -> Path | None:
-    """The module of the scene the words name (``problem=``), if it is not a shipped one."""
+    """The module of the scene the words run, if it is not a shipped one (the scene as the
+    configuration resolves it; from the words alone when they do not resolve)."""
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.errors import ConfigError
     from gridisc.scene import loader
-    names = [w.split("=", 1)[1] for w in words if w.split("=", 1)[0] == "problem"]
-    if not names:
-        return None
-    path = loader.available().get(names[-1])
+    try:
+        name = resolve(parse_argv([w for w in words if not w.startswith("restart=")])).problem
+    except (ConfigError, OSError):
+        names = [w.split("=", 1)[1] for w in words
+                 if w.split("=", 1)[0] in ("problem", "run.problem")]
+        name = names[-1] if names else None
+    path = loader.available().get(name) if name else None
     if path is None:
         return None
     try:
@@ -198,14 +205,14 @@ def _snapshot_step(path: Path, version: str) -> int | None:
         return None
 
 
-def _resumable_checkpoint(out: Path, words, version: str) -> Path | None:
+def _resumable_checkpoint(out: Path, words, version: str, inputs: str) -> Path | None:
     """Where the run can continue from: the newest of its checkpoint and its numbered
     snapshots (a stop at an output step leaves the snapshot as its last good state), each
     made by this code version, in a directory whose run was started by these words and this
     version; None for a run to start afresh."""
     st = _started(out)
     if st.get("words") != list(words) or st.get("gridisc_version") != version or \
-            st.get("inputs", "") != inputs_digest(words):
+            st.get("inputs", "") != inputs:
         return None
     best, best_step = None, 0
     for p in [out / "checkpoints" / "checkpoint.h5",
@@ -216,7 +223,7 @@ def _resumable_checkpoint(out: Path, words, version: str) -> Path | None:
     return best
 
 
-def _start_afresh(out: Path, words, version: str) -> None:
+def _start_afresh(out: Path, words, version: str, inputs: str) -> None:
     """A run that starts from its initial state: no checkpoint of an earlier attempt stays to
     be continued later, and the directory says which words and version it runs."""
     import shutil
@@ -224,7 +231,7 @@ def _start_afresh(out: Path, words, version: str) -> None:
     shutil.rmtree(out / "checkpoints", ignore_errors=True)
     atomic_write_text(out / STARTED, json.dumps({"words": list(words),
                                                  "gridisc_version": version,
-                                                 "inputs": inputs_digest(words)}) + "\n")
+                                                 "inputs": inputs}) + "\n")
 
 
 def _summary_since(out: Path) -> dict | None:
@@ -280,15 +287,18 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
     if _STOPPED.is_set():            # stopped while it waited for the directory's lock
         return {"status": "not run", "summary": None, "elapsed_s": 0.0,
                 "error": "the campaign was stopped before this run started"}
-    done = reusable(out, words, version)
+    # the inputs as the run reads them, now: stamped as such, even if a file changes while
+    # the run goes on (a later campaign then sees the change)
+    inputs = inputs_digest(words)
+    done = reusable(out, words, version, inputs=inputs)
     if done is not None:             # finished meanwhile (by an orphan of a killed campaign)
         return {"status": "ok", "summary": done[0], "error": None, "elapsed_s": done[1]}
     (out / STAMP).unlink(missing_ok=True)        # a rerun in progress never looks finished
     (out / "summary.json").unlink(missing_ok=True)   # this attempt's summary is its own
-    ckpt = _resumable_checkpoint(out, words, version)
+    ckpt = _resumable_checkpoint(out, words, version, inputs)
     before = float(_started(out).get("elapsed_s", 0.0)) if ckpt else 0.0
     if ckpt is None:
-        _start_afresh(out, words, version)
+        _start_afresh(out, words, version, inputs)
     t0 = time.perf_counter()
     run_words = [*words, f"outdir={out}", "overwrite=true"]
     # a restart takes the snapshot's configuration: a config= file is not given again (the
@@ -303,7 +313,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
                 raise
             # the checkpoint cannot be continued (damaged, or refused): start afresh
             log.warning(f"{out.name}: {exc}; it starts afresh")
-            _start_afresh(out, words, version)
+            _start_afresh(out, words, version, inputs)
             before, ckpt = 0.0, None
             summary = run(run_words)
     except KeyboardInterrupt as exc:            # stopped by a signal, with a checkpoint
@@ -312,7 +322,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
         elapsed = before + time.perf_counter() - t0
         atomic_write_text(out / STARTED, json.dumps({"words": list(words),
                                                      "gridisc_version": version,
-                                                     "inputs": inputs_digest(words),
+                                                     "inputs": inputs,
                                                      "elapsed_s": elapsed}) + "\n")
         return {"status": "interrupted", "summary": _summary_since(out),
                 "error": str(exc) or "interrupted", "elapsed_s": elapsed}
@@ -321,7 +331,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
                 "error": _one_line(exc), "elapsed_s": before + time.perf_counter() - t0}
     elapsed = before + time.perf_counter() - t0
     atomic_write_text(out / STAMP, json.dumps({"words": list(words), "gridisc_version": version,
-                                                "inputs": inputs_digest(words),
+                                                "inputs": inputs,
                                                 "elapsed_s": elapsed}) + "\n")
     return {"status": "ok", "summary": summary, "error": None, "elapsed_s": elapsed}
 
@@ -358,7 +368,8 @@ def incomplete(run_dir: Path, summary: dict) -> str | None:
 
 
 def reusable(run_dir: Path, words, version: str,
-             log: Callable[[str], None] | None = None) -> tuple[dict, float] | None:
+             log: Callable[[str], None] | None = None,
+             inputs: str | None = None) -> tuple[dict, float] | None:
     """(summary, elapsed_s) of a finished, complete run made by the same words and code
     version (an incomplete one is said through ``log`` and run again)."""
     try:
@@ -367,7 +378,8 @@ def reusable(run_dir: Path, words, version: str,
     except (OSError, ValueError):
         return None
     if stamp.get("words") != list(words) or stamp.get("gridisc_version") != version or \
-            stamp.get("inputs", "") != inputs_digest(words) or summary.get("status") != "ok":
+            stamp.get("inputs", "") != (inputs_digest(words) if inputs is None else inputs) \
+            or summary.get("status") != "ok":
         return None
     why = incomplete(run_dir, summary)
     if why is not None:

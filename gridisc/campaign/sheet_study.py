@@ -228,7 +228,7 @@ def verdict_text(v: dict[str, Any]) -> str:
                 f"{v['not_frag']:.6g} ({_seed_status(v)})")
     else:
         text = f"seed {v['seed']}: {v['status']}" + (f" ({v['note']})" if v["note"] else "")
-    # (" | " between a seed's caveats: "; " separates the seeds in table.csv's seeds column)
+    # (" | " between caveats, which may hold "; " themselves, as the notes do)
     return text + (f" [caveats: {' | '.join(v['caveats'])}]" if v.get("caveats") else "")
 
 
@@ -255,8 +255,8 @@ def combine(verdicts: list[dict[str, Any]]) -> dict[str, Any]:
             "beta_hi": max(v["not_frag"] for v in verdicts),
             "beta_crit": sum(mids) / len(mids), "seed_spread": max(mids) - min(mids),
             "status": "converged",
-            "caveats": "; ".join(f"seed {v['seed']} {c}" for v in verdicts
-                                 for c in v.get("caveats", ()))}
+            "caveats": " | ".join(f"seed {v['seed']} {c}" for v in verdicts
+                                  for c in v.get("caveats", ()))}
 
 
 def settled_cells(p: Point) -> float | None:

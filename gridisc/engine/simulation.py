@@ -429,13 +429,16 @@ class Simulation:
             self._analyse_if_due(s, c)
             self._write_due_outputs(s, c, history, now)
             c.dt_max, c.limiter = s.dt_next, s.lim_next
-            signal = self._signal(stop)
-            if signal:
-                raise StopRequested(f"stopped by {signal}")
+            # a run that ends at this step (the scene's stop, a collapse) ends here as it
+            # would uninterrupted, before a signal of the same step is heeded: a checkpoint
+            # with the scene's stop would be continued past it (a restart drops the stop)
             reason = self._stop_reason(c)
             if reason is not None:
                 self._stop_here(reason, s, history)
                 break
+            signal = self._signal(stop)
+            if signal:
+                raise StopRequested(f"stopped by {signal}")
             self._report_progress(progress, s, c, now)
         return c.io_s
 

@@ -99,6 +99,17 @@ class Params:
                              "flared disc irradiated by its star)")
 
 
+def check_sheet_floor(p) -> None:
+    """On the sheet, r is the signed x: a floor over the radius (floor_rmax, floor_outer, an
+    irradiation profile r^-irr_slope, NaN at x < 0) does not apply; refused in one line.
+    Called by the operator's build and, before any run starts, by the sheet scene."""
+    if p.floor_rmax > 0 or p.floor_outer > 0 or (p.cs_irr > 0 and p.irr_slope != 0.0):
+        raise ConfigError("beta_cooling on the sheet: x is no radius, so floor_rmax, "
+                          "floor_outer and an irradiation profile (cs_irr with irr_slope "
+                          "!= 0) do not apply; a uniform floor is floor=, or cs_irr= with "
+                          "beta_cooling.irr_slope=0")
+
+
 def floor_specific_energy(p: Params, r_c, initial_e, initial_sigma, gamma: float):
     """The floor of e/Sigma per ring (length n; 0 where no floor acts): the larger of the
     fraction floor, floor x <e/Sigma>_phi of the initial state at r_c <= floor_rmax (every
@@ -165,13 +176,8 @@ class BetaCooling(Operator):
             raise ConfigError("beta_cooling on the sheet: t_cool = beta / Omega with the "
                               "sheet's Omega (grid.omega_sheet); keep beta_cooling.omega="
                               "keplerian and beta_slope=0")
-        if sheet and (p.floor_rmax > 0 or p.floor_outer > 0 or
-                      (p.cs_irr > 0 and p.irr_slope != 0.0)):
-            # the sheet's r is its signed x: r^-irr_slope is NaN at x < 0 (no floor there)
-            raise ConfigError("beta_cooling on the sheet: x is no radius, so floor_rmax, "
-                              "floor_outer and an irradiation profile (cs_irr with irr_slope "
-                              "!= 0) do not apply; a uniform floor is floor=, or cs_irr= with "
-                              "beta_cooling.irr_slope=0")
+        if sheet:
+            check_sheet_floor(p)
         from gridisc.kernels import cooling     # the kernels load when a run builds it
         self.mode = {"keplerian": cooling.KEPLERIAN, "mean": cooling.MEAN,
                      "local": cooling.LOCAL}[p.omega]

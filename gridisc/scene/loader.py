@@ -210,7 +210,11 @@ class Scene:
 
 
 @lru_cache(maxsize=None)
-def _load(path: str, name: str) -> ModuleType:
+def _load(path: str, name: str, stamp: tuple[int, int] = (0, 0)) -> ModuleType:
+    """The scene module at ``path``, loaded once per ``stamp`` (its mtime and size): a file
+    edited while the process lives (a notebook, a sweep's own worker) is loaded anew, so the
+    code that runs is the file a campaign's inputs digest hashed (before 2026-12-25 the
+    first load was kept for the process's life)."""
     spec = importlib.util.spec_from_file_location(f"gridisc_problem_{name}", path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod
@@ -305,6 +309,11 @@ def get(name: str) -> Scene:
         close = difflib.get_close_matches(name, list(found), n=1)
         hint = f"; did you mean {close[0]}?" if close else ""
         raise ConfigError(f"unknown problem {name!r}{hint} known problems: {known}")
-    mod = _load(str(found[name]), name)
+    try:
+        st = os.stat(found[name])
+        stamp = (st.st_mtime_ns, st.st_size)
+    except OSError:
+        stamp = (0, 0)
+    mod = _load(str(found[name]), name, stamp)
     check_module(name, mod)
     return Scene(name, mod)
