@@ -371,7 +371,9 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
                                "README.md", "summary.json")]
     n_reused = sum(r.reused for r in results)
     cmd = sweep_command(opts, sw)
-    text = summary_text(opts, rows, files, wall_s, len(results), n_reused, cmd, stopped)
+    # a stopped round's runs that never started are rows of runs.csv, not runs
+    n_run = sum(r.status != "not run" for r in results)
+    text = summary_text(opts, rows, files, wall_s, n_run, n_reused, cmd, stopped)
     atomic_write_text(out / "README.md", text)
     first = results[0].spec.words if results else ()
     run_cfg = json.loads(resolve(parse_argv([*first, f"outdir={results[0].outdir}"])).to_json()) \
@@ -386,7 +388,7 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
                             "of their fragmented ends, beta_hi = max of their not-fragmented "
                             "ends; empty unless every seed converged",
                "equivalent_sweep": cmd, "table": rows,
-               "runs": len(results), "reused": n_reused, "wall_time_s": wall_s,
+               "runs": n_run, "reused": n_reused, "wall_time_s": wall_s,
                "figure": str(fig), "first_run_config": run_cfg,
                "stopped": stopped or None}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str) + "\n")
