@@ -88,9 +88,11 @@ PHYSICS = ("point_mass", "self_gravity", "forces", "artificial_viscosity", "comp
            "beta_cooling", "transport_r", "orbital_advection")
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true"}
 SOLVERS = ("zeus",)
-ANALYSIS_ONLY = ("band_lo", "band_hi", "clump_threshold", "clump_bound_threshold",
-                 "clump_contour", "clump_min_cells", "clump_match_radius", "bound_orbits",
-                 "stop_on_fragment", "min_cells_per_h", "max_track_orbits")
+# (keys the verdict reads only at the end; not the detector's clump_* and bound_orbits, whose
+# tracker keeps decisions made with them in the memo, nor band_lo/band_hi, over which the
+# memo's rows sum and which set floor_rmax at the start: a restart that changed those mixed
+# two analyses in one verdict until 2026-12-25)
+ANALYSIS_ONLY = ("stop_on_fragment", "min_cells_per_h", "max_track_orbits")
 DEPARTURES = {
     "beta_cooling.floor": "cooling stops at this fraction of the initial temperature inside "
                           "floor_rmax (MB12: pure beta cooling everywhere); at Q >= 4.2 there, "
@@ -270,6 +272,22 @@ def validate(cfg):
     if p.band_hi <= p.band_lo:
         raise ConfigError(f"fragmentation.band_hi={p.band_hi:g} must exceed band_lo="
                           f"{p.band_lo:g}")
+    src = cfg.sources.get("self_gravity.h", "")
+    if (src == "command line" or src.startswith(("config", "file"))) and \
+            cfg.sources.get("self_gravity.adapt_every", "").startswith("problem") and \
+            cfg.self_gravity.adapt_every > 0:
+        # the scene's adaptive softening would replace the h given after its first 20 steps
+        raise ConfigError(f"problem fragmentation: self_gravity.h={cfg.self_gravity.h:g} is "
+                          f"replaced by the adaptive softening after "
+                          f"{cfg.self_gravity.adapt_every} steps (the scene's "
+                          f"self_gravity.adapt_every): add self_gravity.adapt_every=0 to keep "
+                          f"it fixed")
+    if not p.r_in <= p.band_lo < p.r_out:
+        # (band_lo is also the temperature floor's floor_rmax: 0 would floor it everywhere,
+        # and a band beyond the disc has no cells: NaN alphas with status ok)
+        raise ConfigError(f"fragmentation.band_lo={p.band_lo:g} must lie in the disc, [r_in, "
+                          f"r_out) = [{p.r_in:g}, {p.r_out:g}): the alpha band's inner edge, "
+                          f"inside which the temperature floor acts")
     r = np.geomspace(p.r_in, p.r_out, 2001)
     h = _aspect_ratio(p, r)
     if np.max(h) >= 1.0:

@@ -91,10 +91,10 @@ PHYSICS = ("hill", "forces", "artificial_viscosity", "compression_work", "transp
            "orbital_advection")
 OPTIONAL = {"sheet_gravity": "sg=true", "beta_cooling": "cooling=true"}
 SOLVERS = ("zeus",)
+# (not the detector's clump_* and bound_orbits: its tracker keeps decisions made with them in
+# the memo, and a restart that changed them mixed two detectors in one verdict)
 ANALYSIS_ONLY = ("samples", "min_cells_per_h", "fragment_contrast", "fragment_orbits",
-                 "clump_threshold",
-                 "clump_bound_threshold", "clump_contour", "clump_min_cells",
-                 "clump_match_radius", "bound_orbits", "stop_on_fragment", "detect_per_orbit")
+                 "stop_on_fragment", "detect_per_orbit")
 
 _WAVES = ("none", "epicycle", "density", "blob")
 
@@ -537,14 +537,9 @@ def _turbulence_verdict(sol, params, memo):
     def mean(k):
         return float(np.mean(col[k][sel])) if sel.sum() >= 3 else float("nan")
     if t_relax > 0:
-        early = [c for c in frag["clumps"] if (c.get("t_first_bound") or sol.t) < t_relax]
-        frag["relax_fragmented"] = bool(early)
-        if early:
-            frag["relax_note"] = (
-                f"{len(early)} fragment(s) bound during the relaxed start (t < "
-                f"{params.relax_orbits:g} orbits, relax_beta="
-                f"{sol.config.beta_cooling.relax_beta:g}): the run "
-                f"does not test beta; raise relax_beta")
+        frag.update(_verdict.relax_verdict(frag["clumps"], t_relax,
+                                           sol.config.beta_cooling.relax_beta, sol.t,
+                                           f"{params.relax_orbits:g} orbits"))
     if _unseeded(params, sol.config.physics):
         frag["seed_note"] = _UNSEEDED_NOTE
     frag.update(_resolution_verdict(n_h, params, fragmented, bool(sel.any())))
@@ -559,7 +554,8 @@ def _turbulence_verdict(sol, params, memo):
         out["alpha_mean"] = float(np.mean(alpha)) if len(alpha) >= 3 else float("nan")
         return out
     beta, gamma, q = sol.config.beta_cooling.beta, sol.gamma, params.q_shear
-    cool = _verdict.cooling_verdict(memo, t_settle, t_end, beta, gamma, q)
+    cool = _verdict.cooling_judged(memo, t_settle, max(t_relax, t_regrid if t_regrid is
+                                                       not None else 0.0), t_end, beta, gamma, q)
     alpha_mean, ratio, quasi = _verdict.settled_alpha(alpha, cool["alpha_cooling"],
                                                       fragmented, collapsed)
     out.update({"alpha_mean": alpha_mean, "alpha_gammie": _verdict.gammie_alpha(gamma, beta, q),

@@ -524,6 +524,25 @@ def test_a_floor_that_withholds_all_cooling_still_gives_a_verdict(run):
     assert math.isnan(r["alpha_over_cooling"]) and r["quasi_steady"] is False
 
 
+@pytest.mark.parametrize("problem,words", [
+    ("fragmentation", ("res=16", "orbits=0.01", "outputs=200")),
+    ("sheet", ("n=16", "L=8", "orbits=0.1", "sg=true", "noise=0.01"))])
+def test_a_restart_cannot_change_what_the_tracker_decided_with(run, problem, words):
+    """The detector's keys (clump_*, bound_orbits; the global disc's band too) are refused on
+    a restart, since the tracker in the memo keeps what it decided with them: a run restarted
+    with bound_orbits=1 kept a fragment confirmed at bound_orbits=0 (a review's find). A key
+    the verdict reads only at the end may change."""
+    full, _ = run(f"problem={problem}", *words, name="full")
+    snap = full["snapshots"][1]
+    bad = ["bound_orbits=0.5", "clump_threshold=12", "clump_match_radius=3"]
+    if problem == "fragmentation":
+        bad.append("band_lo=3")
+    for w in bad:
+        with pytest.raises(ConfigError, match="start a new run"):
+            resolve(parse_argv([f"restart={snap}", w, "overwrite=true"]))
+    resolve(parse_argv([f"restart={snap}", "min_cells_per_h=8", "overwrite=true"]))
+
+
 def test_a_snapshot_without_e_floor_restarts(run, tmp_path, caplog):
     """A snapshot made before e_floor existed: the restart starts the counter at 0 and says
     so, instead of refusing the snapshot."""
@@ -568,3 +587,52 @@ def test_an_unseeded_disc_says_round_off_is_its_seed(run):
     s, _ = run(*words, name="seeded")
     assert "seed_note" not in s["results"]
     assert not any("noise=0" in w for w in s["warnings"])
+
+
+_SMALL = ("problem=fragmentation", "res=32", "r_in=1", "r_out=5", "q_out=0.6", "outputs=10",
+          "orbits=1.5", "bound_orbits=0")
+
+
+def test_a_fragment_of_the_relaxed_start_is_said_and_tests_no_beta(run):
+    """beta = 20 after a relaxed start at relax_beta = 1 (20 orbits at r0, longer than the
+    run): the disc fragments at t = 81.5 inside the relax phase, as beta = 1 alone does. The
+    verdict says relax_fragmented with a note, and a bracket takes the run as telling
+    nothing of beta = 20. Before 2026-12-25 it was a plain fragmentation at beta = 20."""
+    from gridisc.campaign.bracket import judged
+    from gridisc.campaign.runner import RunResult, RunSpec
+    s, _ = run(*_SMALL, "beta=20", "beta_cooling.relax=20", "beta_cooling.relax_beta=1")
+    res = s["results"]
+    assert res["fragmented"] is True and res["t_fragment"] < 2 * math.pi * 20
+    assert res["relax_fragmented"] is True and "does not test beta" in res["relax_note"]
+    why = judged(RunResult(RunSpec("r", ()), "ok", s, None, "", 0.0), "fragmented")[0]
+    assert why == res["relax_note"]
+
+
+def test_cooling_withheld_before_an_early_fragment_is_judged(run):
+    """A floor over the band (floor=0.3 everywhere) and a fragment in the run's first half:
+    the cooling is judged over the run before the fragment (cooling_interval): 59 % withheld,
+    cooling_limited with its note. Before 2026-12-25 the empty settled interval left no
+    cooling_limited key at all."""
+    words = [w for w in _SMALL if w != "orbits=1.5"] + ["orbits=3"]   # fragment at 101 < 105
+    s, _ = run(*words, "beta=1", "band_lo=1", "beta_cooling.floor_rmax=0",
+               "beta_cooling.floor=0.3")
+    res = s["results"]
+    assert res["fragmented"] is True and res["n_settled_outputs"] == 0
+    assert res["cooling_interval"].startswith("the whole run")
+    assert res["cooling_limited"] is True and res["cooling_fraction"] < 0.97
+    assert "withheld" in res["cooling_note"]
+
+
+def test_a_beta_varying_with_radius_is_not_judged_quasi_steady(run):
+    """With beta_slope != 0 alpha_cooling is Gammie's alpha at beta(r0), no yardstick for the
+    band: quasi_steady (and the transient's keys) are None, with a quasi_note that a bracket
+    takes as a caveat of "not fragmented"."""
+    from gridisc.campaign.bracket import judged
+    from gridisc.campaign.runner import RunResult, RunSpec
+    s, _ = run("problem=fragmentation", "res=16", "orbits=0.1", "beta=3",
+               "beta_cooling.beta_slope=1")
+    res = s["results"]
+    assert res["quasi_steady"] is None and res["t_turbulent"] is None
+    assert res["fragmented"] is False and "not judged" in res["quasi_note"]
+    assert res["quasi_note"] in judged(RunResult(RunSpec("r", ()), "ok", s, None, "", 0.0),
+                                       "fragmented")[1]

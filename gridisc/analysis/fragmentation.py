@@ -214,6 +214,20 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
     return out
 
 
+def cooling_judged(memo, t_settle, t_first, t_end, beta, gamma, q_shear=1.5):
+    """:func:`cooling_verdict` over the settled interval [t_settle, t_end]; when that has no
+    cooling to judge (a fragment in the run's first half ends it before it starts), over
+    [t_first, t_end] instead, the whole run on its last grid after any relaxed start, with
+    ``cooling_interval`` saying so. Before 2026-12-25 such a run had no cooling_limited key
+    at all, however much a floor had withheld."""
+    cool = cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear)
+    if cool["cooling_fraction"] is None and t_first < t_settle:
+        early = cooling_verdict(memo, t_first, t_end, beta, gamma, q_shear)
+        if early["cooling_fraction"] is not None:
+            return {**early, "cooling_interval": "the whole run (no settled interval)"}
+    return cool
+
+
 def settled_alpha(alpha, alpha_cooling, fragmented, collapsed):
     """(alpha_mean, alpha_mean / alpha_cooling, quasi_steady) of the alphas at the outputs of
     the settled interval: the mean (NaN with fewer than 3 outputs: not enough data), and
@@ -322,18 +336,22 @@ def verdict(sol, params, memo, t_orbit):
     series = np.array(memo.get("series", []), dtype=float).reshape(-1, 5)
     t_end = sol.t
     t_regrid = last_regrid(memo)
-    # the settled interval: the second half of the run, and only on the last grid (after a
-    # regrid the coarse outputs say nothing of the fine grid's alpha, cooling or resolution)
-    t_settle = max(0.5 * t_end, t_regrid if t_regrid is not None else -np.inf)
+    cooling = sol.config.beta_cooling
+    t_relax = 2.0 * math.pi * cooling.relax          # a relaxed start (0: none)
+    # the settled interval: the second half of the run (of the time after a relaxed start,
+    # which cools at relax_beta, not at beta), and only on the last grid (after a regrid the
+    # coarse outputs say nothing of the fine grid's alpha, cooling or resolution)
+    t_settle = max(0.5 * t_end, t_relax + 0.5 * (t_end - t_relax),
+                   t_regrid if t_regrid is not None else -np.inf)
     if t_frag is not None:
         t_end = min(t_end, t_frag)
     sel = (series[:, 0] >= t_settle) & (series[:, 0] <= t_end) if len(series) else []
     if t_regrid is not None and len(series):
         sel &= series[:, 0] > t_regrid
     alpha = series[sel, 1] + series[sel, 2] if len(series) else np.array([])
-    cooling = sol.config.beta_cooling
     beta = cooling.beta
-    cool = cooling_verdict(memo, t_settle, t_end, beta, sol.gamma)
+    cool = cooling_judged(memo, t_settle, max(t_relax, t_regrid if t_regrid is not None
+                                              else 0.0), t_end, beta, sol.gamma)
     alpha_mean, ratio, quasi = settled_alpha(alpha, cool["alpha_cooling"], fragmented,
                                              collapsed)
     out = {"fragmented": fragmented, "t_fragment": t_frag,
@@ -343,12 +361,39 @@ def verdict(sol, params, memo, t_orbit):
            "alpha_gammie": gammie_alpha(sol.gamma, beta),
            **cool, "alpha_over_cooling": float(ratio), "t_regrid": t_regrid}
     out.update(_transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented, t_orbit))
+    if t_relax > 0:
+        out.update(relax_verdict(clumps, t_relax, cooling.relax_beta, sol.t,
+                                 f"{cooling.relax:g} orbits at r0"))
     if params.noise == 0.0:
         out["seed_note"] = UNSEEDED_NOTE
     if cooling.beta_slope != 0.0:
+        # Gammie's balance at beta(r0) is no yardstick for a band where beta varies (with
+        # beta_slope = 1 it runs over a factor 10 in the band): quasi_steady and t_turbulent,
+        # which are judged against it, are not judged (before 2026-12-25 they were)
         out["alpha_gammie_note"] = "beta varies with r: alpha_gammie uses beta at r0"
+        if out["quasi_steady"] is not None and not fragmented:
+            out["quasi_note"] = (f"quasi_steady not judged: beta varies with r (beta_slope="
+                                 f"{cooling.beta_slope:g}), and alpha_cooling, its yardstick, "
+                                 f"is Gammie's alpha at beta(r0)")
+        out.update({"quasi_steady": None, "t_turbulent": None, "t_turbulent_orbits": None,
+                    "fragment_in_transient": None})
+        out.pop("transient_note", None)
     out.update(_resolution_verdict(memo, params, fragmented, t_regrid))
     out.update(_tracking_verdict(memo, params, fragmented))
+    return out
+
+
+def relax_verdict(clumps, t_relax: float, relax_beta: float, t: float, span: str) -> dict:
+    """``relax_fragmented``: whether a fragment bound during the relaxed start (t <
+    ``t_relax``, cooled at relax_beta, not at the beta under test), with a note when one did:
+    such a run does not test its beta. ``span``: the relaxed start's length as the note says
+    it. The global disc's verdict and the sheet's share it."""
+    early = [c for c in clumps if (c.get("t_first_bound") or t) < t_relax]
+    out = {"relax_fragmented": bool(early)}
+    if early:
+        out["relax_note"] = (f"{len(early)} fragment(s) bound during the relaxed start (t < "
+                             f"{span}, relax_beta={relax_beta:g}): the run does not test "
+                             f"beta; raise relax_beta")
     return out
 
 

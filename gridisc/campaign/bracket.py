@@ -102,6 +102,8 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
                 "confirmation (tracking_resolved is false)"), caveats
     if frag is False and res.get("collapsed") is True:
         caveats.append("it collapsed (run.dt_floor) with no bound candidate, before its end")
+    elif frag is False and res.get("quasi_steady") is None and res.get("quasi_note"):
+        caveats.append(res["quasi_note"])
     elif frag is False and res.get("quasi_steady") is False:
         a, c = res.get("alpha_mean"), res.get("alpha_cooling")
         caveats.append("not quasi-steady in its settled half" + (
