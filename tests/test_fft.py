@@ -354,3 +354,28 @@ def test_scene_without_self_gravity_never_imports_pyfftw(tmp_path):
                          cwd=tmp_path, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     assert res.stdout.strip().endswith("ok")
+
+
+def test_an_estimate_plan_does_not_take_measure_wisdom():
+    """planning=estimate is for bits that do not depend on what the wisdom cache holds: an
+    ESTIMATE plan of a size that MEASURE has timed gives the same spectrum, bit for bit, as
+    one planned before (FFTW answers a plan from wisdom of a more thorough effort, so it took
+    MEASURE's plan, whose last bits differ at 128x96, until 2026-12-25); the MEASURE wisdom
+    stays for the plans that want it."""
+    pyfftw = pytest.importorskip("pyfftw")
+    from gridisc.gravity.fft import FFTProvider
+    shape = (128, 96)
+    x = np.random.default_rng(3).random(shape)
+    pyfftw.forget_wisdom()
+    prov = FFTProvider(backend="pyfftw", wisdom=False)
+
+    def spectrum(effort):
+        p = prov.real_fft(shape, effort)
+        p.real[...] = x
+        p.forward()
+        return p.spec.copy()
+    before = spectrum("FFTW_ESTIMATE")
+    measured = spectrum("FFTW_MEASURE")
+    assert not np.array_equal(measured, before)     # two plans: the case can tell them apart
+    assert np.array_equal(spectrum("FFTW_ESTIMATE"), before)
+    assert np.array_equal(spectrum("FFTW_MEASURE"), measured)      # its wisdom is back

@@ -170,7 +170,7 @@ class PaddedConvolution:
         the GIL, and so does FFTW's execute); the pool of the workers beyond this thread.
         Returns the number of workers."""
         from gridisc.kernels import huge_page_zeros
-        fftw = provider._pyfftw.FFTW
+        fftw = provider.planner
         flags = (effort or provider.effort,)
         nw = max(1, min(provider.threads, len(self._col_blocks)))
         self._workers_blocks = []

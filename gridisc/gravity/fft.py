@@ -74,7 +74,7 @@ class RealFFT:
         self._workers = th
         t0 = time.perf_counter()
         if self.backend == "pyfftw":
-            fftw = provider._pyfftw.FFTW
+            fftw = provider.planner
             flags = (effort or provider.effort,)
             self._fwd = fftw(self.real, self.spec, axes=self.axes, direction="FFTW_FORWARD",
                              flags=flags, threads=th)
@@ -109,7 +109,7 @@ def staged_plans(provider: "FFTProvider", real, rows_spec, spec, effort: str | N
     c2r). The arrays are zeroed after planning (MEASURE scribbles on them). ``threads``:
     FFTW's (default the provider's; FFTW's threaded plans give other bits than its serial
     ones). ``objects``: the four ``pyfftw.FFTW`` plans instead of their ``execute``."""
-    fftw = provider._pyfftw.FFTW
+    fftw = provider.planner
     th = provider.threads if threads is None else int(threads)
     flags = (effort or provider.effort,)
     out = real if real_out is None else real_out
@@ -223,6 +223,22 @@ class FFTProvider:
         self.wisdom_loaded = False
         if self.backend == "pyfftw" and self.wisdom_path is not None:
             self.wisdom_loaded = self._load_wisdom()
+
+    def planner(self, *args, flags=(), **kw):
+        """``pyfftw.FFTW(*args, flags=flags, **kw)``; with FFTW_ESTIMATE planned from no
+        wisdom at all. FFTW answers a plan from saved wisdom of the same or a more thorough
+        effort, so an ESTIMATE plan of a size that MEASURE had timed (in this process, or in
+        the wisdom cache) took MEASURE's plan: whatever the cache held then set the bits. The
+        wisdom is put back after the plan."""
+        fftw = self._pyfftw.FFTW
+        if "FFTW_ESTIMATE" not in flags:
+            return fftw(*args, flags=flags, **kw)
+        saved = self._pyfftw.export_wisdom()
+        self._pyfftw.forget_wisdom()
+        try:
+            return fftw(*args, flags=flags, **kw)
+        finally:
+            self._pyfftw.import_wisdom(saved)
 
     # -- arrays -------------------------------------------------------------------------------
     def empty_aligned(self, shape, dtype=np.float64) -> np.ndarray:

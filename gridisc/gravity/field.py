@@ -83,7 +83,7 @@ log = logging.getLogger(__name__)
 
 KERNELS = ("plummer", "symmetric")
 MODES = ("full", "axisymmetric")
-PLANNING = ("measure", "patient")
+PLANNING = ("measure", "patient", "estimate")
 PRECISIONS = ("double", "single")
 CHI_H_MAX = 0.6472 / 0.7543     # chi = 0.6472 h - 0.7543 h^2 > 0 needs h below this
 
@@ -103,7 +103,9 @@ class Params:
                           "measure (about 1 s cold at 512x1024) or patient (about 40 s cold, "
                           "then free from the saved wisdom; compute was 13-17 % faster before "
                           "the convolution was blocked, no gain in the bench since; that "
-                          "wisdom then serves measure runs of the size too)",
+                          "wisdom then serves measure runs of the size too), or estimate "
+                          "(no timing: the same plans, so the same bits, on any cache; "
+                          "transforms 9 % slower at 512^2, 50 % at 1024^2)",
                           choices=PLANNING)
     precision: str = param("double", "floating point of the full-mode convolution: double "
                            "(the direct sum to ~1e-14) or single (float32 transforms and "
