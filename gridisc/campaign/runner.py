@@ -205,14 +205,15 @@ def _snapshot_step(path: Path, version: str) -> int | None:
         return None
 
 
-def _resumable_checkpoint(out: Path, words, version: str, inputs: str) -> Path | None:
+def _resumable_checkpoint(out: Path, words, version: str,
+                          inputs: str | None = None) -> Path | None:
     """Where the run can continue from: the newest of its checkpoint and its numbered
     snapshots (a stop at an output step leaves the snapshot as its last good state), each
     made by this code version, in a directory whose run was started by these words and this
     version; None for a run to start afresh."""
     st = _started(out)
     if st.get("words") != list(words) or st.get("gridisc_version") != version or \
-            st.get("inputs", "") != inputs:
+            st.get("inputs", "") != (inputs_digest(words) if inputs is None else inputs):
         return None
     best, best_step = None, 0
     for p in [out / "checkpoints" / "checkpoint.h5",
@@ -223,7 +224,7 @@ def _resumable_checkpoint(out: Path, words, version: str, inputs: str) -> Path |
     return best
 
 
-def _start_afresh(out: Path, words, version: str, inputs: str) -> None:
+def _start_afresh(out: Path, words, version: str, inputs: str | None = None) -> None:
     """A run that starts from its initial state: no checkpoint of an earlier attempt stays to
     be continued later, and the directory says which words and version it runs."""
     import shutil
@@ -231,7 +232,8 @@ def _start_afresh(out: Path, words, version: str, inputs: str) -> None:
     shutil.rmtree(out / "checkpoints", ignore_errors=True)
     atomic_write_text(out / STARTED, json.dumps({"words": list(words),
                                                  "gridisc_version": version,
-                                                 "inputs": inputs}) + "\n")
+                                                 "inputs": inputs_digest(words)
+                                                 if inputs is None else inputs}) + "\n")
 
 
 def _summary_since(out: Path) -> dict | None:
