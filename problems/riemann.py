@@ -9,7 +9,9 @@ gravity and no rotation.
 Results at tmax: ``p_star``, ``u_star`` (the exact star state; ``u_star`` is None and
 ``vacuum_generated`` true when the states fly apart into a vacuum), ``l1_density``
 (sum |rho_i - rho_exact(x_i)| dx, exact solution at cell centres), ``l1_density_avg`` (against
-exact cell averages), and the ``density_profile`` (x, rho).
+exact cell averages), ``waves_in_domain`` (false, with a ``waves_note``, once the fastest
+wave has reached an edge: the exact solution is the infinite domain's) and the
+``density_profile`` (x, rho).
 
 ZEUS with the defaults (q = 1.41, cfl = 0.5), `l1_density_avg` at nr = 200 and 800
 (`python -m gridisc problem=riemann case=<case> nr=<nr>`; all run stably, tested):
@@ -24,7 +26,12 @@ ZEUS with the defaults (q = 1.41, cfl = 0.5), `l1_density_avg` at nr = 200 and 8
 | toro5 | 0.31 | 0.23 |
 
 The HLLC reference's errors are in [reference_solvers.md](reference_solvers.md) (e.g. toro3:
-3.3e-2 at nr = 400, 1.8e-2 at 800).
+3.3e-2 at nr = 400, 1.8e-2 at 800). ZEUS's toro3 and toro5 errors fall slowly because its
+post-shock plateau converges to the wrong state: at nr = 3200 the density behind toro3's
+strong shock is 6.35 against the exact 6.00 (+5.8 %), toro5's 31.79 against 31.04 (+2.4 %),
+flat, not smeared (a review, 2026-12-25): the internal-energy scheme (ZEUS's, not
+conservative in total energy) does not give strong shocks their exact jump, a known
+property of the method; the error is the scheme's, and it does not shrink with nr.
 """
 from __future__ import annotations
 
@@ -137,4 +144,14 @@ def analyse(sol, params, memo):
     out["l1_density"] = float(np.sum(np.abs(rho - re) * sol.dr))
     ra = exact.cell_averages(sol.r_f, sol.t, x0, left, right, gamma)[0]
     out["l1_density_avg"] = float(np.sum(np.abs(rho - ra) * sol.dr))
+    # the exact solution is the infinite domain's: once a wave has reached an edge, the
+    # boundary's own waves are in the run and not in it (Sod at tmax = 1: l1 0.19, ok)
+    lo, hi = exact.wave_span(left, right, gamma)
+    a, b = x0 + lo * sol.t, x0 + hi * sol.t
+    out["waves_in_domain"] = bool(a > sol.r_f[0] and b < sol.r_f[-1])
+    if not out["waves_in_domain"]:
+        out["waves_note"] = (f"by t = {sol.t:g} the waves span x = {a:.3g} .. {b:.3g}, beyond "
+                             f"the grid [{sol.r_f[0]:g}, {sol.r_f[-1]:g}]: the boundaries' own "
+                             f"waves are in the run and not in the exact solution, so the l1 "
+                             f"errors measure them too (lower tmax or widen the grid)")
     return out

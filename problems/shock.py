@@ -8,23 +8,32 @@ heating is the point of the test: too little artificial viscosity (q < 1) under-
 
 Results at tmax:
 - ``max_entropy_change``: max over the grid of |s - s0|/s0, s = P/Sigma^gamma (the paper's
-  measure; dominated by a spike at the contact discontinuity);
+  measure; a narrow peak next to the contact discontinuity);
 - ``entropy_change_integral``: the integral of |s - s0|/s0 dr;
-- ``shock_radius``: the outermost radius where P reaches ``shock_threshold`` times the
-  undisturbed outer pressure (linear interpolation between cells);
+- ``entropy_change_signed_integral`` and ``min_entropy_change``: the same without the absolute
+  value, and its minimum: the |.| measures count entropy that fell (s < s0, which no shock
+  does; q = 0 cools the shocked gas) as heating, and an ``entropy_note`` says so when that is
+  more than 10 % of the integral;
+- ``shock_radius``: the outermost pressure front, where P falls through ``shock_level`` (1/2)
+  of its jump over the undisturbed outer pressure (linear interpolation between cells);
 - ``entropy_change_at_r<r>``: |s - s0|/s0 interpolated at each of ``probe_radii``, inside the
-  shocked shell between the contact and the shock, where it converges cleanly.
+  shocked shell between the contact and the shock, where it converges cleanly;
+  ``probes_resolved`` false, with a ``probe_note``, when a probe lies less than 2 cells
+  behind the shock or ahead of it (a weak or slow shock, or a coarse grid).
 
 Measured with the ZEUS solver at nr = 1000 (`python -m gridisc problem=shock q=<q>`):
 
-| q | max_entropy_change | entropy_change_integral | entropy_change_at_r1.125 | shock_radius |
-| --- | --- | --- | --- | --- |
-| 0 | 0.0393 | 0.00161 | 0.0287 | 1.1359 |
-| 0.5 | 0.0770 | 0.00334 | 0.0246 | 1.1385 |
-| 1.41 | 0.206 | 0.0104 | 0.104 | 1.1422 |
-| 2 | 0.233 | 0.0113 | 0.112 | 1.1426 |
+| q | max_entropy_change | entropy_change_integral | signed integral | entropy_change_at_r1.125 | shock_radius |
+| --- | --- | --- | --- | --- | --- |
+| 0 | 0.0393 | 0.00161 | -0.00134 | 0.0287 | 1.1356 |
+| 0.5 | 0.0770 | 0.00334 | 0.00333 | 0.0246 | 1.1383 |
+| 1.41 | 0.206 | 0.0104 | 0.0104 | 0.104 | 1.1420 |
+| 2 | 0.233 | 0.0113 | 0.0113 | 0.112 | 1.1423 |
 
-q = 0.5 deposits 3.1 times less entropy than q = 1.41 (the integral), as Rice et al. found.
+q = 0.5 deposits 3.1 times less entropy than q = 1.41 (the integral), as Rice et al. found;
+q = 0 lowers it (its max is a fall, Delta s / s0 = -0.039, and it says so in its
+entropy_note). The shock radii are the front's middle (before 2026-12-25, where P crossed
+twice the last cell's: 1.1359, 1.1385, 1.1422, 1.1426).
 """
 from __future__ import annotations
 
@@ -37,7 +46,8 @@ from gridisc.scene import param
 from gridisc.analysis.entropy import entropy_change, entropy_measures
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
-ANALYSIS_ONLY = ("probe_radii", "shock_threshold")     # may change on a restart
+ANALYSIS_ONLY = ("probe_radii", "shock_level")     # may change on a restart
+_ENTROPY_FALL = 0.1   # entropy_note: when this share of the |ds| integral is entropy that fell
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,8 +61,10 @@ class Params:
     probe_radii: tuple[float, ...] = param((1.115, 1.125, 1.135),
                                            "radii behind the shock where the entropy change "
                                            "is reported", unit="r0")
-    shock_threshold: float = param(2.0, "the shock is where P first exceeds this many times "
-                                   "the undisturbed outer pressure", lo=1.0, lo_open=True)
+    shock_level: float = param(0.5, "the shock is where P, outwards, falls through this "
+                               "fraction of its jump over the undisturbed outer pressure (0.5: "
+                               "the middle of the front)", lo=0.0, hi=1.0, lo_open=True,
+                               hi_open=True)
 
 
 DEFAULTS = {"grid.rmin": 0.5, "grid.rmax": 1.5, "grid.nr": 1000, "grid.spacing": "uniform",
@@ -76,24 +88,60 @@ def initial_state(grid, params, eos, ctx):
             "vphi": np.sqrt(gm / r) - grid.omega_frame * r}     # Keplerian, in the frame
 
 
-def _shock_radius(r: np.ndarray, p: np.ndarray, threshold: float) -> float:
-    """Outermost r where p crosses ``threshold`` * p[-1], scanning inwards; NaN if none."""
-    p_thr = threshold * p[-1]
-    above = np.nonzero(p > p_thr)[0]
+def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float) -> float:
+    """The shock: the outermost pressure front, where p falls through p_out + ``level``
+    (p_peak - p_out) (linear interpolation between cells). p_out is the undisturbed outer
+    pressure (the initial state's, not the last cell's, which waves reach later), p_peak the
+    front's post-shock maximum (walking inwards from its foot, the outermost cell above p_out
+    by 1e-3). NaN when no cell is above p_out; the outer edge when the front has reached it.
+    Before 2026-12-25 it was where p crossed 2 p[-1], which for a jump below 2 (sigma_out
+    >= 0.3, or late times) found the rarefaction instead of the shock."""
+    above = np.nonzero(p > p_out * (1.0 + 1e-3))[0]
     if above.size == 0:
         return math.nan
-    i = above[-1]
-    if i + 1 >= r.size:
+    foot = int(above[-1])
+    if foot + 1 >= r.size:
         return float(r[-1])
-    f = (p[i] - p_thr) / (p[i] - p[i + 1])
-    return float(r[i] + f * (r[i + 1] - r[i]))
+    k = foot
+    while k > 0 and p[k - 1] >= p[k]:
+        k -= 1
+    p_mid = p_out + level * (p[k] - p_out)
+    j = k + int(np.nonzero(p[k:foot + 1] > p_mid)[0][-1])
+    f = (p[j] - p_mid) / (p[j] - p[j + 1])
+    return float(r[j] + f * (r[j + 1] - r[j]))
 
 
 def analyse(sol, params, memo):
     s0 = params.cs0 ** 2 / sol.gamma
     out = entropy_measures(sol, s0)
-    out["shock_radius"] = _shock_radius(sol.r, np.mean(sol.p, axis=1), params.shock_threshold)
+    p_out = params.cs0 ** 2 / sol.gamma * params.sigma_out ** sol.gamma
+    out["shock_radius"] = _shock_radius(sol.r, np.mean(sol.p, axis=1), p_out,
+                                        params.shock_level)
     ds = entropy_change(sol, s0)
     for rp in params.probe_radii:
         out[f"entropy_change_at_r{rp:g}"] = float(np.interp(rp, sol.r, ds))
+    # the signed change: the |s - s0| measures above count a fall in entropy (a scheme
+    # without shock capturing, q = 0, cools the shocked gas) as if it were heating
+    signed = np.mean(sol.p / sol.sigma ** sol.gamma / s0 - 1.0, axis=1)
+    out["entropy_change_signed_integral"] = float(np.sum(signed * sol.dr))
+    out["min_entropy_change"] = float(np.min(signed))
+    fell = float(np.sum(np.maximum(-signed, 0.0) * sol.dr))
+    if fell > _ENTROPY_FALL * out["entropy_change_integral"]:
+        out["entropy_note"] = (f"{fell / out['entropy_change_integral']:.0%} of "
+                               f"entropy_change_integral is entropy that fell (s < s0, down to "
+                               f"{out['min_entropy_change']:.2g}; no shock does that: the "
+                               f"scheme's own error, q={sol.config.artificial_viscosity.q:g}), "
+                               f"which the |s - s0| measures count as heating; the signed "
+                               f"integral is {out['entropy_change_signed_integral']:.3g}")
+    dr = float(sol.r[1] - sol.r[0])
+    ahead = [rp for rp in params.probe_radii if rp > out["shock_radius"] - 2.0 * dr]
+    if ahead or not math.isfinite(out["shock_radius"]):
+        out["probes_resolved"] = False
+        out["probe_note"] = (f"the probe(s) at r = {', '.join(f'{x:g}' for x in ahead)} lie "
+                             f"less than 2 cells behind the shock (at {out['shock_radius']:.4g}, "
+                             f"dr = {dr:.3g}) or ahead of it: they measure no shocked gas "
+                             f"(raise nr, or move probe_radii)") if ahead else \
+            "no shock was found: the probes measure no shocked gas"
+    else:
+        out["probes_resolved"] = True
     return out

@@ -89,4 +89,6 @@ def test_full_claims(full):
         holds(full, key)
     # what was found (docs/entropy_study.md): the entropy *change* at q = 1.41 is 13 % short
     assert verdict(full, "q141_change").holds is False
+    # and at r = 1.125 q = 0.5 under-heats by 4.7, more than "about 3"
+    assert verdict(full, "q05_underheats_probe").holds is False
     shortfall_shrinks_with_q(full, 10000)

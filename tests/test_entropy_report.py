@@ -55,6 +55,7 @@ def verdicts(rows):
 
 
 FULL = {"linear_first_order": True, "linear_q_irrelevant": True, "q05_underheats": True,
+        "q05_underheats_probe": False,          # 4.72 at r = 1.125, as the full study found
         "q_ge_1_converges": True, "q141_entropy": True, "q141_change": False,
         "reference_converged": True}
 
@@ -85,6 +86,8 @@ def test_small_tables_are_not_judged():
      dict(order=er.ORDER_RANGE[1] + 0.05)),
     ("q05_underheats", dict(level={0.5: REF_LEVEL / (0.99 * er.UNDERHEAT_RANGE[1])}),
      dict(level={0.5: REF_LEVEL / (1.01 * er.UNDERHEAT_RANGE[1])})),
+    ("q05_underheats_probe", dict(probe={0.5: REF_PROBE / (0.5 * sum(er.UNDERHEAT_RANGE))}),
+     dict(probe={0.5: REF_PROBE / (1.01 * er.UNDERHEAT_RANGE[1])})),
     ("q_ge_1_converges", dict(conv=0.5 * er.CONVERGED_CHANGE / (1 / 3000 - 1 / 10000)),
      dict(conv=1.5 * er.CONVERGED_CHANGE / (1 / 3000 - 1 / 10000))),
     ("q_ge_1_converges", dict(), dict(level={2.0: LEVEL[3.0] * 1.001})),   # not monotone in q

@@ -110,21 +110,25 @@ def test_restart_not_from_a_config_file(run, tmp_path, capsys):
     assert "command line" in capsys.readouterr().err
 
 
-def _shock_radius(r, p, threshold):
-    """The outermost radius where p crosses threshold * p[-1] (the undisturbed outer
-    pressure), interpolated linearly between the two cells around the crossing: the
-    shock scene's definition, written again here."""
-    target = threshold * p[-1]
-    i = np.nonzero(p > target)[0].max()           # the last cell above it; i + 1 is below
+def _shock_radius(r, p, p_out, level):
+    """The outermost pressure front, where p falls through p_out + level (p_peak - p_out),
+    p_peak the front's maximum inwards from its foot (the outermost cell above p_out by
+    1e-3), interpolated linearly between the two cells around the crossing: the shock
+    scene's definition, written again here with numpy."""
+    foot = np.nonzero(p > p_out * (1 + 1e-3))[0].max()
+    rising = np.nonzero(np.diff(p[:foot + 1]) > 0)[0]     # p[k + 1] > p[k]: still below peak
+    peak = rising.max() + 1 if rising.size else 0
+    target = p_out + level * (p[peak] - p_out)
+    i = peak + np.nonzero(p[peak:foot + 1] > target)[0].max()
     return r[i] + (p[i] - target) / (p[i] - p[i + 1]) * (r[i + 1] - r[i])
 
 
 def test_analysis_only_parameters_may_change_on_restart(run):
-    """A restart with the shock scene's analysis-only keys changed (shock_threshold,
+    """A restart with the shock scene's analysis-only keys changed (shock_level,
     probe_radii) continues the same physics, bit for bit, and its results are the analysis
     that the new keys ask for, of those same fields."""
     full, sim_full = run("problem=shock", "nr=200", "tmax=0.4", "dt_out=0.2", name="full")
-    part, sim = run(f"restart={full['snapshots'][1]}", "shock_threshold=3",
+    part, sim = run(f"restart={full['snapshots'][1]}", "shock_level=0.3",
                     "probe_radii=1.01,1.02", name="part")
     assert part["restarted_from"] and part["steps_this_run"] > 0
     assert part["t"] == full["t"] and part["steps"] == full["steps"]
@@ -135,16 +139,17 @@ def test_analysis_only_parameters_may_change_on_restart(run):
         assert np.array_equal(snap.fields[k], snap_full.fields[k]), k
     # the new keys are recorded with the run ...
     cfg = snap.config_values()
-    assert cfg["shock.shock_threshold"] == 3.0 and cfg["shock.probe_radii"] == [1.01, 1.02]
+    assert cfg["shock.shock_level"] == 0.3 and cfg["shock.probe_radii"] == [1.01, 1.02]
     # ... and are the ones its results used: the shock radius at the new threshold (the
     # same fields, so the same arithmetic: to a few ulps of r), not at the old one
     gamma = cfg["eos.gamma"]
     r = snap.grid["r_centres"]
     p = (gamma - 1.0) * snap["e"][:, 0]
     res, old = part["results"], full["results"]
-    assert res["shock_radius"] == pytest.approx(_shock_radius(r, p, 3.0), rel=1e-14)
-    assert old["shock_radius"] == pytest.approx(_shock_radius(r, p, 2.0), rel=1e-14)
-    assert res["shock_radius"] < old["shock_radius"]     # a higher threshold: further in
+    p_out = 0.05 ** 2 / gamma * 0.1 ** gamma          # the scene's undisturbed outer pressure
+    assert res["shock_radius"] == pytest.approx(_shock_radius(r, p, p_out, 0.3), rel=1e-14)
+    assert old["shock_radius"] == pytest.approx(_shock_radius(r, p, p_out, 0.5), rel=1e-14)
+    assert res["shock_radius"] > old["shock_radius"]     # a lower level: further out
     # the entropy change |s - s0| / s0 at the new probe radii, inside the shocked shell,
     # and no longer at the old ones (the scene's formula, grouped differently: a few ulps of
     # ds ~ 1e-2, so 1e-12 relative)

@@ -94,3 +94,45 @@ def test_zeus_shock_tubes_stable_and_converging(run, case):
     # measured ratios 0.39 (sod) to 0.75 (toro5, whose contact and shock stay close): first
     # order at the discontinuities would give ~0.25-0.5; require a clear fall
     assert err[1] < 0.8 * err[0], err
+
+
+def test_a_weak_shock_is_found_and_its_probes_checked(run):
+    """sigma_out = 0.5: a pressure jump of about 1.65, below the old criterion's 2: the shock
+    is the front's middle beyond the initial step (about 1.117 at nr = 500; the old measure
+    found the rarefaction, 0.977, behind it), and the probes at 1.125 and 1.135, ahead of the
+    shock, are said to measure no shocked gas."""
+    s, _ = run("problem=shock", "nr=500", "sigma_out=0.5")
+    res = s["results"]
+    assert 1.10 < res["shock_radius"] < 1.13
+    assert res["probes_resolved"] is False
+    assert "r = 1.115, 1.125, 1.135" in res["probe_note"]
+    s, _ = run("problem=shock", "nr=500", name="default")
+    assert s["results"]["probes_resolved"] is True and 1.13 < s["results"]["shock_radius"] < 1.15
+
+
+def test_no_viscosity_lowers_the_entropy_and_says_so(run):
+    """q = 0 (no shock capturing): most of the |s - s0| integral is entropy that fell, which
+    the signed integral shows (negative) and an entropy_note says; q = 1.41 heats (its signed
+    integral within 1 % of the |.| one) and has no note."""
+    s, _ = run("problem=shock", "nr=500", "q=0")
+    res = s["results"]
+    assert res["entropy_change_signed_integral"] < 0 < res["entropy_change_integral"]
+    assert res["min_entropy_change"] < -0.01 and "entropy that fell" in res["entropy_note"]
+    s, _ = run("problem=shock", "nr=500", "q=1.41", name="av")
+    res = s["results"]
+    assert res["entropy_change_signed_integral"] == pytest.approx(
+        res["entropy_change_integral"], rel=0.01)
+    assert "entropy_note" not in res
+
+
+@pytest.mark.parametrize("case", ["sod", "toro1", "toro2", "toro3", "toro4", "toro5"])
+def test_the_riemann_error_says_when_waves_have_left_the_domain(run, case):
+    """At its standard end time every case's waves are inside [0, 1]; Sod run on to t = 0.6
+    has its rarefaction and shock through both edges, and its l1 error (ten times the
+    t = 0.2 one) comes with waves_in_domain false and a note."""
+    s, _ = run("problem=riemann", f"case={case}", "nr=100")
+    assert s["results"]["waves_in_domain"] is True and "waves_note" not in s["results"]
+    if case == "sod":
+        late, _ = run("problem=riemann", "case=sod", "nr=100", "tmax=0.6", name="late")
+        assert late["results"]["waves_in_domain"] is False
+        assert "beyond the grid" in late["results"]["waves_note"]

@@ -113,6 +113,20 @@ def _q05_underheats(rows):
             f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for ∫|Δs/s| dr{extra}")
 
 
+def _q05_underheats_probe(rows):
+    """The same factor in the cleaner measure, |Δs/s| at r = 1.125 inside the shocked shell,
+    judged as a claim of its own (until 2026-12-25 it was only quoted beside the integral's,
+    and the claim held while this ratio was 4.7, outside the range)."""
+    ref, rnr = _ref(rows, PROBE)
+    r = _finest(rows, 0.5, PROBE)
+    if ref is None or r is None:
+        return None
+    ratio = ref / r[PROBE]
+    return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],
+            f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for |Δs/s| at "
+            f"r = 1.125")
+
+
 def _q_ge_1_converges(rows):
     shock = [r for r in _zeus(rows, "shock") if r["q"] >= 1 and INTEGRAL in r]
     nrs = sorted({r["nr"] for r in shock})
@@ -184,6 +198,10 @@ CLAIMS = (
           f"({UNDERHEAT_RANGE[0]:g} to {UNDERHEAT_RANGE[1]:g})",
           f"shock ZEUS q = 0.5 at nr >= {MIN_NR} and HLLC at nr >= {MIN_REF_NR}",
           _q05_underheats),
+    Claim("q05_underheats_probe", "shock: q = 0.5 under-heats the shocked shell by about a "
+          f"factor 3 ({UNDERHEAT_RANGE[0]:g} to {UNDERHEAT_RANGE[1]:g}) at r = 1.125",
+          f"shock ZEUS q = 0.5 at nr >= {MIN_NR} and HLLC at nr >= {MIN_REF_NR}",
+          _q05_underheats_probe),
     Claim("q_ge_1_converges", "shock: q >= 1 converges (change < "
           f"{CONVERGED_CHANGE:.0%}), to a level that depends on q",
           f"shock ZEUS runs at two or more q >= 1, each at two nr, the finer >= {MIN_CONV_NR}",
@@ -261,12 +279,17 @@ def beyond(rows) -> list[str]:
         a = _val(rows, problem="shock", solver="zeus", q=1.41, nr=nrs[-1])
         b = _val(rows, problem="shock", solver="zeus", q=1.41, nr=nrs[-2])
         if a and b and all(PROBE in x for x in (a, b)):
-            out.append(f"The grid maximum of |Δs/s| in the shock problem is set by a spike at the "
-                       f"contact discontinuity and converges poorly: at q = 1.41 it changes by "
-                       f"{abs(a['max_entropy_change'] / b['max_entropy_change'] - 1):.1%} from "
-                       f"nr={nrs[-2]} to {nrs[-1]}, while ∫|Δs/s| dr changes by "
-                       f"{abs(a[INTEGRAL] / b[INTEGRAL] - 1):.1%} and |Δs/s| at r = 1.125 by "
-                       f"{abs(a[PROBE] / b[PROBE] - 1):.1%}.")
+            # what the numbers say, not a sentence written in advance: the maximum is called
+            # the poorer measure only when it moved more than both of the others (it was
+            # always called so until 2026-12-25, whatever the figures)
+            dm = abs(a['max_entropy_change'] / b['max_entropy_change'] - 1)
+            di, dp = abs(a[INTEGRAL] / b[INTEGRAL] - 1), abs(a[PROBE] / b[PROBE] - 1)
+            verdict = ("converges more slowly than the others" if dm > max(di, dp) else
+                       "does not converge more slowly than the others here")
+            out.append(f"The grid maximum of |Δs/s| in the shock problem (a narrow peak next "
+                       f"to the contact discontinuity) {verdict}: at q = 1.41 it changes by "
+                       f"{dm:.1%} from nr={nrs[-2]} to {nrs[-1]}, while ∫|Δs/s| dr changes by "
+                       f"{di:.1%} and |Δs/s| at r = 1.125 by {dp:.1%}.")
     ref_i, ref_nr = reference(rows, "shock", INTEGRAL)
     if ref_i:
         for tol in (0.10, 0.05):

@@ -130,7 +130,7 @@ def _work_precision(ax, rows, problem, measure, ref_value, title):
                         fontsize=5.5, color=st["color"], alpha=0.9)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("wall time per run [s] (compilation excluded)")
+    ax.set_xlabel("wall time per run [s] (compilation excluded, outputs included)")
     ax.set_ylabel(("relative error of " if ref_value else "") + LABELS.get(measure, measure))
     ax.set_title(title + " (labels: nr)", fontsize=9)
 

@@ -30,12 +30,24 @@ def _set_threads(n: int) -> None:
     numba.set_num_threads(n)
 
 
+CFL_SHOCKS = 0.5     # the cfl up to which the shock heating is the scheme's (run.cfl's default)
+
+
 class ZeusSolver:
     """The staggered ZEUS/FARGO finite-difference solver."""
     name = "zeus"
 
     def __init__(self, cfg, problem):
         self.cfg = cfg
+        if cfg.run.cfl > CFL_SHOCKS and "artificial_viscosity" in cfg.physics:
+            # stable up to 1, but the viscous heating of a shock depends on the time step
+            # above it (the shock test's entropy integral +22 % at cfl = 1 against 0.5, nr =
+            # 1000; +11 % at nr = 3000): said, since a run there is not the scheme's answer
+            import logging
+            logging.getLogger("gridisc").warning(
+                "run.cfl=%g: above %g the artificial viscosity's shock heating changes with "
+                "the time step (the shock test's entropy integral +22 %% at cfl = 1, nr = "
+                "1000); use cfl <= %g for shock heating", cfg.run.cfl, CFL_SHOCKS, CFL_SHOCKS)
         self.grid = grid = Grid.from_config(cfg.grid)
         self.eos = eos = IdealGas(cfg.eos.gamma)
         params = cfg.get(problem.name)

@@ -243,6 +243,13 @@ def star_state(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma, tol=1e-12):
     return sol.p_star, sol.u_star
 
 
+def wave_span(left, right, gamma) -> tuple[float, float]:
+    """The slowest and fastest speeds of the solution's waves, (xi_min, xi_max): outside
+    x0 + [xi_min, xi_max] t the initial states are untouched."""
+    pts = _Solution(left, right, gamma, 1e-12).breakpoints()
+    return (float(pts[0]), float(pts[-1])) if len(pts) else (0.0, 0.0)
+
+
 def sample(xi, rho_l, u_l, p_l, rho_r, u_r, p_r, gamma):
     """Exact solution ``(rho, u, p)`` (arrays) at self-similar coordinates ``xi = (x - x0)/t``.
 
