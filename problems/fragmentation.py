@@ -282,12 +282,13 @@ def validate(cfg):
                           f"{cfg.self_gravity.adapt_every} steps (the scene's "
                           f"self_gravity.adapt_every): add self_gravity.adapt_every=0 to keep "
                           f"it fixed")
-    if not p.r_in <= p.band_lo < p.r_out:
+    if not 0.0 < p.band_lo < p.r_out:
         # (band_lo is also the temperature floor's floor_rmax: 0 would floor it everywhere,
-        # and a band beyond the disc has no cells: NaN alphas with status ok)
-        raise ConfigError(f"fragmentation.band_lo={p.band_lo:g} must lie in the disc, [r_in, "
-                          f"r_out) = [{p.r_in:g}, {p.r_out:g}): the alpha band's inner edge, "
-                          f"inside which the temperature floor acts")
+        # and a band beyond the disc has no cells: NaN alphas with status ok; one inside
+        # r_in is the whole disc, with no floor)
+        raise ConfigError(f"fragmentation.band_lo={p.band_lo:g} must lie in (0, r_out) = (0, "
+                          f"{p.r_out:g}): the alpha band's inner edge, inside which the "
+                          f"temperature floor acts (0 would floor it everywhere), in the disc")
     r = np.geomspace(p.r_in, p.r_out, 2001)
     h = _aspect_ratio(p, r)
     if np.max(h) >= 1.0:

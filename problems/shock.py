@@ -92,8 +92,8 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float) -> f
     """The shock: the outermost pressure front, where p falls through p_out + ``level``
     (p_peak - p_out) (linear interpolation between cells). p_out is the undisturbed outer
     pressure (the initial state's, not the last cell's, which waves reach later), p_peak the
-    front's post-shock maximum (walking inwards from its foot, the outermost cell above p_out
-    by 1e-3). NaN when no cell is above p_out; the outer edge when the front has reached it.
+    post-shock pressure where the front levels off (walking inwards from its foot, the
+    outermost cell above p_out by 1e-3, while p rises by more than 1 % of p - p_out a cell). NaN when no cell is above p_out; the outer edge when the front has reached it.
     Before 2026-12-25 it was where p crossed 2 p[-1], which for a jump below 2 (sigma_out
     >= 0.3, or late times) found the rarefaction instead of the shock."""
     above = np.nonzero(p > p_out * (1.0 + 1e-3))[0]
@@ -103,7 +103,10 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float) -> f
     if foot + 1 >= r.size:
         return float(r[-1])
     k = foot
-    while k > 0 and p[k - 1] >= p[k]:
+    # up the front while it still rises by more than 1 % of the jump so far a cell: the
+    # post-shock state starts where it levels off (a plateau, or a maximum), not at the
+    # inner state a monotone profile would lead on to through the rarefaction
+    while k > 0 and p[k - 1] - p[k] > 0.01 * (p[k] - p_out):
         k -= 1
     p_mid = p_out + level * (p[k] - p_out)
     j = k + int(np.nonzero(p[k:foot + 1] > p_mid)[0][-1])
@@ -126,14 +129,18 @@ def analyse(sol, params, memo):
     out["entropy_change_signed_integral"] = float(np.sum(signed * sol.dr))
     out["min_entropy_change"] = float(np.min(signed))
     fell = float(np.sum(np.maximum(-signed, 0.0) * sol.dr))
-    if fell > _ENTROPY_FALL * out["entropy_change_integral"]:
+    if fell > _ENTROPY_FALL * out["entropy_change_integral"] and fell > 1e-12:
         out["entropy_note"] = (f"{fell / out['entropy_change_integral']:.0%} of "
                                f"entropy_change_integral is entropy that fell (s < s0, down to "
                                f"{out['min_entropy_change']:.2g}; no shock does that: the "
                                f"scheme's own error, q={sol.config.artificial_viscosity.q:g}), "
                                f"which the |s - s0| measures count as heating; the signed "
                                f"integral is {out['entropy_change_signed_integral']:.3g}")
-    dr = float(sol.r[1] - sol.r[0])
+    # the cell width at the shock (a log grid's cells grow outwards)
+    widths = np.diff(sol.r_f)
+    r_s = out["shock_radius"]
+    dr = float(widths[min(int(np.searchsorted(sol.r_f, r_s)), len(widths)) - 1]) \
+        if math.isfinite(r_s) else float(widths[-1])
     ahead = [rp for rp in params.probe_radii if rp > out["shock_radius"] - 2.0 * dr]
     if ahead or not math.isfinite(out["shock_radius"]):
         out["probes_resolved"] = False

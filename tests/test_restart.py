@@ -112,12 +112,14 @@ def test_restart_not_from_a_config_file(run, tmp_path, capsys):
 
 def _shock_radius(r, p, p_out, level):
     """The outermost pressure front, where p falls through p_out + level (p_peak - p_out),
-    p_peak the front's maximum inwards from its foot (the outermost cell above p_out by
-    1e-3), interpolated linearly between the two cells around the crossing: the shock
+    p_peak where the front levels off inwards from its foot (the outermost cell above p_out
+    by 1e-3), interpolated linearly between the two cells around the crossing: the shock
     scene's definition, written again here with numpy."""
     foot = np.nonzero(p > p_out * (1 + 1e-3))[0].max()
-    rising = np.nonzero(np.diff(p[:foot + 1]) > 0)[0]     # p[k + 1] > p[k]: still below peak
-    peak = rising.max() + 1 if rising.size else 0
+    # the front, inwards from its foot, while it rises by more than 1 % of p - p_out a cell
+    steep = -np.diff(p[:foot + 1]) > 0.01 * (p[1:foot + 1] - p_out)
+    flat = np.nonzero(~steep)[0]
+    peak = flat.max() + 1 if flat.size else 0
     target = p_out + level * (p[peak] - p_out)
     i = peak + np.nonzero(p[peak:foot + 1] > target)[0].max()
     return r[i] + (p[i] - target) / (p[i] - p[i + 1]) * (r[i + 1] - r[i])

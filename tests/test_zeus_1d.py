@@ -136,3 +136,22 @@ def test_the_riemann_error_says_when_waves_have_left_the_domain(run, case):
         late, _ = run("problem=riemann", "case=sod", "nr=100", "tmax=0.6", name="late")
         assert late["results"]["waves_in_domain"] is False
         assert "beyond the grid" in late["results"]["waves_note"]
+
+
+def test_the_shock_radius_of_a_monotone_profile_and_odd_cases(run):
+    """A Sod-like profile with a flat post-shock plateau and then the rarefaction rising to
+    the inner state (no maximum behind the shock): the shock is the front at 0.8, not a level
+    in the rarefaction (0.33 when the walk went on to the inner state). A uniform gas has no
+    wave to leave the Riemann domain; a band inside r_in is the whole disc."""
+    from gridisc.scene import loader
+    radius = loader.get("shock").module._shock_radius
+    r = np.linspace(0.0, 1.0, 401)
+    p = np.where(r < 0.3, 1.0, np.where(r < 0.5, 1.0 - (r - 0.3) * 3.5, 0.3))
+    p = np.where(r < 0.8, p, 0.1)
+    assert radius(r, p, 0.1, 0.5) == pytest.approx(0.8, abs=2.5e-3)
+    s, _ = run("problem=riemann", "case=custom", "rho_l=1", "u_l=0", "p_l=1", "rho_r=1",
+               "u_r=0", "p_r=1", "tmax=1", "nr=50")
+    assert s["results"]["waves_in_domain"] is True
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    resolve(parse_argv(["problem=fragmentation", "r_in=3", "r_out=20"]))   # band_lo 2 < r_in

@@ -101,14 +101,21 @@ def _linear_q_irrelevant(rows):
     return (ok, "; ".join(ev)) if ev else None
 
 
+def _positive(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v) and v > 0
+
+
 def _q05_underheats(rows):
     ref, rnr = _ref(rows, INTEGRAL)
     r = _finest(rows, 0.5, INTEGRAL)
     if ref is None or r is None:
         return None
+    if not _positive(r[INTEGRAL]):
+        return None
     ratio = ref / r[INTEGRAL]
     ref_p = _ref(rows, PROBE)[0]
-    extra = f", {ref_p / r[PROBE]:.2f} for |Δs/s| at r = 1.125" if ref_p and PROBE in r else ""
+    extra = f", {ref_p / r[PROBE]:.2f} for |Δs/s| at r = 1.125" \
+        if ref_p and _positive(r.get(PROBE)) else ""
     return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],
             f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for ∫|Δs/s| dr{extra}")
 
@@ -119,7 +126,8 @@ def _q05_underheats_probe(rows):
     and the claim held while this ratio was 4.7, outside the range)."""
     ref, rnr = _ref(rows, PROBE)
     r = _finest(rows, 0.5, PROBE)
-    if ref is None or r is None:
+    # a probe of no shocked gas (zero, NaN, or said so by the run) is not enough data
+    if ref is None or r is None or not _positive(r[PROBE]) or r.get("probes_resolved") is False:
         return None
     ratio = ref / r[PROBE]
     return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],

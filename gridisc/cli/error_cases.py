@@ -202,7 +202,7 @@ SIMPLE = [
          ("restart=/nonexistent/snap_00001.h5",)),
     Case("a fixed softening that the adaptive one would replace", 2,
          "add self_gravity.adapt_every=0", ("problem=fragmentation", "self_gravity.h=0.05")),
-    Case("the alpha band outside the fragmentation disc", 2, "must lie in the disc",
+    Case("the alpha band outside the fragmentation disc", 2, "must lie in (0, r_out)",
          ("problem=fragmentation", "band_lo=0")),
     Case("the sheet's Omega changed (its units are Omega = 1)", 2,
          "the scene's units are Omega = 1", ("problem=sheet", "grid.omega_sheet=2")),

@@ -39,15 +39,6 @@ class ZeusSolver:
 
     def __init__(self, cfg, problem):
         self.cfg = cfg
-        if cfg.run.cfl > CFL_SHOCKS and "artificial_viscosity" in cfg.physics:
-            # stable up to 1, but the viscous heating of a shock depends on the time step
-            # above it (the shock test's entropy integral +22 % at cfl = 1 against 0.5, nr =
-            # 1000; +11 % at nr = 3000): said, since a run there is not the scheme's answer
-            import logging
-            logging.getLogger("gridisc").warning(
-                "run.cfl=%g: above %g the artificial viscosity's shock heating changes with "
-                "the time step (the shock test's entropy integral +22 %% at cfl = 1, nr = "
-                "1000); use cfl <= %g for shock heating", cfg.run.cfl, CFL_SHOCKS, CFL_SHOCKS)
         self.grid = grid = Grid.from_config(cfg.grid)
         self.eos = eos = IdealGas(cfg.eos.gamma)
         params = cfg.get(problem.name)
@@ -107,6 +98,16 @@ class ZeusSolver:
         from gridisc.kernels.diagnostics import row_integrals   # loaded with the solver
         self._row_integrals = row_integrals
         self.initial = self.solution(0.0)
+        if cfg.run.cfl > CFL_SHOCKS and "artificial_viscosity" in self.physics:
+            # stable up to 1, but the viscous heating of a shock depends on the time step
+            # above it (the shock test's entropy integral +22 % at cfl = 1 against 0.5, nr =
+            # 1000; +11 % at nr = 3000): said (once the solver is built, so not before an
+            # operator's refusal), since a run there is not the scheme's answer
+            import logging
+            logging.getLogger("gridisc").warning(
+                "run.cfl=%g: above %g the artificial viscosity's shock heating changes with "
+                "the time step (the shock test's entropy integral +22 %% at cfl = 1, nr = "
+                "1000); use cfl <= %g for shock heating", cfg.run.cfl, CFL_SHOCKS, CFL_SHOCKS)
 
     # -- what a decomposed run replaces (gridisc.engine.decomposed) ---------------------------
     _timestep_class = Timestep
