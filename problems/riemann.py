@@ -146,15 +146,15 @@ def analyse(sol, params, memo):
     out["l1_density_avg"] = float(np.sum(np.abs(rho - ra) * sol.dr))
     # the exact solution is the infinite domain's: once a wave has reached an edge, the
     # boundary's own waves are in the run and not in it (Sod at tmax = 1: l1 0.19, ok)
-    lo, hi = exact.wave_span(left, right, gamma)
-    a, b = x0 + lo * sol.t, x0 + hi * sol.t
-    # a wave of zero strength (equal states across it) changes nothing at the edge
+    # the exact states at the two edges still the initial ones: no wave of any strength has
+    # reached them (a wave of zero strength, equal states across it, changes nothing there)
     edges = np.array([sol.r_f[0], sol.r_f[-1]])
     at = np.array(exact.profile(edges, sol.t, x0, left, right, gamma))       # (rho, u, p)
     want = np.array([[left[0], right[0]], [left[1], right[1]], [left[2], right[2]]])
-    untouched = np.allclose(at, want, rtol=1e-12, atol=1e-14)
-    out["waves_in_domain"] = bool((a > sol.r_f[0] and b < sol.r_f[-1]) or untouched)
+    out["waves_in_domain"] = bool(np.allclose(at, want, rtol=1e-12, atol=1e-14))
     if not out["waves_in_domain"]:
+        lo, hi = exact.wave_span(left, right, gamma)
+        a, b = x0 + lo * sol.t, x0 + hi * sol.t
         out["waves_note"] = (f"by t = {sol.t:g} the waves span x = {a:.3g} .. {b:.3g}, beyond "
                              f"the grid [{sol.r_f[0]:g}, {sol.r_f[-1]:g}]: the boundaries' own "
                              f"waves are in the run and not in the exact solution, so the l1 "

@@ -554,8 +554,8 @@ def _turbulence_verdict(sol, params, memo):
         out["alpha_mean"] = float(np.mean(alpha)) if len(alpha) >= 3 else float("nan")
         return out
     beta, gamma, q = sol.config.beta_cooling.beta, sol.gamma, params.q_shear
-    cool = _verdict.cooling_judged(memo, t_settle, max(t_relax, t_regrid if t_regrid is
-                                                       not None else 0.0), t_end, beta, gamma, q)
+    cool = _verdict.cooling_judged(memo, t_settle, t_end, beta, gamma, q, t_relax=t_relax,
+                                   t_regrid=t_regrid)
     alpha_mean, ratio, quasi = _verdict.settled_alpha(alpha, cool["alpha_cooling"],
                                                       fragmented, collapsed)
     out.update({"alpha_mean": alpha_mean, "alpha_gammie": _verdict.gammie_alpha(gamma, beta, q),
@@ -582,8 +582,7 @@ def _resolution_verdict(n_h, params, fragmented, settled: bool) -> dict:
     n = float(np.min(n_h))
     if n >= params.min_cells_per_h:
         return {"resolved": True}
-    what = ("the clumps may be grid artefacts" if fragmented else
-            "'not fragmented' is not evidence that this sheet is stable")
+    what = _verdict.unresolved_meaning(fragmented, "sheet")
     where = "over the settled samples" if settled else "over the run (no settled sample)"
     return {"resolved": False,
             "resolution_note": (f"unresolved: H spans only {n:.2g} cells {where} (need >= "

@@ -214,12 +214,14 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
     return out
 
 
-def cooling_judged(memo, t_settle, t_first, t_end, beta, gamma, q_shear=1.5):
+def cooling_judged(memo, t_settle, t_end, beta, gamma, q_shear=1.5, t_relax=0.0,
+                   t_regrid=None):
     """:func:`cooling_verdict` over the settled interval [t_settle, t_end]; when that has no
     cooling to judge (a fragment in the run's first half ends it before it starts), over
-    [t_first, t_end] instead, the whole run on its last grid after any relaxed start, with
-    ``cooling_interval`` saying so. Before 2026-12-25 such a run had no cooling_limited key
-    at all, however much a floor had withheld."""
+    [t_first, t_end] instead, the whole run on its last grid (after ``t_regrid``) after any
+    relaxed start (``t_relax``), with ``cooling_interval`` saying so. Before 2026-12-25 such
+    a run had no cooling_limited key at all, however much a floor had withheld."""
+    t_first = max(t_relax, t_regrid if t_regrid is not None else 0.0)
     cool = cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear)
     if cool["cooling_fraction"] is None and t_first < t_settle:
         early = cooling_verdict(memo, t_first, t_end, beta, gamma, q_shear)
@@ -350,8 +352,8 @@ def verdict(sol, params, memo, t_orbit):
         sel &= series[:, 0] > t_regrid
     alpha = series[sel, 1] + series[sel, 2] if len(series) else np.array([])
     beta = cooling.beta
-    cool = cooling_judged(memo, t_settle, max(t_relax, t_regrid if t_regrid is not None
-                                              else 0.0), t_end, beta, sol.gamma)
+    cool = cooling_judged(memo, t_settle, t_end, beta, sol.gamma, t_relax=t_relax,
+                          t_regrid=t_regrid)
     alpha_mean, ratio, quasi = settled_alpha(alpha, cool["alpha_cooling"], fragmented,
                                              collapsed)
     out = {"fragmented": fragmented, "t_fragment": t_frag,
@@ -445,6 +447,12 @@ def last_regrid(memo) -> float | None:
     return float(regrids[-1][0]) if regrids else None
 
 
+def unresolved_meaning(fragmented: bool, what: str) -> str:
+    """What an unresolved verdict means, for its note (the disc's and the sheet's)."""
+    return ("the clumps may be grid artefacts" if fragmented else
+            f"'not fragmented' is not evidence that this {what} is stable")
+
+
 def _resolution_verdict(memo, params, fragmented, t_regrid=None):
     """Whether the run resolved the scale on which the disc fragments: the fewest cells per H
     over the outputs, where the disc was unstable. Below min_cells_per_h the unstable
@@ -461,8 +469,7 @@ def _resolution_verdict(memo, params, fragmented, t_regrid=None):
     out = {"cells_per_h_min": n_h, "cells_per_h_min_at_r": r_at,
            "resolved": bool(n_h >= params.min_cells_per_h)}
     if not out["resolved"]:
-        what = ("the clumps may be grid artefacts" if fragmented else
-                "'not fragmented' is not evidence that this disc is stable")
+        what = unresolved_meaning(fragmented, "disc")
         out["resolution_note"] = (f"unresolved: H spans only {n_h:.2g} radial cells at "
                                   f"r = {r_at:.3g}, on the rings with Q < {params.q_active:g} "
                                   f"(or of lowest Q) (need >= {params.min_cells_per_h:g}; raise "

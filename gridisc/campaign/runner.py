@@ -391,7 +391,8 @@ def reusable(run_dir: Path, words, version: str,
     return summary, float(stamp.get("elapsed_s", math.nan))
 
 
-def _other_versions(root: Path, todo, version: str) -> dict[str, int]:
+def _other_versions(root: Path, todo, version: str,
+                    inputs: dict[str, str] | None = None) -> dict[str, int]:
     """Of the runs about to run, those whose directory holds a finished run of the same
     words made by another code version: {that version: how many} (a rerun replaces them);
     those of this version whose config file or scene module changed count as "inputs"."""
@@ -405,7 +406,8 @@ def _other_versions(root: Path, todo, version: str) -> dict[str, int]:
         if stamp.get("words") == list(s.words) and v and v != version:
             out[str(v)] = out.get(str(v), 0) + 1
         elif stamp.get("words") == list(s.words) and v == version and \
-                stamp.get("inputs", "") != inputs_digest(s.words):
+                stamp.get("inputs", "") != (inputs[s.name] if inputs is not None
+                                            else inputs_digest(s.words)):
             out["inputs"] = out.get("inputs", 0) + 1
     return out
 
@@ -622,15 +624,16 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
     index: dict | None = None
     results: dict[str, RunResult] = {}
     todo: list[RunSpec] = []
+    inputs = {s.name: inputs_digest(s.words) for s in specs}    # once per spec (it resolves)
     for s in specs:
-        found = reusable(root / s.name, s.words, version, log)
+        found = reusable(root / s.name, s.words, version, log, inputs[s.name])
         where = root / s.name
         if found is None:
             if index is None:
                 index = _stamp_index(root)
             other = index.get(tuple(s.words))
             if other is not None and other != where:
-                found, where = reusable(other, s.words, version, log), other
+                found, where = reusable(other, s.words, version, log, inputs[s.name]), other
         if found is not None:
             results[s.name] = RunResult(s, "ok", found[0], None, str(where), found[1],
                                         reused=True)
@@ -640,7 +643,7 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
     desc = describe or (engine.describe() if engine else type(ex).__name__)
     log(f"{label}: {total} runs, {total - len(todo)} reused (already on disk), {len(todo)} to "
         f"run on {desc}")
-    other = _other_versions(root, todo, version)
+    other = _other_versions(root, todo, version, inputs)
     changed = other.pop("inputs", 0)
     if other:
         log(f"{label}: {sum(other.values())} of them finished on disk with another code "
