@@ -371,3 +371,86 @@ def test_a_signal_while_an_inline_run_builds_stops_the_campaign(tmp_path, monkey
     assert second.status == "not run"
     from gridisc.engine import signals
     assert signals.NOTED is None            # nothing left for a later campaign of this process
+
+
+# ---------------------------------------------------------------------------------------------
+# a run that ended on its own, and the directory between a bracket's rounds (review 2026-12-25)
+
+def _ended(summary: dict) -> str:
+    return json.dumps({k: summary[k] for k in ("status", "t", "steps", "results",
+                                               "stopped_early")}, sort_keys=True)
+
+
+def test_a_run_that_ended_on_its_own_is_never_continued_past_its_end(tmp_path):
+    """A run that stopped itself (stop_on_fragment, before tmax) is found: unstamped (killed
+    between its summary and its stamp) it is taken as it is, nothing run; with a snapshot
+    lost, or killed between its final snapshot and its summary, it runs again from its
+    start. Each ends with the uninterrupted run's summary. Before 2026-12-25 each continued
+    from the final snapshot, whose restart drops the stop: it stepped on past the fragment
+    (t 15.08 -> 15.24 in the review's case) and was stamped ok. The result is also the
+    summary as written (NaN as null), as a reuse reads it."""
+    from gridisc.campaign import runner
+    from gridisc.version import code_version
+    v = code_version()
+    words = ["problem=sheet", "n=32", "L=8", "Q=1", "orbits=3", "cooling=true", "sg=true",
+             "noise=0.01", "seed=1", "beta=1", "stop_on_fragment=true"]
+    out = tmp_path / "r"
+    first = runner.execute(words, str(out), v)
+    assert first["status"] == "ok" and "stopped_early" in first["summary"]
+    assert first["summary"] == json.loads((out / "summary.json").read_text())
+    ref = _ended(first["summary"])
+    snaps = out / "snapshots"
+    final = sorted(snaps.glob("snap_*.h5"))[-1]
+    assert runner._resumable_checkpoint(out, words, v) != final   # the stop's: no such point
+
+    # killed between summary.json and the stamp: the stamp, and nothing run
+    (out / runner.STAMP).unlink()
+    stamps = {p.name: p.stat().st_mtime_ns for p in snaps.iterdir()}
+    again = runner.execute(words, str(out), v)
+    assert again["status"] == "ok" and _ended(again["summary"]) == ref
+    assert {p.name: p.stat().st_mtime_ns for p in snaps.iterdir()} == stamps
+    assert runner.reusable(out, words, v) is not None
+
+    # a snapshot lost since: run again from the start, not from the final snapshot
+    (snaps / "snap_00000.h5").unlink()
+    third = runner.execute(words, str(out), v)
+    assert third["status"] == "ok" and third["summary"]["restarted_from"] is None
+    assert _ended(third["summary"]) == ref and (snaps / "snap_00000.h5").is_file()
+
+    # killed between the final snapshot and the summary: the same
+    (out / runner.STAMP).unlink()
+    (out / "summary.json").unlink()
+    fourth = runner.execute(words, str(out), v)
+    assert fourth["status"] == "ok" and fourth["summary"]["restarted_from"] is None
+    assert _ended(fourth["summary"]) == ref
+
+
+def _another_process_takes(lock: Path) -> bool:
+    code = ("import fcntl, os, sys\nfd = os.open(sys.argv[1], os.O_RDWR)\n"
+            "fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)\n")
+    return subprocess.run([sys.executable, "-c", code, str(lock)],
+                          capture_output=True).returncode == 0
+
+
+def test_a_bracketing_sweep_holds_its_directory_between_rounds(tmp_path, monkeypatch):
+    """The campaign lock is held from the first round to the last file: between two rounds
+    (each a run_specs call) no other process can take it. Before 2026-12-25 each round took
+    and let go of it, and a second sweep could come in between, or while the tables were
+    written (its table.csv beside the first's boundary.csv)."""
+    from gridisc.campaign import bracket
+    from gridisc.cli.main import main
+    between = []
+    real = bracket.run_specs
+
+    def spy(specs, root, *a, **kw):
+        res = real(specs, root, *a, **kw)
+        between.append(_another_process_takes(Path(root) / ".campaign.lock"))
+        return res
+
+    monkeypatch.setattr(bracket, "run_specs", spy)
+    words = ["sweep", "problem=riemann", "case=custom", "rho_l=1", "u_l=0", "p_l=0.4",
+             "rho_r=1", "p_r=0.4", "tmax=0.1", "u_r=bracket(0,12)", "tol=3",
+             "predicate=vacuum_generated", "nr=100", "workers=1", f"outdir={tmp_path}"]
+    assert main(words) == 0
+    assert len(between) >= 2 and not any(between), between
+    assert _another_process_takes(tmp_path / "runs" / ".campaign.lock")   # let go at the end

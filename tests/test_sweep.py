@@ -380,12 +380,18 @@ BAD = [
 ]
 
 
+def _no_run(d) -> bool:
+    """Nothing under the sweep's runs/ but the campaign's lock file (taken before the engine
+    starts, and held to the end)."""
+    return [p.name for p in d.glob("runs/*")] in ([], [".campaign.lock"])
+
+
 @pytest.mark.parametrize("words,msg", BAD, ids=[" ".join(w) for w, _ in BAD])
 def test_bad_input_one_line_no_run(capsys, tmp_path, words, msg):
     d = tmp_path / "s"
     e = err(capsys, ["sweep", "problem=threshold", *words, f"outdir={d}"])
     assert msg in e, e
-    assert not list(d.glob("runs/*"))
+    assert _no_run(d)
 
 
 def test_missing_outdir(capsys):
@@ -398,7 +404,7 @@ def test_dask_not_installed(capsys, tmp_path, monkeypatch):
     d = tmp_path / "s"
     e = err(capsys, ["sweep", "problem=threshold", "beta=1,2", "engine=dask", f"outdir={d}"])
     assert 'pip install -e ".[dask]"' in e
-    assert not list(d.glob("runs/*"))
+    assert _no_run(d)
 
 
 def test_unreachable_scheduler(capsys, tmp_path, monkeypatch):
@@ -413,7 +419,7 @@ def test_unreachable_scheduler(capsys, tmp_path, monkeypatch):
     e = err(capsys, ["sweep", "problem=threshold", "beta=1,2", "engine=dask",
                      f"scheduler=tcp://127.0.0.1:{port}", f"outdir={d}"])
     assert "cannot reach the dask scheduler" in e and time.perf_counter() - t < 10
-    assert not list(d.glob("runs/*"))
+    assert _no_run(d)
 
 
 def test_help_lists_every_command(capsys):

@@ -305,7 +305,7 @@ def boundary_rows(points: list[Point], key: str, predicate: str) -> list[dict[st
 
 
 def main(opts, log) -> int:
-    from gridisc.campaign.runner import Engine
+    from gridisc.campaign.runner import Engine, campaign_lock
     from gridisc.engine.signals import campaign_stop
     key = opts["bracket"][0]
     out: Path = opts["outdir"]
@@ -313,7 +313,8 @@ def main(opts, log) -> int:
         (out / "runs").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
-    with campaign_stop("the sweep"):   # held from start to end (engine.signals)
+    # the directory held between the rounds and the signals held, from start to end
+    with campaign_lock(out / "runs", "sweep"), campaign_stop("the sweep"):
         try:
             with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
                         launch=opts["launch"]) as eng:

@@ -163,8 +163,11 @@ def main(argv: list[str]) -> int:
                           f"{exc.strerror}") from None
     t0 = time.perf_counter()
     runs = plan(opts)
+    from gridisc.campaign.runner import campaign_lock
     from gridisc.engine.signals import campaign_stop
-    with campaign_stop("study entropy"):      # held from start to end (engine.signals)
+    # the directory held and the signals held, from start to end (runner, engine.signals)
+    with campaign_lock(opts["outdir"] / "runs", "study entropy"), \
+            campaign_stop("study entropy"):
         results = run_all(opts, runs, log=lambda m: print(m, flush=True))
         rows = table_rows(results)
         failed = failed_rows(results)

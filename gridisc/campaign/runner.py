@@ -194,11 +194,16 @@ def _started(out: Path) -> dict:
 
 
 def _snapshot_step(path: Path, version: str) -> int | None:
-    """The step of a whole snapshot made by this code version (None otherwise)."""
+    """The step of a whole snapshot made by this code version from which the run goes on
+    (None otherwise): not the final one of a run that ended there on its own (its scene's
+    memo holds the reason to stop, e.g. ``stop_on_fragment``), which a restart would
+    continue past (a restart drops the reason: docs/running.md)."""
     try:
         import h5py
         with h5py.File(path, "r") as f:
             if str(f.attrs.get("gridisc_version", "")) != version:
+                return None
+            if "stop" in json.loads(str(f.attrs.get("scene_memo", "{}")) or "{}"):
                 return None
             return int(f.attrs["step"])
     except (OSError, KeyError, ValueError, TypeError):
@@ -210,10 +215,9 @@ def _resumable_checkpoint(out: Path, words, version: str,
     """Where the run can continue from: the newest of its checkpoint and its numbered
     snapshots (a stop at an output step leaves the snapshot as its last good state), each
     made by this code version, in a directory whose run was started by these words and this
-    version; None for a run to start afresh."""
-    st = _started(out)
-    if st.get("words") != list(words) or st.get("gridisc_version") != version or \
-            st.get("inputs", "") != (inputs_digest(words) if inputs is None else inputs):
+    version; None for a run to start afresh. A snapshot where the run ended on its own is no
+    such point (:func:`_snapshot_step`): the one before it is."""
+    if not _started_by(out, words, version, inputs):
         return None
     best, best_step = None, 0
     for p in [out / "checkpoints" / "checkpoint.h5",
@@ -222,6 +226,36 @@ def _resumable_checkpoint(out: Path, words, version: str,
         if step is not None and step > best_step:
             best, best_step = p, step
     return best
+
+
+def _started_by(out: Path, words, version: str, inputs: str | None = None) -> bool:
+    """Whether the directory's run was started by these words, code version and inputs."""
+    st = _started(out)
+    return st.get("words") == list(words) and st.get("gridisc_version") == version and \
+        st.get("inputs", "") == (inputs_digest(words) if inputs is None else inputs)
+
+
+def _finished_unstamped(out: Path, words, version: str,
+                        inputs: str | None = None) -> tuple[dict, str | None] | None:
+    """A run of these words and version that wrote its ``ok`` summary but has no valid stamp
+    (killed between the two, or a file of it lost since): (its summary, why it is not whole
+    or None); None when no such run is here. A whole one needs only its stamp; one that is
+    not whole starts afresh (a continuation would step past its end and could not make
+    again what was lost: before 2026-12-25 it continued from its final snapshot)."""
+    if not _started_by(out, words, version, inputs):
+        return None
+    summary = _summary_since(out)
+    if not summary or summary.get("status") != "ok" or \
+            summary.get("gridisc_version") != version:
+        return None
+    return summary, incomplete(out, summary)
+
+
+def _stamp(out: Path, words, version: str, inputs: str, elapsed: float) -> None:
+    from gridisc.io.files import atomic_write_text
+    atomic_write_text(out / STAMP, json.dumps({"words": list(words), "gridisc_version": version,
+                                                "inputs": inputs,
+                                                "elapsed_s": elapsed}) + "\n")
 
 
 def _start_afresh(out: Path, words, version: str, inputs: str | None = None) -> None:
@@ -295,9 +329,16 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
     done = reusable(out, words, version, inputs=inputs)
     if done is not None:             # finished meanwhile (by an orphan of a killed campaign)
         return {"status": "ok", "summary": done[0], "error": None, "elapsed_s": done[1]}
+    finished = _finished_unstamped(out, words, version, inputs)
+    if finished is not None and finished[1] is None:    # killed before its stamp: it is done
+        summary = finished[0]
+        elapsed = float(_started(out).get("elapsed_s", 0.0)) + \
+            float(summary.get("wall_time_s") or 0.0) + float(summary.get("warmup_s") or 0.0)
+        _stamp(out, words, version, inputs, elapsed)
+        return {"status": "ok", "summary": summary, "error": None, "elapsed_s": elapsed}
     (out / STAMP).unlink(missing_ok=True)        # a rerun in progress never looks finished
     (out / "summary.json").unlink(missing_ok=True)   # this attempt's summary is its own
-    ckpt = _resumable_checkpoint(out, words, version, inputs)
+    ckpt = None if finished is not None else _resumable_checkpoint(out, words, version, inputs)
     before = float(_started(out).get("elapsed_s", 0.0)) if ckpt else 0.0
     if ckpt is None:
         _start_afresh(out, words, version, inputs)
@@ -332,9 +373,10 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
         return {"status": "failed", "summary": _summary_since(out),
                 "error": _one_line(exc), "elapsed_s": before + time.perf_counter() - t0}
     elapsed = before + time.perf_counter() - t0
-    atomic_write_text(out / STAMP, json.dumps({"words": list(words), "gridisc_version": version,
-                                                "inputs": inputs,
-                                                "elapsed_s": elapsed}) + "\n")
+    _stamp(out, words, version, inputs, elapsed)
+    # the summary as written (summary.json: NaN as null, numpy numbers as JSON's), which a
+    # reuse of the run reads: a fresh, a resumed and a reused table are then the same
+    summary = _summary_since(out) or summary
     return {"status": "ok", "summary": summary, "error": None, "elapsed_s": elapsed}
 
 
@@ -588,6 +630,15 @@ class CampaignInterrupted(KeyboardInterrupt):
     def __init__(self, message: str, results: list[RunResult]):
         super().__init__(message)
         self.results = results
+
+
+def campaign_lock(root: Path, label: str) -> DirLock:
+    """``with campaign_lock(root, label):`` a whole command's hold on ``root``'s campaign
+    lock, from its first run to its last table and figure: a bracket's rounds call
+    :func:`run_specs` one after another, and without it a second campaign could take the
+    directory between two rounds, or after the runs while the tables were written (before
+    2026-12-25). Re-entrant: :func:`run_specs` takes it again inside."""
+    return DirLock(Path(root), CAMPAIGN_LOCK, what=f"{label} directory")
 
 
 def run_specs(specs: list[RunSpec], root: Path, executor: cf.Executor | Engine, *,

@@ -398,7 +398,7 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
 
 def main(argv: list[str]) -> int:
     from gridisc.campaign import bracket
-    from gridisc.campaign.runner import CampaignInterrupted, Engine
+    from gridisc.campaign.runner import CampaignInterrupted, Engine, campaign_lock
     from gridisc.campaign.specs import make_spec, validate
     from gridisc.engine.signals import campaign_stop
     opts = parse(argv)
@@ -421,7 +421,8 @@ def main(argv: list[str]) -> int:
         print(m, file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    with campaign_stop(W):          # held from start to end (engine.signals)
+    # the directory held between the rounds and the signals held, from start to end
+    with campaign_lock(opts["outdir"] / "runs", W), campaign_stop(W):
         try:
             with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W) as eng:
                 points, assigns, results = bracket.run(sw, eng, lambda: eng.slots, log)

@@ -29,7 +29,7 @@ from gridisc.errors import ConfigError
 
 
 def main(argv: list[str], log=None) -> int:
-    from gridisc.campaign.runner import CampaignInterrupted, Engine, run_specs
+    from gridisc.campaign.runner import CampaignInterrupted, Engine, campaign_lock, run_specs
     from gridisc.engine.signals import campaign_stop
     log = log or (lambda m: print(m, flush=True))
     opts = parse(argv)
@@ -44,7 +44,8 @@ def main(argv: list[str], log=None) -> int:
         (out / "runs").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"sweep: outdir {out} cannot be written: {exc.strerror}") from None
-    with campaign_stop("the sweep"):   # held from start to end (engine.signals)
+    # the directory held and the signals held, from start to end (runner, engine.signals)
+    with campaign_lock(out / "runs", "sweep"), campaign_stop("the sweep"):
         try:
             with Engine(opts["engine"], opts["workers"], opts["scheduler"], where=W,
                         launch=opts["launch"]) as eng:
