@@ -118,3 +118,99 @@ def test_a_signal_at_the_step_the_scene_stops_ends_the_run_as_uninterrupted(tmp_
     assert cut["status"] == "ok" and cut["stopped_early"] == plain["stopped_early"]
     assert json.dumps(cut["results"], sort_keys=True) == \
         json.dumps(plain["results"], sort_keys=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# the engine's review of 2026-12-25: what an interruption or a restart could still change
+
+def test_a_signal_while_the_last_output_is_written_leaves_the_run_ok(tmp_path, monkeypatch):
+    """A signal that comes once tmax's snapshot is written (the last step done): the run is
+    done and ends ok with its results, as uninterrupted. Before 2026-12-25 it became
+    "interrupted" with no results, and a restart of that snapshot was refused (not before
+    tmax), so only a rerun from the start got the verdict back."""
+    words = ["problem=shock", "nr=200", "tmax=0.2", "dt_out=0.1"]
+    plain = gridisc.run([*words, f"outdir={tmp_path / 'plain'}"])
+    monkeypatch.setattr(Simulation, "_signal",
+                        lambda self, stop: "SIGINT" if self.t >= 0.2 else None)
+    try:
+        late = gridisc.run([*words, f"outdir={tmp_path / 'late'}"])
+    except KeyboardInterrupt as exc:
+        pytest.fail(f"a signal after the last output stopped a finished run: {exc}")
+    assert late["status"] == "ok"
+    assert json.dumps(late["results"], sort_keys=True) == \
+        json.dumps(plain["results"], sort_keys=True)
+
+
+def test_a_restart_opens_no_new_window_of_retries(tmp_path, monkeypatch):
+    """Runs over RETRY_COPY_CELLS keep the state before a step (to retry it) only in the
+    run's first RETRY_COPY_FIRST_STEPS steps. Counted from a restart, that window opened
+    again, and a run checkpointed at step 25 and continued was retried past the step where
+    the uninterrupted run failed (ok against failed, in the review's case at nr = 140000).
+    Here the threshold is lowered to 0 cells so that a small grid is such a run."""
+    from gridisc.engine import simulation
+    monkeypatch.setattr(simulation, "RETRY_COPY_CELLS", 0)
+    words = ["problem=riemann", "case=custom", "rho_l=1", "u_l=-30", "p_l=0.4", "rho_r=1",
+             "u_r=30", "p_r=0.4", "cfl=0.9", "tmax=8e-4", "nr=2000"]
+    with pytest.raises(PhysicalStateError) as plain:
+        gridisc.run([*words, f"outdir={tmp_path / 'plain'}"])
+    assert "no retry" in str(plain.value)
+    with pytest.raises(PhysicalStateError, match="max_steps"):
+        gridisc.run([*words, "max_steps=25", f"outdir={tmp_path / 'cut'}"])
+    ckpt = tmp_path / "cut" / "checkpoints" / "checkpoint.h5"
+    with pytest.raises(PhysicalStateError) as cont:
+        gridisc.run([f"restart={ckpt}", "max_steps=1000000"])
+    # the same step, the same cell, the same words (but the last good snapshot's path)
+    assert str(cont.value).split("; last good")[0] == str(plain.value).split("; last good")[0]
+
+
+def test_a_continuation_in_its_own_directory_holds_no_earlier_summary(tmp_path, monkeypatch):
+    """While a run is continued in its own directory (and after it, if it is killed), no
+    summary of the run before the continuation stays: an "ok" one at the earlier tmax
+    stayed there before 2026-12-25 (it went only with later snapshots). The continued run's
+    summary then lists every snapshot of the run, as an uninterrupted one's does."""
+    words = ["problem=shock", "nr=200", "tmax=0.2", "dt_out=0.1"]
+    first = gridisc.run([*words, f"outdir={tmp_path / 'a'}"])
+    seen = []
+    real = Simulation._start_and_step
+
+    def look(self, *a, **kw):
+        seen.append((Path(self.outdir) / "summary.json").exists())
+        return real(self, *a, **kw)
+
+    monkeypatch.setattr(Simulation, "_start_and_step", look)
+    cont = gridisc.run([f"restart={first['snapshots'][-1]}", "tmax=0.3"])
+    assert seen == [False]
+    whole = gridisc.run([*words[:-2], "tmax=0.3", "dt_out=0.1", f"outdir={tmp_path / 'whole'}"])
+    name = lambda paths: [Path(p).name for p in paths]       # noqa: E731
+    assert name(cont["snapshots"]) == name(whole["snapshots"])
+    assert len(cont["snapshots"]) == 4
+
+
+def test_a_rerun_over_a_directory_leaves_no_checkpoint_of_the_run_it_replaced(tmp_path):
+    """overwrite=true clears checkpoints/ with the other outputs: a checkpoint left behind
+    was the file the docs say to restart from, and continuing it mixed the two runs'
+    snapshots and histories into one directory that ended ok (before 2026-12-25)."""
+    out = tmp_path / "r"
+    with pytest.raises(PhysicalStateError, match="max_steps"):
+        gridisc.run(["problem=shock", "nr=200", "tmax=0.2", "max_steps=5", f"outdir={out}"])
+    assert (out / "checkpoints" / "checkpoint.h5").is_file()
+    gridisc.run(["problem=shock", "nr=200", "tmax=0.1", f"outdir={out}", "overwrite=true"])
+    assert not (out / "checkpoints").exists()
+
+
+def test_a_restarts_output_plan_is_judged_by_the_runs_first_step():
+    """io.dt_out is refused when far below the first time step; on a restart the step there
+    may have grown (a cooling sheet's doubles), and the restart was refused the dt_out its
+    start had been given. The smaller of the run's first step and the current one is
+    judged."""
+    from types import SimpleNamespace
+
+    from gridisc.engine.outputs import DENSE_OUTPUTS, check_output_plan
+    from gridisc.errors import ConfigError
+    cfg = SimpleNamespace(run=SimpleNamespace(tmax=10.0), io=SimpleNamespace(
+        dt_out=0.015, max_output_gb=0.0, dense_outputs=False))
+    solver = SimpleNamespace(fields=lambda: {}, max_dt=lambda t, step: (0.188, "cfl"))
+    assert 0.188 / 0.015 > DENSE_OUTPUTS > 0.098 / 0.015     # refused alone, not with dt0
+    with pytest.raises(ConfigError, match="below the first time step"):
+        check_output_plan(cfg, solver, 5.0, 520, 3, Path("."))
+    check_output_plan(cfg, solver, 5.0, 520, 3, Path("."), dt0=0.098)

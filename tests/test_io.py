@@ -106,3 +106,14 @@ def test_version_is_fixed_when_the_run_is_built(tmp_path):
     gridisc.code_version.cache_clear()
     Simulation(resolve(parse_argv(["problem=shock", "nr=16", f"outdir={tmp_path}"])))
     assert gridisc.code_version.cache_info().currsize == 1
+
+
+def test_snapshots_are_listed_in_the_order_of_their_numbers(tmp_path):
+    """Past snap_99999 the names' text order is not their numbers' (snap_100000 sorted
+    before snap_99999, and load(run) took the wrong last snapshot)."""
+    from gridisc.io.snapshot import snapshots_in
+    (tmp_path / "snapshots").mkdir()
+    for name in ("snap_99999.h5", "snap_100000.h5", "snap_00002.h5"):
+        (tmp_path / "snapshots" / name).write_bytes(b"")
+    assert [p.name for p in snapshots_in(tmp_path)] == \
+        ["snap_00002.h5", "snap_99999.h5", "snap_100000.h5"]

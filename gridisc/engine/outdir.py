@@ -94,9 +94,13 @@ def check_writable(out: Path) -> None:
 
 
 def clear_outputs(out: Path) -> None:
-    """The outputs of the run this one replaces: snapshots, summary and history."""
+    """The outputs of the run this one replaces: snapshots, checkpoint, summary and history
+    (a checkpoint left behind was continued later as if it were this run's, mixing the two
+    runs' snapshots and histories: before 2026-12-25)."""
+    import shutil
     for f in (out / "snapshots").glob("snap_*.h5"):
         f.unlink()
+    shutil.rmtree(out / "checkpoints", ignore_errors=True)
     for name in ("summary.json", "history.csv", "history.columns.json"):
         if (out / name).exists():
             (out / name).unlink()

@@ -102,12 +102,16 @@ class Cadence:
 DENSE_OUTPUTS = 10.0
 
 
-def check_output_plan(cfg, solver, t: float, step: int, out_index: int, where: Path) -> None:
+def check_output_plan(cfg, solver, t: float, step: int, out_index: int, where: Path,
+                      dt0: float | None = None) -> None:
     """Before a run writes anything: refuse an output plan that would flood the disk or set
     the time step. The snapshots still to come, times the bytes of one, must stay within
     ``io.max_output_gb`` and the free disk at ``where``; and ``io.dt_out`` must not be below
     the first time step by more than DENSE_OUTPUTS (each output would then end a step early,
-    forcing the steps down; ``io.dense_outputs=true`` allows it). One-line ConfigErrors with the numbers."""
+    forcing the steps down; ``io.dense_outputs=true`` allows it). On a restart ``dt0`` is the
+    run's own first time step: the smaller of it and the step at the restart is the one
+    judged (a sheet's step grows as it cools, and its restart was refused the io.dt_out its
+    start had been given: before 2026-12-25). One-line ConfigErrors with the numbers."""
     import shutil
     from gridisc.errors import ConfigError, PhysicalStateError
     io = cfg.io
@@ -131,6 +135,8 @@ def check_output_plan(cfg, solver, t: float, step: int, out_index: int, where: P
             dt, _ = solver.max_dt(t, step)
         except PhysicalStateError:
             return                    # the run's own check of the state reports it
+        if dt0 is not None:
+            dt = min(dt, dt0)
         if io.dt_out < dt / DENSE_OUTPUTS:
             raise ConfigError(f"io.dt_out={io.dt_out:g} is {dt / io.dt_out:.3g} times below the "
                               f"first time step {dt:.3g}: the output times would set the time "

@@ -216,7 +216,9 @@ def own_run_dir(snap: Snapshot) -> Path:
 
 def drop_later_snapshots(out: Path, out_index: int, overwrite: bool) -> None:
     """Continuing in the snapshot's own run directory: the snapshots after it are replaced
-    (only with ``overwrite``), and the summary that described them goes."""
+    (only with ``overwrite``), and the summary goes, which described the run before this
+    continuation (an ``ok`` one stayed while the continuation ran, and after it if it was
+    killed: before 2026-12-25 it went only with later snapshots)."""
     later = [p for p in sorted((out / "snapshots").glob("snap_*.h5"))
              if int(p.stem.split("_")[1]) > out_index]
     if later and not overwrite:
@@ -225,8 +227,7 @@ def drop_later_snapshots(out: Path, out_index: int, overwrite: bool) -> None:
                           f"replace them, or continue into a new outdir=")
     for p in later:
         p.unlink()
-    if later and (out / "summary.json").exists():
-        (out / "summary.json").unlink()      # it described the replaced outputs
+    (out / "summary.json").unlink(missing_ok=True)
 
 
 def resume_history(history: History, snap: Snapshot, step: int) -> None:

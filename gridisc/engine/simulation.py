@@ -119,7 +119,7 @@ class Simulation:
         if self._set_time is not None:
             self._set_time(self.t)
         check_output_plan(cfg, self.solver, self.t, self.step, self.out_index,
-                          Path(cfg.run.outdir or "runs").absolute())
+                          Path(cfg.run.outdir or "runs").absolute(), dt0=self.dt0)
         # operators' output-only fields: not yet computed (a restart loads the evolved fields)
         self._outputs = OutputFields.UNSET
 
@@ -220,7 +220,11 @@ class Simulation:
         except PhysicalStateError:
             return None
         if self.snapshots and self._snap_step == self.step:
-            return self.snapshots[-1]                 # already written at this step
+            # already written at this step: it is the checkpoint, and an older one of this
+            # run (the wall clock's) goes, so that checkpoints/ never holds a state behind it
+            if self.comm.root:
+                (self.outdir / "checkpoints" / "checkpoint.h5").unlink(missing_ok=True)
+            return self.snapshots[-1]
         history.write()
         return str(self._write_checkpoint())
 
@@ -275,9 +279,28 @@ class Simulation:
                             default=(None, NoLock()))
         return Path(comm.bcast(str(out) if comm.root else None)), lock
 
+    def _snapshots_before(self) -> list[str]:
+        """A continuation in its own run directory: the run's snapshots up to the restart's
+        (numbered up to its out_index), so that the summary lists every snapshot of the run,
+        as the uninterrupted one's does (before 2026-12-25 only those since the restart);
+        none for a new run or one continued into another directory."""
+        if self.restart is None:
+            return []
+        from gridisc.engine.restart import source_run_dir
+        source = source_run_dir(self.restart)
+        if source is None or Path(source).resolve() != Path(self.outdir).resolve():
+            return []
+        from gridisc.io.snapshot import snapshots_in
+        kept = []
+        for p in snapshots_in(self.outdir):
+            tail = p.stem.split("_", 1)[1]
+            if tail.isdigit() and int(tail) <= self.out_index:
+                kept.append(str(Path(self.outdir) / "snapshots" / p.name))
+        return kept
+
     def _run_locked(self, progress) -> dict[str, Any]:
         """The run, in its prepared and locked directory."""
-        self.snapshots: list[str] = []
+        self.snapshots: list[str] = self._snapshots_before()
         self._last_dt, self._last_limiter = 0.0, ""
         columns = getattr(self.solver, "history_columns", None)
         if self.comm.size > 1:
@@ -436,6 +459,12 @@ class Simulation:
             if reason is not None:
                 self._stop_here(reason, s, history)
                 break
+            if c.next_k >= len(c.times):
+                # the last output (tmax's) written: the run is done, and ends ok whatever
+                # signal came meanwhile (before 2026-12-25 one that came while the final
+                # snapshot was written made the run "interrupted", with no results, and a
+                # restart of that snapshot was refused: not before tmax)
+                break
             signal = self._signal(stop)
             if signal:
                 raise StopRequested(f"stopped by {signal}")
@@ -498,9 +527,11 @@ class Simulation:
         """Copy the state before the step, to retry it from: with run.retries, for runs up to
         RETRY_COPY_CELLS cells, and for larger ones in their first steps."""
         cfg, solver = self.cfg, self.solver
+        # the run's first steps, counted from its start, not from a restart's: a restart
+        # opened a new window of retries, so an interrupted run could succeed where the
+        # uninterrupted one failed (before 2026-12-25)
         keep = cfg.run.retries > 0 and (
-            solver.n_cells <= RETRY_COPY_CELLS or
-            self.step - c.step_start < RETRY_COPY_FIRST_STEPS)
+            solver.n_cells <= RETRY_COPY_CELLS or self.step < RETRY_COPY_FIRST_STEPS)
         if keep and hasattr(solver, "copy_state"):
             c.saved = solver.copy_state(c.saved)
         return keep
@@ -528,7 +559,7 @@ class Simulation:
         change."""
         cfg = self.cfg
         if not (keep and tries < cfg.run.retries and c.saved is not None):
-            raise PhysicalStateError(_advice(str(exc), cfg)) from None
+            raise PhysicalStateError(_advice(str(exc), cfg, tries, kept=keep)) from None
         self.solver.restore_state(c.saved)
         self.retries += 1
         dt *= 0.5
@@ -609,11 +640,17 @@ class Simulation:
                   "steps_per_s": (self.step - c.step_start) / max(el, 1e-12)})
 
 
-def _advice(msg: str, cfg) -> str:
-    """What to change when a step stays unphysical."""
+def _advice(msg: str, cfg, tries: int | None = None, kept: bool = True) -> str:
+    """What to change when a step stays unphysical; ``tries``: the retries made (default
+    run.retries), ``kept``: whether the state before the step was kept to retry from."""
     hint = [f"lower run.cfl (now {cfg.run.cfl})"]
     av = cfg.get("artificial_viscosity")
     if av is not None and av.q > 2:
         hint.append(f"or artificial_viscosity.q (now {av.q})")
-    tries = f" after {cfg.run.retries} retries with smaller steps" if cfg.run.retries else ""
-    return f"{msg}{tries}: {' '.join(hint)}"
+    tries = cfg.run.retries if tries is None else tries
+    if cfg.run.retries and not kept:
+        said = (f" (no retry: a run of over {RETRY_COPY_CELLS} cells keeps the state before "
+                f"a step only in its first {RETRY_COPY_FIRST_STEPS} steps)")
+    else:
+        said = f" after {tries} retries with smaller steps" if tries else ""
+    return f"{msg}{said}: {' '.join(hint)}"

@@ -226,7 +226,12 @@ class Snapshot:
 
 
 def snapshots_in(run_dir: Path) -> list[Path]:
-    return sorted(Path(run_dir, "snapshots").glob("snap_*.h5"))
+    """The run's numbered snapshots in the order of their numbers (past snap_99999 the
+    names' text order is not theirs)."""
+    def number(p: Path) -> tuple[int, str]:
+        tail = p.stem.split("_", 1)[1]
+        return (int(tail), p.name) if tail.isdigit() else (-1, p.name)
+    return sorted(Path(run_dir, "snapshots").glob("snap_*.h5"), key=number)
 
 
 def _plain(v: Any) -> Any:
