@@ -15,7 +15,9 @@ Results at tmax:
   does; q = 0 cools the shocked gas) as heating, and an ``entropy_note`` says so when that is
   more than 10 % of the integral;
 - ``shock_radius``: the outermost pressure front, where P falls through ``shock_level`` (1/2)
-  of its jump over the undisturbed outer pressure (linear interpolation between cells);
+  of its jump over the undisturbed outer pressure (linear interpolation between cells); NaN,
+  with a ``shock_note``, when the front does not level off outside ``r_jump`` (a grid too
+  coarse to hold the shocked shell: nr <= 60 at the defaults);
 - ``entropy_change_at_r<r>``: |s - s0|/s0 interpolated at each of ``probe_radii``, inside the
   shocked shell between the contact and the shock, where it converges cleanly;
   ``probes_resolved`` false, with a ``probe_note``, when a probe lies less than 2 cells
@@ -88,14 +90,21 @@ def initial_state(grid, params, eos, ctx):
             "vphi": np.sqrt(gm / r) - grid.omega_frame * r}     # Keplerian, in the frame
 
 
-def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float) -> float:
+def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
+                  r_jump: float = -math.inf) -> float:
     """The shock: the outermost pressure front, where p falls through p_out + ``level``
     (p_peak - p_out) (linear interpolation between cells). p_out is the undisturbed outer
     pressure (the initial state's, not the last cell's, which waves reach later), p_peak the
     post-shock pressure where the front levels off (walking inwards from its foot, the
-    outermost cell above p_out by 1e-3, while p rises by more than 1 % of p - p_out a cell). NaN when no cell is above p_out; the outer edge when the front has reached it.
-    Before 2026-12-25 it was where p crossed 2 p[-1], which for a jump below 2 (sigma_out
-    >= 0.3, or late times) found the rarefaction instead of the shock."""
+    outermost cell above p_out by 1e-3, while p rises by more than 1 % of p - p_out a cell).
+    The shocked shell lies outside the initial step ``r_jump`` (the contact moves out behind
+    the shock), the rarefaction inside: a front that has not levelled off by then has no
+    post-shock state on the grid, and the radius is NaN (the shell unresolved: a smeared
+    front runs straight into the rarefaction; at nr <= 60 here, where the walk went on to
+    0.97 against 1.14 before 2026-12-25). NaN too when no cell is above p_out; the outer
+    edge when the front has reached it. Before 2026-12-25 it was first where p crossed
+    2 p[-1], which for a jump below 2 (sigma_out >= 0.3, or late times) found the
+    rarefaction instead of the shock."""
     above = np.nonzero(p > p_out * (1.0 + 1e-3))[0]
     if above.size == 0:
         return math.nan
@@ -107,6 +116,8 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float) -> f
     # post-shock state starts where it levels off (a plateau, or a maximum), not at the
     # inner state a monotone profile would lead on to through the rarefaction
     while k > 0 and p[k - 1] - p[k] > 0.01 * (p[k] - p_out):
+        if r[k - 1] < r_jump:       # still rising at the initial step: no shocked shell
+            return math.nan
         k -= 1
     p_mid = p_out + level * (p[k] - p_out)
     j = k + int(np.nonzero(p[k:foot + 1] > p_mid)[0][-1])
@@ -118,8 +129,14 @@ def analyse(sol, params, memo):
     s0 = params.cs0 ** 2 / sol.gamma
     out = entropy_measures(sol, s0)
     p_out = params.cs0 ** 2 / sol.gamma * params.sigma_out ** sol.gamma
-    out["shock_radius"] = _shock_radius(sol.r, np.mean(sol.p, axis=1), p_out,
-                                        params.shock_level)
+    p_mean = np.mean(sol.p, axis=1)
+    out["shock_radius"] = _shock_radius(sol.r, p_mean, p_out, params.shock_level,
+                                        params.r_jump)
+    if not math.isfinite(out["shock_radius"]) and np.any(p_mean > p_out * (1.0 + 1e-3)):
+        out["shock_note"] = (f"the pressure front does not level off outside the initial "
+                             f"step (r_jump = {params.r_jump:g}): the shocked shell is not "
+                             f"resolved at nr = {sol.r.size}, and shock_radius is NaN "
+                             f"(raise nr)")
     ds = entropy_change(sol, s0)
     for rp in params.probe_radii:
         out[f"entropy_change_at_r{rp:g}"] = float(np.interp(rp, sol.r, ds))
@@ -148,7 +165,8 @@ def analyse(sol, params, memo):
                              f"less than 2 cells behind the shock (at {out['shock_radius']:.4g}, "
                              f"dr = {dr:.3g}) or ahead of it: they measure no shocked gas "
                              f"(raise nr, or move probe_radii)") if ahead else \
-            "no shock was found: the probes measure no shocked gas"
+            ("no shock was found, or its shell is unresolved (shock_radius is NaN): the "
+             "probes measure no shocked gas")
     else:
         out["probes_resolved"] = True
     return out

@@ -454,3 +454,22 @@ def test_a_bracketing_sweep_holds_its_directory_between_rounds(tmp_path, monkeyp
     assert main(words) == 0
     assert len(between) >= 2 and not any(between), between
     assert _another_process_takes(tmp_path / "runs" / ".campaign.lock")   # let go at the end
+
+
+def test_a_file_where_a_run_directory_goes_is_a_failed_row_that_says_so(tmp_path):
+    """Not "worker lost: FileExistsError" (no worker was lost): the run's row says its
+    directory cannot be used, and the rest of the sweep runs."""
+    import csv
+    from gridisc.cli.main import main
+    words = ["sweep", "problem=shock", "nr=64", "tmax=0.05", "q=0,1", "workers=1",
+             f"outdir={tmp_path}"]
+    assert main(words) == 0
+    run = next((tmp_path / "runs").glob("q0-*"))
+    import shutil
+    shutil.rmtree(run)
+    run.write_text("")
+    assert main(words) == 1
+    rows = {r["q"]: r for r in csv.DictReader(open(tmp_path / "table.csv", newline=""))}
+    assert rows["1"]["status"] == "ok"
+    assert "cannot be used: File exists" in rows["0"]["error"]
+    assert "worker lost" not in rows["0"]["error"]

@@ -73,6 +73,12 @@ def test_small_tables_are_not_judged():
     # the fast test's shape: fine enough for some claims, not for convergence or the reference
     fast = verdicts(table(nrs=(100, 300, 1000), hllc_nrs=(3000,)))
     assert fast == {**FULL, "q_ge_1_converges": None, "reference_converged": None}
+    # the brief's small study (HLLC at 100, 300 and 30000): the reference's two finest are a
+    # factor 100 apart, which is no convergence test (it was judged "does not hold")
+    small = verdicts(table(nrs=(100, 300), hllc_nrs=(100, 300, 30000)))
+    assert small["reference_converged"] is None
+    assert verdicts(table(hllc_nrs=(3000, 30000)))["reference_converged"] is None
+    assert verdicts(table(hllc_nrs=(10000, 30000)))["reference_converged"] is True
     # a study without shock runs judges only the linear claims
     lin = verdicts(table(problems=("linear",)))
     assert lin == {**none, "linear_first_order": True, "linear_q_irrelevant": True}

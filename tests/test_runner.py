@@ -185,3 +185,30 @@ def test_split_words_round_trip(d):
 def test_split_list_round_trip(items):
     assert split_list(",".join(items)) == items
     assert split_list(" , ".join(items)) == items
+
+
+@pytest.mark.parametrize("words,msg", [
+    (["q=0.5,0.5"], "q=0.5,0.5 lists a value twice (0.5)"),
+    (["nr=100,100.0"], "nr=100,100.0 lists a value twice (100)"),
+    (["riemann_nr=100,100"], "lists a value twice"),
+    (["hllc_nr=100,100"], "lists a value twice"),
+    (["solvers=zeus,zeus"], "solvers=zeus,zeus lists a value twice (zeus)"),
+    (["q=inf"], "finite numbers >= 0"),
+    (["q=1e400"], "finite numbers >= 0"),
+])
+def test_study_entropy_refuses_a_repeated_or_infinite_value_in_one_line(capsys, tmp_path,
+                                                                       words, msg):
+    """Before 2026-12-25 a value twice was a traceback (run specs must have distinct names),
+    and q=inf a failed row after the study had started."""
+    from gridisc.cli.main import main
+    assert main(["study", "entropy", *words, f"outdir={tmp_path / 's'}"]) == 2
+    e = capsys.readouterr().err
+    assert "Traceback" not in e and msg in e, e
+    assert not (tmp_path / "s" / "runs").exists()
+
+
+def test_study_entropy_names_close_q_apart():
+    """%g made q=1.0000001 and 1.0000002 one name ("q1"), one run directory for both."""
+    from gridisc.campaign.entropy_study import fmt_q
+    assert fmt_q(1.0000001) != fmt_q(1.0000002)
+    assert [fmt_q(q) for q in (0.0, 0.5, 1.41, 3.0)] == ["0", "0.5", "1.41", "3"]

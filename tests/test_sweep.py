@@ -369,6 +369,8 @@ BAD = [
     (["beta=,"], "empty list"),
     (["beta=1,,2"], "empty item"),
     (["beta=1,1"], "lists a value twice"),
+    (["beta=1,1.0"], "are one run"),          # the same value, spelled twice
+    (["seed=1,01"], "are one run"),
     (["beta=1,2", "beta=3"], "given twice"),
     (["beta=1,x"], "is not a valid float"),
     (["beta=1,2", "engine=spark"], "is not one of local, dask"),
@@ -632,3 +634,20 @@ def test_an_edited_config_file_or_scene_is_not_reused(tmp_path, capsys, monkeypa
     src.write_text(edited + "\n# edited again\n")     # the scene a config file names
     assert inputs_digest([f"config={named}"]) != before
     assert inputs_digest(["problem=shock"]) == ""            # a shipped scene: the version's
+
+
+def test_cpu_hours_count_the_threads_a_config_file_gives(tmp_path):
+    """run.threads from a config= file is what the run holds: its cpu_hours are elapsed x 2
+    (before 2026-12-25 only the command's words were read, and they counted one thread)."""
+    import csv
+    from gridisc.cli.main import main
+    f = tmp_path / "thr.toml"
+    f.write_text("[run]\nthreads = 2\n")
+    d = tmp_path / "s"
+    assert main(["sweep", "problem=shock", "nr=64", "tmax=0.05", "q=1,2", f"config={f}",
+                 "workers=1", f"outdir={d}"]) == 0
+    rows = list(csv.DictReader(open(d / "table.csv", newline="")))
+    assert len(rows) == 2
+    for r in rows:       # the same two numbers, as written (rounding of the csv aside)
+        assert float(r["cpu_hours"]) == pytest.approx(2 * float(r["elapsed_s"]) / 3600,
+                                                      rel=1e-9)

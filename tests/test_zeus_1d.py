@@ -1,4 +1,6 @@
 """The 1D ZEUS path against exact equilibria, conservation laws, symmetry and the paper's claims."""
+import math
+
 import numpy as np
 import pytest
 
@@ -155,3 +157,17 @@ def test_the_shock_radius_of_a_monotone_profile_and_odd_cases(run):
     from gridisc.config.convert import parse_argv
     from gridisc.config.layers import resolve
     resolve(parse_argv(["problem=fragmentation", "r_in=3", "r_out=20"]))   # band_lo 2 < r_in
+
+
+def test_a_shocked_shell_too_coarse_to_hold_has_no_shock_radius(run):
+    """At nr = 50 the shocked shell (r = 1 to 1.14, seven cells) has no plateau: the front
+    runs straight into the rarefaction, and the level walk went on to 0.97, ahead of which
+    the probes were said to lie (review of 2026-12-25). Now the radius is NaN with a
+    shock_note, and the probes unresolved; at nr = 100 the front levels off outside
+    r_jump and the radius is the shock's (1.14 at nr = 1000)."""
+    s, _ = run("problem=shock", "nr=50", "q=1.41")
+    res = s["results"]
+    assert math.isnan(res["shock_radius"]) and "not resolved at nr = 50" in res["shock_note"]
+    assert res["probes_resolved"] is False
+    s, _ = run("problem=shock", "nr=100", "q=1.41", name="fine")
+    assert 1.13 < s["results"]["shock_radius"] < 1.15 and "shock_note" not in s["results"]

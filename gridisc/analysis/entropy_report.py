@@ -31,6 +31,7 @@ S_DEFICIT = 0.02                # post-shock s/s0 below the reference; measured 
                                 # 1.65 % (10000); the scheme under-heats, never over-heats
 DS_CLOSE = 0.10                 # the paper's "close" read for the entropy change; measured -13 %
 REF_CONVERGED = 0.005           # HLLC between its two finest nr; measured 0.23 %
+REF_NEIGHBOURS = 4.0            # ... those two nr at most this factor apart (the ladder steps by 3-3.3)
 MIN_NR = 1000                   # a shock claim is judged only from runs this fine...
 MIN_REF_NR = 3000               # ... against a reference at least this fine
 MIN_CONV_NR = 3000              # convergence is judged only up to a finest nr this large
@@ -188,7 +189,10 @@ def _q141_change(rows):
 def _reference_converged(rows):
     h = sorted((r for r in select(rows, problem="shock", solver="hllc") if INTEGRAL in r),
                key=lambda r: r["nr"])
-    if len(h) < 2 or h[-1]["nr"] < 10000:
+    # two neighbouring grids (the default ladder's steps are a factor 3-3.3): a change over
+    # a factor 100 of nr (a small study's nr=300 against 30000) is no convergence test, and
+    # was judged "does not hold" before 2026-12-25
+    if len(h) < 2 or h[-1]["nr"] < 10000 or h[-2]["nr"] * REF_NEIGHBOURS < h[-1]["nr"]:
         return None
     ch = abs(h[-1][INTEGRAL] / h[-2][INTEGRAL] - 1)
     return (ch < REF_CONVERGED,
@@ -224,7 +228,8 @@ CLAIMS = (
           _q141_change),
     Claim("reference_converged", "the HLLC reference is converged "
           f"(change < {REF_CONVERGED:.1%} between its two finest nr)",
-          "shock HLLC runs at two nr, the finer >= 10000", _reference_converged),
+          f"shock HLLC runs at two nr at most a factor {REF_NEIGHBOURS:g} apart, the finer "
+          ">= 10000", _reference_converged),
 )
 
 

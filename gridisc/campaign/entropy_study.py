@@ -13,6 +13,7 @@ extended (and a code change reruns everything). The runs go through :mod:`gridis
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -42,11 +43,23 @@ def parse(argv: list[str]) -> dict[str, Any]:
     W = "study entropy"
     opts = parse_words(argv, DEFAULTS, where=W)
 
+    def once(key, vals):
+        # a value twice (q=0.5,0.5, nr=100,100.0) is no second run: one line, as the sweep's
+        seen = set()
+        for v in vals:
+            if v in seen:
+                raise ConfigError(f"study entropy: {key}={opts[key]} lists a value twice "
+                                  f"({v:g})" if isinstance(v, float) else
+                                  f"study entropy: {key}={opts[key]} lists a value twice "
+                                  f"({v})")
+            seen.add(v)
+        return vals
+
     def floats(key, allow_empty=False):
         vals = convert_list(opts[key], key, float, "numbers", where=W, allow_empty=allow_empty)
-        if any(not v >= 0 for v in vals):
-            raise ConfigError(f"study entropy: {key} values must be >= 0")
-        return vals
+        if any(not (v >= 0 and math.isfinite(v)) for v in vals):
+            raise ConfigError(f"study entropy: {key} values must be finite numbers >= 0")
+        return once(key, vals)
 
     def ints(key, allow_empty=False):
         vals = floats(key, allow_empty)
@@ -55,8 +68,8 @@ def parse(argv: list[str]) -> dict[str, Any]:
         return [int(v) for v in vals]
 
     out = {"q": floats("q"), "nr": ints("nr"), "riemann_nr": ints("riemann_nr"),
-           "solvers": split_list(opts["solvers"], "solvers", where=W),
-           "problems": split_list(opts["problems"], "problems", where=W),
+           "solvers": once("solvers", split_list(opts["solvers"], "solvers", where=W)),
+           "problems": once("problems", split_list(opts["problems"], "problems", where=W)),
            "outdir": Path(opts["outdir"])}
     out["hllc_nr"] = ints("hllc_nr", True) or sorted(set(out["nr"]) | {30000})
     for s in out["solvers"]:
@@ -77,7 +90,10 @@ def parse(argv: list[str]) -> dict[str, Any]:
 
 
 def fmt_q(q: float) -> str:
-    return f"{q:g}"
+    """q in a run's name: %g, unless that loses digits (q=1.0000001 and 1.0000002 were both
+    "q1", one run's directory for two values), then repr."""
+    short = f"{q:g}"
+    return short if float(short) == q else repr(q)
 
 
 def plan(opts) -> list[dict[str, Any]]:
@@ -130,7 +146,9 @@ def table_rows(results: list[dict]) -> list[dict]:
         row = {"problem": r["problem"], "solver": r["solver"],
                "q": "" if r["q"] is None else r["q"], "nr": r["nr"]}
         for k, v in s["results"].items():
-            if isinstance(v, (int, float)):
+            # the numbers (a NaN is null in summary.json: left out, fresh or reused alike)
+            # and the run's own notes (a probe ahead of the shock, entropy that fell, ...)
+            if isinstance(v, (int, float)) or (k.endswith("_note") and isinstance(v, str)):
                 row[k] = v
         row.update({"steps": s["steps"], "wall_time_s": s["wall_time_s"],
                     "step_time_s": s["step_time_s"],

@@ -301,6 +301,9 @@ def execute(words: list[str], outdir: str, version: str, launch=None) -> dict:
             lock = DirLock(out, what="run directory", wait_s=LOCK_WAIT_S).__enter__()
         except DirectoryInUse as exc:
             return {"status": "failed", "summary": None, "elapsed_s": 0.0, "error": str(exc)}
+        except OSError as exc:       # a file where the directory goes, a read-only parent
+            return {"status": "failed", "summary": None, "elapsed_s": 0.0,
+                    "error": f"run directory {out} cannot be used: {exc.strerror or exc}"}
         try:
             return _execute_locked(gridisc, words, out, version, launch, lock)
         finally:

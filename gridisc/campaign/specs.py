@@ -6,9 +6,11 @@ Both :mod:`gridisc.campaign.sweep` and :mod:`gridisc.campaign.bracket` build on 
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import io
 import itertools
+import json
 import math
 import re
 from pathlib import Path
@@ -140,6 +142,7 @@ def validate(opts, specs: list[RunSpec]) -> None:
     from gridisc.config.layers import resolve
     from gridisc.engine.memory import check_memory
     from gridisc.engine.threads import check_threads
+    same: dict[str, str] = {}
     for s in specs:
         try:
             cfg = resolve(parse_argv([*s.words, f"outdir={opts['outdir'] / 'runs' / s.name}"]))
@@ -148,6 +151,16 @@ def validate(opts, specs: list[RunSpec]) -> None:
                 check_memory(cfg)
         except ConfigError as exc:
             raise ConfigError(f"sweep ({s.name.rsplit('-', 1)[0]}): {exc}") from None
+        # two values that resolve alike (q=0,0.0; seed=1,01) are one run twice
+        values = {sec: {k: v["value"] if isinstance(v, dict) and "value" in v else v
+                        for k, v in keys.items() if not (sec == "run" and k == "outdir")}
+                  for sec, keys in json.loads(cfg.to_json())["config"].items()}
+        key = json.dumps(values, sort_keys=True)
+        if key in same:
+            raise ConfigError(f"sweep: the runs {same[key].rsplit('-', 1)[0]} and "
+                              f"{s.name.rsplit('-', 1)[0]} are one run (their values resolve "
+                              f"to the same configuration); list each value once")
+        same[key] = s.name
     if opts.get("launch") is not None:
         check_launch(opts, specs)
 
@@ -234,6 +247,20 @@ def result_columns(problem_name: str, results: list[RunResult]) -> list[str]:
 
 
 def threads_of(words) -> int:
+    """run.threads of the run these words make, as its configuration resolves it (a
+    ``config=`` file's ``[run] threads`` included: before 2026-12-25 only the words were
+    read, so such a run's cpu_hours and the cores check counted one thread)."""
+    return _threads_of(tuple(words))
+
+
+@functools.lru_cache(maxsize=4096)
+def _threads_of(words: tuple[str, ...]) -> int:
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    try:
+        return int(resolve(parse_argv(list(words))).run.threads)
+    except (ConfigError, ValueError, TypeError, OSError):
+        pass                      # the run's own error says why; count the words' value
     for w in words:
         k, v = w.split("=", 1)
         if k in ("threads", "run.threads"):

@@ -218,6 +218,11 @@ SIMPLE = [
     Case("a sweep whose runs ask for more threads than numba can use here", 2,
          "run.threads=4096 exceeds the", ("sweep", "problem=shock", "q=0,1", "threads=4096"),
          example="sweep problem=shock q=0,1 threads=4096 outdir=sw"),
+    Case("a sweep value spelt twice (the same run)", 2, "are one run",
+         ("sweep", "problem=shock", "q=0,0.0"), example="sweep problem=shock q=0,0.0 outdir=sw"),
+    Case("a value twice in an entropy study's list", 2, "lists a value twice",
+         ("study", "entropy", "q=0.5,0.5")),
+    Case("words after list", 2, "list takes no words", ("list", "extra")),
 ]
 
 OTHER = [

@@ -171,6 +171,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def _list(argv: list[str]) -> int:
     """``list``: the problems and their one-line docs; ``--markdown``: docs/problems.md."""
+    from gridisc.errors import ConfigError
+    extra = [w for w in argv if w != "--markdown"]
+    if extra:
+        raise ConfigError(f"list takes no words but --markdown (got {' '.join(extra)}); "
+                          f"for a scene's keys: python -m gridisc describe problem=NAME")
     if "--markdown" in argv:
         print(_markdown_problems())
         return 0
