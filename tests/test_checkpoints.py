@@ -195,7 +195,7 @@ def test_a_rerun_over_a_directory_leaves_no_checkpoint_of_the_run_it_replaced(tm
         gridisc.run(["problem=shock", "nr=200", "tmax=0.2", "max_steps=5", f"outdir={out}"])
     assert (out / "checkpoints" / "checkpoint.h5").is_file()
     gridisc.run(["problem=shock", "nr=200", "tmax=0.1", f"outdir={out}", "overwrite=true"])
-    assert not (out / "checkpoints").exists()
+    assert not (out / "checkpoints" / "checkpoint.h5").exists()
 
 
 def test_a_restarts_output_plan_is_judged_by_the_runs_first_step():
@@ -214,3 +214,52 @@ def test_a_restarts_output_plan_is_judged_by_the_runs_first_step():
     with pytest.raises(ConfigError, match="below the first time step"):
         check_output_plan(cfg, solver, 5.0, 520, 3, Path("."))
     check_output_plan(cfg, solver, 5.0, 520, 3, Path("."), dt0=0.098)
+
+
+def test_a_continuation_in_its_own_directory_stopped_before_its_next_snapshot(tmp_path,
+                                                                             monkeypatch):
+    """Stopped (run.max_steps) before it writes a snapshot of its own, a continuation in its
+    own directory saves its checkpoint and its summary (the first form of the summary's
+    earlier snapshots raised AttributeError there, review of 2026-12-25); and a
+    continuation of that checkpoint that fails at once names the checkpoint, not the older
+    snapshot before it, as its last good state."""
+    out = tmp_path / "r"
+    first = gridisc.run(["problem=shock", "nr=200", "tmax=0.4", "dt_out=0.1", f"outdir={out}"])
+    snap = first["snapshots"][1]
+    k = gridisc.load(snap).step
+    with pytest.raises(PhysicalStateError, match="max_steps"):
+        gridisc.run([f"restart={snap}", "overwrite=true", f"max_steps={k + 3}"])
+    s = json.loads((out / "summary.json").read_text())
+    ckpt = out / "checkpoints" / "checkpoint.h5"
+    assert s["status"] == "failed" and Path(s["last_good_snapshot"]) == ckpt
+    assert gridisc.load(ckpt).step == k + 3
+
+    def boom(self, *a, **kw):
+        raise PhysicalStateError("a step went wrong")
+
+    monkeypatch.setattr(Simulation, "_loop", boom)
+    with pytest.raises(PhysicalStateError, match="went wrong"):
+        gridisc.run([f"restart={ckpt}", "max_steps=1000000"])
+    s = json.loads((out / "summary.json").read_text())
+    assert Path(s["last_good_snapshot"]) == ckpt
+
+
+def test_a_rerun_clears_only_the_checkpoint_and_never_its_own_restart(tmp_path):
+    """overwrite=true removes checkpoints/checkpoint.h5 of the run it replaces, not the
+    user's other files there, and not the snapshot it restarts from, even reached through a
+    link of another name (which is followed to its run directory)."""
+    from types import SimpleNamespace
+
+    from gridisc.engine.outdir import clear_outputs
+    from gridisc.engine.restart import source_run_dir
+    ck = tmp_path / "x" / "checkpoints"
+    ck.mkdir(parents=True)
+    (ck / "checkpoint.h5").write_bytes(b"1")
+    (ck / "mine.h5").write_bytes(b"2")
+    link = tmp_path / "link"
+    link.symlink_to(ck)
+    assert source_run_dir(SimpleNamespace(path=link / "checkpoint.h5")) == tmp_path / "x"
+    clear_outputs(tmp_path / "x", keep=link / "checkpoint.h5")
+    assert (ck / "checkpoint.h5").exists()
+    clear_outputs(tmp_path / "x")
+    assert not (ck / "checkpoint.h5").exists() and (ck / "mine.h5").exists()

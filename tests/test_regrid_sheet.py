@@ -185,6 +185,8 @@ def test_a_regridded_sheet_runs_on_with_its_own_verdict(turbulent, tmp_path):
     same = _sim(f"restart={snap}", f"outdir={tmp_path / 'same'}")
     fine = _sim(f"restart={snap}", f"outdir={tmp_path / 'x'}", "regrid=2")
     assert (fine.cfg.grid.nr, fine.cfg.grid.nphi) == (32, 32)
+    # the refined run's first steps (its retry window) count from the regrid's step
+    assert fine._first_step() == gridisc.load(snap).step > 0 == same._first_step()
     g = fine.solver.grid
     # the ghosts stand at the snapshot's time: the run's own shearing fill at D(t0)
     for name, a in fine.solver.state.evolved.items():
@@ -206,7 +208,8 @@ def test_a_regridded_sheet_runs_on_with_its_own_verdict(turbulent, tmp_path):
     assert last["sigma"].shape == (32, 32)
     assert last.time == pytest.approx(2 * math.pi * 0.6, rel=1e-12)
     memo = json.loads(last.attrs["scene_memo"])
-    assert memo["regrids"] == [[t0, 2]]
+    # [t, k, step]: where the refined run's first steps (its retry window) start
+    assert memo["regrids"] == [[t0, 2, gridisc.load(snap).step]]
     # the verdict judges the fine grid apart: only its samples, and their resolution (a
     # coarse sample in the set would halve cells_per_h; c_s moves by a few % in 0.2 orbit)
     r, coarse = summary["results"], json.loads((turbulent / "summary.json").read_text())

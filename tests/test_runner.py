@@ -212,3 +212,12 @@ def test_study_entropy_names_close_q_apart():
     from gridisc.campaign.entropy_study import fmt_q
     assert fmt_q(1.0000001) != fmt_q(1.0000002)
     assert [fmt_q(q) for q in (0.0, 0.5, 1.41, 3.0)] == ["0", "0.5", "1.41", "3"]
+
+
+def test_study_entropy_runs_dir_that_cannot_be_made_is_one_line(capsys, tmp_path):
+    from gridisc.cli.main import main
+    (tmp_path / "s").mkdir()
+    (tmp_path / "s" / "runs").write_text("")
+    assert main(["study", "entropy", "q=0.5", "nr=100", f"outdir={tmp_path / 's'}"]) == 2
+    e = capsys.readouterr().err
+    assert "Traceback" not in e and "cannot be written" in e, e

@@ -175,7 +175,7 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 def main(argv: list[str]) -> int:
     opts = parse(argv)
     try:
-        opts["outdir"].mkdir(parents=True, exist_ok=True)
+        (opts["outdir"] / "runs").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"study entropy: outdir {opts['outdir']} cannot be written: "
                           f"{exc.strerror}") from None

@@ -6,7 +6,6 @@ Both :mod:`gridisc.campaign.sweep` and :mod:`gridisc.campaign.bracket` build on 
 from __future__ import annotations
 
 import csv
-import functools
 import hashlib
 import io
 import itertools
@@ -249,12 +248,8 @@ def result_columns(problem_name: str, results: list[RunResult]) -> list[str]:
 def threads_of(words) -> int:
     """run.threads of the run these words make, as its configuration resolves it (a
     ``config=`` file's ``[run] threads`` included: before 2026-12-25 only the words were
-    read, so such a run's cpu_hours and the cores check counted one thread)."""
-    return _threads_of(tuple(words))
-
-
-@functools.lru_cache(maxsize=4096)
-def _threads_of(words: tuple[str, ...]) -> int:
+    read, so such a run's cpu_hours and the cores check counted one thread). Resolved each
+    time (about 2.5 ms): a file edited meanwhile is read as it is now."""
     from gridisc.config.convert import parse_argv
     from gridisc.config.layers import resolve
     try:

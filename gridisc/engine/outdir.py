@@ -48,7 +48,7 @@ def prepare_outdir(cfg: Config, restart: Snapshot | None,
                               f"set overwrite=true")
         check_writable(out)
         if (cfg.run.overwrite and not continuing) or failed_before_start(out):
-            clear_outputs(out)
+            clear_outputs(out, keep=restart.path if restart is not None else None)
         lock.announce()
     except BaseException:
         lock.release()
@@ -93,14 +93,19 @@ def check_writable(out: Path) -> None:
         raise ConfigError(f"outdir {out} cannot be written: {exc.strerror or exc}") from None
 
 
-def clear_outputs(out: Path) -> None:
+def clear_outputs(out: Path, keep: Path | None = None) -> None:
     """The outputs of the run this one replaces: snapshots, checkpoint, summary and history
     (a checkpoint left behind was continued later as if it were this run's, mixing the two
-    runs' snapshots and histories: before 2026-12-25)."""
-    import shutil
+    runs' snapshots and histories: before 2026-12-25). Only ``checkpoints/checkpoint.h5``
+    of that directory goes (other files there are the user's), and never ``keep``, the
+    snapshot this run restarts from."""
+    keep = Path(keep).resolve() if keep is not None else None
     for f in (out / "snapshots").glob("snap_*.h5"):
-        f.unlink()
-    shutil.rmtree(out / "checkpoints", ignore_errors=True)
+        if f.resolve() != keep:
+            f.unlink()
+    ck = out / "checkpoints" / "checkpoint.h5"
+    if ck.exists() and ck.resolve() != keep:
+        ck.unlink()
     for name in ("summary.json", "history.csv", "history.columns.json"):
         if (out / name).exists():
             (out / name).unlink()

@@ -200,8 +200,11 @@ def resumed(snap: Snapshot) -> Resumed:
 
 
 def source_run_dir(snap: Snapshot) -> Path | None:
-    """The run directory a restart snapshot belongs to (None if it is a loose file)."""
-    p = snap.path.parent
+    """The run directory a restart snapshot belongs to (None if it is a loose file); a path
+    through a link with another name is followed to the file itself."""
+    p = Path(snap.path).parent
+    if p.name not in ("snapshots", "checkpoints"):
+        p = Path(snap.path).resolve().parent
     return p.parent if p.name in ("snapshots", "checkpoints") else None
 
 

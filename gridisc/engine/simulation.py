@@ -132,7 +132,8 @@ class Simulation:
         self.limiter_counts, self.retries = r.limiter_counts, r.retries
         self.memo, self.dt0 = r.memo, r.dt0
         if self.cfg.run.regrid > 1:          # the scene's verdict judges the finer grid apart
-            self.memo.setdefault("regrids", []).append([r.t, self.cfg.run.regrid])
+            # [t, k, step]: the step too, where the refined run's first steps start
+            self.memo.setdefault("regrids", []).append([r.t, self.cfg.run.regrid, r.step])
 
     # -- outputs ---------------------------------------------------------------------------
     def _meta(self, checkpoint: bool = False) -> dict[str, Any]:
@@ -219,7 +220,7 @@ class Simulation:
             self.solver.check(self.t, self.step)
         except PhysicalStateError:
             return None
-        if self.snapshots and self._snap_step == self.step:
+        if self._snap_step == self.step:
             # already written at this step: it is the checkpoint, and an older one of this
             # run (the wall clock's) goes, so that checkpoints/ never holds a state behind it
             if self.comm.root:
@@ -301,6 +302,8 @@ class Simulation:
     def _run_locked(self, progress) -> dict[str, Any]:
         """The run, in its prepared and locked directory."""
         self.snapshots: list[str] = self._snapshots_before()
+        self._snaps_before = len(self.snapshots)     # of those, written before this run
+        self._snap_step: int | None = None           # the step of this run's last snapshot
         self._last_dt, self._last_limiter = 0.0, ""
         columns = getattr(self.solver, "history_columns", None)
         if self.comm.size > 1:
@@ -433,9 +436,15 @@ class Simulation:
 
     def _last_good(self, checkpoint: str | None) -> str | None:
         """The last snapshot of a good state: the stop's checkpoint, else the last snapshot
-        written, else the snapshot a restart continued."""
-        return checkpoint or (self.snapshots[-1] if self.snapshots else
-                              (str(self.restart.path) if self.restart else None))
+        this run wrote, else the snapshot a restart continued (not the last of the earlier
+        ones the summary lists: a checkpoint continued is newer)."""
+        if checkpoint:
+            return checkpoint
+        if len(self.snapshots) > self._snaps_before:
+            return self.snapshots[-1]
+        if self.restart is not None:
+            return str(self.restart.path)
+        return self.snapshots[-1] if self.snapshots else None
 
     # -- the time loop -------------------------------------------------------------------------
     def _loop(self, history, progress, stop, t0) -> float:
@@ -527,14 +536,23 @@ class Simulation:
         """Copy the state before the step, to retry it from: with run.retries, for runs up to
         RETRY_COPY_CELLS cells, and for larger ones in their first steps."""
         cfg, solver = self.cfg, self.solver
-        # the run's first steps, counted from its start, not from a restart's: a restart
-        # opened a new window of retries, so an interrupted run could succeed where the
-        # uninterrupted one failed (before 2026-12-25)
+        # the run's first steps, counted from its start (or from its last regrid, a new
+        # computation on the finer grid), not from a restart's: a restart opened a new
+        # window of retries, so an interrupted run could succeed where the uninterrupted one
+        # failed (before 2026-12-25)
         keep = cfg.run.retries > 0 and (
-            solver.n_cells <= RETRY_COPY_CELLS or self.step < RETRY_COPY_FIRST_STEPS)
+            solver.n_cells <= RETRY_COPY_CELLS or
+            self.step - self._first_step() < RETRY_COPY_FIRST_STEPS)
         if keep and hasattr(solver, "copy_state"):
             c.saved = solver.copy_state(c.saved)
         return keep
+
+    def _first_step(self) -> int:
+        """The step the computation on this grid started at: 0, or that of the last regrid
+        (recorded in the memo, so a restart of the refined run counts from it too)."""
+        regrids = self.memo.get("regrids") or []
+        last = regrids[-1] if regrids else None
+        return int(last[2]) if isinstance(last, list) and len(last) > 2 else 0
 
     def _advance(self, c: Cadence, dt: float, history_every: int) -> tuple[float, bool, float]:
         """Advance by ``dt``, or to the next output time if that comes first; returns the
