@@ -188,3 +188,27 @@ def test_disk_full_on_a_small_tmpfs(tmp_path):
         assert _temporaries(out) == []
     finally:
         subprocess.run(["umount", str(mnt)], check=True)
+
+
+def test_a_set_of_files_is_replaced_whole_or_not_at_all(tmp_path, monkeypatch):
+    """atomic_write_set: a write that fails (disk full at the third file) replaces none of
+    the set and leaves no temporary; one that succeeds replaces them all."""
+    old = {tmp_path / f"f{i}.txt": f"old {i}" for i in range(4)}
+    for p, text in old.items():
+        p.write_text(text)
+    real, calls = files.write_all, []
+
+    def full(fd, data):
+        calls.append(1)
+        if len(calls) == 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(fd, data)
+
+    monkeypatch.setattr(files, "write_all", full)
+    with pytest.raises(OutputError, match="f2.txt: No space left"):
+        files.atomic_write_set({p: f"new {i}" for i, p in enumerate(old)})
+    assert {p: p.read_text() for p in old} == old
+    assert sorted(q.name for q in tmp_path.iterdir()) == sorted(p.name for p in old)
+    monkeypatch.setattr(files, "write_all", real)
+    files.atomic_write_set({p: f"new {i}".encode() for i, p in enumerate(old)})
+    assert [p.read_text() for p in old] == [f"new {i}" for i in range(4)]

@@ -271,8 +271,8 @@ def test_a_signal_while_the_study_writes_its_files_waits_for_them(tiny, tmp_path
     whole, _, _, _ = tiny
     out = tmp_path / "late"
     shutil.copytree(whole / "runs", out / "runs")
-    monkeypatch.setattr(betacrit_plot, "betacrit_figure",
-                        signalled_in(betacrit_plot.betacrit_figure, "while the study writes"))
+    monkeypatch.setattr(betacrit_plot, "betacrit_png",
+                        signalled_in(betacrit_plot.betacrit_png, "while the study writes"))
     rc, _, stderr = study(out)
     assert rc == 130 and "after its runs had finished; its outputs are complete" in stderr
     for name in ("table.csv", "betacrit.png", "boundary.csv", "runs.csv", "README.md",

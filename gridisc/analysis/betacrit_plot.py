@@ -110,15 +110,20 @@ def build_betacrit_figure(rows: list[dict], seeds: list[dict], bracket: tuple[fl
     return fig
 
 
-def betacrit_figure(rows: list[dict], seeds: list[dict], path: Path,
-                    bracket: tuple[float, float], title: str = "") -> Path:
-    """Draw and write ``betacrit.png`` atomically; returns its path."""
+def betacrit_png(rows: list[dict], seeds: list[dict], bracket: tuple[float, float],
+                 title: str = "") -> bytes:
+    """``betacrit.png``'s bytes (the study writes them with its other files)."""
     import matplotlib.pyplot as plt
-
-    from gridisc.io.files import atomic_write_bytes
     fig = build_betacrit_figure(rows, seeds, tuple(bracket), title)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120)
     plt.close(fig)
-    atomic_write_bytes(Path(path), buf.getvalue())
+    return buf.getvalue()
+
+
+def betacrit_figure(rows: list[dict], seeds: list[dict], path: Path,
+                    bracket: tuple[float, float], title: str = "") -> Path:
+    """Draw and write ``betacrit.png`` atomically; returns its path."""
+    from gridisc.io.files import atomic_write_bytes
+    atomic_write_bytes(Path(path), betacrit_png(rows, seeds, bracket, title))
     return Path(path)

@@ -347,26 +347,31 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
     ``stopped``: the signal's message when the study was stopped, so that the files say they
     are partial (the unfinished seeds' status ``interrupted``, their brackets those of the
     last whole round)."""
-    from gridisc.analysis.betacrit_plot import betacrit_figure
+    from gridisc.analysis.betacrit_plot import betacrit_png
     from gridisc.campaign.bracket import boundary_rows
-    from gridisc.campaign.specs import run_table, write_csv
+    from gridisc.campaign.specs import csv_text, run_table
     from gridisc.config.convert import parse_argv
     from gridisc.config.layers import resolve
-    from gridisc.io.files import atomic_write_text
+    from gridisc.errors import OutputError
+    from gridisc.io.files import atomic_write_set
     from gridisc.version import code_version
     out: Path = opts["outdir"]
     rows = table_rows(opts, points)
-    write_csv(out / "table.csv", rows, who=W)
-    write_csv(out / "boundary.csv", boundary_rows(points, KEY, PREDICATE), who=W)
-    write_csv(out / "runs.csv", run_table(sw, assigns, results), who=W)
+    # every file made first, then written as one set: a failed write leaves the old set
+    # whole (before 2026-12-25 the first files were new and the rest old)
+    files_out: dict[Path, bytes | str] = {
+        out / "table.csv": csv_text(rows),
+        out / "boundary.csv": csv_text(boundary_rows(points, KEY, PREDICATE)),
+        out / "runs.csv": csv_text(run_table(sw, assigns, results))}
     raw = opts["raw"]
     gravity = "razor-thin gravity" if raw["softening"] == "none" else \
         (f"{raw['softening']} softening, eps = {raw['eps']} " +
          ("H(t)" if raw["follow_h"].lower() == "true" else "H0"))
     title = (f"sheet L = {raw['L']} H0, Q = {raw['Q']}, gamma = {raw['gamma']}, q = {raw['q']}, "
              f"{gravity}, {raw['orbits']} orbits, seeds {','.join(map(str, opts['seeds']))}")
-    fig = betacrit_figure(rows, [dict(seed_verdict(p), n=int(p.assign["n"])) for p in points],
-                          out / "betacrit.png", opts["bracket"][1:], title)
+    fig = out / "betacrit.png"
+    files_out[fig] = betacrit_png(rows, [dict(seed_verdict(p), n=int(p.assign["n"]))
+                                         for p in points], opts["bracket"][1:], title)
     files = [out / f for f in ("table.csv", "betacrit.png", "boundary.csv", "runs.csv",
                                "README.md", "summary.json")]
     n_reused = sum(r.reused for r in results)
@@ -374,7 +379,7 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
     # a stopped round's runs that never started are rows of runs.csv, not runs
     n_run = sum(r.status != "not run" for r in results)
     text = summary_text(opts, rows, files, wall_s, n_run, n_reused, cmd, stopped)
-    atomic_write_text(out / "README.md", text)
+    files_out[out / "README.md"] = text
     first = results[0].spec.words if results else ()
     run_cfg = json.loads(resolve(parse_argv([*first, f"outdir={results[0].outdir}"])).to_json()) \
         if results else None
@@ -391,7 +396,13 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
                "runs": n_run, "reused": n_reused, "wall_time_s": wall_s,
                "figure": str(fig), "first_run_config": run_cfg,
                "stopped": stopped or None}
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, default=str) + "\n")
+    files_out[out / "summary.json"] = json.dumps(summary, indent=1, default=str) + "\n"
+    try:
+        atomic_write_set(files_out)
+    except OutputError as exc:
+        raise OutputError(f"{W}: {exc}; none of its files was replaced, and the runs are "
+                          f"kept in {out / 'runs'}: rerun the same command to write them "
+                          f"(it reuses them)") from None
     print(text, end="", flush=True)
     return rows
 

@@ -309,13 +309,8 @@ def write_partial(files, log, who: str = "sweep") -> None:
             log(f"{who}: the partial {path.name} was not written: {exc}")
 
 
-def write_csv(path: Path, rows: list[dict], who: str = "sweep") -> None:
-    """``rows`` as a CSV file at ``path`` (every key of every row a column, in order of first
-    appearance), written atomically. A failed write (disk full) is one
-    :class:`~gridisc.errors.OutputError` that leaves no temporary file and the old file, if
-    any, as it was; the runs the table describes are untouched, so the same command writes it
-    again (reusing them)."""
-    from gridisc.io.files import atomic_write_text
+def csv_text(rows: list[dict]) -> str:
+    """``rows`` as CSV: every key of every row a column, in order of first appearance."""
     cols: list[str] = []
     for r in rows:
         cols += [k for k in r if k not in cols]
@@ -323,8 +318,18 @@ def write_csv(path: Path, rows: list[dict], who: str = "sweep") -> None:
     w = csv.DictWriter(buf, fieldnames=cols)
     w.writeheader()
     w.writerows(rows)
+    return buf.getvalue()
+
+
+def write_csv(path: Path, rows: list[dict], who: str = "sweep") -> None:
+    """``rows`` as a CSV file at ``path`` (every key of every row a column, in order of first
+    appearance), written atomically. A failed write (disk full) is one
+    :class:`~gridisc.errors.OutputError` that leaves no temporary file and the old file, if
+    any, as it was; the runs the table describes are untouched, so the same command writes it
+    again (reusing them)."""
+    from gridisc.io.files import atomic_write_text
     try:
-        atomic_write_text(path, buf.getvalue())
+        atomic_write_text(path, csv_text(rows))
     except OutputError as exc:
         raise OutputError(f"{who}: {exc}; the runs are kept in {path.parent / 'runs'}: "
                           f"rerun the same command to write {path.name} (it reuses them)") \

@@ -104,6 +104,40 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
+def atomic_write_set(files: dict[Path, bytes | str]) -> None:
+    """Write a set of files that describe one thing (a study's tables, figure and summary) so
+    that a failure leaves the old set whole: every file goes to its temporary first, and only
+    when all are written are they renamed over their targets (a rename in its own directory
+    does not fail for want of space). A failed write raises OutputError naming its file and
+    removes every temporary; before 2026-12-25 a study's files were written one by one, and
+    a full disk left the first ones new and the rest old."""
+    done: list[tuple[str, Path]] = []
+    try:
+        for path, data in files.items():
+            path = Path(path)
+            tmp = None
+            try:
+                fd, tmp = new_temporary(path)
+                try:
+                    write_all(fd, data.encode() if isinstance(data, str) else data)
+                finally:
+                    os.close(fd)
+            except OSError as exc:
+                if tmp is not None:
+                    _remove(tmp)
+                raise output_error(path, exc) from None
+            done.append((tmp, path))
+        for tmp, path in done:
+            try:
+                os.replace(tmp, path)
+            except OSError as exc:
+                raise output_error(path, exc) from None
+        done = []
+    finally:
+        for tmp, _ in done:
+            _remove(tmp)
+
+
 def clean_stale_temporaries(run_dir: str | os.PathLike) -> list[Path]:
     """Remove the temporary files that an interrupted write (``kill -9``) left in a run
     directory and its ``snapshots/``; returns the removed paths.
