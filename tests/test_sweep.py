@@ -105,6 +105,27 @@ def test_a_run_whose_verdict_cannot_tell_stops_its_point(tmp_path, capsys):
                 + [f"outdir={tmp_path / 'c'}"]) == 0
 
 
+def test_an_inconclusive_point_keeps_the_bracket_of_its_last_whole_round():
+    """A value inside the bracket that cannot tell stops the point, inconclusive; its row
+    still gives the bracket its conclusive ends made (before 2026-12-25: none at all)."""
+    from gridisc.campaign import bracket
+    from gridisc.campaign.runner import RunResult, RunSpec
+
+    def ran(frag, **more):
+        return RunResult(RunSpec("r", ()), "ok", {"results": {"fragmented": frag, **more}},
+                         None, "", 1.0)
+
+    p = bracket.Point({}, 2.0, 20.0)
+    p.evals = {2.0: ran(True), 20.0: ran(False)}
+    bracket.update(p, "fragmented", 0.5)
+    p.evals[11.0] = ran(False, tracking_resolved=False, tracking_note="not followed")
+    bracket.update(p, "fragmented", 0.5)
+    assert p.status == "inconclusive" and "the run at 11 cannot tell" in p.note
+    (row,) = bracket.boundary_rows([p], "beta", "fragmented")
+    assert (row["beta_fragmented"], row["beta_not_fragmented"]) == (2.0, 20.0)
+    assert row["beta"] == 11.0 and row["width"] == 18.0
+
+
 def test_the_caveats_of_a_brackets_ends_are_said(tmp_path, capsys):
     """A converged point whose end runs carry caveats (here: "not fragmented" that was not
     quasi-steady) keeps its boundary and says them: boundary.csv's ``caveats`` names each

@@ -253,11 +253,14 @@ def unresolved_runs(p: Point) -> int | None:
 
 
 def bracketed_so_far(p: Point, predicate: str) -> bool:
-    """An interrupted point whose bracket's two ends are evaluated, with different outcomes
-    (after the first round always; in the first only if both ends finished); False when the
-    predicate cannot be read from them (a bad predicate= stopped before the round's check)
-    or an end's own verdict says it cannot tell (:func:`judged`)."""
-    if p.status != "interrupted" or p.lo not in p.evals or p.hi not in p.evals:
+    """An interrupted or inconclusive point whose bracket's two ends are evaluated, with
+    different outcomes (the bracket of its last whole round: after the first round always;
+    in the first only if both ends finished and could tell); False when the predicate
+    cannot be read from them (a bad predicate= stopped before the round's check) or an end's
+    own verdict says it cannot tell (:func:`judged`). Before 2026-12-25 an inconclusive
+    point showed no bracket, though a value inside it was the one that could not tell."""
+    if p.status not in ("interrupted", "inconclusive") or p.lo not in p.evals or \
+            p.hi not in p.evals:
         return False
     ends = (p.evals[p.lo], p.evals[p.hi])
     if any(not r.ok or judged(r, predicate)[0] is not None for r in ends):
