@@ -281,6 +281,28 @@ def test_boundary_png_of_one_converged_point(tmp_path, captured):
     assert len([t for t in cost.get_xticklabels() if t.get_text()]) == 1
 
 
+def test_boundary_png_marks_caveats_and_draws_an_inconclusive_bracket(tmp_path, captured):
+    """A converged point whose end runs carry caveats gets the red "!" and its legend entry;
+    an inconclusive point with the bracket of its last whole round is a cross named by its
+    status (not the whole range it searched)."""
+    from gridisc.analysis.sweep_plot import boundary_figure
+    from gridisc.campaign.bracket import boundary_rows
+    p = point({7.0: True, 7.5: False}, [True, True])
+    rows = boundary_rows([p], "beta", "fragmented")
+    rows[0]["caveats"] = "beta=7.5: not quasi-steady in its settled half"
+    boundary_figure(rows, "beta", "fragmented", [], "", tmp_path / "boundary.png")
+    top, _ = captured["boundary.png"].axes
+    assert "!" in [t.get_text() for t in top.texts]
+    assert any("caveats" in t.get_text() for t in top.get_legend().get_texts())
+    q = point({2.0: True, 20.0: False}, [True, True], status="inconclusive",
+              note="the run at 11 cannot tell")
+    rows = boundary_rows([q], "beta", "fragmented")
+    assert rows[0]["beta"] == 11.0
+    boundary_figure(rows, "beta", "fragmented", [], "", tmp_path / "boundary.png")
+    top, _ = captured["boundary.png"].axes
+    assert "inconclusive" in texts(top) and "no boundary found" not in texts(top)
+
+
 def test_a_sheet_is_drawn_on_its_box_not_as_a_disc(tmp_path):
     """A shearing-sheet run's maps are Cartesian (x across, y up, in H0), with Sigma in
     Sigma0; before, the polar map drew its x in [-L/2, L/2] as a radius."""

@@ -45,13 +45,12 @@ def build_betacrit_figure(rows: list[dict], seeds: list[dict], bracket: tuple[fl
                           [_num(r["beta_hi"]) - m for m, (_, r) in zip(mid, found)]],
                     marker="o", capsize=5, color="C0", ls="-", lw=1.5,
                     label="beta_crit (bar: every seed's bracket)")
+        from gridisc.analysis.sweep_plot import caveat_legend, mark_caveat
         warned = [(x, r) for x, r in found if r.get("caveats")]
         for x, r in warned:
-            ax.annotate("!", (x, _num(r["beta_hi"])), textcoords="offset points",
-                        xytext=(0, 3), ha="center", fontsize=9, fontweight="bold", color="C3")
+            mark_caveat(ax, x, _num(r["beta_hi"]))
         if warned:
-            ax.plot([], [], ls="", marker="$!$", color="C3",
-                    label="caveats from the brackets' end runs (table.csv)")
+            caveat_legend(ax, "caveats from the brackets' end runs (table.csv)")
     seed_ids = sorted({s["seed"] for s in seeds})
     labelled: set[int] = set()
     for s in sorted(seeds, key=lambda t: (t["seed"], t["n"])):

@@ -37,7 +37,10 @@ def _num(v: Any) -> float:
 
 
 def _has_boundary(r: dict, key: str) -> bool:
-    return r["status"] in ("converged", "non-monotonic", "stopped") and r[key] != ""
+    """A bracket to draw: a converged point's boundary, or the bracket a non-monotonic,
+    stopped or inconclusive point ended with (a faint cross beside its status)."""
+    return r["status"] in ("converged", "non-monotonic", "stopped", "inconclusive") and \
+        r[key] != ""
 
 
 def _no_boundary_text(rows: list[dict], bracket) -> str:
@@ -56,6 +59,17 @@ def _no_boundary_text(rows: list[dict], bracket) -> str:
             else "see the note column of boundary.csv")
     lines = [f"no boundary found{where}"] + [w for n in notes for w in textwrap.wrap(n, 50)]
     return "\n".join(lines + [f"({hint})"])
+
+
+def mark_caveat(ax, x: float, y: float) -> None:
+    """The red "!" above a boundary whose end runs carry caveats (also betacrit_plot's)."""
+    ax.annotate("!", (x, y), textcoords="offset points", xytext=(0, 3), ha="center",
+                fontsize=9, fontweight="bold", color="C3")
+
+
+def caveat_legend(ax, label: str) -> None:
+    """The legend entry of :func:`mark_caveat`'s marks."""
+    ax.plot([], [], ls="", marker="$!$", color="C3", label=label)
 
 
 def build_boundary_figure(rows: list[dict], key: str, predicate: str, others: list[str],
@@ -102,8 +116,7 @@ def build_boundary_figure(rows: list[dict], key: str, predicate: str, others: li
                 ax.annotate(rs[i]["status"], (xs_s[i], mid[i]), textcoords="offset points",
                             xytext=(6, -3), fontsize=7, color=color)
             elif rs[i].get("caveats"):
-                ax.annotate("!", (xs_s[i], hi[i]), textcoords="offset points", xytext=(0, 3),
-                            ha="center", fontsize=9, fontweight="bold", color="C3")
+                mark_caveat(ax, xs_s[i], hi[i])
                 caveated = True
         if sel:
             ys += [lo[i] for i in sel] + [hi[i] for i in sel]
@@ -149,8 +162,7 @@ def build_boundary_figure(rows: list[dict], key: str, predicate: str, others: li
         ax.plot([], [], "o", ms=9, mfc="w", mec="0.4", ls="",
                 label="every run of the\npoint unresolved")
     if caveated:
-        ax.plot([], [], ls="", marker="$!$", color="C3",
-                label="caveats from the runs at\nits ends (boundary.csv)")
+        caveat_legend(ax, "caveats from the runs at\nits ends (boundary.csv)")
     if len(groups) > 1 or hollow or caveated or (searched and found):
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     axc.set_ylabel("CPU-hours per point")
