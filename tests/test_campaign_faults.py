@@ -473,3 +473,22 @@ def test_a_file_where_a_run_directory_goes_is_a_failed_row_that_says_so(tmp_path
     assert rows["1"]["status"] == "ok"
     assert "cannot be used: File exists" in rows["0"]["error"]
     assert "worker lost" not in rows["0"]["error"]
+
+
+def test_a_collapse_on_an_output_step_is_in_that_snapshot_and_never_continued(tmp_path):
+    """A collapse (run.dt_floor) at a step that writes a snapshot (here every step does) is
+    noted before that snapshot, which then carries the stop as a scene's stop does; so a
+    resume never continues from it (before 2026-12-25 the stop came after the snapshot, and
+    a run killed before its summary was continued one step past its collapse)."""
+    import gridisc
+    from gridisc.campaign import runner
+    from gridisc.version import code_version
+    words = ["problem=shock", "nr=200", "tmax=0.2", "dt_floor=0.99", "dt_out=0.0005",
+             "io.dense_outputs=true"]
+    out = tmp_path / "c"
+    s = runner.execute(words, str(out), code_version())["summary"]
+    assert "dt_floor" in s["stopped_early"]
+    last = gridisc.load(s["snapshots"][-1])
+    assert last.step == s["steps"] and "stop" in json.loads(last.attrs["scene_memo"])
+    ckpt = runner._resumable_checkpoint(out, words, code_version())
+    assert ckpt is not None and gridisc.load(ckpt).step < s["steps"]

@@ -459,8 +459,12 @@ class Simulation:
             # clock's, or a signal's) then holds it, and a restart's next look is the next
             # one (written before it, the look was lost: 2026-12-25)
             self._analyse_if_due(s, c)
-            self._write_due_outputs(s, c, history, now)
             c.dt_max, c.limiter = s.dt_next, s.lim_next
+            # a collapse is noted in the memo before this step's outputs, so that a snapshot
+            # written at it carries its stop as a scene's stop does (a resume then never
+            # continues from it: before 2026-12-25 it could, one step past the collapse)
+            self._stop_reason(c)
+            self._write_due_outputs(s, c, history, now)
             # a run that ends at this step (the scene's stop, a collapse) ends here as it
             # would uninterrupted, before a signal of the same step is heeded: a checkpoint
             # with the scene's stop would be continued past it (a restart drops the stop)
