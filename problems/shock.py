@@ -79,6 +79,11 @@ def validate(cfg):
     if not g.rmin < p.r_jump < g.rmax:
         raise ConfigError(f"shock: r_jump={p.r_jump:g} is outside the grid ({g.rmin:g}, "
                           f"{g.rmax:g}): there would be no density step to drive a shock")
+    off = [rp for rp in p.probe_radii if not g.rmin < rp < g.rmax]
+    if off:
+        raise ConfigError(f"shock: probe_radii {', '.join(f'{x:g}' for x in off)} outside "
+                          f"the grid ({g.rmin:g}, {g.rmax:g}): a probe there would read the "
+                          f"edge cell's value")
 
 
 def initial_state(grid, params, eos, ctx):
@@ -159,7 +164,16 @@ def analyse(sol, params, memo):
     dr = float(widths[min(int(np.searchsorted(sol.r_f, r_s)), len(widths)) - 1]) \
         if math.isfinite(r_s) else float(widths[-1])
     ahead = [rp for rp in params.probe_radii if rp > out["shock_radius"] - 2.0 * dr]
-    if ahead or not math.isfinite(out["shock_radius"]):
+    # inside the initial step the gas was never shocked (the rarefaction, or the undisturbed
+    # inner disc): before 2026-12-25 such probes read ~1e-15 and were called resolved
+    inside = [rp for rp in params.probe_radii if rp <= params.r_jump]
+    if inside and math.isfinite(out["shock_radius"]) and not ahead:
+        out["probes_resolved"] = False
+        out["probe_note"] = (f"the probe(s) at r = {', '.join(f'{x:g}' for x in inside)} lie "
+                             f"inside the initial step r_jump = {params.r_jump:g}, in gas the "
+                             f"shock never crossed: they measure no shocked gas (move "
+                             f"probe_radii between r_jump and the shock)")
+    elif ahead or not math.isfinite(out["shock_radius"]):
         out["probes_resolved"] = False
         out["probe_note"] = (f"the probe(s) at r = {', '.join(f'{x:g}' for x in ahead)} lie "
                              f"less than 2 cells behind the shock (at {out['shock_radius']:.4g}, "

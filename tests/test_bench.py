@@ -320,3 +320,20 @@ def test_bench_1d_bad_input(capsys):
                   ["sizes=1d:100", "repeat1d=0"]):
         assert main(["bench", *words]) == 2, words
         assert "bench:" in capsys.readouterr().err
+
+
+def test_a_sheet_bench_step_is_a_runs_step():
+    """The bench's sheet steps advance the clock as a run's do (the shearing ghosts and the
+    field's strain move with it): five bench steps leave the state and the clock of five
+    ZeusSolver.advance steps, bit for bit. Before 2026-12-25 the clock stayed at t = 0."""
+    import numpy as np
+
+    from gridisc.cli.bench import _SceneTimer
+    a, b = _SceneTimer(32, 32, 1, "sheet-sg"), _SceneTimer(32, 32, 1, "sheet-sg")
+    for k in range(5):
+        a.step()
+        s = b.solver
+        s.advance(s.max_dt(s.clock.t, k)[0], k)
+    assert a.solver.clock.t == b.solver.clock.t > 0
+    for name in a.solver.state.evolved:
+        assert np.array_equal(a.solver.state[name], b.solver.state[name]), name

@@ -109,10 +109,11 @@ def test_operator_time_step_terms_and_declared_outputs(tmp_path, monkeypatch, sc
     name = scene(tmp_path, monkeypatch, "ring3",
                  RING.format(physics=("point_mass", "test_push", "forces")))
     s, sim = _run(tmp_path, name, "history_every=1", "tmax=4e-6")
-    # the row term bounds the step: dt = C / sqrt(1e12 + hydro^2) ~ 0.5e-6
-    assert s["limiter_counts"] == {"test_push": s["steps"]}
+    # the row term bounds the step: dt = C / sqrt(1e12 + hydro^2) ~ 0.5e-6; the last step,
+    # cut short to land on tmax, is the output time's (named so since 2026-12-25)
+    assert s["limiter_counts"] == {"test_push": s["steps"] - 1, "output_time": 1}
     rows = list(csv.DictReader(open(Path(s["outdir"]) / "history.csv")))
-    assert {r["limiter"] for r in rows[1:]} == {"test_push"}
+    assert [r["limiter"] for r in rows[1:]] == ["test_push"] * (len(rows) - 2) + ["output_time"]
     assert float(rows[2]["dt"]) == pytest.approx(0.5e-6, rel=1e-3)
     # history quantities of the operator and of the scene
     assert float(rows[-1]["push_total"]) == pytest.approx(A0 * 16)

@@ -135,3 +135,13 @@ def test_yt_loads_a_log_polar_snapshot(tmp_path):
     i, j = 5, 2
     p = ds.point([g.r_c[g.i0 + i], g.phi_c[j], 0.5])
     assert float(p["gas", "density"][0]) == sigma[i, j]
+
+
+def test_a_planar_tube_has_no_mirrored_x(tmp_path):
+    """A planar grid's r is the position: no x = r cos(phi) (its phi cell is centred at pi,
+    so x was -r, and ds.plot(x="x") drew the tube mirrored)."""
+    out = tmp_path / "sod"
+    gridisc.run(["problem=riemann", "case=sod", "nr=40", f"outdir={out}"])
+    ds = gridisc.to_xarray(out)
+    assert "x" not in ds.coords and "y" not in ds.coords
+    assert (ds["r"].values > 0).all()

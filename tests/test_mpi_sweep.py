@@ -316,3 +316,33 @@ def test_bench_on_two_ranks_counts_each_scenes_own_communication(tmp_path):
         assert shares["halo"] > 0.0 and shares["reduce"] > 0.0
     # the fragmentation scene's history rows gather the whole state (apart from its steps)
     assert frag["history_comm_seconds"]["reduce"] > 0.0
+
+
+def test_a_launched_run_stopped_while_it_starts_is_a_stop_not_a_failure(tmp_path):
+    """A SIGTERM that reaches the launched job before its ranks have their handlers (the
+    imports, the build) ends it by the default action, with no error line of the run's
+    own: that is a stop (KeyboardInterrupt, an "interrupted" row), as a serial run's at
+    that moment, not a failed run (before 2026-12-25 a failed row: "the launcher exited
+    with status 15")."""
+    import threading
+
+    from gridisc.campaign import launch as launch_mod
+    from gridisc.io.lock import DirLock
+
+    class Sleeper(Launch):
+        def command(self, words):
+            return [sys.executable, "-c", "import time; time.sleep(30)"]
+
+    fake = Sleeper(ranks=2, launcher="mpiexec -n {ranks}")
+    out = tmp_path / "r"
+    out.mkdir()
+    lock = DirLock(out).__enter__()
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGTERM))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt, match="while it started"):
+            launch_mod.run_launched(["problem=shock"], out=out, launch=fake, version="v",
+                                    lock=lock)
+    finally:
+        timer.cancel()
+        lock.release()

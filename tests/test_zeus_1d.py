@@ -171,3 +171,17 @@ def test_a_shocked_shell_too_coarse_to_hold_has_no_shock_radius(run):
     assert res["probes_resolved"] is False
     s, _ = run("problem=shock", "nr=100", "q=1.41", name="fine")
     assert 1.13 < s["results"]["shock_radius"] < 1.15 and "shock_note" not in s["results"]
+
+
+def test_probes_off_the_grid_are_refused_and_probes_inside_the_step_unresolved(run):
+    """A probe outside the grid read the edge cell (2.4e-16 at r = 0.1 on [0.5, 1.5]) and a
+    probe inside r_jump read gas the shock never crossed, both as probes_resolved true
+    (review of 2026-12-25)."""
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.errors import ConfigError
+    with pytest.raises(ConfigError, match="outside the grid"):
+        resolve(parse_argv(["problem=shock", "probe_radii=0.1,1.12"]))
+    s, _ = run("problem=shock", "nr=200", "r_jump=1.2", "probe_radii=1.1,1.15")
+    res = s["results"]
+    assert res["probes_resolved"] is False and "inside the initial step" in res["probe_note"]

@@ -208,13 +208,14 @@ def _die_with_parent():
         pass
 
 
-def _wait(proc: subprocess.Popen, stop) -> None:
-    """Wait for the launcher; a signal noted by ``stop`` is passed to it once, as SIGTERM."""
+def _wait(proc: subprocess.Popen, stop) -> bool:
+    """Wait for the launcher; a signal noted by ``stop`` is passed to it once, as SIGTERM.
+    Returns whether it was."""
     sent = False
     while True:
         try:
             proc.wait(timeout=POLL_S)
-            return
+            return sent
         except subprocess.TimeoutExpired:
             pass
         if stop.signal and not sent:
@@ -252,7 +253,7 @@ def run_launched(words: list[str], *, out: Path, launch: Launch, version: str, l
                 except OSError as exc:
                     raise GridiscError(f"the launcher {cmd[0]} cannot start: "
                                        f"{exc.strerror}") from None
-                _wait(proc, stop)
+                sent = _wait(proc, stop)
         finally:
             lock.__enter__()
     rc = proc.returncode
@@ -280,6 +281,12 @@ def run_launched(words: list[str], *, out: Path, launch: Launch, version: str, l
     if rc == 130:
         raise KeyboardInterrupt(_said(text, "interrupted: ") or "stopped")
     line = _said(text, "error: ")
+    if sent and line is None:
+        # the SIGTERM came before the ranks had their handlers (imports, build, cache load):
+        # the launcher ended by it, with no error of the run's own; a stop, as a serial
+        # run's at that moment (before 2026-12-25 a failed row)
+        raise KeyboardInterrupt(f"stopped by {stop.signal} while it started (the launcher "
+                                f"exited with status {rc}; its output: {log_path})")
     if rc < 0:
         why = f"the launcher was killed by {signal.Signals(-rc).name}"
     else:

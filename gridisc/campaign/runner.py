@@ -355,7 +355,11 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
             summary = (run(restart_words + [f"restart={ckpt}"]) if ckpt
                        else run(run_words))
         except ConfigError as exc:
-            if ckpt is None or _summary_since(out) is not None:
+            # a directory another process holds (a launched run's lock taken back) is no
+            # damaged checkpoint: the run fails as it is, the checkpoint kept (before
+            # 2026-12-25 it was removed to start afresh)
+            if ckpt is None or _summary_since(out) is not None or \
+                    isinstance(exc, DirectoryInUse) or "is being written by" in str(exc):
                 raise
             # the checkpoint cannot be continued (damaged, or refused): start afresh
             log.warning(f"{out.name}: {exc}; it starts afresh")

@@ -302,10 +302,17 @@ class _SceneTimer:
         mark = self._comm_mark()
         t = time.perf_counter()
         self._floor_due = self._floor is not None
-        self._timed("timestep", lambda: box.append(self.solver.max_dt(0.0, self.k)[0]))
+        clock = getattr(self.solver, "clock", None)
+        t_now = clock.t if clock is not None else 0.0
+        self._timed("timestep", lambda: box.append(self.solver.max_dt(t_now, self.k)[0]))
         self._in_step = True
         try:
             self.solver.integrator.advance(box[0], self.k, timed=self._timed)
+            # the clock at the step's end, as a run's step leaves it (the sheet's shearing
+            # ghosts and its field's strain move with it; before 2026-12-25 they stood at
+            # t = 0 in every bench step)
+            if getattr(getattr(self.solver, "boundaries", None), "time_dependent", False):
+                self._timed("boundaries", lambda: self.solver.end_step_clock(box[0]))
         finally:
             self._in_step = False
         self.step_times.append(time.perf_counter() - t)

@@ -533,8 +533,8 @@ class Simulation:
                 dt = self._retry(exc, c, keep, tries, dt)
                 tries += 1
                 continue
-            return _Step(step_dt, hit, t_next if hit else self.t + step_dt, c.limiter,
-                         dt_next, lim_next)
+            return _Step(step_dt, hit, t_next if hit else self.t + step_dt,
+                         _limiter_of(c.limiter, step_dt, c.dt_max, tries), dt_next, lim_next)
 
     def _keep_state(self, c: Cadence) -> bool:
         """Copy the state before the step, to retry it from: with run.retries, for runs up to
@@ -660,6 +660,23 @@ class Simulation:
                   "elapsed_s": el, "dt": s.dt, "limiter": self._last_limiter,
                   "eta_s": el * (1 - frac) / frac if frac > 0 else math.nan,
                   "steps_per_s": (self.step - c.step_start) / max(el, 1e-12)})
+
+
+OUTPUT_TIME = "output_time"    # the limiter of a step cut short to land on an output time
+RETRIED = "retry"              # ... of a step halved after an unphysical state
+
+
+def _limiter_of(limiter: str, step_dt: float, dt_max: float, tries: int) -> str:
+    """What set a step: the time-step term that bound ``dt_max``, unless the step was cut
+    short to land on an output time (``output_time``) or halved by a retry (``retry``):
+    before 2026-12-25 those steps carried the term's name, in the history and in
+    ``limiter_counts``. A step that lands on the output time within round-off of its own
+    time step (a run whose steps divide the output interval) keeps the term's name."""
+    if tries:
+        return RETRIED
+    if step_dt < dt_max * (1.0 - 1e-9):
+        return OUTPUT_TIME
+    return limiter
 
 
 def _advice(msg: str, cfg, tries: int | None = None, kept: bool = True) -> str:

@@ -232,6 +232,13 @@ class ZeusSolver:
 
     def advance(self, dt: float, step: int) -> None:
         self.integrator.advance(dt, step)
+        self.end_step_clock(dt)
+
+    def end_step_clock(self, dt: float) -> None:
+        """After the integrator's step of ``dt``: the clock at the step's end (the shearing
+        sheet's ghosts stand there); nothing on a grid whose boundaries do not depend on
+        time. Also what ``bench`` runs after each timed step, so that its sheet steps at
+        the times a run does (before 2026-12-25 its clock stayed at t = 0)."""
         if self.boundaries.time_dependent:
             # the ghosts a step leaves stand at its end, as a restart at that time rebuilds
             # them: the azimuthal sweep already moved the rows (and the passes after it) there;

@@ -41,7 +41,9 @@ COLUMNS: dict[str, dict[str, str]] = {
     "step": {"units": "1", "long_name": "step number"},
     "t": {"units": "t0", "long_name": "time"},
     "dt": {"units": "t0", "long_name": "time step that led to this row"},
-    "limiter": {"units": "", "long_name": "time-step term that bound dt"},
+    "limiter": {"units": "", "long_name": "time-step term that bound dt (output_time: the "
+                "step was cut short to land on an output time; retry: halved after an "
+                "unphysical state)"},
     "mass": {"units": "M_star", "long_name": "total mass"},
     "e_int": {"units": U_ENERGY, "long_name": "total internal energy"},
     "e_kin": {"units": U_ENERGY,

@@ -124,6 +124,10 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
     data = cell_centred(snap) if centred else snap.fields
     dvars = _data_vars(snap, data, CENTRINGS, centred)
     ds = xr.Dataset(dvars, coords=cvars, attrs=dict(snap.attrs))
+    if g.get("geometry") == "planar":
+        # a planar grid's r is the position itself (its one phi cell, centred at pi, is no
+        # angle): r cos(phi) drew the tube mirrored, x = -r (before 2026-12-25)
+        return ds.assign_coords(time=((), snap.time, {"units": "t0", "long_name": "time"}))
     r2, p2 = np.meshgrid(g["r_centres"], g["phi_centres"], indexing="ij")
     ds = ds.assign_coords(
         x=(("r", "phi"), r2 * np.cos(p2), {"units": "r0", "long_name": "x = r cos(phi)"}),

@@ -1,7 +1,7 @@
 """hill: the Coriolis and tidal terms of the shearing sheet (Hill's equations), as a rotation.
 
 Continuous, in the frame rotating at Omega = ``grid.omega_sheet`` with the background flow
-vy0 = -S x (S = q Omega, q = ``grid.q_shear``) removed, for vx (``vr``, on the x faces) and the
+vy0 = -S x (S = q Omega, q = ``grid.shear_q``) removed, for vx (``vr``, on the x faces) and the
 deviation vy' = vy + S x (``vphi`` on the sheet, on the y faces):
 
     dvx/dt = 2 Omega vy',    dvy'/dt = -(2 - q) Omega vx,
@@ -42,7 +42,7 @@ from gridisc.config.params import param
 
 @dataclasses.dataclass(frozen=True)
 class Params:
-    """Hill's equations of the sheet (its Omega and q are grid.omega_sheet, grid.q_shear)."""
+    """Hill's equations of the sheet (its Omega and q are the keys grid.omega_sheet, grid.shear_q)."""
     method: str = param("exact", "the step's map: exact (the exact rotation over dt) or "
                         "crank_nicolson (second order in dt, the same invariant)",
                         choices=("exact", "crank_nicolson"))
