@@ -130,3 +130,15 @@ def test_a_polar_snapshot_is_not_a_sheet(tmp_path):
     with pytest.raises(GridiscError, match="not a shearing sheet"):
         sheet_frame(tmp_path / "p.h5")
     assert gridisc.to_xarray(tmp_path / "p.h5").sigma.dims == ("r", "phi")
+
+
+def test_the_sheets_energy_budgets_carry_the_sheets_units(tmp_path):
+    """The budget fields (written by the operators in the disc's M_star t0^-2) are energy
+    per area in Sigma0 c_s0^2 in the sheet's dataset, as its e is."""
+    out = tmp_path / "s"
+    gridisc.run(["problem=sheet", "cooling=true", "beta=4", "n=16", "L=8", "noise=0.01",
+                 "orbits=0.05", f"outdir={out}"])
+    ds = gridisc.to_xarray(out)
+    units = {k: ds[k].attrs.get("units") for k in ds.data_vars}
+    assert units["e_cooled"] == units["e"] == "Sigma0 c_s0^2"
+    assert not [k for k, u in units.items() if "M_star" in str(u)], units

@@ -140,6 +140,10 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
 SHEET_UNITS_SYSTEM = ("shearing-sheet units: Omega = Sigma0 = c_s0 = 1 (c_s0 the adiabatic sound "
                       "speed of the uniform state), so lengths are in H0 = c_s0 / Omega and "
                       "times in 1 / Omega; one orbit lasts 2 pi")
+# the disc's units an operator's field is written in, as the sheet's (its energy budgets,
+# written as energy per area in M_star t0^-2: in M_star r0^2 t0^-2 per r0^2; before
+# 2026-12-25 they kept the disc's units in a dataset of the sheet's)
+SHEET_UNITS_OF = {"M_star t0^-2": "Sigma0 c_s0^2", "M_star r0^-2": "Sigma0"}
 # the core fields on the sheet, replacing the polar defaults (a writer's own attrs are kept)
 SHEET_FIELD_ATTRS: dict[str, dict[str, str]] = {
     "sigma": {"units": "Sigma0", "long_name": "surface density"},
@@ -215,6 +219,8 @@ def _sheet_dataset(xr, snap, centred: bool):
                   {"units": "H0", "long_name": _SHEET_COORDS[k][1]}) for k in names}
     data = sheet_cell_centred(snap) if centred else snap.fields
     dvars = _data_vars(snap, data, _SHEET_DIMS, centred, SHEET_FIELD_ATTRS)
+    for _, _, attrs in dvars.values():       # the operators' fields (the energy budgets)
+        attrs["units"] = SHEET_UNITS_OF.get(attrs.get("units"), attrs.get("units"))
     attrs = {**snap.attrs, **frame, "units_system": SHEET_UNITS_SYSTEM,
              "frame": ("rotating at omega_sheet; x radial from the box centre, y azimuthal; "
                        "background flow vy0 = -shear x; vphi holds vy' = vy - vy0; "
