@@ -106,6 +106,23 @@ def test_history_panels_by_prefix():
     assert "q_min_band" not in sum(panels.values(), [])
 
 
+def test_a_zero_start_is_an_absolute_change_and_the_sheets_contrast_its_own_panel():
+    """The sheet's angular momentum starts at exactly 0: its curve is an absolute change,
+    and its label says so (it was drawn under the relative axis as if relative); its
+    sigma_contrast (over the box mean) is not put under the ring mean's name."""
+    from gridisc.analysis.history_plot import conserved_changes
+    from gridisc.analysis.run_plots import history_panels
+    h = {"mass": np.array([2.0, 2.0, 2.002]), "angular_momentum": np.array([0.0, 1e-3, 3e-3])}
+    out = conserved_changes(h, ["mass", "angular_momentum"])
+    assert out["mass"][-1] == pytest.approx(1e-3)
+    (label,) = [k for k in out if k.startswith("angular_momentum")]
+    assert "absolute" in label and out[label][-1] == pytest.approx(3e-3)
+    n = np.arange(3.0)
+    panels = dict(history_panels({"t": n, "step": n, "dt": n, "units": {},
+                                  "limiter": np.array(["a"] * 3), "sigma_contrast": n}))
+    assert panels["max Σ / box mean Σ"] == ["sigma_contrast"]
+
+
 def test_budget_rates_and_accounted_totals():
     """The budget panel shows the mean rate of each cumulative column over intervals that
     tile the run; the conservation panel shows mass + outflow and J + outflow - j_sg, which

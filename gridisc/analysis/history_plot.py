@@ -31,7 +31,10 @@ ENERGIES = "energies"
 Q_MIN = "Toomre Q_min"
 HISTORY_PANELS = (
     (Q_MIN, ("q_min",)),
-    ("max Σ/⟨Σ⟩_φ", ("max_sigma", "sigma_max", "max_rel_sigma", "sigma_contrast")),
+    # the sheet's contrast is over the box mean, not a ring's (one panel for both before
+    # 2026-12-25, under the ring mean's name)
+    ("max Σ / box mean Σ", ("sigma_contrast",)),
+    ("max Σ/⟨Σ⟩_φ", ("max_sigma", "sigma_max", "max_rel_sigma")),
     ("α", ("alpha",)),
     (BUDGET, ("heat", "cool", "av_heat", "e_av", "e_pdv", "e_comp", "compression", "work",
               "budget", "e_cool", "e_floor")),
@@ -41,7 +44,8 @@ HISTORY_PANELS = (
     ("self-gravity torque on the disc", ("torque",)),
 )
 # the y label of a panel (its unit is appended)
-QUANTITY = {Q_MIN: "Q_min", "max Σ/⟨Σ⟩_φ": "max Σ/⟨Σ⟩_φ", "α": "α", BUDGET: "mean rate",
+QUANTITY = {Q_MIN: "Q_min", "max Σ/⟨Σ⟩_φ": "max Σ/⟨Σ⟩_φ",
+            "max Σ / box mean Σ": "max Σ / ⟨Σ⟩_box", "α": "α", BUDGET: "mean rate",
             CONSERVED: "ΔX / X(t=0)", ENERGIES: "energy",
             "mass outflow rate through the edges": "dM/dt (> 0: out)",
             "self-gravity torque on the disc": "torque"}
@@ -151,19 +155,24 @@ def conserved_changes(h: dict, names) -> dict:
     the history has the boundary and self-gravity terms (transport_r's ``mass_out_*``,
     ``j_out_*``, self_gravity's ``j_sg``), of the accounted totals mass + mass_out_* and
     J + j_out_* - j_sg, which stay at round-off when the budget closes. Terms whose totals
-    are absent are shown as they are, relative to the first row's value (0 → absolute)."""
-    def rel(y):
+    are absent are shown as they are, relative to the first row's value; a quantity whose
+    first value is 0 (the sheet's angular momentum) is its absolute change, and its label
+    says so (it was drawn as a relative one before 2026-12-25)."""
+    out, used = {}, set()
+
+    def put(label, y):
         y = np.asarray(y, dtype=float)
         ok = np.isfinite(y)
         y0 = y[ok][0] if np.any(ok) else 1.0
-        return (y - y0) / (abs(y0) or 1.0)
-    out, used = {}, set()
+        out[label if y0 != 0 else f"{label} (absolute change: X(0) = 0)"] = \
+            (y - y0) / (abs(y0) or 1.0)
+
     for total, terms, sign in (("mass", ("mass_out_inner", "mass_out_outer"), {}),
                                ("angular_momentum", ("j_out_inner", "j_out_outer", "j_sg"),
                                 {"j_sg": -1.0})):
         if total not in names:
             continue
-        out[total] = rel(h[total])
+        put(total, h[total])
         used.add(total)
         have = [k for k in terms if k in names]
         if have:
@@ -172,11 +181,11 @@ def conserved_changes(h: dict, names) -> dict:
                 acc += sign.get(k, 1.0) * np.asarray(h[k], dtype=float)
             label = total + "".join((" - " if sign.get(k, 1.0) < 0 else " + ") + k
                                     for k in have)
-            out[label] = rel(acc)
+            put(label, acc)
             used.update(have)
     for k in names:
         if k not in used:
-            out[k] = rel(h[k])
+            put(k, h[k])
     return out
 
 
