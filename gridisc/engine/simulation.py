@@ -157,7 +157,11 @@ class Simulation:
         self._write_config_files()
 
     def _write_config_files(self) -> None:
-        atomic_write_text(self.outdir / "config.json", self.cfg.to_json() + "\n")
+        # the code version beside the resolved configuration (before 2026-12-25 only the
+        # snapshots and the summary said which code wrote a run)
+        atomic_write_text(self.outdir / "config.json", json.dumps(
+            {"gridisc_version": code_version(), **json.loads(self.cfg.to_json())},
+            indent=1) + "\n")
         atomic_write_text(self.outdir / "config.toml", self.cfg.to_toml())
 
     def _write_snapshot(self, checkpoint: bool = False) -> Path:

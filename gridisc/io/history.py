@@ -155,7 +155,9 @@ class History:
     def _write_sidecar(self) -> None:
         cols = {c: self.info.get(c, {"units": "", "long_name": c}) for c in self.columns}
         lines = ",\n".join(f"  {json.dumps(c)}: {json.dumps(v)}" for c, v in cols.items())
+        from gridisc.version import code_version
         head = json.dumps({"format": "gridisc-history", "format_version": 1,
+                           "gridisc_version": code_version(),
                            "read_with": f"pandas.read_csv({self.path.name!r})"})[:-1]
         atomic_write_text(sidecar(self.path), f'{head},\n "columns": {{\n{lines}\n }}\n}}\n')
 
