@@ -19,6 +19,11 @@ def test_bench_writes_json(tmp_path, capsys):
     # the step priced in triad elements (24 bytes) per cell update, from the same run's rates
     assert e["triad_elements_per_cell_update"] == pytest.approx(
         data["stream_triad_bytes_per_s"]["1"] / 24 / e["cell_updates_per_s"], rel=1e-12)
+    # what was run and with what, and the spread of the step times the mean hides
+    assert data["argv"][:2] == ["sizes=16x32", "threads=1"] and data["environment"]["numba"]
+    qs = e["step_seconds_quantiles"]
+    assert qs["min"] <= e["median_seconds_per_step"] <= qs["max"]
+    assert qs["min"] <= qs["p25"] <= qs["p75"] <= qs["max"]
     out = capsys.readouterr().out
     assert "Mcell/s" in out and "triad elements per cell update" in out
 

@@ -376,6 +376,10 @@ class _SceneTimer:
         return {"nr": self.nr, "nphi": self.nphi, "threads": self.threads, "steps": steps,
                 "seconds_per_step": total / steps,
                 "median_seconds_per_step": float(np.median(self.step_times)),
+                # the spread the mean and median hide (chunks' first steps run colder)
+                "step_seconds_quantiles": {
+                    q: float(np.quantile(self.step_times, f)) for q, f in
+                    (("min", 0.0), ("p25", 0.25), ("p75", 0.75), ("max", 1.0))},
                 "cell_updates_per_s": cells * steps / total,
                 "bytes_per_s": sum(self.byte_count.values()) / total,
                 "shares": {k: v / total for k, v in
@@ -692,7 +696,15 @@ def main(argv: list[str]) -> int:
                 e["ratio_to_disc_1thread"] = e["cell_updates_per_s"] / b["cell_updates_per_s"]
                 print(f"zeus 1D at nr={e['nr']}: {e['ratio_to_disc_1thread']:.2f} x the disc "
                       f"step's rate at {b['nr']}x{b['nphi']} on one thread")
+    import platform
+
+    import numba
     result = {"gridisc_version": code_version(), "machine": {"cpus": os.cpu_count()},
+              # what was run, and with what (before 2026-12-25 neither was kept)
+              "argv": list(argv), "written": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+              "environment": {"python": platform.python_version(),
+                              "numpy": np.__version__, "numba": numba.__version__,
+                              "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "")},
               "stream_triad_bytes_per_s": {str(k): v for k, v in stream.items()},
               "entries": entries, "line_entries": line}
     if comm.root:

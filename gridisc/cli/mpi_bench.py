@@ -178,6 +178,8 @@ def main(argv: list[str]) -> int:
         if opts["outdir"]:
             out = Path(opts["outdir"])
             out.mkdir(parents=True, exist_ok=True)
-            (out / "mpi_bench.json").write_text(json.dumps(r, indent=1) + "\n")
+            from gridisc.version import code_version
+            (out / "mpi_bench.json").write_text(json.dumps(
+                {"gridisc_version": code_version(), "argv": list(argv), **r}, indent=1) + "\n")
             print(f"written: {out / 'mpi_bench.json'}")
     return 0
