@@ -185,6 +185,14 @@ def test_short_run_writes_every_diagnostic(run):
     # open edges: nothing flows in
     assert np.all(hist["mdot_inner"] >= 0) and np.all(hist["mdot_outer"] >= 0)
     snap = gridisc.load(s["outdir"])
+    import h5py
+    with h5py.File(snap.path) as f:         # each profile says its units (none before 12-25)
+        units = {k: f[f"profile_{k}"].attrs.get("units") for k in snap.profiles}
+    assert units == {"sigma_mean": "M_star r0^-2", "q": "1", "alpha_reyn": "1",
+                     "alpha_grav": "1"}
+    ds = gridisc.to_xarray(snap.path)          # and they are in its dataset, on r
+    assert ds["profile_q"].dims == ("r",) and ds["profile_q"].attrs["units"] == "1"
+    assert np.array_equal(ds["profile_q"].values, snap.profiles["q"])
     for name in ("sigma_mean", "q", "alpha_reyn", "alpha_grav"):
         prof = snap.profiles[name]
         assert prof.shape == (32,) and np.all(np.isfinite(prof)), name

@@ -123,6 +123,11 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
              for k, v in coords.items()}
     data = cell_centred(snap) if centred else snap.fields
     dvars = _data_vars(snap, data, CENTRINGS, centred)
+    from gridisc.io.snapshot import PROFILE_ATTRS
+    for name, v in snap.profiles.items():     # the scene's radial profiles, on r
+        if np.shape(v) == (len(g["r_centres"]),):
+            dvars[f"profile_{name}"] = ("r", np.asarray(v),
+                                        {"long_name": name, **PROFILE_ATTRS.get(name, {})})
     ds = xr.Dataset(dvars, coords=cvars, attrs=dict(snap.attrs))
     if g.get("geometry") == "planar":
         # a planar grid's r is the position itself (its one phi cell, centred at pi, is no

@@ -76,6 +76,17 @@ _COORD_ATTRS = {
 _RESERVED = set(_COORD_ATTRS) | {"solver_state", "grid", "fields"}
 
 
+# the units and names of the scenes' radial profiles (the fragmentation scene's
+# on_output): before 2026-12-25 they were written with no units
+PROFILE_ATTRS: dict[str, dict[str, str]] = {
+    "sigma_mean": {"units": "M_star r0^-2", "long_name": "ring mean of Sigma"},
+    "q": {"units": "1", "long_name": "Toomre Q of the ring, from its mean Sigma and mean e "
+          "(Keplerian kappa)"},
+    "alpha_reyn": {"units": "1", "long_name": "Reynolds stress alpha of the ring"},
+    "alpha_grav": {"units": "1", "long_name": "gravitational stress alpha of the ring"},
+}
+
+
 def finite_json(obj: Any) -> Any:
     """A copy with every NaN or infinity replaced by None (JSON has no such numbers)."""
     if isinstance(obj, float):
@@ -169,6 +180,8 @@ def _snapshot_image(grid, specs, time, step, meta, solver_state, profiles) -> me
             d = f.create_dataset(f"profile_{name}", data=v)
             d.attrs["kind"] = "profile"
             d.attrs["long_name"] = name
+            for k, a in PROFILE_ATTRS.get(name, {}).items():
+                d.attrs[k] = a
             d.dims[0].attach_scale(f["r"])
         if solver_state:
             sg = f.create_group("solver_state")
