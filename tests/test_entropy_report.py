@@ -79,6 +79,13 @@ def test_small_tables_are_not_judged():
     assert small["reference_converged"] is None
     assert verdicts(table(hllc_nrs=(3000, 30000)))["reference_converged"] is None
     assert verdicts(table(hllc_nrs=(10000, 30000)))["reference_converged"] is True
+    # a q = 1.41 probe its run says measures no shocked gas judges neither probe claim
+    rows = table()
+    for r in rows:
+        if r["problem"] == "shock" and r["solver"] == "zeus" and r["q"] in (0.5, 1.41):
+            r["probes_resolved"] = False
+    unres = verdicts(rows)
+    assert unres["q141_entropy"] is None and unres["q05_underheats_probe"] is None
     # a study without shock runs judges only the linear claims
     lin = verdicts(table(problems=("linear",)))
     assert lin == {**none, "linear_first_order": True, "linear_q_irrelevant": True}

@@ -165,7 +165,8 @@ def _q_ge_1_converges(rows):
 def _q141_entropy(rows):
     ref_p, rnr = _ref(rows, PROBE)
     r = _finest(rows, 1.41, PROBE)
-    if ref_p is None or r is None:
+    # a probe the run says measures no shocked gas is not enough data (as in the probe claim)
+    if ref_p is None or r is None or r.get("probes_resolved") is False:
         return None
     deficit = 1 - (1 + r[PROBE]) / (1 + ref_p)       # the fraction s falls short
     return (0 < deficit < S_DEFICIT,

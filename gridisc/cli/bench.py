@@ -586,8 +586,11 @@ def main(argv: list[str]) -> int:
         from gridisc.cli.line_bench import bench_line, print_line
         line = bench_line(opts["line"], opts["solvers1d"], opts["steps1d"], opts["repeat1d"],
                           str(out))
-    stream = {t: stream_triad(t) for t in sorted(set(opts["threads"]))} if opts["sizes"] \
-        else {}
+    # on K ranks every rank runs its triad at once: their sum is the job's bandwidth, which
+    # the job's traffic (every rank's bytes) is set against (before 2026-12-25 rank 0's own,
+    # which overstated "of triad" about K times)
+    stream = {t: comm.sum(stream_triad(t)) for t in sorted(set(opts["threads"]))} \
+        if opts["sizes"] else {}
     numba.set_num_threads(1)
     entries = []
     for nr, nphi in opts["sizes"]:
@@ -676,7 +679,9 @@ def main(argv: list[str]) -> int:
                   f"{sheet['seconds_per_step'] * 1e3:.2f} (what the transforms' cache traffic "
                   f"costs the other kernels)")
     for t, bw in stream.items():
-        print(f"STREAM-like triad, {t} thread(s): {bw / 1e9:.1f} GB/s")
+        print(f"STREAM-like triad, {t} thread(s)"
+              f"{f', summed over {comm.size} ranks' if comm.size > 1 else ''}: "
+              f"{bw / 1e9:.1f} GB/s")
         # the step's cost in triad elements (24 bytes each) per cell update: a rate that
         # the machine's speed of the minute cancels out of
         mine = [e for e in entries if e["threads"] == t]
