@@ -293,4 +293,7 @@ def run_launched(words: list[str], *, out: Path, launch: Launch, version: str, l
         why = f"the launcher exited with status {rc}"
     if line is None:
         raise GridiscError(f"{why} (its output: {log_path})")
+    if rc == 2 and "is being written by" in line:   # the type the process boundary lost
+        from gridisc.io.lock import DirectoryInUse
+        raise DirectoryInUse(line)
     raise _STATUS.get(rc, GridiscError)(line)

@@ -359,7 +359,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
             # damaged checkpoint: the run fails as it is, the checkpoint kept (before
             # 2026-12-25 it was removed to start afresh)
             if ckpt is None or _summary_since(out) is not None or \
-                    isinstance(exc, DirectoryInUse) or "is being written by" in str(exc):
+                    isinstance(exc, DirectoryInUse):
                 raise
             # the checkpoint cannot be continued (damaged, or refused): start afresh
             log.warning(f"{out.name}: {exc}; it starts afresh")

@@ -135,9 +135,11 @@ class Config:
         return {s: {k: {"value": v, "source": self.sources[f"{s}.{k}"]}
                     for k, v in d.items()} for s, d in self.as_dict().items()}
 
-    def to_json(self) -> str:
-        return json.dumps({"physics": list(self.physics), "config": self.with_sources()},
-                          indent=1)
+    def to_json(self, **head) -> str:
+        """The configuration with each value's source; ``head``: keys put before it (a run's
+        config.json: its gridisc_version)."""
+        return json.dumps({**head, "physics": list(self.physics),
+                           "config": self.with_sources()}, indent=1)
 
     def to_toml(self) -> str:
         """A TOML file that reproduces this configuration with ``config=<file>``."""

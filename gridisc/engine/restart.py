@@ -222,8 +222,8 @@ def drop_later_snapshots(out: Path, out_index: int, overwrite: bool) -> None:
     (only with ``overwrite``), and the summary goes, which described the run before this
     continuation (an ``ok`` one stayed while the continuation ran, and after it if it was
     killed: before 2026-12-25 it went only with later snapshots)."""
-    later = [p for p in sorted((out / "snapshots").glob("snap_*.h5"))
-             if int(p.stem.split("_")[1]) > out_index]
+    from gridisc.io.snapshot import snapshot_number, snapshots_in
+    later = [p for p in snapshots_in(out) if snapshot_number(p) > out_index]
     if later and not overwrite:
         raise ConfigError(f"restart: {out} already has later snapshots ({later[0].name}"
                           f"{' ...' if len(later) > 1 else ''}); set overwrite=true to "

@@ -159,9 +159,8 @@ class Simulation:
     def _write_config_files(self) -> None:
         # the code version beside the resolved configuration (before 2026-12-25 only the
         # snapshots and the summary said which code wrote a run)
-        atomic_write_text(self.outdir / "config.json", json.dumps(
-            {"gridisc_version": code_version(), **json.loads(self.cfg.to_json())},
-            indent=1) + "\n")
+        atomic_write_text(self.outdir / "config.json",
+                          self.cfg.to_json(gridisc_version=code_version()) + "\n")
         atomic_write_text(self.outdir / "config.toml", self.cfg.to_toml())
 
     def _write_snapshot(self, checkpoint: bool = False) -> Path:
@@ -295,13 +294,9 @@ class Simulation:
         source = source_run_dir(self.restart)
         if source is None or Path(source).resolve() != Path(self.outdir).resolve():
             return []
-        from gridisc.io.snapshot import snapshots_in
-        kept = []
-        for p in snapshots_in(self.outdir):
-            tail = p.stem.split("_", 1)[1]
-            if tail.isdigit() and int(tail) <= self.out_index:
-                kept.append(str(Path(self.outdir) / "snapshots" / p.name))
-        return kept
+        from gridisc.io.snapshot import snapshot_number, snapshots_in
+        return [str(Path(self.outdir) / "snapshots" / p.name) for p in snapshots_in(self.outdir)
+                if 0 <= snapshot_number(p) <= self.out_index]
 
     def _run_locked(self, progress) -> dict[str, Any]:
         """The run, in its prepared and locked directory."""
@@ -467,12 +462,12 @@ class Simulation:
             # a collapse is noted in the memo before this step's outputs, so that a snapshot
             # written at it carries its stop as a scene's stop does (a resume then never
             # continues from it: before 2026-12-25 it could, one step past the collapse)
-            self._stop_reason(c)
+            self._note_collapse(c)
             self._write_due_outputs(s, c, history, now)
             # a run that ends at this step (the scene's stop, a collapse) ends here as it
             # would uninterrupted, before a signal of the same step is heeded: a checkpoint
             # with the scene's stop would be continued past it (a restart drops the stop)
-            reason = self._stop_reason(c)
+            reason = self.memo.get("stop")
             if reason is not None:
                 self._stop_here(reason, s, history)
                 break
@@ -627,17 +622,16 @@ class Simulation:
             self._scene_hook(self.problem.on_analysis, self.solver.solution(self.t))
         c.next_an = (math.floor(self.t / c.t_an) + 1) * c.t_an
 
-    def _stop_reason(self, c: Cadence) -> str | None:
-        """Why the run stops before tmax, if it does: the scene asked (its memo's ``stop``),
-        or the time step fell below run.dt_floor of its initial value (a collapse)."""
+    def _note_collapse(self, c: Cadence) -> None:
+        """A collapse as the memo's reason to stop (unless the scene has given one): the
+        next time step fell below run.dt_floor of the run's first. The memo's ``stop`` is
+        then why the run stops before tmax, the scene's (its hooks set it) or this one."""
         cfg = self.cfg
-        reason = self.memo.get("stop")
-        if reason is None and c.dt_max < c.floor:
-            reason = (f"the time step fell below run.dt_floor={cfg.run.dt_floor:g} of its "
-                      f"initial value ({c.dt_max:.3g} < {c.floor:.3g}) at t={self.t:.6g}, step "
-                      f"{self.step} ({c.limiter}): a collapse")
-            self.memo["stop"] = reason
-        return reason
+        if self.memo.get("stop") is None and c.dt_max < c.floor:
+            self.memo["stop"] = (
+                f"the time step fell below run.dt_floor={cfg.run.dt_floor:g} of its "
+                f"initial value ({c.dt_max:.3g} < {c.floor:.3g}) at t={self.t:.6g}, step "
+                f"{self.step} ({c.limiter}): a collapse")
 
     def _stop_here(self, reason, s: _Step, history) -> None:
         """Stop early: a final snapshot of the reached state (unless the step ended at an

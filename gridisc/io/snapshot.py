@@ -238,13 +238,17 @@ class Snapshot:
         return {f"{s}.{k}": d["value"] for s, keys in self.config.items() for k, d in keys.items()}
 
 
+def snapshot_number(path: Path) -> int:
+    """N of ``snap_N.h5`` (-1 for a name of another form)."""
+    tail = Path(path).stem.split("_", 1)[-1]
+    return int(tail) if tail.isdigit() else -1
+
+
 def snapshots_in(run_dir: Path) -> list[Path]:
     """The run's numbered snapshots in the order of their numbers (past snap_99999 the
     names' text order is not theirs)."""
-    def number(p: Path) -> tuple[int, str]:
-        tail = p.stem.split("_", 1)[1]
-        return (int(tail), p.name) if tail.isdigit() else (-1, p.name)
-    return sorted(Path(run_dir, "snapshots").glob("snap_*.h5"), key=number)
+    return sorted(Path(run_dir, "snapshots").glob("snap_*.h5"),
+                  key=lambda p: (snapshot_number(p), p.name))
 
 
 def _plain(v: Any) -> Any:
