@@ -55,6 +55,11 @@ _DEFAULTS = {"grid.nr": 128, "grid.nphi": 256, "grid.rmin": 0.4, "grid.rmax": 2.
              "boundary.inner": "reflecting", "boundary.outer": "reflecting"}
 
 
+# the keys DEFAULTS derives from the scene's keys (gridisc.config.derived); None: a given value
+# wins (self_gravity.h: docs/self_gravity.md, "a user may override it")
+DERIVED = {"self_gravity.h": None}
+
+
 def DEFAULTS(params):
     out = dict(_DEFAULTS)
     if params.sg:

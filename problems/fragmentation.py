@@ -223,6 +223,15 @@ def _readable_h(h: float) -> float:
     return round(h, 6) if h >= 0.01 else float(f"{h:.6g}")
 
 
+# the keys DEFAULTS derives from the scene's keys -> the scene keys to set instead: a file or
+# the command line giving one at another value is refused (gridisc.config.derived); None: a
+# given value wins, as documented (grid.nr and grid.nphi, self_gravity.h with adapt_every=0,
+# beta_cooling.floor_rmax=0: docs/fragmentation.md)
+DERIVED = {"grid.rmin": "r_in", "grid.rmax": "r_out", "point_mass.gm": "m_star",
+           "run.tmax": "orbits", "io.dt_out": "outputs", "grid.nr": None, "grid.nphi": None,
+           "self_gravity.h": None, "beta_cooling.floor_rmax": None}
+
+
 def DEFAULTS(params):
     t_out = _outer_orbit(params)
     return {"grid.nr": params.res,

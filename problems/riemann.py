@@ -92,6 +92,11 @@ def states(params):
     return left, right, x0
 
 
+# the keys DEFAULTS derives from the scene's keys (gridisc.config.derived); None: a given value
+# wins (run.tmax, the case's end time: tmax= runs a case longer or shorter)
+DERIVED = {"run.tmax": None}
+
+
 def DEFAULTS(params):
     _known_case(params)
     tmax = 0.2 if params.case == "custom" else _CASES[params.case][7]

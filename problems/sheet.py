@@ -171,6 +171,15 @@ class Params:
                                     lo=0.0)
 
 
+# the keys DEFAULTS derives from the scene's keys -> the scene keys to set instead: a file or
+# the command line giving one at another value is refused (gridisc.config.derived)
+DERIVED = {"grid.nr": ("n", "nx"), "grid.nphi": ("n", "ny"), "grid.rmin": "L", "grid.rmax": "L",
+           "grid.ly": "L", "grid.shear_q": "q_shear", "run.tmax": ("orbits", "relax_orbits"),
+           "sheet_gravity.g": ("Q", "q_shear"), "sheet_gravity.softening": "softening",
+           "sheet_gravity.eps": "eps", "sheet_gravity.follow_h": "follow_h",
+           "beta_cooling.relax": "relax_orbits"}
+
+
 def DEFAULTS(params):
     nx = params.nx or params.n
     ny = params.ny or params.n

@@ -271,8 +271,11 @@ def _probe_reads(op, hook, original, st, args, written, reads, writes, seen):
 # -- the configurations ---------------------------------------------------------------------
 def _tiny(words):
     """The words on a 16-cell radial grid (16 x 16 if the scene is 2D)."""
-    two_d = resolve(parse_argv(list(words))).grid.nphi > 1
-    return list(words) + ["nr=16"] + (["nphi=16"] if two_d else [])
+    cfg = resolve(parse_argv(list(words)))
+    own = get(cfg.problem).derived.get("grid.nr")
+    if own:           # the scene derives its grid from its own key (sheet: n): set that
+        return list(words) + [f"{cfg.problem}.{own[0] if isinstance(own, tuple) else own}=16"]
+    return list(words) + ["nr=16"] + (["nphi=16"] if cfg.grid.nphi > 1 else [])
 
 
 #: parameters that change which fields an operator touches, beyond the scenes' switches

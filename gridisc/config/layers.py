@@ -1,8 +1,10 @@
 """Typed, layered configuration.
 
 Layers, lowest first: code defaults (the dataclass schemas) < the problem's ``DEFAULTS`` <
-``config=file.toml`` < the command line (or, on restart, the snapshot's configuration < the
-command line). A key is ``section.key=value``; a bare ``key=value`` is accepted when exactly one
+``config=file.toml`` (each file a layer: a later file over an earlier one) < the command line
+(or, on restart, the snapshot's configuration < the command line). The keys a scene's
+``DEFAULTS`` derives from its own keys (its ``DERIVED``) are the scene's: a file or the command
+line may give one only at the derived value (:mod:`gridisc.config.derived`). A key is ``section.key=value``; a bare ``key=value`` is accepted when exactly one
 active section has that key. Only the sections of the active scene (its problem section, the
 operators its physics declares, the chosen solver) are accepted: a parameter of an inactive
 operator is an error that names the switch.
@@ -18,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from gridisc.errors import ConfigError
+from gridisc.config import derived
 from gridisc.config.params import default_of, fields_of
 from gridisc.config.schema import RESTART_MAY_CHANGE, SOLVERS, Config, Run
 from gridisc.config.convert import (_type_of, check_range, choice_error, convert, load_toml,
@@ -92,8 +95,7 @@ class _Layers:
     cli: list[tuple[str, str]]
     files: list[str]
     restart: str                           # the restart snapshot given ('' for a new run)
-    file_layer: dict[str, Any]
-    file_source: str
+    file_layers: list[tuple[dict[str, Any], str]]   # each file's keys and source, in order
     base_layer: dict[str, Any] | None
     base_source: str
 
@@ -111,8 +113,7 @@ def _layers(argv_pairs: list[tuple[str, str]], base_layer: dict[str, Any] | None
                           "command line)")
     if restart and base_layer is None:
         base_layer, base_source = restart_layer(restart)
-    return _Layers(cli=cli, files=files, restart=restart, file_layer=_file_layer(files),
-                   file_source="file " + ", ".join(files) if files else "",
+    return _Layers(cli=cli, files=files, restart=restart, file_layers=_file_layers(files),
                    base_layer=base_layer, base_source=base_source)
 
 
@@ -122,14 +123,17 @@ def _restart_given(cli: list[tuple[str, str]]) -> str:
     return restarts[-1] if restarts else ""
 
 
-def _file_layer(files: list[str]) -> dict[str, Any]:
-    """The config files, later ones over earlier ones (restart= is not theirs to give)."""
-    file_layer: dict[str, Any] = {}
+def _file_layers(files: list[str]) -> list[tuple[dict[str, Any], str]]:
+    """The config files, each a layer of its own with its source (applied in order, so a
+    later file's key wins over an earlier file's, however each spells it: ``[sheet] n`` and
+    a bare ``n`` are one key; restart= is not theirs to give)."""
+    layers = []
     for path in files:
-        file_layer.update(load_toml(path))
-    if any(k in ("restart", "run.restart") and v for k, v in file_layer.items()):
-        raise ConfigError("restart= goes on the command line, not in a config file")
-    return file_layer
+        layer = load_toml(path)
+        if any(k in ("restart", "run.restart") and v for k, v in layer.items()):
+            raise ConfigError("restart= goes on the command line, not in a config file")
+        layers.append((layer, f"file {path}"))
+    return layers
 
 
 def _early(names: tuple[str, ...], default: str, layers: _Layers) -> str:
@@ -138,7 +142,7 @@ def _early(names: tuple[str, ...], default: str, layers: _Layers) -> str:
     for k, v in reversed(layers.cli):
         if k in names:
             return v
-    for layer in (layers.file_layer, layers.base_layer or {}):
+    for layer in [f for f, _ in reversed(layers.file_layers)] + [layers.base_layer or {}]:
         for n in names:
             if n in layer:
                 return str(layer[n])
@@ -174,7 +178,8 @@ def _scene_params(problem, solver: str, layers: _Layers) -> Any:
     pvals: dict[str, Any] = {}
     if problem.Params is not None:
         pvals = {f"{problem.name}.{f.name}": default_of(f) for f in fields_of(problem.Params)}
-        lower = layers.base_layer if layers.base_layer is not None else layers.file_layer
+        lower = [layers.base_layer] if layers.base_layer is not None else \
+            [f for f, _ in layers.file_layers]
 
         def apply(pairs) -> None:
             for k, v in pairs:
@@ -183,7 +188,8 @@ def _scene_params(problem, solver: str, layers: _Layers) -> Any:
                     _, f = keys0.full[key]
                     pvals[key] = convert(v, _type_of(problem.Params, f.name), key)
                     check_range(f, pvals[key], key)      # before its values select physics
-        apply(lower.items())
+        for layer in lower:
+            apply(layer.items())
         before = dict(pvals)                             # on a restart: the snapshot's
         apply(layers.cli)
         if layers.restart and layers.base_layer is not None:
@@ -235,6 +241,7 @@ class _Values:
         # layer 0: code defaults
         self.values: dict[str, Any] = {k: default_of(f)
                                        for k, (s, f) in sections.keys.full.items()}
+        self.code_defaults = dict(self.values)
         self.sources: dict[str, str] = {k: "default" for k in sections.keys.full}
 
     def apply(self, layer: dict[str, Any], source: str) -> None:
@@ -272,8 +279,12 @@ def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layer
     if callable(defaults):
         defaults = defaults(pparams)
     vals.apply(dict(defaults), f"problem {problem.name}")
-    vals.apply(layers.file_layer, layers.file_source)
+    for layer, source in layers.file_layers:
+        vals.apply(layer, source)
     vals.apply(dict(layers.cli), "command line")
+    # a derived key given at another value than the scene's keys derive: refused (it won
+    # silently before 2026-12-25, and the run recorded keys it did not run with)
+    derived.check(problem, dict(defaults), vals.values, vals.sources, vals.code_defaults)
     if vals.values.get("run.regrid", 1) != 1:
         raise ConfigError(f"run.regrid={vals.values['run.regrid']} refines a snapshot's grid: "
                           f"it needs restart=SNAP (and a new outdir=)")
@@ -286,7 +297,8 @@ def _config(problem, physics, sections: _ActiveSections, vals: _Values) -> Confi
     from gridisc.engine.contract import check_requirements
     absolute_paths(vals.values)
     built = {s: _build(s, sch, vals.values) for s, sch in sections.active.items()}
-    cfg = Config(sections=built, sources=vals.sources, physics=tuple(physics))
+    cfg = Config(sections=built, sources=vals.sources, physics=tuple(physics),
+                 derived=derived.commented(problem, vals.sources))
     problem.validate(cfg)
     check_requirements(problem, physics, built)
     return cfg

@@ -114,6 +114,10 @@ class Config:
     sections: dict[str, Any]
     sources: dict[str, str]          # "section.key" -> where the value came from
     physics: tuple[str, ...]         # the scene's declared physics (ZEUS operators)
+    # "section.key" -> note: the keys to_toml writes as comments, derived by the scene from
+    # its own keys (gridisc.config.derived), so a file re-run with another scene key derives
+    # them anew
+    derived: dict[str, str] = dataclasses.field(default_factory=dict)
 
     def __getattr__(self, name: str) -> Any:
         try:
@@ -142,14 +146,19 @@ class Config:
                            "config": self.with_sources()}, indent=1)
 
     def to_toml(self) -> str:
-        """A TOML file that reproduces this configuration with ``config=<file>``."""
+        """A TOML file that reproduces this configuration with ``config=<file>``. The keys the
+        scene derives from its own (:attr:`derived`) are written as comments with their
+        value, so that the file with another scene key (``config=run/config.toml Q=2``)
+        derives them anew rather than being refused."""
         out = []
         for s, d in self.as_dict().items():
             out.append(f"[{s}]")
             for k, v in d.items():
                 if v is None or (s, k) == ("run", "restart"):
                     continue
-                out.append(f"{k} = {_toml_value(v)}")
+                note = self.derived.get(f"{s}.{k}")
+                line = f"{k} = {_toml_value(v)}"
+                out.append(f"# {line}    # {note}" if note else line)
             out.append("")
         return "\n".join(out)
 

@@ -82,6 +82,8 @@ CONTRACT: dict[str, str] = {
     "OPTIONAL": "operator -> the scene setting 'key=value' that switches it on",
     "Params": "a frozen dataclass: the scene's config section, named after it",
     "DEFAULTS": "'section.key' -> value, or a function of Params returning that dict",
+    "DERIVED": "'section.key' -> the scene keys DEFAULTS derives it from (a given value that "
+               "differs is refused), or None (derived, but a given value wins)",
     "SOLVERS": "the solvers that can run it (default: zeus, hllc)",
     "ANALYSIS_ONLY": "scene parameters used only by the analysis (free to change on restart)",
     "TABLE_COLUMNS": "the results a sweep's table.csv shows (default: every scalar result)",
@@ -127,6 +129,11 @@ class Scene:
     @property
     def DEFAULTS(self) -> Any:
         return self._get("DEFAULTS", {})
+
+    @property
+    def derived(self) -> dict[str, Any]:
+        """The keys ``DEFAULTS`` derives from the scene's keys (gridisc.config.derived)."""
+        return dict(self._get("DERIVED", {}))
 
     @property
     def solvers(self) -> tuple[str, ...]:
@@ -296,7 +303,7 @@ def check_module(name: str, mod: ModuleType) -> None:
             raise ConfigError(f"problem {name}: {hook} takes {n} argument(s); the contract's "
                               f"{hook} takes {len(args)}: {hook}({', '.join(args)})")
     for key, kind in (("OPTIONAL", dict), ("HISTORY", dict), ("HISTORY_UNITS", dict),
-                      ("DEPARTURES", dict)):
+                      ("DEPARTURES", dict), ("DERIVED", dict)):
         if hasattr(mod, key) and not isinstance(getattr(mod, key), kind):
             raise ConfigError(f"problem {name}: {key} must be a dict")
 
