@@ -17,17 +17,26 @@ Results at tmax:
 - ``shock_radius``: the outermost pressure front, where P falls through ``shock_level`` (1/2)
   of its jump over the undisturbed outer pressure (linear interpolation between cells); NaN,
   with a ``shock_note``, when the front does not level off outside ``r_jump`` (a grid too
-  coarse to hold the shocked shell: nr <= 60 at the defaults);
-- ``entropy_change_at_r<r>``: |s - s0|/s0 interpolated at each of ``probe_radii``, inside the
-  shocked shell between the contact and the shock, where it converges cleanly;
-  ``probes_resolved`` false, with a ``probe_note``, when a probe lies less than 2 cells
-  behind the shock or ahead of it (a weak or slow shock, or a coarse grid).
+  coarse to hold the shocked shell: nr <= 60 at the defaults), and when a wave has reached the
+  outer edge (the last cell's pressure 0.1 % off the undisturbed one: the shock at the wall or
+  reflected, tmax >~ 10 at the defaults);
+- ``contact_radius``: the contact discontinuity, the radius inside which the mass is the mass
+  first inside ``r_jump`` (exact while no mass crosses the inner edge; NaN, with a
+  ``contact_note``, once the rarefaction reaches an inner edge that lets mass through), and
+  ``contact_width``, its smeared zone on the |Delta s| profile (from where |Delta s| falls to
+  1 % of the shell's peak inside it, at least 3 cells each side);
+- ``entropy_change_at_r<r>``: (s - s0)/s0, signed (negative where the entropy fell),
+  interpolated at each of ``probe_radii``, inside the shocked shell between the contact and
+  the shock, where it converges cleanly; ``probes_resolved`` false, with a ``probe_note``,
+  when a probe lies inside the contact, on its smeared zone, less than 2 cells behind the
+  shock or ahead of it (a weak or slow shock, a step moved by ``r_jump``, or a coarse grid),
+  or when the shock or the contact is not found.
 
 Measured with the ZEUS solver at nr = 1000 (`python -m gridisc problem=shock q=<q>`):
 
 | q | max_entropy_change | entropy_change_integral | signed integral | entropy_change_at_r1.125 | shock_radius |
 | --- | --- | --- | --- | --- | --- |
-| 0 | 0.0393 | 0.00161 | -0.00134 | 0.0287 | 1.1356 |
+| 0 | 0.0393 | 0.00161 | -0.00134 | -0.0287 | 1.1356 |
 | 0.5 | 0.0770 | 0.00334 | 0.00333 | 0.0246 | 1.1383 |
 | 1.41 | 0.206 | 0.0104 | 0.0104 | 0.104 | 1.1420 |
 | 2 | 0.233 | 0.0113 | 0.0113 | 0.112 | 1.1423 |
@@ -45,11 +54,17 @@ import numpy as np
 
 from gridisc.errors import ConfigError
 from gridisc.scene import param
-from gridisc.analysis.entropy import entropy_change, entropy_measures
+from gridisc.analysis.entropy import entropy_change, entropy_measures, signed_entropy_change
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
 ANALYSIS_ONLY = ("probe_radii", "shock_level")     # may change on a restart
 _ENTROPY_FALL = 0.1   # entropy_note: when this share of the |ds| integral is entropy that fell
+# a wave: a pressure this far (relative) from the undisturbed one; the front's foot, and a
+# wave at an edge (the undisturbed state holds to ~1e-13 at the defaults, t = 2.2)
+_UNDISTURBED = 1e-3
+_CONTACT_TAIL = 0.01      # the contact's smeared zone ends where |ds| is 1 % of the shell's
+_CONTACT_MIN_CELLS = 3    # ... and spans at least this many cells on each side
+_SHOCK_CELLS = 2          # a probe at least this many cells behind the shock
 
 
 @dataclasses.dataclass(frozen=True)
@@ -106,16 +121,20 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
     the shock), the rarefaction inside: a front that has not levelled off by then has no
     post-shock state on the grid, and the radius is NaN (the shell unresolved: a smeared
     front runs straight into the rarefaction; at nr <= 60 here, where the walk went on to
-    0.97 against 1.14 before 2026-12-25). NaN too when no cell is above p_out; the outer
-    edge when the front has reached it. Before 2026-12-25 it was first where p crossed
-    2 p[-1], which for a jump below 2 (sigma_out >= 0.3, or late times) found the
-    rarefaction instead of the shock."""
-    above = np.nonzero(p > p_out * (1.0 + 1e-3))[0]
+    0.97 against 1.14 before 2026-12-25). NaN too when no cell is above p_out, and when a
+    wave has reached the outer edge, |p[-1] - p_out| > 1e-3 p_out (the shock at the wall, or
+    reflected off it: the outermost front is then no longer the shock; before 2026-12-25
+    the last cell centre, 1.4995, at tmax = 12, and a reflected wave, 1.439, at tmax = 20).
+    Before 2026-12-25 it was first where p crossed 2 p[-1], which for a jump below 2
+    (sigma_out >= 0.3, or late times) found the rarefaction instead of the shock."""
+    if abs(p[-1] - p_out) > _UNDISTURBED * p_out:       # a wave at the outer edge
+        return math.nan
+    above = np.nonzero(p > p_out * (1.0 + _UNDISTURBED))[0]
     if above.size == 0:
         return math.nan
     foot = int(above[-1])
-    if foot + 1 >= r.size:
-        return float(r[-1])
+    if foot + 1 >= r.size:          # (the edge check above has caught it)
+        return math.nan
     k = foot
     # up the front while it still rises by more than 1 % of the jump so far a cell: the
     # post-shock state starts where it levels off (a plateau, or a maximum), not at the
@@ -130,24 +149,114 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
     return float(r[j] + f * (r[j + 1] - r[j]))
 
 
+def _cell_volumes(r_f: np.ndarray, geometry: str) -> np.ndarray:
+    """V_i = (r_f[i+1]^2 - r_f[i]^2) / 2 on a cylindrical grid, r_f[i+1] - r_f[i] otherwise
+    (per unit azimuth: the factor cancels in the mass coordinate)."""
+    if geometry == "cylindrical":
+        return 0.5 * (r_f[1:] ** 2 - r_f[:-1] ** 2)
+    return np.diff(r_f)
+
+
+def _contact_radius(r_f: np.ndarray, sigma: np.ndarray, m0: float,
+                    geometry: str) -> tuple[float, int]:
+    """(r_c, k): the radius inside which the mass is m0, and the cell k holding it. With
+    M_j = sum_{i<j} Sigma_i V_i (:func:`_cell_volumes`) and M_k <= m0 < M_{k+1}, mass spread
+    evenly over the cell's volume: r_c = sqrt(r_f[k]^2 + 2 (m0 - M_k) / Sigma_k)
+    (cylindrical) or r_f[k] + (m0 - M_k) / Sigma_k (planar). (nan, -1) when m0 is not inside
+    the grid's mass."""
+    vol = _cell_volumes(r_f, geometry)
+    m = np.concatenate(([0.0], np.cumsum(sigma * vol)))
+    k = int(np.searchsorted(m, m0, side="right")) - 1
+    if not 0 <= k < sigma.size:
+        return math.nan, -1
+    dm = (m0 - m[k]) / sigma[k]
+    rc = math.sqrt(r_f[k] ** 2 + 2.0 * dm) if geometry == "cylindrical" else r_f[k] + dm
+    return float(rc), k
+
+
+def _contact_zone(r: np.ndarray, ds: np.ndarray, rc: float, k: int, r_shock: float,
+                  dr: float) -> tuple[float, float]:
+    """(lo, hi): the contact's smeared zone, measured on the profile a = |Delta s / s0|.
+    Inside the contact the gas was never shocked (a = 0 exactly; the scheme's error there is
+    ~2e-4, 0.1 % of the shell's a at the defaults), outside it is the shell's a. With
+    a_peak = max a over the shell (rc < r_i < r_shock): lo = r_j, j the first cell inwards
+    from the contact's cell k with a_j <= 1 % of a_peak (``_CONTACT_TAIL``: the smearing's
+    tail to 1 % of the jump); hi = the largest of r_m (m: walking outwards from k while
+    a_{m+1} > a_m, the first maximum, where a has climbed to the shell's value), 2 rc - lo
+    (the smearing reaches as far out as in) and rc + 3 dr (``_CONTACT_MIN_CELLS``; lo at most
+    rc - 3 dr likewise). Measured at nr = 1000, defaults: ZEUS 1.0635 .. 1.0789 about
+    rc = 1.0712, HLLC 1.0645 .. 1.0777."""
+    a = np.abs(ds)
+    shell = (r > rc) & (r < r_shock)
+    peak = float(np.max(a[shell])) if np.any(shell) else 0.0
+    j = k
+    while j > 0 and a[j] > _CONTACT_TAIL * peak:
+        j -= 1
+    m = k
+    while m + 1 < r.size and r[m + 1] < r_shock and a[m + 1] > a[m]:
+        m += 1
+    lo = min(float(r[j]), rc - _CONTACT_MIN_CELLS * dr)
+    hi = max(float(r[m]), 2.0 * rc - float(r[j]), rc + _CONTACT_MIN_CELLS * dr)
+    return lo, hi
+
+
+def _xs(xs) -> str:
+    return ", ".join(f"{x:g}" for x in xs)
+
+
 def analyse(sol, params, memo):
     s0 = params.cs0 ** 2 / sol.gamma
     out = entropy_measures(sol, s0)
-    p_out = params.cs0 ** 2 / sol.gamma * params.sigma_out ** sol.gamma
+    p_out = s0 * params.sigma_out ** sol.gamma       # the undisturbed outer and inner
+    p_in = s0                                        # pressures (Sigma = sigma_out, 1)
     p_mean = np.mean(sol.p, axis=1)
     out["shock_radius"] = _shock_radius(sol.r, p_mean, p_out, params.shock_level,
                                         params.r_jump)
-    if not math.isfinite(out["shock_radius"]) and np.any(p_mean > p_out * (1.0 + 1e-3)):
+    outer_hit = abs(p_mean[-1] - p_out) > _UNDISTURBED * p_out
+    if outer_hit:
+        out["shock_note"] = (f"a wave has reached the outer edge (the last cell's pressure is "
+                             f"{p_mean[-1] / p_out:.4g} times the undisturbed one at "
+                             f"t = {sol.t:g}): the shock is at the wall or reflected off it, "
+                             f"the outermost front is no longer the shock, and shock_radius "
+                             f"is NaN (lower tmax, or widen the grid)")
+    elif not math.isfinite(out["shock_radius"]) and np.any(p_mean > p_out * (1.0 + 1e-3)):
         out["shock_note"] = (f"the pressure front does not level off outside the initial "
                              f"step (r_jump = {params.r_jump:g}): the shocked shell is not "
                              f"resolved at nr = {sol.r.size}, and shock_radius is NaN "
                              f"(raise nr)")
-    ds = entropy_change(sol, s0)
-    for rp in params.probe_radii:
-        out[f"entropy_change_at_r{rp:g}"] = float(np.interp(rp, sol.r, ds))
+    # the contact: the Lagrangian surface of the initial step, from the mass inside it
+    # (the transport conserves mass, so it is exact while no mass crossed the inner edge)
+    inner = sol.config.boundary.inner if sol.config is not None else "reflecting"
+    inner_hit = abs(p_mean[0] - p_in) > _UNDISTURBED * p_in
+    vol = _cell_volumes(sol.r_f, sol.geometry)
+    m0 = float(np.sum(vol[sol.r < params.r_jump]))          # Sigma = 1 inside r_jump
+    rc, kc = _contact_radius(sol.r_f, np.mean(sol.sigma, axis=1), m0, sol.geometry)
+    if inner_hit and inner != "reflecting":
+        rc, kc = math.nan, -1
+        out["contact_note"] = (f"the rarefaction has reached the inner edge (the first cell's "
+                               f"pressure is {p_mean[0] / p_in:.4g} times the undisturbed "
+                               f"one at t = {sol.t:g}) and boundary.inner = {inner} lets mass "
+                               f"cross it: the mass inside the contact is not known, and "
+                               f"contact_radius is NaN (lower tmax, or a reflecting inner "
+                               f"boundary)")
+    elif inner_hit:
+        out["contact_note"] = (f"the rarefaction has reached the inner edge (the first cell's "
+                               f"pressure is {p_mean[0] / p_in:.4g} times the undisturbed "
+                               f"one at t = {sol.t:g}) and is reflected there: contact_radius "
+                               f"still holds, as no mass crosses the reflecting boundary")
+    out["contact_radius"] = rc
+    widths = np.diff(sol.r_f)
+    r_s = out["shock_radius"]
+    if math.isfinite(r_s) and math.isfinite(rc):
+        zone = _contact_zone(sol.r, entropy_change(sol, s0), rc, kc, r_s, float(widths[kc]))
+    else:
+        zone = (math.nan, math.nan)
+    out["contact_width"] = zone[1] - zone[0]
     # the signed change: the |s - s0| measures above count a fall in entropy (a scheme
     # without shock capturing, q = 0, cools the shocked gas) as if it were heating
-    signed = np.mean(sol.p / sol.sigma ** sol.gamma / s0 - 1.0, axis=1)
+    signed = signed_entropy_change(sol, s0)
+    for rp in params.probe_radii:
+        out[f"entropy_change_at_r{rp:g}"] = float(np.interp(rp, sol.r, signed))
     out["entropy_change_signed_integral"] = float(np.sum(signed * sol.dr))
     out["min_entropy_change"] = float(np.min(signed))
     fell = float(np.sum(np.maximum(-signed, 0.0) * sol.dr))
@@ -158,29 +267,49 @@ def analyse(sol, params, memo):
                                f"scheme's own error, q={sol.config.artificial_viscosity.q:g}), "
                                f"which the |s - s0| measures count as heating; the signed "
                                f"integral is {out['entropy_change_signed_integral']:.3g}")
-    # the cell width at the shock (a log grid's cells grow outwards)
-    widths = np.diff(sol.r_f)
-    r_s = out["shock_radius"]
-    dr = float(widths[min(int(np.searchsorted(sol.r_f, r_s)), len(widths)) - 1]) \
-        if math.isfinite(r_s) else float(widths[-1])
-    ahead = [rp for rp in params.probe_radii if rp > out["shock_radius"] - 2.0 * dr]
-    # inside the initial step the gas was never shocked (the rarefaction, or the undisturbed
-    # inner disc): before 2026-12-25 such probes read ~1e-15 and were called resolved
-    inside = [rp for rp in params.probe_radii if rp <= params.r_jump]
-    if inside and math.isfinite(out["shock_radius"]) and not ahead:
-        out["probes_resolved"] = False
-        out["probe_note"] = (f"the probe(s) at r = {', '.join(f'{x:g}' for x in inside)} lie "
-                             f"inside the initial step r_jump = {params.r_jump:g}, in gas the "
-                             f"shock never crossed: they measure no shocked gas (move "
-                             f"probe_radii between r_jump and the shock)")
-    elif ahead or not math.isfinite(out["shock_radius"]):
-        out["probes_resolved"] = False
-        out["probe_note"] = (f"the probe(s) at r = {', '.join(f'{x:g}' for x in ahead)} lie "
-                             f"less than 2 cells behind the shock (at {out['shock_radius']:.4g}, "
-                             f"dr = {dr:.3g}) or ahead of it: they measure no shocked gas "
-                             f"(raise nr, or move probe_radii)") if ahead else \
-            ("no shock was found, or its shell is unresolved (shock_radius is NaN): the "
-             "probes measure no shocked gas")
-    else:
-        out["probes_resolved"] = True
+    out.update(_probe_verdict(params, r_s, rc, zone, params.r_jump, sol.r_f, outer_hit))
     return out
+
+
+def _probe_verdict(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:
+    """probes_resolved: every probe r_p inside the shocked shell, clear of the contact's
+    smeared zone and of the shock, zone_hi < r_p <= r_shock - 2 dr_shock (dr_shock the
+    width of the cell holding the shock); otherwise false, with a probe_note naming the
+    probes and why (before 2026-12-25 only r_p <= r_jump and r_p ahead of the shock were
+    caught, and probes on the smeared contact, or inside it, were called resolved)."""
+    if not math.isfinite(r_s):
+        why = ("a wave has reached the outer edge (shock_radius is NaN)" if outer_hit else
+               "no shock was found, or its shell is unresolved (shock_radius is NaN)")
+        return {"probes_resolved": False,
+                "probe_note": f"{why}: the probes measure no shocked gas we can place"}
+    if not math.isfinite(rc):
+        return {"probes_resolved": False,
+                "probe_note": "the contact is not known (contact_radius is NaN, see "
+                              "contact_note): no probe can be placed in the shocked shell"}
+    widths = np.diff(r_f)
+    dr = float(widths[min(int(np.searchsorted(r_f, r_s)), len(widths)) - 1])
+    lo, hi = zone
+    inside = [rp for rp in params.probe_radii if rp <= lo]
+    smeared = [rp for rp in params.probe_radii if lo < rp <= hi]
+    ahead = [rp for rp in params.probe_radii if rp > r_s - _SHOCK_CELLS * dr]
+    why = []
+    if inside:
+        # the gas inside the initial step, moved out with the contact: the rarefaction or
+        # the undisturbed inner disc (before 2026-12-25 only r_p <= r_jump was caught: at
+        # r_jump = 1.07 the default probes read ~2e-4 and were called resolved)
+        why.append(f"the probe(s) at r = {_xs(inside)} lie inside the contact discontinuity "
+                   f"(at {rc:.4g}: where the gas inside the initial step r_jump = {r_jump:g} "
+                   f"has moved to), in gas the shock never crossed")
+    if smeared:
+        why.append(f"the probe(s) at r = {_xs(smeared)} lie on the contact's smeared zone "
+                   f"(r = {lo:.4g} .. {hi:.4g} about the contact at {rc:.4g}), where the "
+                   f"shell's entropy is mixed with the unshocked gas's")
+    if ahead:
+        why.append(f"the probe(s) at r = {_xs(ahead)} lie less than {_SHOCK_CELLS} cells "
+                   f"behind the shock (at {r_s:.4g}, dr = {dr:.3g}) or ahead of it")
+    if why:
+        return {"probes_resolved": False,
+                "probe_note": "; ".join(why) + f": they do not measure the shocked shell "
+                              f"(between {hi:.4g} and {r_s - _SHOCK_CELLS * dr:.4g}; raise nr, "
+                              f"or move probe_radii)"}
+    return {"probes_resolved": True}

@@ -185,3 +185,53 @@ def test_probes_off_the_grid_are_refused_and_probes_inside_the_step_unresolved(r
     s, _ = run("problem=shock", "nr=200", "r_jump=1.2", "probe_radii=1.1,1.15")
     res = s["results"]
     assert res["probes_resolved"] is False and "inside the initial step" in res["probe_note"]
+
+
+def test_probes_between_the_step_and_the_contact_are_unresolved(run):
+    """r_jump = 1.07 with sigma_out = 0.01: the strong push carries the contact (the gas first
+    inside r_jump) out to about 1.21, past all three default probes, which then sit in gas the
+    shock never crossed; before 2026-12-25 only a probe <= r_jump was caught and these were
+    called resolved. A probe on the contact's smeared zone is unresolved too, and the default
+    set-up stays resolved."""
+    s, _ = run("problem=shock", "r_jump=1.07", "sigma_out=0.01")
+    res = s["results"]
+    assert 1.135 < res["contact_radius"] < res["shock_radius"]
+    assert res["probes_resolved"] is False and "inside the contact" in res["probe_note"]
+    s, _ = run("problem=shock", "probe_radii=1.0712,1.125", name="smeared")
+    res = s["results"]
+    assert res["probes_resolved"] is False and "r = 1.0712 lie on the contact's smeared" \
+        in res["probe_note"] and "1.125" not in res["probe_note"].split(":")[0]
+
+
+def test_the_contact_is_where_both_solvers_put_it(run):
+    """The contact from the mass coordinate (exact for the mass the scheme conserves) in
+    ZEUS and in the HLLC reference agree to 0.5 cell at nr = 1000 (measured 1.0712 and
+    1.0711: the contact moves with the flow, which both schemes carry to second order); the
+    smeared zone holds it and spans a few to twenty cells (measured 15 and 13)."""
+    z, _ = run("problem=shock", name="zeus")
+    h, _ = run("problem=shock", "solver=hllc", name="hllc")
+    dr = 1.0 / 1000
+    rz, rh = z["results"]["contact_radius"], h["results"]["contact_radius"]
+    assert abs(rz - rh) < 0.5 * dr and 1.0 < rz < z["results"]["shock_radius"]
+    for res in (z["results"], h["results"]):
+        assert 6 * dr <= res["contact_width"] < 20 * dr
+
+
+def test_a_shock_at_the_wall_has_no_radius(run):
+    """Run on to t = 12 the shock has reached r = 1.5 (the old measure gave the last cell
+    centre, 1.4995, and at t = 20 a reflected wave, 1.439): NaN with a shock_note, and no
+    probe is resolved."""
+    s, _ = run("problem=shock", "nr=200", "tmax=12")
+    res = s["results"]
+    assert math.isnan(res["shock_radius"]) and "outer edge" in res["shock_note"]
+    assert res["probes_resolved"] is False
+
+
+def test_the_probes_are_signed(run):
+    """q = 0 cools the shocked shell (s below s0 at r = 1.125, measured -0.029 at nr = 1000):
+    the probe reads negative, where the |s - s0| probe read +0.029 as if it were heating;
+    q = 1.41 reads the same magnitude heating."""
+    cold, _ = run("problem=shock", "q=0", name="q0")
+    hot, _ = run("problem=shock", "q=1.41", name="q141")
+    assert cold["results"]["entropy_change_at_r1.125"] < -0.01
+    assert hot["results"]["entropy_change_at_r1.125"] > 0.05

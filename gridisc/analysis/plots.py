@@ -12,7 +12,7 @@ from pathlib import Path
 SHOCK_MEASURES = ("max_entropy_change", "entropy_change_integral",
                   "entropy_change_at_r1.125", "shock_radius")
 LABELS = {"max_entropy_change": "max |Δs/s|", "entropy_change_integral": "∫|Δs/s| dr [r₀]",
-          "entropy_change_at_r1.125": "|Δs/s| at r = 1.125 r₀",
+          "entropy_change_at_r1.125": "Δs/s at r = 1.125 r₀",
           "shock_radius": "shock radius [r₀]", "l1_density_avg": "L1 density error vs exact"}
 MARKERS = ("o", "s", "^", "v", "D", "P", "X", "<", ">", "h")
 LINESTYLES = ("-", "--", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (8, 2)))
