@@ -157,8 +157,9 @@ class Params:
                                 unit="orbits", lo=0.0)
     stop_on_fragment: bool = param(False, "end the run once a fragment is confirmed")
     min_cells_per_h: float = param(4.0, "the verdict is marked unresolved if the scale height "
-                                   "H = c_s/Omega_K spans fewer radial cells than this where "
-                                   "the disc is unstable (Q < q_active)", lo=0.0)
+                                   "H = c_s/Omega_K spans fewer cells (of the coarser side, "
+                                   "max(dr, r dphi)) than this where the disc is unstable "
+                                   "(Q < q_active)", lo=0.0)
     detect_per_orbit: float = param(150.0, "run the fragment detector and tracker this many "
                                     "times per outer orbit between snapshots (0: at snapshots "
                                     "only); 150 keeps clumps at r >= 2 (the alpha band) within "

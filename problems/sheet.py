@@ -564,11 +564,17 @@ def _turbulence_verdict(sol, params, memo):
         return out
     beta, gamma, q = sol.config.beta_cooling.beta, sol.gamma, params.q_shear
     cool = _verdict.cooling_judged(memo, t_settle, t_end, beta, gamma, q, t_relax=t_relax,
-                                   t_regrid=t_regrid)
+                                   t_regrid=t_regrid,
+                                   t_ramp=2.0 * math.pi * sol.config.beta_cooling.ramp)
     alpha_mean, ratio, quasi = _verdict.settled_alpha(alpha, cool["alpha_cooling"],
                                                       fragmented, collapsed)
     out.update({"alpha_mean": alpha_mean, "alpha_gammie": _verdict.gammie_alpha(gamma, beta, q),
                 **cool, "alpha_over_cooling": float(ratio), "quasi_steady": quasi})
+    # a fragment of the switch-on transient, as the global disc's verdict has it (its series'
+    # columns 1 and 2 are the Reynolds and gravitational alphas there too; before 2026-12-25
+    # the sheet's verdict had no such key, while the study's caveats read it)
+    out.update(_verdict._transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented,
+                                           2.0 * math.pi / sol.config.grid.omega_sheet))
     idx = np.nonzero(sel)[0]
     if len(idx) >= 2:
         a, b = idx[0], idx[-1]
@@ -577,6 +583,14 @@ def _turbulence_verdict(sol, params, memo):
         out.update({"heating": float(heat), "cooling_done": float(done),
                     "e_int_change": float(col["e_int"][b] - col["e_int"][a]),
                     "heating_over_cooling": float(heat / done) if done > 0 else float("nan")})
+        off = [k for k in ("artificial_viscosity", "compression_work")
+               if not getattr(sol.config.get(k), "budget", False)]
+        if off:
+            # a budget switched off counts its heating as 0 (before 2026-12-25: heating -49
+            # against 333, heating_over_cooling -0.08, with no word)
+            out.update({"heating": float("nan"), "heating_over_cooling": float("nan"),
+                        "heating_note": f"heating not measured: {', '.join(off)}.budget is "
+                                        f"false (the scene sets it true with cooling)"})
     return out
 
 

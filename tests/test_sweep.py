@@ -155,8 +155,13 @@ def test_the_caveats_of_a_brackets_ends_are_said(tmp_path, capsys):
     assert said(fragmented=True, tracking_resolved=False) == (None, [])   # confirmed anyway
     assert said(fragmented=True, quasi_steady=False) == (None, [])        # never, when it did
     assert said(fragmented=False, resolved=False, resolution_note="u") == (None, ["u"])
-    assert said(fragmented=False, collapsed=True, quasi_steady=False)[1] == [
-        "it collapsed (run.dt_floor) with no bound candidate, before its end"]
+    # a collapse with no bound candidate ends the run early: it cannot set the stable end
+    assert said(fragmented=False, collapsed=True, quasi_steady=False)[0] == \
+        "it collapsed (run.dt_floor) with no bound candidate, before its end"
+    assert said(fragmented=False, collapsed=True, collapse_note="k")[0] == "k"
+    assert said(fragmented=False, pending_note="p") == (None, ["p"])
+    assert said(fragmented=True, fragment_lost_note="l") == (None, ["l"])
+    assert said(fragmented=True, pending_note="p") == (None, [])   # confirmed: no matter
     assert said(fragmented=True, fragment_in_transient=True, transient_note="t") == \
         (None, ["t"])
     assert said(fragmented=False, cooling_limited=True, cooling_note="c") == (None, ["c"])

@@ -215,19 +215,56 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
 
 
 def cooling_judged(memo, t_settle, t_end, beta, gamma, q_shear=1.5, t_relax=0.0,
-                   t_regrid=None):
+                   t_regrid=None, t_ramp=0.0):
     """:func:`cooling_verdict` over the settled interval [t_settle, t_end]; when that has no
     cooling to judge (a fragment in the run's first half ends it before it starts), over
     [t_first, t_end] instead, the whole run on its last grid (after ``t_regrid``) after any
     relaxed start (``t_relax``), with ``cooling_interval`` saying so. Before 2026-12-25 such
-    a run had no cooling_limited key at all, however much a floor had withheld."""
+    a run had no cooling_limited key at all, however much a floor had withheld. A cooling
+    ramp (``t_ramp``) still on in the interval is counted as :func:`_ramped` says."""
     t_first = max(t_relax, t_regrid if t_regrid is not None else 0.0)
     cool = cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear)
+    t0 = t_settle
     if cool["cooling_fraction"] is None and t_first < t_settle:
         early = cooling_verdict(memo, t_first, t_end, beta, gamma, q_shear)
         if early["cooling_fraction"] is not None:
-            return {**early, "cooling_interval": "the whole run (no settled interval)"}
-    return cool
+            cool, t0 = {**early, "cooling_interval": "the whole run (no settled interval)"}, \
+                t_first
+    return _ramped(cool, t_ramp, t0, t_end, beta, gamma, q_shear)
+
+
+def _ramped(cool: dict, t_ramp: float, t0: float, t_end: float, beta, gamma, q_shear):
+    """:func:`cooling_verdict`'s result when ``beta_cooling.ramp`` (t_ramp = 2 pi ramp) was
+    still switching the cooling on in the judged interval [t0, t_end]: the cooling there was
+    the ramp's f(t) = sin^2(pi t / (2 t_ramp)) times beta's, which the floor's bookkeeping
+    does not count (its nominal cooling is e_cooled + e_floor, both ramped). The fraction is
+    then the floor's times the time mean of f over the interval (e taken as steady over it,
+    an estimate, which the note says), beta_eff and alpha_cooling follow it, and the cooling
+    is ``cooling_limited`` with a note. Before 2026-12-25 a ramp of 100 orbits in a 4-orbit
+    run was reported as full beta cooling (cooling_fraction 1)."""
+    if not (t_ramp > t0 and t_end > t0) or cool.get("cooling_fraction") is None:
+        return cool
+
+    def integral(t):            # of f from 0 to t: t/2 - t_r sin(pi t / t_r) / (2 pi), then 1
+        u = min(t, t_ramp)
+        return 0.5 * u - t_ramp * math.sin(math.pi * u / t_ramp) / (2.0 * math.pi) + \
+            max(t - t_ramp, 0.0)
+    f_mean = (integral(t_end) - integral(t0)) / (t_end - t0)
+    fraction = cool["cooling_fraction"] * f_mean
+    beta_eff = beta / fraction if fraction > 0 else float("inf")
+    out = {**cool, "ramp_fraction": f_mean, "cooling_fraction": float(fraction),
+           "beta_eff": float(beta_eff), "alpha_cooling": gammie_alpha(gamma, beta_eff, q_shear)}
+    if fraction < 1.0 - COOLING_SHORTFALL:
+        out["cooling_limited"] = True
+        out["cooling_note"] = (f"the cooling ramp (beta_cooling.ramp, {t_ramp / (2 * math.pi):g} "
+                               f"orbits) was still switching the cooling on in the judged "
+                               f"interval (its mean factor {f_mean:.3g}; cooling fraction "
+                               f"{fraction:.3g} with the floor's, effective beta about "
+                               f"{beta_eff:.3g} for beta = {beta:g}): this is not the beta "
+                               f"under test; run longer than the ramp"
+                               + (f"; {cool['cooling_note']}" if cool.get("cooling_note")
+                                  else ""))
+    return out
 
 
 def settled_alpha(alpha, alpha_cooling, fragmented, collapsed):
@@ -316,11 +353,15 @@ def _track(sol, params, memo, e, eps_hat, t_orbit):
 
 
 def _cells_per_h(sol, e, q, params):
-    """(fewest radial cells per H over the active rings (Q < q_active; the ring of lowest Q if
-    none), the radius where that is): H = c_s / Omega_K with the ring-mean adiabatic c_s."""
+    """(fewest cells per H over the active rings (Q < q_active; the ring of lowest Q if
+    none), the radius where that is): H = c_s / Omega_K with the ring-mean adiabatic c_s,
+    over the coarser of the cell's sides, max(dr, r dphi) (over dr alone before 2026-12-25:
+    a grid of few azimuthal cells, grid.nphi set by hand, passed with H half a cell wide in
+    phi)."""
     s = sol.sigma.mean(axis=1)
     cs = np.sqrt(sol.gamma * (sol.gamma - 1.0) * e.mean(axis=1) / s)
-    n_h = cs / np.sqrt(sol.gm / sol.r ** 3) / np.diff(sol.r_f)
+    side = np.maximum(np.diff(sol.r_f), sol.r * (2.0 * math.pi / sol.sigma.shape[1]))
+    n_h = cs / np.sqrt(sol.gm / sol.r ** 3) / side
     active = q < params.q_active
     if not np.any(active):
         active = q == q.min()
@@ -353,7 +394,7 @@ def verdict(sol, params, memo, t_orbit):
     alpha = series[sel, 1] + series[sel, 2] if len(series) else np.array([])
     beta = cooling.beta
     cool = cooling_judged(memo, t_settle, t_end, beta, sol.gamma, t_relax=t_relax,
-                          t_regrid=t_regrid)
+                          t_regrid=t_regrid, t_ramp=2.0 * math.pi * cooling.ramp)
     alpha_mean, ratio, quasi = settled_alpha(alpha, cool["alpha_cooling"], fragmented,
                                              collapsed)
     out = {"fragmented": fragmented, "t_fragment": t_frag,
@@ -362,6 +403,7 @@ def verdict(sol, params, memo, t_orbit):
            "quasi_steady": quasi, "alpha_mean": alpha_mean, "n_settled_outputs": int(len(alpha)),
            "alpha_gammie": gammie_alpha(sol.gamma, beta),
            **cool, "alpha_over_cooling": float(ratio), "t_regrid": t_regrid}
+    out.update(track_verdict(tracker, fragmented, collapsed, sol.t, sol.gm))
     out.update(_transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented, t_orbit))
     if t_relax > 0:
         out.update(relax_verdict(clumps, t_relax, cooling.relax_beta, sol.t,
@@ -441,6 +483,58 @@ def fragment_outcome(tracker, memo, t: float):
     return fragmented, t_frag, clumps, collapsed
 
 
+def track_verdict(tracker, fragmented: bool, collapsed: bool, t: float, gm: float = 1.0
+                  ) -> dict:
+    """What the tracker holds at the end beyond the confirmed fragments (the global disc's
+    verdict and the sheet's share it; docs/fragmentation.md, "The verdict"):
+
+    - ``fragments_alive``: of the confirmed fragments, how many were still followed at the
+      last look (None when nothing was confirmed), with a ``fragment_lost_note`` when none
+      was: a clump bound for ``bound_orbits`` that later sheared out, merged or left the
+      tracker's reach still counts as a fragment (the definition), and the note says so;
+    - ``pending_clumps``: the tracks bound at the last look and not yet confirmed (bound
+      for less than ``bound_orbits``), and ``pending_bound_fraction``, the largest share of
+      bound_orbits any of them had reached (None when there is none), with a
+      ``pending_note`` when the run is not fragmented: a fragment may be forming at the
+      end, and "not fragmented" does not see it;
+    - ``collapse_note`` for a collapse (run.dt_floor) with no bound candidate at the last
+      look: the run stopped before its end, as a fragment's collapse stops it, and its
+      "not fragmented" is no evidence (a bracket takes it as inconclusive).
+
+    Before 2026-12-25 the verdict read the confirmed tracks only."""
+    out: dict = {"fragments_alive": None, "pending_clumps": 0,
+                 "pending_bound_fraction": None}
+    confirmed = [tr for tr in tracker.tracks if tr.get("confirmed")]
+    if confirmed:
+        alive = sum(bool(tr.get("alive")) for tr in confirmed)
+        out["fragments_alive"] = alive
+        if not alive:
+            out["fragment_lost_note"] = (f"none of the {len(confirmed)} confirmed "
+                                         f"fragment(s) was still followed at the last look "
+                                         f"(t = {t:.6g}): each was bound for bound_orbits, "
+                                         f"then sheared out, merged or was lost by the "
+                                         f"tracker")
+    pending = [tr for tr in tracker.tracks if tr.get("alive") and not tr.get("confirmed")
+               and tr.get("t_first_bound") is not None]
+    if pending:
+        need = tracker.params.bound_orbits
+        frac = [((tr["t_last"] - tr["t_first_bound"]) / (need * tracker._orbit(tr, gm)))
+                if need > 0 else 1.0 for tr in pending]
+        out["pending_clumps"] = len(pending)
+        out["pending_bound_fraction"] = float(max(frac))
+        if not fragmented:
+            out["pending_note"] = (f"{len(pending)} clump(s) bound at the last look (t = "
+                                   f"{t:.6g}) and not yet confirmed, the longest bound for "
+                                   f"{max(frac):.2f} of bound_orbits: a fragment may be "
+                                   f"forming at the end; a longer run would tell")
+    if collapsed and not fragmented:
+        out["collapse_note"] = (f"the run collapsed (run.dt_floor) at t = {t:.6g} with no "
+                                f"bound candidate at its last look: it stopped before its "
+                                f"end, as a collapsing fragment stops it, so 'not "
+                                f"fragmented' is no evidence")
+    return out
+
+
 def last_regrid(memo) -> float | None:
     """When the run was last continued on a finer grid (restart regrid=k), or None."""
     regrids = memo.get("regrids") or []
@@ -470,7 +564,7 @@ def _resolution_verdict(memo, params, fragmented, t_regrid=None):
            "resolved": bool(n_h >= params.min_cells_per_h)}
     if not out["resolved"]:
         what = unresolved_meaning(fragmented, "disc")
-        out["resolution_note"] = (f"unresolved: H spans only {n_h:.2g} radial cells at "
+        out["resolution_note"] = (f"unresolved: H spans only {n_h:.2g} cells at "
                                   f"r = {r_at:.3g}, on the rings with Q < {params.q_active:g} "
                                   f"(or of lowest Q) (need >= {params.min_cells_per_h:g}; raise "
                                   f"res): {what}")

@@ -13,7 +13,9 @@ Algorithm (docs/fragmentation.md, "Fragment detection", gives every threshold's 
    warm spiral arm or an unbound overdensity of that contrast is not reported at all.
 2. Region: the cells connected to the peak (8-neighbour flood fill, periodic in phi) with
    Sigma >= max(``contour`` Sigma_peak, med_phi(Sigma) of their ring), not already in a
-   higher clump's region, and within a distance R of the peak. R is the Hill radius
+   higher clump's region, and within a distance R of the peak; where that holds fewer than
+   ``min_cells`` cells (a centrally condensed clump), down to contour^2 Sigma_peak,
+   contour^3 Sigma_peak, ... until it holds min_cells (:func:`region_levels`). R is the Hill radius
    R_H = r_c (M_c / (3 M_star))^(1/3), found by iterating R <- R_H(M(R)) down from an upper
    bound (R_0 = r_peak / 2); M(R) grows with R, so the iteration decreases monotonically.
 3. Energies of the region's cells (masses m_i = Sigma_i dA_i with the TRUE cell areas
@@ -99,6 +101,8 @@ class Clump:
     size: float = 0.0           # sqrt(region area / pi)
     i_peak: int = -1            # indices of the peak cell (active cells)
     j_peak: int = -1
+    contour_used: float = 0.5   # the region's level / peak (region_levels: below contour
+                                # for a condensed clump)
 
     def to_dict(self) -> dict:
         return plain_dict(self)
@@ -197,23 +201,50 @@ def find_clumps(r_c, phi_c, r_f, sigma, vr_c, vphi_c, e, gamma, gm, eps_hat,
         i, j = int(ci[k]), int(cj[k])
         if taken[i, j]:
             continue
-        reg_idx = _region(i, j, sigma, ring, taken, r_c, phi_c, area, gm, params)
-        ii, jj = reg_idx
+        ii, jj, level = _region(i, j, sigma, ring, taken, r_c, phi_c, area, gm, params)
         taken[ii, jj] = True
         c = _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, gm,
                       eps_hat, omega_frame, params)
+        c.contour_used = level
         if c.bound or sigma[i, j] > params.threshold * ring[i]:
             clumps.append(c)
     return clumps
 
 
+def region_levels(peak: float, floor: float, params: DetectorParams):
+    """The Sigma levels a clump's region is grown down to, in turn (both detectors): first
+    ``contour`` x ``peak``; while the region at a level holds fewer than ``min_cells`` cells,
+    the next level is ``contour`` times lower, down to ``floor`` (the median of the peak's
+    own ring or row, below which no region goes). A centrally condensed clump (a collapsing
+    one: Sigma ~ 1/(1 + d/a) with a below a cell) has fewer than ``min_cells`` cells above
+    half its peak however massive it is, so it could never be bound, and a bound clump that
+    collapsed lost its track; its envelope, min_cells cells or more, is judged instead.
+    Before 2026-12-25 the region stopped at contour x peak (docs/fragmentation.md)."""
+    level = params.contour * peak
+    while True:
+        yield level
+        if level <= floor:
+            return
+        level = max(params.contour * level, floor)
+
+
 def _region(i, j, sigma, ring, taken, r_c, phi_c, area, gm, params):
-    """(ii, jj) index arrays of the region of the peak (i, j): contour flood fill, truncated
-    at the Hill radius (iterated)."""
+    """(ii, jj, level) of the region of the peak (i, j): the contour flood fill, truncated at
+    the Hill radius (iterated), at the first of :func:`region_levels` that gives min_cells
+    cells (or the last); ``level`` as a fraction of the peak."""
+    for level in region_levels(sigma[i, j], ring[i], params):
+        ii, jj = _region_at(level, i, j, sigma, ring, taken, r_c, phi_c, area, gm)
+        if len(ii) >= params.min_cells:
+            break
+    return ii, jj, float(level / sigma[i, j])
+
+
+def _region_at(level, i, j, sigma, ring, taken, r_c, phi_c, area, gm):
+    """(ii, jj) index arrays of the region of the peak (i, j) down to ``level``: the flood
+    fill, truncated at the Hill radius (iterated)."""
     nphi = sigma.shape[1]
     dphi = 2.0 * math.pi / nphi
     rp, pp = r_c[i], phi_c[j]
-    level = params.contour * sigma[i, j]
     R = 0.5 * rp
     prev = None
     for _ in range(30):

@@ -17,7 +17,8 @@ field is shearing-periodic, f(x + Lx, y) = f(x, y + D), D = S Lx t mod Ly.
    same whole-cell shift across x = +-Lx/2) with Sigma >= max(``contour`` Sigma_peak, the
    median of their row), not in a higher clump's region, and within R of the peak, by the
    cells' EXACT positions (an image cell seen across x = +-Lx/2 sits at (x_c + k Lx,
-   y_c - k D)). R is the sheet's Hill radius, iterated down as in the polar detector from
+   y_c - k D)); where that holds fewer than ``min_cells`` cells (a condensed clump), down
+   to contour^2 Sigma_peak, ... as the polar detector does. R is the sheet's Hill radius, iterated down as in the polar detector from
    R_0 = min(Lx / 2, Ly / 2, R_H of the box's whole mass). In the frame rotating at Omega,
    a point at rest on the x axis of a mass M feels the tide 2 q Omega^2 x and the pull
    G M / x^2, which balance at
@@ -64,7 +65,8 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from gridisc.analysis.fragments import DetectorParams, FragmentTracker, plain_dict
+from gridisc.analysis.fragments import (DetectorParams, FragmentTracker, plain_dict,
+                                        region_levels)
 from gridisc.errors import ConfigError
 
 _DEFAULTS = DetectorParams()
@@ -90,6 +92,7 @@ class SheetClump:
     vy: float = 0.0
     i_peak: int = -1
     j_peak: int = -1
+    contour_used: float = 0.5   # the region's level / peak (below contour: a condensed clump)
 
     def to_dict(self) -> dict:
         return plain_dict(self)
@@ -205,10 +208,11 @@ def find_sheet_clumps(sigma, vx, vy, e, field, t: float, omega: float,
         i, j = int(ci[k]), int(cj[k])
         if taken[i, j]:
             continue
-        rows, cols, xs, ys = geo.region(i, j, sigma, taken, params)
+        rows, cols, xs, ys, level = geo.region(i, j, sigma, taken, params)
         taken[rows, cols] = True
         c = _energies(rows, cols, xs, ys, i, j, sigma, vx, vy, e, field, t, psi0, geo,
                       params)
+        c.contour_used = level
         if c.bound or sigma[i, j] > params.threshold * row_median[i]:
             clumps.append(c)
     return clumps
@@ -243,10 +247,19 @@ class _Geometry:
         return rows[:, None] * np.ones_like(cols), cols, xs, ys, (wx, wy)
 
     def region(self, i, j, sigma, taken, params):
-        """(rows, cols, x, y) of the region of the peak (i, j): the contour flood fill in the
-        window, truncated at the Hill radius (iterated down)."""
+        """(rows, cols, x, y, level) of the region of the peak (i, j): the contour flood fill
+        in the window, truncated at the Hill radius (iterated down), at the first of the
+        polar detector's :func:`~gridisc.analysis.fragments.region_levels` that gives
+        min_cells cells (or the last); ``level`` as a fraction of the peak."""
+        for level in region_levels(sigma[i, j], self.med[i], params):
+            out = self._region_at(level, i, j, sigma, taken)
+            if len(out[0]) >= params.min_cells:
+                break
+        return (*out, float(level / sigma[i, j]))
+
+    def _region_at(self, level, i, j, sigma, taken):
+        """(rows, cols, x, y) of the region of the peak (i, j) down to ``level``."""
         f = self.f
-        level = params.contour * sigma[i, j]
         xp, yp = f.x_c[i], self.y_c[j]
         radius = self.r0
         prev = None
@@ -380,13 +393,17 @@ def verdict(sol, params, memo, looks_per_orbit: float) -> dict:
     (None: no bound candidate seen; else whether every bound candidate's drift off the shear
     prediction between looks stayed within the tracker's reach, with a note saying how many
     looks per orbit would do when it did not)."""
-    from gridisc.analysis.fragmentation import detector_params, fragment_outcome
-    tracker = SheetTracker.from_json(memo.get("tracker"), detector_params(params))
+    from gridisc.analysis.fragmentation import (detector_params, fragment_outcome,
+                                                track_verdict)
+    omega = sol.config.grid.omega_sheet
+    tracker = SheetTracker.from_json(memo.get("tracker"), detector_params(params),
+                                     omega=omega)
     fragmented, t_frag, clumps, collapsed = fragment_outcome(tracker, memo, sol.t)
-    orbit = 2.0 * math.pi / sol.config.grid.omega_sheet
+    orbit = 2.0 * math.pi / omega
     out = {"fragmented": fragmented, "t_fragment": t_frag,
            "t_fragment_orbits": None if t_frag is None else t_frag / orbit,
-           "clumps": clumps, "n_clumps": len(clumps), "collapsed": collapsed}
+           "clumps": clumps, "n_clumps": len(clumps), "collapsed": collapsed,
+           **track_verdict(tracker, fragmented, collapsed, sol.t)}
     seen = memo.get("bound_seen")
     if not seen:
         out["tracking_resolved"] = None

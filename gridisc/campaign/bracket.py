@@ -81,9 +81,12 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     value says nothing, or None; the caveats it carries). For any predicate, ``resolved``
     false is a caveat. For ``fragmented`` (the fragmentation scene's and the sheet's keys,
     docs/fragmentation.md, docs/sheet.md) the value says nothing when a fragment bound in a
-    relaxed start (``relax_fragmented``: the run does not test beta) or when "not fragmented"
-    comes with ``tracking_resolved`` false (bound candidates that could not be followed);
-    caveats are a collapse with no bound candidate, a "not fragmented" that was not
+    relaxed start (``relax_fragmented``: the run does not test beta), when "not fragmented"
+    comes with ``tracking_resolved`` false (bound candidates that could not be followed), or
+    from a collapse with no bound candidate (``collapse_note``; a caveat before
+    2026-12-25); caveats are a clump still bound and unconfirmed at the end
+    (``pending_note``), confirmed fragments none of which was followed to the end
+    (``fragment_lost_note``), a "not fragmented" that was not
     ``quasi_steady`` or whose box held less than one most unstable wavelength
     (``box_wavelengths`` < 1, the sheet's), ``cooling_limited``, and a fragment formed in the switch-on transient
     (``fragment_in_transient``). Before 2026-12-25 only the predicate was read."""
@@ -101,8 +104,15 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
         return (res.get("tracking_note") or "bound candidates could not be followed to a "
                 "confirmation (tracking_resolved is false)"), caveats
     if frag is False and res.get("collapsed") is True:
-        caveats.append("it collapsed (run.dt_floor) with no bound candidate, before its end")
-    elif frag is False and res.get("quasi_steady") is None and res.get("quasi_note"):
+        # a collapse stops the run before its end, as a fragment's collapse does (a caveat
+        # only before 2026-12-25, so that such a run could set the stable end of beta_crit)
+        return (res.get("collapse_note") or "it collapsed (run.dt_floor) with no bound "
+                "candidate, before its end"), caveats
+    if frag is False and res.get("pending_note"):
+        caveats.append(res["pending_note"])
+    if frag is True and res.get("fragment_lost_note"):
+        caveats.append(res["fragment_lost_note"])
+    if frag is False and res.get("quasi_steady") is None and res.get("quasi_note"):
         caveats.append(res["quasi_note"])
     elif frag is False and res.get("quasi_steady") is False:
         a, c = res.get("alpha_mean"), res.get("alpha_cooling")

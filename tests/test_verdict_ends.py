@@ -1,0 +1,178 @@
+"""What a fragmentation verdict says of the clumps its tracker holds at the end, and of a
+condensed clump (2026-12-25; docs/fragmentation.md, "The verdict"):
+
+- a centrally condensed clump, fewer than min_cells cells above half its peak, is judged on
+  its envelope (region_levels) and found bound, by the polar and the sheet detectors; a
+  lone spike on a warm disc still is not;
+- track_verdict: confirmed fragments no longer followed (fragment_lost_note), clumps bound
+  and unconfirmed at the end (pending_clumps, pending_note), a collapse without a bound
+  candidate (collapse_note);
+- the bracket: such a collapse is inconclusive, the other two are caveats;
+- cells per H over the coarser side of a polar cell;
+- a cooling ramp still on in the judged interval is not full beta cooling.
+"""
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from gridisc.analysis import fragmentation as fv
+from gridisc.analysis.fragments import DetectorParams, FragmentTracker, find_clumps
+from gridisc.analysis.sheet_fragments import find_sheet_clumps
+from gridisc.campaign.bracket import judged
+from gridisc.gravity.sheet import SheetGravity
+
+# a log grid as in the fragmentation scene's inner disc
+NR, NPHI = 128, 384
+RF = np.geomspace(0.4, 2.5, NR + 1)
+R = np.sqrt(RF[1:] * RF[:-1])
+PHI = (np.arange(NPHI) + 0.5) * 2 * np.pi / NPHI
+RR, PP = np.meshgrid(R, PHI, indexing="ij")
+SIG0 = 1e-3 / RR
+CS2 = 0.05 ** 2 / RR
+GAMMA = 5.0 / 3.0
+AREA = 0.5 * (RF[1:] ** 2 - RF[:-1] ** 2) * (2 * np.pi / NPHI)
+
+
+def _condensed(a, m=3e-3, r0=1.5, phi0=2.0, cold=1e-6):
+    """Sigma0 + A exp(-d / 0.1) / (1 + d / a): a clump of mass m whose core (a) is below a
+    cell (dr ~ 0.025 and r dphi ~ 0.025 at r0 = 1.5 for a = 0.005), nearly cold, at rest in
+    the Keplerian flow."""
+    d = np.hypot(RR * np.cos(PP) - r0 * math.cos(phi0), RR * np.sin(PP) - r0 * math.sin(phi0))
+    prof = np.exp(-d / 0.1) / (1.0 + d / a)
+    add = m * prof / np.sum(prof * AREA[:, None])
+    sigma = SIG0 + add
+    e = SIG0 * CS2 / (GAMMA * (GAMMA - 1.0)) + cold * add
+    return sigma, e
+
+
+def _find(sigma, e, params=DetectorParams()):
+    return find_clumps(R, PHI, RF, sigma, np.zeros_like(sigma), np.sqrt(1.0 / RR), e, GAMMA,
+                       1.0, 0.015, params)
+
+
+def test_a_condensed_clump_is_bound_on_its_envelope():
+    sigma, e = _condensed(0.005)
+    c = _find(sigma, e)[0]
+    ring = np.median(sigma[c.i_peak])
+    # the clump: hundreds of times its ring's median, its cells above half the peak fewer than
+    # min_cells (before 2026-12-25 it was judged on those: 1 cell, energy ratio infinite)
+    assert c.peak_sigma > 300 * ring
+    above_half = np.sum(sigma >= 0.5 * c.peak_sigma)
+    assert above_half < DetectorParams().min_cells
+    assert c.bound and c.n_cells >= DetectorParams().min_cells
+    assert c.contour_used < DetectorParams().contour
+    # its envelope holds most of its mass (the grown region stops at 0.5^k of the peak, well
+    # above the ring median, so 20 % is a loose floor that the 1-cell region missed by far)
+    assert c.mass > 0.2 * 3e-3
+    # the same clump warm is not bound: growing the region does not make everything bound
+    hot, e_hot = _condensed(0.005, cold=1.0)
+    assert not _find(hot, e_hot)[0].bound
+
+
+def test_a_resolved_clump_keeps_its_contour_region():
+    sigma, e = _condensed(0.05)
+    c = _find(sigma, e)[0]
+    assert c.bound and c.contour_used == DetectorParams().contour
+    assert np.all(sigma.ravel()[np.argsort(-sigma.ravel())[:c.n_cells]] >= 0.5 * c.peak_sigma)
+
+
+def test_the_sheet_detector_grows_a_condensed_clump_too():
+    n, box = 64, 16.0
+    field = SheetGravity(n, n, box, box, 1.5, g=1.0 / math.pi)
+    x = field.x_c[:, None]
+    y = (np.arange(n) + 0.5) * field.dy
+    d = np.hypot(x - 0.1, y[None, :] - 8.05)
+    prof = np.exp(-d / 2.0) / (1.0 + d / 0.05)          # a core far below a cell (dx = 0.25)
+    sigma = 1.0 + 40.0 * prof / prof.max() * 40.0
+    e = 1e-4 * sigma
+    zero = np.zeros_like(sigma)
+    c = find_sheet_clumps(sigma, zero, zero, e, field, 0.0, 1.0)[0]
+    assert np.sum(sigma >= 0.5 * c.peak_sigma) < DetectorParams().min_cells
+    assert c.bound and c.n_cells >= DetectorParams().min_cells
+    assert c.contour_used < DetectorParams().contour
+
+
+def _tracker(looks, params=DetectorParams(bound_orbits=1.0)):
+    """A tracker fed one clump at r = 1.5 at the looks (t, bound) given; orbit 2 pi 1.5^1.5."""
+    tr = FragmentTracker(params)
+    for t, bound in looks:
+        phi = (2.0 + math.sqrt(1 / 1.5 ** 3) * t) % (2 * math.pi)
+        c = {"r": 1.5, "phi": phi, "mass": 1e-3, "peak_sigma": 1.0, "energy_ratio": 0.1,
+             "bound": bound, "n_cells": 9, "hill_radius": 0.1, "size": 0.05}
+        tr.update(t, [c] if bound is not None else [], 1.0)
+    return tr
+
+
+ORBIT = 2 * math.pi * 1.5 ** 1.5
+
+
+def test_a_clump_bound_at_the_end_is_pending():
+    tr = _tracker([(0.0, True), (0.3 * ORBIT, True), (0.6 * ORBIT, True)])
+    v = fv.track_verdict(tr, False, False, 0.6 * ORBIT)
+    assert v["pending_clumps"] == 1 and v["fragments_alive"] is None
+    assert math.isclose(v["pending_bound_fraction"], 0.6, rel_tol=1e-12)
+    assert "pending_note" in v and "0.60 of bound_orbits" in v["pending_note"]
+    # judged: a caveat, not a refusal (bound knots come and go in gravito-turbulence)
+    run = SimpleNamespace(summary={"results": {"fragmented": False, **v}})
+    why, caveats = judged(run, "fragmented")
+    assert why is None and v["pending_note"] in caveats
+
+
+def test_a_confirmed_fragment_lost_later_is_said():
+    tr = _tracker([(0.0, True), (0.5 * ORBIT, True), (1.0 * ORBIT, True), (1.3 * ORBIT, None)])
+    frag, *_ = fv.fragment_outcome(tr, {}, 1.3 * ORBIT)
+    v = fv.track_verdict(tr, frag, False, 1.3 * ORBIT)
+    assert frag and v["fragments_alive"] == 0 and "fragment_lost_note" in v
+    run = SimpleNamespace(summary={"results": {"fragmented": True, **v}})
+    assert v["fragment_lost_note"] in judged(run, "fragmented")[1]
+    alive = _tracker([(0.0, True), (1.0 * ORBIT, True)])
+    v = fv.track_verdict(alive, True, False, ORBIT)
+    assert v["fragments_alive"] == 1 and "fragment_lost_note" not in v
+
+
+def test_a_collapse_without_a_bound_candidate_is_inconclusive():
+    tr = _tracker([(0.0, None)])
+    memo = {"stop": "the time step fell below run.dt_floor: a collapse", "candidates": []}
+    frag, _, _, collapsed = fv.fragment_outcome(tr, memo, 5.0)
+    assert (frag, collapsed) == (False, True)
+    v = fv.track_verdict(tr, frag, collapsed, 5.0)
+    run = SimpleNamespace(summary={"results": {"fragmented": False, "collapsed": True, **v}})
+    why, _ = judged(run, "fragmented")
+    assert why == v["collapse_note"]
+
+
+def test_cells_per_h_take_the_coarser_side():
+    sigma = np.ones((NR, 24))          # 24 azimuthal cells: r dphi ~ 9 dr
+    e = np.full_like(sigma, 1e-4)
+    sol = SimpleNamespace(sigma=sigma, gamma=GAMMA, gm=1.0, r=R, r_f=RF)
+    params = SimpleNamespace(q_active=1.5)
+    n_h, r_at = fv._cells_per_h(sol, e, np.ones(NR), params)
+    cs = math.sqrt(GAMMA * (GAMMA - 1.0) * 1e-4)
+    k = int(np.searchsorted(R, r_at))
+    h = cs / math.sqrt(1.0 / R[k] ** 3)
+    assert math.isclose(n_h, h / (R[k] * 2 * math.pi / 24), rel_tol=1e-12)
+    assert n_h < h / (RF[k + 1] - RF[k])                # fewer than over dr alone
+
+
+def test_a_cooling_ramp_still_on_is_not_full_cooling():
+    # cooling rows (t, e_cooled, e_floor, floor mass fraction, nx): no floor, steady cooling
+    memo = {"cooling": [[t, 0.1 * t, 0.0, 0.0, 32.0] for t in np.linspace(0, 25, 26)]}
+    full = fv.cooling_judged(memo, 12.5, 25.0, 10.0, 2.0)
+    assert full["cooling_fraction"] == 1.0 and not full["cooling_limited"]
+    t_ramp = 2 * math.pi * 100                          # a 100-orbit ramp in a 4-orbit run
+    ramped = fv.cooling_judged(memo, 12.5, 25.0, 10.0, 2.0, t_ramp=t_ramp)
+    ts = 12.5 + (np.arange(20000) + 0.5) * (12.5 / 20000)
+    f = np.mean(np.sin(0.5 * np.pi * ts / t_ramp) ** 2)
+    # the mean of sin^2 over the interval (the verdict's closed form) against the midpoint rule
+    # on 20000 points, whose error is ~ (h^2 / 24) f'' / f ~ 1e-10 relative here
+    assert math.isclose(ramped["cooling_fraction"], f, rel_tol=1e-8)
+    assert ramped["cooling_limited"] and "ramp" in ramped["cooling_note"]
+    assert math.isclose(ramped["beta_eff"], 10.0 / ramped["cooling_fraction"], rel_tol=1e-12)
+    # a ramp over before the interval changes nothing; one ending inside it counts its part
+    assert fv.cooling_judged(memo, 12.5, 25.0, 10.0, 2.0, t_ramp=10.0) == full
+    part = fv.cooling_judged(memo, 12.5, 25.0, 10.0, 2.0, t_ramp=20.0)["cooling_fraction"]
+    ts = 12.5 + (np.arange(20000) + 0.5) * (12.5 / 20000)
+    f = np.mean(np.where(ts < 20.0, np.sin(0.5 * np.pi * ts / 20.0) ** 2, 1.0))
+    # the midpoint rule across the ramp's end, where f' is continuous: ~1e-9 relative
+    assert math.isclose(part, f, rel_tol=1e-7)
