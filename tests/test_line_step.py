@@ -59,7 +59,10 @@ def test_fast_path_is_the_generic_path_bit_for_bit(tmp_path, words):
     assert fast["status"] == slow["status"] == "ok" and fast["steps"] == slow["steps"] > 20
     for k in sf.solver.state:                 # every field, ghost cells included
         assert same(sf.solver.state[k], ss.solver.state[k]), k
-    assert fast["results"] == slow["results"]
+    # as JSON text: every float by its repr, and a NaN (an unresolved measure at nr = 64) equal
+    # to a NaN, which == between two NaN objects is not
+    assert json.dumps(fast["results"], sort_keys=True) == \
+        json.dumps(slow["results"], sort_keys=True)
     assert fast["limiter_counts"] == slow["limiter_counts"]
     a, b = Path(fast["outdir"]), Path(slow["outdir"])
     assert (a / "history.csv").read_text() == (b / "history.csv").read_text()

@@ -1,5 +1,7 @@
 """The State's memory layout: every field on a cache line, consecutive fields at distinct
 page offsets (gridisc/mesh/state.py), and the same numbers as with fields off a line."""
+import math
+
 import numpy as np
 
 from gridisc.config.convert import parse_argv
@@ -23,7 +25,7 @@ def test_a_scene_state_is_aligned_and_steps_as_with_fields_off_a_line(tmp_path, 
 
     def run(tag):
         cfg = resolve(parse_argv(["problem=sheet", "n=32", "L=8", "noise=0.05", "seed=2",
-                                  "sg=true", "tmax=0.5", f"outdir={tmp_path / tag}"]))
+                                  "sg=true", f"orbits={0.5 / (2 * math.pi)!r}", f"outdir={tmp_path / tag}"]))
         sim = Simulation(cfg)
         summary = sim.run()
         assert summary["steps"] > 3

@@ -145,6 +145,21 @@ def _parse(argv: list[str]) -> dict:
             "steps1d": steps1d, "repeat1d": repeat1d}
 
 
+def _size_words(words: list[str], nr: int, nphi: int) -> list[str]:
+    """The words that size a scene's grid nr x nphi: grid.nr and grid.nphi, or the scene keys
+    a scene derives them from (the sheet's nx and ny: gridisc.config.derived refuses grid.nr
+    given to it)."""
+    from gridisc.scene import loader as problems
+    name = next(w.split("=", 1)[1] for w in words if w.startswith("problem="))
+    derived = problems.get(name).derived
+    out = []
+    for key, n in (("grid.nr", nr), ("grid.nphi", nphi)):
+        own = derived.get(key)
+        own = (own,) if isinstance(own, str) else own
+        out.append(f"{name}.{own[-1]}={n}" if own else f"{key}={n}")
+    return out
+
+
 class _SceneTimer:
     """One scene's solver at one size and thread count, stepped one step at a time with every
     operator timed (so that several scenes can be interleaved step by step)."""
@@ -155,7 +170,7 @@ class _SceneTimer:
         from gridisc.config.layers import resolve
         from gridisc.engine.comm import world
         from gridisc.engine.zeus import ZeusSolver
-        cfg = resolve(parse_argv([*SCENES[scene], f"nr={nr}", f"nphi={nphi}",
+        cfg = resolve(parse_argv([*SCENES[scene], *_size_words(SCENES[scene], nr, nphi),
                                   f"threads={threads}", "outdir=unused"]))
         problem = problems.get(cfg.problem)
         self.comm = world()
