@@ -75,6 +75,7 @@ import math
 import numpy as np
 
 from gridisc.analysis import fragmentation as _verdict
+from gridisc.config.params import default_of
 from gridisc.errors import ConfigError
 from gridisc.physics.sheet_gravity import sheet_alpha as _alpha
 from gridisc.scene import param
@@ -208,9 +209,39 @@ def DEFAULTS(params):
     return out
 
 
+# the scene keys only one set-up reads -> (what reads them, whether this configuration does):
+# a value other than the default given for a set-up that does not read it is refused (it did
+# nothing before 2026-12-25, and the run recorded it as if it had)
+_READ_BY = {
+    "amp": ("wave=epicycle, density or blob", lambda p: p.wave != "none"),
+    "mode": ("wave=density", lambda p: p.wave == "density"),
+    "width": ("wave=blob", lambda p: p.wave == "blob"),
+    **{k: ("sg=true (the bound-clump detector)", lambda p: p.sg)
+       for k in ("clump_threshold", "clump_bound_threshold", "clump_contour",
+                 "clump_min_cells", "clump_match_radius", "bound_orbits", "stop_on_fragment",
+                 "detect_per_orbit")},
+}
+
+
+def _unread_keys(config, p) -> None:
+    """Refuse a scene key given (file or command line) at a value other than its default
+    for a set-up that does not read it (:data:`_READ_BY`)."""
+    defaults = {f.name: default_of(f) for f in dataclasses.fields(Params)}
+    for key, (reader, reads) in _READ_BY.items():
+        source = config.sources.get(f"sheet.{key}", "default")
+        # (a restart's snapshot keeps what its run was given: it continues, as it ran)
+        if reads(p) or source in ("default", "problem sheet") or \
+                source.startswith("restart") or getattr(p, key) == defaults[key]:
+            continue
+        raise ConfigError(f"sheet.{key}={getattr(p, key)} ({source}) is read only with "
+                          f"{reader}, which this run does not set: it would do nothing "
+                          f"(leave it out, or set {reader.split(' (')[0]})")
+
+
 def validate(config):
     p = config.get("sheet")
     g = config.grid
+    _unread_keys(config, p)
     if p.clump_bound_threshold > p.clump_threshold:
         raise ConfigError(f"sheet.clump_bound_threshold={p.clump_bound_threshold:g} must not "
                           f"exceed clump_threshold={p.clump_threshold:g}")

@@ -229,6 +229,10 @@ def test_a_softening_that_follows_h_needs_one_to_follow(tmp_path, words, match):
     (["grid.omega_sheet=2"], "the scene's units are Omega = 1"),
     (["sheet.softening=rational", "sheet.eps=1"], "they need sg=true"),
     (["wave=density", "noise=0.01"], "leave noise out"),
+    # a set-up's key given for another set-up did nothing (2026-12-25)
+    (["mode=3"], r"sheet.mode=3 \(command line\) is read only with wave=density"),
+    (["wave=density", "width=2"], "read only with wave=blob"),
+    (["clump_min_cells=8"], "read only with sg=true"),
     (["cooling=true", "beta_cooling.cs_irr=0.5"], "x is no radius"),
     (["cooling=true", "beta_cooling.floor_rmax=1", "beta_cooling.floor=0.1"],
      "x is no radius")])
@@ -241,7 +245,12 @@ def test_keys_that_do_not_fit_the_sheet_are_refused(tmp_path, words, match):
     with pytest.raises(ConfigError, match=match):
         gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", *words,
                      f"outdir={tmp_path / 'x'}"])
-    # a uniform irradiation floor (irr_slope=0) is the sheet's, and runs
+    # a uniform irradiation floor (irr_slope=0) is the sheet's, and runs; so does a
+    # set-up's key at its default, or with its set-up
+    gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", "mode=1", "amp=0.01",
+                 f"outdir={tmp_path / 'dflt'}"])
+    gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", "wave=density", "mode=2",
+                 f"outdir={tmp_path / 'set'}"])
     gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", "cooling=true",
                  "beta_cooling.cs_irr=0.1", "beta_cooling.irr_slope=0",
                  f"outdir={tmp_path / 'ok'}"])

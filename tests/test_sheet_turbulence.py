@@ -294,9 +294,12 @@ def test_stop_on_fragment_ends_the_run(tmp_path):
 
 
 def test_the_detector_thresholds_are_checked(capsys):
-    assert main(["problem=sheet", "clump_threshold=4", "outdir=unused"]) == 2
+    assert main(["problem=sheet", "sg=true", "clump_threshold=4", "outdir=unused"]) == 2
     err = capsys.readouterr().err
     assert "clump_bound_threshold" in err and len(err.strip().splitlines()) == 1
+    # without sg the detector's keys do nothing, and say so
+    assert main(["problem=sheet", "clump_threshold=4", "outdir=unused"]) == 2
+    assert "read only with sg=true" in capsys.readouterr().err
 
 
 def test_cooling_is_switched_on_by_the_scene(capsys):
