@@ -92,3 +92,11 @@ def test_full_claims(full):
     # and at r = 1.125 q = 0.5 under-heats by 4.7, more than "about 3"
     assert verdict(full, "q05_underheats_probe").holds is False
     shortfall_shrinks_with_q(full, 10000)
+
+
+def test_every_row_carries_its_retries_and_code_version(fast):
+    """table.csv's rows say how many time steps each run retried and which code ran it
+    (every output carries its version; the table had neither before 2026-12-25)."""
+    from gridisc.version import code_version
+    assert fast and all(r["gridisc_version"] == code_version() and r["retries"] == 0
+                        for r in fast)

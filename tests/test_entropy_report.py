@@ -86,6 +86,10 @@ def test_small_tables_are_not_judged():
             r["probes_resolved"] = False
     unres = verdicts(rows)
     assert unres["q141_entropy"] is None and unres["q05_underheats_probe"] is None
+    # the order is fitted only at nr >= MIN_ORDER_NR: coarser runs are not asymptotic (nr =
+    # 10, 30, 100 read "does not hold" before 2026-12-25), and do not count towards it
+    assert verdicts(table(nrs=(10, 30, 100)))["linear_first_order"] is None
+    assert verdicts(table(nrs=(10, 30, 100, 300, 1000)))["linear_first_order"] is True
     # a study without shock runs judges only the linear claims
     lin = verdicts(table(problems=("linear",)))
     assert lin == {**none, "linear_first_order": True, "linear_q_irrelevant": True}

@@ -35,6 +35,10 @@ REF_NEIGHBOURS = 4.0            # ... those two nr at most this factor apart (th
 MIN_NR = 1000                   # a shock claim is judged only from runs this fine...
 MIN_REF_NR = 3000               # ... against a reference at least this fine
 MIN_CONV_NR = 3000              # convergence is judged only up to a finest nr this large
+MIN_ORDER_NR = 100              # the linear order is fitted only to runs this fine: the error
+                                # is asymptotic from there (0.89 over 100..1000, 0.98 over
+                                # 100..10000), not below (nr = 10, 30, 100 fitted an order
+                                # outside ORDER_RANGE and read "does not hold", 2026-12-25)
 
 HOLDS, FAILS = "holds", "does not hold"
 
@@ -80,7 +84,7 @@ def _finest(rows, q, measure):
 
 def _linear_first_order(rows):
     pts = sorted((r["nr"], r["max_entropy_change"]) for r in _zeus(rows, "linear", q=0.0)
-                 if "max_entropy_change" in r)
+                 if "max_entropy_change" in r and r["nr"] >= MIN_ORDER_NR)
     if len(pts) < 3 or pts[-1][0] < 10 * pts[0][0]:
         return None
     n, e = np.array(pts, dtype=float).T
@@ -202,7 +206,8 @@ def _reference_converged(rows):
 
 CLAIMS = (
     Claim("linear_first_order", "linear, q = 0: the entropy error falls as dr",
-          "linear ZEUS runs at q = 0 on 3 or more nr spanning a factor 10", _linear_first_order),
+          f"linear ZEUS runs at q = 0 on 3 or more nr >= {MIN_ORDER_NR} spanning a factor 10",
+          _linear_first_order),
     Claim("linear_q_irrelevant",
           f"linear: q <= 1 makes no difference at nr >= {MIN_NR} "
           f"(max/min < {Q_IRRELEVANT_RATIO:g})",

@@ -152,7 +152,11 @@ def table_rows(results: list[dict]) -> list[dict]:
                 row[k] = v
         row.update({"steps": s["steps"], "wall_time_s": s["wall_time_s"],
                     "step_time_s": s["step_time_s"],
-                    "cell_updates_per_s": s["cell_updates_per_s"]})
+                    "cell_updates_per_s": s["cell_updates_per_s"],
+                    # the run's time-step retries (a retried step is a step that failed
+                    # first) and the code that ran it: every output carries its version
+                    "retries": s.get("retries", 0),
+                    "gridisc_version": s.get("gridisc_version", "")})
         rows.append(row)
     rows.sort(key=lambda r: (r["problem"], r["solver"], r["q"] if r["q"] != "" else -1,
                              r["nr"]))
