@@ -54,9 +54,31 @@ def test_two_seeds_make_one_beta_crit():
     # one seed without a bracket: no beta_crit at all (not the other seed's alone), and why
     c = combine([v(1, 2.75, 3.25), v(2, None, None, "not bracketed")])
     assert c["beta_crit"] == c["beta_lo"] == c["beta_hi"] == ""
-    assert c["status"] == "no beta_crit (seed 2: not bracketed)"
+    assert c["status"] == "no beta_crit (seed 2: not bracketed)" and c["caveats"] == ""
+    # ... and the caveats its seeds' end runs carry are the row's still (they were dropped
+    # before 2026-12-25: "not fragmented at every beta" from unresolved runs read as plain)
+    c = combine([v(1, 2.75, 3.25), {**v(2, None, None, "not bracketed"),
+                                    "caveats": ["beta=20: u"]}])
+    assert c["caveats"] == "seed 2 beta=20: u"
     # fragmenting above the boundary and not below it is no beta_crit either
     assert combine([v(1, 3.25, 2.75)])["beta_crit"] == ""
+
+
+def test_a_seed_not_bracketed_keeps_its_ends_caveats():
+    """Not fragmented at both ends of the range, from runs that were unresolved: the seed's
+    caveats name them (the row said only "not bracketed" before 2026-12-25)."""
+    from gridisc.campaign.bracket import Point
+    from gridisc.campaign.runner import RunResult, RunSpec
+    from gridisc.campaign.sheet_study import seed_verdict
+
+    def ran(**res):
+        return RunResult(RunSpec("r", ()), "ok", {"results": res}, None, "", 0.0)
+    plain = {2.0: ran(fragmented=False), 20.0: ran(fragmented=False)}
+    p = Point({"seed": 1}, 2.0, 20.0, status="not bracketed", evals=plain)
+    assert seed_verdict(p)["caveats"] == []
+    p.evals = {2.0: ran(fragmented=False, resolved=False, resolution_note="u"),
+               20.0: ran(fragmented=False)}
+    assert seed_verdict(p)["caveats"] == ["beta=2: u"]
 
 
 def test_tiny_study_table_and_figure(tiny):

@@ -219,6 +219,11 @@ def seed_verdict(p: Point) -> dict[str, Any]:
         out["frag"] = next((v for v, o in ends.items() if o), None)
         out["not_frag"] = next((v for v, o in ends.items() if not o), None)
         out["caveats"] = end_caveats(p, KEY, PREDICATE)
+    elif p.status == "not bracketed":
+        # the same answer at both ends of the range: what those runs say of their own
+        # verdict (unresolved, not quasi-steady, ...) qualifies it as much (before
+        # 2026-12-25 such a seed's row had none)
+        out["caveats"] = end_caveats(p, KEY, PREDICATE)
     return out
 
 
@@ -249,7 +254,9 @@ def combine(verdicts: list[dict[str, Any]]) -> dict[str, Any]:
     if bad:
         why = "; ".join(f"seed {v['seed']}: {_seed_status(v)}" for v in bad)
         return {"beta_lo": "", "beta_hi": "", "beta_crit": "", "seed_spread": "",
-                "status": f"no beta_crit ({why})", "caveats": ""}
+                "status": f"no beta_crit ({why})",
+                "caveats": " | ".join(f"seed {v['seed']} {c}" for v in verdicts
+                                      for c in v.get("caveats", ()))}
     mids = [(v["frag"] + v["not_frag"]) / 2 for v in verdicts]
     return {"beta_lo": min(v["frag"] for v in verdicts),
             "beta_hi": max(v["not_frag"] for v in verdicts),
