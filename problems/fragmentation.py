@@ -145,8 +145,10 @@ class Params:
                                          "clump); at most clump_threshold", lo=1.0,
                                          lo_open=True)
     clump_contour: float = param(0.5, "a candidate's region grows down to this fraction of "
-                                 "its peak Sigma (or its ring median, if higher): the mass "
-                                 "reported is the mass inside it", lo=0.0, lo_open=True,
+                                 "its peak Sigma (or its ring median, if higher), and by "
+                                 "further factors of it while it holds fewer than "
+                                 "clump_min_cells cells: the mass reported is the mass "
+                                 "inside it", lo=0.0, lo_open=True,
                                  hi=1.0, hi_open=True)
     clump_min_cells: int = param(4, "a bound region of fewer cells is unresolved, not a "
                                  "fragment", lo=1)

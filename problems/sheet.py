@@ -150,7 +150,9 @@ class Params:
                                          "row median, are kept when bound; at most "
                                          "clump_threshold", lo=1.0, lo_open=True)
     clump_contour: float = param(0.5, "sg: a candidate's region grows down to this fraction "
-                                 "of its peak Sigma (or its row median, if higher)", lo=0.0,
+                                 "of its peak Sigma (or its row median, if higher), and by "
+                                 "further factors of it while it holds fewer than "
+                                 "clump_min_cells cells", lo=0.0,
                                  lo_open=True, hi=1.0, hi_open=True)
     clump_min_cells: int = param(4, "sg: a bound region of fewer cells is unresolved, not a "
                                  "fragment", lo=1)
