@@ -197,10 +197,9 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
     if not nominal > 0:                     # no cooling to judge in the interval
         return {**unjudged, "floor_mass_fraction": float(np.mean(rows[:, 3]))}
     fraction = done / nominal
-    beta_eff = beta / fraction if fraction > 0 else float("inf")
-    out = {"cooling_fraction": float(fraction), "beta_eff": float(beta_eff),
-           "alpha_cooling": gammie_alpha(gamma, beta_eff, q_shear),
+    out = {**_effective(fraction, beta, gamma, q_shear),
            "floor_mass_fraction": float(np.mean(rows[:, 3]))}
+    beta_eff = out["beta_eff"]
     if fraction < 1.0 - COOLING_SHORTFALL:
         out["cooling_limited"] = True
         out["cooling_note"] = (f"a temperature floor withheld {1.0 - fraction:.0%} of the "
@@ -212,6 +211,14 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
     else:
         out["cooling_limited"] = False
     return out
+
+
+def _effective(fraction: float, beta: float, gamma: float, q_shear: float) -> dict:
+    """The cooling done as a fraction of the nominal beta cooling, and what it makes of beta:
+    beta_eff = beta / fraction (infinite for none) and Gammie's alpha for it."""
+    beta_eff = beta / fraction if fraction > 0 else float("inf")
+    return {"cooling_fraction": float(fraction), "beta_eff": float(beta_eff),
+            "alpha_cooling": gammie_alpha(gamma, beta_eff, q_shear)}
 
 
 def cooling_judged(memo, t_settle, t_end, beta, gamma, q_shear=1.5, t_relax=0.0,
@@ -251,9 +258,8 @@ def _ramped(cool: dict, t_ramp: float, t0: float, t_end: float, beta, gamma, q_s
             max(t - t_ramp, 0.0)
     f_mean = (integral(t_end) - integral(t0)) / (t_end - t0)
     fraction = cool["cooling_fraction"] * f_mean
-    beta_eff = beta / fraction if fraction > 0 else float("inf")
-    out = {**cool, "ramp_fraction": f_mean, "cooling_fraction": float(fraction),
-           "beta_eff": float(beta_eff), "alpha_cooling": gammie_alpha(gamma, beta_eff, q_shear)}
+    out = {**cool, "ramp_fraction": f_mean, **_effective(fraction, beta, gamma, q_shear)}
+    beta_eff = out["beta_eff"]
     if fraction < 1.0 - COOLING_SHORTFALL:
         out["cooling_limited"] = True
         out["cooling_note"] = (f"the cooling ramp (beta_cooling.ramp, {t_ramp / (2 * math.pi):g} "
