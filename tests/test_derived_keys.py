@@ -86,3 +86,23 @@ def test_two_files_are_layers_a_later_one_wins(tmp_path):
     b.write_text("n = 16\n")
     assert _cfg(f"config={a}", f"config={b}").grid.nr == 16
     assert _cfg(f"config={b}", f"config={a}", "problem=sheet").grid.nr == 32
+
+
+def test_a_restarts_config_toml_does_not_derive_another_run(tmp_path):
+    """A regridded restart run on to a new tmax: its grid.nr (32) and run.tmax (2) are no
+    longer what its scene keys (n = 16, orbits = 0.2) derive. Its config.toml writes them as
+    they are, so the file re-run is refused by name; commented out (2026-12-25 morning) the
+    file silently resolved to the 16^2 run to t = 1.26."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["problem=sheet", "n=16", "L=4", "orbits=0.2", "noise=0.01", "dt_out=0.5",
+                 f"outdir={a}"]) == 0
+    assert main([f"restart={a / 'snapshots' / 'snap_00002.h5'}", "regrid=2", "tmax=2.0",
+                 f"outdir={b}"]) == 0
+    text = (b / "config.toml").read_text()
+    assert "\nnr = 32\n" in text and "\ntmax = 2.0\n" in text, text
+    with pytest.raises(ConfigError, match=r"grid.nr=32 \(file .*\) is derived by problem sheet"):
+        _cfg(f"config={b / 'config.toml'}", "regrid=1")
+    # the first run's own file still comments them, and re-runs as it ran
+    first = (a / "config.toml").read_text()
+    assert "# nr = 16" in first and "# tmax = " in first
+    assert _cfg(f"config={a / 'config.toml'}", f"outdir={tmp_path / 'c'}").grid.nr == 16

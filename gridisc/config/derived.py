@@ -14,9 +14,11 @@ scene keys (``sheet.Q=2``) while running another configuration (G from ``Q=1``).
 declared ``None`` is derived but may be overridden on purpose (a documented override:
 ``fragmentation``'s ``grid.nphi``, ``riemann``'s ``run.tmax``).
 
-A run's ``config.toml`` writes the derived keys as comments (the refused ones always, the
-others when the scene set them), so that ``config=run/config.toml Q=2`` derives them anew;
-``config.json`` keeps every value with its source.
+A run's ``config.toml`` writes the derived keys as comments where they hold the value the
+scene's keys derive (and the free ones when the scene set them), so that
+``config=run/config.toml Q=2`` derives them anew; a restart's or a regrid's derived key at
+another value (``tmax=``, ``regrid=2``'s ``grid.nr``) stays written, so that the file re-run
+is refused by name. ``config.json`` keeps every value with its source.
 """
 from __future__ import annotations
 
@@ -78,17 +80,24 @@ def check(problem, derived_values: dict[str, Any], values: dict[str, Any],
                           f"{fix} instead and {leave}")
 
 
-def commented(problem, sources: dict[str, str]) -> dict[str, str]:
-    """The keys a run's ``config.toml`` writes as comments, each with its note: every
-    refused derived key (its value is the scene's, derived again when the file is re-run)
-    and a free one the scene set (a given one is the user's, and stays)."""
+def commented(problem, derived_values: dict[str, Any], values: dict[str, Any],
+              sources: dict[str, str], code_defaults: dict[str, Any]) -> dict[str, str]:
+    """The keys a run's ``config.toml`` writes as comments, each with its note: a derived key
+    at the value the scene's final keys derive (``derived_values``: its ``DEFAULTS``), which
+    the file re-run derives again (from other scene keys, anew), and of the free ones only
+    those the scene set (a given one is the user's, and stays). A derived key at another
+    value (a restart's tmax=, a regrid's grid.nr: the scene keys no longer derive it) is
+    written as it is, so that the file re-run is refused by name rather than silently
+    deriving another run (commented whatever its value, 2026-12-25 morning)."""
     mine = f"problem {problem.name}"
     out = {}
     for key, scene_keys in declared(problem).items():
         if key not in sources:
             continue
         if scene_keys is not None:
-            out[key] = f"derived by problem {problem.name} from {scene_keys_text(problem, scene_keys)}"
+            if same(values[key], derived_values.get(key, code_defaults[key])):
+                out[key] = (f"derived by problem {problem.name} from "
+                            f"{scene_keys_text(problem, scene_keys)}")
         elif sources[key] == mine:
             out[key] = (f"derived by problem {problem.name} from its keys (a value given "
                         f"here would override it)")

@@ -83,7 +83,7 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
     physics = _physics(problem, pparams)
     sections = _ActiveSections(problem, solver, physics)
     values = _key_values(problem, pparams, sections, layers)
-    return _config(problem, physics, sections, values)
+    return _config(problem, pparams, physics, sections, values)
 
 
 # the steps of resolve, in their order ------------------------------------------------------
@@ -261,6 +261,12 @@ class _Values:
             self.sources[key] = source
 
 
+def _derived_values(problem, pparams: Any) -> dict[str, Any]:
+    """What the scene's DEFAULTS give for its final keys (the values derived keys derive)."""
+    defaults = problem.DEFAULTS
+    return dict(defaults(pparams) if callable(defaults) else defaults)
+
+
 def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layers) -> _Values:
     """The layers over the code defaults: on a restart the snapshot's configuration, then the
     command line (which may change only what a restart may); else the scene's DEFAULTS, the
@@ -275,9 +281,7 @@ def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layer
             regrid_policy(vals.values, vals.sources)
         return vals
     # layer 1: the problem's DEFAULTS, which may depend on the problem's own parameters
-    defaults = problem.DEFAULTS
-    if callable(defaults):
-        defaults = defaults(pparams)
+    defaults = _derived_values(problem, pparams)
     vals.apply(dict(defaults), f"problem {problem.name}")
     for layer, source in layers.file_layers:
         vals.apply(layer, source)
@@ -291,14 +295,15 @@ def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layer
     return vals
 
 
-def _config(problem, physics, sections: _ActiveSections, vals: _Values) -> Config:
+def _config(problem, pparams, physics, sections: _ActiveSections, vals: _Values) -> Config:
     """The policies on the values, one frozen section each, then the checks: the scene's own
     first (they name the scene's fix), then its operators' requirements."""
     from gridisc.engine.contract import check_requirements
     absolute_paths(vals.values)
     built = {s: _build(s, sch, vals.values) for s, sch in sections.active.items()}
     cfg = Config(sections=built, sources=vals.sources, physics=tuple(physics),
-                 derived=derived.commented(problem, vals.sources))
+                 derived=derived.commented(problem, _derived_values(problem, pparams),
+                                           vals.values, vals.sources, vals.code_defaults))
     problem.validate(cfg)
     check_requirements(problem, physics, built)
     return cfg
