@@ -24,7 +24,8 @@ Results at tmax:
   first inside ``r_jump`` (exact while no mass crosses the inner edge; NaN, with a
   ``contact_note``, once the rarefaction reaches an inner edge that lets mass through), and
   ``contact_width``, its smeared zone on the |Delta s| profile (from where |Delta s| falls to
-  1 % of the shell's peak inside it, at least 3 cells each side);
+  1 % of the shell's peak inside it, or to the scheme's error there if that is higher, at
+  least 3 cells each side; NaN, with a ``contact_note``, when the zone reaches the shock);
 - ``entropy_change_at_r<r>``: (s - s0)/s0, signed (negative where the entropy fell),
   interpolated at each of ``probe_radii``, inside the shocked shell between the contact and
   the shock, where it converges cleanly; ``probes_resolved`` false, with a ``probe_note``,
@@ -64,6 +65,7 @@ _ENTROPY_FALL = 0.1   # entropy_note: when this share of the |ds| integral is en
 _UNDISTURBED = 1e-3
 _CONTACT_TAIL = 0.01      # the contact's smeared zone ends where |ds| is 1 % of the shell's
 _CONTACT_MIN_CELLS = 3    # ... and spans at least this many cells on each side
+_FLOOR_GAP = 20           # the error floor from the unshocked cells this far inside it
 _SHOCK_CELLS = 2          # a probe at least this many cells behind the shock
 
 
@@ -179,18 +181,26 @@ def _contact_zone(r: np.ndarray, ds: np.ndarray, rc: float, k: int, r_shock: flo
     """(lo, hi): the contact's smeared zone, measured on the profile a = |Delta s / s0|.
     Inside the contact the gas was never shocked (a = 0 exactly; the scheme's error there is
     ~2e-4, 0.1 % of the shell's a at the defaults), outside it is the shell's a. With
-    a_peak = max a over the shell (rc < r_i < r_shock): lo = r_j, j the first cell inwards
-    from the contact's cell k with a_j <= 1 % of a_peak (``_CONTACT_TAIL``: the smearing's
-    tail to 1 % of the jump); hi = the largest of r_m (m: walking outwards from k while
-    a_{m+1} > a_m, the first maximum, where a has climbed to the shell's value), 2 rc - lo
-    (the smearing reaches as far out as in) and rc + 3 dr (``_CONTACT_MIN_CELLS``; lo at most
-    rc - 3 dr likewise). Measured at nr = 1000, defaults: ZEUS 1.0635 .. 1.0789 about
-    rc = 1.0712, HLLC 1.0645 .. 1.0777."""
+    a_peak = max a over the shell (rc < r_i < r_shock) and the error floor a_err = twice the
+    90th percentile of a over the unshocked cells more than ``_FLOOR_GAP`` cells inside the
+    contact (the scheme's own error there): lo = r_j, j the first cell inwards from the
+    contact's cell k with a_j <= max(1 % of a_peak, a_err) (``_CONTACT_TAIL``: the smearing's
+    tail to 1 % of the jump, or to the error where a weak shell's 1 % is below it: at
+    sigma_out = 0.5 the 1 % walk ran deep into the rarefaction, to 0.93, before 2026-12-25
+    afternoon); hi = the largest of r_m (m: walking outwards from k while a_{m+1} > a_m, the
+    first maximum, where a has climbed to the shell's value), 2 rc - lo (the smearing
+    reaches as far out as in) and rc + 3 dr (``_CONTACT_MIN_CELLS``; lo at most rc - 3 dr
+    likewise). Measured at nr = 1000, defaults: ZEUS 1.0635 .. 1.0789 about rc = 1.0712,
+    HLLC 1.0645 .. 1.0777. A zone that reaches the shock (hi >= r_shock) is the caller's to
+    report: the shell then holds no gas clear of the contact."""
     a = np.abs(ds)
     shell = (r > rc) & (r < r_shock)
     peak = float(np.max(a[shell])) if np.any(shell) else 0.0
+    inner = a[:max(k - _FLOOR_GAP, 0)]
+    err = 2.0 * float(np.percentile(inner, 90)) if inner.size else 0.0
+    level = max(_CONTACT_TAIL * peak, err)
     j = k
-    while j > 0 and a[j] > _CONTACT_TAIL * peak:
+    while j > 0 and a[j] > level:
         j -= 1
     m = k
     while m + 1 < r.size and r[m + 1] < r_shock and a[m + 1] > a[m]:
@@ -249,6 +259,13 @@ def analyse(sol, params, memo):
     r_s = out["shock_radius"]
     if math.isfinite(r_s) and math.isfinite(rc):
         zone = _contact_zone(sol.r, entropy_change(sol, s0), rc, kc, r_s, float(widths[kc]))
+        if zone[1] >= r_s:
+            out["contact_note"] = (f"the contact's smeared zone (r = {zone[0]:.4g} .. "
+                                   f"{zone[1]:.4g} about {rc:.4g}) reaches the shock at "
+                                   f"{r_s:.4g}: the shell holds no gas clear of the contact "
+                                   f"at nr = {sol.r.size} (a weak shock, or a coarse grid), "
+                                   f"and contact_width is NaN (raise nr)")
+            zone = (math.nan, math.nan)
     else:
         zone = (math.nan, math.nan)
     out["contact_width"] = zone[1] - zone[0]
@@ -286,6 +303,11 @@ def _probe_verdict(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:
         return {"probes_resolved": False,
                 "probe_note": "the contact is not known (contact_radius is NaN, see "
                               "contact_note): no probe can be placed in the shocked shell"}
+    if not all(math.isfinite(z) for z in zone):
+        return {"probes_resolved": False,
+                "probe_note": "the contact's smeared zone reaches the shock (contact_width "
+                              "is NaN, see contact_note): no probe lies in a shell clear "
+                              "of both"}
     widths = np.diff(r_f)
     dr = float(widths[min(int(np.searchsorted(r_f, r_s)), len(widths)) - 1])
     lo, hi = zone

@@ -235,3 +235,19 @@ def test_the_probes_are_signed(run):
     hot, _ = run("problem=shock", "q=1.41", name="q141")
     assert cold["results"]["entropy_change_at_r1.125"] < -0.01
     assert hot["results"]["entropy_change_at_r1.125"] > 0.05
+
+
+def test_a_weak_shells_contact_zone_stops_at_the_schemes_error(run):
+    """sigma_out = 0.5: the shell's |Delta s| is so small that 1 % of it is below the
+    scheme's own error inside the contact, and the zone's walk ran deep into the
+    rarefaction (0.93 .. 1.119, wider than the shell, at nr = 1000: review of 2026-12-25).
+    With the error floor the zone is a few cells (measured 6) inside the shell; at nr = 200,
+    where it does reach the shock, contact_width is NaN with a note and no probe is
+    resolved."""
+    s, _ = run("problem=shock", "sigma_out=0.5")
+    res = s["results"]
+    assert 0 < res["contact_width"] < 0.5 * (res["shock_radius"] - res["contact_radius"])
+    s, _ = run("problem=shock", "nr=200", "sigma_out=0.5", name="coarse")
+    res = s["results"]
+    assert math.isnan(res["contact_width"]) and "reaches the shock" in res["contact_note"]
+    assert res["probes_resolved"] is False and "smeared zone" in res["probe_note"]
