@@ -211,12 +211,12 @@ def DEFAULTS(params):
     return out
 
 
-# the scene keys only one set-up reads -> (what reads them, whether this configuration does):
+# the scene keys only one set-up reads -> (what reads them, whether this configuration does;
+# not mode, which the history's mode_amp reads for every wave):
 # a value other than the default given for a set-up that does not read it is refused (it did
 # nothing before 2026-12-25, and the run recorded it as if it had)
 _READ_BY = {
     "amp": ("wave=epicycle, density or blob", lambda p: p.wave != "none"),
-    "mode": ("wave=density", lambda p: p.wave == "density"),
     "width": ("wave=blob", lambda p: p.wave == "blob"),
     **{k: ("sg=true (the bound-clump detector)", lambda p: p.sg)
        for k in ("clump_threshold", "clump_bound_threshold", "clump_contour",

@@ -230,7 +230,7 @@ def test_a_softening_that_follows_h_needs_one_to_follow(tmp_path, words, match):
     (["sheet.softening=rational", "sheet.eps=1"], "they need sg=true"),
     (["wave=density", "noise=0.01"], "leave noise out"),
     # a set-up's key given for another set-up did nothing (2026-12-25)
-    (["mode=3"], r"sheet.mode=3 \(command line\) is read only with wave=density"),
+    (["amp=0.1"], r"sheet.amp=0.1 \(command line\) is read only with wave=epicycle"),
     (["wave=density", "width=2"], "read only with wave=blob"),
     (["clump_min_cells=8"], "read only with sg=true"),
     (["cooling=true", "beta_cooling.cs_irr=0.5"], "x is no radius"),
@@ -247,7 +247,8 @@ def test_keys_that_do_not_fit_the_sheet_are_refused(tmp_path, words, match):
                      f"outdir={tmp_path / 'x'}"])
     # a uniform irradiation floor (irr_slope=0) is the sheet's, and runs; so does a
     # set-up's key at its default, or with its set-up
-    gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", "mode=1", "amp=0.01",
+    # (mode: the history's mode_amp reads it for every wave)
+    gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", "mode=2", "amp=0.01",
                  f"outdir={tmp_path / 'dflt'}"])
     gridisc.run(["problem=sheet", "n=8", "L=4", "orbits=0.01", "wave=density", "mode=2",
                  f"outdir={tmp_path / 'set'}"])
