@@ -101,7 +101,7 @@ def test_a_restarts_config_toml_does_not_derive_another_run(tmp_path):
     text = (b / "config.toml").read_text()
     assert "\nnr = 32\n" in text and "\ntmax = 2.0\n" in text, text
     with pytest.raises(ConfigError, match=r"grid.nr=32 \(file .*\) is derived by problem sheet"):
-        _cfg(f"config={b / 'config.toml'}", "regrid=1")
+        _cfg(f"config={b / 'config.toml'}")      # (no regrid= in it: it starts a run)
     # the first run's own file still comments them, and re-runs as it ran
     first = (a / "config.toml").read_text()
     assert "# nr = 16" in first and "# tmax = " in first

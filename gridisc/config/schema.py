@@ -154,7 +154,8 @@ class Config:
         for s, d in self.as_dict().items():
             out.append(f"[{s}]")
             for k, v in d.items():
-                if v is None or (s, k) == ("run", "restart"):
+                # (restart= and regrid= continue a snapshot: the file starts a run)
+                if v is None or (s, k) in (("run", "restart"), ("run", "regrid")):
                     continue
                 note = self.derived.get(f"{s}.{k}")
                 line = f"{k} = {_toml_value(v)}"
