@@ -1,4 +1,6 @@
 """A restart from any snapshot continues exactly as the uninterrupted run."""
+import json
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,10 @@ def test_restart_bitwise(run, tmp_path):
         assert part["t"] == full["t"] and part["steps"] == full["steps"]
         for name, a in sim_full.solver.state.evolved.items():
             assert np.array_equal(a, sim.solver.state[name]), name
-        assert part["results"] == full["results"]
+        # as JSON text: every float by its repr, and a NaN measure (the young shell's
+        # contact_width) equal to a NaN, which == between two NaN objects is not
+        assert json.dumps(part["results"], sort_keys=True) == \
+            json.dumps(full["results"], sort_keys=True)
 
 
 def test_restart_in_place_continues_history(run):
