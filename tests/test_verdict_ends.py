@@ -117,6 +117,12 @@ def test_a_clump_bound_at_the_end_is_pending():
     run = SimpleNamespace(summary={"results": {"fragmented": False, **v}})
     why, caveats = judged(run, "fragmented")
     assert why is None and v["pending_note"] in caveats
+    # a knot bound briefly at the end (0.3 of bound_orbits, below PENDING_NOTE_FRACTION) is
+    # counted, but is no note: gravito-turbulence has one at almost every look
+    tr = _tracker([(0.0, None), (0.3 * ORBIT, True), (0.6 * ORBIT, True)])
+    v = fv.track_verdict(tr, False, False, 0.6 * ORBIT)
+    assert v["pending_clumps"] == 1 and "pending_note" not in v
+    assert math.isclose(v["pending_bound_fraction"], 0.3, rel_tol=1e-12)
 
 
 def test_a_confirmed_fragment_lost_later_is_said():

@@ -489,6 +489,14 @@ def fragment_outcome(tracker, memo, t: float):
     return fragmented, t_frag, clumps, collapsed
 
 
+#: a clump bound at the end for at least this share of bound_orbits is a pending_note: in a
+#: gravito-turbulent disc some knot is bound at almost every look, briefly (a res-128,
+#: beta = 1 disc ended with 3 bound for 0.10, after 532 looks with bound candidates), and a
+#: note on every "not fragmented" would say nothing; half the persistence test is a clump
+#: that has outlived most arm knots (they shear out within about an orbit)
+PENDING_NOTE_FRACTION = 0.5
+
+
 def track_verdict(tracker, fragmented: bool, collapsed: bool, t: float, gm: float = 1.0
                   ) -> dict:
     """What the tracker holds at the end beyond the confirmed fragments (the global disc's
@@ -501,8 +509,9 @@ def track_verdict(tracker, fragmented: bool, collapsed: bool, t: float, gm: floa
     - ``pending_clumps``: the tracks bound at the last look and not yet confirmed (bound
       for less than ``bound_orbits``), and ``pending_bound_fraction``, the largest share of
       bound_orbits any of them had reached (None when there is none), with a
-      ``pending_note`` when the run is not fragmented: a fragment may be forming at the
-      end, and "not fragmented" does not see it;
+      ``pending_note`` when the run is not fragmented and one of them has been bound for
+      at least :data:`PENDING_NOTE_FRACTION` of bound_orbits: a fragment may be forming at
+      the end, and "not fragmented" does not see it;
     - ``collapse_note`` for a collapse (run.dt_floor) with no bound candidate at the last
       look: the run stopped before its end, as a fragment's collapse stops it, and its
       "not fragmented" is no evidence (a bracket takes it as inconclusive).
@@ -528,7 +537,7 @@ def track_verdict(tracker, fragmented: bool, collapsed: bool, t: float, gm: floa
                 if need > 0 else 1.0 for tr in pending]
         out["pending_clumps"] = len(pending)
         out["pending_bound_fraction"] = float(max(frac))
-        if not fragmented:
+        if not fragmented and max(frac) >= PENDING_NOTE_FRACTION:
             out["pending_note"] = (f"{len(pending)} clump(s) bound at the last look (t = "
                                    f"{t:.6g}) and not yet confirmed, the longest bound for "
                                    f"{max(frac):.2f} of bound_orbits: a fragment may be "
