@@ -203,7 +203,7 @@ def _tiny(name):
     p = get(name)
     own = p.derived.get("grid.nr")
     if own:           # the scene derives its grid from its own key (sheet: n): set that
-        return [f"problem={name}", f"{name}.{own[0] if isinstance(own, tuple) else own}=16"]
+        return [f"problem={name}", f"{name}.{own[0]}=16"]
     words = [f"problem={name}", "nr=16"]
     defaults = p.DEFAULTS if isinstance(p.DEFAULTS, dict) else {}
     if defaults.get("grid.nphi", 1) > 1:

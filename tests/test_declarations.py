@@ -274,7 +274,7 @@ def _tiny(words):
     cfg = resolve(parse_argv(list(words)))
     own = get(cfg.problem).derived.get("grid.nr")
     if own:           # the scene derives its grid from its own key (sheet: n): set that
-        return list(words) + [f"{cfg.problem}.{own[0] if isinstance(own, tuple) else own}=16"]
+        return list(words) + [f"{cfg.problem}.{own[0]}=16"]
     return list(words) + ["nr=16"] + (["nphi=16"] if cfg.grid.nphi > 1 else [])
 
 

@@ -16,7 +16,6 @@ OMEGA = 1.0     # a frame co-rotating with the gas at r0: vphi in the frame is f
 def _words(name):
     p = get(name)
     own = p.derived.get("grid.nr")          # a scene that derives its grid (the sheet's n)
-    own = (own,) if isinstance(own, str) else own
     w = [f"problem={name}", f"{name}.{own[0]}=64" if own else "nr=64"]
     d = p.DEFAULTS if isinstance(p.DEFAULTS, dict) else {}
     # the scene's own azimuthal resolution (the blob needs its 1024 cells to be resolved, or
@@ -25,7 +24,6 @@ def _words(name):
     # in the frame the azimuth turns by OMEGA t: end when that is a whole number of cells
     tmax = 3 * 2 * math.pi / nphi / OMEGA if nphi > 1 else 0.3
     length = p.derived.get("run.tmax")      # derived from the scene's orbits: set those
-    length = (length,) if isinstance(length, str) else length
     if length:
         cfg = resolve(parse_argv(w))
         unit = cfg.run.tmax / getattr(cfg.get(name), length[0])

@@ -155,7 +155,6 @@ def _size_words(words: list[str], nr: int, nphi: int) -> list[str]:
     out = []
     for key, n in (("grid.nr", nr), ("grid.nphi", nphi)):
         own = derived.get(key)
-        own = (own,) if isinstance(own, str) else own
         out.append(f"{name}.{own[-1]}={n}" if own else f"{key}={n}")
     return out
 

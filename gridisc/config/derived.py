@@ -35,17 +35,6 @@ from gridisc.config.convert import shown
 REL_TOL = 1e-12
 
 
-def declared(problem) -> dict[str, tuple[str, ...] | None]:
-    """The scene's ``DERIVED``: key -> the scene keys that set it (a tuple), or None (a
-    derived key a given value may override). A string is one scene key."""
-    raw = problem.derived
-    out: dict[str, tuple[str, ...] | None] = {}
-    for key, scene_keys in raw.items():
-        out[key] = (scene_keys,) if isinstance(scene_keys, str) else \
-            (None if scene_keys is None else tuple(scene_keys))
-    return out
-
-
 def same(given: Any, derived: Any) -> bool:
     """Whether a given value is the value the scene derives (floats to :data:`REL_TOL`)."""
     if isinstance(given, float) and isinstance(derived, (int, float)) and \
@@ -66,7 +55,7 @@ def check(problem, derived_values: dict[str, Any], values: dict[str, Any],
     the one the scene derives from its final keys (``derived_values``: its ``DEFAULTS``; a
     key the scene sets only under a switch derives the code default without it)."""
     mine = f"problem {problem.name}"
-    for key, scene_keys in declared(problem).items():
+    for key, scene_keys in problem.derived.items():
         if scene_keys is None or key not in values or sources[key] in (mine, "default"):
             continue
         want = derived_values.get(key, code_defaults[key])
@@ -91,7 +80,7 @@ def commented(problem, derived_values: dict[str, Any], values: dict[str, Any],
     deriving another run (commented whatever its value, 2026-12-25 morning)."""
     mine = f"problem {problem.name}"
     out = {}
-    for key, scene_keys in declared(problem).items():
+    for key, scene_keys in problem.derived.items():
         if key not in sources:
             continue
         if scene_keys is not None:

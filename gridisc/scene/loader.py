@@ -131,9 +131,13 @@ class Scene:
         return self._get("DEFAULTS", {})
 
     @property
-    def derived(self) -> dict[str, Any]:
-        """The keys ``DEFAULTS`` derives from the scene's keys (gridisc.config.derived)."""
-        return dict(self._get("DERIVED", {}))
+    def derived(self) -> dict[str, tuple[str, ...] | None]:
+        """The keys ``DEFAULTS`` derives from the scene's keys (gridisc.config.derived):
+        key -> the scene keys that set it, as a tuple (``DERIVED`` may give one as a
+        string), or None (derived, but a given value wins)."""
+        return {key: (keys,) if isinstance(keys, str) else (None if keys is None else
+                                                              tuple(keys))
+                for key, keys in self._get("DERIVED", {}).items()}
 
     @property
     def solvers(self) -> tuple[str, ...]:
