@@ -151,22 +151,14 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
     return float(r[j] + f * (r[j + 1] - r[j]))
 
 
-def _cell_volumes(r_f: np.ndarray, geometry: str) -> np.ndarray:
-    """V_i = (r_f[i+1]^2 - r_f[i]^2) / 2 on a cylindrical grid, r_f[i+1] - r_f[i] otherwise
-    (per unit azimuth: the factor cancels in the mass coordinate)."""
-    if geometry == "cylindrical":
-        return 0.5 * (r_f[1:] ** 2 - r_f[:-1] ** 2)
-    return np.diff(r_f)
-
-
-def _contact_radius(r_f: np.ndarray, sigma: np.ndarray, m0: float,
+def _contact_radius(r_f: np.ndarray, vol: np.ndarray, sigma: np.ndarray, m0: float,
                     geometry: str) -> tuple[float, int]:
     """(r_c, k): the radius inside which the mass is m0, and the cell k holding it. With
-    M_j = sum_{i<j} Sigma_i V_i (:func:`_cell_volumes`) and M_k <= m0 < M_{k+1}, mass spread
+    V_i the cell volumes per unit azimuth (``Solution.vol``; the factor cancels in the mass
+    coordinate), M_j = sum_{i<j} Sigma_i V_i and M_k <= m0 < M_{k+1}, mass spread
     evenly over the cell's volume: r_c = sqrt(r_f[k]^2 + 2 (m0 - M_k) / Sigma_k)
     (cylindrical) or r_f[k] + (m0 - M_k) / Sigma_k (planar). (nan, -1) when m0 is not inside
     the grid's mass."""
-    vol = _cell_volumes(r_f, geometry)
     m = np.concatenate(([0.0], np.cumsum(sigma * vol)))
     k = int(np.searchsorted(m, m0, side="right")) - 1
     if not 0 <= k < sigma.size:
@@ -238,9 +230,9 @@ def analyse(sol, params, memo):
     # (the transport conserves mass, so it is exact while no mass crossed the inner edge)
     inner = sol.config.boundary.inner if sol.config is not None else "reflecting"
     inner_hit = abs(p_mean[0] - p_in) > _UNDISTURBED * p_in
-    vol = _cell_volumes(sol.r_f, sol.geometry)
+    vol = sol.vol
     m0 = float(np.sum(vol[sol.r < params.r_jump]))          # Sigma = 1 inside r_jump
-    rc, kc = _contact_radius(sol.r_f, np.mean(sol.sigma, axis=1), m0, sol.geometry)
+    rc, kc = _contact_radius(sol.r_f, vol, np.mean(sol.sigma, axis=1), m0, sol.geometry)
     if inner_hit and inner != "reflecting":
         rc, kc = math.nan, -1
         out["contact_note"] = (f"the rarefaction has reached the inner edge (the first cell's "

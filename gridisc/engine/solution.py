@@ -31,3 +31,11 @@ class Solution:
     @property
     def dr(self) -> np.ndarray:
         return np.diff(self.r_f)
+
+    @property
+    def vol(self) -> np.ndarray:
+        """Cell volumes per unit azimuth (nr,), as the grid's ``vol_c``:
+        (r_f,i+1^2 - r_f,i^2) / 2 on a cylindrical grid, dr otherwise."""
+        if self.geometry == "cylindrical":
+            return 0.5 * (self.r_f[1:] ** 2 - self.r_f[:-1] ** 2)
+        return self.dr
