@@ -606,7 +606,7 @@ def _turbulence_verdict(sol, params, memo):
     # a fragment of the switch-on transient, as the global disc's verdict has it (its series'
     # columns 1 and 2 are the Reynolds and gravitational alphas there too; before 2026-12-25
     # the sheet's verdict had no such key, while the study's caveats read it)
-    out.update(_verdict._transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented,
+    out.update(_verdict.transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented,
                                            2.0 * math.pi / sol.config.grid.omega_sheet))
     idx = np.nonzero(sel)[0]
     if len(idx) >= 2:

@@ -426,16 +426,16 @@ def test_cooling_verdict_from_the_counters():
 def test_transient_verdict():
     """t_turbulent is the first output whose band alpha reaches alpha_cooling / 2; a fragment
     confirmed before it formed in the switch-on transient."""
-    from gridisc.analysis.fragmentation import _transient_verdict
+    from gridisc.analysis.fragmentation import transient_verdict
     series = np.array([[0.0, 0.0, 0.0, 3.0, 1.0], [10.0, 0.01, 0.01, 1.5, 1.2],
                        [20.0, 0.03, 0.04, 1.1, 2.0], [30.0, 0.05, 0.05, 1.0, 3.0]])
-    v = _transient_verdict(series, 0.13, 15.0, True, 10.0)
+    v = transient_verdict(series, 0.13, 15.0, True, 10.0)
     assert v["t_turbulent"] == 20.0 and v["t_turbulent_orbits"] == 2.0
     assert v["fragment_in_transient"] is True and "switch-on" in v["transient_note"]
-    v = _transient_verdict(series, 0.13, 25.0, True, 10.0)
+    v = transient_verdict(series, 0.13, 25.0, True, 10.0)
     assert v["fragment_in_transient"] is False and "transient_note" not in v
-    assert _transient_verdict(series, 0.13, None, False, 10.0)["fragment_in_transient"] is None
-    assert _transient_verdict(series[:2], 0.13, 5.0, True, 10.0)["t_turbulent"] is None
+    assert transient_verdict(series, 0.13, None, False, 10.0)["fragment_in_transient"] is None
+    assert transient_verdict(series[:2], 0.13, 5.0, True, 10.0)["t_turbulent"] is None
 
 
 def test_a_floor_that_binds_in_the_band_says_so(run):

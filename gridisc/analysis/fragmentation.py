@@ -288,7 +288,7 @@ def settled_alpha(alpha, alpha_cooling, fragmented, collapsed):
     return alpha_mean, ratio, quasi
 
 
-def _transient_verdict(series, alpha_cooling, t_frag, fragmented, t_orbit):
+def transient_verdict(series, alpha_cooling, t_frag, fragmented, t_orbit):
     """When the disc first became gravito-turbulent, t_turbulent: the first output at which
     the band's alpha (Reynolds + gravitational) reached alpha_cooling /
     QUASI_STEADY_ALPHA_FACTOR, the stress the cooling calls for (None: never). A fragment
@@ -410,7 +410,7 @@ def verdict(sol, params, memo, t_orbit):
            "alpha_gammie": gammie_alpha(sol.gamma, beta),
            **cool, "alpha_over_cooling": float(ratio), "t_regrid": t_regrid}
     out.update(track_verdict(tracker, fragmented, collapsed, sol.t, sol.gm))
-    out.update(_transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented, t_orbit))
+    out.update(transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented, t_orbit))
     if t_relax > 0:
         out.update(relax_verdict(clumps, t_relax, cooling.relax_beta, sol.t,
                                  f"{cooling.relax:g} orbits at r0"))

@@ -228,15 +228,25 @@ def region_levels(peak: float, floor: float, params: DetectorParams):
         level = max(params.contour * level, floor)
 
 
+def grown_region(region_at, peak: float, floor: float, params: DetectorParams):
+    """(region, level / peak): ``region_at(level)`` (a tuple whose first item indexes the
+    region's cells) at the first of :func:`region_levels` that gives ``min_cells`` cells, or
+    at the last level (both detectors)."""
+    for level in region_levels(peak, floor, params):
+        region = region_at(level)
+        if len(region[0]) >= params.min_cells:
+            break
+    return region, float(level / peak)
+
+
 def _region(i, j, sigma, ring, taken, r_c, phi_c, area, gm, params):
     """(ii, jj, level) of the region of the peak (i, j): the contour flood fill, truncated at
-    the Hill radius (iterated), at the first of :func:`region_levels` that gives min_cells
-    cells (or the last); ``level`` as a fraction of the peak."""
-    for level in region_levels(sigma[i, j], ring[i], params):
-        ii, jj = _region_at(level, i, j, sigma, ring, taken, r_c, phi_c, area, gm)
-        if len(ii) >= params.min_cells:
-            break
-    return ii, jj, float(level / sigma[i, j])
+    the Hill radius (iterated), grown as :func:`grown_region` says; ``level`` as a fraction
+    of the peak."""
+    (ii, jj), level = grown_region(
+        lambda lv: _region_at(lv, i, j, sigma, ring, taken, r_c, phi_c, area, gm),
+        sigma[i, j], ring[i], params)
+    return ii, jj, level
 
 
 def _region_at(level, i, j, sigma, ring, taken, r_c, phi_c, area, gm):

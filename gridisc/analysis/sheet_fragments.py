@@ -65,8 +65,8 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from gridisc.analysis.fragments import (DetectorParams, FragmentTracker, plain_dict,
-                                        region_levels)
+from gridisc.analysis.fragments import (DetectorParams, FragmentTracker, grown_region,
+                                        plain_dict)
 from gridisc.errors import ConfigError
 
 _DEFAULTS = DetectorParams()
@@ -249,13 +249,12 @@ class _Geometry:
     def region(self, i, j, sigma, taken, params):
         """(rows, cols, x, y, level) of the region of the peak (i, j): the contour flood fill
         in the window, truncated at the Hill radius (iterated down), at the first of the
-        polar detector's :func:`~gridisc.analysis.fragments.region_levels` that gives
-        min_cells cells (or the last); ``level`` as a fraction of the peak."""
-        for level in region_levels(sigma[i, j], self.med[i], params):
-            out = self._region_at(level, i, j, sigma, taken)
-            if len(out[0]) >= params.min_cells:
-                break
-        return (*out, float(level / sigma[i, j]))
+        polar detector's levels that gives min_cells cells (or the last:
+        :func:`~gridisc.analysis.fragments.grown_region`); ``level`` as a fraction of the
+        peak."""
+        out, level = grown_region(lambda lv: self._region_at(lv, i, j, sigma, taken),
+                                  sigma[i, j], self.med[i], params)
+        return (*out, level)
 
     def _region_at(self, level, i, j, sigma, taken):
         """(rows, cols, x, y) of the region of the peak (i, j) down to ``level``."""
