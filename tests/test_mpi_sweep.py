@@ -346,3 +346,58 @@ def test_a_launched_run_stopped_while_it_starts_is_a_stop_not_a_failure(tmp_path
     finally:
         timer.cancel()
         lock.release()
+
+
+_DEAF_LAUNCHER = """
+import os, signal, subprocess, sys, time
+signal.signal(signal.SIGTERM, signal.SIG_IGN)          # a launcher deaf to its SIGTERM
+child = subprocess.Popen([sys.executable, "-c",        # and a rank of it, deaf too, in a
+    "import signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(120)"],
+    start_new_session=True)                             # session of its own (as hydra's)
+open(sys.argv[2], "w").write(str(child.pid))
+time.sleep(120)
+"""
+
+
+def test_a_launcher_deaf_to_its_sigterm_is_killed_with_its_ranks(tmp_path, monkeypatch):
+    """A launched run still running KILL_AFTER_S after its SIGTERM (a rank hung in a
+    collective, or one that ignores it) is sent SIGKILL with its process group, and the run
+    ends interrupted, saying so, instead of holding its worker for ever."""
+    import threading
+
+    from gridisc.campaign import launch as launch_mod
+    monkeypatch.setattr(launch_mod, "KILL_AFTER_S", 1.0)
+    script, pidfile = tmp_path / "deaf.py", tmp_path / "child.pid"
+    script.write_text(_DEAF_LAUNCHER)
+    out = tmp_path / "run"
+    out.mkdir()
+
+    class Lock:                      # the run directory's lock the worker would hold
+        def release(self):
+            pass
+
+        def __enter__(self):
+            return self
+
+    def term():                      # the campaign's SIGTERM, once the launcher has started
+        deadline = time.time() + 30
+        while not pidfile.exists() and time.time() < deadline:
+            time.sleep(0.05)
+        handler = signal.getsignal(signal.SIGTERM)
+        handler(signal.SIGTERM, None)
+
+    t = threading.Thread(target=term)
+    t0 = time.time()
+    t.start()
+    with pytest.raises(KeyboardInterrupt, match=r"still running 1 s after its SIGTERM and "
+                                                r"was killed \(SIGKILL\)"):
+        launch_mod.run_launched(["problem=disc"], out=out, version="x", lock=Lock(),
+                                launch=Launch(2, f"{sys.executable} {script} {{ranks}} "
+                                                 f"{pidfile}"))
+    t.join()
+    assert time.time() - t0 < 30             # not the 120 s the deaf processes sleep
+    child = int(pidfile.read_text())
+    deadline = time.time() + 10
+    while alive({child}) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not alive({child}), "the launcher's rank outlived its SIGKILL"

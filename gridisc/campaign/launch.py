@@ -21,7 +21,10 @@ promises holds for it (:mod:`gridisc.campaign.runner`):
   stop after the same step with a checkpoint and exit 130. The launcher runs in a session of
   its own, so a Ctrl-C at the terminal reaches it only through the worker (never twice), and it
   gets SIGTERM from the kernel if its worker dies (``PR_SET_PDEATHSIG`` on Linux): no MPI run
-  outlives its worker.
+  outlives its worker. A launcher still running ``KILL_AFTER_S`` after that SIGTERM (a rank
+  that ignores it, or hangs in a collective because another rank died) is sent SIGKILL, with
+  its process group and every process below it; the run ends ``interrupted`` and a resume continues it from its
+  last complete checkpoint (checkpoints are written to a temporary name and renamed).
 
 Before any run starts (:func:`check_launch`): the launcher's command exists, its template
 names ``{ranks}`` and nothing else, and on the local engine it starts one MPI job of K
@@ -54,6 +57,9 @@ DEFAULT_LAUNCHER = "mpiexec -n {ranks}"
 LOG = "launch.log"                  # the launcher's stdout and stderr, in the run's directory
 PREFLIGHT_TIMEOUT_S = 120.0
 POLL_S = 0.2
+#: seconds a launcher may take after its SIGTERM (every rank's checkpoint and summary) before
+#: it and its process group are sent SIGKILL
+KILL_AFTER_S = 300.0
 # what the launcher's ranks must not inherit from a launch the campaign itself runs in
 _LAUNCH_ENV = ("PMI_", "PMIX_", "OMPI_")
 _STATUS = {2: ConfigError, 3: PhysicalStateError, 4: OutputError}
@@ -208,19 +214,60 @@ def _die_with_parent():
         pass
 
 
-def _wait(proc: subprocess.Popen, stop) -> bool:
-    """Wait for the launcher; a signal noted by ``stop`` is passed to it once, as SIGTERM.
-    Returns whether it was."""
-    sent = False
+def _wait(proc: subprocess.Popen, stop) -> tuple[bool, bool]:
+    """Wait for the launcher; a signal noted by ``stop`` is passed to it once, as SIGTERM, and
+    SIGKILL goes to its process group (it runs in a session of its own) if it is still running
+    ``KILL_AFTER_S`` later, and to every process below it. Returns (whether SIGTERM was
+    sent, whether SIGKILL was)."""
+    sent_at = None
     while True:
         try:
             proc.wait(timeout=POLL_S)
-            return sent
+            return sent_at is not None, False
         except subprocess.TimeoutExpired:
             pass
-        if stop.signal and not sent:
+        if stop.signal and sent_at is None:
             proc.send_signal(signal.SIGTERM)
-            sent = True
+            sent_at = time.monotonic()
+        elif sent_at is not None and time.monotonic() - sent_at > KILL_AFTER_S:
+            _kill_tree(proc)
+            return True, True
+
+
+def _descendants(pid: int) -> list[int]:
+    """Every live process below ``pid``, from /proc (Linux; elsewhere none)."""
+    parent: dict[int, int] = {}
+    try:
+        entries = [d for d in os.listdir("/proc") if d.isdigit()]
+    except OSError:
+        return []
+    for d in entries:
+        try:
+            with open(f"/proc/{d}/stat") as f:
+                parent[int(d)] = int(f.read().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            pass
+    out: list[int] = []
+    frontier = {pid}
+    while frontier:
+        frontier = {p for p, pp in parent.items() if pp in frontier} - set(out)
+        out.extend(frontier)
+    return out
+
+
+def _kill_tree(proc: subprocess.Popen) -> None:
+    """SIGKILL to the launcher, its process group and every process below it (MPICH's hydra
+    starts each rank in a session of its own, which the group does not reach). The tree is
+    read first, while the ranks still have the launcher's processes as their parents."""
+    below = _descendants(proc.pid)
+    for kill in ([lambda: os.killpg(proc.pid, signal.SIGKILL)]
+                 + [lambda p=p: os.kill(p, signal.SIGKILL) for p in below]):
+        try:
+            kill()
+        except (ProcessLookupError, PermissionError):
+            pass
+    proc.kill()
+    proc.wait()
 
 
 def run_launched(words: list[str], *, out: Path, launch: Launch, version: str, lock) -> dict:
@@ -253,7 +300,7 @@ def run_launched(words: list[str], *, out: Path, launch: Launch, version: str, l
                 except OSError as exc:
                     raise GridiscError(f"the launcher {cmd[0]} cannot start: "
                                        f"{exc.strerror}") from None
-                sent = _wait(proc, stop)
+                sent, killed = _wait(proc, stop)
         finally:
             lock.__enter__()
     rc = proc.returncode
@@ -278,6 +325,11 @@ def run_launched(words: list[str], *, out: Path, launch: Launch, version: str, l
                                f"{launch.ranks}: the launcher {cmd[0]} did not start one MPI "
                                f"job of {launch.ranks}")
         return summary
+    if killed:
+        raise KeyboardInterrupt(f"stopped by {stop.signal}: its launcher was still running "
+                                f"{KILL_AFTER_S:g} s after its SIGTERM and was killed "
+                                f"(SIGKILL); a resume continues from its last complete "
+                                f"checkpoint (its output: {log_path})")
     if rc == 130:
         raise KeyboardInterrupt(_said(text, "interrupted: ") or "stopped")
     line = _said(text, "error: ")
