@@ -71,6 +71,42 @@ def test_a_sheet_snapshot_has_x_y_dims_units_and_its_frame(tmp_path):
     assert float(ds.time) == t and ds.attrs["step"] == 3
 
 
+def test_a_sheet_snapshot_as_stored_carries_the_sheets_units(tmp_path):
+    """Read with h5py alone (no to_xarray), a sheet's snapshot names its own units: lengths
+    in H0, the core fields in Sigma0 and c_s0, a field given in the disc's code units (an
+    operator's energy budget) translated, the sheet's units system (before 2026-12-25 the
+    raw file kept the disc's strings, r0 and M_star r0^-2, and only to_xarray fixed them)."""
+    import h5py
+    g = Grid(NX, -L / 2, L / 2, nphi=NY, spacing="uniform", geometry="sheet", ly=L,
+             omega_sheet=1.0, q_shear=Q)
+    a = slice(g.i0, g.i1)
+    one = np.ones((NX, NY))
+    fields = {"sigma": (one, "cell"), "vr": (one, "r_face"), "vphi": (one, "phi_face"),
+              "heating": (one, "cell", {"units": "M_star t0^-2", "long_name": "heating"})}
+    meta = {"problem": "sheet", "solver": "zeus", "physics": ["hill"],
+            "config": '{"config": {}}', "gridisc_version": gridisc.__version__}
+    write_snapshot(tmp_path / "s.h5", grid=g, fields=fields, time=0.0, step=0, meta=meta)
+    with h5py.File(tmp_path / "s.h5") as f:
+        assert "shearing-sheet units" in f.attrs["units_system"]
+        for c in ("r", "r_face", "r_edge", "phi", "phi_face", "phi_edge"):
+            assert f[c].attrs["units"] == "H0", c
+            assert f[c].attrs["long_name"].startswith(("x of", "y of")), c
+        assert f["sigma"].attrs["units"] == "Sigma0"
+        assert f["vr"].attrs["units"] == "c_s0" and f["vphi"].attrs["units"] == "c_s0"
+        assert "deviation" in f["vphi"].attrs["long_name"]
+        assert f["heating"].attrs["units"] == "Sigma0 c_s0^2"
+    ds = gridisc.to_xarray(tmp_path / "s.h5", centred=False)     # and still reads the same
+    assert ds.sigma.attrs["units"] == "Sigma0" and ds.heating.attrs["units"] == "Sigma0 c_s0^2"
+    np.testing.assert_array_equal(ds.x, g.r_c[a])
+    # a polar grid's snapshot keeps the disc's units
+    gp = Grid(NX, 1.0, 2.0, nphi=NY)
+    write_snapshot(tmp_path / "p.h5", grid=gp, fields={"sigma": (one, "cell")}, time=0.0,
+                   step=0, meta=meta)
+    with h5py.File(tmp_path / "p.h5") as f:
+        assert f["r"].attrs["units"] == "r0" and f["sigma"].attrs["units"] == "M_star r0^-2"
+        assert f.attrs["units_system"].startswith("code units")
+
+
 @pytest.mark.parametrize("t", [0.0, 1 / 9, 0.37])
 def test_to_the_centres_through_the_shearing_image(tmp_path, t):
     """vx at the centres is the mean of its two faces; for the last column the face at

@@ -141,28 +141,10 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
     return ds
 
 
-# the sheet's units (problems/sheet.py: Omega = Sigma0 = c_s0 = 1, so H0 = c_s0 / Omega = 1)
-SHEET_UNITS_SYSTEM = ("shearing-sheet units: Omega = Sigma0 = c_s0 = 1 (c_s0 the adiabatic sound "
-                      "speed of the uniform state), so lengths are in H0 = c_s0 / Omega and "
-                      "times in 1 / Omega; one orbit lasts 2 pi")
-# the disc's units an operator's field is written in, as the sheet's (its energy budgets,
-# written as energy per area in M_star t0^-2: in M_star r0^2 t0^-2 per r0^2; before
-# 2026-12-25 they kept the disc's units in a dataset of the sheet's)
-SHEET_UNITS_OF = {"M_star t0^-2": "Sigma0 c_s0^2", "M_star r0^-2": "Sigma0"}
-# the core fields on the sheet, replacing the polar defaults (a writer's own attrs are kept)
-SHEET_FIELD_ATTRS: dict[str, dict[str, str]] = {
-    "sigma": {"units": "Sigma0", "long_name": "surface density"},
-    "e": {"units": "Sigma0 c_s0^2", "long_name": "internal energy per unit area"},
-    "vr": {"units": "c_s0", "long_name": "x velocity vx",
-           "doc": "radial (x) velocity, on the inner x face of the cell"},
-    "vphi": {"units": "c_s0", "long_name": "y velocity deviation vy' = vy + q_shear Omega x",
-             "doc": "azimuthal (y) velocity less the background shear flow vy0 = -q_shear "
-                    "Omega x, on the inner y face of the cell"},
-    "gr": {"units": "c_s0 Omega", "long_name": "x gravitational acceleration",
-           "doc": "x gravitational acceleration, on the inner x face"},
-    "gphi": {"units": "c_s0 Omega", "long_name": "y gravitational acceleration",
-             "doc": "y gravitational acceleration, on the inner y face"},
-}
+# the sheet's units and field attributes live with the writer (gridisc/io/snapshot.py), which
+# writes them into a sheet's snapshot since 2026-12-25; they translate older snapshots here
+from gridisc.io.snapshot import (SHEET_FIELD_ATTRS, SHEET_UNITS_OF,  # noqa: E402
+                                 SHEET_UNITS_SYSTEM)
 _SHEET_DIMS = {"cell": ("x", "y"), "r_face": ("x_face", "y"), "phi_face": ("x", "y_face")}
 _SHEET_COORDS = {   # name: (snapshot grid key, long name)
     "x": ("r_centres", "x of the cell centres (radial, from the box centre)"),

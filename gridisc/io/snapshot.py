@@ -73,6 +73,38 @@ _COORD_ATTRS = {
     "phi_face": ("rad", "azimuth of the inner azimuthal faces"),
     "phi_edge": ("rad", "azimuth of the azimuthal faces (nphi + 1)"),
 }
+# the coordinates on a shearing sheet (grid geometry "sheet"): the same datasets, x and y
+_SHEET_COORD_ATTRS = {
+    "r": ("H0", "x of the cell centres (radial, from the box centre)"),
+    "r_face": ("H0", "x of the inner x faces (where vx lives)"),
+    "r_edge": ("H0", "x of the x faces (nx + 1)"),
+    "phi": ("H0", "y of the cell centres (azimuthal)"),
+    "phi_face": ("H0", "y of the inner y faces (where vy' lives)"),
+    "phi_edge": ("H0", "y of the y faces (ny + 1)"),
+}
+# the sheet's units (problems/sheet.py: Omega = Sigma0 = c_s0 = 1, so H0 = c_s0 / Omega = 1)
+SHEET_UNITS_SYSTEM = ("shearing-sheet units: Omega = Sigma0 = c_s0 = 1 (c_s0 the adiabatic sound "
+                      "speed of the uniform state), so lengths are in H0 = c_s0 / Omega and "
+                      "times in 1 / Omega; one orbit lasts 2 pi")
+# the disc's units an operator's field is given in, as the sheet's (its energy budgets,
+# energy per area in M_star t0^-2: in M_star r0^2 t0^-2 per r0^2), and a profile's
+# (before 2026-12-25 a sheet's snapshot kept the disc's strings; to_xarray translated them)
+SHEET_UNITS_OF = {"M_star t0^-2": "Sigma0 c_s0^2", "M_star r0^-2": "Sigma0", "r0": "H0",
+                  "r0 t0^-1": "c_s0", "r0 t0^-2": "c_s0 Omega", "t0": "1/Omega"}
+# the core fields on the sheet, replacing the polar defaults (a writer's own attrs are kept)
+SHEET_FIELD_ATTRS: dict[str, dict[str, str]] = {
+    "sigma": {"units": "Sigma0", "long_name": "surface density"},
+    "e": {"units": "Sigma0 c_s0^2", "long_name": "internal energy per unit area"},
+    "vr": {"units": "c_s0", "long_name": "x velocity vx",
+           "doc": "radial (x) velocity, on the inner x face of the cell"},
+    "vphi": {"units": "c_s0", "long_name": "y velocity deviation vy' = vy + q_shear Omega x",
+             "doc": "azimuthal (y) velocity less the background shear flow vy0 = -q_shear "
+                    "Omega x, on the inner y face of the cell"},
+    "gr": {"units": "c_s0 Omega", "long_name": "x gravitational acceleration",
+           "doc": "x gravitational acceleration, on the inner x face"},
+    "gphi": {"units": "c_s0 Omega", "long_name": "y gravitational acceleration",
+             "doc": "y gravitational acceleration, on the inner y face"},
+}
 _RESERVED = set(_COORD_ATTRS) | {"solver_state", "grid", "fields"}
 
 
@@ -113,10 +145,11 @@ def _jsonable(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o)}")
 
 
-def _field_specs(fields: dict[str, tuple], shape: tuple[int, int]
+def _field_specs(fields: dict[str, tuple], shape: tuple[int, int], sheet: bool = False
                  ) -> dict[str, tuple[np.ndarray, str, dict[str, Any]]]:
     """name -> (array, centring, attrs), from (array, centring) or (array, centring, attrs);
-    attrs not given come from FIELD_ATTRS."""
+    attrs not given come from FIELD_ATTRS (SHEET_FIELD_ATTRS on a ``sheet``, where a unit
+    given in the disc's code units is written as the sheet's, SHEET_UNITS_OF)."""
     out = {}
     for name, spec in fields.items():
         a, centring, *rest = spec
@@ -128,8 +161,11 @@ def _field_specs(fields: dict[str, tuple], shape: tuple[int, int]
         a = np.ascontiguousarray(a)
         if a.shape != shape:
             raise ValueError(f"field {name!r} has shape {a.shape}, not the active {shape}")
-        attrs = {"doc": "", "units": "", "long_name": name, **FIELD_ATTRS.get(name, {})}
+        attrs = {"doc": "", "units": "", "long_name": name,
+                 **(SHEET_FIELD_ATTRS if sheet else FIELD_ATTRS).get(name, {})}
         attrs.update((rest[0] if rest else None) or {})
+        if sheet:
+            attrs["units"] = SHEET_UNITS_OF.get(attrs["units"], attrs["units"])
         attrs.pop("centring", None)            # the tuple's centring is the one written
         out[name] = (a, centring, attrs)
     return out
@@ -150,7 +186,8 @@ def _snapshot_image(grid, specs, time, step, meta, solver_state, profiles) -> me
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["time"] = float(time)
         f.attrs["step"] = int(step)
-        f.attrs["units_system"] = UNITS_SYSTEM
+        sheet = getattr(grid, "geometry", "cylindrical") == "sheet"
+        f.attrs["units_system"] = SHEET_UNITS_SYSTEM if sheet else UNITS_SYSTEM
         for k, v in meta.items():
             f.attrs[k] = _attr(v)
         for k, v in grid.describe().items():
@@ -162,7 +199,7 @@ def _snapshot_image(grid, specs, time, step, meta, solver_state, profiles) -> me
         for name, v in coords.items():
             d = f.create_dataset(name, data=np.asarray(v, dtype=np.float64))
             d.make_scale(name)
-            units, long_name = _COORD_ATTRS[name]
+            units, long_name = (_SHEET_COORD_ATTRS if sheet else _COORD_ATTRS)[name]
             if planar and name.startswith("r"):
                 long_name = long_name.replace("radius", "position x")
             d.attrs["units"], d.attrs["long_name"] = units, long_name
@@ -181,7 +218,7 @@ def _snapshot_image(grid, specs, time, step, meta, solver_state, profiles) -> me
             d.attrs["kind"] = "profile"
             d.attrs["long_name"] = name
             for k, a in PROFILE_ATTRS.get(name, {}).items():
-                d.attrs[k] = a
+                d.attrs[k] = SHEET_UNITS_OF.get(a, a) if sheet and k == "units" else a
             d.dims[0].attach_scale(f["r"])
         if solver_state:
             sg = f.create_group("solver_state")
@@ -204,7 +241,8 @@ def write_snapshot(path: Path, *, grid, fields: dict[str, tuple], time: float, s
     no file (and no temporary file) is left at ``path`` and earlier outputs are untouched.
     """
     path = Path(path)
-    specs = _field_specs(fields, (grid.i1 - grid.i0, len(grid.phi_c)))
+    specs = _field_specs(fields, (grid.i1 - grid.i0, len(grid.phi_c)),
+                         getattr(grid, "geometry", "cylindrical") == "sheet")
     try:
         image = _snapshot_image(grid, specs, time, step, meta, solver_state, profiles)
     except (OSError, RuntimeError, MemoryError) as exc:
