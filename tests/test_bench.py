@@ -39,6 +39,12 @@ def test_bench_scenes_self_gravity(tmp_path, capsys):
     data = json.loads((tmp_path / "bench.json").read_text())
     plain, sg = data["entries"]
     assert plain["scene"] == "disc" and sg["scene"] == "disc-sg"
+    # the words the entry's scene was built from, which resolve to its grid as a run
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    cfg = resolve(parse_argv([*sg["words"], f"outdir={tmp_path / 'x'}"]))
+    assert (cfg.problem, cfg.grid.nr, cfg.grid.nphi) == ("disc", 16, 32)
+    assert "sg=true" in sg["words"] and "sg=true" not in plain["words"]
     assert "self_gravity" in sg["physics"] and "self_gravity" not in plain["physics"]
     assert 0 < sg["shares"]["self_gravity"] < 1 and "self_gravity" not in plain["shares"]
     assert "sg_added_fraction" in sg

@@ -169,8 +169,10 @@ class _SceneTimer:
         from gridisc.config.layers import resolve
         from gridisc.engine.comm import world
         from gridisc.engine.zeus import ZeusSolver
-        cfg = resolve(parse_argv([*SCENES[scene], *_size_words(SCENES[scene], nr, nphi),
-                                  f"threads={threads}", "outdir=unused"]))
+        # the run's words this scene times (kept in bench.json: "words")
+        self.words = [*SCENES[scene], *_size_words(SCENES[scene], nr, nphi),
+                      f"threads={threads}"]
+        cfg = resolve(parse_argv([*self.words, "outdir=unused"]))
         problem = problems.get(cfg.problem)
         self.comm = world()
         if self.comm.size > 1 and scene == "sheet-fft":
@@ -398,7 +400,8 @@ class _SceneTimer:
                 "bytes_per_s": sum(self.byte_count.values()) / total,
                 "shares": {k: v / total for k, v in
                            sorted(self.timers.items(), key=lambda kv: -kv[1])},
-                "scene": self.scene, "physics": list(self.solver.physics),
+                "scene": self.scene, "words": list(self.words),
+                "physics": list(self.solver.physics),
                 # a history row (solver.diagnostics, every io.history_every steps in a run),
                 # not in the step times above: its median, and its share of a run's time
                 "history_every": self.history_every,
