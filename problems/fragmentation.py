@@ -295,12 +295,22 @@ def validate(cfg):
                           f"self_gravity.adapt_every): add self_gravity.adapt_every=0 to keep "
                           f"it fixed")
     if not 0.0 < p.band_lo < p.r_out:
-        # (band_lo is also the temperature floor's floor_rmax: 0 would floor it everywhere,
-        # and a band beyond the disc has no cells: NaN alphas with status ok; one inside
-        # r_in is the whole disc, with no floor)
+        # (band_lo is also the temperature floor's floor_rmax: 0 would floor it everywhere;
+        # a band with no ring centre is refused below)
         raise ConfigError(f"fragmentation.band_lo={p.band_lo:g} must lie in (0, r_out) = (0, "
                           f"{p.r_out:g}): the alpha band's inner edge, inside which the "
                           f"temperature floor acts (0 would floor it everywhere), in the disc")
+    from gridisc.mesh.grid import Grid
+    grid = Grid(g.nr, g.rmin, g.rmax, spacing="log")
+    r_c = grid.r_c[grid.i0:grid.i1]                  # the active rings (not the ghosts)
+    inside = int(np.count_nonzero((r_c >= p.band_lo) & (r_c <= p.band_hi)))
+    if inside == 0:
+        # the band's alphas are ring means over the centres in it: none, and every alpha,
+        # the cooling balance and t_turbulent would be NaN under status ok (before
+        # 2026-12-25 they were)
+        raise ConfigError(f"fragmentation: the alpha band [{p.band_lo:g}, {p.band_hi:g}] holds "
+                          f"no ring centre of the grid (grid.nr={g.nr} over [{g.rmin:g}, "
+                          f"{g.rmax:g}]): widen band_lo, band_hi")
     r = np.geomspace(p.r_in, p.r_out, 2001)
     h = _aspect_ratio(p, r)
     if np.max(h) >= 1.0:

@@ -584,6 +584,7 @@ def _turbulence_verdict(sol, params, memo):
                                            f"{params.relax_orbits:g} orbits"))
     if _unseeded(params, sol.config.physics):
         frag["seed_note"] = _UNSEEDED_NOTE
+        frag["beta_tested"] = False      # a bracket's point is then inconclusive
     frag.update(_resolution_verdict(n_h, params, fragmented, bool(sel.any())))
     frag.update(_box_verdict(n_h, min(sol.sigma.shape), fragmented))
     out = {**frag, "t_regrid": t_regrid, "contrast_fragmented": t_contrast is not None,

@@ -345,7 +345,10 @@ def test_tracking_verdict_flags_a_coarse_output_cadence():
     assert "detect_per_orbit >= 19" in v["tracking_note"] and "r = 8" in v["tracking_note"]
     fine = {"bound_seen": {"outputs": 3, "orbits_per_output": 0.2, "r": 8.0}}
     assert scene._tracking_verdict(fine, params, False)["tracking_resolved"] is True
-    assert "tracking_note" not in scene._tracking_verdict(coarse, params, True)   # confirmed
+    # a fragment confirmed at that cadence: kept, with a note of its own (since 2026-12-25)
+    note = scene._tracking_verdict(coarse, params, True)["tracking_note"]
+    assert note.startswith("the fragment was confirmed across looks too far apart")
+    assert "detect_per_orbit >= 19" in note
 
 
 def _fake_clump_at_r8(monkeypatch, moving=True):
@@ -602,15 +605,16 @@ _SMALL = ("problem=fragmentation", "res=32", "r_in=1", "r_out=5", "q_out=0.6", "
 
 
 def test_a_fragment_of_the_relaxed_start_is_said_and_tests_no_beta(run):
-    """beta = 20 after a relaxed start at relax_beta = 1 (20 orbits at r0, longer than the
-    run): the disc fragments at t = 81.5 inside the relax phase, as beta = 1 alone does. The
+    """beta = 20 after a relaxed start at relax_beta = 1 (15 orbits at r0, t = 94.2 of the
+    run's 105.4; one longer than the run is refused, test_errors): the disc fragments at
+    t = 81.5 inside the relax phase, as beta = 1 alone does. The
     verdict says relax_fragmented with a note, and a bracket takes the run as telling
     nothing of beta = 20. Before 2026-12-25 it was a plain fragmentation at beta = 20."""
     from gridisc.campaign.bracket import judged
     from gridisc.campaign.runner import RunResult, RunSpec
-    s, _ = run(*_SMALL, "beta=20", "beta_cooling.relax=20", "beta_cooling.relax_beta=1")
+    s, _ = run(*_SMALL, "beta=20", "beta_cooling.relax=15", "beta_cooling.relax_beta=1")
     res = s["results"]
-    assert res["fragmented"] is True and res["t_fragment"] < 2 * math.pi * 20
+    assert res["fragmented"] is True and res["t_fragment"] < 2 * math.pi * 15
     assert res["relax_fragmented"] is True and "does not test beta" in res["relax_note"]
     why = judged(RunResult(RunSpec("r", ()), "ok", s, None, "", 0.0), "fragmented")[0]
     assert why == res["relax_note"]

@@ -250,3 +250,14 @@ def test_restart_cannot_switch_self_gravity(run, capsys):
     err = capsys.readouterr().err.strip()
     assert "disc.sg cannot change when continuing a run" in err, err
     assert "the snapshot's run has self_gravity" in err and "is not active" not in err, err
+
+
+def test_restart_that_changes_a_run_length_key_points_to_tmax(run, capsys):
+    """The sheet's run.tmax is derived from sheet.orbits: a restart given orbits= is refused
+    and told that tmax= runs it on (before 2026-12-25: "start a new run instead")."""
+    from gridisc.cli.main import main
+    full, _ = run("problem=sheet", "n=16", "orbits=0.02", name="len")
+    assert main([f"restart={full['snapshots'][-1]}", "orbits=0.04", "overwrite=true"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "sheet.orbits cannot change when continuing a run" in err, err
+    assert "give the restart tmax=" in err and "start a new run" not in err, err

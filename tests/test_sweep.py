@@ -152,7 +152,15 @@ def test_the_caveats_of_a_brackets_ends_are_said(tmp_path, capsys):
         return bracket.judged(r, "fragmented")
     assert said(fragmented=True, relax_fragmented=True, relax_note="n")[0] == "n"
     assert said(fragmented=False, tracking_resolved=False)[0].startswith("bound candidates")
-    assert said(fragmented=True, tracking_resolved=False) == (None, [])   # confirmed anyway
+    # a fragment confirmed across looks too far apart: kept, with its caveat (before
+    # 2026-12-25 none); a disc seeded by round-off alone: a caveat; the unseeded sheet,
+    # which tests no beta: no evidence
+    assert said(fragmented=True, tracking_resolved=False, tracking_note="far") == \
+        (None, ["far"])
+    assert said(fragmented=True, tracking_resolved=False)[1][0].startswith("the fragment was")
+    assert said(fragmented=False, seed_note="s") == (None, ["s"])
+    assert said(fragmented=True, seed_note="s") == (None, ["s"])
+    assert said(fragmented=False, seed_note="s", beta_tested=False)[0] == "s"
     assert said(fragmented=True, quasi_steady=False) == (None, [])        # never, when it did
     assert said(fragmented=False, resolved=False, resolution_note="u") == (None, ["u"])
     # a collapse with no bound candidate ends the run early: it cannot set the stable end
@@ -187,6 +195,23 @@ def test_failed_run_is_a_row(tmp_path, capsys):
     # the scene names its table columns: exactly those, and not the list-valued result
     cols = list(next(csv.DictReader(open(d / "table.csv"))))
     assert cols[:4] == ["beta", "fragmented", "beta_seen", "n_clumps"] and "profile" not in cols
+
+
+def test_a_rows_notes_keep_the_verdicts_caveats_its_columns_leave_out():
+    """A scene that names its columns (the fragmentation scene's six) still shows what its
+    verdict says of itself: every *_note result not a column, in ``notes``."""
+    from gridisc.campaign.runner import RunResult, RunSpec
+    from gridisc.campaign.specs import table
+    res = {"fragmented": True, "resolved": False, "resolution_note": "unresolved: H spans",
+           "transient_note": "formed in the transient", "seed_note": None}
+    (row,) = table([{"beta": "3"}], [RunResult(RunSpec("r", ()), "ok", {"results": res},
+                                               None, "/x/r", 1.0)],
+                   ["fragmented", "resolved"])
+    assert row["notes"] == ("resolution_note: unresolved: H spans | transient_note: formed "
+                            "in the transient")
+    (row,) = table([{}], [RunResult(RunSpec("r", ()), "ok", {"results": res}, None, "/x/r",
+                                    1.0)], ["resolution_note"])
+    assert row["notes"] == "transient_note: formed in the transient"   # not said twice
 
 
 def expected_rounds(width, tol, k):

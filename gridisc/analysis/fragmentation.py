@@ -188,7 +188,8 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
     sel = (rows[:, 0] >= t_settle) & (rows[:, 0] <= t_end) if len(rows) else []
     rows = rows[sel] if len(rows) else rows
     unjudged = {"alpha_cooling": gammie_alpha(gamma, beta, q_shear),
-                "beta_eff": None, "cooling_fraction": None, "floor_mass_fraction": None}
+                "beta_eff": None, "cooling_fraction": None, "floor_mass_fraction": None,
+                "cooling_limited": None}         # not judged (before 2026-12-25: no key)
     same = rows[1:, 4] == rows[:-1, 4] if len(rows) > 1 else np.zeros(0, bool)
     if not same.any():
         return unjudged
@@ -461,14 +462,19 @@ def _tracking_verdict(memo, params, fragmented):
     out = {"bound_candidate_outputs": int(seen["outputs"]),
            "orbits_per_output_at_candidates": x,
            "tracking_resolved": bool(x <= params.max_track_orbits)}
-    if not out["tracking_resolved"] and not fragmented:
+    if not out["tracking_resolved"]:
         per_orbit = max(params.outputs, params.detect_per_orbit)
         need = math.ceil(per_orbit * x / params.max_track_orbits)
-        out["tracking_note"] = (f"bound candidates were seen at {seen['outputs']} looks, but "
-                                f"the tracker's interval is {x:.2g} local orbits at r = "
-                                f"{r:.3g} (it follows clumps up to "
-                                f"{params.max_track_orbits:g}): they could not be followed to "
-                                f"a confirmation; rerun with detect_per_orbit >= {need}")
+        gap = (f"the tracker's interval is {x:.2g} local orbits at r = {r:.3g} (it follows "
+               f"clumps up to {params.max_track_orbits:g})")
+        out["tracking_note"] = (
+            f"bound candidates were seen at {seen['outputs']} looks, but {gap}: they could "
+            f"not be followed to a confirmation; rerun with detect_per_orbit >= {need}"
+            if not fragmented else
+            # (before 2026-12-25 a fragment confirmed so carried no note)
+            f"the fragment was confirmed across looks too far apart ({gap}): they may have "
+            f"joined different knots into one track; rerun with detect_per_orbit >= {need} "
+            f"to confirm it")
     return out
 
 

@@ -410,10 +410,15 @@ def verdict(sol, params, memo, looks_per_orbit: float) -> dict:
     x = float(seen["drift_over_reach"])
     out.update({"bound_candidate_looks": int(seen["looks"]), "drift_over_reach": x,
                 "tracking_resolved": bool(x <= 1.0)})
-    if x > 1.0 and not fragmented:
+    if x > 1.0:
         need = math.ceil(looks_per_orbit * x)
-        out["tracking_note"] = (f"bound candidates were seen at {seen['looks']} looks, but "
-                                f"their own motion carried them up to {x:.2g} times the "
-                                f"tracker's reach between looks: they could not be followed "
-                                f"to a confirmation; rerun with detect_per_orbit >= {need}")
+        gap = (f"their own motion carried them up to {x:.2g} times the tracker's reach "
+               f"between looks")
+        out["tracking_note"] = (
+            f"bound candidates were seen at {seen['looks']} looks, but {gap}: they could not "
+            f"be followed to a confirmation; rerun with detect_per_orbit >= {need}"
+            if not fragmented else
+            f"the fragment was confirmed across looks too far apart ({gap}): they may have "
+            f"joined different knots into one track; rerun with detect_per_orbit >= {need} "
+            f"to confirm it")
     return out

@@ -80,13 +80,16 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     """What the run's own verdict says of its predicate, from the scene's results: (why its
     value says nothing, or None; the caveats it carries). For any predicate, ``resolved``
     false is a caveat. For ``fragmented`` (the fragmentation scene's and the sheet's keys,
-    docs/fragmentation.md, docs/sheet.md) the value says nothing when a fragment bound in a
+    docs/fragmentation.md, docs/sheet.md) the value says nothing when the run tests no beta
+    (``beta_tested`` false: the sheet unseeded), when a fragment bound in a
     relaxed start (``relax_fragmented``: the run does not test beta), when "not fragmented"
     comes with ``tracking_resolved`` false (bound candidates that could not be followed), or
     from a collapse with no bound candidate (``collapse_note``; a caveat before
     2026-12-25); caveats are a clump still bound and unconfirmed at the end
     (``pending_note``), confirmed fragments none of which was followed to the end
-    (``fragment_lost_note``), a "not fragmented" that was not
+    (``fragment_lost_note``), a fragment confirmed across looks too far apart
+    (``tracking_resolved`` false), a disc seeded by round-off alone (``seed_note``,
+    ``noise=0``), a "not fragmented" that was not
     ``quasi_steady`` or whose box held less than one most unstable wavelength
     (``box_wavelengths`` < 1, the sheet's), ``cooling_limited``, and a fragment formed in the switch-on transient
     (``fragment_in_transient``). Before 2026-12-25 only the predicate was read."""
@@ -97,6 +100,9 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     if predicate != "fragmented":
         return None, caveats
     frag = res.get(predicate)
+    if res.get("beta_tested") is False:        # the sheet's exact equilibrium, noise=0
+        return (res.get("seed_note") or "the run tests no beta (beta_tested is false)"), \
+            caveats
     if res.get("relax_fragmented") is True:
         return (res.get("relax_note") or "a fragment bound during the relaxed start: the run "
                 "does not test beta"), caveats
@@ -112,6 +118,11 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
         caveats.append(res["pending_note"])
     if frag is True and res.get("fragment_lost_note"):
         caveats.append(res["fragment_lost_note"])
+    if frag is True and res.get("tracking_resolved") is False:
+        caveats.append(res.get("tracking_note") or "the fragment was confirmed across looks "
+                       "too far apart for the tracker (tracking_resolved is false)")
+    if res.get("seed_note"):
+        caveats.append(res["seed_note"])
     if frag is False and res.get("quasi_steady") is None and res.get("quasi_note"):
         caveats.append(res["quasi_note"])
     elif frag is False and res.get("quasi_steady") is False:

@@ -281,6 +281,11 @@ def table(assigns: list[dict[str, str]], results: list[RunResult], cols: list[st
         for c in cols:
             v = res.get(c, "")
             row[c] = v if scalar(v) else ""
+        # what the run's verdict says of itself (every ``*_note`` its results carry and the
+        # columns do not show), so that a row whose scene names its columns keeps its
+        # caveats (before 2026-12-25 a fragmentation row dropped them)
+        row["notes"] = " | ".join(f"{k}: {v}" for k, v in res.items()
+                                  if k.endswith("_note") and k not in cols and v)
         s = r.summary or {}
         row.update({"status": r.status, "error": r.error or "", "steps": s.get("steps", ""),
                     "wall_time_s": s.get("wall_time_s", ""), "elapsed_s": r.elapsed_s,

@@ -211,8 +211,12 @@ def _check_scene_keys_kept(problem, before: dict[str, Any], after: dict[str, Any
              (("the snapshot's run has", [n for n in ran if n not in asked]),
               ("this one would have", [n for n in asked if n not in ran])) if ns]
     what = f"; it selects the physics: {' and '.join(parts)}" if parts else ""
+    # a scene key the run's end is derived from: the restart's own tmax= is the way on
+    sets_tmax = k.split(".", 1)[-1] in (problem.derived.get("run.tmax") or ())
+    how = ("; to run it on, give the restart tmax= (run.tmax, in code time)" if sets_tmax
+           else "; start a new run instead")
     raise ConfigError(f"restart: {k} cannot change when continuing a run (the snapshot has "
-                      f"{shown(before[k])}{what}); start a new run instead")
+                      f"{shown(before[k])}{what}){how}")
 
 
 def _physics(problem, pparams: Any) -> list[str]:

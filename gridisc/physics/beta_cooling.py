@@ -188,6 +188,15 @@ class BetaCooling(Operator):
         self.omega_k = np.full(g.n, g.omega_sheet) if sheet else np.sqrt(gm / g.r_c ** 3)
         self.inv_beta = 1.0 / (p.beta * g.r_c ** -p.beta_slope)
         self.t_relax = 2.0 * math.pi * p.relax
+        run = ctx.sections.get("run") if hasattr(ctx.sections, "get") else None
+        tmax = getattr(run, "tmax", None)
+        if self.t_relax > 0.0 and tmax is not None and tmax <= self.t_relax:
+            # the whole run would cool at relax_beta: its verdict would be a clean one for a
+            # beta never applied (before 2026-12-25 it ran, and said nothing of it)
+            raise ConfigError(f"beta_cooling.relax={p.relax:g} orbits (t = {self.t_relax:.6g}) "
+                              f"lasts the whole run (run.tmax = {tmax:.6g}): beta={p.beta:g} "
+                              f"would never act; shorten the relaxed start or lengthen the "
+                              f"run")
         self.inv_beta_relax = 1.0 / (p.relax_beta * g.r_c ** -p.beta_slope)
         self.t_ramp = 2.0 * math.pi * p.ramp
         self._kernel = cooling.beta_cool if g.is_1d else cooling.beta_cool_p
