@@ -17,6 +17,7 @@ import dataclasses
 import numpy as np
 
 from gridisc.scene import param
+from gridisc.physics.point_mass import circular_velocity
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r",
            "orbital_advection", "transport_phi")
@@ -58,7 +59,8 @@ def initial_state(grid, params, eos, ctx):
     p = params.cs0 ** 2 / eos.gamma * (sigma ** eos.gamma if params.isentropic
                                        else np.ones_like(sigma))
     # Keplerian, measured in the frame rotating at grid.omega_frame
-    vphi = np.repeat(np.sqrt(ctx.gm / r) - grid.omega_frame * r, grid.nphi, axis=1)
+    vphi = np.repeat(circular_velocity(r, ctx.gm, ctx.smoothing) - grid.omega_frame * r,
+                     grid.nphi, axis=1)
     return {"sigma": sigma, "p": p, "vr": np.zeros_like(sigma), "vphi": vphi}
 
 

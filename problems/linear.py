@@ -18,6 +18,7 @@ import dataclasses
 import numpy as np
 
 from gridisc.scene import param
+from gridisc.physics.point_mass import circular_velocity
 from gridisc.analysis.entropy import entropy_measures
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
@@ -44,7 +45,8 @@ def initial_state(grid, params, eos, ctx):
     rv = grid.r_vr
     return {"sigma": np.ones_like(r), "p": np.full_like(r, k),
             "vr": params.amp * np.exp(-(rv - 1.0) ** 2 / params.width),
-            "vphi": np.sqrt(ctx.gm / r) - grid.omega_frame * r}     # Keplerian, in the frame
+            "vphi": circular_velocity(r, ctx.gm, ctx.smoothing)
+            - grid.omega_frame * r}     # Keplerian (smoothed), in the frame
 
 
 def analyse(sol, params, memo):

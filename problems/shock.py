@@ -55,6 +55,7 @@ import numpy as np
 
 from gridisc.errors import ConfigError
 from gridisc.scene import param
+from gridisc.physics.point_mass import circular_velocity
 from gridisc.analysis.entropy import entropy_change, entropy_measures, signed_entropy_change
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
@@ -109,7 +110,7 @@ def initial_state(grid, params, eos, ctx):
     sigma = np.where(r < params.r_jump, 1.0, params.sigma_out)
     k = params.cs0 ** 2 / eos.gamma
     return {"sigma": sigma, "p": k * sigma ** eos.gamma, "vr": np.zeros_like(grid.r_vr),
-            "vphi": np.sqrt(gm / r) - grid.omega_frame * r}     # Keplerian, in the frame
+            "vphi": circular_velocity(r, gm, ctx.smoothing) - grid.omega_frame * r}   # in the frame
 
 
 def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,

@@ -14,6 +14,18 @@ def test_linear_equilibrium(run):
     assert np.max(np.abs(sim.solver.state["vr"])) < 1e-12
 
 
+def test_linear_equilibrium_with_a_smoothed_star(run):
+    """With point_mass.smoothing = 0.1 the start rotates at the smoothed gravity's circular
+    speed (before 2026-12-25 at sqrt(GM / r): max_entropy_change 0.57, |vr| 0.058 by t =
+    2.2, for an equilibrium). What is left is the centring's: the star's g at the radial
+    faces against the rotation at the centres, O(dr^2) of the smoothing's curvature
+    (|vr| 4.8e-8 at nr = 1000: a bound of 1e-6, two decades below a flow anyone would
+    read)."""
+    summary, sim = run("problem=linear", "amp=0", "nr=1000", "tmax=2.2", "smoothing=0.1")
+    assert summary["results"]["max_entropy_change"] < 1e-10
+    assert np.max(np.abs(sim.solver.state["vr"])) < 1e-6
+
+
 @pytest.mark.parametrize("spacing", ["uniform", "log"])
 def test_conservation_reflecting(run, spacing):
     """Mass and angular momentum change only through the (closed) boundary faces."""

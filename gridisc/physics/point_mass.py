@@ -38,6 +38,17 @@ def point_mass_acceleration(r, gm: float, smoothing: float):
     return -gm * r / (r * r + smoothing ** 2) ** 1.5
 
 
+def circular_velocity(r, gm: float, smoothing: float):
+    """The rotation that balances the star's gravity alone at r: v = sqrt(-r g(r)) =
+    sqrt(GM r^2 / (r^2 + eps^2)^{3/2}); sqrt(GM / r) itself (the same bits as before) for
+    eps = 0. The scenes' pressureless Keplerian starts use it, so that a smoothing length
+    does not start them out of balance (before 2026-12-25 they ignored it)."""
+    import numpy as np
+    if smoothing == 0.0:
+        return np.sqrt(gm / r)
+    return np.sqrt(gm * r * r / (r * r + smoothing ** 2) ** 1.5)
+
+
 class PointMass(Operator):
     name = "point_mass"
     slot = "point_mass"
