@@ -64,6 +64,9 @@ _ENTROPY_FALL = 0.1   # entropy_note: when this share of the |ds| integral is en
 # a wave: a pressure this far (relative) from the undisturbed one; the front's foot, and a
 # wave at an edge (the undisturbed state holds to ~1e-13 at the defaults, t = 2.2)
 _UNDISTURBED = 1e-3
+# a weak step's shock foot: 5 % of the initial pressure jump (the shocked shell holds about
+# half of it; the scheme's ripples ahead of the front are below 1 % of it at nr = 1000)
+_WEAK_FOOT = 0.05
 _CONTACT_TAIL = 0.01      # the contact's smeared zone ends where |ds| is 1 % of the shell's
 _CONTACT_MIN_CELLS = 3    # ... and spans at least this many cells on each side
 _FLOOR_GAP = 20           # the error floor from the unshocked cells this far inside it
@@ -75,8 +78,9 @@ class Params:
     """The density-step shock test."""
     cs0: float = param(0.05, "adiabatic sound speed where Sigma = 1", unit="r0 Omega0",
                        lo=0.0, lo_open=True)
-    sigma_out: float = param(0.1, "surface density outside r_jump (1 inside)",
-                             lo=0.0, lo_open=True)
+    sigma_out: float = param(0.1, "surface density outside r_jump (1 inside; below 1, so "
+                             "that the shock the analysis follows runs outwards)",
+                             lo=0.0, lo_open=True, hi=1.0, hi_open=True)
     r_jump: float = param(1.0, "radius of the density step", unit="r0")
     probe_radii: tuple[float, ...] = param((1.115, 1.125, 1.135),
                                            "radii behind the shock where the entropy change "
@@ -114,7 +118,7 @@ def initial_state(grid, params, eos, ctx):
 
 
 def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
-                  r_jump: float = -math.inf) -> float:
+                  r_jump: float = -math.inf, p_in: float = math.inf) -> float:
     """The shock: the outermost pressure front, where p falls through p_out + ``level``
     (p_peak - p_out) (linear interpolation between cells). p_out is the undisturbed outer
     pressure (the initial state's, not the last cell's, which waves reach later), p_peak the
@@ -129,13 +133,20 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
     reflected off it: the outermost front is then no longer the shock; before 2026-12-25
     the last cell centre, 1.4995, at tmax = 12, and a reflected wave, 1.439, at tmax = 20).
     Before 2026-12-25 it was first where p crossed 2 p[-1], which for a jump below 2
-    (sigma_out >= 0.3, or late times) found the rarefaction instead of the shock."""
+    (sigma_out >= 0.3, or late times) found the rarefaction instead of the shock.
+    The foot's threshold is 1e-3 of p_out, or 5 % of the initial jump (p_in - p_out) where
+    that is smaller (a weak step: at sigma_out = 0.999 the whole jump is 1.4e-3 of p_out,
+    the shocked shell's 0.7e-3, and the 1e-3 foot lay in the rarefaction, inside r_jump:
+    0.972 against 1.109 before 2026-12-25); a foot inside r_jump is no shock (NaN)."""
     if abs(p[-1] - p_out) > _UNDISTURBED * p_out:       # a wave at the outer edge
         return math.nan
-    above = np.nonzero(p > p_out * (1.0 + _UNDISTURBED))[0]
+    rel = min(_UNDISTURBED, _WEAK_FOOT * (p_in - p_out) / p_out)
+    above = np.nonzero(p > p_out * (1.0 + rel))[0]
     if above.size == 0:
         return math.nan
     foot = int(above[-1])
+    if r[foot] < r_jump:            # the front found is the rarefaction's, not a shock's
+        return math.nan
     if foot + 1 >= r.size:          # (the edge check above has caught it)
         return math.nan
     k = foot
@@ -214,7 +225,7 @@ def analyse(sol, params, memo):
     p_in = s0                                        # pressures (Sigma = sigma_out, 1)
     p_mean = np.mean(sol.p, axis=1)
     out["shock_radius"] = _shock_radius(sol.r, p_mean, p_out, params.shock_level,
-                                        params.r_jump)
+                                        params.r_jump, p_in)
     outer_hit = abs(p_mean[-1] - p_out) > _UNDISTURBED * p_out
     if outer_hit:
         out["shock_note"] = (f"a wave has reached the outer edge (the last cell's pressure is "

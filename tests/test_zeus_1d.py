@@ -124,6 +124,19 @@ def test_a_weak_shock_is_found_and_its_probes_checked(run):
     assert s["results"]["probes_resolved"] is True and 1.13 < s["results"]["shock_radius"] < 1.15
 
 
+def test_a_nearly_acoustic_step_has_its_shock_at_the_sound_front(run):
+    """sigma_out = 0.999: the whole pressure jump is 1.4e-3 of p_out, so the shocked shell's
+    (about half of it) lay below the foot's fixed 1e-3 threshold, and the "shock" was a level
+    in the rarefaction inside r_jump (0.972 before 2026-12-25). The foot now scales with the
+    jump: the weak shock runs at the outer sound speed to O(jump) = 1e-3, so it is at
+    r_jump + c_out t, within 3 cells (the front's middle on a front smeared over a few
+    cells; measured 1.1 cells behind)."""
+    s, sim = run("problem=shock", "sigma_out=0.999")
+    res, gamma = s["results"], sim.solver.eos.gamma
+    c_out = 0.05 * 0.999 ** (0.5 * (gamma - 1.0))        # cs0 = 0.05 at Sigma = 1
+    assert res["shock_radius"] == pytest.approx(1.0 + c_out * 2.2, abs=3 * 1e-3)   # dr
+
+
 def test_no_viscosity_lowers_the_entropy_and_says_so(run):
     """q = 0 (no shock capturing): most of the |s - s0| integral is entropy that fell, which
     the signed integral shows (negative) and an entropy_note says; q = 1.41 heats (its signed

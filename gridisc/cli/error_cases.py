@@ -204,6 +204,8 @@ SIMPLE = [
          "add self_gravity.adapt_every=0", ("problem=fragmentation", "self_gravity.h=0.05")),
     Case("the alpha band outside the fragmentation disc", 2, "must lie in (0, r_out)",
          ("problem=fragmentation", "band_lo=0")),
+    Case("a shock step that would run inwards (sigma_out >= 1)", 2, "must be < 1",
+         ("problem=shock", "sigma_out=2")),
     Case("an alpha band with no ring of the grid in it", 2, "holds no ring centre",
          ("problem=fragmentation", "res=32", "band_lo=10", "band_hi=10.5")),
     Case("a relaxed start that lasts the whole run", 2, "would never act",
