@@ -209,3 +209,29 @@ def test_the_study_table_is_written_atomically(tmp_path, monkeypatch):
         entropy_study.write_csv(path, [{"a": 2}])
     assert path.read_text() == before
     assert [p.name for p in tmp_path.iterdir()] == ["table.csv"]
+
+
+def test_a_probe_its_run_calls_unresolved_is_marked_and_left_out():
+    """A run whose probes measure no shocked gas (probes_resolved false, as every nr = 100
+    run's are) shows its probe value in parentheses with a dagger in the report's table, and
+    neither the "beyond the paper" sentence nor the figures use it (before 2026-12-25 an
+    nr = 100 probe 25 % off made the sentence, and was plotted as any other)."""
+    from gridisc.analysis.plots import usable
+    rows = table(nrs=(100, 1000))
+    for r in rows:
+        if r["problem"] == "shock" and r["nr"] == 100:
+            r["probes_resolved"] = False
+            if r["solver"] == "zeus" and r["q"] == 1.41:
+                r[er.PROBE] *= 1.25                     # far off, as unresolved probes read
+    md = er._grid_table(rows, "shock", er.PROBE, sorted(LEVEL), [100, 1000])
+    assert md.count("†") == len(LEVEL) + 1 + 1          # each q's cell, HLLC's, the footnote
+    assert "(0.108" not in md and "probes_resolved" in md
+    (sentence,) = [b for b in er.beyond(rows) if b.startswith("The grid maximum")]
+    assert "r = 1.125 is left out: at nr = 100" in sentence and "by 25" not in sentence
+    resolved = [r for r in rows if r["problem"] == "shock" and r["nr"] == 1000][0]
+    assert usable(resolved, er.PROBE)
+    assert not usable({er.PROBE: 0.1, "probes_resolved": False}, er.PROBE)
+    assert usable({"entropy_change_integral": 0.1, "probes_resolved": False},
+                  "entropy_change_integral")           # only the probes are the shell's
+    md = er._grid_table(rows, "shock", er.INTEGRAL, sorted(LEVEL), [100, 1000])
+    assert "†" not in md

@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from gridisc.analysis.plots import reference, select
+from gridisc.analysis.plots import reference, select, usable
 
 INTEGRAL = "entropy_change_integral"
 PROBE = "entropy_change_at_r1.125"
@@ -120,7 +120,7 @@ def _q05_underheats(rows):
     ratio = ref / r[INTEGRAL]
     ref_p = _ref(rows, PROBE)[0]
     extra = f", {ref_p / r[PROBE]:.2f} for |Δs/s| at r = 1.125" \
-        if ref_p and _positive(r.get(PROBE)) else ""
+        if ref_p and usable(r, PROBE) and _positive(r.get(PROBE)) else ""
     return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],
             f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for ∫|Δs/s| dr{extra}")
 
@@ -185,8 +185,8 @@ def _q141_change(rows):
         return None
     d = r[INTEGRAL] / ref - 1
     ref_p = _ref(rows, PROBE)[0]
-    extra = f", |Δs/s| at r = 1.125 {r[PROBE] / ref_p - 1:+.1%}" if ref_p and PROBE in r \
-        else ""
+    extra = f", |Δs/s| at r = 1.125 {r[PROBE] / ref_p - 1:+.1%}" \
+        if ref_p and usable(r, PROBE) else ""
     return (abs(d) < DS_CLOSE,
             f"at nr={r['nr']}: ∫|Δs/s| dr {d:+.1%}{extra} relative to HLLC nr={rnr}")
 
@@ -273,18 +273,30 @@ def cell(x) -> str:
 
 
 def _grid_table(rows, problem, measure, qs, nrs):
+    """The measure's table, q against nr; a probe value its run says measures no shocked
+    gas (:func:`usable`) in parentheses with a dagger, and a line below saying so."""
     head = "| q \\ nr | " + " | ".join(str(n) for n in nrs) + " |"
     out = [head, "|" + " --- |" * (len(nrs) + 1)]
+    marked = False
+
+    def show(r):
+        nonlocal marked
+        if not r or measure not in r:
+            return "—"
+        if usable(r, measure):
+            return _fmt(r[measure])
+        marked = True
+        return f"({_fmt(r[measure])})†"
     for q in qs:
-        cells = []
-        for n in nrs:
-            r = _val(rows, problem=problem, solver="zeus", q=q, nr=n)
-            cells.append(_fmt(r[measure]) if r and measure in r else "—")
+        cells = [show(_val(rows, problem=problem, solver="zeus", q=q, nr=n)) for n in nrs]
         out.append(f"| {q:g} | " + " | ".join(cells) + " |")
     h = [_val(rows, problem=problem, solver="hllc", nr=n) for n in nrs]
     if any(h):
-        out.append("| HLLC | " + " | ".join(_fmt(x.get(measure)) if x else "—" for x in h) +
-                   " |")
+        out.append("| HLLC | " + " | ".join(show(x) for x in h) + " |")
+    if marked:
+        out += ["", "† the run says its probes measure no shocked gas (`probes_resolved` "
+                "false: the shell does not reach them at that nr, or the contact's smeared "
+                "zone covers them); the claims and figures leave these out."]
     return "\n".join(out)
 
 
@@ -297,18 +309,27 @@ def beyond(rows) -> list[str]:
     if len(nrs) >= 2 and any(r["q"] == 1.41 for r in shock):
         a = _val(rows, problem="shock", solver="zeus", q=1.41, nr=nrs[-1])
         b = _val(rows, problem="shock", solver="zeus", q=1.41, nr=nrs[-2])
-        if a and b and all(PROBE in x for x in (a, b)):
+        if a and b and all(INTEGRAL in x and "max_entropy_change" in x for x in (a, b)):
             # what the numbers say, not a sentence written in advance: the maximum is called
             # the poorer measure only when it moved more than both of the others (it was
-            # always called so until 2026-12-25, whatever the figures)
+            # always called so until 2026-12-25, whatever the figures); the probe only where
+            # both runs say it measured shocked gas (before 2026-12-25 an unresolved nr=100
+            # probe, 25 % off, made this sentence)
             dm = abs(a['max_entropy_change'] / b['max_entropy_change'] - 1)
-            di, dp = abs(a[INTEGRAL] / b[INTEGRAL] - 1), abs(a[PROBE] / b[PROBE] - 1)
+            di = abs(a[INTEGRAL] / b[INTEGRAL] - 1)
+            probes = all(usable(x, PROBE) for x in (a, b))
+            dp = abs(a[PROBE] / b[PROBE] - 1) if probes else 0.0
             verdict = ("converges more slowly than the others" if dm > max(di, dp) else
                        "does not converge more slowly than the others here")
+            them = "the other" if not probes else "the others"
+            verdict = verdict.replace("the others", them)
             out.append(f"The grid maximum of |Δs/s| in the shock problem (a narrow peak next "
                        f"to the contact discontinuity) {verdict}: at q = 1.41 it changes by "
                        f"{dm:.1%} from nr={nrs[-2]} to {nrs[-1]}, while ∫|Δs/s| dr changes by "
-                       f"{di:.1%} and |Δs/s| at r = 1.125 by {dp:.1%}.")
+                       f"{di:.1%}" + (f" and |Δs/s| at r = 1.125 by {dp:.1%}." if probes else
+                                      " (the probe at r = 1.125 is left out: at nr = "
+                                      f"{b['nr'] if not usable(b, PROBE) else a['nr']} it "
+                                      f"measures no shocked gas, probes_resolved false)."))
     ref_i, ref_nr = reference(rows, "shock", INTEGRAL)
     if ref_i:
         for tol in (0.10, 0.05):

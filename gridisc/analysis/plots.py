@@ -30,10 +30,20 @@ def select(rows, **kw):
     return [r for r in rows if all(r.get(k) == v for k, v in kw.items())]
 
 
+def usable(r, measure) -> bool:
+    """Whether row ``r`` has ``measure`` to show: present, and for a probe of the shocked
+    shell (``entropy_change_at_r...``) one its run says measures shocked gas (not
+    ``probes_resolved`` false: a probe outside the shell reads unshocked gas; before
+    2026-12-25 the figures and the report used such values as any other)."""
+    if measure not in r:
+        return False
+    return not (measure.startswith("entropy_change_at_r") and r.get("probes_resolved") is False)
+
+
 def reference(rows, problem, measure):
     """(value, nr) of the HLLC run at the highest nr, or (None, None)."""
     h = sorted(select(rows, problem=problem, solver="hllc"), key=lambda r: r["nr"])
-    h = [r for r in h if measure in r]
+    h = [r for r in h if usable(r, measure)]
     return (h[-1][measure], h[-1]["nr"]) if h else (None, None)
 
 
@@ -60,7 +70,7 @@ def _vs_q(ax, rows, problem, measure, hllc_lines=True, log=True):
     vals = []
     for k, nr in enumerate(nrs):
         pts = sorted((r["q"], r[measure]) for r in select(rows, problem=problem, solver="zeus",
-                                                          nr=nr) if measure in r)
+                                                          nr=nr) if usable(r, measure))
         if not pts:
             continue
         st = style(k, len(nrs), "viridis")
@@ -87,12 +97,12 @@ def _vs_nr(ax, rows, problem, measure, log=True):
     vals = []
     for k, q in enumerate(qs):
         pts = sorted((r["nr"], r[measure]) for r in select(rows, problem=problem, solver="zeus",
-                                                           q=q) if measure in r)
+                                                           q=q) if usable(r, measure))
         if pts:
             ax.plot(*zip(*pts), label=f"ZEUS q={q:g}", **style(k, len(qs), "plasma"))
             vals += [p[1] for p in pts]
     h = sorted((r["nr"], r[measure]) for r in select(rows, problem=problem, solver="hllc")
-               if measure in r)
+               if usable(r, measure))
     if h:
         ax.plot(*zip(*h), "ks--", label="HLLC", ms=5)
         vals += [p[1] for p in h]
@@ -113,11 +123,12 @@ def _work_precision(ax, rows, problem, measure, ref_value, title):
     series = []
     for k, q in enumerate(qs):
         pts = sorted((r["wall_time_s"], _err(r, measure, ref_value), r["nr"])
-                     for r in select(rows, problem=problem, solver="zeus", q=q) if measure in r)
+                     for r in select(rows, problem=problem, solver="zeus", q=q)
+                     if usable(r, measure))
         if pts:
             series.append((pts, f"ZEUS q={q:g}", style(k, len(qs), "plasma")))
     h = sorted((r["wall_time_s"], _err(r, measure, ref_value), r["nr"])
-               for r in select(rows, problem=problem, solver="hllc") if measure in r)
+               for r in select(rows, problem=problem, solver="hllc") if usable(r, measure))
     if ref_value:      # the reference run itself has zero error by definition: drop it
         h = [p for p in h if p[1] > 0]
     if h:
@@ -186,7 +197,7 @@ def layout_problems(fig) -> list[str]:
 
 def _has(rows, problem, measure, solver=None) -> bool:
     """Whether any row of ``problem`` (of ``solver``, if given) has ``measure``."""
-    return any(measure in r for r in select(rows, problem=problem)
+    return any(usable(r, measure) for r in select(rows, problem=problem)
                if solver is None or r["solver"] == solver)
 
 
@@ -196,7 +207,7 @@ def _wp_shock_panels(rows) -> list[tuple[str, float, int]]:
     out = []
     for m in ("entropy_change_integral", "entropy_change_at_r1.125"):
         ref, rnr = reference(rows, "shock", m)
-        if ref and any(m in r and (r["solver"] != "hllc" or r["nr"] != rnr)
+        if ref and any(usable(r, m) and (r["solver"] != "hllc" or r["nr"] != rnr)
                        for r in select(rows, problem="shock")):
             out.append((m, ref, rnr))
     return out
