@@ -213,7 +213,7 @@ def test_the_study_table_is_written_atomically(tmp_path, monkeypatch):
 
 def test_a_probe_its_run_calls_unresolved_is_marked_and_left_out():
     """A run whose probes measure no shocked gas (probes_resolved false, as every nr = 100
-    run's are) shows its probe value in parentheses with a dagger in the report's table, and
+    and 300 run's are at the defaults) shows its probe value in parentheses with a dagger in the report's table, and
     neither the "beyond the paper" sentence nor the figures use it (before 2026-12-25 an
     nr = 100 probe 25 % off made the sentence, and was plotted as any other)."""
     from gridisc.analysis.plots import usable
