@@ -282,10 +282,14 @@ def analyse(sol, params, memo):
     out["min_entropy_change"] = float(np.min(signed))
     fell = float(np.sum(np.maximum(-signed, 0.0) * sol.dr))
     if fell > _ENTROPY_FALL * out["entropy_change_integral"] and fell > 1e-12:
+        av = sol.config.get("artificial_viscosity") if sol.config is not None else None
+        scheme = (f"q={av.q:g}" if av is not None else       # HLLC has no q (before
+                  f"solver={sol.config.run.solver}" if sol.config is not None  # 2026-12-25:
+                  else "its solver")                         # an AttributeError)
         out["entropy_note"] = (f"{fell / out['entropy_change_integral']:.0%} of "
                                f"entropy_change_integral is entropy that fell (s < s0, down to "
                                f"{out['min_entropy_change']:.2g}; no shock does that: the "
-                               f"scheme's own error, q={sol.config.artificial_viscosity.q:g}), "
+                               f"scheme's own error, {scheme}), "
                                f"which the |s - s0| measures count as heating; the signed "
                                f"integral is {out['entropy_change_signed_integral']:.3g}")
     out.update(_probe_verdict(params, r_s, rc, zone, params.r_jump, sol.r_f, outer_hit))

@@ -276,3 +276,17 @@ def test_a_weak_shells_contact_zone_stops_at_the_schemes_error(run):
     res = s["results"]
     assert math.isnan(res["contact_width"]) and "reaches the shock" in res["contact_note"]
     assert res["probes_resolved"] is False and "smeared zone" in res["probe_note"]
+
+
+def test_the_entropy_note_of_a_run_without_a_viscosity_names_its_solver(run):
+    """The note on entropy that fell names ZEUS's q; an HLLC run has no artificial_viscosity
+    section, and its note names the solver (before 2026-12-25 the analysis raised an
+    AttributeError there). HLLC rarely lowers s by 10 %, so the analysis is called on a
+    state whose entropy is made to fall."""
+    from gridisc.scene import loader
+    shock = loader.get("shock")
+    _, sim = run("problem=shock", "solver=hllc", "nr=200", "tmax=0.2")
+    sol = sim.solver.solution(sim.t)
+    sol.p[sol.r > 1.3] *= 0.5                    # s falls by half outside r = 1.3
+    res = shock.module.analyse(sol, sim.params, {})
+    assert "solver=hllc" in res["entropy_note"] and "q=" not in res["entropy_note"]

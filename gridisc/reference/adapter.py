@@ -67,6 +67,7 @@ class HllcAdapter:
     name = "hllc"
 
     def __init__(self, cfg, problem):
+        self.cfg = cfg            # the run's configuration, for the scene's analysis
         self.grid, self.eos, prim = g, eos, prim = _setup(cfg, problem, "hllc")
         gm = None
         if "point_mass" in cfg.physics:
@@ -135,7 +136,8 @@ class HllcAdapter:
                         vphi=p["vphi"][:, None] if "vphi" in p else None,
                         gamma=self.eos.gamma, geometry=g.geometry,
                         vr_faces=p["u"][:, None], initial=getattr(self, "initial", None),
-                        gm=self.solver.gm)
+                        gm=self.solver.gm, config=self.cfg)   # (before 2026-12-25 none: the
+        # shock's analysis then took the inner boundary as reflecting whatever it was)
 
     def diagnostics(self):
         tot = self.solver.conserved_totals()
@@ -157,6 +159,7 @@ class ExactAdapter:
     name = "exact"
 
     def __init__(self, cfg, problem):
+        self.cfg = cfg
         if cfg.grid.geometry != "planar":
             raise ConfigError("solver=exact needs a planar Riemann problem")
         self.grid, self.eos, prim = _setup(cfg, problem, "exact")
@@ -207,7 +210,7 @@ class ExactAdapter:
         return Solution(t=t, r=g.r_c_active, r_f=g.r_f[g.i0:g.i1 + 1], sigma=rho[:, None],
                         p=p[:, None], vr=u[:, None], vphi=None, gamma=self.eos.gamma,
                         geometry=g.geometry, vr_faces=u[:, None],
-                        initial=getattr(self, "initial", None))
+                        initial=getattr(self, "initial", None), config=self.cfg)
 
     def diagnostics(self):
         rho, u, p = self._sample(self.t)
