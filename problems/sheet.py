@@ -218,7 +218,12 @@ def DEFAULTS(params):
 _READ_BY = {
     "amp": ("wave=epicycle, density or blob", lambda p: p.wave != "none"),
     "width": ("wave=blob", lambda p: p.wave == "blob"),
-    **{k: ("sg=true (the bound-clump detector)", lambda p: p.sg)
+    # the gravito-turbulence verdict's keys, and its detector's (the detector looks only at
+    # a wave=none sheet: before 2026-12-25 these were accepted with a wave set, and ignored)
+    **{k: ("wave=none (the gravito-turbulence verdict)", lambda p: p.wave == "none")
+       for k in ("samples", "fragment_contrast", "fragment_orbits", "min_cells_per_h")},
+    **{k: ("sg=true with wave=none (the bound-clump detector)",
+           lambda p: p.sg and p.wave == "none")
        for k in ("clump_threshold", "clump_bound_threshold", "clump_contour",
                  "clump_min_cells", "clump_match_radius", "bound_orbits", "stop_on_fragment",
                  "detect_per_orbit")},
@@ -252,6 +257,13 @@ def validate(config):
     if not p.sg and (p.softening != "none" or p.eps > 0):
         raise ConfigError("sheet.softening and sheet.eps soften the self-gravity: they need "
                           "sg=true (without it they did nothing)")
+    if 2 * p.mode >= g.nr:
+        # (the density wave's cos(2 pi mode x / L) and the history's mode_amp: at
+        # mode >= nx / 2 the wave aliases onto a longer one, or onto zero at the cell
+        # centres, and wave=density started with no perturbation at all)
+        raise ConfigError(f"sheet.mode={p.mode} needs at least 2 cells per wavelength: with "
+                          f"nx={g.nr} it must be below {g.nr // 2 + g.nr % 2} (raise n or "
+                          f"nx, or lower mode)")
     if p.wave != "none" and p.noise > 0:
         raise ConfigError(f"sheet.noise seeds the wave=none sheet; wave={p.wave} sets its own "
                           f"perturbation (amp=): leave noise out (it did nothing)")

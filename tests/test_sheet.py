@@ -233,6 +233,11 @@ def test_a_softening_that_follows_h_needs_one_to_follow(tmp_path, words, match):
     (["amp=0.1"], r"sheet.amp=0.1 \(command line\) is read only with wave=epicycle"),
     (["wave=density", "width=2"], "read only with wave=blob"),
     (["clump_min_cells=8"], "read only with sg=true"),
+    # the verdict's and the detector's keys with a wave set, and a wave the grid aliases
+    # (2026-12-25: accepted, and the wave=density n=32 mode=16 sheet started unperturbed)
+    (["wave=epicycle", "samples=8"], "read only with wave=none"),
+    (["wave=density", "sg=true", "clump_threshold=5"], "read only with sg=true with wave=none"),
+    (["wave=density", "mode=4"], "needs at least 2 cells per wavelength: with nx=8"),
     (["cooling=true", "beta_cooling.cs_irr=0.5"], "x is no radius"),
     (["cooling=true", "beta_cooling.floor_rmax=1", "beta_cooling.floor=0.1"],
      "x is no radius")])
