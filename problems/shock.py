@@ -98,9 +98,19 @@ DEFAULTS = {"grid.rmin": 0.5, "grid.rmax": 1.5, "grid.nr": 1000, "grid.spacing":
 
 def validate(cfg):
     p, g = cfg.get("shock"), cfg.grid
+    if not g.rmin < g.rmax:         # said as itself, not as r_jump outside the grid
+        raise ConfigError(f"grid.rmax={g.rmax:g} must exceed grid.rmin={g.rmin:g}")
     if not g.rmin < p.r_jump < g.rmax:
         raise ConfigError(f"shock: r_jump={p.r_jump:g} is outside the grid ({g.rmin:g}, "
                           f"{g.rmax:g}): there would be no density step to drive a shock")
+    keys = [f"entropy_change_at_r{rp:g}" for rp in p.probe_radii]
+    if len(set(keys)) < len(keys):
+        # each probe's result is named by its radius to 6 figures: two that print alike
+        # shared one key, and one value was lost (before 2026-12-25)
+        twice = sorted({k for k in keys if keys.count(k) > 1})
+        raise ConfigError(f"shock: probe_radii {_xs(p.probe_radii)} name the same result twice "
+                          f"({', '.join(twice)}: radii equal to 6 figures): give distinct "
+                          f"radii")
     off = [rp for rp in p.probe_radii if not g.rmin < rp < g.rmax]
     if off:
         raise ConfigError(f"shock: probe_radii {', '.join(f'{x:g}' for x in off)} outside "
@@ -301,7 +311,10 @@ def _probe_verdict(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:
     smeared zone and of the shock, zone_hi < r_p <= r_shock - 2 dr_shock (dr_shock the
     width of the cell holding the shock); otherwise false, with a probe_note naming the
     probes and why (before 2026-12-25 only r_p <= r_jump and r_p ahead of the shock were
-    caught, and probes on the smeared contact, or inside it, were called resolved)."""
+    caught, and probes on the smeared contact, or inside it, were called resolved). None
+    with no probe (``probe_radii=``: nothing to resolve; it read true before 2026-12-25)."""
+    if not params.probe_radii:
+        return {"probes_resolved": None}
     if not math.isfinite(r_s):
         why = ("a wave has reached the outer edge (shock_radius is NaN)" if outer_hit else
                "no shock was found, or its shell is unresolved (shock_radius is NaN)")

@@ -290,3 +290,12 @@ def test_the_entropy_note_of_a_run_without_a_viscosity_names_its_solver(run):
     sol.p[sol.r > 1.3] *= 0.5                    # s falls by half outside r = 1.3
     res = shock.module.analyse(sol, sim.params, {})
     assert "solver=hllc" in res["entropy_note"] and "q=" not in res["entropy_note"]
+
+
+def test_a_shock_without_probes_has_none_to_resolve(run):
+    """probe_radii= (none): probes_resolved is None, not a vacuous true (before
+    2026-12-25)."""
+    s, _ = run("problem=shock", "nr=300", "probe_radii=")
+    res = s["results"]
+    assert res["probes_resolved"] is None
+    assert not [k for k in res if k.startswith("entropy_change_at_r")]
