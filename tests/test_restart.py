@@ -1,4 +1,5 @@
 """A restart from any snapshot continues exactly as the uninterrupted run."""
+import math
 import json
 
 import numpy as np
@@ -261,3 +262,15 @@ def test_restart_that_changes_a_run_length_key_points_to_tmax(run, capsys):
     err = capsys.readouterr().err.strip()
     assert "sheet.orbits cannot change when continuing a run" in err, err
     assert "give the restart tmax=" in err and "start a new run" not in err, err
+
+
+def test_a_restart_may_end_inside_the_relaxed_start(run):
+    """A new run whose relaxed start lasts to its end is refused (beta would never act), but
+    a restart that continues a run in pieces may end inside it (the check made at the
+    operator's build refused it before it was limited to new runs, 2026-12-25)."""
+    from gridisc.cli.main import main
+    full, _ = run("problem=sheet", "n=16", "cooling=true", "noise=0.01",
+                  "relax_orbits=0.1", "orbits=0.05", name="relax")
+    t_relax = 2 * math.pi * 0.1
+    assert main([f"restart={full['snapshots'][0]}", f"tmax={0.5 * t_relax}",
+                 "overwrite=true"]) == 0

@@ -212,7 +212,10 @@ def _check_scene_keys_kept(problem, before: dict[str, Any], after: dict[str, Any
               ("this one would have", [n for n in asked if n not in ran])) if ns]
     what = f"; it selects the physics: {' and '.join(parts)}" if parts else ""
     # a scene key the run's end is derived from: the restart's own tmax= is the way on
-    sets_tmax = k.split(".", 1)[-1] in (problem.derived.get("run.tmax") or ())
+    # (only a key that sets nothing else: the sheet's relax_orbits also sets the cooling)
+    name = k.split(".", 1)[-1]
+    sets = [d for d, keys in problem.derived.items() if keys and name in keys]
+    sets_tmax = sets == ["run.tmax"]
     how = ("; to run it on, give the restart tmax= (run.tmax, in code time)" if sets_tmax
            else "; start a new run instead")
     raise ConfigError(f"restart: {k} cannot change when continuing a run (the snapshot has "

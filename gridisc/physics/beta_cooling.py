@@ -99,6 +99,21 @@ class Params:
                              "flared disc irradiated by its star)")
 
 
+def check_relax(p, run) -> None:
+    """A new run (``run``: its run section) whose relaxed start lasts to its end or beyond
+    is refused: the whole run would cool at relax_beta, and its verdict would be a clean one
+    for a beta never applied (before 2026-12-25 it ran, and said nothing of it). A restart
+    is not checked: it may continue a run in pieces that end inside the relaxed start.
+    Called by the operator's build and, before any run or sweep starts, by the scenes."""
+    t_relax = 2.0 * math.pi * p.relax
+    tmax = getattr(run, "tmax", None)
+    if t_relax > 0.0 and tmax is not None and not getattr(run, "restart", "") and \
+            tmax <= t_relax:
+        raise ConfigError(f"beta_cooling.relax={p.relax:g} orbits (t = {t_relax:.6g}) lasts "
+                          f"the whole run (run.tmax = {tmax:.6g}): beta={p.beta:g} would never "
+                          f"act; shorten the relaxed start or lengthen the run")
+
+
 def check_sheet_floor(p) -> None:
     """On the sheet, r is the signed x: a floor over the radius (floor_rmax, floor_outer, an
     irradiation profile r^-irr_slope, NaN at x < 0) does not apply; refused in one line.
@@ -188,15 +203,7 @@ class BetaCooling(Operator):
         self.omega_k = np.full(g.n, g.omega_sheet) if sheet else np.sqrt(gm / g.r_c ** 3)
         self.inv_beta = 1.0 / (p.beta * g.r_c ** -p.beta_slope)
         self.t_relax = 2.0 * math.pi * p.relax
-        run = ctx.sections.get("run") if hasattr(ctx.sections, "get") else None
-        tmax = getattr(run, "tmax", None)
-        if self.t_relax > 0.0 and tmax is not None and tmax <= self.t_relax:
-            # the whole run would cool at relax_beta: its verdict would be a clean one for a
-            # beta never applied (before 2026-12-25 it ran, and said nothing of it)
-            raise ConfigError(f"beta_cooling.relax={p.relax:g} orbits (t = {self.t_relax:.6g}) "
-                              f"lasts the whole run (run.tmax = {tmax:.6g}): beta={p.beta:g} "
-                              f"would never act; shorten the relaxed start or lengthen the "
-                              f"run")
+        check_relax(p, ctx.sections.get("run") if hasattr(ctx.sections, "get") else None)
         self.inv_beta_relax = 1.0 / (p.relax_beta * g.r_c ** -p.beta_slope)
         self.t_ramp = 2.0 * math.pi * p.ramp
         self._kernel = cooling.beta_cool if g.is_1d else cooling.beta_cool_p
