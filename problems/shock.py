@@ -2,7 +2,8 @@
 
 r in [0.5, 1.5] with uniform spacing; Sigma = 1 for r < r_jump and sigma_out outside; isentropic
 P = K Sigma^gamma with K = cs0^2 / gamma (cs0 = adiabatic sound speed where Sigma = 1, so
-H/r = 0.05 at r = 1); vr = 0; vphi = sqrt(GM / r). The pressure step launches a shock outward
+H/r = 0.05 at r = 1); vr = 0; vphi = sqrt(GM / r) (the smoothed star's circular speed with
+point_mass.smoothing). The pressure step launches a shock outward
 and a rarefaction inward; the shock raises the entropy of the gas it crosses. Correct shock
 heating is the point of the test: too little artificial viscosity (q < 1) under-heats.
 
@@ -67,6 +68,9 @@ _UNDISTURBED = 1e-3
 # a weak step's shock foot: 5 % of the initial pressure jump (the shocked shell holds about
 # half of it; the scheme's ripples ahead of the front are below 1 % of it at nr = 1000)
 _WEAK_FOOT = 0.05
+# the shock is taken to have reached the outer wall once the slowest it can be, the outer
+# gas's sound speed, brings it this many cells from it
+_EDGE_CELLS = 3
 _CONTACT_TAIL = 0.01      # the contact's smeared zone ends where |ds| is 1 % of the shell's
 _CONTACT_MIN_CELLS = 3    # ... and spans at least this many cells on each side
 _FLOOR_GAP = 20           # the error floor from the unshocked cells this far inside it
@@ -127,6 +131,17 @@ def initial_state(grid, params, eos, ctx):
             "vphi": circular_velocity(r, gm, ctx.smoothing) - grid.omega_frame * r}   # in the frame
 
 
+def _disturbed(p_in: float, p_out: float) -> float:
+    """The relative pressure change that marks gas a wave has reached: 1e-3
+    (``_UNDISTURBED``), or 5 % of the initial jump (p_in - p_out) / p_out where that is
+    smaller (a weak step, whose whole wave is below 1e-3; the edges' checks used the fixed
+    1e-3 before 2026-12-25, and a weak shock reflected off the outer wall at tmax = 12 read
+    1.432 with its probes resolved)."""
+    if not math.isfinite(p_in):
+        return _UNDISTURBED
+    return min(_UNDISTURBED, _WEAK_FOOT * (p_in - p_out) / p_out)
+
+
 def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
                   r_jump: float = -math.inf, p_in: float = math.inf) -> float:
     """The shock: the outermost pressure front, where p falls through p_out + ``level``
@@ -139,7 +154,8 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
     post-shock state on the grid, and the radius is NaN (the shell unresolved: a smeared
     front runs straight into the rarefaction; at nr <= 60 here, where the walk went on to
     0.97 against 1.14 before 2026-12-25). NaN too when no cell is above p_out, and when a
-    wave has reached the outer edge, |p[-1] - p_out| > 1e-3 p_out (the shock at the wall, or
+    wave has reached the outer edge, |p[-1] - p_out| > 1e-3 p_out (or 5 % of a weak jump,
+    :func:`_disturbed`; analyse also when c_out t from r_jump reaches it) (the shock at the wall, or
     reflected off it: the outermost front is then no longer the shock; before 2026-12-25
     the last cell centre, 1.4995, at tmax = 12, and a reflected wave, 1.439, at tmax = 20).
     Before 2026-12-25 it was first where p crossed 2 p[-1], which for a jump below 2
@@ -148,9 +164,9 @@ def _shock_radius(r: np.ndarray, p: np.ndarray, p_out: float, level: float,
     that is smaller (a weak step: at sigma_out = 0.999 the whole jump is 1.4e-3 of p_out,
     the shocked shell's 0.7e-3, and the 1e-3 foot lay in the rarefaction, inside r_jump:
     0.972 against 1.109 before 2026-12-25); a foot inside r_jump is no shock (NaN)."""
-    if abs(p[-1] - p_out) > _UNDISTURBED * p_out:       # a wave at the outer edge
+    rel = _disturbed(p_in, p_out)
+    if abs(p[-1] - p_out) > rel * p_out:                # a wave at the outer edge
         return math.nan
-    rel = min(_UNDISTURBED, _WEAK_FOOT * (p_in - p_out) / p_out)
     above = np.nonzero(p > p_out * (1.0 + rel))[0]
     if above.size == 0:
         return math.nan
@@ -236,14 +252,26 @@ def analyse(sol, params, memo):
     p_mean = np.mean(sol.p, axis=1)
     out["shock_radius"] = _shock_radius(sol.r, p_mean, p_out, params.shock_level,
                                         params.r_jump, p_in)
-    outer_hit = abs(p_mean[-1] - p_out) > _UNDISTURBED * p_out
+    level = _disturbed(p_in, p_out)
+    # a shock outruns the sound speed of the gas ahead of it (at rest; c^2 = cs0^2
+    # sigma_out^(gamma - 1), isentropic): past the time that brings even an acoustic front
+    # to the wall, the shock has reached it, whatever the profile left behind (a weak one
+    # leaving through an outflow edge at tmax = 12 read 1.494 before 2026-12-25)
+    c_out = params.cs0 * params.sigma_out ** (0.5 * (sol.gamma - 1.0))
+    wall = sol.r_f[-1] - _EDGE_CELLS * (sol.r_f[-1] - sol.r_f[-2])
+    outer_hit = abs(p_mean[-1] - p_out) > level * p_out or \
+        params.r_jump + c_out * sol.t >= wall
+    if outer_hit:
+        out["shock_radius"] = math.nan
     if outer_hit:
         out["shock_note"] = (f"a wave has reached the outer edge (the last cell's pressure is "
-                             f"{p_mean[-1] / p_out:.4g} times the undisturbed one at "
-                             f"t = {sol.t:g}): the shock is at the wall or reflected off it, "
+                             f"{p_mean[-1] / p_out:.6g} times the undisturbed one at "
+                             f"t = {sol.t:g}, and the outer gas's sound speed alone carries "
+                             f"a front from r_jump to r = "
+                             f"{params.r_jump + c_out * sol.t:.4g}): the shock is at the wall or reflected off it, "
                              f"the outermost front is no longer the shock, and shock_radius "
                              f"is NaN (lower tmax, or widen the grid)")
-    elif not math.isfinite(out["shock_radius"]) and np.any(p_mean > p_out * (1.0 + 1e-3)):
+    elif not math.isfinite(out["shock_radius"]) and np.any(p_mean > p_out * (1.0 + level)):
         out["shock_note"] = (f"the pressure front does not level off outside the initial "
                              f"step (r_jump = {params.r_jump:g}): the shocked shell is not "
                              f"resolved at nr = {sol.r.size}, and shock_radius is NaN "
@@ -251,7 +279,10 @@ def analyse(sol, params, memo):
     # the contact: the Lagrangian surface of the initial step, from the mass inside it
     # (the transport conserves mass, so it is exact while no mass crossed the inner edge)
     inner = sol.config.boundary.inner if sol.config is not None else "reflecting"
-    inner_hit = abs(p_mean[0] - p_in) > _UNDISTURBED * p_in
+    # (the rarefaction's change at the inner edge, against p_in: the same 1e-3, or 5 % of
+    # a weak step's jump)
+    inner_hit = abs(p_mean[0] - p_in) > min(_UNDISTURBED, _WEAK_FOOT * (p_in - p_out) / p_in) \
+        * p_in
     vol = sol.vol
     m0 = float(np.sum(vol[sol.r < params.r_jump]))          # Sigma = 1 inside r_jump
     rc, kc = _contact_radius(sol.r_f, vol, np.mean(sol.sigma, axis=1), m0, sol.geometry)
@@ -307,6 +338,18 @@ def analyse(sol, params, memo):
 
 
 def _probe_verdict(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:
+    """:func:`_probes_judged`, and each probe's own ``probe_resolved_at_r<rp>`` (one probe
+    too near the shock makes ``probes_resolved`` false while the others measure the shell:
+    before 2026-12-25 the study's report dropped them all)."""
+    out = _probes_judged(params, r_s, rc, zone, r_jump, r_f, outer_hit)
+    bad = out.pop("_unresolved", None)
+    for rp in params.probe_radii:
+        out[f"probe_resolved_at_r{rp:g}"] = (out["probes_resolved"] is True or
+                                             (bad is not None and rp not in bad))
+    return out
+
+
+def _probes_judged(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:
     """probes_resolved: every probe r_p inside the shocked shell, clear of the contact's
     smeared zone and of the shock, zone_hi < r_p <= r_shock - 2 dr_shock (dr_shock the
     width of the cell holding the shock); otherwise false, with a probe_note naming the
@@ -351,7 +394,7 @@ def _probe_verdict(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:
         why.append(f"the probe(s) at r = {_xs(ahead)} lie less than {_SHOCK_CELLS} cells "
                    f"behind the shock (at {r_s:.4g}, dr = {dr:.3g}) or ahead of it")
     if why:
-        return {"probes_resolved": False,
+        return {"probes_resolved": False, "_unresolved": set(inside + smeared + ahead),
                 "probe_note": "; ".join(why) + f": they do not measure the shocked shell "
                               f"(between {hi:.4g} and {r_s - _SHOCK_CELLS * dr:.4g}; raise nr, "
                               f"or move probe_radii)"}

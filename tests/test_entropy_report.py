@@ -212,8 +212,8 @@ def test_the_study_table_is_written_atomically(tmp_path, monkeypatch):
 
 
 def test_a_probe_its_run_calls_unresolved_is_marked_and_left_out():
-    """A run whose probes measure no shocked gas (probes_resolved false, as every nr = 100
-    and 300 run's are at the defaults) shows its probe value in parentheses with a dagger in the report's table, and
+    """A run whose probe measures no shocked gas (probes_resolved false, as every nr = 100
+    run's are at the defaults) shows its probe value in parentheses with a dagger in the report's table, and
     neither the "beyond the paper" sentence nor the figures use it (before 2026-12-25 an
     nr = 100 probe 25 % off made the sentence, and was plotted as any other)."""
     from gridisc.analysis.plots import usable
@@ -225,9 +225,18 @@ def test_a_probe_its_run_calls_unresolved_is_marked_and_left_out():
                 r[er.PROBE] *= 1.25                     # far off, as unresolved probes read
     md = er._grid_table(rows, "shock", er.PROBE, sorted(LEVEL), [100, 1000])
     assert md.count("†") == len(LEVEL) + 1 + 1          # each q's cell, HLLC's, the footnote
-    assert "(0.108" not in md and "probes_resolved" in md
+    assert "(0.108" not in md and "probe_resolved_at_r" in md
     (sentence,) = [b for b in er.beyond(rows) if b.startswith("The grid maximum")]
     assert "r = 1.125 is left out: at nr = 100" in sentence and "by 25" not in sentence
+    # a probe resolved on its own while another of its run's is not (probes_resolved
+    # false): kept
+    one = {er.PROBE: 0.1, "probes_resolved": False, "probe_resolved_at_r1.125": True}
+    assert usable(one, er.PROBE)
+    assert not usable({**one, "probe_resolved_at_r1.125": False}, er.PROBE)
+    # a study without that probe: the sentence does not blame its resolution
+    bare = [{k: v for k, v in r.items() if k != er.PROBE} for r in rows]
+    (sentence,) = [b for b in er.beyond(bare) if b.startswith("The grid maximum")]
+    assert "left out" not in sentence and "than the integral" in sentence
     resolved = [r for r in rows if r["problem"] == "shock" and r["nr"] == 1000][0]
     assert usable(resolved, er.PROBE)
     assert not usable({er.PROBE: 0.1, "probes_resolved": False}, er.PROBE)

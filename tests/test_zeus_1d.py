@@ -135,6 +135,14 @@ def test_a_nearly_acoustic_step_has_its_shock_at_the_sound_front(run):
     res, gamma = s["results"], sim.solver.eos.gamma
     c_out = 0.05 * 0.999 ** (0.5 * (gamma - 1.0))        # cs0 = 0.05 at Sigma = 1
     assert res["shock_radius"] == pytest.approx(1.0 + c_out * 2.2, abs=3 * 1e-3)   # dr
+    # by t = 12 even a sound wave from r_jump is past the wall (1 + 0.6 > 1.5): leaving
+    # through an outflow edge, the weak shock's remains read 1.494 before 2026-12-25; its
+    # whole wave is below the edge's fixed 1e-3 check, which now scales with the jump too
+    s, _ = run("problem=shock", "sigma_out=0.999", "tmax=12", "boundary.outer=outflow",
+               name="gone")
+    res = s["results"]
+    assert math.isnan(res["shock_radius"]) and "reached the outer edge" in res["shock_note"]
+    assert res["probes_resolved"] is False
 
 
 def test_no_viscosity_lowers_the_entropy_and_says_so(run):

@@ -294,9 +294,10 @@ def _grid_table(rows, problem, measure, qs, nrs):
     if any(h):
         out.append("| HLLC | " + " | ".join(show(x) for x in h) + " |")
     if marked:
-        out += ["", "† the run says its probes measure no shocked gas (`probes_resolved` "
-                "false: the shell does not reach them at that nr, or the contact's smeared "
-                "zone covers them); the claims and figures leave these out."]
+        out += ["", "† the run says this probe measures no shocked gas (its "
+                "`probe_resolved_at_r<rp>` false: at that nr it lies inside the contact's "
+                "smeared zone or less than two cells behind the shock); the claims and "
+                "figures leave these out."]
     return "\n".join(out)
 
 
@@ -319,17 +320,21 @@ def beyond(rows) -> list[str]:
             di = abs(a[INTEGRAL] / b[INTEGRAL] - 1)
             probes = all(usable(x, PROBE) for x in (a, b))
             dp = abs(a[PROBE] / b[PROBE] - 1) if probes else 0.0
-            verdict = ("converges more slowly than the others" if dm > max(di, dp) else
-                       "does not converge more slowly than the others here")
-            them = "the other" if not probes else "the others"
-            verdict = verdict.replace("the others", them)
+            others = "the others" if probes else "the integral"
+            verdict = (f"converges more slowly than {others}" if dm > max(di, dp) else
+                       f"does not converge more slowly than {others} here")
+            if probes:
+                tail = f" and |Δs/s| at r = 1.125 by {dp:.1%}."
+            elif all(PROBE in x for x in (a, b)):
+                bad = b if not usable(b, PROBE) else a
+                tail = (f" (the probe at r = 1.125 is left out: at nr = {bad['nr']} its run "
+                        f"says it measures no shocked gas).")
+            else:
+                tail = "."                            # no probe at r = 1.125 in the study
             out.append(f"The grid maximum of |Δs/s| in the shock problem (a narrow peak next "
                        f"to the contact discontinuity) {verdict}: at q = 1.41 it changes by "
                        f"{dm:.1%} from nr={nrs[-2]} to {nrs[-1]}, while ∫|Δs/s| dr changes by "
-                       f"{di:.1%}" + (f" and |Δs/s| at r = 1.125 by {dp:.1%}." if probes else
-                                      " (the probe at r = 1.125 is left out: at nr = "
-                                      f"{b['nr'] if not usable(b, PROBE) else a['nr']} it "
-                                      f"measures no shocked gas, probes_resolved false)."))
+                       f"{di:.1%}{tail}")
     ref_i, ref_nr = reference(rows, "shock", INTEGRAL)
     if ref_i:
         for tol in (0.10, 0.05):

@@ -32,12 +32,16 @@ def select(rows, **kw):
 
 def usable(r, measure) -> bool:
     """Whether row ``r`` has ``measure`` to show: present, and for a probe of the shocked
-    shell (``entropy_change_at_r...``) one its run says measures shocked gas (not
-    ``probes_resolved`` false: a probe outside the shell reads unshocked gas; before
-    2026-12-25 the figures and the report used such values as any other)."""
+    shell (``entropy_change_at_r<rp>``) one its run says measures shocked gas (its
+    ``probe_resolved_at_r<rp>``, or for a run before that key ``probes_resolved``, not false:
+    a probe outside the shell reads unshocked gas; before 2026-12-25 the figures and the
+    report used such values as any other)."""
     if measure not in r:
         return False
-    return not (measure.startswith("entropy_change_at_r") and r.get("probes_resolved") is False)
+    if not measure.startswith("entropy_change_at_r"):
+        return True
+    own = r.get("probe_resolved_at_r" + measure[len("entropy_change_at_r"):])
+    return own is not False if own is not None else r.get("probes_resolved") is not False
 
 
 def reference(rows, problem, measure):
