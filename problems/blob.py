@@ -1,6 +1,7 @@
 """A passive density blob carried around a Keplerian disc: orbital advection vs standard transport.
 
-Uniform pressure P = cs0^2/gamma, Keplerian vphi = sqrt(GM/r), vr = 0, and
+Uniform pressure P = cs0^2/gamma, Keplerian vphi = sqrt(GM/r) (smoothed with
+point_mass.smoothing), vr = 0, and
 Sigma = 1 + amp exp(-d^2 / width^2) with d the distance to (r0, phi0). The pressure is uniform
 and the rotation Keplerian, so no force acts: the blob is an entropy perturbation carried by
 the sheared flow, and the exact solution is Sigma(r, phi - Omega(r) t, 0) with Omega the ring's

@@ -1,7 +1,8 @@
 """Linear entropy test (Rice et al. 2014, Sect. 4): a small radial-velocity pulse in a uniform Keplerian ring.
 
 r in [0.5, 1.5] with uniform spacing; Sigma = 1, P = K = cs0^2/gamma everywhere; vphi =
-sqrt(GM/r); vr = amp exp(-(r - 1)^2 / width). The pulse splits into two sound waves; the flow is
+sqrt(GM/r) (the smoothed star's circular speed with point_mass.smoothing); vr = amp
+exp(-(r - 1)^2 / width). The pulse splits into two sound waves; the flow is
 smooth, so any entropy change is numerical. amp = 0 is an exact discrete equilibrium of the ZEUS
 scheme (uniform pressure, Keplerian rotation balanced to round-off).
 

@@ -284,3 +284,22 @@ def test_tracker_keeps_two_orbiting_clumps_apart():
     ids = {round(d["r"], 6): d["id"] for d in tr.tracks}
     assert len(tr.tracks) == 2 and ids == {1.0: 0, 1.3: 1}
     assert all(d["n_outputs"] == 5 for d in tr.tracks)
+
+
+def test_a_clumps_kinetic_energy_is_taken_against_the_smoothed_stars_flow():
+    """With point_mass.smoothing the disc rotates at the smoothed star's circular speed; a
+    clump moving with that flow has the same e_kin as one in the unsmoothed Keplerian flow
+    measured against it, and measured against the unsmoothed flow instead it gains the
+    shear between them (before 2026-12-25 the detector always took sqrt(GM / r))."""
+    from gridisc.physics.point_mass import circular_velocity
+    eps = 0.3
+    f = add_clump(disc(), 1.2, 1.0, 2e-3, 0.025)
+    g = dict(f)
+    g["vphi"] = f["vphi"] - np.sqrt(1.0 / f["R"]) + circular_velocity(f["R"], 1.0, eps)
+    args = [g[k] for k in ("r_c", "phi_c", "r_f", "sigma", "vr", "vphi", "e")]
+    plain = detect(f, **FULL)[0]
+    smoothed = find_clumps(*args, GAMMA, 1.0, EPS_HAT, DetectorParams(**FULL), smoothing=eps)[0]
+    wrong = find_clumps(*args, GAMMA, 1.0, EPS_HAT, DetectorParams(**FULL))[0]
+    # the same velocity field relative to its background: the same e_kin to round-off
+    assert smoothed.e_kin == pytest.approx(plain.e_kin, rel=1e-9)
+    assert wrong.e_kin > 1.01 * plain.e_kin

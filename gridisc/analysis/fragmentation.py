@@ -339,7 +339,8 @@ def _track(sol, params, memo, e, eps_hat, t_orbit):
     phi_c = (np.arange(nphi) + 0.5) * (2.0 * math.pi / nphi)
     det = detector_params(params)
     clumps = find_clumps(sol.r, phi_c, sol.r_f, sol.sigma, sol.vr, sol.vphi, e, gamma, gm,
-                         eps_hat, det, omega_frame=omega_frame)
+                         eps_hat, det, omega_frame=omega_frame,
+                         smoothing=sol.config.point_mass.smoothing)
     tracker = FragmentTracker.from_json(memo.get("tracker", {}), det)
     tracker.update(sol.t, clumps, gm, omega_frame=omega_frame)
     memo["tracker"] = tracker.to_json()

@@ -167,7 +167,8 @@ def _pair_energy(x, y, m, soft2) -> float:
 
 
 def find_clumps(r_c, phi_c, r_f, sigma, vr_c, vphi_c, e, gamma, gm, eps_hat,
-                params: DetectorParams = DetectorParams(), omega_frame=0.0) -> list[Clump]:
+                params: DetectorParams = DetectorParams(), omega_frame=0.0,
+                smoothing=0.0) -> list[Clump]:
     """All candidates with their energies, highest peak first.
 
     Arrays are the ACTIVE cells, cell-centred, shape (nr, nphi): ``sigma``, ``e`` (internal
@@ -175,7 +176,9 @@ def find_clumps(r_c, phi_c, r_f, sigma, vr_c, vphi_c, e, gamma, gm, eps_hat,
     it inertial, vphi + omega_frame r); ``r_c`` (nr,), ``phi_c`` (nphi,), ``r_f`` (nr + 1,)
     faces for the areas dA = (r_f[i+1]^2 - r_f[i]^2)/2 dphi. ``eps_hat``: the solver's
     Plummer softening eps = eps_hat r at the field point. ``gamma`` is checked only (e is
-    already an energy). See the module docstring for the formulas.
+    already an energy). ``smoothing``: the star's point_mass.smoothing, whose circular speed
+    is the background flow a clump's kinetic energy is measured against. See the module
+    docstring for the formulas.
     """
     sigma = np.asarray(sigma, dtype=np.float64)
     nr, nphi = sigma.shape
@@ -203,7 +206,8 @@ def find_clumps(r_c, phi_c, r_f, sigma, vr_c, vphi_c, e, gamma, gm, eps_hat,
             continue
         ii, jj, level = _region(i, j, sigma, ring, taken, r_c, phi_c, area, gm, params)
         taken[ii, jj] = True
-        c = _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, gm,
+        c = _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp,
+                      (gm, smoothing),
                       eps_hat, omega_frame, params)
         c.contour_used = level
         if c.bound or sigma[i, j] > params.threshold * ring[i]:
@@ -288,7 +292,7 @@ def _region_at(level, i, j, sigma, ring, taken, r_c, phi_c, area, gm):
     return ii, jj
 
 
-def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, gm, eps_hat,
+def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, star, eps_hat,
               omega_frame, params) -> Clump:
     r = r_c[ii]
     c, s = cosp[jj], sinp[jj]
@@ -298,7 +302,8 @@ def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, gm, e
     xc, yc = float(m @ x) / mass, float(m @ y) / mass
     rc = math.hypot(xc, yc)
     wr = vr_c[ii, jj]
-    wp = vphi_c[ii, jj] + omega_frame * r - np.sqrt(gm / r)
+    from gridisc.physics.point_mass import circular_velocity
+    wp = vphi_c[ii, jj] + omega_frame * r - circular_velocity(r, *star)   # (gm, smoothing)
     wx, wy = wr * c - wp * s, wr * s + wp * c
     wx = wx - float(m @ wx) / mass
     wy = wy - float(m @ wy) / mass
@@ -309,7 +314,7 @@ def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, gm, e
     return Clump(r=rc, phi=math.atan2(yc, xc) % (2 * math.pi), mass=mass,
                  peak_sigma=float(sigma[i, j]), energy_ratio=float(ratio),
                  bound=bool(ratio < 1.0 and len(m) >= params.min_cells), n_cells=int(len(m)),
-                 hill_radius=rc * (mass / (3.0 * gm)) ** (1.0 / 3.0), e_kin=e_kin, e_th=e_th,
+                 hill_radius=rc * (mass / (3.0 * star[0])) ** (1.0 / 3.0), e_kin=e_kin, e_th=e_th,
                  e_grav=e_grav, size=math.sqrt(float(area[ii].sum()) / math.pi),
                  i_peak=int(i), j_peak=int(j))
 
@@ -354,7 +359,8 @@ def snapshot_arrays(snap) -> dict[str, Any]:
     return dict(r_c=g["r_centres"], phi_c=g["phi_centres"], r_f=g["r_faces"],
                 sigma=snap.fields["sigma"], vr_c=vr_c, vphi_c=vphi_c, e=snap.fields["e"],
                 gamma=float(gamma), gm=float(gm), eps_hat=float(eps_hat),
-                omega_frame=float(g.get("omega_frame", 0.0) or 0.0))
+                omega_frame=float(g.get("omega_frame", 0.0) or 0.0),
+                smoothing=float(_cfg(snap, "point_mass", "smoothing") or 0.0))
 
 
 def find_clumps_in_snapshot(snap, params: DetectorParams = DetectorParams()) -> list[Clump]:

@@ -93,7 +93,8 @@ class SelfGravity(Operator):
             if ctx.gm is None:
                 raise ConfigError("self_gravity.adapt_every needs point_mass (h = c_s / v_K)")
             g = ctx.grid
-            self._vk = np.sqrt(ctx.gm / g.r_c[g.active])[:, None]
+            from gridisc.physics.point_mass import circular_velocity
+            self._vk = circular_velocity(g.r_c[g.active], ctx.gm, ctx.smoothing)[:, None]
             self._h_rings = None        # disc_h's per-ring sums, allocated at first use
             self._area = (g.vol_c[g.active] * g.dphi)[:, None]
 
