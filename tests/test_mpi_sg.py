@@ -148,6 +148,11 @@ SCENES = {
     # the disc with its own gravity, noise (a full 2D field) and a snapshot every 0.3
     "disc_sg": ["problem=disc", "sg=true", "grid.nr=32", "grid.nphi=64", "run.tmax=0.6",
                 "io.dt_out=0.3", "noise=0.01"],
+    # the axisymmetric field: its history's e_grav gathered once (on 2 ranks it was 1.87 times
+    # the serial one before 2026-12-25, the fields the serial bits)
+    "disc_sg_axisymmetric": ["problem=disc", "sg=true", "self_gravity.mode=axisymmetric",
+                             "grid.nr=32", "grid.nphi=64", "run.tmax=0.6", "io.dt_out=0.3",
+                             "noise=0.01"],
     # the fragmentation scene: adapt_every (a gathered h), the centred field and the scene's
     # own history quantities (on the gathered state), beta cooling; about 250 steps, a
     # snapshot every 0.01 outer orbit (four)

@@ -494,7 +494,12 @@ class SelfGravityField:
         One forward transform with the kernel tables' plan, against a numpy convolution
         (three transforms): 25 -> 7-10 ms at 512 x 1024. Axisymmetric mode sums m Pot."""
         if not self.full:
-            return 0.5 * float(np.sum(self.cell_mass(sigma) * self.potential(sigma)))
+            # this class's potential of the Sigma given (on ranks, the gathered one): not a
+            # subclass's, which gathers again (SlabField: it read its own rows out of the
+            # gathered array, and e_grav on 2 ranks was 1.87 times the serial one, before
+            # 2026-12-25)
+            pot = SelfGravityField.potential(self, sigma)
+            return 0.5 * float(np.sum(self.cell_mass(sigma) * pot))
         kp, nr = self._kplan, self.nr
         if self._kpot_w is None:
             kp.real[...] = self._kpot
