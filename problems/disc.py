@@ -85,8 +85,31 @@ def initial_state(grid, params, eos, ctx):
     vphi = balanced_vphi(grid, sigma, e, gr, eos.gamma, grid.omega_frame, w_target)
     if params.sg:
         check_seed(ctx.config.self_gravity, params.noise)
+        _say_adapted_h(grid, sigma, cs, gm, params, ctx.config.self_gravity)
     sigma2, e2 = noisy_rings(sigma, e, grid.nphi, params.noise, ctx.rng)
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
+
+
+def _say_adapted_h(grid, sigma, cs, gm, params, sg) -> None:
+    """With self_gravity.adapt_every, the field's h is re-measured (the mass-weighted
+    c_s / v_K, from the noise-free state here) at its first adapt, and moved where it is off
+    by more than adapt_tol; the equilibrium is built with self_gravity.h (h0 at r0 by
+    default). Where the two differ (s != 0.5: c_s / v_K = h0 r^(1/2 - s)) the first adapt
+    moves the field and the disc leaves its equilibrium: said, with the h to give
+    (before 2026-12-25 nothing was: p = 1.5, s = 0.25 went from 1.8e-13 to 3.2e-3 in
+    max_rel_sigma_change over ten orbits)."""
+    if sg.adapt_every <= 0:
+        return
+    a = grid.active
+    m = sigma[a] * grid.vol_c[a]
+    h = float(np.sum(m * cs[a] / np.sqrt(gm / grid.r_c[a])) / np.sum(m))
+    if abs(h / sg.h - 1.0) > sg.adapt_tol:         # as the adapt itself decides
+        import logging
+        logging.getLogger("gridisc").warning(
+            "disc: self_gravity.adapt_every=%d re-measures h = %.6g (the mass-weighted "
+            "c_s/v_K) at its first adapt, against the self_gravity.h = %.6g the equilibrium is "
+            "built with: the disc leaves its equilibrium there; give self_gravity.h=%.6g to "
+            "start from the measured value", sg.adapt_every, h, sg.h, h)
 
 
 def analyse(sol, params, memo):

@@ -239,3 +239,25 @@ def test_rotating_frame(run):
                "history_every=1", name="waves")
     j = np.array([float(r["angular_momentum"]) for r in history(w)])
     assert np.max(np.abs(j / j[0] - 1)) < 1e-13              # round-off, as without rotation
+
+
+def test_an_adaptive_softening_off_the_equilibriums_h_is_said(tmp_path, caplog):
+    """s = 0.25: c_s / v_K = h0 r^(1/4) is not h0 over the disc, so adapt_every's first
+    measure moves the field the equilibrium was built with; the run says so with the h to
+    give, and with that h the disc stays in its equilibrium (to round-off: 1e-10 after one
+    orbit, where the moved field gave 1e-4 and more)."""
+    import logging
+
+    import gridisc
+    words = ["problem=disc", "nr=32", "nphi=64", "tmax=6.283", "p=1.5", "s=0.25", "sg=true",
+             "sigma0=0.01", "self_gravity.adapt_every=5"]
+    with caplog.at_level(logging.WARNING, logger="gridisc"):
+        off = gridisc.run([*words, f"outdir={tmp_path / 'off'}"])
+    (said,) = [r.getMessage() for r in caplog.records if "re-measures h" in r.getMessage()]
+    h = said.split("give self_gravity.h=")[1].split()[0]
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="gridisc"):
+        on = gridisc.run([*words, f"self_gravity.h={h}", f"outdir={tmp_path / 'on'}"])
+    assert not [r for r in caplog.records if "re-measures h" in r.getMessage()]
+    assert on["results"]["max_rel_sigma_change"] < 1e-10
+    assert off["results"]["max_rel_sigma_change"] > 1e-4
