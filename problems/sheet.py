@@ -257,6 +257,14 @@ def validate(config):
     if not p.sg and (p.softening != "none" or p.eps > 0):
         raise ConfigError("sheet.softening and sheet.eps soften the self-gravity: they need "
                           "sg=true (without it they did nothing)")
+    # the field's own pairing of the two (gridisc/gravity/sheet.py), before any run or a
+    # study's bracket starts (before 2026-12-25 each of a study's runs failed on it)
+    if p.sg and p.softening == "none" and p.eps != 0.0:
+        raise ConfigError(f"sheet.eps={p.eps:g} needs a softening (sheet.softening=rational or "
+                          f"exponential); set eps=0 for none")
+    if p.sg and p.softening != "none" and not p.eps > 0.0:
+        raise ConfigError(f"sheet.softening={p.softening} needs sheet.eps > 0 (in units of H; "
+                          f"got {p.eps:g})")
     if 2 * p.mode >= g.nr:
         # (the density wave's cos(2 pi mode x / L) and the history's mode_amp: at
         # mode >= nx / 2 the wave aliases onto a longer one, or onto zero at the cell
@@ -268,8 +276,9 @@ def validate(config):
         raise ConfigError(f"sheet.noise seeds the wave=none sheet; wave={p.wave} sets its own "
                           f"perturbation (amp=): leave noise out (it did nothing)")
     if "beta_cooling" in config.physics:       # (before any run or sweep starts)
-        from gridisc.physics.beta_cooling import check_sheet_floor
+        from gridisc.physics.beta_cooling import check_relax_beta, check_sheet_floor
         check_sheet_floor(config.beta_cooling)
+        check_relax_beta(config)
     if p.follow_h and not p.sg:
         raise ConfigError("sheet.follow_h needs sg=true (it is the self-gravity's softening)")
     if p.follow_h and p.softening == "none":

@@ -194,6 +194,10 @@ def test_same_command_reuses_every_run(tiny):
     (["stop_on_fragment=maybe"], "must be auto, true or false"),
     (["follow_h=yes"], "follow_h='yes' must be true or false"),
     (["follow_h=true"], "follow_h=true needs a softening"),
+    # refused before any run, not by each run in turn (2026-12-25)
+    (["eps=1"], "sheet.eps=1 needs a softening"),
+    (["softening=rational"], "needs sheet.eps > 0"),
+    (["relax_beta=5"], "relax_orbits=0 makes none"),
     (["cells_per_hh=8"], "did you mean cells_per_h?"),
 ])
 def test_bad_input_is_one_line(tmp_path, capsys, words, says):

@@ -132,6 +132,11 @@ def parse(argv: list[str]) -> dict[str, Any]:
     for k in ("eps", "q", "relax_orbits"):
         _number(opts, k, lambda v: v >= 0, "a number >= 0")
     _number(opts, "relax_beta")
+    if float(opts["relax_orbits"]) == 0 and float(opts["relax_beta"]) != \
+            float(DEFAULTS["relax_beta"]):
+        # (it went to no run before 2026-12-25, and the study recorded it as given)
+        raise ConfigError(f"{W}: relax_beta={opts['relax_beta']} is the relaxed start's beta, "
+                          f"and relax_orbits=0 makes none: leave it out, or give relax_orbits")
     if opts["follow_h"].lower() not in ("true", "false"):
         raise ConfigError(f"{W}: follow_h={opts['follow_h']!r} must be true or false")
     if opts["follow_h"].lower() == "true" and (opts["softening"] == "none" or

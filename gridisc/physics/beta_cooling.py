@@ -114,6 +114,18 @@ def check_relax(p, run) -> None:
                           f"act; shorten the relaxed start or lengthen the run")
 
 
+def check_relax_beta(cfg) -> None:
+    """``beta_cooling.relax_beta`` given (file or command line) without a relaxed start
+    (relax = 0; the sheet's sheet.relax_orbits) does nothing: refused in one line, as the
+    scenes refuse their own unread keys (before 2026-12-25 it was recorded as given)."""
+    src = cfg.sources.get("beta_cooling.relax_beta", "default")
+    if cfg.beta_cooling.relax == 0.0 and not src.startswith(("default", "problem", "restart")):
+        raise ConfigError(f"beta_cooling.relax_beta={cfg.beta_cooling.relax_beta:g} ({src}) is "
+                          f"the relaxed start's beta, and this run has none: it would do "
+                          f"nothing (leave it out, or set the start's length: "
+                          f"beta_cooling.relax, or the sheet's relax_orbits)")
+
+
 def check_sheet_floor(p) -> None:
     """On the sheet, r is the signed x: a floor over the radius (floor_rmax, floor_outer, an
     irradiation profile r^-irr_slope, NaN at x < 0) does not apply; refused in one line.
