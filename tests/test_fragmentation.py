@@ -648,3 +648,15 @@ def test_a_beta_varying_with_radius_is_not_judged_quasi_steady(run):
     assert res["fragmented"] is False and "not judged" in res["quasi_note"]
     assert res["quasi_note"] in judged(RunResult(RunSpec("r", ()), "ok", s, None, "", 0.0),
                                        "fragmented")[1]
+
+
+def test_the_tracking_check_bridges_the_time_since_the_last_look():
+    """Looks come at most once a step: where a step is longer than the cadence asks, the
+    tracker bridged the longer time, and the tracking check takes it (before 2026-12-25 the
+    nominal cadence, which understated a sheet's drift up to 14 times)."""
+    from gridisc.analysis.fragmentation import look_interval
+    memo = {}
+    assert look_interval(memo, 0.0, 0.1) == 0.1              # the first look: the cadence
+    assert look_interval(memo, 0.5, 0.1) == 0.5              # a long step
+    assert look_interval(memo, 0.55, 0.1) == 0.1             # a short one: the cadence
+    assert look_interval(memo, 0.55, 0.1) == 0.1 and memo["last_look_t"] == 0.55

@@ -329,6 +329,17 @@ def _cadence(sol, params, t_orbit) -> float:
     return dt_out
 
 
+def look_interval(memo, t: float, nominal: float) -> float:
+    """The code time the tracker had to bridge to this look: the nominal cadence, or the
+    time since the last look where that was longer (looks come at most once a step, and a
+    step may be longer than the cadence asks: a sheet's at detect_per_orbit = 400 took up
+    to 14 of its intervals, and the tracking check then understated the drift). Keeps this
+    look's time in the memo (``last_look_t``; a restart goes on from it)."""
+    last = memo.get("last_look_t")
+    memo["last_look_t"] = float(t)
+    return max(nominal, t - last) if last is not None and t > last else nominal
+
+
 def _track(sol, params, memo, e, eps_hat, t_orbit):
     """The detector on this state and the tracker's update, in the memo; asks the run to stop
     once a fragment is confirmed (stop_on_fragment)."""
@@ -347,7 +358,7 @@ def _track(sol, params, memo, e, eps_hat, t_orbit):
     memo["candidates"] = [c.to_dict() for c in clumps]
     # can the tracker follow these candidates? Its interval between looks in local orbits at
     # each bound candidate (it predicts their Keplerian motion from one look to the next)
-    dt_look = _cadence(sol, params, t_orbit)
+    dt_look = look_interval(memo, sol.t, _cadence(sol, params, t_orbit))
     ratios = [(dt_look * math.sqrt(gm / c.r ** 3) / (2.0 * math.pi), c.r) for c in clumps
               if c.bound]
     if ratios:

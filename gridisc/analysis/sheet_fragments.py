@@ -360,8 +360,9 @@ def look(sol, params, memo, field, dt_look: float) -> None:
     ``candidates``, ``bound_seen``); asks the run to stop once a fragment is confirmed
     (``stop_on_fragment``). ``dt_look``: the code time between two looks (the tracking
     check's interval)."""
-    from gridisc.analysis.fragmentation import detector_params
+    from gridisc.analysis.fragmentation import detector_params, look_interval
     det = detector_params(params)
+    dt_look = look_interval(memo, sol.t, dt_look)        # what the tracker had to bridge
     omega = sol.config.grid.omega_sheet
     clumps = find_sheet_clumps(sol.sigma, sol.vr, sol.vphi, sol.p / (sol.gamma - 1.0), field,
                                sol.t, omega, det)
