@@ -568,6 +568,12 @@ def _fragment_time(t, contrast, threshold, persist, collapsed):
     return t_first if collapsed or t[-1] - t_first >= persist else None
 
 
+# heating and cooling over the settled interval agree within this in thermal balance (the
+# issue's gravito-turbulent test holds a converged beta = 10 box to 10 %; twice that is a
+# box still heating or cooling)
+_BALANCE_TOL = 0.2
+
+
 def _turbulence_verdict(sol, params, memo):
     """The fragmentation verdict's keys for the sheet (module docstring)."""
     series = np.array(memo.get("series", []), dtype=float).reshape(-1, len(_SERIES))
@@ -640,6 +646,15 @@ def _turbulence_verdict(sol, params, memo):
                     "heating_over_cooling": float(heat / done) if done > 0 else float("nan")})
         off = [k for k in ("artificial_viscosity", "compression_work")
                if not getattr(sol.config.get(k), "budget", False)]
+        hc = out["heating_over_cooling"]
+        if not off and math.isfinite(hc) and abs(hc - 1.0) > _BALANCE_TOL and not fragmented:
+            # quasi_steady judges alpha against the cooling; a box still heating (or
+            # cooling) in its settled interval is said too (before 2026-12-25 a 32^2 box at
+            # heating 1.50 x its cooling read quasi_steady true with no word)
+            out["balance_note"] = (f"heating is {hc:.3g} x the cooling done over the settled "
+                                   f"interval (e_int changed by {out['e_int_change']:.3g} "
+                                   f"against {done:.3g} cooled): not in thermal balance "
+                                   f"(within {_BALANCE_TOL:.0%})")
         if off:
             # a budget switched off counts its heating as 0 (before 2026-12-25: heating -49
             # against 333, heating_over_cooling -0.08, with no word)

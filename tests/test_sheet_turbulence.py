@@ -333,3 +333,20 @@ def test_a_gravito_turbulent_sheet_reaches_gammies_balance(tmp_path, n, orbits):
     assert res["alpha_reyn_mean"] > 0.2 * res["alpha_mean"]
     assert res["alpha_grav_mean"] > 0.2 * res["alpha_mean"]
     assert res["cells_per_h"] > 1.5 * n / 32
+
+
+def test_a_box_still_heating_is_said_not_in_balance(tmp_path):
+    """A 32^2 box of 8 H0 at beta = 3 over 3 orbits: quasi_steady (alpha against the cooling)
+    holds, but it heats at 1.5 times its cooling in the settled interval; the verdict says
+    so (balance_note, beyond the 20 % of _BALANCE_TOL) and a bracket lists it as its end's
+    caveat (before 2026-12-25 nothing did)."""
+    from gridisc.campaign.bracket import judged
+    from gridisc.campaign.runner import RunResult, RunSpec
+    s = gridisc.run(["problem=sheet", "n=32", "L=8", "sg=true", "cooling=true", "noise=0.01",
+                     "beta=3", "orbits=3", f"outdir={tmp_path / 'b'}"])
+    res = s["results"]
+    assert res["fragmented"] is False
+    assert abs(res["heating_over_cooling"] - 1.0) > 0.2
+    assert "not in thermal balance" in res["balance_note"]
+    assert res["balance_note"] in judged(RunResult(RunSpec("r", ()), "ok", s, None, "", 0.0),
+                                         "fragmented")[1]

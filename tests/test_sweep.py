@@ -161,6 +161,7 @@ def test_the_caveats_of_a_brackets_ends_are_said(tmp_path, capsys):
     assert said(fragmented=False, seed_note="s") == (None, ["s"])
     assert said(fragmented=True, seed_note="s") == (None, ["s"])
     assert said(fragmented=False, seed_note="s", beta_tested=False)[0] == "s"
+    assert said(fragmented=False, balance_note="b") == (None, ["b"])    # still heating
     assert said(fragmented=True, quasi_steady=False) == (None, [])        # never, when it did
     assert said(fragmented=False, resolved=False, resolution_note="u") == (None, ["u"])
     # a collapse with no bound candidate ends the run early: it cannot set the stable end

@@ -90,7 +90,8 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     (``fragment_lost_note``), a fragment confirmed across looks too far apart
     (``tracking_resolved`` false), a disc seeded by round-off alone (``seed_note``,
     ``noise=0``), a "not fragmented" that was not
-    ``quasi_steady`` or whose box held less than one most unstable wavelength
+    ``quasi_steady``, not in thermal balance (``balance_note``, the sheet's) or whose box
+    held less than one most unstable wavelength
     (``box_wavelengths`` < 1, the sheet's), ``cooling_limited``, and a fragment formed in the switch-on transient
     (``fragment_in_transient``). Before 2026-12-25 only the predicate was read."""
     res = (r.summary or {}).get("results") or {}
@@ -130,6 +131,8 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
         caveats.append("not quasi-steady in its settled half" + (
             f" (alpha_mean {a:.3g} against alpha_cooling {c:.3g})"
             if isinstance(a, float) and isinstance(c, float) and math.isfinite(a) else ""))
+    if frag is False and res.get("balance_note"):       # the sheet's (2026-12-25)
+        caveats.append(res["balance_note"])
     if frag is False and isinstance(res.get("box_wavelengths"), float) and \
             res["box_wavelengths"] < 1.0:
         caveats.append(res.get("box_note") or "the box holds less than one most unstable "
