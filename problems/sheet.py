@@ -683,8 +683,11 @@ def _resolution_verdict(n_h, params, fragmented, settled: bool) -> dict:
 
 
 def _box_verdict(n_h, n_min: int, fragmented) -> dict:
-    """``box_wavelengths``: how many of the settled sheet's most unstable axisymmetric
-    wavelengths, about 2 pi H at Q ~ 1 (lambda = 2 pi Q H Omega / kappa), the box holds, with
+    """``box_wavelengths``: how many of the settled sheet's marginal wavelengths 2 pi H the
+    box holds (the most unstable axisymmetric one, lambda = 2 pi Q H Omega / kappa, at the
+    marginal Q = 1 where a gravito-turbulent sheet fragments; the settled mean Q is 2-2.5,
+    whose lambda is that much longer, and Gammie 2001's structures are about 64 G Sigma /
+    Omega^2, 20 H0 at Q0 = 1: this count is the most lenient of the three), with
     H the mean over the samples of ``n_h`` (cells per H: the settled ones, as cells_per_h;
     the box is ``n_min`` of the coarser cells): L / (2 pi <H>). Below 1 the scales that
     fragment a sheet do not fit in the box, and a note says so (None without samples)."""
