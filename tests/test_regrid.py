@@ -127,20 +127,6 @@ def test_a_refined_equilibrium_stays_in_equilibrium(tmp_path):
     assert np.max(np.abs(a["vr"]) / vk) < 1e-3
 
 
-def test_a_regridded_runs_start_is_its_own_start_prolonged(tmp_path):
-    """A noisy disc continued x2 finer from its first snapshot: what the run measures
-    against its start (max_rel_sigma_change, the damping targets) is the coarse start
-    prolonged, the same noise, so one step on it reads the step's own change (measured
-    7.7e-5; a bound of 1e-3, far below the 0.117 of the fine grid's fresh draw of the
-    noise, which it read before 2026-12-25)."""
-    gridisc.run(["problem=disc", "nr=32", "nphi=64", "noise=0.05", "tmax=0.5",
-                 f"outdir={tmp_path / 'c'}"])
-    s = gridisc.run([f"restart={tmp_path / 'c' / 'snapshots' / 'snap_00000.h5'}",
-                     f"outdir={tmp_path / 'f'}", "tmax=1e-5", "regrid=2"])
-    assert s["status"] == "ok" and s["steps_this_run"] == 1
-    assert s["results"]["max_rel_sigma_change"] < 1e-3
-
-
 @pytest.mark.parametrize("words,msg", [
     (("problem=shock", "regrid=2"), "needs restart=SNAP"),
     (("problem=shock", "regrid=0"), "must be >= 1"),

@@ -47,8 +47,6 @@ class ZeusSolver:
         fft = self._fft_provider(cfg)
         scene_ctx = SceneContext(cfg, fft=fft)
         init = initial_fields(problem, grid, params, eos, cfg, scene_ctx)
-        if cfg.run.restart and cfg.run.regrid > 1:
-            init = _regridded_initial(problem, grid, params, eos, cfg, init, fft)
         # the grid the state and the operators live on: the whole grid on one process, a
         # rank's rings (gridisc.engine.decomposed) on many; the initial fields cut to it
         self.lgrid = lgrid = self._local_grid(grid)
@@ -352,32 +350,3 @@ class ZeusSolver:
 
     def extra_results(self) -> dict:
         return {}
-
-
-def _regridded_initial(problem, grid, params, eos, cfg, fine_init, fft):
-    """The initial state of a run continued on a k-times finer grid (``run.regrid``): the
-    scene's initial state on the coarse grid the run began on (with the same draw of its
-    noise, from run.seed), prolonged onto this grid as the snapshot's state is
-    (:func:`gridisc.mesh.regrid.prolong`), the ghosts the fine grid's own. What a run
-    measures against its start (the disc's max_rel_sigma_change, the damping zones' targets)
-    is then the run's own start; before 2026-12-25 it was the scene's state drawn afresh on
-    the fine grid, another noise pattern (a noise = 0.05 disc's max_rel_sigma_change read
-    0.12 after a regrid against 0.038 without)."""
-    from gridisc.mesh.regrid import prolong
-    k = cfg.run.regrid
-    coarse = Grid(grid.nr // k, grid.rmin, grid.rmax,
-                  nphi=grid.nphi // k if grid.nphi > 1 else 1, spacing=grid.spacing,
-                  geometry=grid.geometry, omega_frame=grid.omega_frame, ly=grid.ly,
-                  omega_sheet=grid.omega_sheet, q_shear=grid.q_shear)
-    init = initial_fields(problem, coarse, params, eos, cfg, SceneContext(cfg, fft=fft))
-    a = coarse.active
-    centring = {"sigma": "cell", "e": "cell", "vr": "r_face", "vphi": "phi_face"}
-    fields = {n: init[n][a] for n in centring if n in init}
-    _, fine = prolong(fields, centring, coarse, k, cfg.boundary.inner, cfg.boundary.outer,
-                      t=0.0)
-    out = {n: v.copy() for n, v in fine_init.items()}
-    for n, v in fine.items():
-        if n in out:
-            out[n][grid.active] = v
-    return out
-
