@@ -85,12 +85,13 @@ def initial_state(grid, params, eos, ctx):
     vphi = balanced_vphi(grid, sigma, e, gr, eos.gamma, grid.omega_frame, w_target)
     if params.sg:
         check_seed(ctx.config.self_gravity, params.noise)
-        _say_adapted_h(grid, sigma, cs, gm, params, ctx.config.self_gravity)
+        _say_adapted_h(grid, sigma, cs, gm, ctx.smoothing, ctx.config.self_gravity,
+                       ctx.config.run.restart)
     sigma2, e2 = noisy_rings(sigma, e, grid.nphi, params.noise, ctx.rng)
     return {"sigma": sigma2, "e": e2, "vr": np.zeros_like(grid.r_vr), "vphi": vphi}
 
 
-def _say_adapted_h(grid, sigma, cs, gm, params, sg) -> None:
+def _say_adapted_h(grid, sigma, cs, gm, ctx_smoothing, sg, restart) -> None:
     """With self_gravity.adapt_every, the field's h is re-measured (the mass-weighted
     c_s / v_K, from the noise-free state here) at its first adapt, and moved where it is off
     by more than adapt_tol; the equilibrium is built with self_gravity.h (h0 at r0 by
@@ -98,11 +99,13 @@ def _say_adapted_h(grid, sigma, cs, gm, params, sg) -> None:
     moves the field and the disc leaves its equilibrium: said, with the h to give
     (before 2026-12-25 nothing was: p = 1.5, s = 0.25 went from 1.8e-13 to 3.2e-3 in
     max_rel_sigma_change over ten orbits)."""
-    if sg.adapt_every <= 0:
+    if sg.adapt_every <= 0 or restart:     # (a restart carries the h its adapts reached)
         return
     a = grid.active
     m = sigma[a] * grid.vol_c[a]
-    h = float(np.sum(m * cs[a] / np.sqrt(gm / grid.r_c[a])) / np.sum(m))
+    from gridisc.physics.point_mass import circular_velocity
+    vk = circular_velocity(grid.r_c[a], gm, ctx_smoothing)      # as disc_h's v_K
+    h = float(np.sum(m * cs[a] / vk) / np.sum(m))
     if abs(h / sg.h - 1.0) > sg.adapt_tol:         # as the adapt itself decides
         import logging
         logging.getLogger("gridisc").warning(
@@ -122,4 +125,12 @@ def analyse(sol, params, memo):
         e0 = ini.p / (ini.gamma - 1.0)
         out["q_min"] = float(np.min(toomre_q(ini.r[:, None], ini.sigma, e0, ini.gamma,
                                              sol.gm)))
+    if memo.get("regrids") and params.noise > 0:
+        # a regridded run's initial state is the scene's drawn afresh on the fine grid,
+        # another pattern of the noise than the run began with (before 2026-12-25 unsaid)
+        out["regrid_note"] = ("after the regrid the initial state (max_rel_sigma_change's "
+                              "reference, and the damping zones' targets) is the scene's "
+                              "drawn on the fine grid, with another pattern of the noise than "
+                              "the run began with: max_rel_sigma_change includes their "
+                              "difference, of order noise")
     return out

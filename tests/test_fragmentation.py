@@ -660,3 +660,13 @@ def test_the_tracking_check_bridges_the_time_since_the_last_look():
     assert look_interval(memo, 0.5, 0.1) == 0.5              # a long step
     assert look_interval(memo, 0.55, 0.1) == 0.1             # a short one: the cadence
     assert look_interval(memo, 0.55, 0.1) == 0.1 and memo["last_look_t"] == 0.55
+
+
+def test_both_trackers_keep_the_time_of_their_last_look(run):
+    """The polar and the sheet's tracking checks go through look_interval (its time of the
+    last look in the memo, which a restart carries)."""
+    _, sim = run(*_SMALL, "beta=3", name="polar")
+    assert sim.memo["last_look_t"] > 0
+    _, sim = run("problem=sheet", "n=16", "L=8", "sg=true", "cooling=true", "noise=0.01",
+                 "orbits=0.2", name="sheet")
+    assert sim.memo["last_look_t"] > 0

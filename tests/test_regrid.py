@@ -191,3 +191,16 @@ def test_after_a_regrid_the_verdict_is_the_fine_grids(coarse_run, tmp_path):
     memo = json.loads(gridisc.load(tmp_path / "fine").attrs["scene_memo"])
     fine_res = [row for row in memo["resolution"] if row[0] > t0]
     assert r["cells_per_h_min"] == min(row[1] for row in fine_res)
+
+
+def test_a_regridded_noisy_disc_says_its_reference_is_a_new_draw(tmp_path):
+    """After a regrid the initial state the disc measures against is the scene's drawn on the
+    fine grid (another pattern of the noise): with noise > 0 its results say so; a plain
+    restart of the same snapshot does not."""
+    gridisc.run(["problem=disc", "nr=32", "nphi=64", "noise=0.05", "tmax=0.5",
+                 f"outdir={tmp_path / 'c'}"])
+    snap = tmp_path / "c" / "snapshots" / "snap_00000.h5"
+    s = gridisc.run([f"restart={snap}", f"outdir={tmp_path / 'f'}", "tmax=1e-5", "regrid=2"])
+    assert "another pattern of the noise" in s["results"]["regrid_note"]
+    s = gridisc.run([f"restart={snap}", f"outdir={tmp_path / 's'}", "tmax=1e-5"])
+    assert "regrid_note" not in s["results"]

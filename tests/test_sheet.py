@@ -333,3 +333,15 @@ def test_an_unseeded_turbulence_run_says_it_tests_nothing(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert "seed_note" not in summary["results"]
     assert not any("noise=0" in w for w in summary["warnings"])
+
+
+def test_a_cooled_sheets_own_config_toml_runs_again(tmp_path):
+    """A run's config.toml writes every key, beta_cooling.relax_beta = 20 at its default:
+    re-running it is no relax_beta without a relaxed start (the check is by value; a first
+    form by source refused every cooled run's own file, 2026-12-25)."""
+    first = tmp_path / "a"
+    gridisc.run(["problem=sheet", "n=16", "L=8", "cooling=true", "noise=0.01", "beta=3",
+                 "orbits=0.02", f"outdir={first}"])
+    assert "relax_beta = 20.0" in (first / "config.toml").read_text()
+    s = gridisc.run([f"config={first / 'config.toml'}", f"outdir={tmp_path / 'b'}"])
+    assert s["status"] == "ok"

@@ -329,6 +329,12 @@ def _cadence(sol, params, t_orbit) -> float:
     return dt_out
 
 
+#: what a tracking note adds: a look comes at most once a step, so a finer cadence than the
+#: steps gives no more looks (look_interval)
+STEP_LIMIT = (" (looks come at most once a step: where the steps are longer than that "
+              "cadence, lower run.cfl too)")
+
+
 def look_interval(memo, t: float, nominal: float) -> float:
     """The code time the tracker had to bridge to this look: the nominal cadence, or the
     time since the last look where that was longer (looks come at most once a step, and a
@@ -482,11 +488,12 @@ def _tracking_verdict(memo, params, fragmented):
         out["tracking_note"] = (
             f"bound candidates were seen at {seen['outputs']} looks, but {gap}: they could "
             f"not be followed to a confirmation; rerun with detect_per_orbit >= {need}"
+            f"{STEP_LIMIT}"
             if not fragmented else
             # (before 2026-12-25 a fragment confirmed so carried no note)
             f"the fragment was confirmed across looks too far apart ({gap}): they may have "
             f"joined different knots into one track; rerun with detect_per_orbit >= {need} "
-            f"to confirm it")
+            f"to confirm it{STEP_LIMIT}")
     return out
 
 

@@ -393,7 +393,7 @@ def verdict(sol, params, memo, looks_per_orbit: float) -> dict:
     (None: no bound candidate seen; else whether every bound candidate's drift off the shear
     prediction between looks stayed within the tracker's reach, with a note saying how many
     looks per orbit would do when it did not)."""
-    from gridisc.analysis.fragmentation import (detector_params, fragment_outcome,
+    from gridisc.analysis.fragmentation import (STEP_LIMIT, detector_params, fragment_outcome,
                                                 track_verdict)
     omega = sol.config.grid.omega_sheet
     tracker = SheetTracker.from_json(memo.get("tracker"), detector_params(params),
@@ -418,8 +418,9 @@ def verdict(sol, params, memo, looks_per_orbit: float) -> dict:
         out["tracking_note"] = (
             f"bound candidates were seen at {seen['looks']} looks, but {gap}: they could not "
             f"be followed to a confirmation; rerun with detect_per_orbit >= {need}"
+            f"{STEP_LIMIT}"
             if not fragmented else
             f"the fragment was confirmed across looks too far apart ({gap}): they may have "
             f"joined different knots into one track; rerun with detect_per_orbit >= {need} "
-            f"to confirm it")
+            f"to confirm it{STEP_LIMIT}")
     return out

@@ -115,11 +115,14 @@ def check_relax(p, run) -> None:
 
 
 def check_relax_beta(cfg) -> None:
-    """``beta_cooling.relax_beta`` given (file or command line) without a relaxed start
+    """``beta_cooling.relax_beta`` given away from its default without a relaxed start
     (relax = 0; the sheet's sheet.relax_orbits) does nothing: refused in one line, as the
     scenes refuse their own unread keys (before 2026-12-25 it was recorded as given)."""
     src = cfg.sources.get("beta_cooling.relax_beta", "default")
-    if cfg.beta_cooling.relax == 0.0 and not src.startswith(("default", "problem", "restart")):
+    # (by value: a run's own config.toml writes every key, relax_beta = 20 at its default)
+    default = next(f.default for f in dataclasses.fields(Params) if f.name == "relax_beta")
+    if cfg.beta_cooling.relax == 0.0 and cfg.beta_cooling.relax_beta != default and \
+            not src.startswith("restart"):
         raise ConfigError(f"beta_cooling.relax_beta={cfg.beta_cooling.relax_beta:g} ({src}) is "
                           f"the relaxed start's beta, and this run has none: it would do "
                           f"nothing (leave it out, or set the start's length: "
