@@ -215,6 +215,33 @@ def test_a_rows_notes_keep_the_verdicts_caveats_its_columns_leave_out():
     assert row["notes"] == "transient_note: formed in the transient"   # not said twice
 
 
+def test_a_row_says_where_its_run_stopped_early():
+    """A run that stopped before its tmax (a collapse under run.dt_floor) has status ok and
+    its results at the t it reached: the row carries that t and the summary's reason, and a
+    run to tmax an empty reason."""
+    from gridisc.campaign.runner import RunResult, RunSpec
+    from gridisc.campaign.specs import table
+    why = "the time step fell below run.dt_floor=0.01 of its initial value ...: a collapse"
+    runs = [RunResult(RunSpec("a", ()), "ok", {"results": {}, "t": 3.5, "stopped_early": why},
+                      None, "/x/a", 1.0),
+            RunResult(RunSpec("b", ()), "ok", {"results": {}, "t": 6.0}, None, "/x/b", 1.0)]
+    a, b = table([{"beta": "3"}, {"beta": "4"}], runs, [])
+    assert (a["status"], a["t"], a["stopped_early"]) == ("ok", 3.5, why)
+    assert (b["t"], b["stopped_early"]) == (6.0, "")
+
+
+def test_a_generic_predicate_of_a_run_stopped_early_is_a_caveat():
+    """A bracket over a predicate other than ``fragmented`` reads it from a run that may
+    have stopped before its tmax: that run's caveats say so, with the t it reached."""
+    from types import SimpleNamespace
+    from gridisc.campaign.bracket import judged
+    why = "the time step fell below run.dt_floor=0.01 of its initial value: a collapse"
+    run = SimpleNamespace(summary={"results": {"hot": True}, "t": 3.5, "stopped_early": why})
+    assert judged(run, "hot") == (None, [f"stopped early at t = 3.5: {why}"])
+    run = SimpleNamespace(summary={"results": {"hot": True}, "t": 6.0})
+    assert judged(run, "hot") == (None, [])
+
+
 def expected_rounds(width, tol, k):
     """Each round splits every bracket into k + 1 equal parts (round 1 evaluates both ends
     and k values between them), so after n rounds the width is W / (k + 1)**n."""

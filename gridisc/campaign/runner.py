@@ -780,6 +780,8 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
             eta = el / new_done * (total - done)
             what = (f"{r.summary['steps']} steps, {r.elapsed_s:.2f} s" if r.ok
                     else f"{r.status.upper()}: {r.error}")
+            if r.ok and r.summary.get("stopped_early"):
+                what += f", stopped early at t={r.summary.get('t', float('nan')):.6g}"
             log(f"  [{done}/{total}] {s.name}: {what}  (elapsed {fmt_time(el)}, "
                 f"ETA {fmt_time(eta)})")
     if stop.signal:

@@ -287,7 +287,11 @@ def table(assigns: list[dict[str, str]], results: list[RunResult], cols: list[st
         row["notes"] = " | ".join(f"{k}: {v}" for k, v in res.items()
                                   if k.endswith("_note") and k not in cols and v)
         s = r.summary or {}
-        row.update({"status": r.status, "error": r.error or "", "steps": s.get("steps", ""),
+        # where the run ended and why before its tmax: a run that stopped early (a collapse
+        # under run.dt_floor, a scene's stop_on_fragment) has status ok and its results at
+        # that t, which the row says (before 2026-12-25 it read as a run to tmax)
+        row.update({"status": r.status, "error": r.error or "", "t": s.get("t", ""),
+                    "stopped_early": s.get("stopped_early") or "", "steps": s.get("steps", ""),
                     "wall_time_s": s.get("wall_time_s", ""), "elapsed_s": r.elapsed_s,
                     "cpu_hours": cpu_seconds(r) / 3600,
                     "run": Path(r.outdir).name})
