@@ -406,16 +406,25 @@ def test_positivity_fallback_counts_and_recovers():
     s.set_state(np.ones(nr), np.where(x < 0.5, 1.0, -1.0), np.full(nr, 1e-6))
     s.advance(0.2)
     assert s.n_fallback > 0 and np.all(s.primitives()["p"] > 0)
-    # a step twice the CFL limit: the a-posteriori check redoes cells at first order and recovers...
+    # the public step refuses a dt past Courant number 1, leaving the state as it was
+    s = HLLCSolver(faces, gamma=GAMMA, cfl=0.5)
+    s.set_state(np.ones(nr), np.where(x < 0.5, 1.0, -1.0), np.full(nr, 1e-6))
+    before = s.primitives()["p"].copy()
+    with pytest.raises(ConfigError, match="stability bound"):
+        s.step(2.01 * s.max_dt())
+    assert s.nsteps == 0 and np.array_equal(s.primitives()["p"], before)
+    s.step(2.0 * s.max_dt())             # Courant number 1 itself is allowed
+    # the fallback itself, driven past that bound through the unchecked step: at twice the
+    # CFL limit the a-posteriori check redoes cells at first order and recovers...
     s = HLLCSolver(faces, gamma=GAMMA, cfl=1.0)
     s.set_state(np.ones(nr), np.where(x < 0.5, 1.0, -1.0), np.full(nr, 1e-6))
     for _ in range(5):
-        s.step(2.0 * s.max_dt())
+        s._step(2.0 * s.max_dt())
     assert np.all(s.primitives()["p"] > 0)
     # ...and three times the limit fails loudly instead of returning NaN or negative pressure
     with pytest.raises(PhysicalStateError, match="non-positive"):
         for _ in range(5):
-            s.step(3.0 * s.max_dt())
+            s._step(3.0 * s.max_dt())
 
 
 def test_open_boundary_lets_nothing_in_outflow_does():

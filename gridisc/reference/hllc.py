@@ -111,6 +111,7 @@ class HLLCSolver:
         self._u_new = np.zeros((nv, n))
         self._w = np.zeros((nv, n))
         self._w_new = np.zeros((nv, n))
+        self._crossing = None              # the state's crossing time, once computed
         self._wh = np.zeros((nv, n))
         self._slopes = np.zeros((nv, n))
         self._wl = np.zeros((nv, n + 1))
@@ -214,6 +215,7 @@ class HLLCSolver:
         self._bsum[:] = 0.0
         self.time, self.nsteps, self.n_fallback = 0.0, 0, 0
         self._has_state = True
+        self._crossing = None
 
     def _require_state(self):
         if not self._has_state:
@@ -223,11 +225,22 @@ class HLLCSolver:
     def max_dt(self):
         """CFL time step cfl * min_i dx_i / (|u_i| + c_i) over active cells."""
         self._require_state()
-        i0, i1 = self.ng, self.ng + self.nr
-        return self.cfl * hk.min_crossing_time(self._w, self._dx, self.gamma, i0, i1)
+        return self.cfl * self._crossing_time()
+
+    def _crossing_time(self):
+        """min_i dx_i / (|u_i| + c_i) of the current state, computed once per state (set_state,
+        set_raw_state and each step forget it), so that ``step(max_dt())`` pays for it once."""
+        if self._crossing is None:
+            i0, i1 = self.ng, self.ng + self.nr
+            self._crossing = hk.min_crossing_time(self._w, self._dx, self.gamma, i0, i1)
+        return self._crossing
 
     def step(self, dt):
         """Advance by one MUSCL-Hancock step of length dt (stable for dt <= max_dt()).
+
+        A dt past the scheme's stability bound, Courant number 1 (max_dt() / cfl: a wave would
+        cross a whole cell in the step), is refused with a ConfigError and the state left as
+        it was (before 2026-12-25 it was taken, and its result was wrong without a word).
 
         Positivity: a cell whose reconstructed or half-step face density or pressure is not > 0
         is done at first order (zero slopes, no predictor). If the update still leaves a cell with
@@ -240,6 +253,15 @@ class HLLCSolver:
         dt = float(dt)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ConfigError(f"dt must be finite and > 0, got {dt!r}")
+        bound = self._crossing_time()
+        if dt > bound * (1.0 + 1e-12):       # (the bound's own rounding is no violation)
+            raise ConfigError(f"HLLC step dt={dt!r} at t={float(self.time)!r} is past the "
+                              f"stability bound, Courant number 1 ({bound!r}); step with "
+                              f"dt <= max_dt() = {float(self.max_dt())!r}")
+        self._step(dt)
+
+    def _step(self, dt):
+        """:meth:`step` with a dt already checked (``advance``'s: at most max_dt())."""
         ng, nr, cyl, g = self.ng, self.nr, self.cyl, self.gamma
         i0, i1 = ng, ng + nr
         bc_in, bc_out, lim = self._codes
@@ -262,6 +284,7 @@ class HLLCSolver:
         hk.add_boundary_fluxes(flux, self._area, self._area_l, dt, i0, i1, self._bsum)
         self._u, self._u_new = self._u_new, self._u
         self._w, self._w_new = self._w_new, self._w
+        self._crossing = None
         self.n_fallback += n_first
         self.time += dt
         self.nsteps += 1
@@ -291,7 +314,7 @@ class HLLCSolver:
                 raise PhysicalStateError(f"advance: {max_steps} steps taken before t_end={t_end!r}")
             dt = min(self.max_dt(), t_end - self.time)
             last = dt == t_end - self.time
-            self.step(dt)
+            self._step(dt)
             if last:
                 self.time = t_end
             taken += 1
@@ -326,6 +349,7 @@ class HLLCSolver:
         self.nsteps = int(state["nsteps"])
         self.n_fallback = int(state["n_fallback"])
         self._has_state = True
+        self._crossing = None
 
     # ------------------------------------------------------------------ output
     def primitives(self):
