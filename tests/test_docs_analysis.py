@@ -1,4 +1,6 @@
-"""Every code block of docs/analysis.md runs, on the run the page describes."""
+"""Every code block of docs/analysis.md runs, on the run the page describes, and the values
+its comments state are the values it gets."""
+import ast
 import importlib.util
 import re
 from pathlib import Path
@@ -39,4 +41,32 @@ def test_doc_block_runs(k, run_dir, monkeypatch):
         import yt
         yt.set_log_level("error")
     monkeypatch.chdir(run_dir)
-    exec(compile(BLOCKS[k], f"{DOC.name} block {k}", "exec"), {})
+    ns = {}
+    exec(compile(BLOCKS[k], f"{DOC.name} block {k}", "exec"), ns)
+    # every name the block assigns at its top level is bound (it ran to its end)
+    assigned = {t.id for node in ast.parse(BLOCKS[k]).body if isinstance(node, ast.Assign)
+                for t in node.targets if isinstance(t, ast.Name)}
+    assert assigned <= ns.keys(), assigned - ns.keys()
+    # a one-line expression whose comment is a Python literal (`ds.sigma.dims  # ('r', 'phi')`)
+    # states its value: the page's claim, checked exactly (names and units, no numbers)
+    for code, value in _stated_values(BLOCKS[k]):
+        assert eval(code, ns) == value, code
+
+
+def _stated_values(block):
+    """(expression, the literal its comment states) for each one-line expression statement of
+    ``block`` with a comment that parses as a Python literal."""
+    lines = block.splitlines()
+    out = []
+    for node in ast.parse(block).body:
+        if isinstance(node, ast.Expr) and node.lineno == node.end_lineno:
+            code, _, comment = lines[node.lineno - 1].partition("#")
+            try:
+                out.append((code.strip(), ast.literal_eval(comment.strip())))
+            except (ValueError, SyntaxError):
+                pass                    # a comment in words, not a stated value
+    return out
+
+
+def test_the_page_states_values_the_blocks_check():
+    assert sum(len(_stated_values(b)) for b in BLOCKS) >= 5
