@@ -200,17 +200,20 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
     fraction = done / nominal
     out = {**_effective(fraction, beta, gamma, q_shear),
            "floor_mass_fraction": float(np.mean(rows[:, 3]))}
-    beta_eff = out["beta_eff"]
-    if fraction < 1.0 - COOLING_SHORTFALL:
-        out["cooling_limited"] = True
-        out["cooling_note"] = (f"a temperature floor withheld {1.0 - fraction:.0%} of the "
-                               f"nominal beta cooling in the alpha band (effective beta "
-                               f"{beta_eff:.3g} for beta = {beta:g}; "
-                               f"{out['floor_mass_fraction']:.0%} of its mass at the floor): "
-                               f"this is not the pure beta-cooled disc, and alpha is judged "
-                               f"against alpha_cooling")
-    else:
-        out["cooling_limited"] = False
+    return _shortfall(out, lambda: (
+        f"a temperature floor withheld {1.0 - fraction:.0%} of the nominal beta cooling in "
+        f"the alpha band (effective beta {out['beta_eff']:.3g} for beta = {beta:g}; "
+        f"{out['floor_mass_fraction']:.0%} of its mass at the floor): this is not the pure "
+        f"beta-cooled disc, and alpha is judged against alpha_cooling"))
+
+
+def _shortfall(out: dict, note) -> dict:
+    """``out`` with ``cooling_limited``: whether its cooling_fraction is short of the nominal
+    beta cooling by more than COOLING_SHORTFALL, and then ``cooling_note`` = note() (a
+    callable: the note is formed only when it is given)."""
+    out["cooling_limited"] = out["cooling_fraction"] < 1.0 - COOLING_SHORTFALL
+    if out["cooling_limited"]:
+        out["cooling_note"] = note()
     return out
 
 
@@ -260,18 +263,14 @@ def _ramped(cool: dict, t_ramp: float, t0: float, t_end: float, beta, gamma, q_s
     f_mean = (integral(t_end) - integral(t0)) / (t_end - t0)
     fraction = cool["cooling_fraction"] * f_mean
     out = {**cool, "ramp_fraction": f_mean, **_effective(fraction, beta, gamma, q_shear)}
-    beta_eff = out["beta_eff"]
-    if fraction < 1.0 - COOLING_SHORTFALL:
-        out["cooling_limited"] = True
-        out["cooling_note"] = (f"the cooling ramp (beta_cooling.ramp, {t_ramp / (2 * math.pi):g} "
-                               f"orbits) was still switching the cooling on in the judged "
-                               f"interval (its mean factor {f_mean:.3g}; cooling fraction "
-                               f"{fraction:.3g} with the floor's, effective beta about "
-                               f"{beta_eff:.3g} for beta = {beta:g}): this is not the beta "
-                               f"under test; run longer than the ramp"
-                               + (f"; {cool['cooling_note']}" if cool.get("cooling_note")
-                                  else ""))
-    return out
+    # (not limited here means the floor's own fraction was not either: it is at least this)
+    return _shortfall(out, lambda: (
+        f"the cooling ramp (beta_cooling.ramp, {t_ramp / (2 * math.pi):g} orbits) was still "
+        f"switching the cooling on in the judged interval (its mean factor {f_mean:.3g}; "
+        f"cooling fraction {fraction:.3g} with the floor's, effective beta about "
+        f"{out['beta_eff']:.3g} for beta = {beta:g}): this is not the beta under test; run "
+        f"longer than the ramp" + (f"; {cool['cooling_note']}" if cool.get("cooling_note")
+                                   else "")))
 
 
 def settled_alpha(alpha, alpha_cooling, fragmented, collapsed):
