@@ -462,6 +462,13 @@ class SelfGravityField:
     def potential(self, sigma) -> np.ndarray:
         """Pot at the active centres, shape (nr, nphi), self cell excluded (see the module
         docstring; for the symmetric kernel, the pair potential whose softening it uses)."""
+        return self._potential(sigma)
+
+    def _potential(self, sigma) -> np.ndarray:
+        """:meth:`potential` of the Sigma given, whole: what :meth:`energy` sums (a subclass
+        that overrides ``potential`` to gather first, SlabField, hands energy the gathered
+        Sigma already; before 2026-12-25 it gathered again, and e_grav on 2 ranks was 1.87
+        times the serial one)."""
         nr = self.nr
         act = sigma[self.i0:self.i1]
         if self.full:
@@ -494,11 +501,7 @@ class SelfGravityField:
         One forward transform with the kernel tables' plan, against a numpy convolution
         (three transforms): 25 -> 7-10 ms at 512 x 1024. Axisymmetric mode sums m Pot."""
         if not self.full:
-            # this class's potential of the Sigma given (on ranks, the gathered one): not a
-            # subclass's, which gathers again (SlabField: it read its own rows out of the
-            # gathered array, and e_grav on 2 ranks was 1.87 times the serial one, before
-            # 2026-12-25)
-            pot = SelfGravityField.potential(self, sigma)
+            pot = self._potential(sigma)
             return 0.5 * float(np.sum(self.cell_mass(sigma) * pot))
         kp, nr = self._kplan, self.nr
         if self._kpot_w is None:
