@@ -334,6 +334,21 @@ STEP_LIMIT = (" (looks come at most once a step: where the steps are longer than
               "cadence, lower run.cfl too)")
 
 
+def tracking_note(looks, gap: str, need: int, fragmented: bool) -> str:
+    """The ``tracking_note`` of a run whose bound candidates (seen at ``looks`` looks) were
+    too far apart between looks (``gap`` says how far) for the tracker: "not fragmented" says
+    nothing, or a fragment may join different knots; ``need`` the detect_per_orbit that
+    would do. The global disc's verdict and the sheet's share it."""
+    if not fragmented:
+        return (f"bound candidates were seen at {looks} looks, but {gap}: they could not be "
+                f"followed to a confirmation; rerun with detect_per_orbit >= {need}"
+                f"{STEP_LIMIT}")
+    # (before 2026-12-25 a fragment confirmed so carried no note)
+    return (f"the fragment was confirmed across looks too far apart ({gap}): they may have "
+            f"joined different knots into one track; rerun with detect_per_orbit >= {need} "
+            f"to confirm it{STEP_LIMIT}")
+
+
 def look_interval(memo, t: float, nominal: float) -> float:
     """The code time the tracker had to bridge to this look: the nominal cadence, or the
     time since the last look where that was longer (looks come at most once a step, and a
@@ -484,15 +499,7 @@ def _tracking_verdict(memo, params, fragmented):
         need = math.ceil(per_orbit * x / params.max_track_orbits)
         gap = (f"the tracker's interval is {x:.2g} local orbits at r = {r:.3g} (it follows "
                f"clumps up to {params.max_track_orbits:g})")
-        out["tracking_note"] = (
-            f"bound candidates were seen at {seen['outputs']} looks, but {gap}: they could "
-            f"not be followed to a confirmation; rerun with detect_per_orbit >= {need}"
-            f"{STEP_LIMIT}"
-            if not fragmented else
-            # (before 2026-12-25 a fragment confirmed so carried no note)
-            f"the fragment was confirmed across looks too far apart ({gap}): they may have "
-            f"joined different knots into one track; rerun with detect_per_orbit >= {need} "
-            f"to confirm it{STEP_LIMIT}")
+        out["tracking_note"] = tracking_note(seen["outputs"], gap, need, fragmented)
     return out
 
 
@@ -543,7 +550,7 @@ def track_verdict(tracker, fragmented: bool, collapsed: bool, t: float, gm: floa
     Before 2026-12-25 the verdict read the confirmed tracks only."""
     out: dict = {"fragments_alive": None, "pending_clumps": 0,
                  "pending_bound_fraction": None}
-    confirmed = [tr for tr in tracker.tracks if tr.get("confirmed")]
+    confirmed = tracker.confirmed()
     if confirmed:
         alive = sum(bool(tr.get("alive")) for tr in confirmed)
         out["fragments_alive"] = alive

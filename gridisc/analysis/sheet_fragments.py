@@ -393,8 +393,8 @@ def verdict(sol, params, memo, looks_per_orbit: float) -> dict:
     (None: no bound candidate seen; else whether every bound candidate's drift off the shear
     prediction between looks stayed within the tracker's reach, with a note saying how many
     looks per orbit would do when it did not)."""
-    from gridisc.analysis.fragmentation import (STEP_LIMIT, detector_params, fragment_outcome,
-                                                track_verdict)
+    from gridisc.analysis.fragmentation import (detector_params, fragment_outcome,
+                                                track_verdict, tracking_note)
     omega = sol.config.grid.omega_sheet
     tracker = SheetTracker.from_json(memo.get("tracker"), detector_params(params),
                                      omega=omega)
@@ -415,12 +415,5 @@ def verdict(sol, params, memo, looks_per_orbit: float) -> dict:
         need = math.ceil(looks_per_orbit * x)
         gap = (f"their own motion carried them up to {x:.2g} times the tracker's reach "
                f"between looks")
-        out["tracking_note"] = (
-            f"bound candidates were seen at {seen['looks']} looks, but {gap}: they could not "
-            f"be followed to a confirmation; rerun with detect_per_orbit >= {need}"
-            f"{STEP_LIMIT}"
-            if not fragmented else
-            f"the fragment was confirmed across looks too far apart ({gap}): they may have "
-            f"joined different knots into one track; rerun with detect_per_orbit >= {need} "
-            f"to confirm it{STEP_LIMIT}")
+        out["tracking_note"] = tracking_note(seen["looks"], gap, need, fragmented)
     return out
