@@ -120,8 +120,7 @@ def check_relax_beta(cfg) -> None:
     scenes refuse their own unread keys (before 2026-12-25 it was recorded as given)."""
     src = cfg.sources.get("beta_cooling.relax_beta", "default")
     # (by value: a run's own config.toml writes every key, relax_beta = 20 at its default)
-    default = next(f.default for f in dataclasses.fields(Params) if f.name == "relax_beta")
-    if cfg.beta_cooling.relax == 0.0 and cfg.beta_cooling.relax_beta != default and \
+    if cfg.beta_cooling.relax == 0.0 and cfg.beta_cooling.relax_beta != Params.relax_beta and \
             not src.startswith("restart"):
         raise ConfigError(f"beta_cooling.relax_beta={cfg.beta_cooling.relax_beta:g} ({src}) is "
                           f"the relaxed start's beta, and this run has none: it would do "
@@ -218,7 +217,7 @@ class BetaCooling(Operator):
         self.omega_k = np.full(g.n, g.omega_sheet) if sheet else np.sqrt(gm / g.r_c ** 3)
         self.inv_beta = 1.0 / (p.beta * g.r_c ** -p.beta_slope)
         self.t_relax = 2.0 * math.pi * p.relax
-        check_relax(p, ctx.sections.get("run") if hasattr(ctx.sections, "get") else None)
+        check_relax(p, ctx.sections.get("run"))
         self.inv_beta_relax = 1.0 / (p.relax_beta * g.r_c ** -p.beta_slope)
         self.t_ramp = 2.0 * math.pi * p.ramp
         self._kernel = cooling.beta_cool if g.is_1d else cooling.beta_cool_p
