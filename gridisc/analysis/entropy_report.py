@@ -119,14 +119,14 @@ def _q05_underheats(rows):
         return None
     ratio = ref / r[INTEGRAL]
     ref_p = _ref(rows, PROBE)[0]
-    extra = f", {ref_p / r[PROBE]:.2f} for |Δs/s| at r = 1.125" \
+    extra = f", {ref_p / r[PROBE]:.2f} for Δs/s at r = 1.125" \
         if ref_p and usable(r, PROBE) and _positive(r.get(PROBE)) else ""
     return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],
             f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for ∫|Δs/s| dr{extra}")
 
 
 def _q05_underheats_probe(rows):
-    """The same factor in the cleaner measure, |Δs/s| at r = 1.125 inside the shocked shell,
+    """The same factor in the cleaner measure, Δs/s at r = 1.125 inside the shocked shell,
     judged as a claim of its own (until 2026-12-25 it was only quoted beside the integral's,
     and the claim held while this ratio was 4.7, outside the range)."""
     ref, rnr = _ref(rows, PROBE)
@@ -136,7 +136,7 @@ def _q05_underheats_probe(rows):
         return None
     ratio = ref / r[PROBE]
     return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],
-            f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for |Δs/s| at "
+            f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for Δs/s at "
             f"r = 1.125")
 
 
@@ -185,7 +185,7 @@ def _q141_change(rows):
         return None
     d = r[INTEGRAL] / ref - 1
     ref_p = _ref(rows, PROBE)[0]
-    extra = f", |Δs/s| at r = 1.125 {r[PROBE] / ref_p - 1:+.1%}" \
+    extra = f", Δs/s at r = 1.125 {r[PROBE] / ref_p - 1:+.1%}" \
         if ref_p and usable(r, PROBE) else ""
     return (abs(d) < DS_CLOSE,
             f"at nr={r['nr']}: ∫|Δs/s| dr {d:+.1%}{extra} relative to HLLC nr={rnr}")
@@ -324,7 +324,7 @@ def beyond(rows) -> list[str]:
             verdict = (f"converges more slowly than {others}" if dm > max(di, dp) else
                        f"does not converge more slowly than {others} here")
             if probes:
-                tail = f" and |Δs/s| at r = 1.125 by {dp:.1%}."
+                tail = f" and Δs/s at r = 1.125 by {dp:.1%}."
             elif all(PROBE in x for x in (a, b)):
                 bad = b if not usable(b, PROBE) else a
                 tail = (f" (the probe at r = 1.125 is left out: at nr = {bad['nr']} its run "
