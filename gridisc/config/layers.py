@@ -82,8 +82,9 @@ def resolve(argv_pairs: list[tuple[str, str]], *, base_layer: dict[str, Any] | N
     pparams = _scene_params(problem, solver, layers)
     physics = _physics(problem, pparams)
     sections = _ActiveSections(problem, solver, physics)
-    values = _key_values(problem, pparams, sections, layers)
-    return _config(problem, pparams, physics, sections, values)
+    derived_values = _derived_values(problem, pparams)     # once: the layers and the notes
+    values = _key_values(problem, derived_values, sections, layers)
+    return _config(problem, derived_values, physics, sections, values)
 
 
 # the steps of resolve, in their order ------------------------------------------------------
@@ -274,7 +275,8 @@ def _derived_values(problem, pparams: Any) -> dict[str, Any]:
     return dict(defaults(pparams) if callable(defaults) else defaults)
 
 
-def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layers) -> _Values:
+def _key_values(problem, derived_values: dict[str, Any], sections: _ActiveSections,
+                layers: _Layers) -> _Values:
     """The layers over the code defaults: on a restart the snapshot's configuration, then the
     command line (which may change only what a restart may); else the scene's DEFAULTS, the
     files, the command line."""
@@ -288,28 +290,28 @@ def _key_values(problem, pparams: Any, sections: _ActiveSections, layers: _Layer
             regrid_policy(vals.values, vals.sources)
         return vals
     # layer 1: the problem's DEFAULTS, which may depend on the problem's own parameters
-    defaults = _derived_values(problem, pparams)
-    vals.apply(dict(defaults), f"problem {problem.name}")
+    vals.apply(dict(derived_values), f"problem {problem.name}")
     for layer, source in layers.file_layers:
         vals.apply(layer, source)
     vals.apply(dict(layers.cli), "command line")
     # a derived key given at another value than the scene's keys derive: refused (it won
     # silently before 2026-12-25, and the run recorded keys it did not run with)
-    derived.check(problem, dict(defaults), vals.values, vals.sources, vals.code_defaults)
+    derived.check(problem, derived_values, vals.values, vals.sources, vals.code_defaults)
     if vals.values.get("run.regrid", 1) != 1:
         raise ConfigError(f"run.regrid={vals.values['run.regrid']} refines a snapshot's grid: "
                           f"it needs restart=SNAP (and a new outdir=)")
     return vals
 
 
-def _config(problem, pparams, physics, sections: _ActiveSections, vals: _Values) -> Config:
+def _config(problem, derived_values: dict[str, Any], physics, sections: _ActiveSections,
+            vals: _Values) -> Config:
     """The policies on the values, one frozen section each, then the checks: the scene's own
     first (they name the scene's fix), then its operators' requirements."""
     from gridisc.engine.contract import check_requirements
     absolute_paths(vals.values)
     built = {s: _build(s, sch, vals.values) for s, sch in sections.active.items()}
     cfg = Config(sections=built, sources=vals.sources, physics=tuple(physics),
-                 derived=derived.commented(problem, _derived_values(problem, pparams),
+                 derived=derived.commented(problem, derived_values,
                                            vals.values, vals.sources, vals.code_defaults))
     problem.validate(cfg)
     check_requirements(problem, physics, built)
