@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 
 from gridisc.errors import ConfigError
+from gridisc.physics.point_mass import circular_velocity
 
 G = 1.0      # code units (G = M_star = r0 = 1)
 
@@ -207,8 +208,7 @@ def find_clumps(r_c, phi_c, r_f, sigma, vr_c, vphi_c, e, gamma, gm, eps_hat,
         ii, jj, level = _region(i, j, sigma, ring, taken, r_c, phi_c, area, gm, params)
         taken[ii, jj] = True
         c = _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp,
-                      (gm, smoothing),
-                      eps_hat, omega_frame, params)
+                      gm, smoothing, eps_hat, omega_frame, params)
         c.contour_used = level
         if c.bound or sigma[i, j] > params.threshold * ring[i]:
             clumps.append(c)
@@ -292,8 +292,8 @@ def _region_at(level, i, j, sigma, ring, taken, r_c, phi_c, area, gm):
     return ii, jj
 
 
-def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, star, eps_hat,
-              omega_frame, params) -> Clump:
+def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, gm, smoothing,
+              eps_hat, omega_frame, params) -> Clump:
     r = r_c[ii]
     c, s = cosp[jj], sinp[jj]
     m = sigma[ii, jj] * area[ii]
@@ -302,8 +302,7 @@ def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, star,
     xc, yc = float(m @ x) / mass, float(m @ y) / mass
     rc = math.hypot(xc, yc)
     wr = vr_c[ii, jj]
-    from gridisc.physics.point_mass import circular_velocity
-    wp = vphi_c[ii, jj] + omega_frame * r - circular_velocity(r, *star)   # (gm, smoothing)
+    wp = vphi_c[ii, jj] + omega_frame * r - circular_velocity(r, gm, smoothing)
     wx, wy = wr * c - wp * s, wr * s + wp * c
     wx = wx - float(m @ wx) / mass
     wy = wy - float(m @ wy) / mass
@@ -314,7 +313,7 @@ def _energies(ii, jj, i, j, sigma, vr_c, vphi_c, e, r_c, area, cosp, sinp, star,
     return Clump(r=rc, phi=math.atan2(yc, xc) % (2 * math.pi), mass=mass,
                  peak_sigma=float(sigma[i, j]), energy_ratio=float(ratio),
                  bound=bool(ratio < 1.0 and len(m) >= params.min_cells), n_cells=int(len(m)),
-                 hill_radius=rc * (mass / (3.0 * star[0])) ** (1.0 / 3.0), e_kin=e_kin, e_th=e_th,
+                 hill_radius=rc * (mass / (3.0 * gm)) ** (1.0 / 3.0), e_kin=e_kin, e_th=e_th,
                  e_grav=e_grav, size=math.sqrt(float(area[ii].sum()) / math.pi),
                  i_peak=int(i), j_peak=int(j))
 
