@@ -179,3 +179,16 @@ def test_floor_profiles():
                                  gamma)
     np.testing.assert_allclose(both, np.maximum(inner, irr), rtol=1e-14)
     assert not floor_specific_energy(Params(), r, e0, s0, gamma).any()
+
+
+def test_ramp_integral_is_the_integral_of_the_ramp_factor():
+    """The closed form against a midpoint sum of ramp_factor (1e5 points: its error, of order
+    (t/N)^2 f'' ~ 1e-10 t, is well inside the 1e-8 tolerance), inside the ramp and past it."""
+    import numpy as np
+    from gridisc.physics.beta_cooling import ramp_factor, ramp_integral
+    t_ramp = 3.0
+    for t in (0.0, 0.7, 3.0, 5.5):
+        n = 100_000
+        mids = (np.arange(n) + 0.5) * t / n
+        direct = sum(ramp_factor(x, t_ramp) for x in mids) * t / n
+        assert abs(ramp_integral(t, t_ramp) - direct) < 1e-8 * max(t, 1.0), t

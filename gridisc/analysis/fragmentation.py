@@ -255,12 +255,8 @@ def _ramped(cool: dict, t_ramp: float, t0: float, t_end: float, beta, gamma, q_s
     run was reported as full beta cooling (cooling_fraction 1)."""
     if not (t_ramp > t0 and t_end > t0) or cool.get("cooling_fraction") is None:
         return cool
-
-    def integral(t):            # of f from 0 to t: t/2 - t_r sin(pi t / t_r) / (2 pi), then 1
-        u = min(t, t_ramp)
-        return 0.5 * u - t_ramp * math.sin(math.pi * u / t_ramp) / (2.0 * math.pi) + \
-            max(t - t_ramp, 0.0)
-    f_mean = (integral(t_end) - integral(t0)) / (t_end - t0)
+    from gridisc.physics.beta_cooling import ramp_integral
+    f_mean = (ramp_integral(t_end, t_ramp) - ramp_integral(t0, t_ramp)) / (t_end - t0)
     fraction = cool["cooling_fraction"] * f_mean
     out = {**cool, "ramp_fraction": f_mean, **_effective(fraction, beta, gamma, q_shear)}
     # (not limited here means the floor's own fraction was not either: it is at least this)

@@ -166,6 +166,15 @@ def ramp_factor(t: float, t_ramp: float) -> float:
     return math.sin(0.5 * math.pi * max(t, 0.0) / t_ramp) ** 2
 
 
+def ramp_integral(t: float, t_ramp: float) -> float:
+    """The integral of :func:`ramp_factor` from 0 to t >= 0 (t_ramp > 0):
+    u/2 - t_ramp sin(pi u / t_ramp) / (2 pi) with u = min(t, t_ramp), plus t - t_ramp after
+    the ramp (where f = 1)."""
+    u = min(t, t_ramp)
+    return 0.5 * u - t_ramp * math.sin(math.pi * u / t_ramp) / (2.0 * math.pi) + \
+        max(t - t_ramp, 0.0)
+
+
 class BetaCooling(Operator):
     name = "beta_cooling"
     slot = "beta_cooling"
