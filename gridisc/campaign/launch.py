@@ -260,10 +260,9 @@ def _kill_tree(proc: subprocess.Popen) -> None:
     starts each rank in a session of its own, which the group does not reach). The tree is
     read first, while the ranks still have the launcher's processes as their parents."""
     below = _descendants(proc.pid)
-    for kill in ([lambda: os.killpg(proc.pid, signal.SIGKILL)]
-                 + [lambda p=p: os.kill(p, signal.SIGKILL) for p in below]):
+    for kill, pid in [(os.killpg, proc.pid)] + [(os.kill, p) for p in below]:
         try:
-            kill()
+            kill(pid, signal.SIGKILL)
         except (ProcessLookupError, PermissionError):
             pass
     proc.kill()
