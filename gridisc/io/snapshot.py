@@ -186,7 +186,8 @@ def _snapshot_image(grid, specs, time, step, meta, solver_state, profiles) -> me
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["time"] = float(time)
         f.attrs["step"] = int(step)
-        sheet = getattr(grid, "geometry", "cylindrical") == "sheet"
+        geometry = getattr(grid, "geometry", "cylindrical")
+        sheet = geometry == "sheet"
         f.attrs["units_system"] = SHEET_UNITS_SYSTEM if sheet else UNITS_SYSTEM
         for k, v in meta.items():
             f.attrs[k] = _attr(v)
@@ -195,7 +196,7 @@ def _snapshot_image(grid, specs, time, step, meta, solver_state, profiles) -> me
         i0, i1 = grid.i0, grid.i1
         coords = {"r": grid.r_c[i0:i1], "r_face": grid.r_f[i0:i1], "r_edge": grid.r_f[i0:i1 + 1],
                   "phi": grid.phi_c, "phi_face": grid.phi_f[:-1], "phi_edge": grid.phi_f}
-        planar = getattr(grid, "geometry", "cylindrical") == "planar"
+        planar = geometry == "planar"
         for name, v in coords.items():
             d = f.create_dataset(name, data=np.asarray(v, dtype=np.float64))
             d.make_scale(name)
