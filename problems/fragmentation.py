@@ -260,8 +260,7 @@ def DEFAULTS(params):
 
 def validate(cfg):
     p, g = cfg.get("fragmentation"), cfg.grid
-    from gridisc.physics.beta_cooling import check_relax, check_relax_beta
-    check_relax(cfg.beta_cooling, cfg.run)       # (before any run or sweep starts)
+    from gridisc.physics.beta_cooling import check_relax_beta
     check_relax_beta(cfg)
     if not cfg.self_gravity.centred_field:
         raise ConfigError("problem fragmentation: its history's alpha_grav needs the field at "

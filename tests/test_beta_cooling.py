@@ -192,3 +192,17 @@ def test_ramp_integral_is_the_integral_of_the_ramp_factor():
         mids = (np.arange(n) + 0.5) * t / n
         direct = sum(ramp_factor(x, t_ramp) for x in mids) * t / n
         assert abs(ramp_integral(t, t_ramp) - direct) < 1e-8 * max(t, 1.0), t
+
+
+def test_a_relaxed_start_as_long_as_the_run_is_refused_when_it_resolves():
+    """beta would never act: refused before anything is built or run (so a sweep's runs do
+    not each fail on it), for the fragmentation scene and for any scene with beta_cooling;
+    a relaxed start shorter than the run resolves."""
+    import pytest
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.errors import ConfigError
+    with pytest.raises(ConfigError, match="lasts the whole run"):
+        resolve(parse_argv(["problem=fragmentation", "beta_cooling.relax=1000", "orbits=1"]))
+    cfg = resolve(parse_argv(["problem=fragmentation", "beta_cooling.relax=2", "orbits=1"]))
+    assert 2 * 3.141592653589793 * cfg.beta_cooling.relax < cfg.run.tmax

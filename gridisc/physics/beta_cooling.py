@@ -104,7 +104,8 @@ def check_relax(p, run) -> None:
     is refused: the whole run would cool at relax_beta, and its verdict would be a clean one
     for a beta never applied (before 2026-12-25 it ran, and said nothing of it). A restart
     is not checked: it may continue a run in pieces that end inside the relaxed start.
-    Called by the operator's build and, before any run or sweep starts, by the scenes."""
+    Called for every scene with this operator when its configuration resolves, before any
+    run or sweep starts (:meth:`BetaCooling.check_physics`)."""
     t_relax = 2.0 * math.pi * p.relax
     tmax = getattr(run, "tmax", None)
     if t_relax > 0.0 and tmax is not None and not getattr(run, "restart", "") and \
@@ -194,6 +195,12 @@ class BetaCooling(Operator):
     writes = ("e", "e_cooled", "e_floor")
 
     @classmethod
+    def check_physics(cls, physics, sections, scene):
+        super().check_physics(physics, sections, scene)
+        if "beta_cooling" in sections:
+            check_relax(sections["beta_cooling"], sections.get("run"))
+
+    @classmethod
     def fields_for(cls, params):
         """The floor's counter only where a floor is set."""
         return cls.fields if params is not None and has_floor(params) else cls.fields[:-1]
@@ -226,7 +233,6 @@ class BetaCooling(Operator):
         self.omega_k = np.full(g.n, g.omega_sheet) if sheet else np.sqrt(gm / g.r_c ** 3)
         self.inv_beta = 1.0 / (p.beta * g.r_c ** -p.beta_slope)
         self.t_relax = 2.0 * math.pi * p.relax
-        check_relax(p, ctx.sections.get("run"))
         self.inv_beta_relax = 1.0 / (p.relax_beta * g.r_c ** -p.beta_slope)
         self.t_ramp = 2.0 * math.pi * p.ramp
         self._kernel = cooling.beta_cool if g.is_1d else cooling.beta_cool_p
