@@ -263,7 +263,6 @@ def analyse(sol, params, memo):
         params.r_jump + c_out * sol.t >= wall
     if outer_hit:
         out["shock_radius"] = math.nan
-    if outer_hit:
         out["shock_note"] = (f"a wave has reached the outer edge (the last cell's pressure is "
                              f"{p_mean[-1] / p_out:.6g} times the undisturbed one at "
                              f"t = {sol.t:g}, and the outer gas's sound speed alone carries "
