@@ -20,9 +20,6 @@ import numpy as np
 from gridisc.scene import param
 from gridisc.physics.point_mass import circular_velocity
 
-PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r",
-           "orbital_advection", "transport_phi")
-
 
 @dataclasses.dataclass(frozen=True)
 class Params:
