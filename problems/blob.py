@@ -38,6 +38,7 @@ class Params:
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
 OPTIONAL = {"transport_phi": "transport=transport_phi",
             "orbital_advection": "transport=orbital_advection"}
+VERDICTS = ()      # no boolean result: a bracket has no predicate here (docs/sweeps.md)
 
 
 DEFAULTS = {"grid.nr": 33, "grid.nphi": 1024, "grid.rmin": 0.9, "grid.rmax": 1.1,

@@ -28,6 +28,7 @@ from gridisc.scene.equilibrium import balanced_vphi, noisy_rings, self_gravity_o
 from gridisc.scene import param
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
+VERDICTS = ()      # no boolean result: a bracket has no predicate here (docs/sweeps.md)
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true",
             "self_gravity": "sg=true",
             "orbital_advection": "transport=orbital_advection",

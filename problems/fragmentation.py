@@ -111,6 +111,9 @@ DEPARTURES = {
 }
 TABLE_COLUMNS = ("fragmented", "resolved", "tracking_resolved", "t_fragment", "n_clumps",
                  "alpha_mean")
+# the boolean results a sweep's bracket can take as predicate= (docs/sweeps.md)
+VERDICTS = ("fragmented", "resolved", "tracking_resolved", "quasi_steady", "collapsed",
+            "cooling_limited", "fragment_in_transient", "relax_fragmented")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -23,6 +23,7 @@ from gridisc.physics.point_mass import circular_velocity
 from gridisc.analysis.entropy import entropy_measures
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
+VERDICTS = ()      # no boolean result: a bracket has no predicate here (docs/sweeps.md)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -44,6 +44,7 @@ from gridisc.scene import param
 
 PHYSICS = ("forces", "artificial_viscosity", "compression_work", "transport_r")
 SOLVERS = ("zeus", "hllc", "exact")
+VERDICTS = ("vacuum_generated", "waves_in_domain")   # a bracket's predicate= (docs/sweeps.md)
 
 # (rho_l, u_l, p_l, rho_r, u_r, p_r, x0, t_end)
 _CASES = {

@@ -92,6 +92,10 @@ PHYSICS = ("hill", "forces", "artificial_viscosity", "compression_work", "transp
            "orbital_advection")
 OPTIONAL = {"sheet_gravity": "sg=true", "beta_cooling": "cooling=true"}
 SOLVERS = ("zeus",)
+# the boolean results a sweep's bracket can take as predicate= (docs/sweeps.md)
+VERDICTS = ("fragmented", "resolved", "tracking_resolved", "quasi_steady", "collapsed",
+            "cooling_limited", "fragment_in_transient", "relax_fragmented",
+            "contrast_fragmented", "beta_tested")
 # (not the detector's clump_* and bound_orbits: its tracker keeps decisions made with them in
 # the memo, and a restart that changed them mixed two detectors in one verdict)
 ANALYSIS_ONLY = ("samples", "min_cells_per_h", "fragment_contrast", "fragment_orbits",

@@ -61,6 +61,7 @@ from gridisc.analysis.entropy import entropy_change, entropy_measures, signed_en
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
 ANALYSIS_ONLY = ("probe_radii", "shock_level")     # may change on a restart
+VERDICTS = ("probes_resolved", "probe_resolved_at_r*")   # a bracket's predicate= (docs/sweeps.md)
 _ENTROPY_FALL = 0.1   # entropy_note: when this share of the |ds| integral is entropy that fell
 # a wave: a pressure this far (relative) from the undisturbed one; the front's foot, and a
 # wave at an edge (the undisturbed state holds to ~1e-13 at the defaults, t = 2.2)

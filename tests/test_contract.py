@@ -182,6 +182,8 @@ def _run(tmp_path, name, *words):
      "analyse takes 2 argument(s); the contract's analyse takes 3"),
     (None, RING.format(physics=("point_mass", "forces")) + "    OPTIONAL = ['wave_damping']\n",
      "OPTIONAL must be a dict"),
+    (None, RING.format(physics=("point_mass", "forces")) + "    VERDICTS = 'fragmented'\n",
+     "VERDICTS must be a tuple of result names"),
     # an operator with a slot that does not exist fails when its class is defined
     (None, RING.format(physics=("point_mass", "forces")) +
      "    from gridisc.physics.base import Operator\n"
@@ -373,3 +375,27 @@ def test_describe_step_order_prints_the_slots(capsys):
     from gridisc.engine.slots import step_order
     assert main(["describe", "--step-order"]) == 0
     assert capsys.readouterr().out.strip() == step_order(REGISTRY)
+
+
+def test_a_boolean_result_a_shipped_scene_does_not_declare_is_found():
+    """The session's guard (conftest.undeclared_verdicts) finds a shipped scene's boolean
+    result outside its VERDICTS, and only that: a declared name, one a pattern covers, a
+    number, and a scene that is not shipped are all passed. (The files are written outside
+    the session's temporary directories, which the guard itself scans.)"""
+    import tempfile
+    from conftest import undeclared_verdicts
+    with tempfile.TemporaryDirectory() as d:
+        _fake_summaries(Path(d))
+        assert undeclared_verdicts(d) == [("shock", "made_up_flag")]
+
+
+def _fake_summaries(root):
+    import json
+    runs = {"a": ("shock", {"probes_resolved": True, "probe_resolved_at_r1.2": False,
+                            "made_up_flag": True, "shock_radius": 1.1}),
+            "b": ("threshold", {"made_up_flag": True}),
+            "c": ("sheet", {"fragmented": False, "n_clumps": 0})}
+    for d, (problem, results) in runs.items():
+        (root / d).mkdir()
+        (root / d / "summary.json").write_text(json.dumps({"problem": problem,
+                                                           "results": results}))

@@ -437,6 +437,29 @@ def test_bracket_predicate_must_be_a_boolean_result(tmp_path, capsys):
     assert main([*base, "predicate=fragmented", f"outdir={tmp_path / 'c'}"]) == 0
 
 
+def test_a_shipped_scene_refuses_an_undeclared_predicate_before_any_run(tmp_path, capsys):
+    """A shipped scene declares the boolean results a bracket can take (VERDICTS): any other
+    predicate is refused before the first round, so no run starts (before 2026-12-25 a
+    misspelt one was first looked for in that round's results, after its runs)."""
+    base = ["sweep", "problem=shock", "q=bracket(0.5,1.5)", "tol=0.5", "nr=100", "tmax=0.2",
+            "workers=1"]
+    d = tmp_path / "a"
+    e = err(capsys, [*base, "predicate=probes_resolvd", f"outdir={d}"])
+    assert "did you mean probes_resolved?" in e and "probe_resolved_at_r*" in e, e
+    assert not [r for r in (d / "runs").glob("*") if r.is_dir()]   # no run started
+    e = err(capsys, [*base, f"outdir={tmp_path / 'b'}"])          # the default, fragmented
+    assert "problem shock has no such boolean result" in e, e
+    e = err(capsys, ["sweep", "problem=disc", "sigma0=bracket(1e-3,2e-3)", "tol=1e-3",
+                     f"outdir={tmp_path / 'c'}"])
+    assert "it has no boolean one" in e, e
+    # a result the scene's pattern covers is taken, and the rounds read it (False at both
+    # ends here: the point is not bracketed, which the exit status 1 says)
+    d = tmp_path / "d"
+    assert main([*base, "predicate=probe_resolved_at_r1.125", f"outdir={d}"]) == 1
+    (b,) = list(csv.DictReader(open(d / "boundary.csv")))
+    assert b["status"] == "not bracketed" and "r1.125 is False" in b["note"], b
+
+
 BAD = [
     (["beta=bracket(20,2)", "tol=1"], "lo < hi"),
     (["beta=bracket(2,2)", "tol=1"], "lo < hi"),

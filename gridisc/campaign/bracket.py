@@ -241,13 +241,12 @@ def _rounds(opts, executor, slots, log, stop) -> tuple[list[Point], list, list]:
             exc.bracket = (points, assigns, results)
             raise exc
         k = opts.get("per_round", 1)
-        if rnd == 0:
-            _say_idle(len(active), slots() if callable(slots) else slots, k, log)
         batch = [(p, v) for p in active for v in values_in(p.lo, p.hi, k, rnd == 0)
                  if v not in p.evals]
         specs = [make_spec(opts, {**p.assign, key: repr(v)}) for p, v in batch]
         if rnd == 0:
             validate(opts, specs)          # both ends of every point: bad input, no run starts
+            _say_idle(len(active), slots() if callable(slots) else slots, k, log)
         try:
             res = run_specs(specs, opts["outdir"] / "runs", executor,
                             retries=opts["retries"], log=log, label=f"bracket round {rnd + 1}")

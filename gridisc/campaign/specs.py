@@ -150,6 +150,8 @@ def validate(opts, specs: list[RunSpec]) -> None:
                 check_memory(cfg)
         except ConfigError as exc:
             raise ConfigError(f"sweep ({s.name.rsplit('-', 1)[0]}): {exc}") from None
+        if opts.get("bracket") is not None:
+            check_predicate(opts["predicate"], cfg.problem)
         # two values that resolve alike (q=0,0.0; seed=1,01) are one run twice
         values = {sec: {k: v["value"] if isinstance(v, dict) and "value" in v else v
                         for k, v in keys.items() if not (sec == "run" and k == "outdir")}
@@ -162,6 +164,25 @@ def validate(opts, specs: list[RunSpec]) -> None:
         same[key] = s.name
     if opts.get("launch") is not None:
         check_launch(opts, specs)
+
+
+def check_predicate(predicate: str, problem: str) -> None:
+    """A bracket's ``predicate=`` is one of the boolean results the scene declares
+    (``VERDICTS``, names or fnmatch patterns), refused before any run starts: a misspelt one
+    cost a whole first round before 2026-12-25, when it was first looked for in the round's
+    results. A scene that declares none is still checked on those results
+    (:func:`gridisc.campaign.bracket.outcome`)."""
+    import difflib
+    from gridisc.scene import loader
+    scene = loader.get(problem)
+    if scene.is_verdict(predicate) is not False:
+        return
+    names = scene.verdicts
+    close = difflib.get_close_matches(predicate, list(names), n=1)
+    hint = f" (did you mean {close[0]}?)" if close else ""
+    raise ConfigError(f"sweep: predicate={predicate}: problem {problem} has no such boolean "
+                      f"result{hint}; a bracket can take "
+                      f"{', '.join(names) if names else 'none of its results (it has no boolean one)'}")
 
 
 def check_launch(opts, specs: list[RunSpec]) -> None:

@@ -87,6 +87,9 @@ CONTRACT: dict[str, str] = {
     "SOLVERS": "the solvers that can run it (default: zeus, hllc)",
     "ANALYSIS_ONLY": "scene parameters used only by the analysis (free to change on restart)",
     "TABLE_COLUMNS": "the results a sweep's table.csv shows (default: every scalar result)",
+    "VERDICTS": "the boolean results a sweep's bracket can take as predicate= (names, or "
+                "fnmatch patterns such as 'probe_resolved_at_r*'); any other predicate is "
+                "refused before a run starts (without VERDICTS, on the first round's results)",
     "DEPARTURES": "'section.key' -> why: the defaults that depart from the published setup "
                   "the scene reproduces (describe lists them)",
     "HISTORY": "name (or tuple of names) -> f(grid, state, eos, params): history quantities",
@@ -167,6 +170,20 @@ class Scene:
         """The physics of a run with these scene parameters."""
         on = [op for op, sw in self.optional.items() if switch_is_on(self, params, sw)]
         return tuple(dict.fromkeys(tuple(self._get("PHYSICS", ())) + tuple(on)))
+
+    @property
+    def verdicts(self) -> tuple[str, ...] | None:
+        """The boolean results a bracket can take as its predicate (names or fnmatch
+        patterns); None when the scene does not say (its runs' results then tell)."""
+        v = self._get("VERDICTS")
+        return None if v is None else tuple(v)
+
+    def is_verdict(self, name: str) -> bool | None:
+        """Whether ``name`` is one of the scene's declared boolean results (None: the scene
+        declares none)."""
+        import fnmatch
+        pats = self.verdicts
+        return None if pats is None else any(fnmatch.fnmatchcase(name, p) for p in pats)
 
     @property
     def departures(self) -> dict[str, str]:
@@ -310,6 +327,10 @@ def check_module(name: str, mod: ModuleType) -> None:
                       ("DEPARTURES", dict), ("DERIVED", dict)):
         if hasattr(mod, key) and not isinstance(getattr(mod, key), kind):
             raise ConfigError(f"problem {name}: {key} must be a dict")
+    v = getattr(mod, "VERDICTS", None)
+    if v is not None and (not isinstance(v, (tuple, list)) or
+                          not all(isinstance(x, str) and x for x in v)):
+        raise ConfigError(f"problem {name}: VERDICTS must be a tuple of result names")
 
 
 def get(name: str) -> Scene:
