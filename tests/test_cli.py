@@ -141,6 +141,8 @@ def test_describe_and_list(capsys):
                 "run.problem", "shock.cs0"):
         assert key in text
     assert "G M_star" in text          # units are shown
+    # the boolean results a bracket can take (the scene's VERDICTS)
+    assert "predicate=): probes_resolved, probe_resolved_at_r*" in text
     assert main(["list"]) == 0
     text = capsys.readouterr().out
     for name in ("shock", "linear", "riemann"):

@@ -207,7 +207,11 @@ def _describe(argv: list[str]) -> int:
     from gridisc.config.layers import resolve
     from gridisc.scene.loader import get
     cfg = resolve(parse_argv(argv))
-    print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}\n")
+    print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}")
+    verdicts = get(cfg.problem).verdicts
+    if verdicts is not None:
+        print(f"boolean results (a sweep bracket's predicate=): {', '.join(verdicts) or 'none'}")
+    print()
     departures = get(cfg.problem).departures
     if departures:
         print("defaults that depart from the published setup this scene reproduces:")
