@@ -204,3 +204,23 @@ def test_a_regridded_noisy_disc_says_its_reference_is_a_new_draw(tmp_path):
     assert "another pattern of the noise" in s["results"]["regrid_note"]
     s = gridisc.run([f"restart={snap}", f"outdir={tmp_path / 's'}", "tmax=1e-5"])
     assert "regrid_note" not in s["results"]
+
+
+def test_a_regridded_damped_fragmentation_run_says_its_targets_are_a_new_draw(tmp_path):
+    """The fragmentation scene's damping zones relax towards the initial state, after a
+    regrid a fresh draw of the noise on the fine grid: with damping its results say so (as
+    the disc's do); without damping, or on a plain restart, they do not."""
+    words = ["problem=fragmentation", "res=32", "orbits=0.02", "outputs=2", "beta=3",
+             "detect_per_orbit=0"]
+    for damped in ("true", "false"):
+        c = tmp_path / f"c{damped}"
+        gridisc.run([*words, f"damping={damped}", f"outdir={c}"])
+        snap = c / "snapshots" / "snap_00001.h5"
+        tmax = f"tmax={gridisc.load(snap).time + 1e-3}"          # a step or so on
+        fine = gridisc.run([f"restart={snap}", f"outdir={tmp_path / ('f' + damped)}",
+                            "regrid=2", tmax])
+        assert ("regrid_note" in fine["results"]) == (damped == "true"), fine["results"]
+        if damped == "true":
+            assert "another pattern of the noise" in fine["results"]["regrid_note"]
+            same = gridisc.run([f"restart={snap}", f"outdir={tmp_path / 's'}", tmax])
+            assert "regrid_note" not in same["results"]

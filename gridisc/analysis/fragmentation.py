@@ -445,6 +445,12 @@ def verdict(sol, params, memo, t_orbit):
                                  f"{cooling.relax:g} orbits at r0"))
     if params.noise == 0.0:
         out["seed_note"] = UNSEEDED_NOTE
+    elif t_regrid is not None and params.damping:
+        # the damping zones relax towards the initial state, which after a regrid is the
+        # scene's drawn on the fine grid (as problems/disc.py says; before 2026-12-25 unsaid)
+        out["regrid_note"] = ("after the regrid the damping zones' targets are the initial "
+                              "state drawn on the fine grid, with another pattern of the "
+                              "noise than the run began with: the edges relax towards that")
     if cooling.beta_slope != 0.0:
         # Gammie's balance at beta(r0) is no yardstick for a band where beta varies (with
         # beta_slope = 1 it runs over a factor 10 in the band): quasi_steady and t_turbulent,
