@@ -305,6 +305,14 @@ def validate(cfg):
         raise ConfigError(f"fragmentation.band_lo={p.band_lo:g} must lie in (0, r_out) = (0, "
                           f"{p.r_out:g}): the alpha band's inner edge, inside which the "
                           f"temperature floor acts (0 would floor it everywhere), in the disc")
+    if p.band_hi > p.r_out and not cfg.sources.get("fragmentation.band_hi",
+                                                   "default").startswith("default"):
+        # the band's rings end at the disc's edge: a band_hi given beyond it was cut there
+        # without a word, and the run recorded the band as given (before 2026-12-25); the
+        # default (20) ends at the edge of a smaller disc, as docs/fragmentation.md says
+        raise ConfigError(f"fragmentation.band_hi={p.band_hi:g} lies beyond r_out={p.r_out:g}, "
+                          f"the disc's outer edge, where the alpha band ends: give band_hi <= "
+                          f"r_out")
     from gridisc.mesh.grid import Grid
     grid = Grid(g.nr, g.rmin, g.rmax, spacing="log")
     r_c = grid.r_c[grid.i0:grid.i1]                  # the active rings (not the ghosts)

@@ -204,6 +204,8 @@ SIMPLE = [
          "add self_gravity.adapt_every=0", ("problem=fragmentation", "self_gravity.h=0.05")),
     Case("the alpha band outside the fragmentation disc", 2, "must lie in (0, r_out)",
          ("problem=fragmentation", "band_lo=0")),
+    Case("the alpha band's outer edge beyond the fragmentation disc", 2, "give band_hi <= r_out",
+         ("problem=fragmentation", "band_hi=1000")),
     Case("the sheet's softening length without a softening", 2, "needs a softening",
          ("problem=sheet", "sg=true", "sheet.eps=1")),
     Case("a relaxed start's beta without a relaxed start", 2, "this run has none",
