@@ -104,6 +104,22 @@ def test_reuse_by_words_and_version(tmp_path, monkeypatch):
     assert not any(r.reused for r in res3)
 
 
+def test_identity_leaves_out_the_wall_clock_words(tmp_path):
+    """A run's identity is its words without threads, checkpoint_every and progress_s (short
+    or full key): with only those changed a stopped run continues from its checkpoint and a
+    finished one is reused (tests/test_sweep.py runs the second); any other word tells runs
+    apart."""
+    from gridisc.campaign.runner import _started_by, _start_afresh, identity
+    words = ("problem=threshold", "beta=2")
+    assert identity(words + ("threads=2", "run.checkpoint_every=5", "io.progress_s=1")) == words
+    assert identity(("threads=2",) + words + ("progress_s=3",)) == words
+    assert identity(words + ("retries=1",)) == words + ("retries=1",)   # retries change steps
+    v = gridisc.code_version()
+    _start_afresh(tmp_path, words + ("threads=1",), v)
+    assert _started_by(tmp_path, words + ("threads=2", "checkpoint_every=1"), v)
+    assert not _started_by(tmp_path, ("problem=threshold", "beta=3", "threads=1"), v)
+
+
 def test_failed_run_recorded_and_campaign_goes_on(tmp_path):
     specs = [spec(b, "explode=2") for b in (1, 2, 3)]
     lines = []

@@ -753,3 +753,30 @@ def test_cpu_hours_count_the_threads_a_config_file_gives(tmp_path):
     for r in rows:       # the same two numbers, as written (rounding of the csv aside)
         assert float(r["cpu_hours"]) == pytest.approx(2 * float(r["elapsed_s"]) / 3600,
                                                       rel=1e-9)
+
+
+def test_a_rerun_with_other_wall_clock_words_reuses_the_runs(tmp_path, capsys):
+    """threads= and checkpoint_every= change how a run is computed, never its outputs: a
+    finished sweep rerun with them reuses every run (before 2026-12-25 it ran them all again
+    into new directories), its table is the same, and the cpu_hours of a reused run count
+    the threads it was made with; a sweep over threads alone is one run twice, refused."""
+    import csv
+    d = tmp_path / "s"
+    words = ["sweep", "problem=shock", "nr=64", "tmax=0.05", "q=1,2", "workers=1",
+             f"outdir={d}"]
+    assert main(words) == 0
+    first = list(csv.DictReader(open(d / "table.csv", newline="")))
+    capsys.readouterr()
+    assert main([*words, "threads=2", "checkpoint_every=5"]) == 0
+    out = capsys.readouterr().out
+    assert "2 runs, 2 reused" in out and "0 to run" in out, out
+    again = list(csv.DictReader(open(d / "table.csv", newline="")))
+    assert [{k: v for k, v in r.items() if k not in TIMES} for r in again] == \
+        [{k: v for k, v in r.items() if k not in TIMES} for r in first]
+    for r in again:                 # made on one thread: elapsed x 1
+        assert float(r["cpu_hours"]) == pytest.approx(float(r["elapsed_s"]) / 3600, rel=1e-9)
+    assert sorted(p.name for p in (d / "runs").iterdir() if p.is_dir()) == \
+        sorted(r["run"] for r in first)
+    e = err(capsys, ["sweep", "problem=shock", "nr=64", "tmax=0.05", "threads=1,2",
+                     f"outdir={tmp_path / 't'}"])
+    assert "are one run" in e and "run.threads" in e, e

@@ -58,6 +58,19 @@ log = logging.getLogger("gridisc")
 STAMP = "run_stamp.json"
 STARTED = "run_started.json"   # the words and code version a run was started with (its checkpoint's)
 LOCK_WAIT_S = 120.0           # a resumed campaign's wait for a run another process still holds
+#: the run keys that change how a run is computed, never its outputs or its verdict: no part
+#: of a run's identity (:func:`identity`)
+WALL_CLOCK = ("run.threads", "run.checkpoint_every", "io.progress_s")
+
+
+def identity(words) -> tuple[str, ...]:
+    """The words that make a run what it is: all but the wall-clock ones (:data:`WALL_CLOCK`,
+    by full or short key), in their order. A finished run is reused, and a stopped one
+    continued from its checkpoint, when these and the code version agree: before 2026-12-25
+    a campaign rerun with ``threads=2`` ran every finished run again, into new directories.
+    (A ``config=`` file is part of the run by its bytes, wall-clock keys in it included.)"""
+    drop = set(WALL_CLOCK) | {k.split(".", 1)[1] for k in WALL_CLOCK}
+    return tuple(w for w in words if w.split("=", 1)[0] not in drop)
 ORPHAN_POLL_S = 0.5           # how often a pool worker checks that its campaign is alive
 TRACKER_QUIET = "ignore:resource_tracker:UserWarning"
 CONNECT_TIMEOUT_S = 10.0      # how long engine=dask waits for scheduler=ADDRESS to answer
@@ -231,7 +244,8 @@ def _resumable_checkpoint(out: Path, words, version: str,
 def _started_by(out: Path, words, version: str, inputs: str | None = None) -> bool:
     """Whether the directory's run was started by these words, code version and inputs."""
     st = _started(out)
-    return st.get("words") == list(words) and st.get("gridisc_version") == version and \
+    return identity(st.get("words") or ()) == identity(words) and \
+        st.get("gridisc_version") == version and \
         st.get("inputs", "") == (inputs_digest(words) if inputs is None else inputs)
 
 
@@ -428,7 +442,8 @@ def reusable(run_dir: Path, words, version: str,
         summary = json.loads((run_dir / "summary.json").read_text())
     except (OSError, ValueError):
         return None
-    if stamp.get("words") != list(words) or stamp.get("gridisc_version") != version or \
+    if identity(stamp.get("words") or ()) != identity(words) or \
+            stamp.get("gridisc_version") != version or \
             stamp.get("inputs", "") != (inputs_digest(words) if inputs is None else inputs) \
             or summary.get("status") != "ok":
         return None
@@ -452,9 +467,10 @@ def _other_versions(root: Path, todo, version: str,
         except (OSError, ValueError):
             continue
         v = stamp.get("gridisc_version")
-        if stamp.get("words") == list(s.words) and v and v != version:
+        same = identity(stamp.get("words") or ()) == identity(s.words)
+        if same and v and v != version:
             out[str(v)] = out.get(str(v), 0) + 1
-        elif stamp.get("words") == list(s.words) and v == version and \
+        elif same and v == version and \
                 stamp.get("inputs", "") != (inputs[s.name] if inputs is not None
                                             else inputs_digest(s.words)):
             out["inputs"] = out.get("inputs", 0) + 1
@@ -462,12 +478,12 @@ def _other_versions(root: Path, todo, version: str,
 
 
 def _stamp_index(root: Path) -> dict[tuple[str, ...], Path]:
-    """Every stamped run directory under root, by its words (to reuse a run made under
-    another name, e.g. when a key that was fixed becomes swept)."""
+    """Every stamped run directory under root, by its words' :func:`identity` (to reuse a
+    run made under another name, e.g. when a key that was fixed becomes swept)."""
     out: dict[tuple[str, ...], Path] = {}
     for p in sorted(root.glob(f"*/{STAMP}")):
         try:
-            out.setdefault(tuple(json.loads(p.read_text()).get("words", ())), p.parent)
+            out.setdefault(identity(json.loads(p.read_text()).get("words", ())), p.parent)
         except (OSError, ValueError, TypeError):
             continue
     return out
@@ -689,7 +705,7 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         if found is None:
             if index is None:
                 index = _stamp_index(root)
-            other = index.get(tuple(s.words))
+            other = index.get(identity(s.words))
             if other is not None and other != where:
                 found, where = reusable(other, s.words, version, log, inputs[s.name]), other
         if found is not None:

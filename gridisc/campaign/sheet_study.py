@@ -284,10 +284,10 @@ def settled_cells(p: Point) -> float | None:
 
 
 def cost(points: list[Point]) -> dict[str, Any]:
-    from gridisc.campaign.specs import threads_of
+    from gridisc.campaign.specs import made_with, threads_of
     runs = [r for p in points for r in p.evals.values()]
     el = [r.elapsed_s for r in runs if math.isfinite(r.elapsed_s)]
-    cpu = [r.elapsed_s * threads_of(r.spec.words) for r in runs if math.isfinite(r.elapsed_s)]
+    cpu = [r.elapsed_s * threads_of(made_with(r)) for r in runs if math.isfinite(r.elapsed_s)]
     return {"runs": len(runs), "failed_runs": sum(not r.ok for r in runs),
             "wall_time_per_run_s": sum(el) / len(el) if el else "",
             "wall_time_s": sum(el), "cpu_time_per_run_s": sum(cpu) / len(cpu) if cpu else "",

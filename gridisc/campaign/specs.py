@@ -16,7 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from gridisc.errors import ConfigError, OutputError
-from gridisc.campaign.runner import RunResult, RunSpec, check_engine
+from gridisc.campaign.runner import (STAMP, WALL_CLOCK, RunResult, RunSpec, check_engine,
+                                     identity)
 from gridisc.config.words import parse_bracket, split_list, split_words
 
 W = "sweep"
@@ -25,6 +26,7 @@ OWN = {"outdir": "", "engine": "local", "workers": "2", "scheduler": "", "retrie
        "launcher": ""}
 BRACKET_ONLY = ("tol", "predicate", "x", "per_round")
 RESERVED = ("run.outdir", "overwrite", "run.overwrite", "restart", "run.restart")
+_NOT_THE_RUN = ("run.outdir", *WALL_CLOCK)     # keys that do not tell two runs apart
 
 
 def parse(argv: list[str]) -> dict[str, Any]:
@@ -119,11 +121,12 @@ def canonical(words: list[str]) -> tuple[str, ...]:
 
 
 def run_name(assign: dict[str, str], words: tuple[str, ...]) -> str:
-    """A readable directory name from the swept values, plus a hash of all the words (two
-    different runs never share a directory)."""
+    """A readable directory name from the swept values, plus a hash of the words that make
+    the run (:func:`gridisc.campaign.runner.identity`: not the wall-clock ones, so a rerun
+    with another ``threads=`` finds its runs): two different runs never share a directory."""
     readable = "_".join(f"{k}{v}" for k, v in assign.items()) or "run"
     readable = re.sub(r"[^A-Za-z0-9.+-]+", "-", readable)[:80]
-    h = hashlib.sha1("\0".join(words).encode()).hexdigest()[:8]
+    h = hashlib.sha1("\0".join(identity(words)).encode()).hexdigest()[:8]
     return f"{readable}-{h}"
 
 
@@ -153,14 +156,17 @@ def validate(opts, specs: list[RunSpec]) -> None:
         if opts.get("bracket") is not None:
             check_predicate(opts["predicate"], cfg.problem)
         # two values that resolve alike (q=0,0.0; seed=1,01) are one run twice
+        # (nor do two that differ only in a wall-clock key: threads=1,2 is one run's answer)
         values = {sec: {k: v["value"] if isinstance(v, dict) and "value" in v else v
-                        for k, v in keys.items() if not (sec == "run" and k == "outdir")}
+                        for k, v in keys.items() if f"{sec}.{k}" not in _NOT_THE_RUN}
                   for sec, keys in json.loads(cfg.to_json())["config"].items()}
         key = json.dumps(values, sort_keys=True)
         if key in same:
             raise ConfigError(f"sweep: the runs {same[key].rsplit('-', 1)[0]} and "
                               f"{s.name.rsplit('-', 1)[0]} are one run (their values resolve "
-                              f"to the same configuration); list each value once")
+                              f"to the same configuration, the wall-clock keys "
+                              f"{', '.join(WALL_CLOCK)} aside: they never change a run's "
+                              f"outputs); list each value once")
         same[key] = s.name
     if opts.get("launch") is not None:
         check_launch(opts, specs)
@@ -287,11 +293,21 @@ def threads_of(words) -> int:
     return 1
 
 
+def made_with(r: RunResult) -> tuple[str, ...]:
+    """The words a run was made with: its stamp's (a finished run reused by a campaign whose
+    wall-clock words differ, ``threads=`` say), else the spec's."""
+    try:
+        words = json.loads((Path(r.outdir) / STAMP).read_text()).get("words")
+    except (OSError, ValueError, AttributeError, TypeError):
+        words = None
+    return tuple(words) if isinstance(words, list) else tuple(r.spec.words)
+
+
 def cpu_seconds(r: RunResult) -> float:
-    """The run's elapsed time times the cores it held: run.threads, times its MPI ranks (as
-    its summary says; 1 without one)."""
+    """The run's elapsed time times the cores it held: run.threads of the words it was made
+    with (:func:`made_with`), times its MPI ranks (as its summary says; 1 without one)."""
     ranks = (r.summary or {}).get("ranks", 1)
-    return r.elapsed_s * threads_of(r.spec.words) * (ranks if isinstance(ranks, int) else 1)
+    return r.elapsed_s * threads_of(made_with(r)) * (ranks if isinstance(ranks, int) else 1)
 
 
 def table(assigns: list[dict[str, str]], results: list[RunResult], cols: list[str]):
