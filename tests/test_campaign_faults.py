@@ -218,6 +218,7 @@ def test_a_killed_sweep_leaves_no_worker_and_resumes_from_checkpoints(tmp_path, 
     for c in ckpts:
         s = json.loads((c.parent.parent / "summary.json").read_text())
         assert s["restarted_from"] == str(c)            # continued, not started again
+        assert not c.exists()       # and, finished, its checkpoint (behind its end) is gone
 
 
 @pytest.mark.parametrize("sig, then", [("SIGTERM", None), ("SIGHUP", "SIGTERM")])

@@ -284,6 +284,14 @@ def _start_afresh(out: Path, words, version: str, inputs: str | None = None) -> 
                                                  if inputs is None else inputs}) + "\n")
 
 
+def _drop_checkpoint(out: Path) -> None:
+    """A finished (stamped) run's checkpoint goes: it holds a state behind the run's end,
+    which a restart refuses and a reuse never reads (before 2026-12-25 every run a resumed
+    campaign continued kept one, a snapshot's size each)."""
+    import shutil
+    shutil.rmtree(out / "checkpoints", ignore_errors=True)
+
+
 def _summary_since(out: Path) -> dict | None:
     """The run's summary.json if this attempt wrote it (the attempt removes an earlier one
     before it starts)."""
@@ -352,6 +360,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
         elapsed = float(_started(out).get("elapsed_s", 0.0)) + \
             float(summary.get("wall_time_s") or 0.0) + float(summary.get("warmup_s") or 0.0)
         _stamp(out, words, version, inputs, elapsed)
+        _drop_checkpoint(out)
         return {"status": "ok", "summary": summary, "error": None, "elapsed_s": elapsed}
     (out / STAMP).unlink(missing_ok=True)        # a rerun in progress never looks finished
     (out / "summary.json").unlink(missing_ok=True)   # this attempt's summary is its own
@@ -395,6 +404,7 @@ def _execute_locked(gridisc, words: list[str], out: Path, version: str, launch=N
                 "error": _one_line(exc), "elapsed_s": before + time.perf_counter() - t0}
     elapsed = before + time.perf_counter() - t0
     _stamp(out, words, version, inputs, elapsed)
+    _drop_checkpoint(out)
     # the summary as written (summary.json: NaN as null, numpy numbers as JSON's), which a
     # reuse of the run reads: a fresh, a resumed and a reused table are then the same
     summary = _summary_since(out) or summary
