@@ -125,6 +125,17 @@ def test_layers(tmp_path):
         resolve(parse_argv(["problem=shock", "artificial_viscosity.q=0.5", "q=0.25"]))
     # a case-dependent problem default
     assert resolve(parse_argv(["problem=riemann", "case=toro3"])).run.tmax == 0.012
+    # a file's key that the command line switches off, or misspells, is named with its file:
+    # the command never gave it (a cooled run's own config.toml with cooling=false)
+    cooled = tmp_path / "cooled.toml"
+    cooled.write_text("[run]\nproblem = 'sheet'\n[sheet]\ncooling = true\n"
+                      "[beta_cooling]\nbeta = 5.0\n")
+    with pytest.raises(ConfigError, match=r"beta_cooling\.beta: beta_cooling is not active .*"
+                                          r"\(the key is in file .*cooled\.toml\)"):
+        resolve(parse_argv([f"config={cooled}", "cooling=false"]))
+    toml.write_text("[grid]\nnrr = 123\n")
+    with pytest.raises(ConfigError, match=r"unknown key.*\(the key is in file .*c\.toml\)"):
+        resolve(parse_argv(["problem=shock", f"config={toml}"]))
 
 
 def test_resolved_config_reproduces_run(tmp_path):

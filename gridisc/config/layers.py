@@ -179,20 +179,20 @@ def _scene_params(problem, solver: str, layers: _Layers) -> Any:
     pvals: dict[str, Any] = {}
     if problem.Params is not None:
         pvals = {f"{problem.name}.{f.name}": default_of(f) for f in fields_of(problem.Params)}
-        lower = [layers.base_layer] if layers.base_layer is not None else \
-            [f for f, _ in layers.file_layers]
+        lower = [(layers.base_layer, layers.base_source)] if layers.base_layer is not None \
+            else layers.file_layers
 
-        def apply(pairs) -> None:
+        def apply(pairs, source: str) -> None:
             for k, v in pairs:
-                key = keys0.resolve(k, schemas0)
+                key = _resolve_key(keys0, k, schemas0, source)
                 if key.startswith(problem.name + "."):
                     _, f = keys0.full[key]
                     pvals[key] = convert(v, _type_of(problem.Params, f.name), key)
                     check_range(f, pvals[key], key)      # before its values select physics
-        for layer in lower:
-            apply(layer.items())
+        for layer, source in lower:
+            apply(layer.items(), source)
         before = dict(pvals)                             # on a restart: the snapshot's
-        apply(layers.cli)
+        apply(layers.cli, "command line")
         if layers.restart and layers.base_layer is not None:
             # said before the snapshot's keys meet the sections of another set of physics
             _check_scene_keys_kept(problem, before, pvals)
@@ -231,6 +231,18 @@ def _physics(problem, pparams: Any) -> list[str]:
     return sort_by_slot(physics)
 
 
+def _resolve_key(keys: "_Keys", raw_key: str, schemas: dict[str, type], source: str) -> str:
+    """``keys.resolve``, with the file named in its error when the key came from a config
+    file: the user did not type it (a run's own config.toml with ``cooling=false`` read
+    "beta_cooling.beta: ... not active" before 2026-12-25, a key the command never gave)."""
+    try:
+        return keys.resolve(raw_key, schemas)
+    except ConfigError as exc:
+        if not source.startswith("file "):
+            raise
+        raise ConfigError(f"{exc} (the key is in {source})") from None
+
+
 class _ActiveSections:
     """The sections of the scene, its physics and its solver (with their keys), and the
     inactive ones (with why, for the error a key of theirs gets)."""
@@ -256,7 +268,7 @@ class _Values:
         keys = self.sections.keys
         given: dict[str, str] = {}            # this layer's keys, as they were spelt
         for raw_key, raw in layer.items():
-            key = keys.resolve(raw_key, self.sections.inactive_schemas)
+            key = _resolve_key(keys, raw_key, self.sections.inactive_schemas, source)
             if key in given:
                 raise ConfigError(f"{key} is given twice ({given[key]}= and {raw_key}= are "
                                   f"one key); give it once")
