@@ -258,6 +258,11 @@ def validate(config):
                           f"exceed clump_threshold={p.clump_threshold:g}")
     if g.geometry != "sheet":
         raise ConfigError("problem sheet needs grid.geometry=sheet")
+    if p.sg and min(g.nr, g.nphi) < 2:
+        # (the field's own check, made here before anything is built or said: the start's
+        # warnings came first before 2026-12-25)
+        raise ConfigError(f"sheet: sg=true needs at least 2 cells in x and in y (nx={g.nr}, "
+                          f"ny={g.nphi}); an axisymmetric sheet (ny=1) runs without sg")
     if not p.sg and (p.softening != "none" or p.eps > 0):
         raise ConfigError("sheet.softening and sheet.eps soften the self-gravity: they need "
                           "sg=true (without it they did nothing)")

@@ -206,6 +206,8 @@ SIMPLE = [
          ("problem=fragmentation", "band_lo=0")),
     Case("the alpha band's outer edge beyond the fragmentation disc", 2, "give band_hi <= r_out",
          ("problem=fragmentation", "band_hi=1000")),
+    Case("a self-gravitating sheet one cell wide", 2, "needs at least 2 cells in x and in y",
+         ("problem=sheet", "n=32", "ny=1", "sg=true")),
     Case("the sheet's softening length without a softening", 2, "needs a softening",
          ("problem=sheet", "sg=true", "sheet.eps=1")),
     Case("a relaxed start's beta without a relaxed start", 2, "this run has none",
