@@ -216,3 +216,8 @@ def test_one_line_errors():
         H.hill_coefficients(1.0, 1.5, 0.1, "leapfrog")
     with pytest.raises(ConfigError, match="half an epicycle"):
         H.hill_coefficients(1.0, 1.5, 3.2)
+    # it names the keys that set the step (there is no dt key): a box of 1e8 H0 in 32 cells
+    with pytest.raises(ConfigError, match=r"raise n or lower L\) or lower run\.cfl"):
+        H.hill_coefficients(1.0, 1.5, 3.2)
+    with pytest.raises(ConfigError, match=r"is singular at dt = 2.*lower run\.cfl"):
+        H.hill_coefficients(1.0, 3.0, 2.0, "crank_nicolson")

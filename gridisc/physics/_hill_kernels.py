@@ -86,8 +86,11 @@ def hill_coefficients(omega: float, q_shear: float, dt: float,
         if k2 > 0.0:
             kap = math.sqrt(k2)
             if kap * abs(dt) >= math.pi:
-                raise ConfigError(f"hill: kappa dt = {kap * abs(dt):.3g} >= pi: the step is "
-                                  f"longer than half an epicycle; use a shorter dt")
+                raise ConfigError(f"hill: kappa dt = {kap * abs(dt):.3g} >= pi: the step "
+                                  f"(dt = {abs(dt):.3g}) is longer than half an epicycle "
+                                  f"(pi / kappa = {math.pi / kap:.3g}); the Courant limit "
+                                  f"of cells this wide allows it: make the cells smaller "
+                                  f"(on the sheet raise n or lower L) or lower run.cfl")
             c, s = math.cos(kap * dt), math.sin(kap * dt) / kap
         elif k2 < 0.0:          # q > 2: Rayleigh-unstable, the map grows as cosh
             kap = math.sqrt(-k2)
@@ -98,7 +101,8 @@ def hill_coefficients(omega: float, q_shear: float, dt: float,
         z2 = 0.25 * k2 * dt * dt
         if z2 <= -1.0:
             raise ConfigError(f"hill: crank_nicolson with (kappa dt / 2)^2 = {z2:.3g} <= -1 "
-                              f"(q > 2) is singular; use a shorter dt")
+                              f"(q > 2) is singular at dt = {abs(dt):.3g}: make the cells "
+                              f"smaller (on the sheet raise n or lower L) or lower run.cfl")
         c, s = (1.0 - z2) / (1.0 + z2), dt / (1.0 + z2)
     sx, sy = 2.0 * omega * s, (2.0 - q_shear) * omega * s
     return HillCoefficients(c, sx, sy, sx / (1.0 + c), sy)
