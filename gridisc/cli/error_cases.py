@@ -270,6 +270,8 @@ OTHER = [
          example="problem=shock outdir=run"),
     Case("outdir that cannot be written", 2, "cannot be written", setup=_unwritable,
          example="problem=shock outdir=a_file/sub"),
+    Case("outdir on a disk with no room (or /proc)", 2, "less than one snapshot",
+         ("problem=shock", "outdir=/proc/gridisc-run")),
     Case("a run that becomes unphysical", 3, "lower run.cfl", setup=_unphysical,
          example="problem=shock q=10 cfl=1 retries=0"),
     Case("run.max_steps reached before tmax", 3, "run.max_steps=3 reached", setup=_max_steps,

@@ -125,11 +125,21 @@ def check_output_plan(cfg, solver, t: float, step: int, out_index: int, where: P
         probe = probe.parent
     free = shutil.disk_usage(probe).free if io.max_output_gb > 0 else float("inf")
     if need > min(limit, free):
+        if free < one:
+            # not even one snapshot fits (a full disk, or /proc): io.dt_out is no remedy
+            # (before 2026-12-25 the error said to raise it, at io.dt_out=0 too)
+            raise ConfigError(f"outdir {where} cannot be written: {free / 1e9:.3g} GB free at "
+                              f"{probe}, less than one snapshot of {one / 1e6:.3g} MB; give "
+                              f"another outdir=")
         which = (f"io.max_output_gb={io.max_output_gb:g}" if limit <= free
                  else f"the {free / 1e9:.3g} GB free at {probe}")
+        if io.dt_out > 0:
+            fix = "raise io.dt_out (or io.max_output_gb)"
+        else:                   # the initial and final snapshots only: fewer is none
+            fix = ("raise io.max_output_gb" if limit <= free else
+                   "give another outdir=, on a disk with room for them")
         raise ConfigError(f"io.dt_out={io.dt_out:g} would write {n} snapshots of "
-                          f"{one / 1e6:.3g} MB, {need / 1e9:.3g} GB, beyond {which}: raise "
-                          f"io.dt_out (or io.max_output_gb)")
+                          f"{one / 1e6:.3g} MB, {need / 1e9:.3g} GB, beyond {which}: {fix}")
     if io.dt_out > 0 and not io.dense_outputs:
         try:
             dt, _ = solver.max_dt(t, step)
