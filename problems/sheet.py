@@ -622,7 +622,7 @@ def _turbulence_verdict(sol, params, memo):
         frag["seed_note"] = _UNSEEDED_NOTE
         frag["beta_tested"] = False      # a bracket's point is then inconclusive
     frag.update(_resolution_verdict(n_h, params, fragmented, bool(sel.any())))
-    frag.update(_box_verdict(n_h, min(sol.sigma.shape), fragmented))
+    frag.update(_box_verdict(n_h, min(sol.sigma.shape), fragmented, bool(sel.any())))
     out = {**frag, "t_regrid": t_regrid, "contrast_fragmented": t_contrast is not None,
            "t_contrast_fragment": t_contrast, "n_settled_outputs": int(sel.sum()),
            "alpha_reyn_mean": mean("alpha_reyn"), "alpha_grav_mean": mean("alpha_grav"),
@@ -635,7 +635,8 @@ def _turbulence_verdict(sol, params, memo):
     beta, gamma, q = sol.config.beta_cooling.beta, sol.gamma, params.q_shear
     cool = _verdict.cooling_judged(memo, t_settle, t_end, beta, gamma, q, t_relax=t_relax,
                                    t_regrid=t_regrid,
-                                   t_ramp=2.0 * math.pi * sol.config.beta_cooling.ramp)
+                                   t_ramp=2.0 * math.pi * sol.config.beta_cooling.ramp,
+                                   body="sheet")
     alpha_mean, ratio, quasi = _verdict.settled_alpha(alpha, cool["alpha_cooling"],
                                                       fragmented, collapsed)
     out.update({"alpha_mean": alpha_mean, "alpha_gammie": _verdict.gammie_alpha(gamma, beta, q),
@@ -691,7 +692,7 @@ def _resolution_verdict(n_h, params, fragmented, settled: bool) -> dict:
                                 f"{params.min_cells_per_h:g}; raise n or lower L): {what}")}
 
 
-def _box_verdict(n_h, n_min: int, fragmented) -> dict:
+def _box_verdict(n_h, n_min: int, fragmented, settled: bool = True) -> dict:
     """``box_wavelengths``: how many of the settled sheet's marginal wavelengths 2 pi H the
     box holds (the most unstable axisymmetric one, lambda = 2 pi Q H Omega / kappa, at the
     marginal Q = 1 where a gravito-turbulent sheet fragments; the settled mean Q is 2-2.5,
@@ -699,7 +700,8 @@ def _box_verdict(n_h, n_min: int, fragmented) -> dict:
     Omega^2, 20 H0 at Q0 = 1: this count is the most lenient of the three), with
     H the mean over the samples of ``n_h`` (cells per H: the settled ones, as cells_per_h;
     the box is ``n_min`` of the coarser cells): L / (2 pi <H>). Below 1 the scales that
-    fragment a sheet do not fit in the box, and a note says so (None without samples)."""
+    fragment a sheet do not fit in the box, and a note says so, naming the samples
+    (``settled``: the settled ones, else the run's; None without samples)."""
     if not len(n_h):
         return {"box_wavelengths": None}
     w = float(n_min / (2.0 * math.pi * float(np.mean(n_h))))
@@ -707,8 +709,9 @@ def _box_verdict(n_h, n_min: int, fragmented) -> dict:
     if w < 1.0:
         what = ("" if fragmented else ": 'not fragmented' is not evidence that a larger "
                 "sheet is stable")
+        over = "over the settled samples" if settled else "over the run (no settled sample)"
         out["box_note"] = (f"the box holds {w:.2g} of the sheet's most unstable wavelength "
-                           f"2 pi H (H its mean over the settled samples){what}; raise L")
+                           f"2 pi H (H its mean {over}){what}; raise L")
     return out
 
 

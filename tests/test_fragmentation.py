@@ -419,6 +419,10 @@ def test_cooling_verdict_from_the_counters():
     assert v["alpha_cooling"] == pytest.approx(4 / (9 * gamma * (gamma - 1) * 4.0), rel=1e-14)
     assert v["floor_mass_fraction"] == pytest.approx(0.3, rel=1e-14)
     assert v["cooling_limited"] is True and "withheld 25%" in v["cooling_note"]
+    assert "in the alpha band" in v["cooling_note"] and "beta-cooled disc" in v["cooling_note"]
+    # the sheet's note names its box (it has no alpha band: before 2026-12-25 it said one)
+    sheet = cooling_verdict(memo, 50.0, 100.0, beta, gamma, body="sheet")["cooling_note"]
+    assert "in the box" in sheet and "beta-cooled sheet" in sheet and "band" not in sheet
     # nothing withheld: the nominal beta, no note
     free = {"cooling": [[50.0, 4.0, 0.0, 0.0], [100.0, 10.0, 0.0, 0.0]]}
     v = cooling_verdict(free, 50.0, 100.0, beta, gamma)

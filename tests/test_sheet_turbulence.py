@@ -273,6 +273,13 @@ def test_a_box_smaller_than_the_unstable_wavelength_says_so(tmp_path):
     res = json.loads((out / "summary.json").read_text())["results"]
     assert res["fragmented"] is False and res["box_wavelengths"] < 0.5
     assert "raise L" in res["box_note"]
+    assert "over the settled samples" in res["box_note"] or \
+        (res["n_settled_outputs"] == 0 and "over the run (no settled sample)" in res["box_note"])
+    # without a settled sample the note says whose mean H it took
+    from gridisc.scene.loader import get
+    sheet_scene = get("sheet").module
+    note = sheet_scene._box_verdict([40.0, 50.0], 16, False, settled=False)["box_note"]
+    assert "H its mean over the run (no settled sample)" in note
     from gridisc.campaign.bracket import judged
     from gridisc.campaign.runner import RunResult, RunSpec
     r = RunResult(RunSpec("r", ()), "ok", {"results": res}, None, "", 0.0)

@@ -177,12 +177,16 @@ def gammie_alpha(gamma, beta, q_shear=1.5):
     return 4.0 / (9.0 * gamma * (gamma - 1.0) * beta) * (2.25 / q_shear ** 2)
 
 
-def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
-    """The cooling actually done in the alpha band over the settled interval, against the
-    nominal beta cooling (done + what a floor withheld): its fraction, the effective beta
-    (beta / fraction), Gammie's alpha for that cooling (alpha_cooling; shear parameter
-    ``q_shear``) and the mean mass fraction of the band at a floor. Empty without cooling
-    rows."""
+#: where the cooling is judged, as the notes say it: (the region, the flow), by scene
+REGION = {"disc": ("the alpha band", "beta-cooled disc"), "sheet": ("the box", "beta-cooled sheet")}
+
+
+def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5, body="disc"):
+    """The cooling actually done in the alpha band (the sheet's box: ``body``) over the
+    settled interval, against the nominal beta cooling (done + what a floor withheld): its
+    fraction, the effective beta (beta / fraction), Gammie's alpha for that cooling
+    (alpha_cooling; shear parameter ``q_shear``) and the mean mass fraction of the band at a
+    floor. Empty without cooling rows."""
     rows = [r + [0.0] * (5 - len(r)) for r in memo.get("cooling", [])]   # 4 columns before
     rows = np.array(rows, dtype=float).reshape(-1, 5)
     sel = (rows[:, 0] >= t_settle) & (rows[:, 0] <= t_end) if len(rows) else []
@@ -200,11 +204,12 @@ def cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear=1.5):
     fraction = done / nominal
     out = {**_effective(fraction, beta, gamma, q_shear),
            "floor_mass_fraction": float(np.mean(rows[:, 3]))}
+    region, flow = REGION[body]
     return _shortfall(out, lambda: (
         f"a temperature floor withheld {1.0 - fraction:.0%} of the nominal beta cooling in "
-        f"the alpha band (effective beta {out['beta_eff']:.3g} for beta = {beta:g}; "
+        f"{region} (effective beta {out['beta_eff']:.3g} for beta = {beta:g}; "
         f"{out['floor_mass_fraction']:.0%} of its mass at the floor): this is not the pure "
-        f"beta-cooled disc, and alpha is judged against alpha_cooling"))
+        f"{flow}, and alpha is judged against alpha_cooling"))
 
 
 def _shortfall(out: dict, note) -> dict:
@@ -226,7 +231,7 @@ def _effective(fraction: float, beta: float, gamma: float, q_shear: float) -> di
 
 
 def cooling_judged(memo, t_settle, t_end, beta, gamma, q_shear=1.5, t_relax=0.0,
-                   t_regrid=None, t_ramp=0.0):
+                   t_regrid=None, t_ramp=0.0, body="disc"):
     """:func:`cooling_verdict` over the settled interval [t_settle, t_end]; when that has no
     cooling to judge (a fragment in the run's first half ends it before it starts), over
     [t_first, t_end] instead, the whole run on its last grid (after ``t_regrid``) after any
@@ -234,10 +239,10 @@ def cooling_judged(memo, t_settle, t_end, beta, gamma, q_shear=1.5, t_relax=0.0,
     a run had no cooling_limited key at all, however much a floor had withheld. A cooling
     ramp (``t_ramp``) still on in the interval is counted as :func:`_ramped` says."""
     t_first = max(t_relax, t_regrid if t_regrid is not None else 0.0)
-    cool = cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear)
+    cool = cooling_verdict(memo, t_settle, t_end, beta, gamma, q_shear, body)
     t0 = t_settle
     if cool["cooling_fraction"] is None and t_first < t_settle:
-        early = cooling_verdict(memo, t_first, t_end, beta, gamma, q_shear)
+        early = cooling_verdict(memo, t_first, t_end, beta, gamma, q_shear, body)
         if early["cooling_fraction"] is not None:
             cool, t0 = {**early, "cooling_interval": "the whole run (no settled interval)"}, \
                 t_first
