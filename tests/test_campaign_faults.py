@@ -234,10 +234,14 @@ def test_a_signalled_sweep_stops_its_runs_and_says_so(tmp_path, reference, sig, 
     if then:
         time.sleep(0.02)
         p.send_signal(getattr(signal, then))
-    _, err = p.communicate(timeout=120)
-    err = err.decode()
+    log, err = p.communicate(timeout=120)
+    err, log = err.decode(), log.decode()
     assert p.returncode == 130 and "Traceback" not in err, err
     assert f"sweep stopped by {sig}" in err and "rerun the same command" in err, err
+    # at most one run per worker is in flight (not the runs the pool had queued as well)
+    import re
+    flight = re.search(r"the runs in flight \((\d+) at most\)", log + err)
+    assert flight and int(flight.group(1)) <= 2, log + err
     said = [line for line in err.splitlines() if " again: " in line]
     assert len(said) == (1 if then else 0), err
     if then:

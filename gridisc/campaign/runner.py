@@ -772,7 +772,12 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         for f in [f for f in pending if f.cancelled()]:
             del pending[f]
         sent = engine.stop_runs() if engine is not None else 0
-        flight = (f"the runs in flight ({len(running)} at most) stop after their step with a "
+        # a local pool has queued a few runs to its workers beyond those running, which it
+        # cannot take back (each says "not run"): at most one run per worker is in flight
+        # (before 2026-12-25 the count said 4 at most on 2 workers)
+        n_flight = min(len(running), engine.workers) if engine is not None and \
+            engine.engine == "local" else len(running)
+        flight = (f"the runs in flight ({n_flight} at most) stop after their step with a "
                   f"checkpoint" + (f" (SIGTERM sent to {sent} worker(s))" if sent else "")
                   if running else "no run was in flight")
         log(f"{label}: {why}: no new run starts; {flight}; rerun the same command to "
