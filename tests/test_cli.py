@@ -1,5 +1,7 @@
 """Config layering and every bad-input error: one line, no traceback, non-zero exit, and no
 existing output touched."""
+import json
+import math
 import os
 import re
 from pathlib import Path
@@ -242,3 +244,26 @@ def test_no_words_prints_the_usage_and_runs_nothing(tmp_path, monkeypatch, capsy
     err = capsys.readouterr().err
     assert "python -m gridisc" in err and "describe" in err
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_run_that_cannot_reach_tmax_in_max_steps_says_so_at_its_start(tmp_path, caplog):
+    """At its first time step the run works out the steps to tmax: beyond run.max_steps it
+    warns at once, naming both (a sheet of L=1e-30 H0 stepped for 40 minutes before
+    2026-12-25 with only its ETA as a sign), and the warning is in the summary; a run that
+    fits says nothing."""
+    out = tmp_path / "cut"
+    assert main(["problem=shock", "max_steps=3", f"outdir={out}"]) == 3
+    warned = json.loads((out / "summary.json").read_text())["warnings"]
+    assert any(re.search(r"needs about \d+ steps to tmax=2.2, beyond the 3 that "
+                         r"run.max_steps=3 leaves", w) for w in warned), warned
+    caplog.clear()
+    assert main(["problem=shock", "nr=100", "tmax=0.1", f"outdir={tmp_path / 'ok'}"]) == 0
+    assert not [r for r in caplog.records if "run.max_steps" in r.getMessage()]
+
+
+def test_durations_for_progress_lines():
+    """One format for the run's and the campaigns' progress (seconds, minutes, hours, and
+    days beyond 100 hours, so an absurd ETA stays one short word)."""
+    from gridisc.campaign.runner import fmt_time
+    assert [fmt_time(x) for x in (5, 65, 3700, 99 * 3600, 101 * 3600, 1e30, math.nan)] == \
+        ["5s", "1m05s", "1h01m", "99h00m", "4.21d", "1.16e+25d", "?"]

@@ -500,13 +500,17 @@ def _stamp_index(root: Path) -> dict[tuple[str, ...], Path]:
 
 
 def fmt_time(s: float) -> str:
+    """A duration for a progress line: 42s, 3m07s, 5h02m, and beyond 100 hours in days
+    (``1.2e+27d``: an absurd estimate stays one short word)."""
     if not math.isfinite(s):
         return "?"
     if s < 60:
         return f"{s:.0f}s"
     if s < 3600:
         return f"{int(s // 60)}m{int(s % 60):02d}s"
-    return f"{int(s // 3600)}h{int(s % 3600 // 60):02d}m"
+    if s < 100 * 3600:
+        return f"{int(s // 3600)}h{int(s % 3600 // 60):02d}m"
+    return f"{s / 86400:.3g}d"
 
 
 # ---------------------------------------------------------------------------------------------

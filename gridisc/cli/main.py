@@ -11,17 +11,8 @@ from __future__ import annotations
 import functools
 import json
 import logging
-import math
 import os
 import sys
-
-
-def _fmt_time(s: float) -> str:
-    if not math.isfinite(s):
-        return "?"
-    if s < 60:
-        return f"{s:.0f}s"
-    return f"{int(s // 60)}m{int(s % 60):02d}s"
 
 
 class Progress:
@@ -35,6 +26,7 @@ class Progress:
         self.last = -1e9
 
     def __call__(self, p: dict) -> None:
+        from gridisc.campaign.runner import fmt_time     # (the campaigns' too: one format)
         if p.get("unit"):
             u = p["unit_length"]
             when = f"{p['t'] / u:.4g}/{p['tmax'] / u:.4g} {p['unit']}"
@@ -42,7 +34,7 @@ class Progress:
             when = f"t={p['t']:.5g}/{p['tmax']:.5g}"
         rate = f"  {p['steps_per_s']:.3g} steps/s" if "steps_per_s" in p else ""
         line = (f"{when}  step {p['step']}  dt={p['dt']:.3g} ({p['limiter']}){rate}  "
-                f"elapsed {_fmt_time(p['elapsed_s'])}  ETA {_fmt_time(p['eta_s'])}")
+                f"elapsed {fmt_time(p['elapsed_s'])}  ETA {fmt_time(p['eta_s'])}")
         if self.tty:
             self.stream.write("\r" + line.ljust(100))
             self.stream.flush()

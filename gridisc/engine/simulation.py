@@ -501,6 +501,7 @@ class Simulation:
         dt_max, limiter = solver.max_dt(self.t, self.step)
         if self.dt0 is None:
             self.dt0 = dt_max
+        self._say_steps_beyond_max(dt_max, limiter)
         floor = cfg.run.dt_floor * self.dt0
         unit_name, unit = self.problem.time_unit(cfg)
         t_an = self.problem.analysis_interval(cfg)
@@ -511,6 +512,21 @@ class Simulation:
                         ckpt_s=cfg.run.checkpoint_every * 60.0, t0=t0, last_ckpt=t0,
                         last_report=t0, t_start=self.t, step_start=self.step,
                         unit_name=unit_name, unit=unit)
+
+    def _say_steps_beyond_max(self, dt: float, limiter: str) -> None:
+        """A warning at the start when, at its first time step, the run would need more steps
+        to tmax than run.max_steps leaves: unless the step grows it ends there, failed (a
+        sheet of L=1e-30 H0 stepped at dt ~ 1e-32 for 40 minutes before 2026-12-25, its
+        progress line the only sign). The step may grow, so it is no refusal."""
+        cfg = self.cfg
+        left = cfg.run.max_steps - self.step
+        need = (cfg.run.tmax - self.t) / dt if dt > 0 else math.inf
+        if need > left and self.comm.root:
+            log.warning(f"at its first time step (dt = {dt:.3g}, {limiter}) the run needs "
+                        f"about {need:.3g} steps to tmax={cfg.run.tmax:g}, beyond the {left} "
+                        f"that run.max_steps={cfg.run.max_steps} leaves: unless the step "
+                        f"grows it stops there, failed (raise run.max_steps, or coarsen the "
+                        f"cells that set the step)")
 
     def _check_max_steps(self) -> None:
         cfg = self.cfg
