@@ -147,7 +147,9 @@ def check_output_plan(cfg, solver, t: float, step: int, out_index: int, where: P
             return                    # the run's own check of the state reports it
         if dt0 is not None:
             dt = min(dt, dt0)
-        if io.dt_out < dt / DENSE_OUTPUTS:
+        # (an exact solution has no step to set: solver=exact's is infinite, and its
+        # snapshots at io.dt_out were refused before 2026-12-25)
+        if math.isfinite(dt) and io.dt_out < dt / DENSE_OUTPUTS:
             raise ConfigError(f"io.dt_out={io.dt_out:g} is {dt / io.dt_out:.3g} times below the "
                               f"first time step {dt:.3g}: the output times would set the time "
                               f"step; give io.dt_out >= {dt / DENSE_OUTPUTS:.3g}, or "
