@@ -239,10 +239,9 @@ def _unread_keys(config, p) -> None:
     for a set-up that does not read it (:data:`_READ_BY`)."""
     defaults = {f.name: default_of(f) for f in dataclasses.fields(Params)}
     for key, (reader, reads) in _READ_BY.items():
-        source = config.sources.get(f"sheet.{key}", "default")
         # (a restart's snapshot keeps what its run was given: it continues, as it ran)
-        if reads(p) or source in ("default", "problem sheet") or \
-                source.startswith("restart") or getattr(p, key) == defaults[key]:
+        source = config.set_away(f"sheet.{key}", defaults[key])
+        if reads(p) or source is None:
             continue
         raise ConfigError(f"sheet.{key}={getattr(p, key)} ({source}) is read only with "
                           f"{reader}, which this run does not set: it would do nothing "

@@ -674,3 +674,24 @@ def test_both_trackers_keep_the_time_of_their_last_look(run):
     _, sim = run("problem=sheet", "n=16", "L=8", "sg=true", "cooling=true", "noise=0.01",
                  "orbits=0.2", name="sheet")
     assert sim.memo["last_look_t"] > 0
+
+
+def test_a_small_disc_with_the_default_band_restarts_and_reruns_its_config(tmp_path):
+    """band_hi beyond r_out is refused only when given away from its default: a disc of
+    r_out = 5 with the default band (2-20, cut at the edge) runs, restarts, and re-runs its
+    own config.toml, which writes every key (a check by the keys' sources alone refused the
+    last two)."""
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.engine.simulation import Simulation
+    from gridisc.errors import ConfigError
+    words = ["problem=fragmentation", "res=32", "r_out=5", "orbits=0.01", "outputs=3",
+             "detect_per_orbit=0"]
+    s = gridisc.run([*words, f"outdir={tmp_path / 'a'}"])
+    assert s["status"] == "ok"
+    snap = sorted((tmp_path / "a" / "snapshots").glob("snap_*.h5"))[-2]   # before tmax
+    assert gridisc.run([f"restart={snap}", f"outdir={tmp_path / 'b'}"])["status"] == "ok"
+    Simulation(resolve(parse_argv([f"config={tmp_path / 'a' / 'config.toml'}",
+                                   f"outdir={tmp_path / 'c'}"])))
+    with pytest.raises(ConfigError, match="give band_hi <= r_out"):
+        Simulation(resolve(parse_argv([*words, "band_hi=6", f"outdir={tmp_path / 'd'}"])))

@@ -1,5 +1,6 @@
 """Choosing a solver per run: the same scene, outputs and measures under zeus, hllc and exact."""
 import numpy as np
+import pytest
 
 import gridisc
 
@@ -126,6 +127,26 @@ def test_hllc_restart_bitwise(run):
     a, b = sf.solver.solver.primitives(), sp.solver.solver.primitives()
     for k in a:
         assert np.array_equal(a[k], b[k]), k
+
+
+@pytest.mark.parametrize("solver", ["zeus", "hllc", "exact"])
+def test_a_named_riemann_case_restarts_and_reruns_its_config(run, tmp_path, solver):
+    """A named case's state keys are not given by its restart's snapshot, nor by its own
+    config.toml re-run (every key written, at its default): before 2026-12-25 both were
+    refused as "rho_l, ... given with case=sod". The restart continues bit for bit."""
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.engine.simulation import Simulation
+    full, sf = run("problem=riemann", "case=sod", f"solver={solver}", "nr=100", "dt_out=0.1",
+                   name="full")
+    part, sp = run(f"restart={full['snapshots'][1]}", name="part")
+    assert part["status"] == "ok" and part["t"] == full["t"]
+    a, b = sf.solver.fields(), sp.solver.fields()
+    for k in a:
+        assert np.array_equal(a[k][0], b[k][0]), k
+    again = Simulation(resolve(parse_argv([f"config={tmp_path / 'full' / 'config.toml'}",
+                                           f"outdir={tmp_path / 'again'}"])))
+    assert again.cfg.get("riemann").case == "sod"
 
 
 def test_hllc_shock_converges(run):

@@ -119,10 +119,9 @@ def check_relax_beta(cfg) -> None:
     """``beta_cooling.relax_beta`` given away from its default without a relaxed start
     (relax = 0; the sheet's sheet.relax_orbits) does nothing: refused in one line, as the
     scenes refuse their own unread keys (before 2026-12-25 it was recorded as given)."""
-    src = cfg.sources.get("beta_cooling.relax_beta", "default")
     # (by value: a run's own config.toml writes every key, relax_beta = 20 at its default)
-    if cfg.beta_cooling.relax == 0.0 and cfg.beta_cooling.relax_beta != Params.relax_beta and \
-            not src.startswith("restart"):
+    src = cfg.set_away("beta_cooling.relax_beta", Params.relax_beta)
+    if cfg.beta_cooling.relax == 0.0 and src is not None:
         raise ConfigError(f"beta_cooling.relax_beta={cfg.beta_cooling.relax_beta:g} ({src}) is "
                           f"the relaxed start's beta, and this run has none: it would do "
                           f"nothing (leave it out, or set the start's length: "
