@@ -93,6 +93,17 @@ def _restart_changed(tmp_path):
     return [f"restart={snap}", "q=2", f"outdir={tmp_path / 'cont'}"]
 
 
+def _regrid_hllc(tmp_path):
+    out = tmp_path / "hllc"
+    if not out.exists():
+        import gridisc
+        summary = gridisc.run(["problem=shock", "solver=hllc", "nr=100", "tmax=0.1",
+                               f"outdir={out}"])
+        assert summary["status"] == "ok", f"the setup run failed ({summary['status']})"
+    return [f"restart={out / 'snapshots' / 'snap_00000.h5'}", "regrid=2",
+            f"outdir={tmp_path / 'hllc_fine'}"]
+
+
 def _restart_sg_off(tmp_path):
     out = tmp_path / "sg"
     if not out.exists():
@@ -260,6 +271,8 @@ OTHER = [
          setup=_other_run, example="restart=run/snapshots/snap_00009.h5 overwrite=true"),
     Case("restart that changes the physics", 2, "start a new run", setup=_restart_changed,
          example="restart=run/snapshots/snap_00001.h5 q=2"),
+    Case("regrid of an HLLC run", 2, "refines a ZEUS run's state", setup=_regrid_hllc,
+         example="restart=hllc/snapshots/snap_00000.h5 regrid=2 outdir=fine"),
     Case("restart that switches an operator off", 2,
          "disc.sg cannot change when continuing a run", setup=_restart_sg_off,
          example="restart=sg_disc/snapshots/snap_00000.h5 sg=false"),

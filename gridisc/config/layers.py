@@ -351,6 +351,11 @@ def regrid_policy(values: dict[str, Any], sources: dict[str, str]) -> None:
     if not values.get("run.outdir"):
         raise ConfigError(f"run.regrid={k}: give a new outdir= for the refined run (the "
                           f"snapshot's own run keeps its grid)")
+    if values.get("run.solver", "zeus") != "zeus":
+        # (an HLLC snapshot holds the Godunov solver's conserved state, which the ZEUS
+        # fields' prolongation does not read: before 2026-12-25 an internal shape error)
+        raise ConfigError(f"run.regrid={k} refines a ZEUS run's state; this snapshot's run "
+                          f"has solver={values['run.solver']}: rerun it at the finer grid")
     for key in ("grid.nr", "grid.nphi"):
         if key == "grid.nphi" and values[key] == 1:
             continue                          # an axisymmetric run stays axisymmetric
