@@ -17,6 +17,7 @@ import dataclasses
 
 import numpy as np
 
+from gridisc.errors import ConfigError
 from gridisc.scene import param
 from gridisc.physics.point_mass import circular_velocity
 
@@ -39,11 +40,21 @@ PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "
 OPTIONAL = {"transport_phi": "transport=transport_phi",
             "orbital_advection": "transport=orbital_advection"}
 VERDICTS = ()      # no boolean result: a bracket has no predicate here (docs/sweeps.md)
+SOLVERS = ("zeus",)     # a blob in azimuth: 2D, which the HLLC reference does not run
 
 
 DEFAULTS = {"grid.nr": 33, "grid.nphi": 1024, "grid.rmin": 0.9, "grid.rmax": 1.1,
             "grid.spacing": "log", "run.tmax": 1.0, "eos.gamma": 1.4,
             "boundary.inner": "reflecting", "boundary.outer": "reflecting"}
+
+
+def validate(config):
+    if config.grid.nphi < 2:
+        # an axisymmetric grid holds a ring, which does not move: the exact solution, a blob
+        # carried round, does not apply (nphi=1 read l1_sigma_error 0.27 on an unchanged
+        # Sigma, status ok, before 2026-12-25)
+        raise ConfigError(f"problem blob needs grid.nphi >= 2 (got {config.grid.nphi}): the "
+                          f"blob is a bump in azimuth, carried round by the flow")
 
 
 def _blob(r, phi, params):

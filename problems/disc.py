@@ -29,6 +29,9 @@ from gridisc.scene import param
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
 VERDICTS = ()      # no boolean result: a bracket has no predicate here (docs/sweeps.md)
+# (the HLLC reference is not balanced against the disc's gravity and rotation: its 1D disc
+# drifted by 1.14 in Sigma over t = 1 at nr = 32, with status ok, before 2026-12-25)
+SOLVERS = ("zeus",)
 OPTIONAL = {"indirect_term": "indirect=true", "wave_damping": "damping=true",
             "self_gravity": "sg=true",
             "orbital_advection": "transport=orbital_advection",

@@ -163,7 +163,9 @@ def test_hllc_shock_converges(run):
 
 def test_solver_errors(capsys):
     from gridisc.cli.main import main
-    for argv, msg in ((["problem=disc", "solver=hllc"], "1D scenes only"),
+    for argv, msg in ((["problem=linear", "nphi=8", "solver=hllc"], "1D scenes only"),
+                      # (the disc's equilibrium is ZEUS's: HLLC drifted from it, status ok)
+                      (["problem=disc", "nphi=1", "solver=hllc"], "cannot run problem disc"),
                       (["problem=shock", "solver=hllc", "q=1"], "solver=hllc does not use it"),
                       (["problem=shock", "solver=zeus", "limiter=mc"], "only with solver=hllc"),
                       (["problem=shock", "solver=hllc", "limiter=superbee"], "is not one of"),
