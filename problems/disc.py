@@ -129,12 +129,17 @@ def analyse(sol, params, memo):
         e0 = ini.p / (ini.gamma - 1.0)
         out["q_min"] = float(np.min(toomre_q(ini.r[:, None], ini.sigma, e0, ini.gamma,
                                              sol.gm)))
-    if memo.get("regrids") and params.noise > 0:
-        # a regridded run's initial state is the scene's drawn afresh on the fine grid,
-        # another pattern of the noise than the run began with (before 2026-12-25 unsaid)
+    if memo.get("regrids"):
+        # a regridded run's initial state is the scene's drawn afresh on the fine grid: with
+        # noise another pattern of it than the run began with, and in any case not the
+        # prolonged coarse state, whose edge rings are flat (before 2026-12-25 unsaid;
+        # max_rel_sigma_change read 0.05 on a regridded equilibrium at nr 32 -> 64)
+        diff = ("another pattern of the noise than the run began with: max_rel_sigma_change "
+                "includes their difference, of order noise" if params.noise > 0 else
+                "not the coarse state prolonged onto it: max_rel_sigma_change includes the "
+                "prolongation's error, largest at the two edge rings (flat there: their "
+                "slopes have one neighbour), of order the coarse grid's du")
         out["regrid_note"] = ("after the regrid the initial state (max_rel_sigma_change's "
                               "reference, and the damping zones' targets) is the scene's "
-                              "drawn on the fine grid, with another pattern of the noise than "
-                              "the run began with: max_rel_sigma_change includes their "
-                              "difference, of order noise")
+                              f"drawn on the fine grid, {diff}")
     return out

@@ -204,6 +204,11 @@ def test_a_regridded_noisy_disc_says_its_reference_is_a_new_draw(tmp_path):
     assert "another pattern of the noise" in s["results"]["regrid_note"]
     s = gridisc.run([f"restart={snap}", f"outdir={tmp_path / 's'}", "tmax=1e-5"])
     assert "regrid_note" not in s["results"]
+    # without noise the reference is still the fine grid's own start, not the prolonged one
+    gridisc.run(["problem=disc", "nr=32", "nphi=64", "tmax=0.5", f"outdir={tmp_path / 'q'}"])
+    s = gridisc.run([f"restart={tmp_path / 'q' / 'snapshots' / 'snap_00000.h5'}",
+                     f"outdir={tmp_path / 'qf'}", "tmax=1e-5", "regrid=2"])
+    assert "the prolongation's error" in s["results"]["regrid_note"]
 
 
 def test_a_regridded_damped_fragmentation_run_says_its_targets_are_a_new_draw(tmp_path):
