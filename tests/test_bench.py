@@ -29,8 +29,17 @@ def test_bench_writes_json(tmp_path, capsys):
 
 
 def test_bench_bad_input(capsys):
-    assert main(["bench", "sizes=abc"]) == 2
-    assert "bench:" in capsys.readouterr().err
+    """One line naming the key or the size item that is wrong (before 2026-12-25: the usage
+    line, or one message for five keys)."""
+    for words, msg in ((["sizes=abc"], "sizes item 'abc' is not NRxNPHI or 1d:NR"),
+                       (["sizes=512x1024x2"], "sizes item '512x1024x2'"),
+                       (["sizes=2x64"], "sizes item '2x64'"),
+                       (["threads=0"], "threads='0' must be an integer >= 1"),
+                       (["steps=x"], "steps='x' must be an integer >= 1"),
+                       (["warmup=0"], "warmup='0' must be an integer >= 1")):
+        assert main(["bench", *words]) == 2, words
+        err = capsys.readouterr().err.strip()
+        assert msg in err and len(err.splitlines()) == 1, (words, err)
 
 
 def test_bench_scenes_self_gravity(tmp_path, capsys):

@@ -106,30 +106,48 @@ def stream_triad(threads: int, n: int = 1 << 24, repeat: int = 5) -> float:
     return 24.0 * n / best
 
 
+def _int(key: str, text: str, lo: int = 1) -> int:
+    """A bench key's integer value, >= lo; a one-line error naming the key otherwise (before
+    2026-12-25 a bad one gave the usage line, or one line for five keys)."""
+    try:
+        v = int(text)
+    except ValueError:
+        v = None
+    if v is None or v < lo:
+        raise ConfigError(f"bench: {key}={text!r} must be an integer >= {lo}")
+    return v
+
+
+def _size(word: str) -> tuple[int, ...]:
+    """One ``sizes=`` item: NRxNPHI (a 2D grid) as (nr, nphi), or 1d:NR as (nr,); each >= 4."""
+    w = word.strip().lower()
+    one_d = w.startswith("1d:")
+    parts = [w[3:]] if one_d else w.split("x")
+    if len(parts) != (1 if one_d else 2) or not all(p.isdigit() for p in parts) or \
+            min(int(p) for p in parts) < 4:
+        raise ConfigError(f"bench: sizes item {word!r} is not NRxNPHI or 1d:NR (integers >= 4)")
+    return tuple(int(p) for p in parts)
+
+
 def _parse(argv: list[str]) -> dict:
     from gridisc.config.words import parse_words, split_list
     opts = parse_words(argv, {"sizes": "256x512,512x1024,1024x2048", "threads": "1",
                               "scenes": "disc", "solvers1d": "zeus", "steps1d": "2000",
                               "repeat1d": "3", "steps": "20", "warmup": "3", "outdir": ""},
                        where="bench")
-    try:
-        words = split_list(opts["sizes"], "sizes", where="bench")
-        line = [int(w.lower()[3:]) for w in words if w.lower().startswith("1d:")]
-        sizes = [tuple(int(x) for x in w.lower().split("x"))
-                 for w in words if not w.lower().startswith("1d:")]
-        steps1d, repeat1d = int(opts["steps1d"]), int(opts["repeat1d"])
-        solvers1d = split_list(opts["solvers1d"], "solvers1d", where="bench")
-        threads = [int(t) for t in split_list(opts["threads"], "threads", where="bench")]
-        steps, warmup = int(opts["steps"]), int(opts["warmup"])
-        scenes = split_list(opts["scenes"], "scenes", where="bench")
-    except ValueError:
-        raise ConfigError("bench: sizes=NRxNPHI|1d:NR[,...] threads=N[,...] steps=N warmup=N "
-                          "steps1d=N repeat1d=N") from None
-    if any(len(s) != 2 or min(s) < 4 for s in sizes) or steps < 1 or warmup < 1 or \
-            min(threads) < 1:
-        raise ConfigError("bench: sizes need nr, nphi >= 4; steps, warmup, threads >= 1")
-    if any(n < 4 for n in line) or steps1d < 1 or repeat1d < 1:
-        raise ConfigError("bench: a 1d:NR size needs NR >= 4; steps1d, repeat1d >= 1")
+    sizes, line = [], []
+    for w in split_list(opts["sizes"], "sizes", where="bench"):
+        size = _size(w)
+        if len(size) == 1:
+            line.append(size[0])
+        else:
+            sizes.append(size)
+    steps1d, repeat1d = _int("steps1d", opts["steps1d"]), _int("repeat1d", opts["repeat1d"])
+    solvers1d = split_list(opts["solvers1d"], "solvers1d", where="bench")
+    threads = [_int("threads", t) for t in split_list(opts["threads"], "threads",
+                                                      where="bench")]
+    steps, warmup = _int("steps", opts["steps"]), _int("warmup", opts["warmup"])
+    scenes = split_list(opts["scenes"], "scenes", where="bench")
     bad = [s for s in solvers1d if s not in ("zeus", "hllc")]
     if bad:
         raise ConfigError(f"bench: solvers1d={bad[0]} is not one of zeus, hllc")
