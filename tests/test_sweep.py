@@ -535,6 +535,13 @@ def test_help_lists_every_command(capsys):
     assert "bracket(lo,hi)" in capsys.readouterr().out
     assert main(["study", "--help"]) == 0
     assert "study entropy" in capsys.readouterr().out
+    # run and describe have pages for users (they printed the config module's docstring)
+    assert main(["run", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "Exit status: 0 ok, 2 bad input" in out and "restart=SNAPSHOT" in out
+    assert "Typed, layered configuration" not in out
+    assert main(["describe", "--help"]) == 0
+    assert "--markdown prints every parameter table" in capsys.readouterr().out
     e = err(capsys, ["frobnicate"])
     assert "unknown command 'frobnicate'" in e and "sweep" in e
 
