@@ -145,3 +145,13 @@ def test_a_planar_tube_has_no_mirrored_x(tmp_path):
     ds = gridisc.to_xarray(out)
     assert "x" not in ds.coords and "y" not in ds.coords
     assert (ds["r"].values > 0).all()
+    # a tube's fields, coordinates and units under their own names, in the file and in
+    # xarray (before 2026-12-25: "surface density, M_star r0^-2" and radii in r0)
+    assert ds.sigma.attrs["long_name"].startswith("density") and ds.sigma.attrs["units"] == "1"
+    assert ds.vr.attrs["long_name"] == "velocity along x"
+    assert ds["r"].attrs == {"units": "1", "long_name": "position x of the cell centres"}
+    assert ds.attrs["units_system"].startswith("planar tube") and "vphi" not in ds
+    import h5py
+    with h5py.File(sorted((out / "snapshots").glob("snap_*.h5"))[-1], "r") as f:
+        assert f["sigma"].attrs["units"] == "1" and f["r_edge"].attrs["units"] == "1"
+        assert f["r_edge"].attrs["long_name"] == "position x of the faces (nr + 1)"

@@ -110,7 +110,7 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
         import xarray as xr
     except ImportError:
         raise GridiscError("to_xarray needs xarray: pip install xarray") from None
-    from gridisc.io.snapshot import CENTRINGS, _COORD_ATTRS
+    from gridisc.io.snapshot import CENTRINGS, _COORD_ATTRS, _planar_name
     snap = _snapshot(snapshot)
     g = snap.grid
     if g.get("geometry") == "sheet":
@@ -119,8 +119,12 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
               "phi_edge": g["phi_faces"]}
     if not centred:
         coords.update(r_face=g["r_inner_faces"], phi_face=g["phi_inner_faces"])
+    planar = g.get("geometry") == "planar"
     cvars = {k: (k, v, {"units": _COORD_ATTRS[k][0], "long_name": _COORD_ATTRS[k][1]})
              for k, v in coords.items()}
+    if planar:            # the tube's position, dimensionless (the snapshot's own r attrs)
+        for k in [k for k in cvars if k.startswith("r")]:
+            cvars[k][2].update(units="1", long_name=_planar_name(_COORD_ATTRS[k][1]))
     data = cell_centred(snap) if centred else snap.fields
     dvars = _data_vars(snap, data, CENTRINGS, centred)
     from gridisc.io.snapshot import PROFILE_ATTRS
@@ -129,10 +133,10 @@ def to_xarray(snapshot: "str | os.PathLike | object", *, centred: bool = True):
             dvars[f"profile_{name}"] = ("r", np.asarray(v),
                                         {"long_name": name, **PROFILE_ATTRS.get(name, {})})
     ds = xr.Dataset(dvars, coords=cvars, attrs=dict(snap.attrs))
-    if g.get("geometry") == "planar":
+    if planar:
         # a planar grid's r is the position itself (its one phi cell, centred at pi, is no
         # angle): r cos(phi) drew the tube mirrored, x = -r (before 2026-12-25)
-        return ds.assign_coords(time=((), snap.time, {"units": "t0", "long_name": "time"}))
+        return ds.assign_coords(time=((), snap.time, {"units": "1", "long_name": "time"}))
     r2, p2 = np.meshgrid(g["r_centres"], g["phi_centres"], indexing="ij")
     ds = ds.assign_coords(
         x=(("r", "phi"), r2 * np.cos(p2), {"units": "r0", "long_name": "x = r cos(phi)"}),

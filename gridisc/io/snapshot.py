@@ -105,7 +105,25 @@ SHEET_FIELD_ATTRS: dict[str, dict[str, str]] = {
     "gphi": {"units": "c_s0 Omega", "long_name": "y gravitational acceleration",
              "doc": "y gravitational acceleration, on the inner y face"},
 }
+# a planar tube (grid.geometry=planar: the riemann scene's shock tubes) has no star and no
+# azimuth: its core fields under their own names (before 2026-12-25 a tube's density was
+# "surface density, M_star r0^-2")
+PLANAR_UNITS_SYSTEM = ("planar tube (grid.geometry=planar): dimensionless code units, x along "
+                       "the tube; no star, so G = M_star = r0 = 1 sets nothing")
+PLANAR_FIELD_ATTRS: dict[str, dict[str, str]] = {
+    "sigma": {"units": "1", "long_name": "density (mass per unit length of the tube)",
+              "doc": "density"},
+    "e": {"units": "1", "long_name": "internal energy per unit length",
+          "doc": "internal energy per unit length"},
+    "vr": {"units": "1", "long_name": "velocity along x",
+           "doc": "velocity along the tube (where: the centring attribute)"},
+}
 _RESERVED = set(_COORD_ATTRS) | {"solver_state", "grid", "fields"}
+
+
+def _planar_name(long_name: str) -> str:
+    """A radial coordinate's long name for a planar tube's position."""
+    return long_name.replace("radius", "position x").replace("radial faces", "faces")
 
 
 # the units and names of the scenes' radial profiles (the fragmentation scene's
@@ -145,11 +163,12 @@ def _jsonable(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o)}")
 
 
-def _field_specs(fields: dict[str, tuple], shape: tuple[int, int], sheet: bool = False
-                 ) -> dict[str, tuple[np.ndarray, str, dict[str, Any]]]:
+def _field_specs(fields: dict[str, tuple], shape: tuple[int, int], sheet: bool = False,
+                 planar: bool = False) -> dict[str, tuple[np.ndarray, str, dict[str, Any]]]:
     """name -> (array, centring, attrs), from (array, centring) or (array, centring, attrs);
     attrs not given come from FIELD_ATTRS (SHEET_FIELD_ATTRS on a ``sheet``, where a unit
-    given in the disc's code units is written as the sheet's, SHEET_UNITS_OF)."""
+    given in the disc's code units is written as the sheet's, SHEET_UNITS_OF); on a
+    ``planar`` tube the core fields take PLANAR_FIELD_ATTRS over the writer's polar ones."""
     out = {}
     for name, spec in fields.items():
         a, centring, *rest = spec
@@ -164,6 +183,8 @@ def _field_specs(fields: dict[str, tuple], shape: tuple[int, int], sheet: bool =
         attrs = {"doc": "", "units": "", "long_name": name,
                  **(SHEET_FIELD_ATTRS if sheet else FIELD_ATTRS).get(name, {})}
         attrs.update((rest[0] if rest else None) or {})
+        if planar:
+            attrs.update(PLANAR_FIELD_ATTRS.get(name, {}))
         if sheet:
             attrs["units"] = SHEET_UNITS_OF.get(attrs["units"], attrs["units"])
         attrs.pop("centring", None)            # the tuple's centring is the one written
@@ -188,7 +209,8 @@ def _snapshot_image(grid, specs, time, step, meta, solver_state, profiles) -> me
         f.attrs["step"] = int(step)
         geometry = getattr(grid, "geometry", "cylindrical")
         sheet = geometry == "sheet"
-        f.attrs["units_system"] = SHEET_UNITS_SYSTEM if sheet else UNITS_SYSTEM
+        f.attrs["units_system"] = SHEET_UNITS_SYSTEM if sheet else \
+            PLANAR_UNITS_SYSTEM if geometry == "planar" else UNITS_SYSTEM
         for k, v in meta.items():
             f.attrs[k] = _attr(v)
         for k, v in grid.describe().items():
@@ -202,7 +224,7 @@ def _snapshot_image(grid, specs, time, step, meta, solver_state, profiles) -> me
             d.make_scale(name)
             units, long_name = (_SHEET_COORD_ATTRS if sheet else _COORD_ATTRS)[name]
             if planar and name.startswith("r"):
-                long_name = long_name.replace("radius", "position x")
+                long_name, units = _planar_name(long_name), "1"
             d.attrs["units"], d.attrs["long_name"] = units, long_name
         for name, (a, centring, attrs) in specs.items():
             d = f.create_dataset(name, data=a)
@@ -242,8 +264,9 @@ def write_snapshot(path: Path, *, grid, fields: dict[str, tuple], time: float, s
     no file (and no temporary file) is left at ``path`` and earlier outputs are untouched.
     """
     path = Path(path)
-    specs = _field_specs(fields, (grid.i1 - grid.i0, len(grid.phi_c)),
-                         getattr(grid, "geometry", "cylindrical") == "sheet")
+    geometry = getattr(grid, "geometry", "cylindrical")
+    specs = _field_specs(fields, (grid.i1 - grid.i0, len(grid.phi_c)), geometry == "sheet",
+                         geometry == "planar")
     try:
         image = _snapshot_image(grid, specs, time, step, meta, solver_state, profiles)
     except (OSError, RuntimeError, MemoryError) as exc:
