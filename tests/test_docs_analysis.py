@@ -22,9 +22,10 @@ def run_dir(tmp_path_factory):
     from gridisc.config.layers import resolve
     from gridisc.engine.simulation import Simulation
     root = tmp_path_factory.mktemp("analysis")
-    words = re.search(r"`python -m gridisc (problem=disc[^`]*) outdir=runs/eq`",
+    # (runs/disc-eq: the README's runs/eq is the linear scene's, which a reader may have made)
+    words = re.search(r"`python -m gridisc (problem=disc[^`]*) outdir=runs/disc-eq`",
                       DOC.read_text()).group(1).split()
-    Simulation(resolve(parse_argv([*words, f"outdir={root / 'runs' / 'eq'}"]))).run()
+    Simulation(resolve(parse_argv([*words, f"outdir={root / 'runs' / 'disc-eq'}"]))).run()
     return root
 
 
