@@ -201,13 +201,16 @@ def test_a_failed_mpi_run_is_one_row_with_its_error(tmp_path):
     (["ranks=9"], "fewer than 4 rings per rank"),
     # (self-gravity runs on ranks since the slab transpose, and the sheet's since 2026-12-24:
     # a still refused switch instead)
-    (["run.solver=hllc"], "run.solver=hllc runs on one process only, not on 2 MPI ranks"),
+    # (on the 1D linear scene: the disc runs under ZEUS only since 2026-12-25)
+    (["problem=linear", "nr=32", "tmax=0.1", "seed=1,2", "run.solver=hllc"],
+     "run.solver=hllc runs on one process only, not on 2 MPI ranks"),
 ])
 def test_a_bad_launch_is_one_line_before_any_run(tmp_path, words, says):
     import re
     if "needs 4 cores" in says and (os.cpu_count() or 1) >= 4:
         pytest.skip("this machine has 4 cores or more: workers=2 x ranks=2 fits")
-    base = [w for w in TINY if not any(w.split("=")[0] == v.split("=")[0] for v in words)]
+    base = [] if words[0].startswith("problem=") else \
+        [w for w in TINY if not any(w.split("=")[0] == v.split("=")[0] for v in words)]
     extra = [] if any(w.startswith("ranks=") for w in words) else ["ranks=2"]
     p = _sweep(*base, *words, *extra, f"outdir={tmp_path}", check=False)
     lines = p.stderr.strip().splitlines()
