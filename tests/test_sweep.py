@@ -762,6 +762,13 @@ def test_cpu_hours_count_the_threads_a_config_file_gives(tmp_path):
                                                       rel=1e-9)
 
 
+def _numba_threads() -> int:
+    import numba
+    return numba.config.NUMBA_NUM_THREADS
+
+
+@pytest.mark.skipif(_numba_threads() < 2, reason="numba may use one thread here (a one-CPU "
+                    "affinity, e.g. taskset -c 1): a sweep refuses threads=2")
 def test_a_rerun_with_other_wall_clock_words_reuses_the_runs(tmp_path, capsys):
     """threads= and checkpoint_every= change how a run is computed, never its outputs: a
     finished sweep rerun with them reuses every run (before 2026-12-25 it ran them all again

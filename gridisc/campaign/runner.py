@@ -275,9 +275,8 @@ def _stamp(out: Path, words, version: str, inputs: str, elapsed: float) -> None:
 def _start_afresh(out: Path, words, version: str, inputs: str | None = None) -> None:
     """A run that starts from its initial state: no checkpoint of an earlier attempt stays to
     be continued later, and the directory says which words and version it runs."""
-    import shutil
     from gridisc.io.files import atomic_write_text
-    shutil.rmtree(out / "checkpoints", ignore_errors=True)
+    _drop_checkpoint(out)
     atomic_write_text(out / STARTED, json.dumps({"words": list(words),
                                                  "gridisc_version": version,
                                                  "inputs": inputs_digest(words)
