@@ -61,7 +61,18 @@ from gridisc.analysis.entropy import entropy_change, entropy_measures, signed_en
 
 PHYSICS = ("point_mass", "forces", "artificial_viscosity", "compression_work", "transport_r")
 ANALYSIS_ONLY = ("probe_radii", "shock_level")     # may change on a restart
-VERDICTS = ("probes_resolved", "probe_resolved_at_r*")   # a bracket's predicate= (docs/sweeps.md)
+
+
+def VERDICTS(params):
+    """The boolean results a bracket can take (docs/sweeps.md): every probe's own, by its
+    radius, and all of them together."""
+    return ("probes_resolved", *(_probe_result(rp) for rp in params.probe_radii))
+
+
+def _probe_result(rp: float) -> str:
+    return f"probe_resolved_at_r{rp:g}"
+
+
 _ENTROPY_FALL = 0.1   # entropy_note: when this share of the |ds| integral is entropy that fell
 # a wave: a pressure this far (relative) from the undisturbed one; the front's foot, and a
 # wave at an edge (the undisturbed state holds to ~1e-13 at the defaults, t = 2.2)
@@ -344,7 +355,7 @@ def _probe_verdict(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:
     out = _probes_judged(params, r_s, rc, zone, r_jump, r_f, outer_hit)
     bad = out.pop("_unresolved", None)
     for rp in params.probe_radii:
-        out[f"probe_resolved_at_r{rp:g}"] = (out["probes_resolved"] is True or
+        out[_probe_result(rp)] = (out["probes_resolved"] is True or
                                              (bad is not None and rp not in bad))
     return out
 

@@ -45,10 +45,27 @@ def undeclared_verdicts(root):
         if name not in shipped:
             continue
         scene = loader.Scene(name, loader._load(str(shipped[name]), name))
+        # (a function of the run's parameters, as the shock's: its config.toml says them)
+        dynamic = callable(getattr(scene.module, "VERDICTS", None))
+        names = scene.verdicts_for(_params_of(f.parent, name) if dynamic else None)
         for k, v in (s.get("results") or {}).items():
-            if isinstance(v, bool) and scene.is_verdict(k) is False:
+            if isinstance(v, bool) and names is not None and k not in names:
                 found.add((name, k))
     return sorted(found)
+
+
+def _params_of(run_dir, name):
+    """The scene parameters of the run in ``run_dir`` (from its config.toml; the defaults
+    when it has none or it no longer resolves), for a VERDICTS that is a function of them."""
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.errors import GridiscError
+    toml = run_dir / "config.toml"
+    words = [f"config={toml}"] if toml.exists() else [f"problem={name}"]
+    try:
+        return resolve(parse_argv(words)).get(name)
+    except (GridiscError, OSError, ValueError):
+        return resolve(parse_argv([f"problem={name}"])).get(name)
 
 
 def pytest_sessionfinish(session, exitstatus):

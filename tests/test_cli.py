@@ -155,7 +155,8 @@ def test_describe_and_list(capsys):
         assert key in text
     assert "G M_star" in text          # units are shown
     # the boolean results a bracket can take (the scene's VERDICTS)
-    assert "predicate=): probes_resolved, probe_resolved_at_r*" in text
+    assert ("predicate=): probes_resolved, probe_resolved_at_r1.115, "
+            "probe_resolved_at_r1.125, probe_resolved_at_r1.135") in text
     assert main(["list"]) == 0
     text = capsys.readouterr().out
     for name in ("shock", "linear", "riemann"):

@@ -379,20 +379,23 @@ def test_describe_step_order_prints_the_slots(capsys):
 
 def test_a_boolean_result_a_shipped_scene_does_not_declare_is_found():
     """The session's guard (conftest.undeclared_verdicts) finds a shipped scene's boolean
-    result outside its VERDICTS, and only that: a declared name, one a pattern covers, a
-    number, and a scene that is not shipped are all passed. (The files are written outside
+    result outside its VERDICTS, and only that: a declared name (the shock's, a function of
+    its probe radii), a number, and a scene that is not shipped are all passed. (The files are written outside
     the session's temporary directories, which the guard itself scans.)"""
     import tempfile
     from conftest import undeclared_verdicts
     with tempfile.TemporaryDirectory() as d:
         _fake_summaries(Path(d))
-        assert undeclared_verdicts(d) == [("shock", "made_up_flag")]
+        assert undeclared_verdicts(d) == [("shock", "made_up_flag"),
+                                          ("shock", "probe_resolved_at_r1.2")]
 
 
 def _fake_summaries(root):
     import json
-    runs = {"a": ("shock", {"probes_resolved": True, "probe_resolved_at_r1.2": False,
+    runs = {"a": ("shock", {"probes_resolved": True, "probe_resolved_at_r1.125": False,
                             "made_up_flag": True, "shock_radius": 1.1}),
+            # (a probe the run's radii do not hold: without a config.toml, the defaults')
+            "d": ("shock", {"probe_resolved_at_r1.2": False}),
             "b": ("threshold", {"made_up_flag": True}),
             "c": ("sheet", {"fragmented": False, "n_clumps": 0})}
     for d, (problem, results) in runs.items():

@@ -445,7 +445,10 @@ def test_a_shipped_scene_refuses_an_undeclared_predicate_before_any_run(tmp_path
             "workers=1"]
     d = tmp_path / "a"
     e = err(capsys, [*base, "predicate=probes_resolvd", f"outdir={d}"])
-    assert "did you mean probes_resolved?" in e and "probe_resolved_at_r*" in e, e
+    assert "did you mean probes_resolved?" in e and "probe_resolved_at_r1.125" in e, e
+    # a probe the run does not have is no result of it (the run's probe_radii name them)
+    e = err(capsys, [*base, "predicate=probe_resolved_at_r9", f"outdir={tmp_path / 'p'}"])
+    assert "no such boolean result" in e, e
     assert not [r for r in (d / "runs").glob("*") if r.is_dir()]   # no run started
     e = err(capsys, [*base, f"outdir={tmp_path / 'b'}"])          # the default, fragmented
     assert "problem shock has no such boolean result" in e, e

@@ -154,7 +154,7 @@ def validate(opts, specs: list[RunSpec]) -> None:
         except ConfigError as exc:
             raise ConfigError(f"sweep ({s.name.rsplit('-', 1)[0]}): {exc}") from None
         if opts.get("bracket") is not None:
-            check_predicate(opts["predicate"], cfg.problem)
+            check_predicate(opts["predicate"], cfg)
         # two values that resolve alike (q=0,0.0; seed=1,01) are one run twice
         # (nor do two that differ only in a wall-clock key: threads=1,2 is one run's answer)
         values = {sec: {k: v["value"] if isinstance(v, dict) and "value" in v else v
@@ -172,21 +172,20 @@ def validate(opts, specs: list[RunSpec]) -> None:
         check_launch(opts, specs)
 
 
-def check_predicate(predicate: str, problem: str) -> None:
-    """A bracket's ``predicate=`` is one of the boolean results the scene declares
-    (``VERDICTS``, names or fnmatch patterns), refused before any run starts: a misspelt one
-    cost a whole first round before 2026-12-25, when it was first looked for in the round's
+def check_predicate(predicate: str, cfg) -> None:
+    """A bracket's ``predicate=`` is one of the boolean results the scene declares for this
+    run's configuration (``VERDICTS``), refused before any run starts: a misspelt one cost a
+    whole first round before 2026-12-25, when it was first looked for in the round's
     results. A scene that declares none is still checked on those results
     (:func:`gridisc.campaign.bracket.outcome`)."""
     import difflib
     from gridisc.scene import loader
-    scene = loader.get(problem)
-    if scene.is_verdict(predicate) is not False:
+    names = loader.get(cfg.problem).verdicts_for(cfg.get(cfg.problem))
+    if names is None or predicate in names:
         return
-    names = scene.verdicts
     close = difflib.get_close_matches(predicate, list(names), n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""
-    raise ConfigError(f"sweep: predicate={predicate}: problem {problem} has no such boolean "
+    raise ConfigError(f"sweep: predicate={predicate}: problem {cfg.problem} has no such boolean "
                       f"result{hint}; a bracket can take "
                       f"{', '.join(names) if names else 'none of its results (it has no boolean one)'}")
 

@@ -200,7 +200,7 @@ def _describe(argv: list[str]) -> int:
     from gridisc.scene.loader import get
     cfg = resolve(parse_argv(argv))
     print(f"problem {cfg.problem}: physics {', '.join(cfg.physics) or 'none'}")
-    verdicts = get(cfg.problem).verdicts
+    verdicts = get(cfg.problem).verdicts_for(cfg.get(cfg.problem))
     if verdicts is not None:
         print(f"boolean results (a sweep bracket's predicate=): {', '.join(verdicts) or 'none'}")
     print()

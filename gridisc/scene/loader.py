@@ -87,8 +87,8 @@ CONTRACT: dict[str, str] = {
     "SOLVERS": "the solvers that can run it (default: zeus, hllc)",
     "ANALYSIS_ONLY": "scene parameters used only by the analysis (free to change on restart)",
     "TABLE_COLUMNS": "the results a sweep's table.csv shows (default: every scalar result)",
-    "VERDICTS": "the boolean results a sweep's bracket can take as predicate= (names, or "
-                "fnmatch patterns such as 'probe_resolved_at_r*'); any other predicate is "
+    "VERDICTS": "the boolean results a sweep's bracket can take as predicate=: a tuple of "
+                "names, or a function of Params returning one; any other predicate is "
                 "refused before a run starts (without VERDICTS, on the first round's results)",
     "DEPARTURES": "'section.key' -> why: the defaults that depart from the published setup "
                   "the scene reproduces (describe lists them)",
@@ -109,6 +109,7 @@ HOOK_ARGS: dict[str, tuple[str, ...]] = {
     "time_unit": ("config",), "on_output": ("solution", "params", "memo"),
     "analysis_interval": ("config",), "on_analysis": ("solution", "params", "memo"),
     "analyse": ("solution", "params", "memo"), "states": ("params",), "DEFAULTS": ("params",),
+    "VERDICTS": ("params",),
 }
 
 
@@ -171,19 +172,15 @@ class Scene:
         on = [op for op, sw in self.optional.items() if switch_is_on(self, params, sw)]
         return tuple(dict.fromkeys(tuple(self._get("PHYSICS", ())) + tuple(on)))
 
-    @property
-    def verdicts(self) -> tuple[str, ...] | None:
-        """The boolean results a bracket can take as its predicate (names or fnmatch
-        patterns); None when the scene does not say (its runs' results then tell)."""
+    def verdicts_for(self, params: Any) -> tuple[str, ...] | None:
+        """The boolean results a bracket can take as its predicate, for a run with these
+        scene parameters (``VERDICTS``: a tuple, or a function of Params, as the shock's,
+        whose names follow its probe_radii); None when the scene does not say (its runs'
+        results then tell)."""
         v = self._get("VERDICTS")
-        return None if v is None else tuple(v)
-
-    def is_verdict(self, name: str) -> bool | None:
-        """Whether ``name`` is one of the scene's declared boolean results (None: the scene
-        declares none)."""
-        import fnmatch
-        pats = self.verdicts
-        return None if pats is None else any(fnmatch.fnmatchcase(name, p) for p in pats)
+        if v is None:
+            return None
+        return tuple(v(params) if callable(v) else v)
 
     @property
     def departures(self) -> dict[str, str]:
@@ -314,7 +311,8 @@ def check_module(name: str, mod: ModuleType) -> None:
         raise ConfigError(f"problem {name} has no PHYSICS tuple")
     for hook, args in HOOK_ARGS.items():
         fn = getattr(mod, hook, None)
-        if fn is None or (hook == "DEFAULTS" and isinstance(fn, dict)):
+        if fn is None or (hook == "DEFAULTS" and isinstance(fn, dict)) or \
+                (hook == "VERDICTS" and not callable(fn)):      # (checked below)
             continue
         if not callable(fn):
             raise ConfigError(f"problem {name}: {hook} must be a function {hook}"
@@ -328,9 +326,10 @@ def check_module(name: str, mod: ModuleType) -> None:
         if hasattr(mod, key) and not isinstance(getattr(mod, key), kind):
             raise ConfigError(f"problem {name}: {key} must be a dict")
     v = getattr(mod, "VERDICTS", None)
-    if v is not None and (not isinstance(v, (tuple, list)) or
-                          not all(isinstance(x, str) and x for x in v)):
-        raise ConfigError(f"problem {name}: VERDICTS must be a tuple of result names")
+    if v is not None and not callable(v) and (not isinstance(v, (tuple, list)) or
+                                              not all(isinstance(x, str) and x for x in v)):
+        raise ConfigError(f"problem {name}: VERDICTS must be a tuple of result names, or a "
+                          f"function VERDICTS(params) returning one")
 
 
 def get(name: str) -> Scene:
