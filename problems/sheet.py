@@ -257,22 +257,16 @@ def validate(config):
                           f"exceed clump_threshold={p.clump_threshold:g}")
     if g.geometry != "sheet":
         raise ConfigError("problem sheet needs grid.geometry=sheet")
-    if p.sg and min(g.nr, g.nphi) < 2:
-        # (the field's own check, made here before anything is built or said: the start's
-        # warnings came first before 2026-12-25)
-        raise ConfigError(f"sheet: sg=true needs at least 2 cells in x and in y (nx={g.nr}, "
-                          f"ny={g.nphi}); an axisymmetric sheet (ny=1) runs without sg")
     if not p.sg and (p.softening != "none" or p.eps > 0):
         raise ConfigError("sheet.softening and sheet.eps soften the self-gravity: they need "
                           "sg=true (without it they did nothing)")
-    # the field's own pairing of the two (gridisc/gravity/sheet.py), before any run or a
-    # study's bracket starts (before 2026-12-25 each of a study's runs failed on it)
-    if p.sg and p.softening == "none" and p.eps != 0.0:
-        raise ConfigError(f"sheet.eps={p.eps:g} needs a softening (sheet.softening=rational or "
-                          f"exponential); set eps=0 for none")
-    if p.sg and p.softening != "none" and not p.eps > 0.0:
-        raise ConfigError(f"sheet.softening={p.softening} needs sheet.eps > 0 (in units of H; "
-                          f"got {p.eps:g})")
+    if p.sg:
+        # the field's own checks (gridisc/gravity/sheet.py), on the scene's keys before
+        # anything is built or said (before 2026-12-25 each of a study's runs failed on the
+        # softening's pairing, and a one-cell-wide sheet after the start's warnings)
+        from gridisc.gravity.sheet import check_args
+        check_args(g.nr, g.nphi, p.softening, p.eps, prefix="sheet: sg=true: ",
+                   keys=("sheet.softening", "sheet.eps"))
     if 2 * p.mode >= g.nr:
         # (the density wave's cos(2 pi mode x / L) and the history's mode_amp: at
         # mode >= nx / 2 the wave aliases onto a longer one, or onto zero at the cell

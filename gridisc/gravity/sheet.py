@@ -287,6 +287,23 @@ def sheet_face_accelerations(pot, ghost, inv_dx, inv_dy, gx, gy):
 
 
 # -- the solver ------------------------------------------------------------------------------
+def check_args(nx: int, ny: int, softening: str, eps: float, prefix: str = "sheet gravity ",
+               keys: tuple[str, str] = ("softening", "eps")) -> None:
+    """The field's arguments, one-line ConfigErrors: two cells at least each way, and a
+    softening with a length > 0 or none with none. ``prefix`` and ``keys`` (the softening's
+    and the length's names) word them for the caller: the sheet scene checks its own keys
+    with it before anything is built."""
+    ks, ke = keys
+    if softening == "none" and eps != 0.0:
+        raise ConfigError(f"{prefix}{ke}={eps:g} needs a softening ({ks}=rational or "
+                          f"exponential); set {ke}=0 for none")
+    if softening != "none" and not eps > 0.0:
+        raise ConfigError(f"{prefix}{ks}={softening} needs {ke} > 0 (got {eps:g})")
+    if nx < 2 or ny < 2:
+        raise ConfigError(f"{prefix}needs at least 2 cells in x and in y (nx={nx}, ny={ny}); "
+                          f"an axisymmetric sheet (ny=1) runs without its self-gravity")
+
+
 class SheetGravity:
     """The potential and face accelerations of a shearing-periodic razor-thin sheet.
 
@@ -304,13 +321,7 @@ class SheetGravity:
         if softening not in SOFTENINGS:
             raise ConfigError(f"sheet gravity softening={softening!r} is not one of "
                               f"{', '.join(SOFTENINGS)}")
-        if softening == "none" and eps != 0.0:
-            raise ConfigError(f"sheet gravity eps={eps} needs a softening (rational or "
-                              f"exponential); set eps=0 for none")
-        if softening != "none" and not eps > 0.0:
-            raise ConfigError(f"sheet gravity softening={softening} needs eps > 0 (got {eps})")
-        if nx < 2 or ny < 2:
-            raise ConfigError(f"sheet gravity needs nx, ny >= 2 (got {nx}, {ny})")
+        check_args(nx, ny, softening, eps)
         if not (lx > 0 and ly > 0):
             raise ConfigError(f"sheet gravity needs Lx, Ly > 0 (got {lx}, {ly})")
         if fft is None:
