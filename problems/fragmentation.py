@@ -305,7 +305,7 @@ def validate(cfg):
         raise ConfigError(f"fragmentation.band_lo={p.band_lo:g} must lie in (0, r_out) = (0, "
                           f"{p.r_out:g}): the alpha band's inner edge, inside which the "
                           f"temperature floor acts (0 would floor it everywhere), in the disc")
-    if p.band_hi > p.r_out and cfg.set_away("fragmentation.band_hi", Params.band_hi):
+    if p.band_hi > p.r_out and cfg.set_away("fragmentation.band_hi"):
         # the band's rings end at the disc's edge: a band_hi given beyond it was cut there
         # without a word, and the run recorded the band as given (before 2026-12-25); the
         # default (20) ends at the edge of a smaller disc, as docs/fragmentation.md says

@@ -40,7 +40,6 @@ import dataclasses
 import numpy as np
 
 from gridisc.errors import ConfigError
-from gridisc.config.params import default_of
 from gridisc.scene import param
 
 PHYSICS = ("forces", "artificial_viscosity", "compression_work", "transport_r")
@@ -111,8 +110,7 @@ def validate(cfg):
     p = cfg.get("riemann")
     # (by value, and not from a restart's snapshot: a named case's run restarted, or its own
     # config.toml re-run, was refused before 2026-12-25, for keys never given)
-    defaults = {f.name: default_of(f) for f in dataclasses.fields(Params)}
-    given = [k for k in _STATE_KEYS if cfg.set_away(f"riemann.{k}", defaults[k])]
+    given = [k for k in _STATE_KEYS if cfg.set_away(f"riemann.{k}")]
     if p.case != "custom" and given:
         raise ConfigError(f"riemann: {', '.join(given)} given with case={p.case}; set "
                           f"case=custom to give the states yourself")

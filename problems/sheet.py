@@ -75,7 +75,6 @@ import math
 import numpy as np
 
 from gridisc.analysis import fragmentation as _verdict
-from gridisc.config.params import default_of
 from gridisc.errors import ConfigError
 from gridisc.physics.sheet_gravity import sheet_alpha as _alpha
 from gridisc.scene import param
@@ -237,10 +236,9 @@ _READ_BY = {
 def _unread_keys(config, p) -> None:
     """Refuse a scene key given (file or command line) at a value other than its default
     for a set-up that does not read it (:data:`_READ_BY`)."""
-    defaults = {f.name: default_of(f) for f in dataclasses.fields(Params)}
     for key, (reader, reads) in _READ_BY.items():
         # (a restart's snapshot keeps what its run was given: it continues, as it ran)
-        source = config.set_away(f"sheet.{key}", defaults[key])
+        source = config.set_away(f"sheet.{key}")
         if reads(p) or source is None:
             continue
         raise ConfigError(f"sheet.{key}={getattr(p, key)} ({source}) is read only with "

@@ -7,7 +7,7 @@ import json
 import math
 from typing import Any
 
-from gridisc.config.params import param
+from gridisc.config.params import default_of, param
 
 from gridisc.engine.solvers import SOLVERS as SOLVER_TABLE, solver_doc
 from gridisc.mesh.boundaries import KINDS as BOUNDARIES
@@ -132,20 +132,21 @@ class Config:
     def problem(self) -> str:
         return self.sections["run"].problem
 
-    def set_away(self, key: str, default: Any) -> str | None:
-        """Where ``key`` ("section.key") was set away from ``default`` for this run (its
+    def set_away(self, key: str) -> str | None:
+        """Where ``key`` ("section.key") was set away from its default for this run (its
         source), or None: a code default, the scene's DEFAULTS and a restart's snapshot (it
         keeps what its run was given, checked when that run began) do not count, nor a value
-        equal to the default (a run's own config.toml, re-run, writes every key). For the
-        checks that refuse a key which would do nothing."""
+        equal to the field's default (a run's own config.toml, re-run, writes every key). For
+        the checks that refuse a key which would do nothing."""
         src = self.sources.get(key, "default")
         if src == "default" or src.startswith(("problem ", "restart ")):
             return None
         sec, _, name = key.partition(".")
         section = self.sections.get(sec)
-        if section is None or getattr(section, name) == default:
+        if section is None:
             return None
-        return src
+        field = next(f for f in dataclasses.fields(section) if f.name == name)
+        return None if getattr(section, name) == default_of(field) else src
 
     def as_dict(self) -> dict[str, dict[str, Any]]:
         return {s: dataclasses.asdict(v) for s, v in self.sections.items()}

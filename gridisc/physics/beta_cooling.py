@@ -120,7 +120,7 @@ def check_relax_beta(cfg) -> None:
     (relax = 0; the sheet's sheet.relax_orbits) does nothing: refused in one line, as the
     scenes refuse their own unread keys (before 2026-12-25 it was recorded as given)."""
     # (by value: a run's own config.toml writes every key, relax_beta = 20 at its default)
-    src = cfg.set_away("beta_cooling.relax_beta", Params.relax_beta)
+    src = cfg.set_away("beta_cooling.relax_beta")
     if cfg.beta_cooling.relax == 0.0 and src is not None:
         raise ConfigError(f"beta_cooling.relax_beta={cfg.beta_cooling.relax_beta:g} ({src}) is "
                           f"the relaxed start's beta, and this run has none: it would do "
