@@ -61,16 +61,6 @@ LOCK_WAIT_S = 120.0           # a resumed campaign's wait for a run another proc
 #: the run keys that change how a run is computed, never its outputs or its verdict: no part
 #: of a run's identity (:func:`identity`)
 WALL_CLOCK = ("run.threads", "run.checkpoint_every", "io.progress_s")
-
-
-def identity(words) -> tuple[str, ...]:
-    """The words that make a run what it is: all but the wall-clock ones (:data:`WALL_CLOCK`,
-    by full or short key), in their order. A finished run is reused, and a stopped one
-    continued from its checkpoint, when these and the code version agree: before 2026-12-25
-    a campaign rerun with ``threads=2`` ran every finished run again, into new directories.
-    (A ``config=`` file is part of the run by its bytes, wall-clock keys in it included.)"""
-    drop = set(WALL_CLOCK) | {k.split(".", 1)[1] for k in WALL_CLOCK}
-    return tuple(w for w in words if w.split("=", 1)[0] not in drop)
 ORPHAN_POLL_S = 0.5           # how often a pool worker checks that its campaign is alive
 TRACKER_QUIET = "ignore:resource_tracker:UserWarning"
 CONNECT_TIMEOUT_S = 10.0      # how long engine=dask waits for scheduler=ADDRESS to answer
@@ -147,6 +137,16 @@ def worker_init() -> None:
     threading.Thread(target=watch, name="gridisc-parent-watch", daemon=True).start()
 
 
+def identity(words) -> tuple[str, ...]:
+    """The words that make a run what it is: all but the wall-clock ones (:data:`WALL_CLOCK`,
+    by full or short key), in their order. A finished run is reused, and a stopped one
+    continued from its checkpoint, when these and the code version agree: before 2026-12-25
+    a campaign rerun with ``threads=2`` ran every finished run again, into new directories.
+    (A ``config=`` file is part of the run by its bytes, wall-clock keys in it included.)"""
+    drop = set(WALL_CLOCK) | {k.split(".", 1)[1] for k in WALL_CLOCK}
+    return tuple(w for w in words if w.split("=", 1)[0] not in drop)
+
+
 def inputs_digest(words) -> str:
     """A hash of what a run reads besides its words and the package's code (which
     :func:`gridisc.version.code_version` names): the bytes of each ``config=`` file (its path
@@ -197,6 +197,16 @@ def _scene_file(words) -> Path | None:
         return None
     except ValueError:
         return path.resolve()
+
+
+def read_stamp(run_dir: Path) -> dict:
+    """A run directory's stamp (its words, code version, inputs and elapsed time), {} when
+    it has none or it cannot be read."""
+    try:
+        stamp = json.loads((Path(run_dir) / STAMP).read_text())
+    except (OSError, ValueError):
+        return {}
+    return stamp if isinstance(stamp, dict) else {}
 
 
 def _started(out: Path) -> dict:
@@ -284,8 +294,9 @@ def _start_afresh(out: Path, words, version: str, inputs: str | None = None) -> 
 
 
 def _drop_checkpoint(out: Path) -> None:
-    """A finished (stamped) run's checkpoint goes: it holds a state behind the run's end,
-    which a restart refuses and a reuse never reads (before 2026-12-25 every run a resumed
+    """The run directory's checkpoint goes: a run that starts afresh must not continue an
+    earlier attempt's later, and a finished (stamped) run's is a state behind its end, which
+    a restart refuses and a reuse never reads (before 2026-12-25 every run a resumed
     campaign continued kept one, a snapshot's size each)."""
     import shutil
     shutil.rmtree(out / "checkpoints", ignore_errors=True)
@@ -446,12 +457,12 @@ def reusable(run_dir: Path, words, version: str,
              inputs: str | None = None) -> tuple[dict, float] | None:
     """(summary, elapsed_s) of a finished, complete run made by the same words and code
     version (an incomplete one is said through ``log`` and run again)."""
+    stamp = read_stamp(run_dir)
     try:
-        stamp = json.loads((run_dir / STAMP).read_text())
         summary = json.loads((run_dir / "summary.json").read_text())
     except (OSError, ValueError):
         return None
-    if identity(stamp.get("words") or ()) != identity(words) or \
+    if not stamp or identity(stamp.get("words") or ()) != identity(words) or \
             stamp.get("gridisc_version") != version or \
             stamp.get("inputs", "") != (inputs_digest(words) if inputs is None else inputs) \
             or summary.get("status") != "ok":
@@ -471,9 +482,8 @@ def _other_versions(root: Path, todo, version: str,
     those of this version whose config file or scene module changed count as "inputs"."""
     out: dict[str, int] = {}
     for s in todo:
-        try:
-            stamp = json.loads((root / s.name / STAMP).read_text())
-        except (OSError, ValueError):
+        stamp = read_stamp(root / s.name)
+        if not stamp:
             continue
         v = stamp.get("gridisc_version")
         same = identity(stamp.get("words") or ()) == identity(s.words)
@@ -491,10 +501,9 @@ def _stamp_index(root: Path) -> dict[tuple[str, ...], Path]:
     run made under another name, e.g. when a key that was fixed becomes swept)."""
     out: dict[tuple[str, ...], Path] = {}
     for p in sorted(root.glob(f"*/{STAMP}")):
-        try:
-            out.setdefault(identity(json.loads(p.read_text()).get("words", ())), p.parent)
-        except (OSError, ValueError, TypeError):
-            continue
+        words = read_stamp(p.parent).get("words")
+        if isinstance(words, list):
+            out.setdefault(identity(words), p.parent)
     return out
 
 

@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from gridisc.errors import ConfigError, OutputError
-from gridisc.campaign.runner import (STAMP, WALL_CLOCK, RunResult, RunSpec, check_engine,
-                                     identity)
+from gridisc.campaign.runner import (WALL_CLOCK, RunResult, RunSpec, check_engine, identity,
+                                     read_stamp)
 from gridisc.config.words import parse_bracket, split_list, split_words
 
 W = "sweep"
@@ -295,10 +295,7 @@ def threads_of(words) -> int:
 def made_with(r: RunResult) -> tuple[str, ...]:
     """The words a run was made with: its stamp's (a finished run reused by a campaign whose
     wall-clock words differ, ``threads=`` say), else the spec's."""
-    try:
-        words = json.loads((Path(r.outdir) / STAMP).read_text()).get("words")
-    except (OSError, ValueError, AttributeError, TypeError):
-        words = None
+    words = read_stamp(r.outdir).get("words") if r.outdir else None
     return tuple(words) if isinstance(words, list) else tuple(r.spec.words)
 
 
