@@ -356,7 +356,7 @@ def _probe_verdict(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:
     bad = out.pop("_unresolved", None)
     for rp in params.probe_radii:
         out[_probe_result(rp)] = (out["probes_resolved"] is True or
-                                             (bad is not None and rp not in bad))
+                                  (bad is not None and rp not in bad))
     return out
 
 

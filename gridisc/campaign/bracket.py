@@ -96,17 +96,17 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     (``fragment_in_transient``). For any other predicate a run that stopped before its tmax
     (the summary's ``stopped_early``) is a caveat. Before 2026-12-25 only the predicate was
     read."""
-    res = (r.summary or {}).get("results") or {}
+    summary = r.summary or {}
+    res = summary.get("results") or {}
     caveats = []
     if res.get("resolved") is False:
         caveats.append(res.get("resolution_note") or "unresolved (results.resolved is false)")
     if predicate != "fragmented":
         # a run stopped before its tmax (a collapse under run.dt_floor) gave its predicate at
         # the t it reached: a caveat (the fragmentation verdicts judge their own stops)
-        why = (r.summary or {}).get("stopped_early")
+        why = summary.get("stopped_early")
         if why:
-            caveats.append(f"stopped early at t = {(r.summary or {}).get('t', float('nan')):.6g}: "
-                           f"{why}")
+            caveats.append(f"stopped early at t = {summary.get('t', float('nan')):.6g}: {why}")
         return None, caveats
     frag = res.get(predicate)
     if res.get("beta_tested") is False:        # the sheet's exact equilibrium, noise=0
