@@ -604,7 +604,8 @@ def _turbulence_verdict(sol, params, memo):
     n_h = col["cells_per_h"][sel] if sel.any() else col["cells_per_h"][last]
 
     def mean(k):
-        return float(np.mean(col[k][sel])) if sel.sum() >= 3 else float("nan")
+        return (float(np.mean(col[k][sel])) if sel.sum() >= _verdict.MIN_SETTLED
+                else float("nan"))
     if t_relax > 0:
         frag.update(_verdict.relax_verdict(frag["clumps"], t_relax,
                                            sol.config.beta_cooling.relax_beta, sol.t,
@@ -619,9 +620,11 @@ def _turbulence_verdict(sol, params, memo):
            "alpha_reyn_mean": mean("alpha_reyn"), "alpha_grav_mean": mean("alpha_grav"),
            "alpha_grav_2h_mean": mean("alpha_grav_2h"),
            "cells_per_h": float(np.min(n_h)) if len(n_h) else None,
-           "sigma_contrast_max": float(np.max(col["sigma_contrast"])) if len(series) else None}
+           "sigma_contrast_max": float(np.max(col["sigma_contrast"])) if len(series) else None,
+           **_verdict.settled_note(int(sel.sum()), fragmented)}
     if "beta_cooling" not in sol.config.physics:
-        out["alpha_mean"] = float(np.mean(alpha)) if len(alpha) >= 3 else float("nan")
+        out["alpha_mean"] = (float(np.mean(alpha)) if len(alpha) >= _verdict.MIN_SETTLED
+                             else float("nan"))
         return out
     beta, gamma, q = sol.config.beta_cooling.beta, sol.gamma, params.q_shear
     cool = _verdict.cooling_judged(memo, t_settle, t_end, beta, gamma, q, t_relax=t_relax,

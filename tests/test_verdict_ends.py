@@ -153,7 +153,7 @@ def test_cells_per_h_take_the_coarser_side():
     e = np.full_like(sigma, 1e-4)
     sol = SimpleNamespace(sigma=sigma, gamma=GAMMA, gm=1.0, r=R, r_f=RF)
     params = SimpleNamespace(q_active=1.5)
-    n_h, r_at = fv._cells_per_h(sol, e, np.ones(NR), params)
+    n_h, r_at = fv._cells_per_h(fv._ring_cells_per_h(sol, e), np.ones(NR), R, params)
     cs = math.sqrt(GAMMA * (GAMMA - 1.0) * 1e-4)
     k = int(np.searchsorted(R, r_at))
     h = cs / math.sqrt(1.0 / R[k] ** 3)
@@ -182,3 +182,61 @@ def test_a_cooling_ramp_still_on_is_not_full_cooling():
     f = np.mean(np.where(ts < 20.0, np.sin(0.5 * np.pi * ts / 20.0) ** 2, 1.0))
     # the midpoint rule across the ramp's end, where f' is continuous: ~1e-9 relative
     assert math.isclose(part, f, rel_tol=1e-7)
+
+
+def test_frozen_rings_do_not_set_t_turbulent():
+    # a band of 8 rings, one of them frozen (unstable, H of 1e-3 cells) with alpha 30: it
+    # alone lifts the band's mass-weighted alpha over alpha_cooling / 2 (its |alpha| share is 30 / 30.07)
+    r = np.linspace(2.0, 9.0, 8)
+    area, s = np.ones(8), np.ones(8)
+    alpha = np.full(8, 0.01)
+    alpha[0] = 30.0
+    frozen = np.zeros(8, bool)
+    frozen[0] = True
+    share = fv.frozen_share(r, area, s, alpha, frozen, 2.0, 20.0)
+    assert math.isclose(share, 30.0 / 30.07, rel_tol=1e-12)
+    assert fv.frozen_share(r, area, s, alpha, ~frozen, 2.0, 20.0) == 0.07 / 30.07
+    assert fv.frozen_share(r, area, s, alpha, frozen, 3.0, 20.0) == 0.0   # out of the band
+    # the verdict: t_turbulent came from a frozen output, so it is not judged
+    band = float(np.sum(alpha * s * area) / np.sum(s * area))
+    series = np.array([[0.0, 0.0, 0.0, 2.0, 1.0], [10.0, band, 0.0, 0.1, 1.0]])
+    out = fv.transient_verdict(series, 0.13, 10.0, True, 1.0)
+    assert out["t_turbulent"] == 10.0 and out["fragment_in_transient"] is False
+    out["quasi_steady"] = False
+    fv.frozen_verdict({"frozen": [[0.0, 0.0], [10.0, share]]}, out, [10.0], True)
+    assert out["t_turbulent"] is None and out["fragment_in_transient"] is None
+    assert out["alpha_frozen_share"] == share and "alpha_note" in out
+    run = SimpleNamespace(summary={"results": {"fragmented": True, **out}})
+    assert out["alpha_note"] in judged(run, "fragmented")[1]
+    # a run begun before the record: nothing judged away
+    kept = fv.transient_verdict(series, 0.13, 10.0, True, 1.0)
+    fv.frozen_verdict({}, kept, [10.0], True)
+    assert kept["t_turbulent"] == 10.0 and kept["alpha_frozen_share"] is None
+
+
+def test_a_frozen_settled_band_leaves_quasi_steady_unjudged():
+    out = {"quasi_steady": True, "t_turbulent": None}
+    fv.frozen_verdict({"frozen": [[5.0, 0.2], [10.0, 0.9]]}, out, [5.0, 10.0], False)
+    assert out["quasi_steady"] is None and out["alpha_frozen_share"] == 0.9
+    out = {"quasi_steady": True, "t_turbulent": None}
+    fv.frozen_verdict({"frozen": [[5.0, 0.2], [10.0, 0.4]]}, out, [5.0, 10.0], False)
+    assert out["quasi_steady"] is True and "alpha_note" not in out
+
+
+def test_a_disc_never_unstable_is_inconclusive():
+    params = SimpleNamespace(q_active=1.5)
+    series = np.array([[t, 0.0, 0.0, q, 1.0] for t, q in ((0, 2.0), (1, 1.9), (2, 1.6))])
+    v = fv.active_verdict(series, params, False)
+    assert v["q_min_run"] == 1.6 and "inactive_note" in v
+    run = SimpleNamespace(summary={"results": {"fragmented": False, **v}})
+    assert judged(run, "fragmented")[0] == v["inactive_note"]
+    series[2, 3] = 1.4                                 # one output below q_active
+    assert "inactive_note" not in fv.active_verdict(series, params, False)
+    assert "inactive_note" not in fv.active_verdict(series[:2], params, True)
+
+
+def test_too_few_settled_outputs_are_said():
+    note = fv.settled_note(2, False)["settled_note"]
+    run = SimpleNamespace(summary={"results": {"fragmented": False, "settled_note": note}})
+    assert note in judged(run, "fragmented")[1]
+    assert fv.settled_note(fv.MIN_SETTLED, False) == {} and fv.settled_note(0, True) == {}

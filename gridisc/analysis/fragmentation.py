@@ -119,7 +119,12 @@ def output_diagnostics(sol, params, memo, t_orbit):
            band_mean(sol.r, area, sol.sigma, a_gr, params.band_lo, params.band_hi),
            float(np.min(q)), sigma_contrast(sol.sigma)]
     memo.setdefault("series", []).append(row)
-    memo.setdefault("resolution", []).append([sol.t, *_cells_per_h(sol, e, q, params)])
+    n_h = _ring_cells_per_h(sol, e)
+    memo.setdefault("resolution", []).append([sol.t, *_cells_per_h(n_h, q, sol.r, params)])
+    memo.setdefault("frozen", []).append(
+        [sol.t, frozen_share(sol.r, area, sol.sigma.mean(axis=1), a_re + a_gr,
+                             (n_h < FROZEN_CELLS_PER_H) & (q < params.q_active),
+                             params.band_lo, params.band_hi)])
     cooling = _cooling_row(sol, e, params)
     if cooling is not None:
         memo.setdefault("cooling", []).append(cooling)
@@ -274,6 +279,26 @@ def _ramped(cool: dict, t_ramp: float, t0: float, t_end: float, beta, gamma, q_s
                                    else "")))
 
 
+#: outputs of the settled interval that alpha_mean and quasi_steady need (fewer: NaN, not
+#: quasi-steady, and a settled_note)
+MIN_SETTLED = 3
+
+
+def settled_note(n_settled: int, fragmented: bool) -> dict:
+    """A ``settled_note`` for a run that did not fragment and has fewer than
+    :data:`MIN_SETTLED` outputs in its settled interval: alpha_mean and quasi_steady are not
+    measured, and a "not fragmented" over so short a run says little (before 2026-12-25 a
+    sheet of 0.2 orbits, 27 steps, read "not fragmented, resolved" with no word). The global
+    disc's verdict and the sheet's share it."""
+    if fragmented or n_settled >= MIN_SETTLED:
+        return {}
+    return {"settled_note": (f"only {n_settled} output(s) in the settled interval (the second "
+                             f"half of the run, after any relaxed start; {MIN_SETTLED} "
+                             f"needed): alpha_mean and "
+                             f"quasi_steady are not measured, and 'not fragmented' over so "
+                             f"short a run says little; run longer, or raise outputs")}
+
+
 def settled_alpha(alpha, alpha_cooling, fragmented, collapsed):
     """(alpha_mean, alpha_mean / alpha_cooling, quasi_steady) of the alphas at the outputs of
     the settled interval: the mean (NaN with fewer than 3 outputs: not enough data), and
@@ -281,9 +306,10 @@ def settled_alpha(alpha, alpha_cooling, fragmented, collapsed):
     their standard deviation below half the mean and alpha_mean within
     QUASI_STEADY_ALPHA_FACTOR of alpha_cooling (a disc in thermal balance)."""
     alpha = np.asarray(alpha, dtype=float)
-    alpha_mean = float(np.mean(alpha)) if len(alpha) >= 3 else float("nan")
+    alpha_mean = float(np.mean(alpha)) if len(alpha) >= MIN_SETTLED else float("nan")
     ratio = alpha_mean / alpha_cooling if alpha_cooling > 0 else float("nan")
-    quasi = bool(not fragmented and not collapsed and len(alpha) >= 3 and alpha_mean > 0
+    quasi = bool(not fragmented and not collapsed and len(alpha) >= MIN_SETTLED
+                 and alpha_mean > 0
                  and np.std(alpha) < 0.5 * alpha_mean
                  and 1.0 / QUASI_STEADY_ALPHA_FACTOR <= ratio <= QUASI_STEADY_ALPHA_FACTOR)
     return alpha_mean, ratio, quasi
@@ -392,21 +418,111 @@ def _track(sol, params, memo, e, eps_hat, t_orbit):
         memo["stop"] = f"a fragment was confirmed at t={sol.t:.6g} (stop_on_fragment=true)"
 
 
-def _cells_per_h(sol, e, q, params):
-    """(fewest cells per H over the active rings (Q < q_active; the ring of lowest Q if
-    none), the radius where that is): H = c_s / Omega_K with the ring-mean adiabatic c_s,
+def _ring_cells_per_h(sol, e):
+    """Cells per H of each active ring: H = c_s / Omega_K with the ring-mean adiabatic c_s,
     over the coarser of the cell's sides, max(dr, r dphi) (over dr alone before 2026-12-25:
     a grid of few azimuthal cells, grid.nphi set by hand, passed with H half a cell wide in
     phi)."""
     s = sol.sigma.mean(axis=1)
     cs = np.sqrt(sol.gamma * (sol.gamma - 1.0) * e.mean(axis=1) / s)
     side = np.maximum(np.diff(sol.r_f), sol.r * (2.0 * math.pi / sol.sigma.shape[1]))
-    n_h = cs / np.sqrt(sol.gm / sol.r ** 3) / side
+    return cs / np.sqrt(sol.gm / sol.r ** 3) / side
+
+
+def _cells_per_h(n_h, q, r, params):
+    """(fewest cells per H (``n_h``, :func:`_ring_cells_per_h`) over the active rings (Q <
+    q_active; the ring of lowest Q if none), the radius where that is)."""
     active = q < params.q_active
     if not np.any(active):
         active = q == q.min()
     k = int(np.argmin(np.where(active, n_h, np.inf)))
-    return float(n_h[k]), float(sol.r[k])
+    return float(n_h[k]), float(r[k])
+
+
+#: a band ring unstable (Q < q_active) whose H spans fewer cells than this is frozen: the
+#: grid cannot hold its instability, so it cools on without turning turbulent (the
+#: unresolved inner band of a res-32 disc reached H of 1e-3 cells and Q of 0.03), and its
+#: alpha, a stress over that vanishing pressure, is grid-scale motion over round-off, not a
+#: turbulent stress (ring values of 4-37 seen). A stable ring under a cell (a hot res-16
+#: disc, H of 0.3 cells at Q 2.2) keeps its pressure, and is not frozen.
+FROZEN_CELLS_PER_H = 1.0
+
+#: the band's alpha at an output is judged "frozen-ring" when the frozen rings carry more
+#: than this share of it (the mass-weighted sum of |alpha|): most of the number is theirs
+FROZEN_SHARE = 0.5
+
+
+def frozen_share(r, ring_area, s, alpha, frozen, r_lo, r_hi) -> float:
+    """The share of the band's mass-weighted sum of |alpha| (the band mean's terms,
+    :func:`gridisc.analysis.disc_diagnostics.band_mean_rings`) carried by the ``frozen``
+    rings (a mask: Q < q_active and H under :data:`FROZEN_CELLS_PER_H` cells; 0 where the
+    band has no alpha)."""
+    sel = (r >= r_lo) & (r <= r_hi)
+    w = np.abs(alpha[sel]) * s[sel] * ring_area[sel]
+    total = float(np.sum(w))
+    if not total > 0.0:
+        return 0.0
+    return float(np.sum(w[frozen[sel]]) / total)
+
+
+def frozen_verdict(memo, out: dict, settled_t, fragmented: bool) -> None:
+    """The band alphas' trust, in ``out`` (docs/fragmentation.md, "The verdict"):
+    ``alpha_frozen_share``, the largest share of the band's alpha that frozen rings
+    (:func:`frozen_share`) carried at a settled output (None without the record: a run begun
+    before 2026-12-25). Where they carried more than :data:`FROZEN_SHARE` of it at the output
+    that set ``t_turbulent``, that time is a frozen ring's, not the turbulence's: t_turbulent
+    and ``fragment_in_transient`` are not judged (None); where they did at a settled output,
+    ``quasi_steady`` is not judged either (None, a ``quasi_note``); an ``alpha_note`` says
+    which. Before 2026-12-25 a res-32 disc read t_turbulent = 0.5 orbits from a ring of H =
+    1e-3 cells, with alpha_grav of the band negative."""
+    rows = memo.get("frozen")
+    if rows is None:
+        out["alpha_frozen_share"] = None
+        return
+    share = {float(t): float(f) for t, f in rows}
+    settled = [share[t] for t in map(float, settled_t) if t in share]
+    worst = max(settled) if settled else 0.0
+    out["alpha_frozen_share"] = worst
+    said = []
+    t_turb = out.get("t_turbulent")
+    if t_turb is not None and share.get(float(t_turb), 0.0) > FROZEN_SHARE:
+        said.append(f"at t_turbulent (t = {t_turb:.6g}) frozen rings carried "
+                    f"{share[float(t_turb)]:.0%} of the band's alpha: t_turbulent and "
+                    f"fragment_in_transient are not judged")
+        out.update({"t_turbulent": None, "t_turbulent_orbits": None,
+                    "fragment_in_transient": None})
+        out.pop("transient_note", None)
+    if worst > FROZEN_SHARE:
+        said.append(f"at a settled output they carried {worst:.0%} of it: alpha_mean is "
+                    f"theirs, and quasi_steady is not judged")
+        if out.get("quasi_steady") is not None and not fragmented:
+            out["quasi_steady"] = None
+            out["quasi_note"] = ("quasi_steady not judged: frozen rings carried most of the "
+                                 "band's alpha (alpha_note)")
+    if said:
+        out["alpha_note"] = (f"frozen rings (unstable with H under {FROZEN_CELLS_PER_H:g} "
+                             f"cell: cooled without turning turbulent) in the alpha band: "
+                             f"their alpha is a stress over a vanishing pressure; "
+                             + "; ".join(said)
+                             + " (raise res, or set the band past them with band_lo)")
+
+
+def active_verdict(series, params, fragmented: bool) -> dict:
+    """``q_min_run``, the lowest Toomre Q of the ring means over the outputs, and an
+    ``inactive_note`` when it never fell below ``q_active`` in a run that did not fragment:
+    the disc was never gravitationally unstable (it had not cooled that far by its end), so
+    its "not fragmented" does not test beta (a bracket takes it as inconclusive). Before
+    2026-12-25 a res-256 run of 0.1 orbits read "not fragmented, resolved" with Q_min 2."""
+    if not len(series):
+        return {"q_min_run": None}
+    q_min = float(np.min(series[:, 3]))
+    out = {"q_min_run": q_min}
+    if not fragmented and not q_min < params.q_active:
+        out["inactive_note"] = (f"the disc never became gravitationally active: Q_min stayed "
+                                f">= q_active = {params.q_active:g} at every output (lowest "
+                                f"{q_min:.3g}), so it had not cooled to instability by its "
+                                f"end and 'not fragmented' does not test beta; run longer")
+    return out
 
 
 def verdict(sol, params, memo, t_orbit):
@@ -445,6 +561,9 @@ def verdict(sol, params, memo, t_orbit):
            **cool, "alpha_over_cooling": float(ratio), "t_regrid": t_regrid}
     out.update(track_verdict(tracker, fragmented, collapsed, sol.t, sol.gm))
     out.update(transient_verdict(series, cool["alpha_cooling"], t_frag, fragmented, t_orbit))
+    frozen_verdict(memo, out, series[sel, 0] if len(series) else [], fragmented)
+    out.update(settled_note(len(alpha), fragmented))
+    out.update(active_verdict(series, params, fragmented))
     if t_relax > 0:
         out.update(relax_verdict(clumps, t_relax, cooling.relax_beta, sol.t,
                                  f"{cooling.relax:g} orbits at r0"))

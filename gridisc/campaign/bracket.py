@@ -83,7 +83,8 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     docs/fragmentation.md, docs/sheet.md) the value says nothing when the run tests no beta
     (``beta_tested`` false: the sheet unseeded), when a fragment bound in a
     relaxed start (``relax_fragmented``: the run does not test beta), when "not fragmented"
-    comes with ``tracking_resolved`` false (bound candidates that could not be followed), or
+    comes with ``tracking_resolved`` false (bound candidates that could not be followed), from
+    a disc that never became gravitationally active (``inactive_note``, 2026-12-25), or
     from a collapse with no bound candidate (``collapse_note``; a caveat before
     2026-12-25); caveats are a clump still bound and unconfirmed at the end
     (``pending_note``), confirmed fragments none of which was followed to the end
@@ -92,8 +93,9 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     ``noise=0``), a "not fragmented" that was not
     ``quasi_steady``, not in thermal balance (``balance_note``, the sheet's) or whose box
     held less than one most unstable wavelength
-    (``box_wavelengths`` < 1, the sheet's), ``cooling_limited``, and a fragment formed in the switch-on transient
-    (``fragment_in_transient``). For any other predicate a run that stopped before its tmax
+    (``box_wavelengths`` < 1, the sheet's), ``cooling_limited``, a fragment formed in the switch-on transient
+    (``fragment_in_transient``), a band alpha set by frozen rings (``alpha_note``) and a "not
+    fragmented" with too few settled outputs to judge (``settled_note``). For any other predicate a run that stopped before its tmax
     (the summary's ``stopped_early``) is a caveat. Before 2026-12-25 only the predicate was
     read."""
     summary = r.summary or {}
@@ -118,6 +120,9 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     if frag is False and res.get("tracking_resolved") is False:
         return (res.get("tracking_note") or "bound candidates could not be followed to a "
                 "confirmation (tracking_resolved is false)"), caveats
+    if frag is False and res.get("inactive_note"):
+        # the disc never cooled to Q < q_active: nothing in it was tested (2026-12-25)
+        return res["inactive_note"], caveats
     if frag is False and res.get("collapsed") is True:
         # a collapse stops the run before its end, as a fragment's collapse does (a caveat
         # only before 2026-12-25, so that such a run could set the stable end of beta_crit)
@@ -151,6 +156,12 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     if frag is True and res.get("fragment_in_transient") is True:
         caveats.append(res.get("transient_note") or "the fragment formed in the switch-on "
                        "transient (fragment_in_transient)")
+    if res.get("alpha_note"):
+        # frozen rings set the band's alpha: t_turbulent (and so whether a fragment was of
+        # the switch-on transient) or quasi_steady not judged (2026-12-25)
+        caveats.append(res["alpha_note"])
+    if frag is False and res.get("settled_note"):
+        caveats.append(res["settled_note"])
     return None, caveats
 
 
