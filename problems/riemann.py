@@ -11,7 +11,11 @@ Results at tmax: ``p_star``, ``u_star`` (the exact star state; ``u_star`` is Non
 (sum |rho_i - rho_exact(x_i)| dx, exact solution at cell centres), ``l1_density_avg`` (against
 exact cell averages), ``waves_in_domain`` (false, with a ``waves_note``, once the fastest
 wave has reached an edge: the exact solution is the infinite domain's) and the
-``density_profile`` (x, rho).
+``density_profile`` (x, rho). Under ZEUS with no artificial viscosity (``q=0``) and a shock
+in the exact solution (p_star above the pressure ahead of it), a ``shock_note`` says that
+nothing captures it: the oscillations behind it are in the errors (since 2026-12-25; the
+shock scene's ``entropy_note`` says so of its own q = 0 runs; toro5 at q = 0 read
+``l1_density`` 2.48, on densities of about 6, with no word).
 
 ZEUS with the defaults (q = 1.41, cfl = 0.5), `l1_density_avg` at nr = 200 and 800
 (`python -m gridisc problem=riemann case=<case> nr=<nr>`; all run stably, tested):
@@ -156,6 +160,7 @@ def analyse(sol, params, memo):
     # boundary's own waves are in the run and not in it (Sod at tmax = 1: l1 0.19, ok)
     # the exact states at the two edges still the initial ones: no wave of any strength has
     # reached them (a wave of zero strength, equal states across it, changes nothing there)
+    out.update(_shock_note(sol, left, right, p_star))
     edges = np.array([sol.r_f[0], sol.r_f[-1]])
     at = np.array(exact.profile(edges, sol.t, x0, left, right, gamma))       # (rho, u, p)
     want = np.array([[left[0], right[0]], [left[1], right[1]], [left[2], right[2]]])
@@ -168,3 +173,19 @@ def analyse(sol, params, memo):
                              f"waves are in the run and not in the exact solution, so the l1 "
                              f"errors measure them too (lower tmax or widen the grid)")
     return out
+
+
+def _shock_note(sol, left, right, p_star) -> dict:
+    """The docstring's ``shock_note``: ZEUS without artificial viscosity (q = 0, or the
+    operator left out) on a tube whose exact solution has a shock (p_star above the pressure
+    of the state it runs into, left's or right's)."""
+    cfg = sol.config
+    if cfg is None or cfg.run.solver != "zeus" or not p_star > min(left[2], right[2]):
+        return {}
+    av = cfg.get("artificial_viscosity") if "artificial_viscosity" in cfg.physics else None
+    if av is not None and av.q > 0.0:
+        return {}
+    return {"shock_note": (f"the exact solution has a shock (p* = {p_star:.4g} above "
+                           f"p = {min(left[2], right[2]):.4g} ahead of it) and ZEUS runs "
+                           f"without artificial viscosity (q=0): nothing captures it, and the "
+                           f"oscillations behind it are in the l1 errors; use q >= 1")}

@@ -307,3 +307,30 @@ def test_a_shock_without_probes_has_none_to_resolve(run):
     res = s["results"]
     assert res["probes_resolved"] is None
     assert not [k for k in res if k.startswith("entropy_change_at_r")]
+
+
+def test_the_linear_pulse_says_when_it_is_not_linear(run):
+    # the defaults' pulse (amp 0.2 cs0, t_break 6.1 against t = 2.2; here a short run) gets no
+    # note; amp = 2.2 cs0 carries 1.1 cs0 in each wave; a pulse 0.32 cells wide is not held
+    ok = run("problem=linear", "nr=200", "tmax=0.05", name="ok")[0]["results"]
+    assert "linear_note" not in ok and "pulse_note" not in ok
+    fast = run("problem=linear", "nr=200", "tmax=0.05", "amp=0.11", name="fast")[0]["results"]
+    assert "1.1 x the sound speed" in fast["linear_note"]
+    # a narrow pulse at amp 0.01: w = 1e-5 breaks at t_break = 0.614 (the docstring's
+    # formula), before t = 0.7 (3.2 cells over sqrt(w) at nr = 1000: held)
+    steep = run("problem=linear", "nr=1000", "tmax=0.7", "width=1e-5",
+                name="steep")[0]["results"]
+    assert "steepens into shocks at about t = 0.614" in steep["linear_note"]
+    assert "pulse_note" not in steep
+    thin = run("problem=linear", "nr=10", "tmax=0.05", name="thin")[0]["results"]
+    assert "spans 0.32 cells" in thin["pulse_note"]
+
+
+def test_a_riemann_shock_without_viscosity_is_said(run):
+    # toro1 has a right-running shock (p* 0.303 against 0.1 ahead); toro2 two rarefactions
+    bare = run("problem=riemann", "case=toro1", "nr=100", "q=0", name="bare")[0]["results"]
+    assert "nothing captures it" in bare["shock_note"]
+    for words, name in ((("case=toro1",), "q"), (("case=toro2", "q=0"), "rare"),
+                        (("case=toro1", "solver=hllc"), "hllc")):
+        res = run("problem=riemann", "nr=100", *words, name=name)[0]["results"]
+        assert "shock_note" not in res, name
