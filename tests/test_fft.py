@@ -223,6 +223,46 @@ def test_wisdom_is_saved_and_loaded(wisdom):
     assert not FFTProvider(backend="pyfftw", wisdom=wisdom).wisdom_loaded
 
 
+_PLAN = """
+import sys, time, pathlib
+from gridisc.gravity.fft import FFTProvider
+w, shape, flag = pathlib.Path(sys.argv[1]), tuple(map(int, sys.argv[2].split('x'))), sys.argv[3]
+p = FFTProvider(backend="pyfftw", wisdom=w)       # loads the cache as it is now
+while flag != "-" and not pathlib.Path(flag).exists():
+    time.sleep(0.02)                              # another process plans meanwhile
+p.real_fft(shape)
+"""
+
+_HAS_PLAN = """
+import sys, json, pyfftw
+w = json.loads(open(sys.argv[1]).read())["wisdom"]
+pyfftw.import_wisdom(tuple(x.encode("latin-1") for x in w))
+for s in sys.argv[2:]:
+    a = pyfftw.empty_aligned(tuple(map(int, s.split('x'))), dtype="float64")
+    b = pyfftw.empty_aligned(a.shape[:-1] + (a.shape[-1] // 2 + 1,), dtype="complex128")
+    pyfftw.FFTW(a, b, axes=tuple(range(a.ndim)), flags=("FFTW_MEASURE", "FFTW_WISDOM_ONLY"))
+"""
+
+
+@needs_pyfftw
+def test_processes_sharing_the_cache_keep_each_others_plans(wisdom, tmp_path):
+    """Two processes on one wisdom file: B loads it, A plans a shape and saves, then B plans
+    another. B's save must keep A's plan (before 2026-12-25 it wrote its own wisdom over the
+    file and A's was lost: a sweep's next run of A's size measured again, other bits). A
+    third process plans both shapes from the file alone (FFTW_WISDOM_ONLY fails without)."""
+    import subprocess
+    import sys
+    flag = tmp_path / "a_done"
+    b = subprocess.Popen([sys.executable, "-c", _PLAN, str(wisdom), "38x22", str(flag)])
+    subprocess.run([sys.executable, "-c", _PLAN, str(wisdom), "42x26", "-"], check=True,
+                   timeout=120)
+    flag.write_text("")
+    assert b.wait(timeout=120) == 0
+    subprocess.run([sys.executable, "-c", _HAS_PLAN, str(wisdom), "42x26", "38x22"],
+                   check=True, timeout=120)
+    assert (wisdom.parent / (wisdom.name + ".lock")).exists()
+
+
 @needs_pyfftw
 def test_wisdom_saved_says_whether_the_file_was_written(wisdom, tmp_path):
     """wisdom_saved is True once the plans' wisdom is written and False when the write fails

@@ -19,6 +19,9 @@ Backends, chosen once when the provider is built:
   nothing. Planning with MEASURE takes 0.3-15 s per shape, so the accumulated FFTW wisdom is
   loaded from and saved to a per-user cache file (:func:`default_wisdom_path`), written
   atomically (temporary file, then rename); a second run of the same size plans at once.
+  Each plan is made under a lock of that file, from the wisdom saved there last, and the
+  merged wisdom is written back, so concurrent processes (a sweep's workers) take one plan
+  per shape and never lose one another's.
   ``planning_time`` (seconds, summed over the provider's plans) lets a caller report it.
 - ``scipy``: ``scipy.fft.rfftn``/``irfftn`` with ``workers=threads``; the result is copied into
   the plan's arrays, so each call allocates one temporary (scipy.fft has no ``out=``).
@@ -28,6 +31,7 @@ neither: pyfftw is imported when the first pyfftw provider is built.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -232,7 +236,18 @@ class FFTProvider:
         wisdom is put back after the plan."""
         fftw = self._pyfftw.FFTW
         if "FFTW_ESTIMATE" not in flags:
-            return fftw(*args, flags=flags, **kw)
+            if self.wisdom_path is None:
+                return fftw(*args, flags=flags, **kw)
+            with self._wisdom_lock():
+                # under the cache's lock: the wisdom other processes saved since this one
+                # loaded it, this plan, and the merged wisdom back (before 2026-12-25 each
+                # process wrote only its own, so two workers planning at once lost one's plan
+                # and its next run, or a resumed one, measured again: other bits; a sweep's
+                # table changed with workers=)
+                self._load_wisdom()
+                plan = fftw(*args, flags=flags, **kw)
+                self._save_wisdom()
+            return plan
         saved = self._pyfftw.export_wisdom()
         self._pyfftw.forget_wisdom()
         try:
@@ -304,6 +319,26 @@ class FFTProvider:
         return plan
 
     # -- wisdom -------------------------------------------------------------------------------
+    @contextlib.contextmanager
+    def _wisdom_lock(self):
+        """An exclusive lock (``flock``) on ``<wisdom file>.lock`` while a plan is made, so that
+        processes sharing the cache (a sweep's workers) plan one at a time, each from the
+        wisdom the others saved: one plan per shape on the machine, whichever process makes it
+        first. Without ``fcntl``, or where the lock file cannot be made, no lock (a read-only
+        cache: planning then only costs time)."""
+        try:
+            import fcntl
+            self.wisdom_path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(str(self.wisdom_path) + ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+        except (ImportError, OSError):
+            yield
+            return
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            yield
+        finally:
+            os.close(fd)                      # releases the lock
+
     def _load_wisdom(self) -> bool:
         try:
             data = json.loads(self.wisdom_path.read_text())
