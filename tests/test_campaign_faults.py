@@ -378,6 +378,38 @@ def test_a_signal_while_an_inline_run_builds_stops_the_campaign(tmp_path, monkey
     assert signals.NOTED is None            # nothing left for a later campaign of this process
 
 
+def test_an_inline_campaign_reports_each_run_as_it_ends(tmp_path):
+    """workers=1: each run's progress line comes before the next run starts (before
+    2026-12-25 every line came after the last run, each with the campaign's whole elapsed
+    time); and a run interrupted by a signal reads "<label> stopped (a run was ...)"."""
+    from gridisc.campaign.runner import (CampaignInterrupted, InlineExecutor, RunSpec,
+                                         run_specs)
+    events = []
+
+    class Recording(InlineExecutor):
+        def submit(self, fn, /, *args, **kwargs):
+            events.append(f"start {Path(args[1]).name}")
+            return super().submit(fn, *args, **kwargs)
+    specs = [RunSpec(f"r{k}", ("problem=shock", "nr=64", "tmax=0.05", f"q={k}"))
+             for k in (1, 2, 3)]
+    run_specs(specs, tmp_path / "a", Recording(),
+              log=lambda m: events.append("line " + m.split(":")[0].split()[-1])
+              if m.lstrip().startswith("[") else None)
+    assert events == ["start r1", "line r1", "start r2", "line r2", "start r3", "line r3"]
+
+    def stopped(*a, **kw):
+        return {"status": "interrupted", "summary": None, "elapsed_s": 0.0,
+                "error": "stopped by SIGTERM at step 3"}
+
+    class Stopping(InlineExecutor):
+        def submit(self, fn, /, *args, **kwargs):
+            return super().submit(stopped)
+    with pytest.raises(CampaignInterrupted) as caught:
+        run_specs(specs, tmp_path / "b", Stopping(), log=lambda m: None, label="sweep")
+    assert str(caught.value).startswith("sweep stopped (a run was stopped by SIGTERM at step "
+                                        "3): 0 of 3 runs done"), str(caught.value)
+
+
 # ---------------------------------------------------------------------------------------------
 # a run that ended on its own, and the directory between a bracket's rounds (review 2026-12-25)
 

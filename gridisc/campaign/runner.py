@@ -795,38 +795,50 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         log(f"{label}: {why}: no new run starts; {flight}; rerun the same command to "
             f"continue")
 
+    def collect(f: cf.Future) -> None:
+        """A finished run: its result, a retry, or a stop; one progress line."""
+        nonlocal done, new_done
+        s = pending.pop(f)
+        try:
+            out = f.result()
+        except Exception as exc:      # the worker died (pool broken, dask gave up)
+            out = {"status": "failed", "summary": None, "elapsed_s": math.nan,
+                   "error": f"worker lost: {_one_line(exc)}"}
+        if out["status"] in ("interrupted", "not run"):
+            stop_now(f"a run was {out['error'] or 'interrupted'}")
+        elif out["status"] != "ok" and attempts[s.name] <= retries and not stopping:
+            log(f"  {s.name}: failed ({out['error']}); retry {attempts[s.name]}/{retries}")
+            submit(s)
+            return
+        r = RunResult(s, out["status"], out["summary"], out["error"], str(root / s.name),
+                      out["elapsed_s"], attempts=attempts[s.name])
+        results[s.name] = r
+        done += 1
+        new_done += 1
+        el = time.perf_counter() - t0
+        eta = el / new_done * (total - done)
+        what = (f"{r.summary['steps']} steps, {r.elapsed_s:.2f} s" if r.ok
+                else f"{r.status.upper()}: {r.error}")
+        if r.ok and r.summary.get("stopped_early"):
+            what += f", stopped early at t={r.summary.get('t', float('nan')):.6g}"
+        log(f"  [{done}/{total}] {s.name}: {what}  (elapsed {fmt_time(el)}, "
+            f"ETA {fmt_time(eta)})")
+
     for s in todo:
         submit(s)
+        # a run in this process (workers=1) has ended inside submit: its line now, not
+        # after the last run's (before 2026-12-25 every line of a workers=1 campaign came at
+        # its end, each with the whole campaign's elapsed time)
+        for f in [f for f in pending if f.done()]:
+            if f in pending:
+                collect(f)
     while pending:
         finished, _ = cf.wait(list(pending), timeout=0.25, return_when=cf.FIRST_COMPLETED)
         if stop.signal:
             stop_now(f"stopped by {stop.signal}")
         for f in finished:
-            s = pending.pop(f)
-            try:
-                out = f.result()
-            except Exception as exc:      # the worker died (pool broken, dask gave up)
-                out = {"status": "failed", "summary": None, "elapsed_s": math.nan,
-                       "error": f"worker lost: {_one_line(exc)}"}
-            if out["status"] in ("interrupted", "not run"):
-                stop_now(f"a run was {out['error'] or 'interrupted'}")
-            elif out["status"] != "ok" and attempts[s.name] <= retries and not stopping:
-                log(f"  {s.name}: failed ({out['error']}); retry {attempts[s.name]}/{retries}")
-                submit(s)
-                continue
-            r = RunResult(s, out["status"], out["summary"], out["error"], str(root / s.name),
-                          out["elapsed_s"], attempts=attempts[s.name])
-            results[s.name] = r
-            done += 1
-            new_done += 1
-            el = time.perf_counter() - t0
-            eta = el / new_done * (total - done)
-            what = (f"{r.summary['steps']} steps, {r.elapsed_s:.2f} s" if r.ok
-                    else f"{r.status.upper()}: {r.error}")
-            if r.ok and r.summary.get("stopped_early"):
-                what += f", stopped early at t={r.summary.get('t', float('nan')):.6g}"
-            log(f"  [{done}/{total}] {s.name}: {what}  (elapsed {fmt_time(el)}, "
-                f"ETA {fmt_time(eta)})")
+            if f in pending:
+                collect(f)
     if stop.signal:
         stop_now(f"stopped by {stop.signal}")
     if not stopping or all(results.get(s.name) and results[s.name].ok for s in specs):
@@ -837,8 +849,11 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
                                             str(root / s.name), math.nan) for s in specs]
     n_ok = sum(r.ok for r in out)
     n_int = sum(r.status == "interrupted" for r in out)
+    # "<label> stopped by SIGTERM: ..." or "<label> stopped (a run was ...): ..." (before
+    # 2026-12-25 the second read "sweep a run was stopped by ...")
+    why = stopping[0] if stopping[0].startswith("stopped by") else f"stopped ({stopping[0]})"
     raise CampaignInterrupted(
-        f"{label} {stopping[0]}: {n_ok} of {len(out)} runs done, {n_int} stopped with a "
+        f"{label} {why}: {n_ok} of {len(out)} runs done, {n_int} stopped with a "
         f"checkpoint, {len(out) - n_ok - n_int} not finished; rerun the same command to "
         f"continue (finished runs are reused, stopped ones continue from their checkpoints)",
         out)
