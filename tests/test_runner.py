@@ -138,13 +138,23 @@ def test_failed_run_recorded_and_campaign_goes_on(tmp_path):
 
 
 def test_lost_worker_loses_nothing_finished(tmp_path):
-    """A worker process that dies mid-run breaks the local pool: the runs in flight are
-    failed ('worker lost'), every run that had finished is kept, and a rerun reuses them."""
+    """A worker process that dies mid-run breaks the local pool: the run it held is failed
+    ('worker lost'), the others (queued, or stopped on the other worker by the broken pool)
+    run on a fresh pool (before 2026-12-25 every unfinished run was a failed row), every
+    run that had finished is kept, and a rerun reuses them."""
     specs = [spec(b, "die=4") for b in (1, 2, 3, 4)]
     with Engine("local", 2) as eng:
         res = run_specs(specs, tmp_path, eng, log=quiet)
     by = {r.spec.name: r for r in res}
     assert by["b4"].status == "failed" and "worker lost" in by["b4"].error
+    # the first run dies at once, the other worker's sleeps 1 s, two are queued
+    first = [spec(b, "die=1", "delay=1") for b in (1, 2, 3, 4)]
+    with Engine("local", 2) as eng:
+        res1 = run_specs(first, tmp_path / "first", eng, log=quiet)
+    by1 = {r.spec.name: r for r in res1}
+    assert by1["b1"].status == "failed" and "worker lost" in by1["b1"].error
+    assert [by1[n].status for n in ("b2", "b3", "b4")] == ["ok"] * 3
+    assert all(by1[n].attempts == 1 for n in ("b2", "b3", "b4"))
     ok = [r.spec.name for r in res if r.ok]
     for name in ok:
         assert (tmp_path / name / STAMP).exists()

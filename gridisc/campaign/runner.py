@@ -647,9 +647,11 @@ class Engine:
                 pass
         return n
 
-    def renew(self) -> cf.Executor:
+    def renew(self, wait: bool = False) -> cf.Executor:
+        """A fresh local pool for a broken one (``wait``: until the old pool's processes
+        have exited, so that their runs' directories say how each ended)."""
         if self.engine == "local":
-            self.executor.shutdown(wait=False, cancel_futures=True)   # a broken pool
+            self.executor.shutdown(wait=wait, cancel_futures=True)   # a broken pool
             self.executor = self._local_pool()
         return self.executor
 
@@ -750,6 +752,7 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
             f"module that has changed since: they run again, and their outputs are replaced "
             f"(another outdir= keeps them)")
     t0 = time.perf_counter()
+    t_wall0 = time.time() - 1.0        # a run directory touched since then was begun here
     done, new_done = total - len(todo), 0
     attempts = {s.name: 0 for s in todo}
     pending: dict[cf.Future, RunSpec] = {}
@@ -795,15 +798,51 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         log(f"{label}: {why}: no new run starts; {flight}; rerun the same command to "
             f"continue")
 
+    def broken(f: cf.Future) -> bool:
+        return (engine is not None and engine.engine == "local" and f.done()
+                and not f.cancelled() and isinstance(f.exception(), cf.BrokenExecutor))
+
+    def recover(why: str) -> None:
+        """A local pool broken by a dead worker fails every run it held, those queued and
+        the other worker's too: a fresh pool takes again each run that had not started
+        here (no directory, or none touched since the campaign began) or that stopped
+        with a summary (the other workers' runs, stopped by the pool's SIGTERM with a
+        checkpoint), without counting an attempt; the run the dead worker held (begun here,
+        no summary: its attempt removes the old one) is the failed row, which retries=
+        resubmits. Before 2026-12-25 every unfinished run became a failed row."""
+        nonlocal ex
+        ex = engine.renew(wait=True)
+        held = [(g, s) for g, s in list(pending.items()) if broken(g)]
+        for g, _ in held:
+            del pending[g]
+        lost = []
+        for g, s in held:
+            out_dir = root / s.name
+            begun = out_dir.is_dir() and out_dir.stat().st_mtime >= t_wall0
+            if (out_dir / "summary.json").exists() or not begun:
+                attempts[s.name] -= 1           # taken again: no attempt of its own
+                submit(s)
+            else:
+                lost.append(s)
+        for s in lost:
+            finish(s, {"status": "failed", "summary": None, "elapsed_s": math.nan,
+                       "error": f"worker lost: {why}"})
+
     def collect(f: cf.Future) -> None:
         """A finished run: its result, a retry, or a stop; one progress line."""
-        nonlocal done, new_done
+        if broken(f):
+            recover(_one_line(f.exception()))
+            return
         s = pending.pop(f)
         try:
             out = f.result()
-        except Exception as exc:      # the worker died (pool broken, dask gave up)
+        except Exception as exc:      # the worker died (dask gave up)
             out = {"status": "failed", "summary": None, "elapsed_s": math.nan,
                    "error": f"worker lost: {_one_line(exc)}"}
+        finish(s, out)
+
+    def finish(s: RunSpec, out: dict) -> None:
+        nonlocal done, new_done
         if out["status"] in ("interrupted", "not run"):
             stop_now(f"a run was {out['error'] or 'interrupted'}")
         elif out["status"] != "ok" and attempts[s.name] <= retries and not stopping:
