@@ -269,10 +269,16 @@ def test_a_signalled_dask_sweep_cancels_its_runs_and_resumes(tmp_path, reference
     _stepping(out, 2, p)
     below = descendants(p.pid)
     p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=120)
-    err = err.decode()
+    log, err = p.communicate(timeout=120)
+    err, log = err.decode(), log.decode()
     assert p.returncode == 130 and "Traceback" not in err, err
     assert "sweep stopped by SIGTERM" in err and "rerun the same command" in err, err
+    # the two runs stepping are said to be in flight, asked of the workers (before
+    # 2026-12-25: "no run was in flight", their futures cancelled while their tasks ran on)
+    import re
+    flight = re.search(r"(\d+) run\(s\) in flight on dask's workers", log + err)
+    assert flight and int(flight.group(1)) in (1, 2), log + err      # 2 workers
+    assert "no run was in flight" not in log + err
     # (30 s: a cluster's workers get its close at the sweep's end, and exit within seconds)
     assert not _wait_gone(below, 30), "the cluster outlived its sweep"
     rows = _table(out / "table.csv")

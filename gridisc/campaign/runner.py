@@ -551,6 +551,11 @@ def check_engine(engine: str, workers: Any, scheduler: str, where: str) -> int:
     return n
 
 
+def _dask_executing(dask_worker) -> int:
+    """On a dask worker (``Client.run``): the tasks it is executing."""
+    return int(dask_worker.state.executing_count)
+
+
 class Engine:
     """A context manager holding an Executor: ``with Engine(...) as eng: eng.executor``.
 
@@ -646,6 +651,18 @@ class Engine:
             except (ProcessLookupError, AttributeError, TypeError):
                 pass
         return n
+
+    def executing(self) -> int | None:
+        """How many tasks dask's workers are executing now (their worker state's
+        ``executing_count``), or None when that cannot be asked (a local pool, an old
+        distributed, a scheduler that does not answer)."""
+        if self._client is None:
+            return None
+        try:
+            counts = self._client.run(_dask_executing, wait=True)
+            return int(sum(counts.values()))
+        except Exception:       # whatever the cluster does, the stop goes on with no count
+            return None
 
     def renew(self, wait: bool = False) -> cf.Executor:
         """A fresh local pool for a broken one (``wait``: until the old pool's processes
@@ -783,6 +800,11 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         if stopping:
             return
         stopping.append(why)
+        # dask: its runs in flight, asked before their futures are cancelled (a dask future
+        # cancels whether or not its task runs, and the task runs on: before 2026-12-25 the
+        # stop said "no run was in flight" while two ran on and wrote their directories)
+        on_dask = engine is not None and engine.engine == "dask"
+        executing = engine.executing() if on_dask else None
         running = [f for f in pending if not f.cancel()]
         for f in [f for f in pending if f.cancelled()]:
             del pending[f]
@@ -795,6 +817,11 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         flight = (f"the runs in flight ({n_flight} at most) stop after their step with a "
                   f"checkpoint" + (f" (SIGTERM sent to {sent} worker(s))" if sent else "")
                   if running else "no run was in flight")
+        if on_dask and executing != 0:
+            flight = (f"{'the' if executing is None else executing} run(s) in flight on dask's "
+                      f"workers cannot be stopped or checkpointed: cancelled, each may still "
+                      f"finish and write its directory (a rerun reuses any that did; the "
+                      f"others run again from their start)")
         log(f"{label}: {why}: no new run starts; {flight}; rerun the same command to "
             f"continue")
 
