@@ -73,3 +73,9 @@ def signalled_in(fn, what: str, after: bool = False, when=lambda *a, **kw: True)
             term()
         return out
     return call
+
+
+def die_at_start() -> None:
+    """A pool initializer whose worker dies as it starts (a broken pool before any run)."""
+    import os
+    os._exit(3)

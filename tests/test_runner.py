@@ -167,6 +167,24 @@ def test_lost_worker_loses_nothing_finished(tmp_path):
     assert set(ok) <= reused and all(r.ok for r in res2)
 
 
+def test_a_pool_that_breaks_before_any_run_ends_the_campaign(tmp_path):
+    """Workers that die as they start break each fresh pool before any run begins: each run
+    is taken again once without an attempt, then is a failed row (a review found the
+    first form of the recovery resubmitting for ever)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    from procs import die_at_start
+
+    class Dying(Engine):
+        def _local_pool(self):
+            return ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn"),
+                                       initializer=die_at_start)
+    with Dying("local", 2) as eng:
+        res = run_specs([spec(1), spec(2)], tmp_path, eng, log=quiet)
+    assert [r.status for r in res] == ["failed", "failed"]
+    assert all("worker lost" in r.error for r in res)
+
+
 def test_results_come_back_through_the_executor(tmp_path):
     """The summary is what the worker returned, not re-read from the coordinator's disk."""
     res = run_specs([spec(5)], tmp_path, InlineExecutor(), log=quiet)[0]

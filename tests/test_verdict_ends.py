@@ -212,6 +212,14 @@ def test_frozen_rings_do_not_set_t_turbulent():
     kept = fv.transient_verdict(series, 0.13, 10.0, True, 1.0)
     fv.frozen_verdict({}, kept, [10.0], True)
     assert kept["t_turbulent"] == 10.0 and kept["alpha_frozen_share"] is None
+    # continued from such a snapshot: the record from the restart on, a settled output
+    # before it has none, so the share is not judged (a review found 0.0 reported there)
+    part = {"quasi_steady": True, "t_turbulent": None}
+    fv.frozen_verdict({"frozen": [[10.0, 0.1]]}, part, [5.0, 10.0], False)
+    assert part["alpha_frozen_share"] is None and part["quasi_steady"] is True
+    none = {"t_turbulent": None}
+    fv.frozen_verdict({"frozen": [[10.0, 0.1]]}, none, [], True)
+    assert none["alpha_frozen_share"] == 0.0              # no settled output at all
 
 
 def test_a_frozen_settled_band_leaves_quasi_steady_unjudged():

@@ -468,20 +468,19 @@ def frozen_share(r, ring_area, s, alpha, frozen, r_lo, r_hi) -> float:
 def frozen_verdict(memo, out: dict, settled_t, fragmented: bool) -> None:
     """The band alphas' trust, in ``out`` (docs/fragmentation.md, "The verdict"):
     ``alpha_frozen_share``, the largest share of the band's alpha that frozen rings
-    (:func:`frozen_share`) carried at a settled output (None without the record: a run begun
-    before 2026-12-25). Where they carried more than :data:`FROZEN_SHARE` of it at the output
+    (:func:`frozen_share`) carried at a settled output (None where a settled output has no
+    record: a run begun, or continued from a snapshot made, before 2026-12-25; 0.0 for a
+    run with no settled output). Where they carried more than :data:`FROZEN_SHARE` of it at the output
     that set ``t_turbulent``, that time is a frozen ring's, not the turbulence's: t_turbulent
     and ``fragment_in_transient`` are not judged (None); where they did at a settled output,
     ``quasi_steady`` is not judged either (None, a ``quasi_note``); an ``alpha_note`` says
     which. Before 2026-12-25 a res-32 disc read t_turbulent = 0.5 orbits from a ring of H =
     1e-3 cells, with alpha_grav of the band negative."""
-    rows = memo.get("frozen")
-    if rows is None:
-        out["alpha_frozen_share"] = None
-        return
-    share = {float(t): float(f) for t, f in rows}
-    settled = [share[t] for t in map(float, settled_t) if t in share]
-    worst = max(settled) if settled else 0.0
+    share = {float(t): float(f) for t, f in memo.get("frozen") or ()}
+    settled = [share.get(t) for t in map(float, settled_t)]
+    # a run continued from a snapshot made before the record has it from the restart on
+    # only: a settled output without it is not judged (None), as a run without any
+    worst = None if not share or None in settled else max(settled, default=0.0)
     out["alpha_frozen_share"] = worst
     said = []
     t_turb = out.get("t_turbulent")
@@ -492,7 +491,7 @@ def frozen_verdict(memo, out: dict, settled_t, fragmented: bool) -> None:
         out.update({"t_turbulent": None, "t_turbulent_orbits": None,
                     "fragment_in_transient": None})
         out.pop("transient_note", None)
-    if worst > FROZEN_SHARE:
+    if worst is not None and worst > FROZEN_SHARE:
         said.append(f"at a settled output they carried {worst:.0%} of it: alpha_mean is "
                     f"theirs, and quasi_steady is not judged")
         if out.get("quasi_steady") is not None and not fragmented:

@@ -551,6 +551,10 @@ def check_engine(engine: str, workers: Any, scheduler: str, where: str) -> int:
     return n
 
 
+#: how long a broken local pool's processes are waited for before their runs are judged
+RECOVER_WAIT_S = 60.0
+
+
 def _dask_executing(dask_worker) -> int:
     """On a dask worker (``Client.run``): the tasks it is executing."""
     return int(dask_worker.state.executing_count)
@@ -664,11 +668,20 @@ class Engine:
         except Exception:       # whatever the cluster does, the stop goes on with no count
             return None
 
-    def renew(self, wait: bool = False) -> cf.Executor:
-        """A fresh local pool for a broken one (``wait``: until the old pool's processes
-        have exited, so that their runs' directories say how each ended)."""
+    def renew(self, wait: float = 0.0) -> cf.Executor:
+        """A fresh local pool for a broken one; ``wait``: up to that many seconds for the old
+        pool's processes to exit, so that their runs' directories say how each ended (not
+        the pool's own shutdown(wait=True): a worker whose result outgrows the pipe blocks
+        its exit until someone reads it, and the pool's manager would join it for ever)."""
         if self.engine == "local":
-            self.executor.shutdown(wait=wait, cancel_futures=True)   # a broken pool
+            procs = list((getattr(self.executor, "_processes", None) or {}).values())
+            self.executor.shutdown(wait=False, cancel_futures=True)   # a broken pool
+            deadline = time.monotonic() + wait
+            for p in procs:
+                try:
+                    p.join(max(0.0, deadline - time.monotonic()))
+                except (AssertionError, ValueError, AttributeError):
+                    pass                     # not a child process of ours, or closed
             self.executor = self._local_pool()
         return self.executor
 
@@ -773,6 +786,8 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
     done, new_done = total - len(todo), 0
     attempts = {s.name: 0 for s in todo}
     pending: dict[cf.Future, RunSpec] = {}
+    owner: dict[cf.Future, cf.Executor] = {}     # the pool each pending run went to
+    free = {s.name: False for s in todo}        # taken again once after a broken pool
     stopping: list[str] = []          # the signal that stops the campaign, once noted
 
     def submit(s: RunSpec) -> None:
@@ -791,6 +806,7 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
             ex = engine.renew()
             f = ex.submit(*args)
         pending[f] = s
+        owner[f] = ex
         # a run in this process (workers=1) has already ended: a signal it took stops the
         # campaign before the next one starts
         if f.done() and f.exception() is None and f.result()["status"] == "interrupted":
@@ -818,7 +834,7 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
                   f"checkpoint" + (f" (SIGTERM sent to {sent} worker(s))" if sent else "")
                   if running else "no run was in flight")
         if on_dask and executing != 0:
-            flight = (f"{'the' if executing is None else executing} run(s) in flight on dask's "
+            flight = (f"{'any' if executing is None else executing} run(s) in flight on dask's "
                       f"workers cannot be stopped or checkpointed: cancelled, each may still "
                       f"finish and write its directory (a rerun reuses any that did; the "
                       f"others run again from their start)")
@@ -834,19 +850,29 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         the other worker's too: a fresh pool takes again each run that had not started
         here (no directory, or none touched since the campaign began) or that stopped
         with a summary (the other workers' runs, stopped by the pool's SIGTERM with a
-        checkpoint), without counting an attempt; the run the dead worker held (begun here,
-        no summary: its attempt removes the old one) is the failed row, which retries=
-        resubmits. Before 2026-12-25 every unfinished run became a failed row."""
+        checkpoint), without counting an attempt, once per run (a second time it is a
+        failed attempt: a pool broken again and again before any run begins, as by a worker
+        that dies starting up, must not resubmit for ever); the run the dead worker held
+        (begun here, no summary: its attempt removes the old one) is the failed row, which
+        retries= resubmits. Before 2026-12-25 every unfinished run became a failed row."""
         nonlocal ex
-        ex = engine.renew(wait=True)
-        held = [(g, s) for g, s in list(pending.items()) if broken(g)]
+        held = [(g, s) for g, s in list(pending.items()) if broken(g) or g.cancelled()]
+        if any(owner.get(g) is ex for g, _ in held):
+            # (a pool submit() already replaced is not renewed again: that would cancel
+            # the fresh pool's runs)
+            ex = engine.renew(wait=RECOVER_WAIT_S)
         for g, _ in held:
             del pending[g]
+            owner.pop(g, None)
         lost = []
         for g, s in held:
             out_dir = root / s.name
             begun = out_dir.is_dir() and out_dir.stat().st_mtime >= t_wall0
-            if (out_dir / "summary.json").exists() or not begun:
+            # once per run without an attempt: a pool that breaks again and again before
+            # any run begins (a worker that dies starting up) must not resubmit for ever
+            if ((out_dir / "summary.json").exists() or not begun or g.cancelled()) and \
+                    not free[s.name]:
+                free[s.name] = True
                 attempts[s.name] -= 1           # taken again: no attempt of its own
                 submit(s)
             else:
@@ -857,10 +883,11 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
 
     def collect(f: cf.Future) -> None:
         """A finished run: its result, a retry, or a stop; one progress line."""
-        if broken(f):
-            recover(_one_line(f.exception()))
+        if broken(f) or (f.cancelled() and not stopping):    # (a renewed pool's queue)
+            recover(_one_line(f.exception()) if broken(f) else "its pool was renewed")
             return
         s = pending.pop(f)
+        owner.pop(f, None)
         try:
             out = f.result()
         except Exception as exc:      # the worker died (dask gave up)
@@ -890,12 +917,13 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         log(f"  [{done}/{total}] {s.name}: {what}  (elapsed {fmt_time(el)}, "
             f"ETA {fmt_time(eta)})")
 
+    inline = isinstance(ex, InlineExecutor)
     for s in todo:
         submit(s)
         # a run in this process (workers=1) has ended inside submit: its line now, not
         # after the last run's (before 2026-12-25 every line of a workers=1 campaign came at
         # its end, each with the whole campaign's elapsed time)
-        for f in [f for f in pending if f.done()]:
+        for f in [f for f in pending if f.done()] if inline else ():
             if f in pending:
                 collect(f)
     while pending:

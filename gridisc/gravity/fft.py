@@ -289,7 +289,9 @@ class FFTProvider:
         if plan.planning_time > SLOW_PLANNING_S:
             log.info("planning FFTs of shape %s took %.1f s", plan.shape, plan.planning_time)
         if self.backend == "pyfftw" and self.wisdom_path is not None:
-            self._save_wisdom()
+            with self._wisdom_lock():         # (an ESTIMATE plan's wisdom: merged too)
+                self._load_wisdom()
+                self._save_wisdom()
 
     def plan_alike(self, make, *args, root_only: bool = False, **kw):
         """``make(*args, **kw)``, a plan object built from this provider's plans (the shearing
@@ -324,8 +326,8 @@ class FFTProvider:
         """An exclusive lock (``flock``) on ``<wisdom file>.lock`` while a plan is made, so that
         processes sharing the cache (a sweep's workers) plan one at a time, each from the
         wisdom the others saved: one plan per shape on the machine, whichever process makes it
-        first. Without ``fcntl``, or where the lock file cannot be made, no lock (a read-only
-        cache: planning then only costs time)."""
+        first. Without ``fcntl``, where the lock file cannot be made (a read-only cache:
+        planning then only costs time) or where the file system has no ``flock``, no lock."""
         try:
             import fcntl
             self.wisdom_path.parent.mkdir(parents=True, exist_ok=True)
@@ -334,7 +336,10 @@ class FFTProvider:
             yield
             return
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            except OSError:                   # no flock on this file system (NFS nolock)
+                pass
             yield
         finally:
             os.close(fd)                      # releases the lock
