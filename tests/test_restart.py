@@ -38,6 +38,24 @@ def test_restart_in_place_continues_history(run):
     assert last.time == 0.4
 
 
+def test_a_continuation_in_place_records_its_runs_outdir(run):
+    """A restart with no outdir= continues in the snapshot's run, and its config files keep
+    that run's outdir (before 2026-12-25 they said outdir = "", so the file re-run started
+    a new run under runs/ instead of being refused as the uninterrupted run's file is)."""
+    from pathlib import Path
+    from gridisc.config.convert import parse_argv
+    from gridisc.config.layers import resolve
+    from gridisc.engine.simulation import Simulation
+    first, _ = run("problem=linear", "nr=100", "tmax=0.2", "dt_out=0.2", name="own")
+    out = Path(first["outdir"])
+    snap = out / "snapshots" / "snap_00001.h5"
+    cont = Simulation(resolve(parse_argv([f"restart={snap}", "tmax=0.4"]))).run()
+    assert Path(cont["outdir"]).resolve() == out.resolve()
+    assert f'outdir = "{out}"' in (out / "config.toml").read_text()
+    rec = json.loads((out / "config.json").read_text())["config"]["run"]["outdir"]
+    assert rec["value"] == str(out)
+
+
 def test_restart_2d_orbital_advection(run):
     """The 2D step (alternating sweeps, orbital advection shifts) restarts exactly too."""
     full, sf = run("problem=blob", "isentropic=true", "nphi=128", "tmax=0.6", "dt_out=0.3",

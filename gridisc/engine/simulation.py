@@ -30,6 +30,7 @@ or collapsed, report progress.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -159,9 +160,27 @@ class Simulation:
     def _write_config_files(self) -> None:
         # the code version beside the resolved configuration (before 2026-12-25 only the
         # snapshots and the summary said which code wrote a run)
+        cfg = self._recorded_config()
         atomic_write_text(self.outdir / "config.json",
-                          self.cfg.to_json(gridisc_version=code_version()) + "\n")
-        atomic_write_text(self.outdir / "config.toml", self.cfg.to_toml())
+                          cfg.to_json(gridisc_version=code_version()) + "\n")
+        atomic_write_text(self.outdir / "config.toml", cfg.to_toml())
+
+    def _recorded_config(self):
+        """The configuration the run's config files record: on a continuation in its own
+        directory (a restart with no outdir=), the outdir its run was given, as its
+        snapshot holds it, not the empty one of the restart's command (before 2026-12-25
+        the file then said outdir = "", and re-run it started a new run under runs/ where
+        the uninterrupted run's file is refused: the directory holds that run)."""
+        cfg = self.cfg
+        if self.restart is None or cfg.run.outdir:
+            return cfg
+        rec = (self.restart.config.get("run") or {}).get("outdir") or {}
+        if not rec.get("value"):
+            return cfg                                   # its run was in a default directory
+        run = dataclasses.replace(cfg.run, outdir=str(rec["value"]))
+        return dataclasses.replace(cfg, sections={**cfg.sections, "run": run},
+                                   sources={**cfg.sources,
+                                            "run.outdir": rec.get("source", "restart")})
 
     def _write_snapshot(self, checkpoint: bool = False) -> Path:
         """The next numbered snapshot (``checkpoint``: a stop's final one, flagged so)."""
