@@ -26,6 +26,29 @@ def test_bench_writes_json(tmp_path, capsys):
     assert qs["min"] <= qs["p25"] <= qs["p75"] <= qs["max"]
     out = capsys.readouterr().out
     assert "Mcell/s" in out and "triad elements per cell update" in out
+    # every setting is kept, the defaults too
+    assert data["settings"]["warmup"] == 1 and data["settings"]["steps1d"] == 2000
+    # a second bench into the same outdir keeps the first's record unless told
+    first = (tmp_path / "bench.json").read_text()
+    assert main(["bench", "sizes=16x32", "steps=2", "warmup=1", f"outdir={tmp_path}"]) == 2
+    assert "already holds a bench.json" in capsys.readouterr().err
+    assert (tmp_path / "bench.json").read_text() == first
+    assert main(["bench", "sizes=16x32", "steps=2", "warmup=1", "overwrite=true",
+                 f"outdir={tmp_path}"]) == 0
+    assert (tmp_path / "bench.json").read_text() != first
+
+
+def test_bench_refuses_a_run_directory_and_repeats(tmp_path, capsys):
+    (tmp_path / "run" / "snapshots").mkdir(parents=True)
+    assert main(["bench", "sizes=16x32", "steps=2", f"outdir={tmp_path / 'run'}"]) == 2
+    assert "is a run's directory" in capsys.readouterr().err
+    for words, said in ((["sizes=16x32,16x32"], "lists 16x32 twice"),
+                        (["sizes=1d:64,1d:64"], "lists 64 twice"),
+                        (["threads=1,1"], "lists 1 twice"),
+                        (["scenes=disc,disc"], "lists disc twice")):
+        assert main(["bench", *words, f"outdir={tmp_path / 'b'}"]) == 2, words
+        assert said in capsys.readouterr().err, words
+    assert not (tmp_path / "b").exists()               # refused before anything is written
 
 
 def test_bench_bad_input(capsys):

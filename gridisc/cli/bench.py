@@ -133,7 +133,8 @@ def _parse(argv: list[str]) -> dict:
     from gridisc.config.words import parse_words, split_list
     opts = parse_words(argv, {"sizes": "256x512,512x1024,1024x2048", "threads": "1",
                               "scenes": "disc", "solvers1d": "zeus", "steps1d": "2000",
-                              "repeat1d": "3", "steps": "20", "warmup": "3", "outdir": ""},
+                              "repeat1d": "3", "steps": "20", "warmup": "3", "outdir": "",
+                              "overwrite": "false"},
                        where="bench")
     sizes, line = [], []
     for w in split_list(opts["sizes"], "sizes", where="bench"):
@@ -148,6 +149,16 @@ def _parse(argv: list[str]) -> dict:
                                                       where="bench")]
     steps, warmup = _int("steps", opts["steps"]), _int("warmup", opts["warmup"])
     scenes = split_list(opts["scenes"], "scenes", where="bench")
+    # an item twice times the same thing twice, as a second row (study entropy refuses its
+    # lists' repeats the same way; before 2026-12-25 bench took them)
+    for key, items in (("sizes", [*map(tuple, sizes), *line]), ("threads", threads),
+                       ("scenes", scenes), ("solvers1d", solvers1d)):
+        twice = next((v for i, v in enumerate(items) if v in items[:i]), None)
+        if twice is not None:
+            shown = "x".join(map(str, twice)) if isinstance(twice, tuple) else twice
+            raise ConfigError(f"bench: {key}={opts[key]} lists {shown} twice")
+    if opts["overwrite"] not in ("true", "false"):
+        raise ConfigError(f"bench: overwrite={opts['overwrite']} is not true or false")
     bad = [s for s in solvers1d if s not in ("zeus", "hllc")]
     if bad:
         raise ConfigError(f"bench: solvers1d={bad[0]} is not one of zeus, hllc")
@@ -160,7 +171,24 @@ def _parse(argv: list[str]) -> dict:
                           f"{numba.config.NUMBA_NUM_THREADS} threads numba can use here")
     return {"sizes": sizes, "threads": threads, "steps": steps, "warmup": warmup,
             "outdir": opts["outdir"], "scenes": scenes, "line": line, "solvers1d": solvers1d,
-            "steps1d": steps1d, "repeat1d": repeat1d}
+            "steps1d": steps1d, "repeat1d": repeat1d, "overwrite": opts["overwrite"] == "true"}
+
+
+def _check_outdir(out: Path, overwrite: bool) -> None:
+    """A bench's outdir: not a run's directory, and not one holding an earlier bench.json
+    unless ``overwrite`` (before 2026-12-25 a second bench replaced the first's measurements
+    without a word, and wrote into a run's directory)."""
+    if (out / "summary.json").exists() or (out / "snapshots").is_dir():
+        raise ConfigError(f"bench: outdir {out} is a run's directory; give a directory of its "
+                          f"own")
+    old = out / "bench.json"
+    if old.exists() and not overwrite:
+        try:
+            when = json.loads(old.read_text()).get("written", "?")
+        except (OSError, ValueError, AttributeError):
+            when = "?"
+        raise ConfigError(f"bench: outdir {out} already holds a bench.json (written {when}); "
+                          f"choose another outdir or set overwrite=true")
 
 
 def _size_words(words: list[str], nr: int, nphi: int) -> list[str]:
@@ -610,6 +638,7 @@ def main(argv: list[str]) -> int:
         opts["outdir"] = comm.bcast(opts["outdir"] or
                                     f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
     out = Path(opts["outdir"] or f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
+    _check_outdir(out, opts["overwrite"])
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -742,6 +771,11 @@ def main(argv: list[str]) -> int:
     result = {"gridisc_version": code_version(), "machine": {"cpus": os.cpu_count()},
               # what was run, and with what (before 2026-12-25 neither was kept)
               "argv": list(argv), "written": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+              # every setting, defaults too (before 2026-12-25 only argv: a default run's
+              # warmup and steps1d were nowhere)
+              "settings": {k: opts[k] for k in ("sizes", "threads", "scenes", "steps",
+                                                "warmup", "solvers1d", "steps1d",
+                                                "repeat1d", "line")},
               "environment": {"python": platform.python_version(),
                               "numpy": np.__version__, "numba": numba.__version__,
                               "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "")},
