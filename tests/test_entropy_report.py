@@ -244,3 +244,22 @@ def test_a_probe_its_run_calls_unresolved_is_marked_and_left_out():
                   "entropy_change_integral")           # only the probes are the shell's
     md = er._grid_table(rows, "shock", er.INTEGRAL, sorted(LEVEL), [100, 1000])
     assert "†" not in md
+
+
+def test_report_times_keep_three_figures():
+    # a small study's runs add up to 0.143 s: not "0 s" (before 2026-12-25); long ones whole
+    assert er._secs(0.143) == "0.143" and er._secs(0.0129) == "0.0129"
+    assert er._secs(29.4) == "29.4" and er._secs(187.6) == "188"
+
+
+def test_a_relative_error_axis_has_no_unit():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from gridisc.analysis import plots
+    rows = [{"problem": "shock", "solver": "zeus", "q": 1.41, "nr": n, "wall_time_s": 0.1 * n,
+             "entropy_change_integral": 0.9 + 1e-3 * n} for n in (1, 3)]
+    fig, ax = plt.subplots()
+    plots._work_precision(ax, rows, "shock", "entropy_change_integral", 1.0, "t")
+    assert ax.get_ylabel() == "relative error of ∫|Δs/s| dr", ax.get_ylabel()
+    plt.close(fig)

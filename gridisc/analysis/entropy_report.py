@@ -251,6 +251,12 @@ def judge(rows) -> list[Verdict]:
     return out
 
 
+def _secs(x: float) -> str:
+    """A duration in seconds, to three figures below 100 s (before 2026-12-25 the report
+    rounded a small study's 0.143 s of runs to "0 s", and a 0.0129 s run to 0.01)."""
+    return f"{x:.3g}" if x < 100 else f"{x:.0f}"
+
+
 def verdict(rows, key: str) -> Verdict:
     (v,) = [v for v in judge(rows) if v.key == key]
     return v
@@ -355,7 +361,8 @@ def beyond(rows) -> list[str]:
                         break
                 if good:
                     out.append(f"{name} is within {tol:.0%} of the reference's ∫|Δs/s| dr from "
-                               f"nr = {good['nr']} on; that run took {good['wall_time_s']:.2f} s "
+                               f"nr = {good['nr']} on; that run took "
+                               f"{_secs(good['wall_time_s'])} s "
                                f"({good['cell_updates_per_s'] / 1e6:.1f} M cell updates/s).")
                 else:
                     out.append(f"{name} is not within {tol:.0%} of the reference's ∫|Δs/s| dr "
@@ -387,9 +394,9 @@ def write_report(rows, opts, figs, wall_s: float) -> Path:
     lines = ["# Entropy-convergence study (Rice et al. 2014, Sect. 4)", "",
              f"gridisc {code_version()}.", "",
              f"Regenerate (from the directory it was run in): `{regenerate_command(opts)}` "
-             f"(this run: {wall_s:.0f} s on {opts['workers']} worker(s); runs already on disk "
-             f"are reused; the runs' own wall times add up to "
-             f"{sum(r['wall_time_s'] for r in rows):.0f} s). One row per run in `table.csv`.",
+             f"(this run: {_secs(wall_s)} s on {opts['workers']} worker(s); runs already on "
+             f"disk are reused; the runs' own wall times add up to "
+             f"{_secs(sum(r['wall_time_s'] for r in rows))} s). One row per run in `table.csv`.",
              "",
              "The reference for `shock` and `linear` is the Godunov-HLLC solver at its highest "
              "nr; its own uncertainty is stated below. `riemann` is checked against the exact "

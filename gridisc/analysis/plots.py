@@ -146,7 +146,10 @@ def _work_precision(ax, rows, problem, measure, ref_value, title):
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("wall time per run [s] (compilation excluded, outputs included)")
-    ax.set_ylabel(("relative error of " if ref_value else "") + LABELS.get(measure, measure))
+    label = LABELS.get(measure, measure)
+    # a relative error has no unit, whatever its measure's (before 2026-12-25 the axis read
+    # "relative error of ∫|Δs/s| dr [r₀]")
+    ax.set_ylabel(f"relative error of {label.split(' [')[0]}" if ref_value else label)
     ax.set_title(title + " (labels: nr)", fontsize=9)
 
 

@@ -910,7 +910,11 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         new_done += 1
         el = time.perf_counter() - t0
         eta = el / new_done * (total - done)
-        what = (f"{r.summary['steps']} steps, {r.elapsed_s:.2f} s" if r.ok
+        # the run's own wall time (the table's wall_time_s) and the whole call's, set-up,
+        # compilation and outputs included (before 2026-12-25 only the second, unlabelled:
+        # 7.64 s on a line against 0.0088 s in the table)
+        what = (f"{r.summary['steps']} steps, {r.summary.get('wall_time_s', math.nan):.3g} s "
+                f"stepping, {r.elapsed_s:.2f} s with its set-up" if r.ok
                 else f"{r.status.upper()}: {r.error}")
         if r.ok and r.summary.get("stopped_early"):
             what += f", stopped early at t={r.summary.get('t', float('nan')):.6g}"
