@@ -1,6 +1,7 @@
 """The code version: the package version plus the git commit of the source tree.
 
-Every output carries :func:`code_version` (snapshots, summaries, run stamps).
+Every output carries :func:`code_version` (snapshots, summaries, run stamps, and the PNGs'
+text chunks through :func:`png_metadata`).
 """
 from __future__ import annotations
 
@@ -40,3 +41,14 @@ def code_version() -> str:
         return version
     except (OSError, subprocess.SubprocessError):
         return __version__
+
+
+def png_metadata(source, description: str = "") -> dict[str, str]:
+    """The text chunks a figure's PNG carries (matplotlib ``savefig(metadata=...)``): the
+    code that drew it (``Software``), what it was drawn from (``Source``: a run, sweep or
+    study directory) and, where given, the configuration or command that made that
+    (``Description``). Before 2026-12-25 a figure carried matplotlib's name only."""
+    out = {"Software": f"gridisc {code_version()}", "Source": str(source)}
+    if description:
+        out["Description"] = description
+    return out

@@ -187,3 +187,24 @@ def test_plot_into_an_unwritable_out_is_one_line(tmp_path, capsys):
     assert main(["plot", str(tmp_path / "run"), "out=/proc/gridisc-cannot"]) == 2
     err = capsys.readouterr().err.strip()
     assert "cannot be created" in err and len(err.splitlines()) == 1
+
+
+def test_plots_carry_the_code_and_their_run(tmp_path, capsys, caplog):
+    """A figure's PNG names the code and the run it was drawn from (with its config.toml),
+    a missing history is said, and a path that does not exist is said so."""
+    from PIL import Image
+    from gridisc.analysis.run_plots import plot_run
+    from gridisc.cli.main import main as cli
+    import gridisc
+    assert cli(["problem=shock", "nr=64", "tmax=0.05", "dt_out=0.025",
+                f"outdir={tmp_path / 'r'}"]) == 0
+    (tmp_path / "r" / "history.csv").unlink()
+    with caplog.at_level("WARNING"):
+        paths = plot_run(tmp_path / "r")
+    assert "no history.png" in caplog.text and not any(p.name == "history.png" for p in paths)
+    text = Image.open(paths[0]).text
+    assert text["Software"] == f"gridisc {gridisc.code_version()}"
+    assert text["Source"] == str((tmp_path / "r").resolve())
+    assert 'problem = "shock"' in text["Description"]
+    assert cli(["plot", str(tmp_path / "nowhere")]) == 2
+    assert "does not exist" in capsys.readouterr().err

@@ -110,12 +110,14 @@ def build_betacrit_figure(rows: list[dict], seeds: list[dict], bracket: tuple[fl
 
 
 def betacrit_png(rows: list[dict], seeds: list[dict], bracket: tuple[float, float],
-                 title: str = "") -> bytes:
-    """``betacrit.png``'s bytes (the study writes them with its other files)."""
+                 title: str = "", source="") -> bytes:
+    """``betacrit.png``'s bytes (the study writes them with its other files); ``source``:
+    the study's directory, in the PNG's text (:func:`gridisc.version.png_metadata`)."""
     import matplotlib.pyplot as plt
+    from gridisc.version import png_metadata
     fig = build_betacrit_figure(rows, seeds, tuple(bracket), title)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
+    fig.savefig(buf, format="png", dpi=120, metadata=png_metadata(source))
     plt.close(fig)
     return buf.getvalue()
 

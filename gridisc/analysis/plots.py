@@ -287,16 +287,18 @@ def build_figures(rows) -> list[tuple[str, object]]:
     return made
 
 
-def entropy_figures(rows, outdir: Path) -> list[Path]:
+def entropy_figures(rows, outdir: Path, description: str = "") -> list[Path]:
     """Write the figures the rows can make; a figure of :data:`FIGURE_NAMES` left in
     ``outdir`` by an earlier run of the study, which these rows no longer make (say HLLC was
     left out this time), is removed, so the directory holds what the report lists."""
     plt = _plt()
     outdir = Path(outdir)
     paths = []
+    from gridisc.version import png_metadata
+    meta = png_metadata(outdir.resolve(), description)
     for name, fig in build_figures(rows):
         p = outdir / name
-        fig.savefig(p, dpi=110, bbox_inches="tight")
+        fig.savefig(p, dpi=110, bbox_inches="tight", metadata=meta)
         plt.close(fig)
         paths.append(p)
     for name in set(FIGURE_NAMES) - {p.name for p in paths}:

@@ -91,8 +91,14 @@ def plot_run(run_dir, out=None, movie: bool = False) -> list[Path]:
             from None
     plt = _plt()
     written = []
+    from gridisc.version import png_metadata
+    try:
+        config = (run_dir / "config.toml").read_text()
+    except OSError:
+        config = ""
+    meta = png_metadata(run_dir.resolve(), config)
     for name, fig in _figures(plt, data):
-        fig.savefig(out / name, dpi=DPI.get(name, 110))
+        fig.savefig(out / name, dpi=DPI.get(name, 110), metadata=meta)
         plt.close(fig)
         written.append(out / name)
     if movie:
@@ -115,6 +121,9 @@ def _read(run_dir: Path):
     from types import SimpleNamespace
 
     from gridisc.io.snapshot import load, snapshots_in
+    if not run_dir.is_dir():
+        raise ConfigError(f"plot: {run_dir} does not exist" if not run_dir.exists() else
+                          f"plot: {run_dir} is not a directory (give a run's directory)")
     paths = snapshots_in(run_dir)
     if not paths:
         raise ConfigError(f"plot: {run_dir} has no snapshots/snap_*.h5 (is it a run directory?)")
@@ -154,6 +163,10 @@ def _figures(plt, d) -> list[tuple[str, object]]:
                             if getattr(d, "sheet", False) else {}))
     if fig is not None:
         figs.append(("history.png", fig))
+    else:
+        # said, not silent (before 2026-12-25 history.png was left out without a word)
+        log.warning("plot: no history.png: %s has no usable history.csv (io.history_every=0, "
+                    "or the file was removed)", d.run_dir)
     return figs
 
 

@@ -188,6 +188,7 @@ def boundary_figure(rows: list[dict], key: str, predicate: str, others: list[str
                     path: Path, bracket: tuple[float, float] | None = None) -> Path:
     fig = build_boundary_figure(rows, key, predicate, others, x, bracket)
     import matplotlib.pyplot as plt
-    fig.savefig(path, dpi=120)
+    from gridisc.version import png_metadata
+    fig.savefig(path, dpi=120, metadata=png_metadata(Path(path).resolve().parent))
     plt.close(fig)
     return path

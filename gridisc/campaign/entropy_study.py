@@ -198,9 +198,9 @@ def main(argv: list[str]) -> int:
         write_csv(opts["outdir"] / "table.csv",
                   [{**r, "status": "ok", "error": ""} for r in rows] + failed if failed
                   else rows)
-        from gridisc.analysis.entropy_report import write_report
+        from gridisc.analysis.entropy_report import regenerate_command, write_report
         from gridisc.analysis.plots import entropy_figures
-        figs = entropy_figures(rows, opts["outdir"])
+        figs = entropy_figures(rows, opts["outdir"], regenerate_command(opts))
         wall = time.perf_counter() - t0
         report = write_report(rows, opts, figs, wall)
     print(f"table: {opts['outdir'] / 'table.csv'}")

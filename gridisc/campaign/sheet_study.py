@@ -383,7 +383,8 @@ def write_outputs(opts, sw, points, assigns, results, wall_s,
              f"{gravity}, {raw['orbits']} orbits, seeds {','.join(map(str, opts['seeds']))}")
     fig = out / "betacrit.png"
     files_out[fig] = betacrit_png(rows, [dict(seed_verdict(p), n=int(p.assign["n"]))
-                                         for p in points], opts["bracket"][1:], title)
+                                         for p in points], opts["bracket"][1:], title,
+                                  source=out.resolve())
     files = [out / f for f in ("table.csv", "betacrit.png", "boundary.csv", "runs.csv",
                                "README.md", "summary.json")]
     n_reused = sum(r.reused for r in results)
