@@ -54,6 +54,17 @@ def test_a_continuation_in_place_records_its_runs_outdir(run):
     assert f'outdir = "{out}"' in (out / "config.toml").read_text()
     rec = json.loads((out / "config.json").read_text())["config"]["run"]["outdir"]
     assert rec["value"] == str(out)
+    # and the next continuation, from the first one's snapshot, of the run moved elsewhere
+    # (a review found the first form kept it for one restart only, and the old place)
+    moved = out.parent / "moved"
+    out.rename(moved)
+    snap2 = moved / "snapshots" / "snap_00002.h5"
+    Simulation(resolve(parse_argv([f"restart={snap2}", "tmax=0.6"]))).run()
+    assert f'outdir = "{moved.resolve()}"' in (moved / "config.toml").read_text()
+    import h5py
+    with h5py.File(moved / "snapshots" / "snap_00003.h5") as f:
+        assert json.loads(f.attrs["config"])["config"]["run"]["outdir"]["value"] == \
+            str(moved.resolve())
 
 
 def test_restart_2d_orbital_advection(run):

@@ -126,5 +126,6 @@ def betacrit_figure(rows: list[dict], seeds: list[dict], path: Path,
                     bracket: tuple[float, float], title: str = "") -> Path:
     """Draw and write ``betacrit.png`` atomically; returns its path."""
     from gridisc.io.files import atomic_write_bytes
-    atomic_write_bytes(Path(path), betacrit_png(rows, seeds, bracket, title))
+    atomic_write_bytes(Path(path), betacrit_png(rows, seeds, bracket, title,
+                                                source=Path(path).resolve().parent))
     return Path(path)

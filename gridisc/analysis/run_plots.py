@@ -101,6 +101,10 @@ def plot_run(run_dir, out=None, movie: bool = False) -> list[Path]:
         fig.savefig(out / name, dpi=DPI.get(name, 110), metadata=meta)
         plt.close(fig)
         written.append(out / name)
+    if out == run_dir / "plots" and not any(p.name == "history.png" for p in written):
+        # the run's own plots/: an earlier plot's history.png is not of this history (an
+        # out= given is left as it is: its files may be anyone's)
+        (out / "history.png").unlink(missing_ok=True)
     if movie:
         written += (_movie_2d(plt, data, out) if data.two_d else _movie_1d(plt, data, out))
     return written
@@ -165,8 +169,9 @@ def _figures(plt, d) -> list[tuple[str, object]]:
         figs.append(("history.png", fig))
     else:
         # said, not silent (before 2026-12-25 history.png was left out without a word)
-        log.warning("plot: no history.png: %s has no usable history.csv (io.history_every=0, "
-                    "or the file was removed)", d.run_dir)
+        log.warning("plot: no history.png: %s has no history.csv with two rows or more "
+                    "(io.history_every=0, a run of one step, or the file was removed)",
+                    d.run_dir)
     return figs
 
 

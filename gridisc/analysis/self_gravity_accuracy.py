@@ -29,6 +29,8 @@ import time
 
 import numpy as np
 
+from gridisc.version import png_metadata
+
 A, M = 1.0, 1.0
 
 
@@ -191,7 +193,8 @@ def plot(rows, path):
     ax.set_title("Softened Kuzmin disc, plummer eps_hat = 0.12", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    from pathlib import Path
+    fig.savefig(path, dpi=120, metadata=png_metadata(Path(path).resolve().parent))
 
 
 def time_compute(nr, nphi, *, threads=1, mode="full", wisdom=None, reps=10):

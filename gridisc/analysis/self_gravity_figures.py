@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gridisc.version import png_metadata
+
 
 def noisy_disc(nr=64, nphi=128, noise=0.1, seed=1):
     """(grid, FFT g_r, g_phi, direct g_r, g_phi) at the centres for Sigma = 1e-3/r (1 + noise)."""
@@ -68,7 +70,7 @@ def plot(outdir):
     ax[2].set_xlabel("phi [deg]")
     ax[2].set_ylabel("g [r0 t0^-2]")
     ax[2].legend(fontsize=7)
-    fig.savefig(out / "noisy_disc.png", dpi=110)
+    fig.savefig(out / "noisy_disc.png", dpi=110, metadata=png_metadata(out.resolve()))
 
     x = np.linspace(0, 6, 400)
     fig, ax = plt.subplots(figsize=(5, 3.6))
@@ -83,7 +85,7 @@ def plot(outdir):
     ax.set_ylim(-0.6, 3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out / "dispersion.png", dpi=120)
+    fig.savefig(out / "dispersion.png", dpi=120, metadata=png_metadata(out.resolve()))
     return err
 
 

@@ -910,11 +910,12 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         new_done += 1
         el = time.perf_counter() - t0
         eta = el / new_done * (total - done)
-        # the run's own wall time (the table's wall_time_s) and the whole call's, set-up,
-        # compilation and outputs included (before 2026-12-25 only the second, unlabelled:
-        # 7.64 s on a line against 0.0088 s in the table)
+        # the run's own wall time (the table's wall_time_s: its steps and outputs; of its
+        # last part, for a run continued from a checkpoint) and the whole call's, set-up
+        # and compilation included (before 2026-12-25 only the second, unlabelled: 7.64 s
+        # on a line against 0.0088 s in the table)
         what = (f"{r.summary['steps']} steps, {r.summary.get('wall_time_s', math.nan):.3g} s "
-                f"stepping, {r.elapsed_s:.2f} s with its set-up" if r.ok
+                f"run time, {r.elapsed_s:.2f} s with its set-up" if r.ok
                 else f"{r.status.upper()}: {r.error}")
         if r.ok and r.summary.get("stopped_early"):
             what += f", stopped early at t={r.summary.get('t', float('nan')):.6g}"

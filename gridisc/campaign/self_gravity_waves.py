@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gridisc.version import png_metadata
+
 H0, RMIN, RMAX, R1 = 0.005, 0.85, 1.15, 1.0
 AMP = 1e-5        # linear: the growing case ends below 1e-2
 
@@ -170,7 +172,8 @@ def plot(outdir):
                  "(1D disc, nr = 300 over r = 0.85-1.15; 1.5 periods, Q < 1: 2 pi / growth rate)", fontsize=8)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out / "dispersion_measured.png", dpi=120)
+    fig.savefig(out / "dispersion_measured.png", dpi=120,
+                metadata=png_metadata(Path(out).resolve()))
     return rows
 
 

@@ -174,6 +174,17 @@ def _parse(argv: list[str]) -> dict:
             "steps1d": steps1d, "repeat1d": repeat1d, "overwrite": opts["overwrite"] == "true"}
 
 
+def _default_outdir() -> Path:
+    """``runs/bench-<date>-<time>``, with ``-2``, ``-3``, ... where a bench of the same
+    second has it (two benches started at once must not share one bench.json)."""
+    base = Path(f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
+    out, k = base, 1
+    while (out / "bench.json").exists():
+        k += 1
+        out = base.with_name(f"{base.name}-{k}")
+    return out
+
+
 def _check_outdir(out: Path, overwrite: bool) -> None:
     """A bench's outdir: not a run's directory, and not one holding an earlier bench.json
     unless ``overwrite`` (before 2026-12-25 a second bench replaced the first's measurements
@@ -636,8 +647,8 @@ def main(argv: list[str]) -> int:
             import sys
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115 -- for the process's life
         opts["outdir"] = comm.bcast(opts["outdir"] or
-                                    f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
-    out = Path(opts["outdir"] or f"runs/bench-{time.strftime('%Y%m%d-%H%M%S')}")
+                                    (str(_default_outdir()) if comm.root else None))
+    out = Path(opts["outdir"] or _default_outdir())
     _check_outdir(out, opts["overwrite"])
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -781,7 +792,13 @@ def main(argv: list[str]) -> int:
                               "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "")},
               "stream_triad_bytes_per_s": {str(k): v for k, v in stream.items()},
               "entries": entries, "line_entries": line}
+    target = out / "bench.json"
     if comm.root:
-        (out / "bench.json").write_text(json.dumps(result, indent=1) + "\n")
-    print(f"wrote {out / 'bench.json'}")
+        if target.exists() and not opts["overwrite"]:
+            # another bench wrote it while this one ran: both records kept
+            target = out / f"bench-{time.strftime('%H%M%S')}-{os.getpid()}.json"
+            print(f"bench: {out / 'bench.json'} was written by another bench meanwhile; this "
+                  f"one's record goes beside it")
+        target.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {target}")
     return 0

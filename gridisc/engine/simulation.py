@@ -140,7 +140,7 @@ class Simulation:
     def _meta(self, checkpoint: bool = False) -> dict[str, Any]:
         return {"gridisc_version": code_version(), "problem": self.cfg.problem,
                 "solver": self.cfg.run.solver, "physics": list(self.solver.physics),
-                "config": self.cfg.to_json(), "output_index": self.out_index,
+                "config": self._recorded_config().to_json(), "output_index": self.out_index,
                 "limiter_counts": json.dumps(self.limiter_counts), "retries": self.retries,
                 "checkpoint": checkpoint, "scene_memo": json.dumps(self.memo),
                 "dt0": self.dt0, **self._time_unit_attrs()}
@@ -166,18 +166,20 @@ class Simulation:
         atomic_write_text(self.outdir / "config.toml", cfg.to_toml())
 
     def _recorded_config(self):
-        """The configuration the run's config files record: on a continuation in its own
-        directory (a restart with no outdir=), the outdir its run was given, as its
-        snapshot holds it, not the empty one of the restart's command (before 2026-12-25
-        the file then said outdir = "", and re-run it started a new run under runs/ where
-        the uninterrupted run's file is refused: the directory holds that run)."""
+        """The configuration the run's config files and snapshots record: on a continuation
+        in its own directory (a restart with no outdir=) of a run that was given one, that
+        directory (where it lies now: a moved run's new place), not the empty outdir of the
+        restart's command; the snapshots carry it too, so that the next continuation finds
+        it (before 2026-12-25 the files then said outdir = "", and re-run they started a new
+        run under runs/ where the uninterrupted run's file is refused: the directory holds
+        that run). A run in a default directory keeps its empty outdir."""
         cfg = self.cfg
         if self.restart is None or cfg.run.outdir:
             return cfg
         rec = (self.restart.config.get("run") or {}).get("outdir") or {}
         if not rec.get("value"):
             return cfg                                   # its run was in a default directory
-        run = dataclasses.replace(cfg.run, outdir=str(rec["value"]))
+        run = dataclasses.replace(cfg.run, outdir=str(Path(self.outdir).resolve()))
         return dataclasses.replace(cfg, sections={**cfg.sections, "run": run},
                                    sources={**cfg.sources,
                                             "run.outdir": rec.get("source", "restart")})
