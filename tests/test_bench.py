@@ -356,6 +356,16 @@ def test_bench_1d_fixed_cost_is_the_intercept():
     assert sorted(set(calls)) == [100, 10000] and len(calls) == 6
     assert e["fixed_step_seconds"] == pytest.approx(5e-6, rel=1e-9)
     assert e["cell_updates_per_s"] == pytest.approx(10000 / (5e-6 + 2e-5))
+    # a size below nr = 100: the line runs from it (it ran from nr = 100 before 2026-12-25,
+    # so the fixed cost was t(100), above the row's own step)
+    line_bench.time_run = fake
+    try:
+        (small,) = line_bench.bench_line([5], ["zeus"], 10, 1)
+    finally:
+        line_bench.time_run = orig
+    assert small["fixed_from_nr"] == [5, 100]
+    assert small["fixed_step_seconds"] == pytest.approx(5e-6, rel=1e-9)
+    assert small["fixed_step_seconds"] < small["seconds_per_step"]
 
 
 def test_bench_1d_bad_input(capsys):

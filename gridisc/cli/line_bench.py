@@ -11,8 +11,9 @@ time step; the median of ``repeat1d`` runs is reported.
 Two figures per solver (``solvers1d=zeus,hllc``):
 
 - cell updates per second at each size (nr x steps / step time);
-- the fixed cost of a step, from a line t(nr) = a + b nr through the step times at nr = 100
-  (``FIXED_NR``) and the largest size: a, in microseconds (with only nr = 100, a = t(100)).
+- the fixed cost of a step, from a line t(nr) = a + b nr through the step times at the
+  smallest and the largest size timed (nr = 100, ``FIXED_NR``, is always timed): a, in
+  microseconds (with only nr = 100, a = t(100)).
 
 The measuring function uses only the run's public interface (config, ``Simulation``), so it
 times another checkout as well: ``PYTHONPATH=<checkout> python <this file> 10000``, from a
@@ -60,19 +61,21 @@ def bench_line(sizes: list[int], solvers: list[str], steps: int, repeat: int,
     for sv in solvers:
         med = {n: statistics.median(r["seconds_per_step"] for r in runs[(sv, n)])
                for n in all_sizes}
-        big = max(all_sizes)
-        if big > FIXED_NR:
-            slope = (med[big] - med[FIXED_NR]) / (big - FIXED_NR)
-            fixed = med[FIXED_NR] - slope * FIXED_NR
+        # the line through the smallest and the largest size timed (nr = 100 and the
+        # largest asked, unless a smaller one was asked: before 2026-12-25 the line ran from
+        # nr = 100 whatever, so at sizes=1d:5 the "fixed cost" was t(100), over t(5))
+        small, big = min(all_sizes), max(all_sizes)
+        if big > small:
+            fixed = med[small] - (med[big] - med[small]) / (big - small) * small
         else:
-            fixed = med[FIXED_NR]
+            fixed = med[small]                 # only nr = 100 timed
         for n in sorted(set(sizes)):
             rs = runs[(sv, n)]
             out.append({"scene": SCENE, "solver": sv, "nr": n, "nphi": 1, "threads": 1,
                         "steps": int(statistics.median(r["steps"] for r in rs)),
                         "runs": len(rs), "seconds_per_step": med[n],
                         "cell_updates_per_s": n / med[n],
-                        "fixed_step_seconds": fixed, "fixed_from_nr": [FIXED_NR, big],
+                        "fixed_step_seconds": fixed, "fixed_from_nr": [small, big],
                         "fast_path": rs[0]["fast_path"]})
     return out
 
