@@ -21,7 +21,7 @@ from typing import Any
 
 from gridisc.errors import ConfigError
 from gridisc.campaign.runner import Engine, RunSpec, check_engine, run_specs
-from gridisc.config.words import convert_list, parse_words, split_list
+from gridisc.config.words import convert_list, first_repeat, parse_words, split_list
 
 DEFAULTS = {
     "q": "0,0.25,0.5,0.75,1,1.41,2,2.41,3",
@@ -45,14 +45,11 @@ def parse(argv: list[str]) -> dict[str, Any]:
 
     def once(key, vals):
         # a value twice (q=0.5,0.5, nr=100,100.0) is no second run: one line, as the sweep's
-        seen = set()
-        for v in vals:
-            if v in seen:
-                raise ConfigError(f"study entropy: {key}={opts[key]} lists a value twice "
-                                  f"({v:g})" if isinstance(v, float) else
-                                  f"study entropy: {key}={opts[key]} lists a value twice "
-                                  f"({v})")
-            seen.add(v)
+        v = first_repeat(vals)
+        if v is not None:
+            shown = f"{v:g}" if isinstance(v, float) else f"{v}"
+            raise ConfigError(f"study entropy: {key}={opts[key]} lists a value twice "
+                              f"({shown})")
         return vals
 
     def floats(key, allow_empty=False):

@@ -130,7 +130,7 @@ def _size(word: str) -> tuple[int, ...]:
 
 
 def _parse(argv: list[str]) -> dict:
-    from gridisc.config.words import parse_words, split_list
+    from gridisc.config.words import first_repeat, parse_words, split_list
     opts = parse_words(argv, {"sizes": "256x512,512x1024,1024x2048", "threads": "1",
                               "scenes": "disc", "solvers1d": "zeus", "steps1d": "2000",
                               "repeat1d": "3", "steps": "20", "warmup": "3", "outdir": "",
@@ -153,7 +153,7 @@ def _parse(argv: list[str]) -> dict:
     # lists' repeats the same way; before 2026-12-25 bench took them)
     for key, items in (("sizes", [*map(tuple, sizes), *line]), ("threads", threads),
                        ("scenes", scenes), ("solvers1d", solvers1d)):
-        twice = next((v for i, v in enumerate(items) if v in items[:i]), None)
+        twice = first_repeat(items)
         if twice is not None:
             shown = "x".join(map(str, twice)) if isinstance(twice, tuple) else twice
             raise ConfigError(f"bench: {key}={opts[key]} lists {shown} twice")

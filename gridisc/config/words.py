@@ -94,6 +94,18 @@ def split_list(value: str, key: str = "", *, where: str = "",
     return items
 
 
+def first_repeat(items: Iterable[Any]) -> Any:
+    """The first item of ``items`` that an earlier one equals (hashable items), or None: a
+    list word's repeat, which a command refuses rather than run or time the same thing
+    twice (study entropy, bench)."""
+    seen = set()
+    for v in items:
+        if v in seen:
+            return v
+        seen.add(v)
+    return None
+
+
 def convert_list(value: str, key: str, conv: Callable[[str], Any], what: str, *,
                  where: str = "", allow_empty: bool = False) -> list:
     """:func:`split_list`, each item converted by ``conv`` (an error names ``what``)."""
