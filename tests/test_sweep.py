@@ -1,6 +1,7 @@
 """``python -m gridisc sweep``: local and dask give one table, resume after a kill, failed
 rows, bracketing a known boundary in the expected number of rounds, and bad input."""
 import csv
+import json
 import math
 import os
 import signal
@@ -84,6 +85,10 @@ def test_resume_after_kill(tmp_path, capsys):
     assert main([*words, f"outdir={tmp_path / 'whole'}"]) == 0
     resumed, whole = table(d / "table.csv"), table(tmp_path / "whole" / "table.csv")
     assert resumed == whole and len(whole) == 6 and all(r["status"] == "ok" for r in whole)
+    rec = json.loads((d / "sweep.json").read_text())
+    assert rec["status"] == "complete" and rec["failed_runs"] == 0
+    assert rec["swept"] == {"beta": ["1", "2", "3", "4", "5", "6"]}
+    assert rec["wall_clock"]["workers"] == 1 and rec["files"] == ["table.csv"]
     assert [r["fragmented"] for r in whole] == ["True"] * 6     # threshold 7.3 > every beta
 
 
@@ -309,6 +314,20 @@ def test_bracket_command_writes_boundary_and_figure(tmp_path, capsys):
     assert (d / "boundary.png").stat().st_size > 0
     runs = len(table(d / "table.csv"))
     assert runs == sum(int(r["runs"]) for r in rows)
+    # the record beside the tables: the code version, the command, the bracket's settings
+    # (before 2026-12-25 the tables and the figure carried neither version nor settings)
+    from PIL import Image
+
+    from gridisc.version import code_version
+    rec = json.loads((d / "sweep.json").read_text())
+    assert rec["gridisc_version"] == code_version() and rec["status"] == "complete"
+    assert rec["words"] == argv[1:] and rec["command"].startswith("python -m gridisc sweep ")
+    assert rec["bracket"] == {"key": "beta", "lo": 2.0, "hi": 20.0, "tol": 0.5,
+                              "predicate": "fragmented", "per_round": 1}
+    assert rec["swept"] == {"nr": ["8", "16"], "threshold": ["7.3", "11.1"]}
+    assert rec["files"] == ["table.csv", "boundary.csv", "boundary.png"]
+    text = Image.open(d / "boundary.png").text
+    assert text["Description"] == rec["command"] and code_version() in text["Software"]
     # rerun: every round is found on disk
     capsys.readouterr()
     assert main(argv) == 0
@@ -341,6 +360,7 @@ def test_a_stopped_bracket_writes_what_is_done_and_resumes_to_the_same_boundary(
     assert [r["status"] for r in rows] == ["ok"] * 9 + ["not run"]
     b = list(csv.DictReader(open(d / "boundary.csv")))
     assert [r["status"] for r in b] == ["interrupted"] * 2
+    assert json.loads((d / "sweep.json").read_text())["status"] == "stopped"
     assert all("rerun the same command" in r["note"] for r in b)
     # after two bisections of [2, 20]: [6.5, 11] holds 7.3 and [11, 15.5] holds 11.1 (the
     # test scene fragments below its threshold)

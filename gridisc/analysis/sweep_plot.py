@@ -185,10 +185,14 @@ def build_boundary_figure(rows: list[dict], key: str, predicate: str, others: li
 
 
 def boundary_figure(rows: list[dict], key: str, predicate: str, others: list[str], x: str,
-                    path: Path, bracket: tuple[float, float] | None = None) -> Path:
+                    path: Path, bracket: tuple[float, float] | None = None,
+                    description: str = "") -> Path:
+    """The figure at ``path``; its PNG carries the code version, the sweep's directory and
+    ``description`` (the sweep's command, from :mod:`gridisc.campaign.bracket`)."""
     fig = build_boundary_figure(rows, key, predicate, others, x, bracket)
     import matplotlib.pyplot as plt
     from gridisc.version import png_metadata
-    fig.savefig(path, dpi=120, metadata=png_metadata(Path(path).resolve().parent))
+    fig.savefig(path, dpi=120,
+                metadata=png_metadata(Path(path).resolve().parent, description))
     plt.close(fig)
     return path

@@ -41,7 +41,7 @@ from gridisc.config.convert import shown
 from gridisc.errors import ConfigError
 from gridisc.campaign.runner import CampaignInterrupted, RunResult, run_specs
 from gridisc.campaign.specs import (W, cpu_seconds, grid, make_spec, run_table, validate,
-                                    write_csv, write_partial)
+                                    write_csv, write_partial, write_record, command)
 
 MAX_ROUNDS = 64           # a width halves at least every round: 64 rounds span 2**64
 
@@ -371,13 +371,17 @@ def main(opts, log) -> int:
                 write_partial([(out / "table.csv", lambda: run_table(opts, assigns, results)),
                                (out / "boundary.csv",
                                 lambda: boundary_rows(points, key, opts["predicate"]))], log)
+                write_record(opts, "stopped", ["table.csv", "boundary.csv"], log)
             raise
         write_csv(out / "table.csv", run_table(opts, assigns, results))
         rows = boundary_rows(points, key, opts["predicate"])
         write_csv(out / "boundary.csv", rows)
         from gridisc.analysis.sweep_plot import boundary_figure
         fig = boundary_figure(rows, key, opts["predicate"], list(opts["swept"]), opts["x"],
-                              out / "boundary.png", bracket=tuple(opts["bracket"][1:]))
+                              out / "boundary.png", bracket=tuple(opts["bracket"][1:]),
+                              description=command(opts))
+        write_record(opts, "complete", ["table.csv", "boundary.csv", "boundary.png"], log,
+                     failed=sum(not r.ok for r in results))
     log(f"boundary: {out / 'boundary.csv'}; figure: {fig}; table: {out / 'table.csv'} "
         f"({len(results)} runs, {sum(r.reused for r in results)} reused)")
     bad = [r for r in rows if r["status"] != "converged"]

@@ -96,7 +96,7 @@ def parse(argv: list[str]) -> dict[str, Any]:
             "swept": swept, "common": common, "bracket": bracket, "tol": tol,
             "predicate": own["predicate"], "x": own["x"], "per_round": per_round,
             "launch": launch,
-            "workers_given": "workers" in given}
+            "workers_given": "workers" in given, "argv": list(argv)}
 
 
 def parse_per_round(v: str, where: str) -> int:
@@ -376,6 +376,47 @@ def write_csv(path: Path, rows: list[dict], who: str = "sweep") -> None:
         raise OutputError(f"{who}: {exc}; the runs are kept in {path.parent / 'runs'}: "
                           f"rerun the same command to write {path.name} (it reuses them)") \
             from None
+
+
+def command(opts) -> str:
+    """The command line that made (and, rerun, resumes) the sweep."""
+    import shlex
+    return "python -m gridisc sweep " + shlex.join(opts["argv"])
+
+
+def write_record(opts, status: str, files: list[str], log, failed: int = 0) -> None:
+    """``<outdir>/sweep.json``, written beside each table (the partial ones too): the code
+    version, the command and its words as parsed (the swept values, the bracket, ``tol``,
+    ``predicate``, ``per_round``, the words common to every run), the wall-clock settings
+    (engine, workers, retries, ranks: they change how the runs are computed, never the
+    tables), the sweep's ``status`` (``complete``, or ``stopped`` with partial tables) and
+    the files the record describes. Before 2026-12-25 the tables and the figure carried no
+    code version and no settings; only the runs' own stamps did. A failed write is said and
+    leaves the tables, so a stop stays the command's exit status."""
+    import time
+    from gridisc.errors import GridiscError
+    from gridisc.io.files import atomic_write_text
+    from gridisc.version import code_version
+    b = opts["bracket"]
+    rec = {"gridisc_version": code_version(), "command": command(opts),
+           "words": list(opts["argv"]), "status": status, "failed_runs": failed,
+           "files": list(files), "swept": opts["swept"],
+           "bracket": None if b is None else {"key": b[0], "lo": b[1], "hi": b[2],
+                                              "tol": opts["tol"],
+                                              "predicate": opts["predicate"],
+                                              "per_round": opts["per_round"]},
+           "common": list(opts["common"]),
+           "wall_clock": {"engine": opts["engine"], "workers": opts["workers"],
+                          "scheduler": opts["scheduler"], "retries": opts["retries"],
+                          "ranks": 1 if opts["launch"] is None else opts["launch"].ranks,
+                          "launcher": None if opts["launch"] is None
+                          else opts["launch"].launcher},
+           "written": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    path = opts["outdir"] / "sweep.json"
+    try:
+        atomic_write_text(path, json.dumps(rec, indent=1, default=str) + "\n")
+    except GridiscError as exc:
+        log(f"sweep: {path.name} was not written: {exc}")
 
 
 def problem_of(opts) -> str:

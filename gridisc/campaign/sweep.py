@@ -13,7 +13,8 @@ bracket ``tol``, ``predicate`` (the boolean result, default ``fragmented``), ``x
 figure's x axis) and ``per_round`` (values per bracket and round, default 1: bisection; the
 brackets depend on it, never on the workers). A scene key with one of these names is
 reached by its section (``section.key=``). Runs go to ``<outdir>/runs/<name>/``;
-``<outdir>/table.csv`` has one row per run. The runs are run through :mod:`gridisc.campaign.runner`:
+``<outdir>/table.csv`` has one row per run, and ``<outdir>/sweep.json`` records the code
+version, the command and its settings (:func:`~gridisc.campaign.specs.write_record`). The runs are run through :mod:`gridisc.campaign.runner`:
 finished runs are reused, so a killed sweep is resumed and an extended one runs only the new
 values. A SIGINT, SIGTERM or SIGHUP stops the sweep: its runs in flight stop with checkpoints,
 the table is written with what is done (a bracket's ``boundary.csv`` too, with the brackets
@@ -24,7 +25,7 @@ from __future__ import annotations
 import sys
 
 from gridisc.campaign.specs import (W, grid, make_spec, parse, run_table, validate, write_csv,
-                                    write_partial)
+                                    write_partial, write_record)
 from gridisc.errors import ConfigError
 
 
@@ -55,10 +56,12 @@ def main(argv: list[str], log=None) -> int:
             # the table of what is done (the rest: interrupted / not run), then exit as a run
             write_partial([(out / "table.csv",
                             lambda done=stopped.results: run_table(opts, assigns, done))], log)
+            write_record(opts, "stopped", ["table.csv"], log)
             raise
         rows = run_table(opts, assigns, results)
         write_csv(out / "table.csv", rows)
-    failed = [r for r in results if not r.ok]
+        failed = [r for r in results if not r.ok]
+        write_record(opts, "complete", ["table.csv"], log, failed=len(failed))
     log(f"table: {out / 'table.csv'} ({len(rows)} runs, {sum(r.reused for r in results)} "
         f"reused, {len(failed)} failed)")
     if failed:
