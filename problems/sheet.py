@@ -428,9 +428,11 @@ def _field(grid_section, sg_params):
     """The sheet's self-gravity field for the diagnostics: the operator's (same grid and
     parameters), built once per run's grid."""
     from gridisc.gravity.sheet import SheetGravity
+    from gridisc.physics.sheet_gravity import effort
     g = grid_section
     return SheetGravity(g.nr, g.nphi, g.rmax - g.rmin, g.ly, g.shear_q * g.omega_sheet,
-                        g=sg_params.g, softening=sg_params.softening, eps=sg_params.eps)
+                        g=sg_params.g, softening=sg_params.softening, eps=sg_params.eps,
+                        effort=effort(sg_params))
 
 
 def _sol_field(sol):

@@ -345,3 +345,35 @@ def test_a_cooled_sheets_own_config_toml_runs_again(tmp_path):
     assert "relax_beta = 20.0" in (first / "config.toml").read_text()
     s = gridisc.run([f"config={first / 'config.toml'}", f"outdir={tmp_path / 'b'}"])
     assert s["status"] == "ok"
+
+
+def test_a_sheet_planned_by_estimate_has_the_same_bits_on_any_wisdom_cache(tmp_path,
+                                                                          monkeypatch):
+    """sheet_gravity.planning=estimate (since 2026-12-25; the sheet had no such key): every
+    plan of the field, the operator's and the diagnostics', is made without timing, so two
+    runs on two fresh FFTW wisdom caches give the same bits. With measure (the default) a
+    fresh cache may time another plan: an audit found fields 3e-15 apart after 22 steps."""
+    pytest.importorskip("pyfftw")
+    from gridisc.gravity import sheet
+    efforts = []
+    real_init = sheet.SheetGravity.__init__
+
+    def init(self, *a, **kw):
+        efforts.append(kw.get("effort"))
+        real_init(self, *a, **kw)
+    monkeypatch.setattr(sheet.SheetGravity, "__init__", init)
+    words = ["sg=true", "cooling=true", "beta=3", "noise=0.01", "seed=3", "n=32", "L=8",
+             "orbits=0.2", "io.history_every=5", "sheet_gravity.planning=estimate"]
+    runs = []
+    for k in (1, 2):
+        monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / f"cache{k}"))
+        runs.append(_run(tmp_path, f"e{k}", *words))
+    # the operator's field and the diagnostics' (problems/sheet.py _field), both estimated
+    assert len(efforts) >= 2 and set(efforts) == {"FFTW_ESTIMATE"}
+    (o1, h1), (o2, h2) = runs
+    for k in h1:
+        np.testing.assert_array_equal(np.asarray(h1[k]), np.asarray(h2[k]), err_msg=k)
+    s1, s2 = gridisc.load(o1), gridisc.load(o2)
+    assert s1.step == s2.step > 5
+    for k in s1.fields:
+        np.testing.assert_array_equal(s1[k], s2[k], err_msg=k)

@@ -48,6 +48,10 @@ log = logging.getLogger(__name__)
 
 BACKENDS = ("auto", "pyfftw", "scipy")
 EFFORTS = ("FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT", "FFTW_EXHAUSTIVE")
+#: the planner efforts a field's ``planning`` key takes (``"FFTW_" + upper()``): measure and
+#: patient time candidates (the plan, and so the last bits, from the wisdom cache), estimate
+#: does not (the same plans whatever the cache holds)
+PLANNING = ("measure", "patient", "estimate")
 SLOW_PLANNING_S = 1.0      # planning longer than this is logged at INFO level
 
 

@@ -75,7 +75,7 @@ import math
 import numpy as np
 
 from gridisc.errors import ConfigError, PhysicalStateError
-from gridisc.gravity.fft import FFTProvider
+from gridisc.gravity.fft import PLANNING, FFTProvider
 from gridisc.kernels import self_gravity as K
 from gridisc.config.params import param
 
@@ -83,7 +83,6 @@ log = logging.getLogger(__name__)
 
 KERNELS = ("plummer", "symmetric")
 MODES = ("full", "axisymmetric")
-PLANNING = ("measure", "patient", "estimate")
 PRECISIONS = ("double", "single")
 CHI_H_MAX = 0.6472 / 0.7543     # chi = 0.6472 h - 0.7543 h^2 > 0 needs h below this
 

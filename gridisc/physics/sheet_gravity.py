@@ -85,6 +85,7 @@ import numpy as np
 
 from gridisc.config.params import param
 from gridisc.errors import ConfigError, PhysicalStateError
+from gridisc.gravity.fft import PLANNING
 from gridisc.physics.base import Operator
 
 
@@ -102,6 +103,16 @@ class Params:
                            "eps H(t), H = sqrt(gamma (gamma-1) <e> / <Sigma>) / Omega over "
                            "the box, re-measured every adapt_every steps (needs a softening)")
     adapt_every: int = param(10, "follow_h: steps between measurements of H", lo=1)
+    planning: str = param("measure", "FFTW planner effort of the field's transforms (with "
+                          "pyfftw): measure (timed once per size and machine, then the "
+                          "saved wisdom's plans: the same bits on that cache), patient, or "
+                          "estimate (no timing: the same plans, so the same bits, whatever "
+                          "the wisdom cache holds)", choices=PLANNING)
+
+
+def effort(p: Params) -> str:
+    """The FFTW planner flag of ``planning`` (the field's and the diagnostics' plans alike)."""
+    return "FFTW_" + p.planning.upper()
 
 
 class SheetSelfGravity(Operator):
@@ -126,7 +137,7 @@ class SheetSelfGravity(Operator):
         # on MPI ranks the plans (and their whole-box arrays) on rank 0 only, which solves
         self.field = SheetGravity(whole.nr, whole.nphi, g.lx, g.ly, g.shear, g=p.g,
                                   softening=p.softening, eps=p.eps, fft=ctx.fft,
-                                  root_only=ranks)
+                                  effort=effort(p), root_only=ranks)
         # on MPI ranks (a block of x rows each): the box's Sigma (and e, for H and the
         # history) gathered onto the root, which solves the serial field and sends Phi to
         # every rank (module docstring, "On MPI ranks")
