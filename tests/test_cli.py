@@ -268,3 +268,16 @@ def test_durations_for_progress_lines():
     from gridisc.campaign.runner import fmt_time
     assert [fmt_time(x) for x in (5, 65, 3700, 99 * 3600, 101 * 3600, 1e30, math.nan)] == \
         ["5s", "1m05s", "1h01m", "99h00m", "4.21d", "1.16e+25d", "?"]
+
+
+def test_a_bare_key_the_scene_also_derives_is_the_scenes_own():
+    """The sheet's softening= names sheet.softening and sheet_gravity.softening, which the
+    scene derives from it (and which takes no other value): the bare key is the scene's
+    (before 2026-12-25 it read "ambiguous", and the hint's sheet_gravity.softening= was then
+    refused as derived)."""
+    cfg = resolve(parse_argv(["problem=sheet", "sg=true", "softening=rational", "eps=0.5",
+                              "follow_h=true"]))
+    assert cfg.sheet.softening == "rational" and cfg.sheet.eps == 0.5 and cfg.sheet.follow_h
+    assert cfg.sheet_gravity.softening == "rational" and cfg.sheet_gravity.eps == 0.5
+    with pytest.raises(ConfigError, match="need sg=true"):
+        resolve(parse_argv(["problem=sheet", "softening=rational", "eps=0.5"]))

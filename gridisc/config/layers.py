@@ -30,7 +30,8 @@ from gridisc.config.convert import (_type_of, check_range, choice_error, convert
 class _Keys:
     """The keys of the active sections, with bare-key lookup and suggestions."""
 
-    def __init__(self, active: dict[str, type], inactive: dict[str, str]):
+    def __init__(self, active: dict[str, type], inactive: dict[str, str],
+                 derived=frozenset()):
         self.active = active
         self.inactive = inactive          # section -> why it is inactive
         self.full = {f"{s}.{f.name}": (s, f) for s, sch in active.items()
@@ -38,6 +39,14 @@ class _Keys:
         self.bare: dict[str, list[str]] = {}
         for full in self.full:
             self.bare.setdefault(full.split(".", 1)[1], []).append(full)
+        # a bare key that names a key the scene derives and another one means the other: the
+        # derived key takes only its derived value (config.derived), so it is never the one a
+        # user sets (the sheet's softening= had read "ambiguous: sheet.softening,
+        # sheet_gravity.softening" before 2026-12-25, and the second is refused when set)
+        for name, cands in self.bare.items():
+            free = [c for c in cands if c not in derived]
+            if len(cands) > 1 and len(free) == 1:
+                self.bare[name] = free
 
     def resolve(self, key: str, inactive_schemas: dict[str, type]) -> str:
         if key in self.full:
@@ -175,7 +184,7 @@ def _scene_params(problem, solver: str, layers: _Layers) -> Any:
     declared = problem.declared_physics
     check_slots(problem, tuple(dict.fromkeys(declared)), slots=False)
     active0, inactive0, schemas0 = active_sections(problem, solver, declared)
-    keys0 = _Keys(active0, inactive0)
+    keys0 = _Keys(active0, inactive0, frozenset(problem.derived))
     pvals: dict[str, Any] = {}
     if problem.Params is not None:
         pvals = {f"{problem.name}.{f.name}": default_of(f) for f in fields_of(problem.Params)}
@@ -250,7 +259,7 @@ class _ActiveSections:
     def __init__(self, problem, solver: str, physics):
         from gridisc.engine.contract import active_sections
         self.active, inactive, self.inactive_schemas = active_sections(problem, solver, physics)
-        self.keys = _Keys(self.active, inactive)
+        self.keys = _Keys(self.active, inactive, frozenset(problem.derived))
 
 
 class _Values:
