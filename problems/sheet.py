@@ -623,7 +623,8 @@ def _turbulence_verdict(sol, params, memo):
            "alpha_grav_2h_mean": mean("alpha_grav_2h"),
            "cells_per_h": float(np.min(n_h)) if len(n_h) else None,
            "sigma_contrast_max": float(np.max(col["sigma_contrast"])) if len(series) else None,
-           **_verdict.settled_note(int(sel.sum()), fragmented)}
+           **_verdict.settled_note(int(sel.sum()), fragmented,
+                                   "raise samples (per orbit)")}
     if "beta_cooling" not in sol.config.physics:
         out["alpha_mean"] = (float(np.mean(alpha)) if len(alpha) >= _verdict.MIN_SETTLED
                              else float("nan"))

@@ -377,3 +377,12 @@ def test_a_sheet_planned_by_estimate_has_the_same_bits_on_any_wisdom_cache(tmp_p
     assert s1.step == s2.step > 5
     for k in s1.fields:
         np.testing.assert_array_equal(s1[k], s2[k], err_msg=k)
+
+
+def test_a_short_sheets_settled_note_names_the_sheets_own_key(tmp_path):
+    """Too few settled samples: the note's advice is a key the sheet has (``samples``), not
+    the global disc's ``outputs`` (an audit found "raise outputs", then "unknown key
+    'outputs'", 2026-12-25)."""
+    out, _ = _run(tmp_path, "short", "n=32", "L=8", "orbits=0.5")
+    note = json.loads((out / "summary.json").read_text())["results"]["settled_note"]
+    assert "raise samples" in note and "outputs" not in note.split(";")[-1]

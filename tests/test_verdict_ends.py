@@ -223,9 +223,16 @@ def test_frozen_rings_do_not_set_t_turbulent():
 
 
 def test_a_frozen_settled_band_leaves_quasi_steady_unjudged():
-    out = {"quasi_steady": True, "t_turbulent": None}
+    out = {"quasi_steady": True, "t_turbulent": None, "alpha_mean": 0.02}
     fv.frozen_verdict({"frozen": [[5.0, 0.2], [10.0, 0.9]]}, out, [5.0, 10.0], False)
     assert out["quasi_steady"] is None and out["alpha_frozen_share"] == 0.9
+    assert "alpha_mean is theirs" in out["alpha_note"]
+    # with too few settled outputs alpha_mean is NaN: the note does not call it theirs (an
+    # audit found "alpha_mean is theirs" beside a blank alpha_mean, 2026-12-25)
+    nan = {"quasi_steady": False, "t_turbulent": None, "alpha_mean": math.nan}
+    fv.frozen_verdict({"frozen": [[5.0, 0.9]]}, nan, [5.0], False)
+    assert "alpha_mean is theirs" not in nan["alpha_note"]
+    assert "were it measured" in nan["alpha_note"]
     out = {"quasi_steady": True, "t_turbulent": None}
     fv.frozen_verdict({"frozen": [[5.0, 0.2], [10.0, 0.4]]}, out, [5.0, 10.0], False)
     assert out["quasi_steady"] is True and "alpha_note" not in out
@@ -248,3 +255,11 @@ def test_too_few_settled_outputs_are_said():
     run = SimpleNamespace(summary={"results": {"fragmented": False, "settled_note": note}})
     assert note in judged(run, "fragmented")[1]
     assert fv.settled_note(fv.MIN_SETTLED, False) == {} and fv.settled_note(0, True) == {}
+    assert note.endswith("raise outputs")                  # the disc's key
+    # the sheet has no outputs= key: its note names its own (samples per orbit)
+    from gridisc.config.layers import resolve
+    from gridisc.config.convert import parse_argv
+    cfg = resolve(parse_argv(["problem=sheet"]))
+    assert not hasattr(cfg.sheet, "outputs") and hasattr(cfg.sheet, "samples")
+    assert fv.settled_note(2, False, "raise samples (per orbit)")["settled_note"].endswith(
+        "raise samples (per orbit)")

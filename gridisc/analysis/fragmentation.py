@@ -284,19 +284,20 @@ def _ramped(cool: dict, t_ramp: float, t0: float, t_end: float, beta, gamma, q_s
 MIN_SETTLED = 3
 
 
-def settled_note(n_settled: int, fragmented: bool) -> dict:
+def settled_note(n_settled: int, fragmented: bool, more: str = "raise outputs") -> dict:
     """A ``settled_note`` for a run that did not fragment and has fewer than
     :data:`MIN_SETTLED` outputs in its settled interval: alpha_mean and quasi_steady are not
     measured, and a "not fragmented" over so short a run says little (before 2026-12-25 a
     sheet of 0.2 orbits, 27 steps, read "not fragmented, resolved" with no word). The global
-    disc's verdict and the sheet's share it."""
+    disc's verdict and the sheet's share it; ``more`` is the scene's way to more outputs
+    (the disc's ``outputs``, the sheet's ``samples``)."""
     if fragmented or n_settled >= MIN_SETTLED:
         return {}
     return {"settled_note": (f"only {n_settled} output(s) in the settled interval (the second "
                              f"half of the run, after any relaxed start; {MIN_SETTLED} "
                              f"needed): alpha_mean and "
                              f"quasi_steady are not measured, and 'not fragmented' over so "
-                             f"short a run says little; run longer, or raise outputs")}
+                             f"short a run says little; run longer, or {more}")}
 
 
 def settled_alpha(alpha, alpha_cooling, fragmented, collapsed):
@@ -492,15 +493,18 @@ def frozen_verdict(memo, out: dict, settled_t, fragmented: bool) -> None:
                     "fragment_in_transient": None})
         out.pop("transient_note", None)
     if worst is not None and worst > FROZEN_SHARE:
-        said.append(f"at a settled output they carried {worst:.0%} of it: alpha_mean is "
-                    f"theirs, and quasi_steady is not judged")
+        mean = ("alpha_mean is theirs" if math.isfinite(out.get("alpha_mean", math.nan))
+                else "alpha_mean, were it measured, would be theirs")
+        said.append(f"at a settled output they carried {worst:.0%} of it: {mean}, and "
+                    f"quasi_steady is not judged")
         if out.get("quasi_steady") is not None and not fragmented:
             out["quasi_steady"] = None
             out["quasi_note"] = ("quasi_steady not judged: frozen rings carried most of the "
                                  "band's alpha (alpha_note)")
     if said:
         out["alpha_note"] = (f"frozen rings (unstable with H under {FROZEN_CELLS_PER_H:g} "
-                             f"cell: cooled without turning turbulent) in the alpha band: "
+                             f"cell: the grid cannot hold their instability) in the alpha "
+                             f"band: "
                              f"their alpha is a stress over a vanishing pressure; "
                              + "; ".join(said)
                              + " (raise res, or set the band past them with band_lo)")
