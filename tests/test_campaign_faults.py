@@ -251,6 +251,12 @@ def test_a_signalled_sweep_stops_its_runs_and_says_so(tmp_path, reference, sig, 
     rows = _table(out / "table.csv")
     assert {r["status"] for r in rows} <= {"ok", "interrupted", "not run"}
     assert any(r["status"] == "interrupted" for r in rows)
+    # every run the table marks unfinished is named in the lines (the runs the stop took
+    # back before they started had no line before 2026-12-25)
+    lines = log + err
+    for row in rows:
+        if row["status"] != "ok":
+            assert row["run"] in lines, (row["run"], lines)
     r = _gd(*SWEEP, f"outdir={out}")
     _, err = r.communicate(timeout=300)
     assert r.returncode == 0, err.decode()

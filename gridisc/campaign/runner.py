@@ -946,6 +946,12 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         return [results[s.name] for s in specs]
     out = [results.get(s.name) or RunResult(s, "not run", None, "the campaign was stopped",
                                             str(root / s.name), math.nan) for s in specs]
+    # the runs the stop took back before they started have no line of their own (the pool's
+    # queued ones have one, NOT RUN): one line names them, so that the lines list every run
+    # the table marks (an audit found three of four not-run runs unsaid, 2026-12-25)
+    unsaid = [s.name for s in specs if s.name not in results]
+    if unsaid:
+        log(f"  NOT RUN (not started before the stop): {', '.join(unsaid)}")
     n_ok = sum(r.ok for r in out)
     n_int = sum(r.status == "interrupted" for r in out)
     # "<label> stopped by SIGTERM: ..." or "<label> stopped (a run was ...): ..." (before
