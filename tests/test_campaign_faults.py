@@ -285,6 +285,11 @@ def test_a_signalled_dask_sweep_cancels_its_runs_and_resumes(tmp_path, reference
     flight = re.search(r"(\d+) run\(s\) in flight on dask's workers", log + err)
     assert flight and int(flight.group(1)) in (1, 2), log + err      # 2 workers
     assert "no run was in flight" not in log + err
+    # the runs the stop cancelled are named, not as "not started" (those dask ran are among
+    # them: the first form of the line said so of all four, 2026-12-25)
+    named = [ln for ln in (log + err).splitlines() if "NOT RUN (" in ln and "):" in ln]
+    assert named and all("not started" not in ln for ln in named), log + err
+    assert "may still finish" in named[0]
     # (30 s: a cluster's workers get its close at the sweep's end, and exit within seconds)
     assert not _wait_gone(below, 30), "the cluster outlived its sweep"
     rows = _table(out / "table.csv")

@@ -206,6 +206,8 @@ def test_frozen_rings_do_not_set_t_turbulent():
     fv.frozen_verdict({"frozen": [[0.0, 0.0], [10.0, share]]}, out, [10.0], True)
     assert out["t_turbulent"] is None and out["fragment_in_transient"] is None
     assert out["alpha_frozen_share"] == share and "alpha_note" in out
+    # fragmented: quasi_steady stays False (judged), and the note does not say otherwise
+    assert out["quasi_steady"] is False and "quasi_steady" not in out["alpha_note"]
     run = SimpleNamespace(summary={"results": {"fragmented": True, **out}})
     assert out["alpha_note"] in judged(run, "fragmented")[1]
     # a run begun before the record: nothing judged away

@@ -495,8 +495,9 @@ def frozen_verdict(memo, out: dict, settled_t, fragmented: bool) -> None:
     if worst is not None and worst > FROZEN_SHARE:
         mean = ("alpha_mean is theirs" if math.isfinite(out.get("alpha_mean", math.nan))
                 else "alpha_mean, were it measured, would be theirs")
-        said.append(f"at a settled output they carried {worst:.0%} of it: {mean}, and "
-                    f"quasi_steady is not judged")
+        # (a fragmented run is not quasi-steady whatever its alpha: nothing to unjudge)
+        said.append(f"at a settled output they carried {worst:.0%} of it: {mean}"
+                    + ("" if fragmented else ", and quasi_steady is not judged"))
         if out.get("quasi_steady") is not None and not fragmented:
             out["quasi_steady"] = None
             out["quasi_note"] = ("quasi_steady not judged: frozen rings carried most of the "

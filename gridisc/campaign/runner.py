@@ -788,6 +788,7 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
     pending: dict[cf.Future, RunSpec] = {}
     owner: dict[cf.Future, cf.Executor] = {}     # the pool each pending run went to
     free = {s.name: False for s in todo}        # taken again once after a broken pool
+    dask_running: list = []     # at a dask stop: how many runs its workers were executing
     stopping: list[str] = []          # the signal that stops the campaign, once noted
 
     def submit(s: RunSpec) -> None:
@@ -821,6 +822,8 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
         # stop said "no run was in flight" while two ran on and wrote their directories)
         on_dask = engine is not None and engine.engine == "dask"
         executing = engine.executing() if on_dask else None
+        if on_dask:
+            dask_running.append(executing)
         running = [f for f in pending if not f.cancel()]
         for f in [f for f in pending if f.cancelled()]:
             del pending[f]
@@ -951,7 +954,13 @@ def _run_specs(specs, root: Path, executor, retries, log, label, describe, stop)
     # the table marks (an audit found three of four not-run runs unsaid, 2026-12-25)
     unsaid = [s.name for s in specs if s.name not in results]
     if unsaid:
-        log(f"  NOT RUN (not started before the stop): {', '.join(unsaid)}")
+        # a dask future cancels whether or not its task runs: those dask's workers were
+        # executing are among these, and may still finish (the stop's line says so too)
+        ran = dask_running[0] if dask_running else 0
+        why = ("not started before the stop" if ran == 0 else
+               f"cancelled by the stop; {'some' if ran is None else ran} of them were "
+               f"running on dask's workers and may still finish")
+        log(f"  NOT RUN ({why}): {', '.join(unsaid)}")
     n_ok = sum(r.ok for r in out)
     n_int = sum(r.status == "interrupted" for r in out)
     # "<label> stopped by SIGTERM: ..." or "<label> stopped (a run was ...): ..." (before
