@@ -615,7 +615,12 @@ def _turbulence_verdict(sol, params, memo):
     if _unseeded(params, sol.config.physics):
         frag["seed_note"] = _UNSEEDED_NOTE
         frag["beta_tested"] = False      # a bracket's point is then inconclusive
-    frag.update(_resolution_verdict(n_h, params, fragmented, bool(sel.any())))
+    # a fragment first bound before the regrid formed on the coarse grid: its samples from
+    # then on are judged for resolution too (not for the box: they are another grid's cells)
+    coarse, rnote = _verdict.fragment_before_regrid(col["t"], fragmented, t_frag, t_regrid)
+    n_h_res = n_h if coarse is None else np.concatenate([col["cells_per_h"][coarse], n_h])
+    frag.update(rnote)
+    frag.update(_resolution_verdict(n_h_res, params, fragmented, bool(sel.any())))
     frag.update(_box_verdict(n_h, min(sol.sigma.shape), fragmented, bool(sel.any())))
     out = {**frag, "t_regrid": t_regrid, "contrast_fragmented": t_contrast is not None,
            "t_contrast_fragment": t_contrast, "n_settled_outputs": int(sel.sum()),

@@ -222,6 +222,44 @@ def test_a_regridded_sheet_runs_on_with_its_own_verdict(turbulent, tmp_path):
     assert abs(r["mass_change"]) < 1e-12
 
 
+def test_a_fragment_bound_before_the_regrid_is_judged_on_the_coarse_grid_too(tmp_path):
+    """beta = 1 fragments a 64^2 sheet of 16 H0 (about 0.7-4 cells per H once it cools): its
+    first fragment is bound at t = 6.3 and, continued with regrid=2 from t = 10, confirmed on
+    the fine grid (12 cells per H). The fragment formed on the coarse grid, so the verdict
+    judges that grid's samples from its first binding on too: unresolved, with a
+    regrid_fragment_note (before 2026-12-25 it read "fragmented, resolved")."""
+    coarse = tmp_path / "c"
+    words = ["problem=sheet", "sg=true", "cooling=true", "beta=1", "n=64", "L=16",
+             "noise=0.01", "stop_on_fragment=true", "orbits=3", "io.dt_out=2"]
+    assert main([*words, f"outdir={coarse}"]) == 0
+    c = json.loads((coarse / "summary.json").read_text())["results"]
+    assert c["fragmented"] and c["resolved"] is False
+    snaps = sorted((coarse / "snapshots").glob("snap_*.h5"))
+    snap = next(p for p in snaps if gridisc.load(p).time >= 10.0 - 1e-9)
+    t_regrid = gridisc.load(snap).time
+    assert c["t_fragment"] < t_regrid            # bound before the snapshot regridded
+    fine = tmp_path / "f"
+    assert main([f"restart={snap}", "regrid=2", f"outdir={fine}"]) == 0
+    r = json.loads((fine / "summary.json").read_text())["results"]
+    assert r["fragmented"] and r["t_fragment"] == c["t_fragment"]
+    assert r["t_regrid"] == t_regrid
+    assert r["cells_per_h"] >= 4               # the fine grid alone would be resolved
+    assert r["resolved"] is False and "regrid_fragment_note" in r
+    assert "resolution_note" in r
+
+
+def test_a_fragment_bound_after_the_regrid_is_judged_on_the_fine_grid_alone():
+    from gridisc.analysis.fragmentation import fragment_before_regrid
+    t = np.array([0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0])
+    assert fragment_before_regrid(t, True, 11.0, 10.0) == (None, {})
+    assert fragment_before_regrid(t, False, 5.0, 10.0) == (None, {})
+    assert fragment_before_regrid(t, True, 5.0, None) == (None, {})
+    mask, note = fragment_before_regrid(t, True, 5.0, 10.0)
+    # from the last sample at or before t_frag (4) up to the regrid (10)
+    assert mask.tolist() == [False, False, True, True, True, True, False]
+    assert "regrid_fragment_note" in note
+
+
 def test_a_blob_regridded_at_a_fractional_shift_keeps_its_mass(tmp_path):
     """The blob on the shearing boundary, restarted at a time whose shift D is no whole number
     of cells (coarse or fine): the refined box has the snapshot's mass, and keeps it to the end,

@@ -265,3 +265,20 @@ def test_too_few_settled_outputs_are_said():
     assert not hasattr(cfg.sheet, "outputs") and hasattr(cfg.sheet, "samples")
     assert fv.settled_note(2, False, "raise samples (per orbit)")["settled_note"].endswith(
         "raise samples (per orbit)")
+
+
+def test_a_disc_fragment_bound_before_the_regrid_is_judged_on_the_coarse_grid_too():
+    """The global disc's rule as the sheet's (tests/test_regrid_sheet.py): the resolution
+    samples [t, cells per H, r] of the coarse grid from the first fragment's binding on
+    count when it was bound before the regrid."""
+    params = SimpleNamespace(min_cells_per_h=4.0, q_active=1.5)
+    memo = {"resolution": [[2.0, 1.0, 5.0], [4.0, 1.5, 5.0], [6.0, 2.0, 5.0],
+                           [12.0, 9.0, 5.0], [14.0, 10.0, 5.0]]}
+    early = fv._resolution_verdict(memo, params, True, 10.0, 5.0)
+    assert early["resolved"] is False and early["cells_per_h_min"] == 1.5
+    assert "regrid_fragment_note" in early and "resolution_note" in early
+    late = fv._resolution_verdict(memo, params, True, 10.0, 13.0)
+    assert late["resolved"] is True and late["cells_per_h_min"] == 9.0
+    assert "regrid_fragment_note" not in late
+    kept = fv._resolution_verdict(memo, params, False, 10.0, None)
+    assert kept["resolved"] is True and "regrid_fragment_note" not in kept

@@ -591,7 +591,7 @@ def verdict(sol, params, memo, t_orbit):
         out.update({"quasi_steady": None, "t_turbulent": None, "t_turbulent_orbits": None,
                     "fragment_in_transient": None})
         out.pop("transient_note", None)
-    out.update(_resolution_verdict(memo, params, fragmented, t_regrid))
+    out.update(_resolution_verdict(memo, params, fragmented, t_regrid, t_frag))
     out.update(_tracking_verdict(memo, params, fragmented))
     return out
 
@@ -717,27 +717,54 @@ def last_regrid(memo) -> float | None:
     return float(regrids[-1][0]) if regrids else None
 
 
+def fragment_before_regrid(t, fragmented: bool, t_frag, t_regrid):
+    """(mask, note) for a run whose first confirmed fragment was first bound (``t_frag``)
+    before its last regrid (``t_regrid``): the fragment formed on the coarser grid and was
+    confirmed on the finer one, so its resolution is that of both. ``mask`` selects the
+    samples of ``t`` (the coarse grid's) from the last one at or before ``t_frag`` up to
+    ``t_regrid``, which the resolution verdict judges besides the fine grid's, and ``note``
+    is a ``regrid_fragment_note``. Otherwise (None, {}). Before 2026-12-25 a sheet whose
+    clump was bound at 0.7 cells per H on its coarse grid read "fragmented, resolved" once
+    continued with regrid=2."""
+    if not fragmented or t_frag is None or t_regrid is None or t_frag > t_regrid:
+        return None, {}
+    t = np.asarray(t, dtype=float)
+    before = t[t <= t_frag]
+    t0 = float(before.max()) if len(before) else float(t_frag)
+    note = (f"the first fragment was bound at t = {t_frag:.6g}, before the regrid at t = "
+            f"{t_regrid:.6g}: it formed on the coarser grid, whose samples from then on are "
+            f"judged for resolution too")
+    return (t >= t0) & (t <= t_regrid), {"regrid_fragment_note": note}
+
+
 def unresolved_meaning(fragmented: bool, what: str) -> str:
     """What an unresolved verdict means, for its note (the disc's and the sheet's)."""
     return ("the clumps may be grid artefacts" if fragmented else
             f"'not fragmented' is not evidence that this {what} is stable")
 
 
-def _resolution_verdict(memo, params, fragmented, t_regrid=None):
+def _resolution_verdict(memo, params, fragmented, t_regrid=None, t_frag=None):
     """Whether the run resolved the scale on which the disc fragments: the fewest cells per H
     over the outputs, where the disc was unstable. Below min_cells_per_h the unstable
     wavelengths (~2 pi H and shorter) are damped by the scheme's diffusion and smoothed by the
     softening, so "not fragmented" is not evidence of stability, and a clump may be a grid
     artefact: the verdict says so."""
     res = np.array(memo.get("resolution", []), dtype=float).reshape(-1, 3)
+    note = {}
     if t_regrid is not None and len(res):
-        res = res[res[:, 0] > t_regrid]            # the last grid's outputs only
+        # the last grid's outputs only, and the coarse grid's where the first fragment was
+        # bound before the regrid (fragment_before_regrid)
+        keep = res[:, 0] > t_regrid
+        coarse, note = fragment_before_regrid(res[:, 0], fragmented, t_frag, t_regrid)
+        if coarse is not None:
+            keep |= coarse
+        res = res[keep]
     if not len(res):
-        return {"resolved": None}
+        return {"resolved": None, **note}
     k = int(np.argmin(res[:, 1]))
     n_h, r_at = float(res[k, 1]), float(res[k, 2])
     out = {"cells_per_h_min": n_h, "cells_per_h_min_at_r": r_at,
-           "resolved": bool(n_h >= params.min_cells_per_h)}
+           "resolved": bool(n_h >= params.min_cells_per_h), **note}
     if not out["resolved"]:
         what = unresolved_meaning(fragmented, "disc")
         out["resolution_note"] = (f"unresolved: H spans only {n_h:.2g} cells at "
