@@ -32,9 +32,13 @@ Results at tmax:
   the shock, where it converges cleanly; ``probes_resolved`` false, with a ``probe_note``,
   when a probe lies inside the contact, on its smeared zone, less than 2 cells behind the
   shock or ahead of it (a weak or slow shock, a step moved by ``r_jump``, or a coarse grid),
-  or when the shock or the contact is not found.
+  or when the shock or the contact is not found;
+- ``timestep_note`` (ZEUS at q < 1): the heating is then not converged in the time step.
+  The weak viscosity leaves much of it to the scheme's own dissipation, which grows as the
+  Courant number falls, so every entropy measure depends on ``run.cfl`` (and on output
+  times, which cut a step short).
 
-Measured with the ZEUS solver at nr = 1000 (`python -m gridisc problem=shock q=<q>`):
+Measured with the ZEUS solver at nr = 1000 (at the default cfl = 0.5) (`python -m gridisc problem=shock q=<q>`):
 
 | q | max_entropy_change | entropy_change_integral | signed integral | entropy_change_at_r1.125 | shock_radius |
 | --- | --- | --- | --- | --- | --- |
@@ -43,7 +47,8 @@ Measured with the ZEUS solver at nr = 1000 (`python -m gridisc problem=shock q=<
 | 1.41 | 0.206 | 0.0104 | 0.0104 | 0.104 | 1.1420 |
 | 2 | 0.233 | 0.0113 | 0.0113 | 0.112 | 1.1423 |
 
-q = 0.5 deposits 3.1 times less entropy than q = 1.41 (the integral), as Rice et al. found;
+q = 0.5 deposits 3.1 times less entropy than q = 1.41 (the integral), as Rice et al. found,
+at cfl = 0.5; at cfl = 0.05 it is 1.5 times less (nr = 3000: 0.0066 against 0.0102);
 q = 0 lowers it (its max is a fall, Delta s / s0 = -0.039, and it says so in its
 entropy_note). The shock radii are the front's middle (before 2026-12-25, where P crossed
 twice the last cell's: 1.1359, 1.1385, 1.1422, 1.1426).
@@ -74,6 +79,9 @@ def _probe_result(rp: float) -> str:
 
 
 _ENTROPY_FALL = 0.1   # entropy_note: when this share of the |ds| integral is entropy that fell
+# timestep_note below this q: from cfl = 0.5 to 0.05 at nr = 3000 the integral moves 2.0x
+# at q = 0.5, 16 % at 0.75, 3 % at 1 and 0.1 % at 1.41 (docs/entropy_study.md)
+_Q_DT_CONVERGED = 1.0
 # a wave: a pressure this far (relative) from the undisturbed one; the front's foot, and a
 # wave at an edge (the undisturbed state holds to ~1e-13 at the defaults, t = 2.2)
 _UNDISTURBED = 1e-3
@@ -344,8 +352,36 @@ def analyse(sol, params, memo):
                                f"scheme's own error, {scheme}), "
                                f"which the |s - s0| measures count as heating; the signed "
                                f"integral is {out['entropy_change_signed_integral']:.3g}")
+    out.update(_timestep_note(sol))
     out.update(_probe_verdict(params, r_s, rc, zone, params.r_jump, sol.r_f, outer_hit))
     return out
+
+
+def _timestep_note(sol) -> dict:
+    """The docstring's ``timestep_note``: ZEUS at q < :data:`_Q_DT_CONVERGED`, where the
+    viscosity does not set the shock's heating alone: the scheme's own dissipation does much
+    of it, and that grows as the Courant number C falls (as an upwind transport's does where
+    its limiter drops to donor cell, |v| dr (1 - C) / 2: at q = 0 the shocked gas is cooled
+    at cfl = 0.5 and heated at 0.05), so the entropy measures depend on run.cfl, and on an
+    output time that cuts a step short. Measured at nr = 3000 (docs/entropy_study.md, "The time step at
+    q < 1"): q = 0.5 gives 0.0033 at cfl = 0.5 and 0.0066 at 0.05, q = 1 moves 3 %, q = 1.41
+    0.1 %."""
+    cfg = sol.config
+    if cfg is None or cfg.run.solver != "zeus":
+        return {}
+    av = cfg.get("artificial_viscosity") if "artificial_viscosity" in cfg.physics else None
+    q = 0.0 if av is None else av.q
+    if q >= _Q_DT_CONVERGED:
+        return {}
+    return {"timestep_note": (f"at q = {q:g} (< {_Q_DT_CONVERGED:g}) the shock's heating is "
+                              f"not converged in the time step: the weak viscosity leaves "
+                              f"much of it to the scheme's own dissipation, which grows as "
+                              f"the Courant number falls, so the entropy measures depend on "
+                              f"run.cfl "
+                              f"(= {cfg.run.cfl:g} here) and on output times that cut a step "
+                              f"short (at nr = 3000, q = 0.5 heats twice as much at cfl = "
+                              f"0.05 as at 0.5; docs/entropy_study.md): give the cfl with "
+                              f"them, or compare two")}
 
 
 def _probe_verdict(params, r_s, rc, zone, r_jump, r_f, outer_hit) -> dict:

@@ -239,6 +239,9 @@ def test_split_list_round_trip(items):
     (["solvers=zeus,zeus"], "solvers=zeus,zeus lists a value twice (zeus)"),
     (["q=inf"], "finite numbers >= 0"),
     (["q=1e400"], "finite numbers >= 0"),
+    (["cfl=0"], "cfl='0' must be a number in (0, 1]"),
+    (["cfl=1.5"], "must be a number in (0, 1]"),
+    (["cfl=x"], "must be a number in (0, 1]"),
 ])
 def test_study_entropy_refuses_a_repeated_or_infinite_value_in_one_line(capsys, tmp_path,
                                                                        words, msg):
@@ -249,6 +252,25 @@ def test_study_entropy_refuses_a_repeated_or_infinite_value_in_one_line(capsys, 
     e = capsys.readouterr().err
     assert "Traceback" not in e and msg in e, e
     assert not (tmp_path / "s" / "runs").exists()
+
+
+def test_study_entropy_takes_a_courant_number_and_records_it(tmp_path):
+    """cfl= (since 2026-12-25; "unknown key" before): every run's run.cfl, in its words,
+    name, table row and the regenerate command; the default keeps the runs' own words and
+    names, so a study at the default reuses the runs made before the key existed."""
+    from gridisc.analysis.entropy_report import regenerate_command
+    from gridisc.campaign.entropy_study import parse, plan, table_rows
+    base = ["q=0.5", "nr=100", "problems=shock", f"outdir={tmp_path}"]
+    plain, other = plan(parse(base)), plan(parse([*base, "cfl=0.2"]))
+    assert all(not any(w.startswith("run.cfl") for w in r["words"]) for r in plain)
+    assert all("cfl" not in r["name"] for r in plain) and {r["cfl"] for r in plain} == {0.5}
+    assert all("run.cfl=0.2" in r["words"] and r["name"].endswith("-cfl0.2") for r in other)
+    assert "cfl=0.2" in regenerate_command(parse([*base, "cfl=0.2"]))
+    assert "cfl=0.5" in regenerate_command(parse(base))
+    summary = {"results": {"entropy_change_integral": 1.0}, "steps": 1, "wall_time_s": 1.0,
+               "step_time_s": 1.0, "cell_updates_per_s": 1.0}
+    rows = table_rows([{**r, "summary": summary} for r in other])
+    assert {row["cfl"] for row in rows} == {0.2}
 
 
 def test_study_entropy_names_close_q_apart():

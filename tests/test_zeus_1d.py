@@ -94,6 +94,27 @@ def test_shock_q_heating(run):
     assert abs(lo["shock_radius"] - hi["shock_radius"]) < 0.01
 
 
+def test_below_q_1_the_shock_heating_depends_on_the_time_step_and_says_so(run):
+    """At q = 0.5 the weak viscosity leaves much of the shock's heating to the scheme's own
+    dissipation, which grows as the Courant number falls: the integral is 0.0033 at cfl = 0.5
+    and 0.0065 at 0.1 (nr = 1000, measured 2026-12-25), while q = 1.41 moves 0.7 %. The
+    q < 1 runs say so (timestep_note); q = 1.41 and HLLC do not."""
+    r = {(q, c): run("problem=shock", f"q={q}", "nr=1000", f"cfl={c}",
+                     name=f"q{q}-c{c}")[0]["results"]
+         for q in (0.5, 1.41) for c in (0.5, 0.1)}
+    lo = r[(0.5, 0.1)]["entropy_change_integral"] / r[(0.5, 0.5)]["entropy_change_integral"]
+    hi = r[(1.41, 0.1)]["entropy_change_integral"] / r[(1.41, 0.5)]["entropy_change_integral"]
+    # measured 1.94 and 1.007: a q = 0.5 heating converged in the step would move as
+    # little as q = 1.41's; 1.5 and 2 % leave room for both to move a little with the code
+    assert lo > 1.5 and abs(hi - 1.0) < 0.02, (lo, hi)
+    for c in (0.5, 0.1):
+        note = r[(0.5, c)]["timestep_note"]
+        assert f"run.cfl (= {c:g} here)" in note and "q = 0.5" in note
+        assert "timestep_note" not in r[(1.41, c)]
+    ref = run("problem=shock", "solver=hllc", "nr=1000", name="hllc")[0]["results"]
+    assert "timestep_note" not in ref
+
+
 @pytest.mark.parametrize("case", ["sod", "toro1", "toro2", "toro3", "toro4", "toro5"])
 def test_zeus_shock_tubes_stable_and_converging(run, case):
     """The hard cases (near vacuum: toro2; pressure ratio 1e5: toro3, toro5 collisions) run

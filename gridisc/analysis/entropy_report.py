@@ -110,6 +110,13 @@ def _positive(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v) and v > 0
 
 
+def _at_cfl(row) -> str:
+    """", cfl=C" of a row that records its Courant number (a table before 2026-12-25 has
+    none): the q = 0.5 factors depend on it (docs/entropy_study.md)."""
+    c = row.get("cfl")
+    return "" if c in (None, "") else f", cfl={float(c):g}"
+
+
 def _q05_underheats(rows):
     ref, rnr = _ref(rows, INTEGRAL)
     r = _finest(rows, 0.5, INTEGRAL)
@@ -122,7 +129,8 @@ def _q05_underheats(rows):
     extra = f", {ref_p / r[PROBE]:.2f} for Δs/s at r = 1.125" \
         if ref_p and usable(r, PROBE) and _positive(r.get(PROBE)) else ""
     return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],
-            f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for ∫|Δs/s| dr{extra}")
+            f"at nr={r['nr']}{_at_cfl(r)}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for "
+            f"∫|Δs/s| dr{extra}")
 
 
 def _q05_underheats_probe(rows):
@@ -136,7 +144,7 @@ def _q05_underheats_probe(rows):
         return None
     ratio = ref / r[PROBE]
     return (UNDERHEAT_RANGE[0] < ratio < UNDERHEAT_RANGE[1],
-            f"at nr={r['nr']}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for Δs/s at "
+            f"at nr={r['nr']}{_at_cfl(r)}: HLLC (nr={rnr}) / ZEUS q=0.5 = {ratio:.2f} for Δs/s at "
             f"r = 1.125")
 
 
@@ -400,7 +408,12 @@ def write_report(rows, opts, figs, wall_s: float) -> Path:
              "",
              "The reference for `shock` and `linear` is the Godunov-HLLC solver at its highest "
              "nr; its own uncertainty is stated below. `riemann` is checked against the exact "
-             "solution.", "", "## The paper's claims, checked", "",
+             "solution.", "",
+             f"Every run's Courant number: cfl = {opts.get('cfl', 0.5):g}. At q < 1 the "
+             "shock's heating depends on it (the runs' `timestep_note`; at nr = 3000, q = 0.5 "
+             "heats twice as much at cfl = 0.05 as at 0.5: docs/entropy_study.md, \"The time "
+             "step at q < 1\"), so the q = 0.5 factors below hold at this cfl.", "",
+             "## The paper's claims, checked", "",
              "| claim | verdict | measured |", "| --- | --- | --- |"]
     for v in judge(rows):
         lines.append(f"| {cell(v.text)} | **{cell(v.verdict)}** | {cell(v.evidence) or '—'} |")

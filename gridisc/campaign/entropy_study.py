@@ -30,6 +30,7 @@ DEFAULTS = {
     "solvers": "zeus,hllc",
     "problems": "linear,shock,riemann",
     "riemann_nr": "100,300,1000,3000",
+    "cfl": "",                     # empty: the runs' own run.cfl default (0.5)
     "workers": "2",
     "engine": "local",             # or dask (see docs/sweeps.md)
     "scheduler": "",
@@ -69,6 +70,7 @@ def parse(argv: list[str]) -> dict[str, Any]:
            "problems": once("problems", split_list(opts["problems"], "problems", where=W)),
            "outdir": Path(opts["outdir"])}
     out["hllc_nr"] = ints("hllc_nr", True) or sorted(set(out["nr"]) | {30000})
+    out["cfl"] = _cfl(opts["cfl"])
     for s in out["solvers"]:
         if s not in ("zeus", "hllc"):
             raise ConfigError(f"study entropy: unknown solver {s!r}; use zeus, hllc")
@@ -86,6 +88,28 @@ def parse(argv: list[str]) -> dict[str, Any]:
     return out
 
 
+def default_cfl() -> float:
+    """The runs' own Courant number when the study gives none (``run.cfl``'s default)."""
+    from gridisc.config.schema import Run
+    return float(Run.cfl)
+
+
+def _cfl(v: str) -> float:
+    """``cfl=C``: every run's run.cfl (ZEUS and HLLC alike), a number in (0, 1]. At q < 1
+    the shock's heating depends on it (docs/entropy_study.md, "The time step at q < 1"), so
+    the study and its table record it (before 2026-12-25 it was not a key: "unknown key")."""
+    if v == "":
+        return default_cfl()
+    try:
+        c = float(v)
+    except ValueError:
+        c = math.nan
+    if not (0.0 < c <= 1.0):
+        raise ConfigError(f"study entropy: cfl={v!r} must be a number in (0, 1] (the runs' "
+                          f"Courant number, run.cfl)")
+    return c
+
+
 def fmt_q(q: float) -> str:
     """q in a run's name: %g, unless that loses digits (q=1.0000001 and 1.0000002 were both
     "q1", one run's directory for two values), then repr."""
@@ -96,20 +120,26 @@ def fmt_q(q: float) -> str:
 def plan(opts) -> list[dict[str, Any]]:
     """Every run of the study: name, problem, solver, q (None for hllc), nr, words."""
     runs = []
+    cfl = opts.get("cfl", default_cfl())
+    # the default's runs keep their words and names (a study at cfl = 0.5 reuses them)
+    other = cfl != default_cfl()
+    tail = f"-cfl{fmt_q(cfl)}" if other else ""
     for prob in opts["problems"]:
         nrs = opts["riemann_nr"] if prob == "riemann" else opts["nr"]
-        extra = ["case=sod"] if prob == "riemann" else []
+        extra = (["case=sod"] if prob == "riemann" else []) + \
+            ([f"run.cfl={cfl!r}"] if other else [])
         if "zeus" in opts["solvers"]:
             for q in opts["q"]:
                 for nr in nrs:
-                    runs.append({"name": f"{prob}-zeus-q{fmt_q(q)}-nr{nr}", "problem": prob,
-                                 "solver": "zeus", "q": q, "nr": nr,
+                    runs.append({"name": f"{prob}-zeus-q{fmt_q(q)}-nr{nr}{tail}",
+                                 "problem": prob, "solver": "zeus", "q": q, "nr": nr,
+                                 "cfl": cfl,
                                  "words": [f"problem={prob}", f"q={q}", f"nr={nr}", *extra]})
         if "hllc" in opts["solvers"]:
             hn = nrs if prob == "riemann" else opts["hllc_nr"]
             for nr in hn:
-                runs.append({"name": f"{prob}-hllc-nr{nr}", "problem": prob, "solver": "hllc",
-                             "q": None, "nr": nr,
+                runs.append({"name": f"{prob}-hllc-nr{nr}{tail}", "problem": prob,
+                             "solver": "hllc", "q": None, "nr": nr, "cfl": cfl,
                              "words": [f"problem={prob}", "solver=hllc", f"nr={nr}", *extra]})
     # the most expensive first, so the pool is not left waiting on one long run at the end
     runs.sort(key=lambda r: -r["nr"] * (1 + (r["q"] or 0) ** 2))
@@ -141,7 +171,8 @@ def table_rows(results: list[dict]) -> list[dict]:
             continue
         s = r["summary"]
         row = {"problem": r["problem"], "solver": r["solver"],
-               "q": "" if r["q"] is None else r["q"], "nr": r["nr"]}
+               "q": "" if r["q"] is None else r["q"], "nr": r["nr"],
+               "cfl": r.get("cfl", default_cfl())}
         for k, v in s["results"].items():
             # the numbers (a NaN is null in summary.json: left out, fresh or reused alike)
             # and the run's own notes (a probe ahead of the shock, entropy that fell, ...)
@@ -162,7 +193,8 @@ def table_rows(results: list[dict]) -> list[dict]:
 
 def failed_rows(results: list[dict]) -> list[dict]:
     return [{"problem": r["problem"], "solver": r["solver"],
-             "q": "" if r["q"] is None else r["q"], "nr": r["nr"], "status": "failed",
+             "q": "" if r["q"] is None else r["q"], "nr": r["nr"],
+             "cfl": r.get("cfl", default_cfl()), "status": "failed",
              "error": r["error"]} for r in results if r.get("status") == "failed"]
 
 
