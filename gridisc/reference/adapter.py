@@ -75,6 +75,13 @@ class HllcAdapter:
             if pm.smoothing != 0.0:
                 raise ConfigError("solver=hllc has unsmoothed point-mass gravity only: set "
                                   "point_mass.smoothing=0")
+            # ZEUS's orbital step limit: HLLC's step is its CFL's alone, so another value
+            # would be recorded and do nothing (accepted before 2026-12-25)
+            from gridisc.physics.point_mass import Params as PointMass
+            if pm.omega_dt != PointMass.omega_dt:
+                raise ConfigError(f"solver=hllc limits its step by its CFL alone (run.cfl): "
+                                  f"point_mass.omega_dt={pm.omega_dt:g} is ZEUS's orbital "
+                                  f"limit and would do nothing here; leave it out")
             gm = pm.gm
         self.solver = HLLCSolver(g.r_f[g.i0:g.i1 + 1], geometry=g.geometry, gamma=eos.gamma,
                                  limiter=cfg.hllc.limiter, cfl=cfg.run.cfl, gm=gm,
@@ -162,6 +169,10 @@ class ExactAdapter:
         self.cfg = cfg
         if cfg.grid.geometry != "planar":
             raise ConfigError("solver=exact needs a planar Riemann problem")
+        from gridisc.config.schema import Run
+        if cfg.run.cfl != Run.cfl:      # (accepted, and recorded, before 2026-12-25)
+            raise ConfigError(f"solver=exact samples the exact solution and takes no time "
+                              f"steps: run.cfl={cfg.run.cfl:g} would do nothing; leave it out")
         self.grid, self.eos, prim = _setup(cfg, problem, "exact")
         self.left, self.right, self.x0 = problem.module.states(cfg.get(problem.name))
         self.t = 0.0
