@@ -225,6 +225,14 @@ def test_a_shocked_shell_too_coarse_to_hold_has_no_shock_radius(run):
     assert res["probes_resolved"] is False
     s, _ = run("problem=shock", "nr=100", "q=1.41", name="fine")
     assert 1.13 < s["results"]["shock_radius"] < 1.15 and "shock_note" not in s["results"]
+    # a grid of a few cells, its edge cells inside the step: unresolved, not "a wave has
+    # reached the outer edge" (which nr = 5 and 6 read, with the last cell 0.99981 of the
+    # undisturbed pressure: inside the 0.1 % of that test; an audit, 2026-12-25)
+    for nr in (5, 6):
+        for solver in ("zeus", "hllc"):
+            note = run("problem=shock", f"nr={nr}", f"solver={solver}",
+                       name=f"c{nr}{solver}")[0]["results"]["shock_note"]
+            assert f"not resolved at nr = {nr}" in note, note
 
 
 def test_probes_off_the_grid_are_refused_and_probes_inside_the_step_unresolved(run):
