@@ -246,6 +246,35 @@ def test_a_probe_its_run_calls_unresolved_is_marked_and_left_out():
     assert "†" not in md
 
 
+def test_a_run_that_says_its_measures_are_not_the_tests_is_marked():
+    """A run with a pulse_note (a pulse under two cells: nr = 5 printed a linear max of
+    3.8e-13, as if perfect) or a shock_note has its values marked ‡, with the note named
+    below the table; runs without one are not marked (before 2026-12-25 only unresolved
+    probes were)."""
+    rows = table(nrs=(100, 1000))
+    for r in rows:
+        if r["nr"] == 100 and r["problem"] in ("linear", "shock"):
+            r["pulse_note" if r["problem"] == "linear" else "shock_note"] = "said"
+    lin = er._grid_table(rows, "linear", "max_entropy_change", sorted(LEVEL), [100, 1000])
+    # each q's cell at nr = 100, HLLC's, and the footnote's
+    assert lin.count("‡") == len(LEVEL) + 1 + 1 and "`pulse_note`" in lin
+    assert "`shock_note`" not in lin
+    sh = er._grid_table(rows, "shock", er.INTEGRAL, sorted(LEVEL), [100, 1000])
+    assert sh.count("‡") == len(LEVEL) + 1 + 1 and "`shock_note`" in sh
+    clean = er._grid_table(table(nrs=(100, 1000)), "shock", er.INTEGRAL, sorted(LEVEL),
+                           [100, 1000])
+    assert "‡" not in clean
+
+
+def test_the_shock_radius_table_keeps_five_figures():
+    """The radius's q dependence lies in its fourth and fifth figures (1.1357 at q = 0,
+    1.1428 HLLC): at three every cell read 1.14 (an audit, 2026-12-25)."""
+    rows = [run_row("shock", "zeus", 0.0, 1000, shock_radius=1.13571),
+            run_row("shock", "hllc", None, 1000, shock_radius=1.14283)]
+    md = er._grid_table(rows, "shock", "shock_radius", [0.0], [1000])
+    assert "1.1357" in md and "1.1428" in md
+
+
 def test_report_times_keep_three_figures():
     # a small study's runs add up to 0.143 s: not "0 s" (before 2026-12-25); long ones whole
     assert er._secs(0.143) == "0.143" and er._secs(0.0129) == "0.0129"

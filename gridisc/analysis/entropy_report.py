@@ -286,21 +286,40 @@ def cell(x) -> str:
     return str(x).replace("|", "\\|").replace("\n", " ")
 
 
+#: the notes by which a run says its measures are not the test's (a pulse under two cells,
+#: waves past the linear regime, a shocked shell the grid cannot hold): its values are
+#: marked ‡ in the report's tables (before 2026-12-25 only unresolved probes were, and a
+#: study at nr = 5 printed a linear max of 3.8e-13 unmarked)
+UNTRUSTED_NOTES = {"pulse_note": "the pulse spans under two cells",
+                   "linear_note": "the waves are past the linear regime",
+                   "shock_note": "the grid does not hold the shocked shell, or a wave has "
+                                 "reached the outer edge"}
+#: significant figures of a table's values: the shock radius's q dependence lies in the
+#: fourth and fifth (1.1357 at q = 0 against 1.1428 for HLLC: all 1.14 at three)
+DIGITS = {"shock_radius": 5}
+
+
 def _grid_table(rows, problem, measure, qs, nrs):
     """The measure's table, q against nr; a probe value its run says measures no shocked
-    gas (:func:`usable`) in parentheses with a dagger, and a line below saying so."""
+    gas (:func:`usable`) in parentheses with a dagger, a value of a run with one of
+    :data:`UNTRUSTED_NOTES` with a double dagger, and a line below for each."""
     head = "| q \\ nr | " + " | ".join(str(n) for n in nrs) + " |"
     out = [head, "|" + " --- |" * (len(nrs) + 1)]
     marked = False
+    noted: set = set()
+    digits = DIGITS.get(measure, 3)
 
     def show(r):
         nonlocal marked
         if not r or measure not in r:
             return "—"
+        notes = [k for k in UNTRUSTED_NOTES if r.get(k)]
+        noted.update(notes)
+        tail = "‡" if notes else ""
         if usable(r, measure):
-            return _fmt(r[measure])
+            return _fmt(r[measure], digits) + tail
         marked = True
-        return f"({_fmt(r[measure])})†"
+        return f"({_fmt(r[measure], digits)})†" + tail
     for q in qs:
         cells = [show(_val(rows, problem=problem, solver="zeus", q=q, nr=n)) for n in nrs]
         out.append(f"| {q:g} | " + " | ".join(cells) + " |")
@@ -312,6 +331,10 @@ def _grid_table(rows, problem, measure, qs, nrs):
                 "`probe_resolved_at_r<rp>` false: at that nr it lies inside the contact's "
                 "smeared zone or less than two cells behind the shock); the claims and "
                 "figures leave these out."]
+    if noted:
+        out += ["", "‡ the run says its measures are not the test's: "
+                + "; ".join(f"{UNTRUSTED_NOTES[k]} (`{k}` in table.csv)"
+                            for k in UNTRUSTED_NOTES if k in noted) + "."]
     return "\n".join(out)
 
 
