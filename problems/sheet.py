@@ -612,6 +612,7 @@ def _turbulence_verdict(sol, params, memo):
         frag.update(_verdict.relax_verdict(frag["clumps"], t_relax,
                                            sol.config.beta_cooling.relax_beta, sol.t,
                                            f"{params.relax_orbits:g} orbits"))
+    frag.update(_verdict.viscosity_note(sol.config))
     if _unseeded(params, sol.config.physics):
         frag["seed_note"] = _UNSEEDED_NOTE
         frag["beta_tested"] = False      # a bracket's point is then inconclusive

@@ -282,3 +282,19 @@ def test_a_disc_fragment_bound_before_the_regrid_is_judged_on_the_coarse_grid_to
     assert "regrid_fragment_note" not in late
     kept = fv._resolution_verdict(memo, params, False, 10.0, None)
     assert kept["resolved"] is True and "regrid_fragment_note" not in kept
+
+
+def test_a_weak_viscosity_is_said_and_is_a_brackets_caveat():
+    """q < 1 under-heats shocks by an amount that depends on the time step (problems/shock.py,
+    timestep_note): a fragmentation verdict at such a q says so, with the run's cfl, and a
+    bracket carries it as a caveat; q >= 1, and a run without the viscosity, say nothing."""
+    def cfg(q, physics=("artificial_viscosity",)):
+        return SimpleNamespace(physics=physics, artificial_viscosity=SimpleNamespace(q=q),
+                               run=SimpleNamespace(cfl=0.3))
+    note = fv.viscosity_note(cfg(0.5))["viscosity_note"]
+    assert "q = 0.5" in note and "run.cfl (= 0.3 here)" in note
+    assert fv.viscosity_note(cfg(1.0)) == {} and fv.viscosity_note(cfg(1.41)) == {}
+    assert fv.viscosity_note(cfg(0.5, physics=())) == {} and fv.viscosity_note(None) == {}
+    for frag in (True, False):
+        run = SimpleNamespace(summary={"results": {"fragmented": frag, "viscosity_note": note}})
+        assert note in judged(run, "fragmented")[1]

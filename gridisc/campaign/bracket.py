@@ -95,7 +95,8 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
     held less than one most unstable wavelength
     (``box_wavelengths`` < 1, the sheet's), ``cooling_limited``, a fragment formed in the switch-on transient
     (``fragment_in_transient``), a band alpha set by frozen rings (``alpha_note``) and a "not
-    fragmented" with too few settled outputs to judge (``settled_note``). For any other predicate a run that stopped before its tmax
+    fragmented" with too few settled outputs to judge (``settled_note``), and a viscosity
+    of q < 1, whose heating depends on the time step (``viscosity_note``, 2026-12-25). For any other predicate a run that stopped before its tmax
     (the summary's ``stopped_early``) is a caveat. Before 2026-12-25 only the predicate was
     read."""
     summary = r.summary or {}
@@ -137,6 +138,8 @@ def judged(r: RunResult, predicate: str) -> tuple[str | None, list[str]]:
                        "too far apart for the tracker (tracking_resolved is false)")
     if res.get("seed_note"):
         caveats.append(res["seed_note"])
+    if res.get("viscosity_note"):       # q < 1: the heating depends on the step (2026-12-25)
+        caveats.append(res["viscosity_note"])
     if frag is False and res.get("quasi_steady") is None and res.get("quasi_note"):
         caveats.append(res["quasi_note"])
     elif frag is False and res.get("quasi_steady") is False:
