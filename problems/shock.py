@@ -279,12 +279,14 @@ def analyse(sol, params, memo):
     # leaving through an outflow edge at tmax = 12 read 1.494 before 2026-12-25)
     c_out = params.cs0 * params.sigma_out ** (0.5 * (sol.gamma - 1.0))
     wall = sol.r_f[-1] - _EDGE_CELLS * (sol.r_f[-1] - sol.r_f[-2])
-    # (a grid of a few cells has its edge cells inside the step itself: there the sound
-    # front says nothing, and the pressure's own test and the unresolved shell's note
-    # below speak; nr = 5 had read "a wave has reached the outer edge" at 0.99981)
+    # (on a grid of a few cells no cell lies between the step's cell and the edge cells:
+    # there the sound front says nothing, and the pressure's own test and the unresolved
+    # shell's note below speak; nr = 5, 6 had read "a wave has reached the outer edge" at
+    # 0.99981. The step's cell k holds r_jump, or is the one inside it at a face)
+    k_step = int(np.searchsorted(sol.r_f, params.r_jump)) - 1
+    clear = sol.r.size - _EDGE_CELLS > k_step + 1
     outer_hit = abs(p_mean[-1] - p_out) > level * p_out or \
-        (wall > params.r_jump + (sol.r_f[-1] - sol.r_f[-2]) and
-         params.r_jump + c_out * sol.t >= wall)
+        (clear and params.r_jump + c_out * sol.t >= wall)
     if outer_hit:
         out["shock_radius"] = math.nan
         out["shock_note"] = (f"a wave has reached the outer edge (the last cell's pressure is "

@@ -270,9 +270,11 @@ def test_the_shock_radius_table_keeps_five_figures():
     """The radius's q dependence lies in its fourth and fifth figures (1.1357 at q = 0,
     1.1428 HLLC): at three every cell read 1.14 (an audit, 2026-12-25)."""
     rows = [run_row("shock", "zeus", 0.0, 1000, shock_radius=1.13571),
+            run_row("shock", "zeus", 0.75, 1000, shock_radius=1.13998),
             run_row("shock", "hllc", None, 1000, shock_radius=1.14283)]
-    md = er._grid_table(rows, "shock", "shock_radius", [0.0], [1000])
-    assert "1.1357" in md and "1.1428" in md
+    md = er._grid_table(rows, "shock", "shock_radius", [0.0, 0.75], [1000])
+    # trailing zeros kept: 1.1400, not 1.14 (a review found %g dropping them)
+    assert "1.1357" in md and "1.1428" in md and "| 1.1400 |" in md
 
 
 def test_report_times_keep_three_figures():

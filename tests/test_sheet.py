@@ -352,8 +352,16 @@ def test_a_sheet_planned_by_estimate_has_the_same_bits_on_any_wisdom_cache(tmp_p
     """sheet_gravity.planning=estimate (since 2026-12-25; the sheet had no such key): every
     plan of the field, the operator's and the diagnostics', is made without timing, so two
     runs on two fresh FFTW wisdom caches give the same bits. With measure (the default) a
-    fresh cache may time another plan: an audit found fields 3e-15 apart after 22 steps."""
+    fresh cache may time another plan: an audit found fields 3e-15 apart after 22 steps.
+    The two runs are separate processes: in one, pyfftw keeps the first run's wisdom in
+    memory whatever XDG_CACHE_HOME says, and the second would reuse its plans (a review
+    found the in-process form passing under measure too)."""
     pytest.importorskip("pyfftw")
+    import os
+    import subprocess
+    import sys
+
+    import gridisc.kernels._compile  # noqa: F401  (sets NUMBA_CACHE_DIR: no recompilation)
     from gridisc.gravity import sheet
     efforts = []
     real_init = sheet.SheetGravity.__init__
@@ -362,18 +370,25 @@ def test_a_sheet_planned_by_estimate_has_the_same_bits_on_any_wisdom_cache(tmp_p
         efforts.append(kw.get("effort"))
         real_init(self, *a, **kw)
     monkeypatch.setattr(sheet.SheetGravity, "__init__", init)
-    words = ["sg=true", "cooling=true", "beta=3", "noise=0.01", "seed=3", "n=32", "L=8",
-             "orbits=0.2", "io.history_every=5", "sheet_gravity.planning=estimate"]
-    runs = []
-    for k in (1, 2):
-        monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / f"cache{k}"))
-        runs.append(_run(tmp_path, f"e{k}", *words))
+    words = ["problem=sheet", "sg=true", "cooling=true", "beta=3", "noise=0.01", "seed=3",
+             "n=32", "L=8", "orbits=0.2", "io.history_every=5",
+             "sheet_gravity.planning=estimate"]
+    _run(tmp_path, "here", *words[1:])
     # the operator's field and the diagnostics' (problems/sheet.py _field), both estimated
     assert len(efforts) >= 2 and set(efforts) == {"FFTW_ESTIMATE"}
-    (o1, h1), (o2, h2) = runs
+    outs = []
+    for k in (1, 2):
+        out = tmp_path / f"e{k}"
+        env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / f"cache{k}")}
+        subprocess.run([sys.executable, "-m", "gridisc", *words, f"outdir={out}"], env=env,
+                       check=True, capture_output=True, timeout=300)
+        # each planned afresh: its own cache's wisdom file is the one it wrote
+        assert (tmp_path / f"cache{k}" / "gridisc" / "fftw_wisdom.json").exists()
+        outs.append(out)
+    h1, h2 = (gridisc.load_history(o, pandas=False) for o in outs)
     for k in h1:
         np.testing.assert_array_equal(np.asarray(h1[k]), np.asarray(h2[k]), err_msg=k)
-    s1, s2 = gridisc.load(o1), gridisc.load(o2)
+    s1, s2 = gridisc.load(outs[0]), gridisc.load(outs[1])
     assert s1.step == s2.step > 5
     for k in s1.fields:
         np.testing.assert_array_equal(s1[k], s2[k], err_msg=k)

@@ -817,3 +817,19 @@ def test_a_rerun_with_other_wall_clock_words_reuses_the_runs(tmp_path, capsys):
     e = err(capsys, ["sweep", "problem=shock", "nr=64", "tmax=0.05", "threads=1,2",
                      f"outdir={tmp_path / 't'}"])
     assert "are one run" in e and "run.threads" in e, e
+
+
+def test_a_partial_table_that_failed_is_not_in_the_stop_record(tmp_path):
+    """write_partial returns what it wrote, so that sweep.json's files after a stop name only
+    tables there are (a review found a failed partial table listed, 2026-12-25)."""
+    from gridisc.campaign.specs import write_partial
+    from gridisc.errors import OutputError
+
+    def full():
+        raise OutputError("the disk is full")
+    said = []
+    got = write_partial([(tmp_path / "table.csv", lambda: [{"a": 1}]),
+                         (tmp_path / "boundary.csv", full)], said.append)
+    assert got == ["table.csv"] and (tmp_path / "table.csv").exists()
+    assert not (tmp_path / "boundary.csv").exists()
+    assert any("boundary.csv was not written" in s for s in said)

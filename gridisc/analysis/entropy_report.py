@@ -275,10 +275,12 @@ def _val(rows, **kw):
     return r[0] if r else None
 
 
-def _fmt(x, digits=3):
+def _fmt(x, digits=3, zeros=False):
+    """``x`` to ``digits`` significant figures; ``zeros`` keeps trailing zeros (a radius of
+    1.13998 is 1.1400 among 1.1357s, not 1.14)."""
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "—"
-    return f"{x:.{digits}g}"
+    return f"{x:#.{digits}g}" if zeros else f"{x:.{digits}g}"
 
 
 def cell(x) -> str:
@@ -307,7 +309,7 @@ def _grid_table(rows, problem, measure, qs, nrs):
     out = [head, "|" + " --- |" * (len(nrs) + 1)]
     marked = False
     noted: set = set()
-    digits = DIGITS.get(measure, 3)
+    digits, zeros = DIGITS.get(measure, 3), measure in DIGITS
 
     def show(r):
         nonlocal marked
@@ -317,9 +319,9 @@ def _grid_table(rows, problem, measure, qs, nrs):
         noted.update(notes)
         tail = "‡" if notes else ""
         if usable(r, measure):
-            return _fmt(r[measure], digits) + tail
+            return _fmt(r[measure], digits, zeros) + tail
         marked = True
-        return f"({_fmt(r[measure], digits)})†" + tail
+        return f"({_fmt(r[measure], digits, zeros)})†" + tail
     for q in qs:
         cells = [show(_val(rows, problem=problem, solver="zeus", q=q, nr=n)) for n in nrs]
         out.append(f"| {q:g} | " + " | ".join(cells) + " |")

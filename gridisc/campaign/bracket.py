@@ -371,10 +371,11 @@ def main(opts, log) -> int:
             done = getattr(stopped, "bracket", None)
             if done is not None:        # the tables of what is done, then exit as a run (130)
                 points, assigns, results = done
-                write_partial([(out / "table.csv", lambda: run_table(opts, assigns, results)),
-                               (out / "boundary.csv",
-                                lambda: boundary_rows(points, key, opts["predicate"]))], log)
-                write_record(opts, "stopped", ["table.csv", "boundary.csv"], log)
+                written = write_partial(
+                    [(out / "table.csv", lambda: run_table(opts, assigns, results)),
+                     (out / "boundary.csv",
+                      lambda: boundary_rows(points, key, opts["predicate"]))], log)
+                write_record(opts, "stopped", written, log)
             raise
         write_csv(out / "table.csv", run_table(opts, assigns, results))
         rows = boundary_rows(points, key, opts["predicate"])

@@ -338,17 +338,21 @@ def run_table(opts, assigns: list[dict[str, str]], results: list[RunResult]) -> 
     return table(assigns, results, result_columns(problem_of(opts), results))
 
 
-def write_partial(files, log, who: str = "sweep") -> None:
+def write_partial(files, log, who: str = "sweep") -> list[str]:
     """After a stop: each of ``files`` ((path, rows) pairs, ``rows`` a callable) written as a
     CSV in turn and said on one line; a failed one is said and the next is tried, so that
-    the stop stays the command's exit status (130)."""
+    the stop stays the command's exit status (130). Returns the names of those written (the
+    ones a record beside them describes)."""
     from gridisc.errors import GridiscError
+    written = []
     for path, rows in files:
         try:
             write_csv(path, rows(), who=who)
             log(f"{path.name}: {path} (partial: the {who} was stopped)")
+            written.append(path.name)
         except GridiscError as exc:
             log(f"{who}: the partial {path.name} was not written: {exc}")
+    return written
 
 
 def csv_text(rows: list[dict]) -> str:

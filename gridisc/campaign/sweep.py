@@ -54,9 +54,9 @@ def main(argv: list[str], log=None) -> int:
                                     log=log, label="sweep")
         except CampaignInterrupted as stopped:
             # the table of what is done (the rest: interrupted / not run), then exit as a run
-            write_partial([(out / "table.csv",
-                            lambda done=stopped.results: run_table(opts, assigns, done))], log)
-            write_record(opts, "stopped", ["table.csv"], log)
+            written = write_partial([(out / "table.csv", lambda done=stopped.results:
+                                      run_table(opts, assigns, done))], log)
+            write_record(opts, "stopped", written, log)
             raise
         rows = run_table(opts, assigns, results)
         write_csv(out / "table.csv", rows)

@@ -72,6 +72,12 @@ class _Keys:
                           _suggest(key, list(self.bare) + list(self.full), ""))
 
 
+def _fixed_derived(problem) -> frozenset:
+    """The keys the scene derives and that take no other value (config.derived: those its
+    DERIVED names scene keys for; a key declared None there may be given, and wins)."""
+    return frozenset(k for k, v in problem.derived.items() if v is not None)
+
+
 def _suggest(word: str, options: list[str], prefix: str) -> str:
     close = difflib.get_close_matches(word, options, n=3, cutoff=0.6)
     if close:
@@ -184,7 +190,7 @@ def _scene_params(problem, solver: str, layers: _Layers) -> Any:
     declared = problem.declared_physics
     check_slots(problem, tuple(dict.fromkeys(declared)), slots=False)
     active0, inactive0, schemas0 = active_sections(problem, solver, declared)
-    keys0 = _Keys(active0, inactive0, frozenset(problem.derived))
+    keys0 = _Keys(active0, inactive0, _fixed_derived(problem))
     pvals: dict[str, Any] = {}
     if problem.Params is not None:
         pvals = {f"{problem.name}.{f.name}": default_of(f) for f in fields_of(problem.Params)}
@@ -259,7 +265,7 @@ class _ActiveSections:
     def __init__(self, problem, solver: str, physics):
         from gridisc.engine.contract import active_sections
         self.active, inactive, self.inactive_schemas = active_sections(problem, solver, physics)
-        self.keys = _Keys(self.active, inactive, frozenset(problem.derived))
+        self.keys = _Keys(self.active, inactive, _fixed_derived(problem))
 
 
 class _Values:
@@ -336,6 +342,8 @@ def _config(problem, derived_values: dict[str, Any], physics, sections: _ActiveS
                                            vals.values, vals.sources, vals.code_defaults))
     problem.validate(cfg)
     check_requirements(problem, physics, built)
+    from gridisc.reference.schema import check_solver_keys
+    check_solver_keys(cfg)          # keys a reference solver's active sections do not use
     return cfg
 
 

@@ -19,6 +19,7 @@ from gridisc.engine.solution import Solution
 from gridisc.engine.initial import initial_fields
 from gridisc.reference import exact
 from gridisc.reference.hllc import HLLCSolver
+from gridisc.reference.schema import check_solver_keys
 
 
 class _CentredGrid:
@@ -67,21 +68,14 @@ class HllcAdapter:
     name = "hllc"
 
     def __init__(self, cfg, problem):
+        # (the keys it does not use were refused when cfg was resolved: check_solver_keys;
+        # a Config built by hand is checked here too)
+        check_solver_keys(cfg)
         self.cfg = cfg            # the run's configuration, for the scene's analysis
         self.grid, self.eos, prim = g, eos, prim = _setup(cfg, problem, "hllc")
         gm = None
         if "point_mass" in cfg.physics:
             pm = cfg.point_mass
-            if pm.smoothing != 0.0:
-                raise ConfigError("solver=hllc has unsmoothed point-mass gravity only: set "
-                                  "point_mass.smoothing=0")
-            # ZEUS's orbital step limit: HLLC's step is its CFL's alone, so another value
-            # would be recorded and do nothing (accepted before 2026-12-25)
-            from gridisc.physics.point_mass import Params as PointMass
-            if pm.omega_dt != PointMass.omega_dt:
-                raise ConfigError(f"solver=hllc limits its step by its CFL alone (run.cfl): "
-                                  f"point_mass.omega_dt={pm.omega_dt:g} is ZEUS's orbital "
-                                  f"limit and would do nothing here; leave it out")
             gm = pm.gm
         self.solver = HLLCSolver(g.r_f[g.i0:g.i1 + 1], geometry=g.geometry, gamma=eos.gamma,
                                  limiter=cfg.hllc.limiter, cfl=cfg.run.cfl, gm=gm,
@@ -166,13 +160,10 @@ class ExactAdapter:
     name = "exact"
 
     def __init__(self, cfg, problem):
+        check_solver_keys(cfg)
         self.cfg = cfg
         if cfg.grid.geometry != "planar":
             raise ConfigError("solver=exact needs a planar Riemann problem")
-        from gridisc.config.schema import Run
-        if cfg.run.cfl != Run.cfl:      # (accepted, and recorded, before 2026-12-25)
-            raise ConfigError(f"solver=exact samples the exact solution and takes no time "
-                              f"steps: run.cfl={cfg.run.cfl:g} would do nothing; leave it out")
         self.grid, self.eos, prim = _setup(cfg, problem, "exact")
         self.left, self.right, self.x0 = problem.module.states(cfg.get(problem.name))
         self.t = 0.0
