@@ -128,6 +128,14 @@ def test_serial_run_imports_no_mpi(tmp_path):
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["ranks"] == 1
 
 
+def test_launched_rank_reads_the_launchers_variables():
+    from gridisc.engine.comm import launched_rank
+    assert launched_rank({}) == 0
+    assert launched_rank({"PMI_RANK": "1"}) == 1
+    assert launched_rank({"OMPI_COMM_WORLD_RANK": "2"}) == 2
+    assert launched_rank({"PMI_RANK": "x", "PMIX_RANK": "3"}) == 3
+
+
 def test_launched_size_reads_the_launchers_variables():
     assert launched_size({}) == 1
     assert launched_size({"PMI_SIZE": "1"}) == 1            # mpiexec -n 1: a serial run
@@ -421,6 +429,48 @@ def test_an_error_on_one_rank_stops_every_rank(tmp_path):
     said = "error: MPI rank 1 of 2: RuntimeError: injected failure; stopping every rank"
     assert ours == [said], p.stderr
     assert time.perf_counter() - t < TIMEOUT
+
+
+@needs_mpi
+def test_an_error_every_rank_raises_is_said_once_before_they_end(tmp_path):
+    """A failure in a scene hook on the root, which every rank then raises (MPIComm.agree):
+    the root's one line comes out before the ranks abort (before 2026-12-25 another rank's
+    MPI_Abort could end the root first, and the run ended with no word at all)."""
+    code = (
+        "import sys\n"
+        "from gridisc.scene.loader import Scene\n"
+        "orig, n = Scene.on_output, [0]\n"
+        "def on_output(self, sol, params, memo):\n"
+        "    n[0] += 1\n"
+        "    if n[0] == 3:\n"
+        "        raise RuntimeError('injected hook failure')\n"
+        "    return orig(self, sol, params, memo)\n"
+        "Scene.on_output = on_output\n"
+        "from gridisc.cli.main import main\n"
+        f"sys.exit(main(['problem=fragmentation', 'res=32', 'orbits=0.1', 'outputs=40', "
+        f"'outdir={tmp_path / 'x'}']))\n")
+    p = subprocess.run([_mpiexec(), "-n", "2", sys.executable, "-c", code], cwd=tmp_path,
+                       env=_env(), capture_output=True, text=True, timeout=TIMEOUT, check=False)
+    assert p.returncode != 0
+    ours = [ln for ln in p.stderr.splitlines() if ln.startswith("error:")]
+    assert ours == ["error: RuntimeError: injected hook failure (on every MPI rank); "
+                    "stopping"], p.stderr
+
+
+@needs_mpi
+def test_a_command_of_one_process_under_mpiexec_is_refused_once(tmp_path):
+    """sweep (and every command but a run and the step bench) under mpiexec: one line from
+    the first process, exit 2, no MPI started (before 2026-12-25 a sweep under mpiexec -n 2
+    hung at 100 % CPU, one process in MPI_Init waiting for the other, gone); the bench's bad
+    input said once."""
+    p = _run(["sweep", "problem=shock", "grid.nr=50,60", "tmax=0.05", "workers=1",
+              f"outdir={tmp_path / 'sw'}"], 2, tmp_path, check=False)
+    ours = [ln for ln in p.stderr.splitlines() if ln.startswith("error:")]
+    assert p.returncode == 2 and len(ours) == 1 and "ranks=K" in ours[0], p.stderr
+    assert not (tmp_path / "sw").exists()
+    p = _run(["bench", "scenes=nonesuch", "sizes=32x32"], 2, tmp_path, check=False)
+    ours = [ln for ln in p.stderr.splitlines() if ln.startswith("error:")]
+    assert p.returncode == 2 and len(ours) == 1 and "nonesuch" in ours[0], p.stderr
 
 
 @needs_mpi

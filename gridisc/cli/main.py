@@ -296,10 +296,20 @@ def _failed_on_ranks(exc: BaseException) -> int:
     if not everywhere:
         print(f"error: MPI rank {comm.rank} of {comm.size}: {text}; stopping every rank",
               file=sys.stderr, flush=True)
-    elif comm.root:
-        print(f"error: {text} (on every MPI rank); stopping", file=sys.stderr, flush=True)
+    else:
+        if comm.root:
+            print(f"error: {text} (on every MPI rank); stopping", file=sys.stderr,
+                  flush=True)
+        # every rank is here: the root's line is out before any rank's abort ends them all
+        # (before 2026-12-25 another rank's abort could kill the root before it printed)
+        comm.barrier()
     comm.abort(status or 1)
     return status or 1
+
+
+#: the commands that run on many MPI processes (mpiexec -n N python -m gridisc ...): one
+#: run, and the step bench; any other is refused under a launcher (docs/parallel.md)
+MPI_COMMANDS = ("run", "bench")
 
 
 def _split_command(argv: list[str]) -> tuple[str, list[str]]:
@@ -339,7 +349,28 @@ def _main(argv: list[str] | None = None) -> int:
         print(f"error: unknown command {cmd!r}; commands: {', '.join(COMMANDS)} "
               f"(python -m gridisc --help)", file=sys.stderr)
         return 2
-    from gridisc.engine.comm import launched_size
+    from gridisc.engine.comm import launched_rank, launched_size
+    if launched_size() > 1 and cmd not in MPI_COMMANDS:
+        # a command of one process started by mpiexec: every process would run it (a sweep
+        # under mpiexec -n 2 hung at 100 % CPU before 2026-12-25: one process lost the
+        # campaign lock and left, the other's in-process run waited in MPI_Init for it).
+        # Refused before any MPI call, said once
+        if launched_rank() == 0:
+            hint = (" (ranks=K runs each of its runs on K ranks: docs/sweeps.md)"
+                    if cmd in ("sweep", "study") else "")
+            print(f"error: {cmd} runs on one process, not under an MPI launcher "
+                  f"({launched_size()} processes were started): run it without mpiexec"
+                  f"{hint}", file=sys.stderr, flush=True)
+        return 2
+    if launched_size() > 1 and cmd == "bench":
+        # the MPI step bench: its bad input is said once, by the first rank
+        try:
+            return HANDLERS[cmd](argv)
+        except BaseException as exc:        # noqa: BLE001 -- a user's error, said once
+            status = _failed(exc, say=launched_rank() == 0)
+            if status is None:
+                raise
+            return status
     if launched_size() > 1 and cmd == "run":
         from gridisc.engine.comm import world
         if not world().root:        # one voice: the root's

@@ -83,6 +83,22 @@ def launched_size(environ=None) -> int:
     return 1
 
 
+_RANK_VARS = ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK")
+
+
+def launched_rank(environ=None) -> int:
+    """This process's rank as the MPI launcher numbered it, from its environment (0 if
+    none), without starting MPI: for a command that must refuse to run on many processes
+    before any MPI call (one that starts MPI on some ranks only waits for ever)."""
+    env = os.environ if environ is None else environ
+    for name in _RANK_VARS:
+        try:
+            return int(env[name])
+        except (KeyError, ValueError):
+            continue
+    return 0
+
+
 def world():
     """The communicator of this process: MPI when an MPI launcher started more than one
     process (mpi4py imported only then), else :class:`SerialComm`."""
