@@ -79,9 +79,6 @@ def _probe_result(rp: float) -> str:
 
 
 _ENTROPY_FALL = 0.1   # entropy_note: when this share of the |ds| integral is entropy that fell
-# timestep_note below this q: from cfl = 0.5 to 0.05 at nr = 3000 the integral moves 2.0x
-# at q = 0.5, 16 % at 0.75, 3 % at 1 and 0.1 % at 1.41 (docs/entropy_study.md)
-_Q_DT_CONVERGED = 1.0
 # a wave: a pressure this far (relative) from the undisturbed one; the front's foot, and a
 # wave at an edge (the undisturbed state holds to ~1e-13 at the defaults, t = 2.2)
 _UNDISTURBED = 1e-3
@@ -364,29 +361,23 @@ def analyse(sol, params, memo):
 
 
 def _timestep_note(sol) -> dict:
-    """The docstring's ``timestep_note``: ZEUS at q < :data:`_Q_DT_CONVERGED`, where the
-    viscosity does not set the shock's heating alone: the scheme's own dissipation does much
-    of it, and that grows as the Courant number C falls (as an upwind transport's does where
-    its limiter drops to donor cell, |v| dr (1 - C) / 2: at q = 0 the shocked gas is cooled
-    at cfl = 0.5 and heated at 0.05), so the entropy measures depend on run.cfl, and on an
-    output time that cuts a step short. Measured at nr = 3000 (docs/entropy_study.md, "The time step at
-    q < 1"): q = 0.5 gives 0.0033 at cfl = 0.5 and 0.0066 at 0.05, q = 1 moves 3 %, q = 1.41
-    0.1 %."""
-    cfg = sol.config
-    if cfg is None or cfg.run.solver != "zeus":
+    """The docstring's ``timestep_note``: ZEUS at q below
+    :data:`gridisc.analysis.entropy.Q_STEP_CONVERGED`, where the viscosity does not set the
+    shock's heating alone: the scheme's own dissipation does much of it, and that grows as
+    the Courant number C falls (as an upwind transport's does where its limiter drops to
+    donor cell, |v| dr (1 - C) / 2: at q = 0 the shocked gas is cooled at cfl = 0.5 and
+    heated at 0.05), so the entropy measures depend on run.cfl, and on an output time that
+    cuts a step short."""
+    from gridisc.analysis.entropy import Q_STEP_CONVERGED, STEP_DEPENDENCE, step_dependent_q
+    q = step_dependent_q(sol.config)
+    if q is None:
         return {}
-    av = cfg.get("artificial_viscosity") if "artificial_viscosity" in cfg.physics else None
-    q = 0.0 if av is None else av.q
-    if q >= _Q_DT_CONVERGED:
-        return {}
-    return {"timestep_note": (f"at q = {q:g} (< {_Q_DT_CONVERGED:g}) the shock's heating is "
+    return {"timestep_note": (f"at q = {q:g} (< {Q_STEP_CONVERGED:g}) the shock's heating is "
                               f"not converged in the time step: the weak viscosity leaves "
                               f"much of it to the scheme's own dissipation, which grows as "
                               f"the Courant number falls, so the entropy measures depend on "
-                              f"run.cfl "
-                              f"(= {cfg.run.cfl:g} here) and on output times that cut a step "
-                              f"short (at nr = 3000, q = 0.5 heats twice as much at cfl = "
-                              f"0.05 as at 0.5; docs/entropy_study.md): give the cfl with "
+                              f"run.cfl (= {sol.config.run.cfl:g} here) and on output times "
+                              f"that cut a step short ({STEP_DEPENDENCE}): give the cfl with "
                               f"them, or compare two")}
 
 

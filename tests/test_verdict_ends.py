@@ -290,7 +290,7 @@ def test_a_weak_viscosity_is_said_and_is_a_brackets_caveat():
     bracket carries it as a caveat; q >= 1, and a run without the viscosity, say nothing."""
     def cfg(q, physics=("artificial_viscosity",)):
         return SimpleNamespace(physics=physics, artificial_viscosity=SimpleNamespace(q=q),
-                               run=SimpleNamespace(cfl=0.3))
+                               run=SimpleNamespace(cfl=0.3, solver="zeus"))
     note = fv.viscosity_note(cfg(0.5))["viscosity_note"]
     assert "q = 0.5" in note and "run.cfl (= 0.3 here)" in note
     assert fv.viscosity_note(cfg(1.0)) == {} and fv.viscosity_note(cfg(1.41)) == {}

@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+from gridisc.analysis.entropy import STEP_DEPENDENCE
 from gridisc.analysis.plots import reference, select, usable
 
 INTEGRAL = "entropy_change_integral"
@@ -434,10 +435,9 @@ def write_report(rows, opts, figs, wall_s: float) -> Path:
              "The reference for `shock` and `linear` is the Godunov-HLLC solver at its highest "
              "nr; its own uncertainty is stated below. `riemann` is checked against the exact "
              "solution.", "",
-             f"Every run's Courant number: cfl = {opts.get('cfl', 0.5):g}. At q < 1 the "
-             "shock's heating depends on it (the runs' `timestep_note`; at nr = 3000, q = 0.5 "
-             "heats twice as much at cfl = 0.05 as at 0.5: docs/entropy_study.md, \"The time "
-             "step at q < 1\"), so the q = 0.5 factors below hold at this cfl.", "",
+             f"Every run's Courant number: cfl = {opts['cfl']:g}. At q < 1 the shock's "
+             f"heating depends on it (the runs' `timestep_note`: {STEP_DEPENDENCE}), so the "
+             "q = 0.5 factors below hold at this cfl.", "",
              "## The paper's claims, checked", "",
              "| claim | verdict | measured |", "| --- | --- | --- |"]
     for v in judge(rows):

@@ -597,29 +597,22 @@ def verdict(sol, params, memo, t_orbit):
     return out
 
 
-#: below this artificial-viscosity q a verdict carries a viscosity_note (problems/shock.py's
-#: timestep_note: the 1D shock's heating is then not converged in the time step)
-Q_WEAK = 1.0
-
-
 def viscosity_note(config) -> dict:
-    """A ``viscosity_note`` for a run at q < :data:`Q_WEAK`: such a viscosity under-heats
-    shocks, and by how much depends on the time step (the 1D shock test, docs/entropy_study.md,
-    "The time step at q < 1": at q = 0.5 3.6 times below the reference at cfl = 0.5, 1.8 at
-    cfl = 0.05), so a fragmentation verdict at that q depends on run.cfl too, which no test
-    here has measured in 2D (since 2026-12-25). The global disc's verdict and the sheet's
-    share it."""
+    """A ``viscosity_note`` for a ZEUS run whose q is below
+    :data:`gridisc.analysis.entropy.Q_STEP_CONVERGED`: such a viscosity under-heats shocks,
+    by an amount that depends on the time step (the 1D shock test's ``timestep_note``), so a
+    fragmentation verdict at that q depends on run.cfl too, which no test here has measured
+    in 2D (since 2026-12-25). The global disc's verdict and the sheet's share it."""
+    from gridisc.analysis.entropy import Q_STEP_CONVERGED, STEP_DEPENDENCE, step_dependent_q
     if config is None or "artificial_viscosity" not in config.physics:
         return {}
-    q = config.artificial_viscosity.q
-    if q >= Q_WEAK:
+    q = step_dependent_q(config)
+    if q is None:
         return {}
-    return {"viscosity_note": (f"q = {q:g} (< {Q_WEAK:g}) under-heats shocks, by an amount "
-                               f"that depends on the time step (the 1D shock test at q = 0.5: "
-                               f"3.6 times below the reference at cfl = 0.5, 1.8 at cfl = "
-                               f"0.05; docs/entropy_study.md): this verdict may depend on q "
-                               f"and on run.cfl (= {config.run.cfl:g} here); compare with "
-                               f"q >= 1")}
+    return {"viscosity_note": (f"q = {q:g} (< {Q_STEP_CONVERGED:g}) under-heats shocks, by an "
+                               f"amount that depends on the time step ({STEP_DEPENDENCE}): "
+                               f"this verdict may depend on q and on run.cfl "
+                               f"(= {config.run.cfl:g} here); compare with q >= 1")}
 
 
 def relax_verdict(clumps, t_relax: float, relax_beta: float, t: float, span: str) -> dict:

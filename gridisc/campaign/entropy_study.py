@@ -120,7 +120,7 @@ def fmt_q(q: float) -> str:
 def plan(opts) -> list[dict[str, Any]]:
     """Every run of the study: name, problem, solver, q (None for hllc), nr, words."""
     runs = []
-    cfl = opts.get("cfl", default_cfl())
+    cfl = opts["cfl"]
     # the default's runs keep their words and names (a study at cfl = 0.5 reuses them)
     other = cfl != default_cfl()
     tail = f"-cfl{fmt_q(cfl)}" if other else ""
@@ -172,7 +172,7 @@ def table_rows(results: list[dict]) -> list[dict]:
         s = r["summary"]
         row = {"problem": r["problem"], "solver": r["solver"],
                "q": "" if r["q"] is None else r["q"], "nr": r["nr"],
-               "cfl": r.get("cfl", default_cfl())}
+               "cfl": r.get("cfl", "")}
         for k, v in s["results"].items():
             # the numbers (a NaN is null in summary.json: left out, fresh or reused alike)
             # and the run's own notes (a probe ahead of the shock, entropy that fell, ...)
@@ -194,7 +194,7 @@ def table_rows(results: list[dict]) -> list[dict]:
 def failed_rows(results: list[dict]) -> list[dict]:
     return [{"problem": r["problem"], "solver": r["solver"],
              "q": "" if r["q"] is None else r["q"], "nr": r["nr"],
-             "cfl": r.get("cfl", default_cfl()), "status": "failed",
+             "cfl": r.get("cfl", ""), "status": "failed",
              "error": r["error"]} for r in results if r.get("status") == "failed"]
 
 

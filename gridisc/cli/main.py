@@ -362,15 +362,6 @@ def _main(argv: list[str] | None = None) -> int:
                   f"({launched_size()} processes were started): run it without mpiexec"
                   f"{hint}", file=sys.stderr, flush=True)
         return 2
-    if launched_size() > 1 and cmd == "bench":
-        # the MPI step bench: its bad input is said once, by the first rank
-        try:
-            return HANDLERS[cmd](argv)
-        except BaseException as exc:        # noqa: BLE001 -- a user's error, said once
-            status = _failed(exc, say=launched_rank() == 0)
-            if status is None:
-                raise
-            return status
     if launched_size() > 1 and cmd == "run":
         from gridisc.engine.comm import world
         if not world().root:        # one voice: the root's
@@ -382,7 +373,8 @@ def _main(argv: list[str] | None = None) -> int:
     try:
         return HANDLERS[cmd](argv)
     except BaseException as exc:        # a user's error ends in one line; a bug re-raises
-        status = _failed(exc)
+        # (said by the first process only: the MPI step bench's ranks all meet it)
+        status = _failed(exc, say=launched_rank() == 0)
         if status is None:
             raise
         return status

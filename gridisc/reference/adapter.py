@@ -19,7 +19,6 @@ from gridisc.engine.solution import Solution
 from gridisc.engine.initial import initial_fields
 from gridisc.reference import exact
 from gridisc.reference.hllc import HLLCSolver
-from gridisc.reference.schema import check_solver_keys
 
 
 class _CentredGrid:
@@ -68,9 +67,6 @@ class HllcAdapter:
     name = "hllc"
 
     def __init__(self, cfg, problem):
-        # (the keys it does not use were refused when cfg was resolved: check_solver_keys;
-        # a Config built by hand is checked here too)
-        check_solver_keys(cfg)
         self.cfg = cfg            # the run's configuration, for the scene's analysis
         self.grid, self.eos, prim = g, eos, prim = _setup(cfg, problem, "hllc")
         gm = None
@@ -160,7 +156,6 @@ class ExactAdapter:
     name = "exact"
 
     def __init__(self, cfg, problem):
-        check_solver_keys(cfg)
         self.cfg = cfg
         if cfg.grid.geometry != "planar":
             raise ConfigError("solver=exact needs a planar Riemann problem")
